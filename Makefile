@@ -1,0 +1,34 @@
+# Two entry points on a fresh machine: `make demo` and `make test`.
+# Each creates .venv and installs what it needs (runtime only for the demo, dev extras for tests).
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+RUNTIME_STAMP := $(VENV)/.runtime-installed
+DEV_STAMP := $(VENV)/.dev-installed
+OUT ?= out/demo
+
+.PHONY: demo test bench clean
+
+$(VENV)/bin/python:
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+
+$(RUNTIME_STAMP): pyproject.toml | $(VENV)/bin/python
+	$(PY) -m pip install -q -e .
+	touch $@
+
+$(DEV_STAMP): pyproject.toml | $(VENV)/bin/python
+	$(PY) -m pip install -q -e '.[dev]'
+	touch $@ $(RUNTIME_STAMP)
+
+demo: $(RUNTIME_STAMP)
+	$(VENV)/bin/safecobot demo --out $(OUT)
+
+test: $(DEV_STAMP)
+	$(PY) -m pytest -n 2 -q
+
+bench: $(DEV_STAMP)
+	$(VENV)/bin/safecobot bench dynamics
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

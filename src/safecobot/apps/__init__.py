@@ -1,0 +1,1 @@
+"""Applications: command-line interface, benchmarks, demo, scenarios and reports."""

@@ -1,0 +1,11 @@
+"""Benchmark suites run by ``safecobot bench SUITE``.
+
+Each suite is a module here with ``run(quick: bool, markdown: Path, out: Path) -> dict`` that
+measures side by side in one process, prints a table, writes its section of
+``docs/benchmarks.md`` and returns the figures it measured.
+"""
+
+SUITES = {
+    "dynamics": "safecobot.apps.bench.dynamics",
+    "capsules": "safecobot.apps.bench.capsules",
+}

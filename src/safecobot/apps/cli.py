@@ -1,0 +1,49 @@
+"""``safecobot`` command-line interface."""
+
+from __future__ import annotations
+
+import importlib
+import json
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from .bench import SUITES
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help="safecobot: safe human-robot collaboration toolkit")
+console = Console()
+
+
+@app.command()
+def bench(
+    suite: str = typer.Argument(..., help=f"benchmark suite: {', '.join(SUITES)}"),
+    quick: bool = typer.Option(False, "--quick", help="fewer sizes and rounds (a smoke run, not for the record)"),
+    markdown: Path = typer.Option(Path("docs/benchmarks.md"), "--markdown", help="markdown file to update"),
+    out: Path = typer.Option(Path("out/bench"), "--out", help="folder for figures and JSON results"),
+) -> None:
+    """Run a benchmark suite side by side against the baselines and record it."""
+    if suite not in SUITES:
+        console.print(f"[red]unknown suite {suite!r}; choose one of {', '.join(SUITES)}[/red]")
+        raise typer.Exit(2)
+    module = importlib.import_module(SUITES[suite])
+    out.mkdir(parents=True, exist_ok=True)
+    results = module.run(quick=quick, markdown=markdown, out=out)
+    (out / f"{suite}.json").write_text(json.dumps(results, indent=2))
+    console.print(f"wrote {markdown} and {out / (suite + '.json')}")
+
+
+@app.command()
+def demo(out: Path = typer.Option(Path("out/demo"), "--out", help="folder for the figure and metrics")) -> None:
+    """Short showcase of what exists: iiwa14 kinematics and dynamics along a motion, with a figure."""
+    from .demo import run_demo
+
+    run_demo(out, console)
+
+
+def main() -> None:  # console-script entry point
+    app()
+
+
+if __name__ == "__main__":
+    main()

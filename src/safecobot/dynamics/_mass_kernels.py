@@ -1,0 +1,280 @@
+"""Numba kernels for the joint-space inertia matrix: GDAHJ (thesis sec. 5.1) and CRBA (baseline).
+
+Scalar 3x3 arithmetic throughout: tiny temporary arrays and ``@`` on 3x3 blocks cost more than
+the arithmetic itself inside Numba. Kernels return 0 (ok) or 1 (non-finite input).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..kinematics._kernels import OK, check_vec, frames_into
+from ..robots._layout import (
+    CA, CX, CY, CZ, IXX, MASS, MCX, MCY, MCZ, OXX, OXY, OXZ, OYY, OYZ, OZZ, SA, SIGMA,
+    A as DH_A, D as DH_D,
+)
+
+
+@njit(cache=True, inline="always")
+def rotate_sym(R, k, P, i, col):
+    """R_k S R_k^T (6 unique entries xx, xy, xz, yy, yz, zz) of the symmetric S = P[i, col:col+6].
+
+    With ``col = IXX`` this is link i's inertia in the base frame, with ``col = HLXX`` half of L_i.
+    """
+    ixx = P[i, col]
+    ixy = P[i, col + 1]
+    ixz = P[i, col + 2]
+    iyy = P[i, col + 3]
+    iyz = P[i, col + 4]
+    izz = P[i, col + 5]
+    # T = R I
+    t00 = R[k, 0, 0] * ixx + R[k, 0, 1] * ixy + R[k, 0, 2] * ixz
+    t01 = R[k, 0, 0] * ixy + R[k, 0, 1] * iyy + R[k, 0, 2] * iyz
+    t02 = R[k, 0, 0] * ixz + R[k, 0, 1] * iyz + R[k, 0, 2] * izz
+    t10 = R[k, 1, 0] * ixx + R[k, 1, 1] * ixy + R[k, 1, 2] * ixz
+    t11 = R[k, 1, 0] * ixy + R[k, 1, 1] * iyy + R[k, 1, 2] * iyz
+    t12 = R[k, 1, 0] * ixz + R[k, 1, 1] * iyz + R[k, 1, 2] * izz
+    t20 = R[k, 2, 0] * ixx + R[k, 2, 1] * ixy + R[k, 2, 2] * ixz
+    t21 = R[k, 2, 0] * ixy + R[k, 2, 1] * iyy + R[k, 2, 2] * iyz
+    t22 = R[k, 2, 0] * ixz + R[k, 2, 1] * iyz + R[k, 2, 2] * izz
+    # X = T R^T (symmetric)
+    xx = t00 * R[k, 0, 0] + t01 * R[k, 0, 1] + t02 * R[k, 0, 2]
+    xy = t00 * R[k, 1, 0] + t01 * R[k, 1, 1] + t02 * R[k, 1, 2]
+    xz = t00 * R[k, 2, 0] + t01 * R[k, 2, 1] + t02 * R[k, 2, 2]
+    yy = t10 * R[k, 1, 0] + t11 * R[k, 1, 1] + t12 * R[k, 1, 2]
+    yz = t10 * R[k, 2, 0] + t11 * R[k, 2, 1] + t12 * R[k, 2, 2]
+    zz = t20 * R[k, 2, 0] + t21 * R[k, 2, 1] + t22 * R[k, 2, 2]
+    return xx, xy, xz, yy, yz, zz
+
+
+@njit(cache=True)
+def gdahj_from_frames(P, R, p, M):
+    """GDAHJ mass matrix from base-frame frames R (n, 3, 3), p (n, 3) into M (n, n).
+
+    O(n) backward pass, k = n..1 (thesis eqs. 5.23-5.28 in the closed form of the reference code):
+        E_k = sum_{l>=k} R_l I_l R_l^T
+        C_k = C_{k+1} - m_k [r_k]x [p_ck]x - [l_k]x [s_k]x,   l_k = p_{k+1} - p_k, s_k = sum_{l>k} m_l p_cl
+        D_k = D_{k+1} - m_k r_k - sigma_k l_k,                 sigma_k = sum_{l>k} m_l
+        f_k = (C_k + E_k)^T k_k,  g_k = k_k x D_k,  h_k = k_k x p_k
+    then the only O(n^2) work (Algorithm 5.1, eq. 5.31): M_ij = k_j . f_i + h_j . g_i for j <= i,
+    i.e. 6 multiplications and 5 additions per element, 3n^2 + 3n mul and 2.5n^2 + 2.5n add in all.
+    """
+    n = R.shape[0]
+    W = np.empty((n, 12))  # per link: k (0:3), h (3:6), f (6:9), g (9:12)
+    q00 = q01 = q02 = q10 = q11 = q12 = q20 = q21 = q22 = 0.0  # C_k + E_k
+    D0 = D1 = D2 = 0.0
+    s0 = s1 = s2 = 0.0
+    for k in range(n - 1, -1, -1):
+        m = P[k, MASS]
+        cx = P[k, CX]
+        cy = P[k, CY]
+        cz = P[k, CZ]
+        r0 = R[k, 0, 0] * cx + R[k, 0, 1] * cy + R[k, 0, 2] * cz
+        r1 = R[k, 1, 0] * cx + R[k, 1, 1] * cy + R[k, 1, 2] * cz
+        r2 = R[k, 2, 0] * cx + R[k, 2, 1] * cy + R[k, 2, 2] * cz
+        pc0 = p[k, 0] + r0
+        pc1 = p[k, 1] + r1
+        pc2 = p[k, 2] + r2
+        if k < n - 1:
+            l0 = p[k + 1, 0] - p[k, 0]
+            l1 = p[k + 1, 1] - p[k, 1]
+            l2 = p[k + 1, 2] - p[k, 2]
+        else:
+            l0 = l1 = l2 = 0.0
+        xx, xy, xz, yy, yz, zz = rotate_sym(R, k, P, k, IXX)
+        # A_k = -m pc r^T + m (r.pc) E - s l^T + (l.s) E   ([a]x[b]x = b a^T - (a.b) E)
+        diag = m * (r0 * pc0 + r1 * pc1 + r2 * pc2) + (l0 * s0 + l1 * s1 + l2 * s2)
+        q00 += xx + diag - m * pc0 * r0 - s0 * l0
+        q01 += xy - m * pc0 * r1 - s0 * l1
+        q02 += xz - m * pc0 * r2 - s0 * l2
+        q10 += xy - m * pc1 * r0 - s1 * l0
+        q11 += yy + diag - m * pc1 * r1 - s1 * l1
+        q12 += yz - m * pc1 * r2 - s1 * l2
+        q20 += xz - m * pc2 * r0 - s2 * l0
+        q21 += yz - m * pc2 * r1 - s2 * l1
+        q22 += zz + diag - m * pc2 * r2 - s2 * l2
+        sig = P[k, SIGMA]
+        D0 -= m * r0 + sig * l0
+        D1 -= m * r1 + sig * l1
+        D2 -= m * r2 + sig * l2
+        kx = R[k, 0, 2]
+        ky = R[k, 1, 2]
+        kz = R[k, 2, 2]
+        W[k, 0] = kx
+        W[k, 1] = ky
+        W[k, 2] = kz
+        W[k, 3] = ky * p[k, 2] - kz * p[k, 1]
+        W[k, 4] = kz * p[k, 0] - kx * p[k, 2]
+        W[k, 5] = kx * p[k, 1] - ky * p[k, 0]
+        W[k, 6] = q00 * kx + q10 * ky + q20 * kz
+        W[k, 7] = q01 * kx + q11 * ky + q21 * kz
+        W[k, 8] = q02 * kx + q12 * ky + q22 * kz
+        W[k, 9] = ky * D2 - kz * D1
+        W[k, 10] = kz * D0 - kx * D2
+        W[k, 11] = kx * D1 - ky * D0
+        s0 += m * pc0
+        s1 += m * pc1
+        s2 += m * pc2
+    # Algorithm 5.1: the minimal O(n^2) part.
+    for i in range(n):
+        f0 = W[i, 6]
+        f1 = W[i, 7]
+        f2 = W[i, 8]
+        g0 = W[i, 9]
+        g1 = W[i, 10]
+        g2 = W[i, 11]
+        for j in range(i + 1):
+            v = W[j, 0] * f0 + W[j, 1] * f1 + W[j, 2] * f2 + W[j, 3] * g0 + W[j, 4] * g1 + W[j, 5] * g2
+            M[i, j] = v
+            M[j, i] = v
+
+
+@njit(cache=True)
+def mass_matrix_gdahj_kernel(P, q, M):
+    """M (n, n) by GDAHJ, forward kinematics included."""
+    status = check_vec(q, P.shape[0])
+    if status:
+        return status
+    n = q.shape[0]
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
+    frames_into(P, q, R, p)
+    gdahj_from_frames(P, R, p, M)
+    return OK
+
+
+@njit(cache=True)
+def mass_matrix_crba_kernel(P, q, M):
+    """M (n, n) by Featherstone's composite-rigid-body algorithm in link-local frames.
+
+    Composite inertias are kept about each frame origin, in that frame, as (I_O, h = m c, m) and
+    carried to the parent through ``A_i = RotX(alpha_i) TransX(a_i) RotZ(q_i) TransZ(d_i)``;
+    column i is the wrench of composite i under a unit rotation of joint i, carried down the chain.
+    """
+    status = check_vec(q, P.shape[0])
+    if status:
+        return status
+    n = q.shape[0]
+    C = np.empty((n, 10))  # composite: Ixx Ixy Ixz Iyy Iyz Izz hx hy hz m (about origin i, frame i)
+    cs = np.empty((n, 2))
+    for i in range(n):
+        C[i, 0] = P[i, OXX]
+        C[i, 1] = P[i, OXY]
+        C[i, 2] = P[i, OXZ]
+        C[i, 3] = P[i, OYY]
+        C[i, 4] = P[i, OYZ]
+        C[i, 5] = P[i, OZZ]
+        C[i, 6] = P[i, MCX]
+        C[i, 7] = P[i, MCY]
+        C[i, 8] = P[i, MCZ]
+        C[i, 9] = P[i, MASS]
+        cs[i, 0] = np.cos(q[i])
+        cs[i, 1] = np.sin(q[i])
+    for i in range(n - 1, 0, -1):
+        ca = P[i, CA]
+        sa = P[i, SA]
+        cq = cs[i, 0]
+        sq = cs[i, 1]
+        # rotation of frame i in frame i-1: RotX(alpha) RotZ(q); origin (a, -sa d, ca d)
+        a00 = cq
+        a01 = -sq
+        a02 = 0.0
+        a10 = ca * sq
+        a11 = ca * cq
+        a12 = -sa
+        a20 = sa * sq
+        a21 = sa * cq
+        a22 = ca
+        px = P[i, DH_A]
+        py = -sa * P[i, DH_D]
+        pz = ca * P[i, DH_D]
+        ixx = C[i, 0]
+        ixy = C[i, 1]
+        ixz = C[i, 2]
+        iyy = C[i, 3]
+        iyz = C[i, 4]
+        izz = C[i, 5]
+        hx = C[i, 6]
+        hy = C[i, 7]
+        hz = C[i, 8]
+        m = C[i, 9]
+        # T = A I
+        t00 = a00 * ixx + a01 * ixy + a02 * ixz
+        t01 = a00 * ixy + a01 * iyy + a02 * iyz
+        t02 = a00 * ixz + a01 * iyz + a02 * izz
+        t10 = a10 * ixx + a11 * ixy + a12 * ixz
+        t11 = a10 * ixy + a11 * iyy + a12 * iyz
+        t12 = a10 * ixz + a11 * iyz + a12 * izz
+        t20 = a20 * ixx + a21 * ixy + a22 * ixz
+        t21 = a20 * ixy + a21 * iyy + a22 * iyz
+        t22 = a20 * ixz + a21 * iyz + a22 * izz
+        # y = A h
+        y0 = a00 * hx + a01 * hy + a02 * hz
+        y1 = a10 * hx + a11 * hy + a12 * hz
+        y2 = a20 * hx + a21 * hy + a22 * hz
+        pp = px * px + py * py + pz * pz
+        py_ = px * y0 + py * y1 + pz * y2
+        dg = m * pp + 2.0 * py_
+        # I' = A I A^T + m((p.p)E - p p^T) - (y p^T + p y^T) + 2 (p.y) E
+        C[i - 1, 0] += t00 * a00 + t01 * a01 + t02 * a02 + dg - m * px * px - 2.0 * y0 * px
+        C[i - 1, 1] += t00 * a10 + t01 * a11 + t02 * a12 - m * px * py - (y0 * py + px * y1)
+        C[i - 1, 2] += t00 * a20 + t01 * a21 + t02 * a22 - m * px * pz - (y0 * pz + px * y2)
+        C[i - 1, 3] += t10 * a10 + t11 * a11 + t12 * a12 + dg - m * py * py - 2.0 * y1 * py
+        C[i - 1, 4] += t10 * a20 + t11 * a21 + t12 * a22 - m * py * pz - (y1 * pz + py * y2)
+        C[i - 1, 5] += t20 * a20 + t21 * a21 + t22 * a22 + dg - m * pz * pz - 2.0 * y2 * pz
+        C[i - 1, 6] += y0 + m * px
+        C[i - 1, 7] += y1 + m * py
+        C[i - 1, 8] += y2 + m * pz
+        C[i - 1, 9] += m
+    for i in range(n):
+        # wrench of composite i for a unit rotation about z_i: moment I_O z, force z x h
+        n0 = C[i, 2]
+        n1 = C[i, 4]
+        n2 = C[i, 5]
+        f0 = -C[i, 7]
+        f1 = C[i, 6]
+        f2 = 0.0
+        M[i, i] = n2
+        for j in range(i, 0, -1):
+            ca = P[j, CA]
+            sa = P[j, SA]
+            cq = cs[j, 0]
+            sq = cs[j, 1]
+            px = P[j, DH_A]
+            py = -sa * P[j, DH_D]
+            pz = ca * P[j, DH_D]
+            # rotate f and n by RotZ(q) then RotX(alpha)
+            u0 = cq * f0 - sq * f1
+            u1 = sq * f0 + cq * f1
+            f0 = u0
+            f1 = ca * u1 - sa * f2
+            f2 = sa * u1 + ca * f2
+            w0 = cq * n0 - sq * n1
+            w1 = sq * n0 + cq * n1
+            n0 = w0
+            n1 = ca * w1 - sa * n2
+            n2 = sa * w1 + ca * n2
+            # moment about the parent origin: n + p x f
+            n0 += py * f2 - pz * f1
+            n1 += pz * f0 - px * f2
+            n2 += px * f1 - py * f0
+            M[i, j - 1] = n2
+            M[j - 1, i] = n2
+    return OK
+
+
+@njit(cache=True)
+def gdahj_loop(P, q, M, count):
+    """``count`` GDAHJ evaluations in one kernel (benchmarks: kernel time without Python dispatch)."""
+    for _ in range(count):
+        mass_matrix_gdahj_kernel(P, q, M)
+    return M[0, 0]
+
+
+@njit(cache=True)
+def crba_loop(P, q, M, count):
+    """``count`` CRBA evaluations in one kernel (benchmarks)."""
+    for _ in range(count):
+        mass_matrix_crba_kernel(P, q, M)
+    return M[0, 0]

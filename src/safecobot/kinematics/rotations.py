@@ -1,0 +1,54 @@
+"""Rotation helpers: rotation vectors and quaternions (w, x, y, z)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def quaternion_wxyz_from_matrix(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) with w >= 0 of a rotation matrix (3, 3) (Shepperd's method)."""
+    t = np.trace(R)
+    m = np.array([t, R[0, 0], R[1, 1], R[2, 2]])
+    i = int(np.argmax(m))
+    if i == 0:
+        w = 0.5 * np.sqrt(1.0 + t)
+        x, y, z = (R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w)
+    elif i == 1:
+        x = 0.5 * np.sqrt(max(1.0 + 2 * R[0, 0] - t, 0.0))
+        w, y, z = (R[2, 1] - R[1, 2]) / (4 * x), (R[0, 1] + R[1, 0]) / (4 * x), (R[0, 2] + R[2, 0]) / (4 * x)
+    elif i == 2:
+        y = 0.5 * np.sqrt(max(1.0 + 2 * R[1, 1] - t, 0.0))
+        w, x, z = (R[0, 2] - R[2, 0]) / (4 * y), (R[0, 1] + R[1, 0]) / (4 * y), (R[1, 2] + R[2, 1]) / (4 * y)
+    else:
+        z = 0.5 * np.sqrt(max(1.0 + 2 * R[2, 2] - t, 0.0))
+        w, x, y = (R[1, 0] - R[0, 1]) / (4 * z), (R[0, 2] + R[2, 0]) / (4 * z), (R[1, 2] + R[2, 1]) / (4 * z)
+    qv = np.array([w, x, y, z])
+    qv /= np.linalg.norm(qv)
+    return qv if qv[0] >= 0.0 else -qv
+
+
+def matrix_from_quaternion_wxyz(qwxyz) -> np.ndarray:
+    """Rotation matrix (3, 3) of a quaternion (w, x, y, z); the quaternion is normalised first."""
+    w, x, y, z = np.asarray(qwxyz, dtype=float) / np.linalg.norm(qwxyz)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def rotation_vector(R: np.ndarray) -> np.ndarray:
+    """Axis-angle vector (3,) [rad] of a rotation matrix, exact up to and including pi."""
+    w, x, y, z = quaternion_wxyz_from_matrix(R)
+    s = np.sqrt(x * x + y * y + z * z)
+    if s < 1e-12:
+        return 2.0 * np.array([x, y, z])  # first order: angle ~ 2 s
+    return (2.0 * np.arctan2(s, w) / s) * np.array([x, y, z])
+
+
+def pose_error(T_target: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """6-vector [position error; rotation-vector error] in the base frame that moves T to T_target."""
+    e = np.empty(6)
+    e[:3] = T_target[:3, 3] - T[:3, 3]
+    e[3:] = rotation_vector(T_target[:3, :3] @ T[:3, :3].T)
+    return e
