@@ -7,12 +7,15 @@ import numpy as np
 from .._checks import finite_array
 from ..errors import InputShapeError
 
+_ABS_CUTOFF = 1e-150  # below this a singular value is zero for any physical Jacobian
+
 
 def pinv(J, rcond: float = 1e-10) -> np.ndarray:
     """Moore-Penrose pseudo-inverse (eq. 2.7) through the SVD, robust where J J^T is singular.
 
-    Singular values below ``rcond * s_max`` are treated as zero, so near a singularity the
-    result stays bounded (it is the minimum-norm least-squares inverse of the rank-reduced J).
+    Singular values below ``max(rcond * s_max, 1e-150)`` are treated as zero, so near a
+    singularity the result stays bounded (the minimum-norm least-squares inverse of the
+    rank-reduced J) and never overflows to infinity.
 
     Parameters
     ----------
@@ -28,9 +31,9 @@ def pinv(J, rcond: float = 1e-10) -> np.ndarray:
     if not rcond >= 0.0:
         raise InputShapeError(f"rcond must be >= 0, got {rcond}")
     U, s, Vt = np.linalg.svd(J, full_matrices=False)
-    if s.size == 0 or s[0] == 0.0:
-        return np.zeros((J.shape[1], J.shape[0]))
-    inv = np.where(s > rcond * s[0], 1.0 / np.where(s > 0.0, s, 1.0), 0.0)
+    keep = s > max(rcond * (s[0] if s.size else 0.0), _ABS_CUTOFF)
+    inv = np.zeros_like(s)
+    inv[keep] = 1.0 / s[keep]
     return (Vt.T * inv) @ U.T
 
 

@@ -1,0 +1,48 @@
+"""Quaternion (w, x, y, z) and rotation-vector helpers."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from safecobot.kinematics import matrix_from_quaternion_wxyz, pose_error, quaternion_wxyz_from_matrix, rotation_vector
+
+
+def _rot(axis, angle):
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+@given(st.lists(st.floats(-1, 1), min_size=3, max_size=3).filter(lambda v: np.linalg.norm(v) > 1e-3),
+       st.floats(0.0, np.pi))
+@settings(max_examples=100, deadline=None)
+def test_rotation_vector_inverts_rodrigues_up_to_pi(axis, angle):
+    R = _rot(axis, angle)
+    v = rotation_vector(R)
+    np.testing.assert_allclose(_rot(v, np.linalg.norm(v)) if np.linalg.norm(v) > 0 else np.eye(3), R, atol=1e-9)
+    assert np.linalg.norm(v) == pytest.approx(angle, abs=1e-9)
+
+
+@given(st.lists(st.floats(-1, 1), min_size=4, max_size=4).filter(lambda v: np.linalg.norm(v) > 1e-3))
+@settings(max_examples=100, deadline=None)
+def test_quaternion_round_trip_is_w_first(qv):
+    qv = np.array(qv) / np.linalg.norm(qv)
+    R = matrix_from_quaternion_wxyz(qv)
+    q2 = quaternion_wxyz_from_matrix(R)
+    assert q2[0] >= 0
+    # q and -q are the same rotation; with w >= 0 the pick is unique unless w == 0
+    assert np.allclose(q2, qv, atol=1e-9) or np.allclose(q2, -qv, atol=1e-9)
+
+
+def test_w_first_convention():
+    R = matrix_from_quaternion_wxyz([np.cos(0.25), 0, 0, np.sin(0.25)])  # 0.5 rad about z
+    np.testing.assert_allclose(R, _rot([0, 0, 1], 0.5), atol=1e-15)
+
+
+def test_pose_error():
+    T = np.eye(4)
+    Tt = np.eye(4)
+    Tt[:3, :3] = _rot([1, 0, 0], 0.3)
+    Tt[:3, 3] = [0.1, 0.2, 0.3]
+    np.testing.assert_allclose(pose_error(Tt, T), [0.1, 0.2, 0.3, 0.3, 0, 0], atol=1e-12)

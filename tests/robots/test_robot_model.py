@@ -1,0 +1,124 @@
+"""RobotModel: construction, validation of bad input, immutability, packing, payloads, limits."""
+
+import numpy as np
+import pytest
+
+import safecobot as sc
+from safecobot.errors import InertiaError, InputShapeError, JointLimitError, ModelError, NonFiniteError
+from safecobot.robots import _layout as L
+
+
+def _dh(n=3):
+    return dict(alpha=np.zeros(n), a=np.full(n, 0.2), d=np.zeros(n), mass=np.ones(n),
+                com=np.tile([0.1, 0.0, 0.0], (n, 1)), inertia=np.tile(np.diag([0.01, 0.02, 0.02]), (n, 1, 1)))
+
+
+def test_from_dh_builds_a_valid_model():
+    m = sc.robots.RobotModel.from_dh(**_dh(4))
+    assert m.n == 4
+    assert m.packed.shape == (4, L.COLS)
+    assert m.tcp_offset.shape == (4, 4)
+    assert all(1 <= c.link <= 4 for c in m.capsules)
+
+
+def test_arrays_are_read_only():
+    m = sc.robots.iiwa14()
+    for arr in (m.alpha, m.mass, m.com, m.inertia, m.q_max, m.tool, m.packed, m.gravity):
+        with pytest.raises(ValueError):
+            arr[...] = 0.0
+    with pytest.raises(AttributeError):
+        m.name = "x"
+
+
+def test_packed_columns_match_fields():
+    m = sc.robots.random_chain(6, 3)
+    P = m.packed
+    np.testing.assert_array_equal(P[:, L.MASS], m.mass)
+    np.testing.assert_array_equal(P[:, L.CX:L.CZ + 1], m.com)
+    np.testing.assert_allclose(P[:, L.SIGMA], [m.mass[i + 1:].sum() for i in range(6)])
+    for i in range(6):
+        I = m.inertia[i]
+        half_l = 0.5 * (np.trace(I) * np.eye(3) - 2 * I)
+        assert P[i, L.HLXY] == pytest.approx(half_l[0, 1])
+        c = m.com[i]
+        about_origin = I + m.mass[i] * (c @ c * np.eye(3) - np.outer(c, c))
+        assert P[i, L.OZZ] == pytest.approx(about_origin[2, 2])
+
+
+@pytest.mark.parametrize(
+    "field, value, error",
+    [
+        ("a", np.zeros(2), InputShapeError),
+        ("com", np.zeros((3, 2)), InputShapeError),
+        ("mass", np.array([1.0, 0.0, 1.0]), ModelError),
+        ("mass", np.array([1.0, np.nan, 1.0]), NonFiniteError),
+        ("d", np.array([0.0, np.inf, 0.0]), NonFiniteError),
+        ("inertia", np.tile(np.diag([0.01, 0.01, 0.05]), (3, 1, 1)), InertiaError),  # triangle
+        ("inertia", np.tile(np.diag([0.01, -0.01, 0.01]), (3, 1, 1)), InertiaError),  # not PD
+        ("inertia", np.tile([[0.01, 0.002, 0], [0, 0.01, 0], [0, 0, 0.01]], (3, 1, 1)), InertiaError),  # asymmetric
+    ],
+)
+def test_from_dh_rejects_bad_data(field, value, error):
+    kw = _dh(3)
+    kw[field] = value
+    with pytest.raises(error):
+        sc.robots.RobotModel.from_dh(**kw)
+
+
+def test_from_dh_rejects_bad_limits_and_tools():
+    with pytest.raises(ModelError, match="q_min"):
+        sc.robots.RobotModel.from_dh(**_dh(2), q_min=[0.0, 1.0], q_max=[0.0, 2.0])
+    with pytest.raises(ModelError, match="qd_max"):
+        sc.robots.RobotModel.from_dh(**_dh(2), qd_max=[1.0, -1.0])
+    bad_tool = np.eye(4)
+    bad_tool[0, 0] = 2.0
+    with pytest.raises(ModelError, match="tool"):
+        sc.robots.RobotModel.from_dh(**_dh(2), tool=bad_tool)
+    with pytest.raises(InputShapeError):
+        sc.robots.RobotModel.from_dh(alpha=np.zeros((2, 2)), a=0, d=0, mass=1, com=0, inertia=0)
+
+
+def test_with_payload_matches_a_merged_rigid_body():
+    m = sc.robots.iiwa14(tool=np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0.1], [0, 0, 0, 1.0]]))
+    mp = m.with_payload(2.0, [0.0, 0.0, 0.05], np.diag([0.01, 0.01, 0.005]))
+    assert mp.mass[-1] == pytest.approx(m.mass[-1] + 2.0)
+    # first mass moment about frame 7 adds up
+    np.testing.assert_allclose(mp.mass[-1] * mp.com[-1], m.mass[-1] * m.com[-1] + 2.0 * np.array([0, 0, 0.15]))
+    # inertia about the frame-7 origin adds up (parallel axis on both sides)
+    def about_origin(mass, c, I):
+        return I + mass * (c @ c * np.eye(3) - np.outer(c, c))
+    expected = about_origin(m.mass[-1], m.com[-1], m.inertia[-1]) + about_origin(2.0, np.array([0, 0, 0.15]),
+                                                                                np.diag([0.01, 0.01, 0.005]))
+    np.testing.assert_allclose(about_origin(mp.mass[-1], mp.com[-1], mp.inertia[-1]), expected, atol=1e-14)
+    # gravity torque changes by the payload weight's moment
+    q = sc.robots.HOME
+    dg = sc.dynamics.gravity_torques(mp, q) - sc.dynamics.gravity_torques(m, q)
+    J = sc.kinematics.jacobian(m, q, link=7, point=[0, 0, 0.15])
+    np.testing.assert_allclose(dg, J[:3].T @ np.array([0, 0, 2.0 * 9.81]), atol=1e-12)
+    assert m.with_payload(0.0, [0, 0, 0], np.eye(3)) is m
+    with pytest.raises(ModelError):
+        m.with_payload(-1.0, [0, 0, 0], np.eye(3))
+
+
+def test_check_limits():
+    m = sc.robots.iiwa14()
+    m.check_limits(q=np.zeros(7), qd=np.zeros(7), tau=np.zeros(7))
+    q = np.zeros(7)
+    q[3] = np.deg2rad(121)
+    with pytest.raises(JointLimitError, match="joint 4"):
+        m.check_limits(q=q)
+    with pytest.raises(JointLimitError, match="velocity"):
+        m.check_limits(qd=np.full(7, 10.0))
+    with pytest.raises(JointLimitError, match="torque"):
+        m.check_limits(tau=np.full(7, 1000.0))
+    with pytest.raises(NonFiniteError):
+        m.check_limits(q=np.full(7, np.nan))
+
+
+def test_capsule_validation():
+    with pytest.raises(ModelError):
+        sc.robots.Capsule(1, np.zeros(3), np.ones(3), 0.0)
+    with pytest.raises(InputShapeError):
+        sc.robots.Capsule(1, np.zeros(2), np.ones(3), 0.1)
+    with pytest.raises(ModelError, match="link 9"):
+        sc.robots.RobotModel.from_dh(**_dh(2), capsules=[sc.robots.Capsule(9, np.zeros(3), np.ones(3), 0.1)])
