@@ -32,3 +32,11 @@ def test_bad_input():
         sc.dynamics.forward_dynamics(m, z, z, np.full(7, np.nan))
     with pytest.raises(InputShapeError, match="tau"):
         sc.dynamics.forward_dynamics(m, z, z, np.zeros(8))
+
+
+def test_matches_a_numpy_solve_of_the_equation_of_motion(model, rng):
+    from oracles_numpy import mass_matrix_lagrangian, rnea
+
+    q, qd, _, tau = random_state(model, rng)
+    expected = np.linalg.solve(mass_matrix_lagrangian(model, q), tau - rnea(model, q, qd, np.zeros(model.n)))
+    assert rel_err(sc.dynamics.forward_dynamics(model, q, qd, tau), expected) < 1e-8

@@ -61,3 +61,38 @@ def test_bad_input():
         sc.dynamics.mass_matrix(m, np.zeros(7), method="aba")
     with pytest.raises(InputShapeError, match="out"):
         sc.dynamics.mass_matrix(m, np.zeros(7), out=np.empty((7, 6)))
+
+
+class _Counted:
+    """A number that counts the multiplications and additions done with it."""
+
+    ops = {"mul": 0, "add": 0}
+
+    def __init__(self, v=1.0):
+        self.v = v
+
+    def __mul__(self, other):
+        _Counted.ops["mul"] += 1
+        return _Counted(self.v * other.v)
+
+    def __add__(self, other):
+        _Counted.ops["add"] += 1
+        return _Counted(self.v + other.v)
+
+
+@pytest.mark.parametrize("n", [1, 7, 30])
+def test_gdahj_quadratic_part_costs_exactly_3n2_mul_and_2_5n2_add(n):
+    from safecobot.dynamics._mass_kernels import gdahj_fill
+
+    W = np.empty((n, 12), dtype=object)
+    for idx in np.ndindex(W.shape):
+        W[idx] = _Counted()
+    M = np.empty((n, n), dtype=object)
+    _Counted.ops.update(mul=0, add=0)
+    gdahj_fill.py_func(W, M)
+    assert _Counted.ops == {"mul": 3 * n * n + 3 * n, "add": int(2.5 * n * n + 2.5 * n)}
+
+
+def test_crba_kernel_matches_the_lagrangian_definition(model, rng):
+    q = random_state(model, rng)[0]
+    assert rel_err(sc.dynamics.mass_matrix(model, q, method="crba"), mass_matrix_lagrangian(model, q)) < 1e-10

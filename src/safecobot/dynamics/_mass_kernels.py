@@ -116,7 +116,17 @@ def gdahj_from_frames(P, R, p, M):
         s0 += m * pc0
         s1 += m * pc1
         s2 += m * pc2
-    # Algorithm 5.1: the minimal O(n^2) part.
+    gdahj_fill(W, M)
+
+
+@njit(cache=True, inline="always")
+def gdahj_fill(W, M):
+    """Algorithm 5.1, the only O(n^2) part: M_ij = M_ji = k_j . f_i + h_j . g_i for j <= i.
+
+    ``W[i]`` holds k_i, h_i, f_i, g_i; each entry costs 6 multiplications and 5 additions, so the
+    whole fill is exactly (3n^2 + 3n) mul + (2.5n^2 + 2.5n) add (tests count them).
+    """
+    n = W.shape[0]
     for i in range(n):
         f0 = W[i, 6]
         f1 = W[i, 7]
