@@ -122,3 +122,16 @@ def test_capsule_validation():
         sc.robots.Capsule(1, np.zeros(2), np.ones(3), 0.1)
     with pytest.raises(ModelError, match="link 9"):
         sc.robots.RobotModel.from_dh(**_dh(2), capsules=[sc.robots.Capsule(9, np.zeros(3), np.ones(3), 0.1)])
+
+
+def test_with_tool_moves_the_tcp_and_stretches_the_wrist_capsule():
+    m = sc.robots.iiwa14()
+    tool = np.eye(4)
+    tool[2, 3] = 0.25
+    mt = m.with_tool(tool)
+    np.testing.assert_allclose(sc.kinematics.tcp_pose(mt, np.zeros(7))[:3, 3], [0, 0, 1.306 + 0.25], atol=1e-12)
+    wrist = {c.name: c for c in mt.capsules}["wrist_tool"]
+    np.testing.assert_allclose(wrist.end, [0, 0, 0.25])
+    assert {c.name: c for c in mt.capsules}["forearm"] is {c.name: c for c in m.capsules}["forearm"]
+    # same result as building the model with that tool
+    np.testing.assert_allclose(sc.robots.iiwa14(tool=tool).capsules[3].end, wrist.end)

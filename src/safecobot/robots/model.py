@@ -216,9 +216,20 @@ class RobotModel:
 
     # ------------------------------------------------------------------ derived models
     def with_tool(self, tool, capsules: Iterable[Capsule] | None = None) -> "RobotModel":
-        """A copy with another flange -> TCP transform (4, 4) (and optionally other capsules)."""
-        return replace(self, tool=as_float_array(tool, "tool"),
-                       capsules=self.capsules if capsules is None else tuple(capsules))
+        """A copy with another flange -> TCP transform (4, 4).
+
+        Without ``capsules``, capsules on link n that ended at the old TCP are stretched to end at
+        the new TCP (so the wrist capsule keeps covering the tool); others are kept as they are.
+        """
+        tool = as_float_array(tool, "tool")
+        if capsules is None:
+            old_tip = self.tcp_offset[:3, 3]
+            new_tip = (self.flange @ tool)[:3, 3] if tool.shape == (4, 4) else old_tip
+            capsules = tuple(
+                replace(c, end=new_tip.copy()) if c.link == self.n and np.allclose(c.end, old_tip, atol=1e-12) else c
+                for c in self.capsules
+            )
+        return replace(self, tool=tool, capsules=tuple(capsules))
 
     def with_payload(self, mass: float, com, inertia) -> "RobotModel":
         """A copy whose last link carries a rigid payload.
