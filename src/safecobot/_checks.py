@@ -100,15 +100,13 @@ def raise_nonfinite(names: tuple[str, ...], arrays: tuple[np.ndarray, ...]) -> N
     raise NonFiniteError("the computation produced non-finite values from finite input (overflow)")
 
 
+def _writeable_c(flags) -> bool:
+    return flags.c_contiguous and flags.writeable
+
+
 def check_out(out, shape: tuple[int, ...], name: str = "out") -> np.ndarray:
     """Validate a caller-supplied output buffer: float64, C-contiguous, writeable, of ``shape``."""
-    if not (
-        type(out) is np.ndarray
-        and out.dtype is _F64
-        and out.shape == shape
-        and out.flags.c_contiguous
-        and out.flags.writeable
-    ):
+    if not (type(out) is np.ndarray and out.dtype is _F64 and out.shape == shape) or not _writeable_c(out.flags):
         got = f"{getattr(out, 'shape', None)} {getattr(out, 'dtype', type(out).__name__)}"
         raise InputShapeError(f"{name} must be a writeable C-contiguous float64 array of shape {shape}, got {got}")
     return out

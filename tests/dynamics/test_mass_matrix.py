@@ -84,7 +84,7 @@ class _Counted:
 def test_gdahj_quadratic_part_costs_exactly_3n2_mul_and_2_5n2_add(n):
     from safecobot.dynamics._mass_kernels import gdahj_fill
 
-    W = np.empty((n, 12), dtype=object)
+    W = np.empty((12, n), dtype=object)
     for idx in np.ndindex(W.shape):
         W[idx] = _Counted()
     M = np.empty((n, n), dtype=object)

@@ -10,15 +10,15 @@ import numpy as np
 from numba import njit
 
 from ..kinematics._kernels import OK, check_vec, frames_into
-from ..robots._layout import CX, CY, CZ, HLXX, MASS
-from ._mass_kernels import rotate_sym
+from ..robots._layout import CX, CY, CZ, MASS
+from ._mass_kernels import rotate_inertia_lowrank
 
 
 @njit(cache=True)
 def link_geometry(P, R, p, X):
     """Per-link base-frame data into X (n, 15): k (0:3), p_c (3:6), h = k x p (6:9), L/2 (9:15, sym6).
 
-    ``L_l = R_l (tr(I_l) E - 2 I_l) R_l^T`` is eq. 5.14; the packed model holds its local half.
+    ``L_l = R_l (tr(I_l) E - 2 I_l) R_l^T`` is eq. 5.14; its half is tr(I)/2 E - R I R^T.
     """
     n = R.shape[0]
     for i in range(n):
@@ -36,13 +36,15 @@ def link_geometry(P, R, p, X):
         X[i, 6] = ky * p[i, 2] - kz * p[i, 1]
         X[i, 7] = kz * p[i, 0] - kx * p[i, 2]
         X[i, 8] = kx * p[i, 1] - ky * p[i, 0]
-        xx, xy, xz, yy, yz, zz = rotate_sym(R, i, P, i, HLXX)
-        X[i, 9] = xx
-        X[i, 10] = xy
-        X[i, 11] = xz
-        X[i, 12] = yy
-        X[i, 13] = yz
-        X[i, 14] = zz
+        # R (tr(I)/2 E - I) R^T = tr(I)/2 E - R I R^T (trace is rotation invariant)
+        xx, xy, xz, yy, yz, zz = rotate_inertia_lowrank(R, i, P, i)
+        ht = 0.5 * (xx + yy + zz)
+        X[i, 9] = ht - xx
+        X[i, 10] = -xy
+        X[i, 11] = -xz
+        X[i, 12] = ht - yy
+        X[i, 13] = -yz
+        X[i, 14] = ht - zz
 
 
 @njit(cache=True, inline="always")
@@ -70,24 +72,21 @@ def christoffel_from_frames(P, R, p, G):
     X = np.empty((n, 15))
     link_geometry(P, R, p, X)
     # V[l, m] = m_l k_m x (p_cl - p_m) (m <= l): the COM momentum of link l per unit qd_m
-    V = np.empty((n, n, 3))
+    VL = np.empty((n, n, 6))  # [l, m, 0:3] = V, [l, j, 3:6] = Lk (one allocation)
     for l in range(n):
         ml = P[l, MASS]
         for m in range(l + 1):
             dx = X[l, 3] - p[m, 0]
             dy = X[l, 4] - p[m, 1]
             dz = X[l, 5] - p[m, 2]
-            V[l, m, 0] = ml * (X[m, 1] * dz - X[m, 2] * dy)
-            V[l, m, 1] = ml * (X[m, 2] * dx - X[m, 0] * dz)
-            V[l, m, 2] = ml * (X[m, 0] * dy - X[m, 1] * dx)
-    # Lk[l, j] = (L_l / 2) k_j (j <= l)
-    Lk = np.empty((n, n, 3))
-    for l in range(n):
-        for j in range(l + 1):
-            a0, a1, a2 = sym_mul(X, l, X[j, 0], X[j, 1], X[j, 2])
-            Lk[l, j, 0] = a0
-            Lk[l, j, 1] = a1
-            Lk[l, j, 2] = a2
+            VL[l, m, 0] = ml * (X[m, 1] * dz - X[m, 2] * dy)
+            VL[l, m, 1] = ml * (X[m, 2] * dx - X[m, 0] * dz)
+            VL[l, m, 2] = ml * (X[m, 0] * dy - X[m, 1] * dx)
+            # Lk[l, j] = (L_l / 2) k_j (j <= l)
+            a0, a1, a2 = sym_mul(X, l, X[m, 0], X[m, 1], X[m, 2])
+            VL[l, m, 3] = a0
+            VL[l, m, 4] = a1
+            VL[l, m, 5] = a2
     for m in range(n):
         kmx = X[m, 0]
         kmy = X[m, 1]
@@ -99,18 +98,18 @@ def christoffel_from_frames(P, R, p, G):
             Fx = Fy = Fz = 0.0
             Hx = Hy = Hz = 0.0
             for l in range(n - 1, m - 1, -1):
-                vx = V[l, m, 0]
-                vy = V[l, m, 1]
-                vz = V[l, m, 2]
+                vx = VL[l, m, 0]
+                vy = VL[l, m, 1]
+                vz = VL[l, m, 2]
                 fx = kjy * vz - kjz * vy
                 fy = kjz * vx - kjx * vz
                 fz = kjx * vy - kjy * vx
                 Fx += fx
                 Fy += fy
                 Fz += fz
-                ax = Lk[l, j, 0]
-                ay = Lk[l, j, 1]
-                az = Lk[l, j, 2]
+                ax = VL[l, j, 3]
+                ay = VL[l, j, 4]
+                az = VL[l, j, 5]
                 cx = X[l, 3]
                 cy = X[l, 4]
                 cz = X[l, 5]

@@ -11,7 +11,7 @@ from numba import njit
 
 from ..kinematics._kernels import OK, check_vec, frames_into
 from ..robots._layout import (
-    CA, CX, CY, CZ, IXX, MASS, MCX, MCY, MCZ, OXX, OXY, OXZ, OYY, OYZ, OZZ, SA, SIGMA,
+    CA, CX, CY, CZ, LMIN, MASS, Q00, Q01, Q10, Q11, Q20, Q21, MCX, MCY, MCZ, OXX, OXY, OXZ, OYY, OYZ, OZZ, SA, SIGMA,
     A as DH_A, D as DH_D,
 )
 
@@ -48,9 +48,29 @@ def rotate_sym(R, k, P, i, col):
     return xx, xy, xz, yy, yz, zz
 
 
+@njit(cache=True, inline="always")
+def rotate_inertia_lowrank(R, k, P, i):
+    """R_k I_i R_k^T (xx, xy, xz, yy, yz, zz) from I = lmin E + Q Q^T: S = R Q (3x2), then S S^T + lmin E."""
+    q00 = P[i, Q00]
+    q01 = P[i, Q01]
+    q10 = P[i, Q10]
+    q11 = P[i, Q11]
+    q20 = P[i, Q20]
+    q21 = P[i, Q21]
+    s00 = R[k, 0, 0] * q00 + R[k, 0, 1] * q10 + R[k, 0, 2] * q20
+    s01 = R[k, 0, 0] * q01 + R[k, 0, 1] * q11 + R[k, 0, 2] * q21
+    s10 = R[k, 1, 0] * q00 + R[k, 1, 1] * q10 + R[k, 1, 2] * q20
+    s11 = R[k, 1, 0] * q01 + R[k, 1, 1] * q11 + R[k, 1, 2] * q21
+    s20 = R[k, 2, 0] * q00 + R[k, 2, 1] * q10 + R[k, 2, 2] * q20
+    s21 = R[k, 2, 0] * q01 + R[k, 2, 1] * q11 + R[k, 2, 2] * q21
+    lm = P[i, LMIN]
+    return (s00 * s00 + s01 * s01 + lm, s00 * s10 + s01 * s11, s00 * s20 + s01 * s21,
+            s10 * s10 + s11 * s11 + lm, s10 * s20 + s11 * s21, s20 * s20 + s21 * s21 + lm)
+
+
 @njit(cache=True)
-def gdahj_from_frames(P, R, p, M):
-    """GDAHJ mass matrix from base-frame frames R (n, 3, 3), p (n, 3) into M (n, n).
+def gdahj_from_frames(P, R, p, M, W):
+    """GDAHJ mass matrix from base-frame frames R (n, 3, 3), p (n, 3) into M (n, n); W (12, n) is scratch.
 
     O(n) backward pass, k = n..1 (thesis eqs. 5.23-5.28 in the closed form of the reference code):
         E_k = sum_{l>=k} R_l I_l R_l^T
@@ -61,7 +81,7 @@ def gdahj_from_frames(P, R, p, M):
     i.e. 6 multiplications and 5 additions per element, 3n^2 + 3n mul and 2.5n^2 + 2.5n add in all.
     """
     n = R.shape[0]
-    W = np.empty((n, 12))  # per link: k (0:3), h (3:6), f (6:9), g (9:12)
+    # W (12, n) workspace: rows k (0:3), h (3:6), f (6:9), g (9:12); links along the row for SIMD
     q00 = q01 = q02 = q10 = q11 = q12 = q20 = q21 = q22 = 0.0  # C_k + E_k
     D0 = D1 = D2 = 0.0
     s0 = s1 = s2 = 0.0
@@ -82,7 +102,7 @@ def gdahj_from_frames(P, R, p, M):
             l2 = p[k + 1, 2] - p[k, 2]
         else:
             l0 = l1 = l2 = 0.0
-        xx, xy, xz, yy, yz, zz = rotate_sym(R, k, P, k, IXX)
+        xx, xy, xz, yy, yz, zz = rotate_inertia_lowrank(R, k, P, k)
         # A_k = -m pc r^T + m (r.pc) E - s l^T + (l.s) E   ([a]x[b]x = b a^T - (a.b) E)
         diag = m * (r0 * pc0 + r1 * pc1 + r2 * pc2) + (l0 * s0 + l1 * s1 + l2 * s2)
         q00 += xx + diag - m * pc0 * r0 - s0 * l0
@@ -101,18 +121,18 @@ def gdahj_from_frames(P, R, p, M):
         kx = R[k, 0, 2]
         ky = R[k, 1, 2]
         kz = R[k, 2, 2]
-        W[k, 0] = kx
-        W[k, 1] = ky
-        W[k, 2] = kz
-        W[k, 3] = ky * p[k, 2] - kz * p[k, 1]
-        W[k, 4] = kz * p[k, 0] - kx * p[k, 2]
-        W[k, 5] = kx * p[k, 1] - ky * p[k, 0]
-        W[k, 6] = q00 * kx + q10 * ky + q20 * kz
-        W[k, 7] = q01 * kx + q11 * ky + q21 * kz
-        W[k, 8] = q02 * kx + q12 * ky + q22 * kz
-        W[k, 9] = ky * D2 - kz * D1
-        W[k, 10] = kz * D0 - kx * D2
-        W[k, 11] = kx * D1 - ky * D0
+        W[0, k] = kx
+        W[1, k] = ky
+        W[2, k] = kz
+        W[3, k] = ky * p[k, 2] - kz * p[k, 1]
+        W[4, k] = kz * p[k, 0] - kx * p[k, 2]
+        W[5, k] = kx * p[k, 1] - ky * p[k, 0]
+        W[6, k] = q00 * kx + q10 * ky + q20 * kz
+        W[7, k] = q01 * kx + q11 * ky + q21 * kz
+        W[8, k] = q02 * kx + q12 * ky + q22 * kz
+        W[9, k] = ky * D2 - kz * D1
+        W[10, k] = kz * D0 - kx * D2
+        W[11, k] = kx * D1 - ky * D0
         s0 += m * pc0
         s1 += m * pc1
         s2 += m * pc2
@@ -123,19 +143,20 @@ def gdahj_from_frames(P, R, p, M):
 def gdahj_fill(W, M):
     """Algorithm 5.1, the only O(n^2) part: M_ij = M_ji = k_j . f_i + h_j . g_i for j <= i.
 
-    ``W[i]`` holds k_i, h_i, f_i, g_i; each entry costs 6 multiplications and 5 additions, so the
-    whole fill is exactly (3n^2 + 3n) mul + (2.5n^2 + 2.5n) add (tests count them).
+    ``W[:, i]`` holds k_i, h_i, f_i, g_i (one quantity per row: the inner loop over j reads
+    contiguously). Each entry costs 6 multiplications and 5 additions, so the fill is exactly
+    (3n^2 + 3n) mul + (2.5n^2 + 2.5n) add (tests count them).
     """
-    n = W.shape[0]
+    n = W.shape[1]
     for i in range(n):
-        f0 = W[i, 6]
-        f1 = W[i, 7]
-        f2 = W[i, 8]
-        g0 = W[i, 9]
-        g1 = W[i, 10]
-        g2 = W[i, 11]
+        f0 = W[6, i]
+        f1 = W[7, i]
+        f2 = W[8, i]
+        g0 = W[9, i]
+        g1 = W[10, i]
+        g2 = W[11, i]
         for j in range(i + 1):
-            v = W[j, 0] * f0 + W[j, 1] * f1 + W[j, 2] * f2 + W[j, 3] * g0 + W[j, 4] * g1 + W[j, 5] * g2
+            v = W[0, j] * f0 + W[1, j] * f1 + W[2, j] * f2 + W[3, j] * g0 + W[4, j] * g1 + W[5, j] * g2
             M[i, j] = v
             M[j, i] = v
 
@@ -150,24 +171,34 @@ def mass_matrix_gdahj_kernel(P, q, M):
     R = np.empty((n, 3, 3))
     p = np.empty((n, 3))
     frames_into(P, q, R, p)
-    gdahj_from_frames(P, R, p, M)
+    gdahj_from_frames(P, R, p, M, np.empty((12, n)))
     return OK
 
 
 @njit(cache=True)
 def mass_matrix_crba_kernel(P, q, M):
-    """M (n, n) by Featherstone's composite-rigid-body algorithm in link-local frames.
+    """M (n, n) by Featherstone's composite-rigid-body algorithm in link-local frames (cos/sin included)."""
+    status = check_vec(q, P.shape[0])
+    if status:
+        return status
+    n = q.shape[0]
+    cs = np.empty((n, 2))
+    for i in range(n):
+        cs[i, 0] = np.cos(q[i])
+        cs[i, 1] = np.sin(q[i])
+    crba_from_trig(P, cs, M, np.empty((n, 10)))
+    return OK
+
+
+@njit(cache=True)
+def crba_from_trig(P, cs, M, C):
+    """CRBA from cs (n, 2) = (cos q_i, sin q_i) into M (n, n); C (n, 10) is scratch.
 
     Composite inertias are kept about each frame origin, in that frame, as (I_O, h = m c, m) and
     carried to the parent through ``A_i = RotX(alpha_i) TransX(a_i) RotZ(q_i) TransZ(d_i)``;
     column i is the wrench of composite i under a unit rotation of joint i, carried down the chain.
     """
-    status = check_vec(q, P.shape[0])
-    if status:
-        return status
-    n = q.shape[0]
-    C = np.empty((n, 10))  # composite: Ixx Ixy Ixz Iyy Iyz Izz hx hy hz m (about origin i, frame i)
-    cs = np.empty((n, 2))
+    n = cs.shape[0]
     for i in range(n):
         C[i, 0] = P[i, OXX]
         C[i, 1] = P[i, OXY]
@@ -179,8 +210,6 @@ def mass_matrix_crba_kernel(P, q, M):
         C[i, 7] = P[i, MCY]
         C[i, 8] = P[i, MCZ]
         C[i, 9] = P[i, MASS]
-        cs[i, 0] = np.cos(q[i])
-        cs[i, 1] = np.sin(q[i])
     for i in range(n - 1, 0, -1):
         ca = P[i, CA]
         sa = P[i, SA]
@@ -271,7 +300,6 @@ def mass_matrix_crba_kernel(P, q, M):
             n2 += px * f1 - py * f0
             M[i, j - 1] = n2
             M[j - 1, i] = n2
-    return OK
 
 
 @njit(cache=True)
@@ -287,4 +315,31 @@ def crba_loop(P, q, M, count):
     """``count`` CRBA evaluations in one kernel (benchmarks)."""
     for _ in range(count):
         mass_matrix_crba_kernel(P, q, M)
+    return M[0, 0]
+
+
+@njit(cache=True)
+def gdahj_frames_loop(P, q, M, count):
+    """``count`` GDAHJ evaluations from precomputed frames: the thesis' set-up, kinematics excluded."""
+    n = q.shape[0]
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
+    W = np.empty((12, n))
+    frames_into(P, q, R, p)
+    for _ in range(count):
+        gdahj_from_frames(P, R, p, M, W)
+    return M[0, 0]
+
+
+@njit(cache=True)
+def crba_trig_loop(P, q, M, count):
+    """``count`` CRBA evaluations from precomputed cos/sin: the thesis' set-up."""
+    n = q.shape[0]
+    cs = np.empty((n, 2))
+    for i in range(n):
+        cs[i, 0] = np.cos(q[i])
+        cs[i, 1] = np.sin(q[i])
+    C = np.empty((n, 10))
+    for _ in range(count):
+        crba_from_trig(P, cs, M, C)
     return M[0, 0]

@@ -194,5 +194,5 @@ def forward_dynamics_kernel(P, q, qd, tau, g, qdd):
     for i in range(n):
         qdd[i] = tau[i] - qdd[i]
     M = np.empty((n, n))
-    gdahj_from_frames(P, R, p, M)
+    gdahj_from_frames(P, R, p, M, np.empty((12, n)))
     return cholesky_solve_inplace(M, qdd)

@@ -10,6 +10,7 @@ from .chains import planar, random_chain
 from .iiwa import FLANGE_HEIGHTS, HOME, iiwa7, iiwa14, iiwa_capsules
 from .inertia import check_inertia, principal_moments, random_inertia, repair_triangle
 from .model import MAX_JOINTS, Capsule, RobotModel, link_segment_capsules
+from .reference_robots import christoffel_5dof
 
 __all__ = [
     "RobotModel",
@@ -18,6 +19,7 @@ __all__ = [
     "iiwa14",
     "planar",
     "random_chain",
+    "christoffel_5dof",
     "HOME",
     "FLANGE_HEIGHTS",
     "MAX_JOINTS",

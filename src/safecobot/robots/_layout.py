@@ -19,4 +19,8 @@ HLXX, HLXY, HLXZ, HLYY, HLYZ, HLZZ = 16, 17, 18, 19, 20, 21
 # Inertia about the frame-i origin, frame i (for the local-frame CRBA): I_c + m([c]x^T [c]x).
 OXX, OXY, OXZ, OYY, OYZ, OZZ = 22, 23, 24, 25, 26, 27
 MCX, MCY, MCZ = 28, 29, 30  # first mass moment m_i c_i [kg m]
-COLS = 32
+# Inertia about the COM split as I = lmin E + Q Q^T (Q: 3x2, columns sqrt(l_k - lmin) v_k for the
+# two larger principal moments), so R I R^T costs 30 instead of 45 multiplications (GDAHJ).
+LMIN = 31
+Q00, Q01, Q10, Q11, Q20, Q21 = 32, 33, 34, 35, 36, 37
+COLS = 40

@@ -370,4 +370,9 @@ def _pack(m: RobotModel) -> np.ndarray:
             P[i, L.HLXX + k] = half_l[r, cc]
             P[i, L.OXX + k] = about_origin[r, cc]
     P[:, L.MCX:L.MCZ + 1] = m.mass[:, None] * m.com
+    for i in range(n):
+        lam, vec = np.linalg.eigh(0.5 * (m.inertia[i] + m.inertia[i].T))
+        P[i, L.LMIN] = lam[0]
+        Q = vec[:, 1:] * np.sqrt(np.maximum(lam[1:] - lam[0], 0.0))
+        P[i, L.Q00:L.Q21 + 1] = Q.ravel()
     return P
