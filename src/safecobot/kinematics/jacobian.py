@@ -47,7 +47,7 @@ def jacobian(model: RobotModel, q, link: int | None = None, point=None, out: np.
     out = np.empty((6, model.n)) if out is None else check_out(out, (6, model.n))
     if link is None:
         k = model.n
-        pt = model.tcp_offset[:3, 3] if point is None else vec(point, "point")
+        pt = model.tcp_point if point is None else vec(point, "point")
     else:
         k = check_link(model, link)
         pt = _ORIGIN if point is None else vec(point, "point")

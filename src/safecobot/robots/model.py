@@ -118,6 +118,8 @@ class RobotModel:
     packed: np.ndarray = field(init=False, repr=False)
     #: (4, 4) frame n -> TCP, i.e. ``flange @ tool``.
     tcp_offset: np.ndarray = field(init=False, repr=False)
+    #: (3,) TCP position in frame n (the translation of ``tcp_offset``).
+    tcp_point: np.ndarray = field(init=False, repr=False)
     #: Number of joints.
     n: int = field(init=False)
 
@@ -137,6 +139,7 @@ class RobotModel:
         object.__setattr__(self, "capsules", caps)
         object.__setattr__(self, "packed", _frozen(_pack(self)))
         object.__setattr__(self, "tcp_offset", _frozen(self.flange @ self.tool))
+        object.__setattr__(self, "tcp_point", _frozen(self.tcp_offset[:3, 3]))
 
     @classmethod
     def from_dh(
