@@ -1,4 +1,4 @@
-"""Shared fixtures: the models every kinematics/dynamics test runs on, and the oracles' path."""
+"""Shared fixtures and the path of the test helpers (oracles, models)."""
 
 from __future__ import annotations
 
@@ -10,29 +10,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-import safecobot as sc  # noqa: E402
-
-#: Random chains of 2..40 DoF (thesis sweep range) plus the two iiwas and a planar arm.
-CHAIN_SIZES = (2, 3, 5, 8, 13, 21, 30, 40)
-
-
-def _models():
-    yield "iiwa14", sc.robots.iiwa14()
-    yield "iiwa7-media-flange-tool", sc.robots.iiwa7("media_flange_touch_pneumatic", tool=_tool())
-    yield "planar6", sc.robots.planar(6)
-    for n in CHAIN_SIZES:
-        yield f"random{n}", sc.robots.random_chain(n, seed=n)
-
-
-def _tool():
-    T = np.eye(4)
-    c, s = np.cos(0.3), np.sin(0.3)
-    T[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
-    T[:3, 3] = [0.01, -0.02, 0.15]
-    return T
-
-
-MODELS = dict(_models())
+from models import MODELS  # noqa: E402
 
 
 @pytest.fixture(params=list(MODELS), ids=list(MODELS))
@@ -43,9 +21,3 @@ def model(request):
 @pytest.fixture
 def rng():
     return np.random.default_rng(1234)
-
-
-def random_state(m, rng):
-    """A random configuration inside the limits and random velocity/acceleration/torque vectors."""
-    q = rng.uniform(m.q_min, m.q_max)
-    return q, rng.normal(size=m.n), rng.normal(size=m.n), rng.normal(size=m.n)

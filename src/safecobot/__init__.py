@@ -7,8 +7,8 @@ Subpackages (layers point downwards only, see DESIGN.md):
 - :mod:`safecobot.dynamics`: GDAHJ/CRBA mass matrix, RNEA, gravity, Christoffel symbols, Coriolis
 """
 
-from . import dynamics, errors, kinematics, robots
+from . import dynamics, errors, geometry, kinematics, robots
 
 __version__ = "0.1.0"
 
-__all__ = ["robots", "kinematics", "dynamics", "errors", "__version__"]
+__all__ = ["robots", "kinematics", "dynamics", "geometry", "errors", "__version__"]

@@ -5,7 +5,7 @@ import pinocchio as pin
 import pytest
 
 import safecobot as sc
-from conftest import random_state
+from models import random_state
 from oracles import fd_christoffel, pin_christoffel, pinocchio_model, rel_err
 from oracles_numpy import christoffel_closed_form
 from safecobot.errors import InputShapeError, NonFiniteError
@@ -21,7 +21,7 @@ def test_christoffel_matches_pinocchio_route(model, rng):
 
 @pytest.mark.parametrize("name", ["iiwa14", "iiwa7-media-flange-tool", "random5", "random13"])
 def test_christoffel_matches_finite_differences_and_closed_form(name, rng):
-    from conftest import MODELS
+    from models import MODELS
     m = MODELS[name]
     q = random_state(m, rng)[0]
     G = sc.dynamics.christoffel(m, q)

@@ -5,7 +5,7 @@ import pinocchio as pin
 import pytest
 
 import safecobot as sc
-from conftest import random_state
+from models import random_state
 from oracles import pinocchio_model, rel_err
 from oracles_numpy import rnea
 from safecobot.errors import InputShapeError, NonFiniteError

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from conftest import random_state
+from models import random_state
 from oracles import pin_mass_matrix, pinocchio_model, rel_err
 from oracles_numpy import mass_matrix_gdahj, mass_matrix_lagrangian
 from safecobot.errors import InputShapeError, NonFiniteError

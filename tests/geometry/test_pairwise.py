@@ -1,0 +1,131 @@
+"""pairwise (geometry.pairwise): robot-vs-human capsule sets, closest pair, fast and checked paths."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from capsule_oracles import coal_capsule_distance
+
+import safecobot as sc
+from safecobot.errors import InputShapeError, InputTypeError, NonFiniteError
+
+g = sc.geometry
+
+
+def _sets(rng, ka=7, kb=10):
+    PA, UA = rng.uniform(-1, 1, (ka, 3)), rng.uniform(-1, 1, (ka, 3))
+    PB, UB = rng.uniform(-1, 1, (kb, 3)) + [0.8, 0, 0], rng.uniform(-1, 1, (kb, 3)) + [0.8, 0, 0]
+    return PA, UA, rng.uniform(0.02, 0.15, ka), PB, UB, rng.uniform(0.02, 0.15, kb)
+
+
+def _loop(PA, UA, RA, PB, UB, RB):
+    return np.array([[g.capsule_distance(PA[i], UA[i], RA[i], PB[j], UB[j], RB[j]).distance
+                      for j in range(len(PB))] for i in range(len(PA))])
+
+
+def test_matrix_and_closest_pair_against_single_pairs_and_coal():
+    rng = np.random.default_rng(51)
+    for _ in range(20):
+        args = _sets(rng)
+        res = g.pairwise(*args)
+        ref = _loop(*args)
+        np.testing.assert_allclose(res.distances, ref, atol=1e-12)
+        i, j = res.index
+        assert (i, j) == np.unravel_index(np.argmin(ref), ref.shape)
+        assert res.distance == res.distances[i, j] == pytest.approx(ref.min(), abs=1e-15)
+        PA, UA, RA, PB, UB, RB = args
+        assert res.distance == pytest.approx(coal_capsule_distance(PA[i], UA[i], RA[i], PB[j], UB[j], RB[j]), abs=1e-7)
+        one = g.capsule_distance(PA[i], UA[i], RA[i], PB[j], UB[j], RB[j])
+        np.testing.assert_allclose(res.point_a, one.point_1, atol=1e-14)
+        np.testing.assert_allclose(res.point_b, one.point_2, atol=1e-14)
+        np.testing.assert_allclose(res.normal, one.normal, atol=1e-12)
+
+
+def test_robot_capsules_from_kinematics_against_a_human():
+    model = sc.robots.iiwa14()
+    start, end, radius = sc.kinematics.capsule_endpoints(model, np.zeros(model.n))  # links collinear at q = 0
+    human_p = np.array([[0.6, 0.0, 0.2], [0.6, 0.0, 1.2], [0.6, 0.2, 1.1], [0.6, -0.2, 1.1]])
+    human_u = np.array([[0.6, 0.0, 1.2], [0.6, 0.0, 1.5], [0.35, 0.2, 1.0], [0.6, -0.2, 0.7]])
+    human_r = np.array([0.18, 0.1, 0.05, 0.05])
+    res = g.pairwise(start, end, radius, human_p, human_u, human_r)
+    ref = _loop(start, end, radius, human_p, human_u, human_r)
+    np.testing.assert_allclose(res.distances, ref, atol=1e-12)
+    assert np.isfinite(res.distances).all() and abs(np.linalg.norm(res.normal) - 1) < 1e-12
+
+
+def test_out_is_reused_in_place_and_degenerate_capsules():
+    rng = np.random.default_rng(52)
+    PA, UA, RA, PB, UB, RB = _sets(rng, 3, 4)
+    UA[1] = PA[1]  # a sphere in A
+    UB[2] = PB[2] + 1e-9 * (UA[0] - PA[0])  # a near-point in B
+    n = np.cross(UA[0] - PA[0], [0.3, -0.5, 0.8])
+    n *= 0.3 / np.linalg.norm(n)
+    PB[3], UB[3] = PA[0] + n, UA[0] + n  # parallel to A[0], 0.3 m away
+    out = g.PairwiseResult(3, 4)
+    assert g.pairwise(PA, UA, RA, PB, UB, RB, out=out) is out
+    np.testing.assert_allclose(out.distances, _loop(PA, UA, RA, PB, UB, RB), atol=1e-12)
+    assert out.distances[0, 3] == pytest.approx(0.3 - RA[0] - RB[3], abs=1e-12)
+    view = out.distances
+    PB += 5.0
+    g.pairwise(PA, UA, RA, PB, UB, RB, out=out)
+    assert out.distances is view and np.allclose(view, _loop(PA, UA, RA, PB, UB, RB), atol=1e-12)
+    assert "PairwiseResult(shape=(3, 4)" in repr(out)
+
+
+def test_inputs_needing_conversion_take_the_checked_path():
+    rng = np.random.default_rng(53)
+    args = _sets(rng, 4, 6)
+    ref = g.pairwise(*args).distances.copy()
+    PA, UA, RA, PB, UB, RB = args
+    readonly = PA.copy()
+    readonly.flags.writeable = False
+    wide = np.zeros((4, 6))
+    wide[:, ::2] = PA
+    variants = [
+        (PA.tolist(), UA, RA, PB, UB, RB.tolist()),
+        (readonly, UA, RA, PB, UB, RB),
+        (np.asfortranarray(PA), UA, RA, PB, UB, RB),
+        (wide[:, ::2], UA, RA, PB, UB, RB),
+        (PA, UA, RA.astype(np.float32), PB, UB, RB),
+    ]
+    out = g.PairwiseResult(4, 6)
+    for v in variants:
+        np.testing.assert_allclose(g.pairwise(*v, out=out).distances, ref, atol=1e-6)
+        np.testing.assert_allclose(g.pairwise(*v).distances, ref, atol=1e-6)
+    iA = (rng.integers(-2, 3, (4, 3)), rng.integers(-2, 3, (4, 3)) + 1)
+    res = g.pairwise(*iA, [1, 1, 1, 1], PB, UB, RB)
+    np.testing.assert_allclose(res.distances, _loop(*(a.astype(float) for a in iA), np.ones(4), PB, UB, RB), atol=1e-12)
+
+
+def test_bad_inputs_raise_typed_errors():
+    rng = np.random.default_rng(54)
+    PA, UA, RA, PB, UB, RB = _sets(rng, 2, 3)
+    out = g.PairwiseResult(2, 3)
+    with pytest.raises(InputShapeError):
+        g.pairwise(PA, UA[:1], RA, PB, UB, RB, out=out)
+    with pytest.raises(InputShapeError):
+        g.pairwise(PA, UA, RA, PB, UB, RB[:2])
+    with pytest.raises(InputShapeError):
+        g.pairwise(PA[:, :2], UA[:, :2], RA, PB, UB, RB)
+    with pytest.raises(InputShapeError):
+        g.pairwise(PA, UA, RA, PB, UB, RB, out=g.PairwiseResult(3, 3))
+    with pytest.raises(InputTypeError):
+        g.pairwise(PA, UA, RA, PB, UB, RB, out=np.empty(30))
+    with pytest.raises(InputShapeError):
+        g.pairwise(PA, UA, -RA, PB, UB, RB, out=out)
+    with pytest.raises(InputShapeError):
+        g.PairwiseResult(0, 3)
+    with pytest.raises(InputShapeError):
+        g.pairwise(np.empty((0, 3)), np.empty((0, 3)), np.empty(0), PB, UB, RB)
+    for bad in (np.nan, np.inf, -1e51):
+        X = PB.copy()
+        X[1, 0] = bad
+        with pytest.raises(NonFiniteError, match="PB"):
+            g.pairwise(PA, UA, RA, X, UB, RB, out=out)
+        r = RB.copy()
+        r[0] = bad if bad != -1e51 else 1e51
+        with pytest.raises(NonFiniteError, match="RB"):
+            g.pairwise(PA, UA, RA, PB, UB, r, out=out)
+    # a failed call leaves no NaN behind in a reused result: the next good call overwrites all
+    g.pairwise(PA, UA, RA, PB, UB, RB, out=out)
+    assert np.isfinite(out._buf).all()
