@@ -129,3 +129,43 @@ def test_bad_inputs_raise_typed_errors():
     # a failed call leaves no NaN behind in a reused result: the next good call overwrites all
     g.pairwise(PA, UA, RA, PB, UB, RB, out=out)
     assert np.isfinite(out._buf).all()
+
+
+def test_packed_and_query_forms_equal_the_six_array_form():
+    import safecobot as sc
+
+    rng = np.random.default_rng(5)
+    m = sc.robots.iiwa14()
+    A = sc.kinematics.capsule_table(m, rng.uniform(m.q_min, m.q_max))
+    PB, UB = rng.uniform(-1, 1, (10, 3)), rng.uniform(-1, 1, (10, 3))
+    RB = rng.uniform(0.05, 0.15, 10)
+    B = sc.geometry.pack_capsules(PB, UB, RB)
+    ref = sc.geometry.pairwise(A[:, :3], A[:, 3:6], A[:, 6], PB, UB, RB)
+    packed = sc.geometry.pairwise_packed(A, B)
+    query = sc.geometry.PairwiseQuery(len(m.capsules), 10)
+    sc.kinematics.capsule_table(m, m.q_min * 0, out=query.a)  # fill in place ...
+    query.a[:] = A  # ... then overwrite with the test configuration
+    query.b[:] = B
+    for res in (packed, query.run(), query.run()):
+        np.testing.assert_array_equal(res.distances, ref.distances)
+        assert res.index == ref.index and res.distance == ref.distance
+        np.testing.assert_array_equal(res.normal, ref.normal)
+
+
+def test_packed_and_query_forms_reject_bad_input():
+    import safecobot as sc
+    from safecobot.errors import InputShapeError, NonFiniteError
+
+    with pytest.raises(InputShapeError, match=r"\(k, 7\)"):
+        sc.geometry.pairwise_packed(np.zeros((3, 6)), np.zeros((2, 7)))
+    q = sc.geometry.PairwiseQuery(2, 3)
+    q.a[:, 6] = 0.1
+    q.b[:, 6] = 0.1
+    q.b[:, 3] = 1.0
+    q.a[1, 0] = np.nan
+    with pytest.raises(NonFiniteError):
+        q.run()
+    q.a[1, 0] = 0.0
+    q.b[0, 6] = -1.0
+    with pytest.raises(InputShapeError, match=">= 0"):
+        q.run()

@@ -67,3 +67,15 @@ def test_capsule_endpoints_follow_their_links(rng):
     for i, c in enumerate(m.capsules):
         np.testing.assert_allclose(end[i], T[c.link - 1, :3, :3] @ c.end + T[c.link - 1, :3, 3], atol=1e-12)
         assert radius[i] == c.radius
+
+
+def test_capsule_table_packs_the_endpoints(rng):
+    m = sc.robots.iiwa14()
+    q = random_state(m, rng)[0]
+    start, end, radius = sc.kinematics.capsule_endpoints(m, q)
+    table = sc.kinematics.capsule_table(m, q)
+    np.testing.assert_array_equal(table, np.column_stack([start, end, radius]))
+    out = np.empty((len(m.capsules), 7))
+    assert sc.kinematics.capsule_table(m, q, out=out) is out
+    with pytest.raises(InputShapeError):
+        sc.kinematics.capsule_table(m, q, out=np.empty((2, 7)))

@@ -14,7 +14,7 @@ Not a certified safety function: see docs/geometry.md.
 
 from .all_pairs import METHODS, all_pairs, all_pairs_squared
 from .capsules import CapsuleDistance, capsule_distance, segment_distance
-from .pairwise import PairwiseResult, pairwise
+from .pairwise import PairwiseQuery, PairwiseResult, pack_capsules, pairwise, pairwise_packed
 
 __all__ = [
     "capsule_distance",
@@ -22,6 +22,9 @@ __all__ = [
     "segment_distance",
     "pairwise",
     "PairwiseResult",
+    "pairwise_packed",
+    "PairwiseQuery",
+    "pack_capsules",
     "all_pairs_squared",
     "all_pairs",
     "METHODS",

@@ -10,7 +10,7 @@ import numpy as np
 from numba import njit
 
 from ._qr_kernels import WHERE_PARALLEL, qr_d2, qr_params
-from ._segment_kernels import (ISS, LEN2_TINY, NONFINITE, OK, PX, PY, PZ, SHAPE, SS, SX, SY, SZ, TABLE_ROWS,
+from ._segment_kernels import (ISS, LEN2_TINY, NEGATIVE_RADIUS, NONFINITE, OK, PX, PY, PZ, SHAPE, SS, SX, SY, SZ, TABLE_ROWS,
                                closest_params, contact_normal, coords_ok, gap2, point_segment_param, radii_status,
                                vector_ok)
 
@@ -132,6 +132,12 @@ def pairwise_kernel(PA, UA, RA, PB, UB, RB, buf):
     status = _pairwise_checks(PA, UA, RA, PB, UB, RB, buf)
     if status != OK:
         return status
+    return pairwise_core(PA, UA, RA, PB, UB, RB, buf)
+
+
+@njit(cache=True, error_model="numpy")
+def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
+    """The body of ``pairwise_kernel`` for inputs that have passed its checks."""
     kA = PA.shape[0]
     kB = PB.shape[0]
     m0 = kA * kB
@@ -197,3 +203,40 @@ def pairwise_kernel(PA, UA, RA, PB, UB, RB, buf):
     buf[m0 + M_J] = bj
     buf[bi * kB + bj] = buf[m0 + M_DIST]
     return OK
+
+
+@njit(cache=True, error_model="numpy")
+def pairwise_packed_kernel(A, B, buf):
+    """``pairwise_kernel`` on packed capsule tables A (kA, 7) and B (kB, 7): start (3), end (3), radius.
+
+    Three arguments instead of seven: Numba's per-argument type check is most of a 7 x 10 call.
+    """
+    kA = A.shape[0]
+    kB = B.shape[0]
+    if A.shape[1] != 7 or B.shape[1] != 7 or kA == 0 or kB == 0:
+        return SHAPE
+    if buf.shape[0] != kA * kB + META_LEN + TABLE_ROWS * kB or buf[kA * kB + M_KA] != kA or buf[kA * kB + M_KB] != kB:
+        return SHAPE
+    # one pass over both tables instead of six strided ones: finite, |x| <= COORD_LIMIT, radii >= 0
+    if not (coords_ok(A) and coords_ok(B)):
+        return NONFINITE
+    negative = 0
+    for i in range(kA):
+        negative += A[i, 6] < 0.0
+    for j in range(kB):
+        negative += B[j, 6] < 0.0
+    if negative:
+        return NEGATIVE_RADIUS
+    return pairwise_core(A[:, 0:3], A[:, 3:6], A[:, 6], B[:, 0:3], B[:, 3:6], B[:, 6], buf)
+
+
+@njit(cache=True, error_model="numpy")
+def pairwise_query_kernel(inp, buf):
+    """``pairwise_packed_kernel`` on the flat input block of a ``PairwiseQuery``: [kA, kB, A (kA*7), B (kB*7)]."""
+    kA = int(inp[0])
+    kB = int(inp[1])
+    if inp.shape[0] != 2 + 7 * (kA + kB):
+        return SHAPE
+    A = inp[2:2 + 7 * kA].reshape((kA, 7))
+    B = inp[2 + 7 * kA:].reshape((kB, 7))
+    return pairwise_packed_kernel(A, B, buf)

@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from numba import types
 
+from .._checks import as_float_array
+from .._fastcall import FastKernel
 from ..errors import InputShapeError, InputTypeError
 from . import _capsule_kernels as K
 from ._calls import Frozen, points, radii, raise_for_status
@@ -20,6 +22,10 @@ _VEC = types.Array(types.float64, 1, "A")
 _BUF = types.Array(types.float64, 1, "C")
 _FROZEN = Frozen(K.pairwise_kernel, (_MAT, _MAT, _VEC, _MAT, _MAT, _VEC, _BUF))
 _KERNEL = None  # the frozen dispatcher once compiled; None makes the fast path fall through
+_FROZEN_PACKED = Frozen(K.pairwise_packed_kernel, (_MAT, _MAT, _BUF))
+_KERNEL_PACKED = None
+# PairwiseQuery owns both of its buffers (C-contiguous float64), so it may skip the type check.
+_QUERY = FastKernel(K.pairwise_query_kernel, _BUF, _BUF)
 
 
 class PairwiseResult:
@@ -136,3 +142,85 @@ def _pairwise_checked(PA, UA, RA, PB, UB, RB, out):
     _KERNEL = _FROZEN()
     raise_for_status(_KERNEL(PA, UA, RA, PB, UB, RB, out._buf), named)
     return out
+
+
+def pack_capsules(P, U, R) -> np.ndarray:
+    """Capsule table (k, 7) ``[start (3), end (3), radius]`` [m] for :func:`pairwise_packed`.
+
+    ``safecobot.kinematics.capsule_table(model, q)`` produces the robot's table directly.
+    """
+    P, U = points(P, "P"), points(U, "U")
+    R = radii(R, P.shape[0], "R")
+    if U.shape != P.shape:
+        raise InputShapeError(f"P and U must have the same shape, got {P.shape} and {U.shape}")
+    return np.ascontiguousarray(np.column_stack([P, U, R]))
+
+
+def pairwise_packed(A, B, *, out: PairwiseResult | None = None) -> PairwiseResult:
+    """:func:`pairwise` on capsule tables A (kA, 7) and B (kB, 7), columns start (3), end (3), radius.
+
+    The same computation with three arguments instead of seven, which is what makes the control-loop
+    call fast (a 7 x 10 query with ``out=`` costs under 2 µs from Python, see docs/benchmarks.md).
+    Inputs other than float64 (k, 7) ndarrays, and all errors, go through :func:`pairwise`'s checks.
+    """
+    if out is not None:
+        try:
+            status = _KERNEL_PACKED(A, B, out._buf)
+        except (TypeError, AttributeError):
+            status = -1
+        if status == 0:
+            return out
+    return _pairwise_packed_checked(A, B, out)
+
+
+def _pairwise_packed_checked(A, B, out):
+    global _KERNEL_PACKED
+    tables = []
+    for name, T in (("A", A), ("B", B)):
+        T = np.ascontiguousarray(as_float_array(T, name))
+        if T.ndim != 2 or T.shape[1] != 7:
+            raise InputShapeError(f"{name} must be a capsule table of shape (k, 7): start (3), end (3), radius;"
+                                  f" got {T.shape}")
+        tables.append(T)
+    A, B = tables
+    result = _pairwise_checked(A[:, 0:3], A[:, 3:6], A[:, 6], B[:, 0:3], B[:, 3:6], B[:, 6], out)
+    _KERNEL_PACKED = _FROZEN_PACKED()
+    return result
+
+
+class PairwiseQuery:
+    """A preallocated robot-vs-human query for control loops: write the tables, then :meth:`run`.
+
+    Parameters
+    ----------
+    ka, kb : int
+        Number of capsules in sets A and B.
+
+    Attributes
+    ----------
+    a, b : ndarray, shape (ka, 7) and (kb, 7)
+        Writable capsule tables, columns start (3), end (3), radius [m]; fill them in place each
+        cycle (``safecobot.kinematics.capsule_table(model, q, out=query.a)``).
+    result : PairwiseResult
+        Overwritten by every :meth:`run`.
+
+    Inputs and outputs live in buffers this object owns, so :meth:`run` passes two arrays of a known
+    layout straight to the compiled kernel: a 7 x 10 query costs under 2 µs from Python.
+    """
+
+    __slots__ = ("a", "b", "result", "_in")
+
+    def __init__(self, ka: int, kb: int) -> None:
+        self.result = PairwiseResult(ka, kb)
+        ka, kb = self.result.shape
+        self._in = np.zeros(2 + 7 * (ka + kb))
+        self._in[0], self._in[1] = ka, kb
+        self.a = self._in[2:2 + 7 * ka].reshape(ka, 7)
+        self.b = self._in[2 + 7 * ka:].reshape(kb, 7)
+
+    def run(self) -> PairwiseResult:
+        """Distances of every capsule of ``a`` to every capsule of ``b``; raises like :func:`pairwise`."""
+        if _QUERY(self._in, self.result._buf) != 0:
+            # the kernel found bad input: the checked path names it and raises
+            pairwise_packed(self.a.copy(), self.b.copy(), out=PairwiseResult(*self.result.shape))
+        return self.result

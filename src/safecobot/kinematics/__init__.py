@@ -4,7 +4,7 @@ All functions take a :class:`~safecobot.robots.RobotModel` first and joint posit
 poses are 4x4 homogeneous transforms in the robot base frame, lengths in m.
 """
 
-from .frames import capsule_endpoints, link_frames, tcp_pose
+from .frames import capsule_endpoints, capsule_table, link_frames, tcp_pose
 from .inverse import IKResult, inverse
 from .jacobian import jacobian, tcp_pose_and_jacobian
 from .nullspace import null_space_projector
@@ -15,6 +15,7 @@ __all__ = [
     "link_frames",
     "tcp_pose",
     "capsule_endpoints",
+    "capsule_table",
     "jacobian",
     "tcp_pose_and_jacobian",
     "pinv",

@@ -69,3 +69,22 @@ def capsule_endpoints(model: RobotModel, q) -> tuple[np.ndarray, np.ndarray, np.
         end[i] = R @ c.end + p
         radius[i] = c.radius
     return start, end, radius
+
+
+def capsule_table(model: RobotModel, q, out: np.ndarray | None = None) -> np.ndarray:
+    """``model.capsules`` at q as a table (k, 7): base-frame start (3), end (3), radius [m].
+
+    The layout of :func:`safecobot.geometry.pairwise_packed` and ``PairwiseQuery.a``; pass
+    ``out=query.a`` to fill a query in place every control cycle.
+    """
+    start, end, radius = capsule_endpoints(model, q)
+    k = radius.shape[0]
+    out = np.empty((k, 7)) if out is None else out
+    if not (isinstance(out, np.ndarray) and out.shape == (k, 7) and out.dtype == np.float64):
+        from ..errors import InputShapeError
+
+        raise InputShapeError(f"out must be a float64 array of shape ({k}, 7), got {getattr(out, 'shape', out)}")
+    out[:, 0:3] = start
+    out[:, 3:6] = end
+    out[:, 6] = radius
+    return out
