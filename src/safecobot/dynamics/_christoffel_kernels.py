@@ -10,8 +10,8 @@ import numpy as np
 from numba import njit
 
 from ..kinematics._kernels import OK, check_vec, frames_into
-from ..robots._layout import CX, CY, CZ, MASS
-from ._mass_kernels import rotate_inertia_lowrank
+from ..robots._layout import MASS
+from ._mass_kernels import com_offset, rotate_inertia_lowrank
 
 
 @njit(cache=True)
@@ -28,11 +28,10 @@ def link_geometry(P, R, p, X):
         X[i, 0] = kx
         X[i, 1] = ky
         X[i, 2] = kz
-        cx = P[i, CX]
-        cy = P[i, CY]
-        cz = P[i, CZ]
-        for r in range(3):
-            X[i, 3 + r] = p[i, r] + R[i, r, 0] * cx + R[i, r, 1] * cy + R[i, r, 2] * cz
+        r0, r1, r2 = com_offset(R, i, P)
+        X[i, 3] = p[i, 0] + r0
+        X[i, 4] = p[i, 1] + r1
+        X[i, 5] = p[i, 2] + r2
         X[i, 6] = ky * p[i, 2] - kz * p[i, 1]
         X[i, 7] = kz * p[i, 0] - kx * p[i, 2]
         X[i, 8] = kx * p[i, 1] - ky * p[i, 0]

@@ -49,6 +49,17 @@ def rotate_sym(R, k, P, i, col):
 
 
 @njit(cache=True, inline="always")
+def com_offset(R, k, P):
+    """r_k = R_k c_k (3 floats): link k's COM relative to the frame-k origin, base axes [m]."""
+    cx = P[k, CX]
+    cy = P[k, CY]
+    cz = P[k, CZ]
+    return (R[k, 0, 0] * cx + R[k, 0, 1] * cy + R[k, 0, 2] * cz,
+            R[k, 1, 0] * cx + R[k, 1, 1] * cy + R[k, 1, 2] * cz,
+            R[k, 2, 0] * cx + R[k, 2, 1] * cy + R[k, 2, 2] * cz)
+
+
+@njit(cache=True, inline="always")
 def rotate_inertia_lowrank(R, k, P, i):
     """R_k I_i R_k^T (xx, xy, xz, yy, yz, zz) from I = lmin E + Q Q^T: S = R Q (3x2), then S S^T + lmin E."""
     q00 = P[i, Q00]
@@ -87,12 +98,7 @@ def gdahj_from_frames(P, R, p, M, W):
     s0 = s1 = s2 = 0.0
     for k in range(n - 1, -1, -1):
         m = P[k, MASS]
-        cx = P[k, CX]
-        cy = P[k, CY]
-        cz = P[k, CZ]
-        r0 = R[k, 0, 0] * cx + R[k, 0, 1] * cy + R[k, 0, 2] * cz
-        r1 = R[k, 1, 0] * cx + R[k, 1, 1] * cy + R[k, 1, 2] * cz
-        r2 = R[k, 2, 0] * cx + R[k, 2, 1] * cy + R[k, 2, 2] * cz
+        r0, r1, r2 = com_offset(R, k, P)
         pc0 = p[k, 0] + r0
         pc1 = p[k, 1] + r1
         pc2 = p[k, 2] + r2

@@ -10,8 +10,8 @@ import numpy as np
 from numba import njit
 
 from ..kinematics._kernels import OK, SINGULAR, check_vec, frames_into
-from ..robots._layout import CX, CY, CZ, IXX, MASS
-from ._mass_kernels import gdahj_from_frames, rotate_sym
+from ..robots._layout import IXX, MASS
+from ._mass_kernels import com_offset, gdahj_from_frames, rotate_sym
 
 
 
@@ -53,12 +53,7 @@ def rnea_from_frames(P, R, p, qd, qdd, g, tau):
         wx += qd[i] * kx
         wy += qd[i] * ky
         wz += qd[i] * kz
-        cx = P[i, CX]
-        cy = P[i, CY]
-        cz = P[i, CZ]
-        r0 = R[i, 0, 0] * cx + R[i, 0, 1] * cy + R[i, 0, 2] * cz
-        r1 = R[i, 1, 0] * cx + R[i, 1, 1] * cy + R[i, 1, 2] * cz
-        r2 = R[i, 2, 0] * cx + R[i, 2, 1] * cy + R[i, 2, 2] * cz
+        r0, r1, r2 = com_offset(R, i, P)
         e0 = wy * r2 - wz * r1
         e1 = wz * r0 - wx * r2
         e2 = wx * r1 - wy * r0
@@ -130,12 +125,10 @@ def gravity_kernel(P, q, g, tau):
     mt = 0.0
     for i in range(n - 1, -1, -1):
         m = P[i, MASS]
-        cx = P[i, CX]
-        cy = P[i, CY]
-        cz = P[i, CZ]
-        sx += m * (p[i, 0] + R[i, 0, 0] * cx + R[i, 0, 1] * cy + R[i, 0, 2] * cz)
-        sy += m * (p[i, 1] + R[i, 1, 0] * cx + R[i, 1, 1] * cy + R[i, 1, 2] * cz)
-        sz += m * (p[i, 2] + R[i, 2, 0] * cx + R[i, 2, 1] * cy + R[i, 2, 2] * cz)
+        r0, r1, r2 = com_offset(R, i, P)
+        sx += m * (p[i, 0] + r0)
+        sy += m * (p[i, 1] + r1)
+        sz += m * (p[i, 2] + r2)
         mt += m
         ux = sx - mt * p[i, 0]
         uy = sy - mt * p[i, 1]

@@ -290,22 +290,23 @@ def save_figures(sweep: dict, dirs: list[Path]) -> list[str]:
     us = lambda k: [r[k] * 1e6 for r in rows]  # noqa: E731 - tiny local helper
     names = []
 
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    ax.plot(n, us("gdahj_kernel_s"), "o-", color="C0", label="GDAHJ, kernel loop")
-    ax.plot(n, us("crba_kernel_s"), "s-", color="C1", label="CRBA (ours), kernel loop")
-    ax.plot(n, us("gdahj_thesis_s"), "o-.", color="C0", alpha=0.8, lw=0.8, label="GDAHJ, thesis set-up")
-    ax.plot(n, us("crba_thesis_s"), "s-.", color="C1", alpha=0.8, lw=0.8, label="CRBA (ours), thesis set-up")
-    ax.plot(n, us("gdahj_call_s"), "o--", color="C0", alpha=0.6, label="GDAHJ, call from Python")
-    ax.plot(n, us("crba_call_s"), "s--", color="C1", alpha=0.6, label="CRBA (ours), call from Python")
-    ax.plot(n, us("pin_crba_call_s"), "^:", color="C2", label="pin.crba, call from Python")
-    if sweep["crossover_kernel"] is not None:
-        ax.axvline(sweep["crossover_kernel"], color="grey", lw=0.8, ls="--")
-        ax.annotate(f"GDAHJ kernel ahead of CRBA from {sweep['crossover_kernel']} DoF",
-                    (sweep["crossover_kernel"], 0.0), xytext=(4, 6), textcoords="offset points", fontsize=8,
-                    color="grey")
-    ax.set(xlabel="DoF", ylabel="time per call [µs]", title="Mass matrix: execution time (cf. thesis Fig. 5.4)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.4))
+    ax.plot(n, us("gdahj_thesis_s"), "o-", color="C0", label="GDAHJ, thesis set-up (kinematics excluded)")
+    ax.plot(n, us("crba_thesis_s"), "s-", color="C1", label="CRBA (ours), thesis set-up")
+    ax.plot(n, us("gdahj_kernel_s"), "o--", color="C0", alpha=0.5, label="GDAHJ, kinematics included")
+    ax.plot(n, us("crba_kernel_s"), "s--", color="C1", alpha=0.5, label="CRBA (ours), kinematics included")
+    for key, ls in (("crossover_thesis", "-"), ("crossover_kernel", "--")):
+        if sweep[key] is not None:
+            ax.axvline(sweep[key], color="grey", lw=0.8, ls=ls)
+    ax.set(xlabel="DoF", ylabel="time per evaluation [µs]",
+           title="Compiled kernels (cf. thesis Fig. 5.4); lines: crossovers")
+    bx.plot(n, us("gdahj_call_s"), "o-", color="C0", label="GDAHJ mass_matrix()")
+    bx.plot(n, us("crba_call_s"), "s-", color="C1", label="CRBA mass_matrix(method='crba')")
+    bx.plot(n, us("pin_crba_call_s"), "^-", color="C2", label="pin.crba")
+    bx.set(xlabel="DoF", ylabel="time per call [µs]", title="Calls from Python")
+    for axis in (ax, bx):
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     names.append(_save(fig, dirs, "bench-dynamics-mass-time.png"))
 
