@@ -9,9 +9,9 @@ from ..robots.model import RobotModel
 from .._fastcall import FastKernel, OUT2, OUT3, PACKED, VEC
 from . import _christoffel_kernels as K
 
-_CHRISTOFFEL = FastKernel(K.christoffel_kernel, PACKED, VEC, OUT3)
-_CORIOLIS = FastKernel(K.coriolis_kernel, PACKED, VEC, VEC, OUT2)
-_MDOT = FastKernel(K.mass_matrix_derivative_kernel, PACKED, VEC, VEC, OUT2)
+_CHRISTOFFEL = FastKernel(K.christoffel_kernel, PACKED, VEC, OUT3, slot=(globals(), "_CHRISTOFFEL"))
+_CORIOLIS = FastKernel(K.coriolis_kernel, PACKED, VEC, VEC, OUT2, slot=(globals(), "_CORIOLIS"))
+_MDOT = FastKernel(K.mass_matrix_derivative_kernel, PACKED, VEC, VEC, OUT2, slot=(globals(), "_MDOT"))
 
 
 def christoffel(model: RobotModel, q, out: np.ndarray | None = None) -> np.ndarray:

@@ -10,10 +10,9 @@ from ..robots.model import RobotModel
 from .._fastcall import FastKernel, OUT2, PACKED, VEC
 from . import _mass_kernels as K
 
-_METHODS = {
-    "gdahj": FastKernel(K.mass_matrix_gdahj_kernel, PACKED, VEC, OUT2),
-    "crba": FastKernel(K.mass_matrix_crba_kernel, PACKED, VEC, OUT2),
-}
+_METHODS: dict = {}
+_METHODS["gdahj"] = FastKernel(K.mass_matrix_gdahj_kernel, PACKED, VEC, OUT2, slot=(_METHODS, "gdahj"))
+_METHODS["crba"] = FastKernel(K.mass_matrix_crba_kernel, PACKED, VEC, OUT2, slot=(_METHODS, "crba"))
 
 
 def mass_matrix(model: RobotModel, q, method: str = "gdahj", out: np.ndarray | None = None) -> np.ndarray:

@@ -184,17 +184,19 @@ def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
                     six, siy, siz = UA[i, 0] - ax, UA[i, 1] - ay, UA[i, 2] - az
                     s, t = closest_params(yx, yy, yz, six, siy, siz, sx[j], sy[j], sz[j])
                     buf[i * kB + j] = gap2(yx, yy, yz, six, siy, siz, sx[j], sy[j], sz[j], s, t)
+    for i in range(kA):  # straight-line: vectorises (sqrt included)
+        ri = RA[i]
+        o = i * kB
+        for j in range(kB):
+            buf[o + j] = np.sqrt(buf[o + j]) - ri - RB[j]
     best = np.inf
     bi = 0
     bj = 0
     for i in range(kA):
-        ri = RA[i]
         o = i * kB
         for j in range(kB):
-            d = np.sqrt(buf[o + j]) - ri - RB[j]
-            buf[o + j] = d
-            if d < best:
-                best = d
+            if buf[o + j] < best:
+                best = buf[o + j]
                 bi = i
                 bj = j
     pair_into(PA[bi, 0], PA[bi, 1], PA[bi, 2], UA[bi, 0] - PA[bi, 0], UA[bi, 1] - PA[bi, 1], UA[bi, 2] - PA[bi, 2],
@@ -205,6 +207,22 @@ def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
     return OK
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def packed_status(T, kA, kB, buf):
+    """Checks of a capsule table T (kA + kB, 7) and the result buffer: SHAPE, NONFINITE, NEGATIVE_RADIUS or OK."""
+    if T.shape[1] != 7 or kA <= 0 or kB <= 0 or T.shape[0] != kA + kB:
+        return SHAPE
+    if buf.shape[0] != kA * kB + META_LEN + TABLE_ROWS * kB or buf[kA * kB + M_KA] != kA or buf[kA * kB + M_KB] != kB:
+        return SHAPE
+    # one pass over the table instead of six strided ones: finite, |x| <= COORD_LIMIT, radii >= 0
+    if not coords_ok(T):
+        return NONFINITE
+    negative = 0
+    for i in range(T.shape[0]):
+        negative += T[i, 6] < 0.0
+    return NEGATIVE_RADIUS if negative else OK
+
+
 @njit(cache=True, error_model="numpy")
 def pairwise_packed_kernel(A, B, buf):
     """``pairwise_kernel`` on packed capsule tables A (kA, 7) and B (kB, 7): start (3), end (3), radius.
@@ -213,11 +231,12 @@ def pairwise_packed_kernel(A, B, buf):
     """
     kA = A.shape[0]
     kB = B.shape[0]
-    if A.shape[1] != 7 or B.shape[1] != 7 or kA == 0 or kB == 0:
+    if A.shape[1] != 7 or B.shape[1] != 7:
+        return SHAPE
+    if kA == 0 or kB == 0:
         return SHAPE
     if buf.shape[0] != kA * kB + META_LEN + TABLE_ROWS * kB or buf[kA * kB + M_KA] != kA or buf[kA * kB + M_KB] != kB:
         return SHAPE
-    # one pass over both tables instead of six strided ones: finite, |x| <= COORD_LIMIT, radii >= 0
     if not (coords_ok(A) and coords_ok(B)):
         return NONFINITE
     negative = 0
@@ -232,11 +251,11 @@ def pairwise_packed_kernel(A, B, buf):
 
 @njit(cache=True, error_model="numpy")
 def pairwise_query_kernel(inp, buf):
-    """``pairwise_packed_kernel`` on the flat input block of a ``PairwiseQuery``: [kA, kB, A (kA*7), B (kB*7)]."""
-    kA = int(inp[0])
-    kB = int(inp[1])
-    if inp.shape[0] != 2 + 7 * (kA + kB):
-        return SHAPE
-    A = inp[2:2 + 7 * kA].reshape((kA, 7))
-    B = inp[2 + 7 * kA:].reshape((kB, 7))
-    return pairwise_packed_kernel(A, B, buf)
+    """The query block of a ``PairwiseQuery``: inp (1 + kA + kB, 7), row 0 = (kA, kB, ...), then A and B."""
+    kA = int(inp[0, 0])
+    kB = int(inp[0, 1])
+    T = inp[1:]
+    status = packed_status(T, kA, kB, buf)
+    if status != OK:
+        return status
+    return pairwise_core(T[:kA, 0:3], T[:kA, 3:6], T[:kA, 6], T[kA:, 0:3], T[kA:, 3:6], T[kA:, 6], buf)

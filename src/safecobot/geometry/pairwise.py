@@ -25,7 +25,8 @@ _KERNEL = None  # the frozen dispatcher once compiled; None makes the fast path 
 _FROZEN_PACKED = Frozen(K.pairwise_packed_kernel, (_MAT, _MAT, _BUF))
 _KERNEL_PACKED = None
 # PairwiseQuery owns both of its buffers (C-contiguous float64), so it may skip the type check.
-_QUERY = FastKernel(K.pairwise_query_kernel, _BUF, _BUF)
+_QUERY = FastKernel(K.pairwise_query_kernel, types.Array(types.float64, 2, "C"), _BUF,
+                   slot=(globals(), "_QUERY"))
 
 
 class PairwiseResult:
@@ -208,19 +209,20 @@ class PairwiseQuery:
     layout straight to the compiled kernel: a 7 x 10 query costs under 2 µs from Python.
     """
 
-    __slots__ = ("a", "b", "result", "_in")
+    __slots__ = ("a", "b", "result", "_in", "_out")
 
     def __init__(self, ka: int, kb: int) -> None:
         self.result = PairwiseResult(ka, kb)
         ka, kb = self.result.shape
-        self._in = np.zeros(2 + 7 * (ka + kb))
-        self._in[0], self._in[1] = ka, kb
-        self.a = self._in[2:2 + 7 * ka].reshape(ka, 7)
-        self.b = self._in[2 + 7 * ka:].reshape(kb, 7)
+        self._in = np.zeros((1 + ka + kb, 7))  # row 0: (ka, kb, unused...), then the two tables
+        self._in[0, 0], self._in[0, 1] = ka, kb
+        self.a = self._in[1:1 + ka]
+        self.b = self._in[1 + ka:]
+        self._out = self.result._buf
 
     def run(self) -> PairwiseResult:
         """Distances of every capsule of ``a`` to every capsule of ``b``; raises like :func:`pairwise`."""
-        if _QUERY(self._in, self.result._buf) != 0:
+        if _QUERY(self._in, self._out) != 0:
             # the kernel found bad input: the checked path names it and raises
             pairwise_packed(self.a.copy(), self.b.copy(), out=PairwiseResult(*self.result.shape))
         return self.result

@@ -9,8 +9,8 @@ from ..robots.model import RobotModel
 from .._fastcall import FastKernel, OUT2, OUT3, PACKED, VEC
 from . import _kernels as K
 
-_FRAMES = FastKernel(K.link_frames_kernel, PACKED, VEC, OUT3)
-_TCP = FastKernel(K.tcp_pose_kernel, PACKED, VEC, PACKED, OUT2)
+_FRAMES = FastKernel(K.link_frames_kernel, PACKED, VEC, OUT3, slot=(globals(), "_FRAMES"))
+_TCP = FastKernel(K.tcp_pose_kernel, PACKED, VEC, PACKED, OUT2, slot=(globals(), "_TCP"))
 
 
 def link_frames(model: RobotModel, q, out: np.ndarray | None = None) -> np.ndarray:

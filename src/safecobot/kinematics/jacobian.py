@@ -10,8 +10,9 @@ from ..robots.model import RobotModel
 from .._fastcall import FastKernel, INT, OUT2, PACKED, VEC
 from . import _kernels as K
 
-_JACOBIAN = FastKernel(K.jacobian_kernel, PACKED, VEC, INT, VEC, OUT2)
-_POSE_JACOBIAN = FastKernel(K.tcp_pose_jacobian_kernel, PACKED, VEC, PACKED, OUT2, OUT2)
+_JACOBIAN = FastKernel(K.jacobian_kernel, PACKED, VEC, INT, VEC, OUT2, slot=(globals(), "_JACOBIAN"))
+_POSE_JACOBIAN = FastKernel(K.tcp_pose_jacobian_kernel, PACKED, VEC, PACKED, OUT2, OUT2,
+                            slot=(globals(), "_POSE_JACOBIAN"))
 
 _ORIGIN = np.zeros(3)
 
