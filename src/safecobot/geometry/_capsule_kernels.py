@@ -15,9 +15,18 @@ from ._segment_kernels import (ISS, LEN2_TINY, NEGATIVE_RADIUS, NONFINITE, OK, P
                                vector_ok)
 
 #: Layout of the flat result buffer of ``pairwise_kernel``: the (kA, kB) distance matrix first,
-#: then META_LEN numbers, then the (8, kB) segment table of set B as scratch.
+#: then META_LEN numbers, then as scratch the (8, kB) segment table of set B, (ROW_ROWS, kA) of A
+#: and the kB radii of B (contiguous, so the distance loop vectorises).
 M_KA, M_KB, M_I, M_J, M_DIST, M_PA, M_PB, M_N = 0, 1, 2, 3, 4, 5, 8, 11
 META_LEN = 16
+#: Rows of the per-capsule scratch of set A (e1 (3), rho, 1/rho) after the segment table of B.
+ROW_ROWS = 5
+
+
+@njit(cache=True, inline="always")
+def buffer_length(kA, kB):
+    """Length of the flat result buffer of ``pairwise_kernel`` for kA x kB capsules."""
+    return kA * kB + META_LEN + TABLE_ROWS * kB + ROW_ROWS * kA + kB
 
 #: Layout of the 10-number result of ``capsule_pair_kernel``.
 C_DIST, C_P1, C_P2, C_N = 0, 1, 4, 7
@@ -107,7 +116,7 @@ def _pairwise_checks(PA, UA, RA, PB, UB, RB, buf):
         return SHAPE
     if PB.shape[1] != 3 or UB.shape[0] != kB or UB.shape[1] != 3 or RB.shape[0] != kB:
         return SHAPE
-    if kA == 0 or kB == 0 or buf.shape[0] != kA * kB + META_LEN + TABLE_ROWS * kB:
+    if kA == 0 or kB == 0 or buf.shape[0] != buffer_length(kA, kB):
         return SHAPE
     if buf[kA * kB + M_KA] != kA or buf[kA * kB + M_KB] != kB:
         return SHAPE
@@ -159,22 +168,34 @@ def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
         sz[j] = UB[j, 2] - PB[j, 2]
         ss[j] = sx[j] * sx[j] + sy[j] * sy[j] + sz[j] * sz[j]
         iss[j] = 1.0 / ss[j] if ss[j] > LEN2_TINY else 0.0
+    # O(kA) part first, so the square roots of all rows pipeline instead of stalling each row
+    e0 = t0 + TABLE_ROWS * kB
+    E = buf[e0:e0 + ROW_ROWS * kA].reshape((ROW_ROWS, kA))
+    for i in range(kA):
+        six = UA[i, 0] - PA[i, 0]
+        siy = UA[i, 1] - PA[i, 1]
+        siz = UA[i, 2] - PA[i, 2]
+        a = six * six + siy * siy + siz * siz
+        inv = 1.0 / np.sqrt(a) if a > LEN2_TINY else 0.0  # 0 makes every pair of row i "parallel"
+        E[0, i] = six * inv
+        E[1, i] = siy * inv
+        E[2, i] = siz * inv
+        E[3, i] = a * inv
+        E[4, i] = inv
     flagged = 0
     for i in range(kA):
         ax, ay, az = PA[i, 0], PA[i, 1], PA[i, 2]
-        six = UA[i, 0] - ax
-        siy = UA[i, 1] - ay
-        siz = UA[i, 2] - az
-        a = six * six + siy * siy + siz * siz
-        inv = 1.0 / np.sqrt(a) if a > LEN2_TINY else 0.0  # 0 makes every pair of row i "parallel"
-        rho = a * inv
-        ex, ey, ez = six * inv, siy * inv, siz * inv
+        ex, ey, ez, rho = E[0, i], E[1, i], E[2, i], E[3, i]
         o = i * kB
-        for j in range(kB):
-            d2 = qr_d2(ax - px[j], ay - py[j], az - pz[j], ex, ey, ez, rho, sx[j], sy[j], sz[j], ss[j],
-                       iss[j] if inv > 0.0 else 0.0)
-            buf[o + j] = d2
-            flagged += d2 < 0.0
+        if E[4, i] > 0.0:
+            for j in range(kB):
+                d2 = qr_d2(ax - px[j], ay - py[j], az - pz[j], ex, ey, ez, rho, sx[j], sy[j], sz[j], ss[j], iss[j])
+                buf[o + j] = d2
+                flagged += d2 < 0.0
+        else:
+            for j in range(kB):
+                buf[o + j] = -1.0  # zero-length capsule of A: every pair goes the robust route
+            flagged += kB
     if flagged:  # zero-length capsule of A, near-parallel or nearly touching pair: robust route
         for i in range(kA):
             ax, ay, az = PA[i, 0], PA[i, 1], PA[i, 2]
@@ -184,21 +205,23 @@ def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
                     six, siy, siz = UA[i, 0] - ax, UA[i, 1] - ay, UA[i, 2] - az
                     s, t = closest_params(yx, yy, yz, six, siy, siz, sx[j], sy[j], sz[j])
                     buf[i * kB + j] = gap2(yx, yy, yz, six, siy, siz, sx[j], sy[j], sz[j], s, t)
-    for i in range(kA):  # straight-line: vectorises (sqrt included)
+    rb = buf[e0 + ROW_ROWS * kA:e0 + ROW_ROWS * kA + kB]
+    for j in range(kB):
+        rb[j] = RB[j]
+    for i in range(kA):  # straight-line on contiguous rows: vectorises (sqrt included)
         ri = RA[i]
         o = i * kB
         for j in range(kB):
-            buf[o + j] = np.sqrt(buf[o + j]) - ri - RB[j]
+            buf[o + j] = np.sqrt(buf[o + j]) - ri - rb[j]
     best = np.inf
-    bi = 0
-    bj = 0
-    for i in range(kA):
-        o = i * kB
-        for j in range(kB):
-            if buf[o + j] < best:
-                best = buf[o + j]
-                bi = i
-                bj = j
+    bk = 0
+    for k in range(m0):  # first minimum in row-major order
+        d = buf[k]
+        better = d < best
+        best = d if better else best
+        bk = k if better else bk
+    bi = bk // kB
+    bj = bk - bi * kB
     pair_into(PA[bi, 0], PA[bi, 1], PA[bi, 2], UA[bi, 0] - PA[bi, 0], UA[bi, 1] - PA[bi, 1], UA[bi, 2] - PA[bi, 2],
               RA[bi], px[bj], py[bj], pz[bj], sx[bj], sy[bj], sz[bj], RB[bj], buf, m0 + M_DIST)
     buf[m0 + M_I] = bi
@@ -212,7 +235,7 @@ def packed_status(T, kA, kB, buf):
     """Checks of a capsule table T (kA + kB, 7) and the result buffer: SHAPE, NONFINITE, NEGATIVE_RADIUS or OK."""
     if T.shape[1] != 7 or kA <= 0 or kB <= 0 or T.shape[0] != kA + kB:
         return SHAPE
-    if buf.shape[0] != kA * kB + META_LEN + TABLE_ROWS * kB or buf[kA * kB + M_KA] != kA or buf[kA * kB + M_KB] != kB:
+    if buf.shape[0] != buffer_length(kA, kB) or buf[kA * kB + M_KA] != kA or buf[kA * kB + M_KB] != kB:
         return SHAPE
     # one pass over the table instead of six strided ones: finite, |x| <= COORD_LIMIT, radii >= 0
     if not coords_ok(T):
@@ -235,7 +258,7 @@ def pairwise_packed_kernel(A, B, buf):
         return SHAPE
     if kA == 0 or kB == 0:
         return SHAPE
-    if buf.shape[0] != kA * kB + META_LEN + TABLE_ROWS * kB or buf[kA * kB + M_KA] != kA or buf[kA * kB + M_KB] != kB:
+    if buf.shape[0] != buffer_length(kA, kB) or buf[kA * kB + M_KA] != kA or buf[kA * kB + M_KB] != kB:
         return SHAPE
     if not (coords_ok(A) and coords_ok(B)):
         return NONFINITE
@@ -250,11 +273,15 @@ def pairwise_packed_kernel(A, B, buf):
 
 
 @njit(cache=True, error_model="numpy")
-def pairwise_query_kernel(inp, buf):
-    """The query block of a ``PairwiseQuery``: inp (1 + kA + kB, 7), row 0 = (kA, kB, ...), then A and B."""
-    kA = int(inp[0, 0])
-    kB = int(inp[0, 1])
-    T = inp[1:]
+def pairwise_query_kernel(block):
+    """The block of a ``PairwiseQuery``: [kA, kB, A (kA*7), B (kB*7), result buffer], one argument."""
+    kA = int(block[0])
+    kB = int(block[1])
+    n_in = 2 + 7 * (kA + kB)
+    if kA <= 0 or kB <= 0 or block.shape[0] < n_in:
+        return SHAPE
+    T = block[2:n_in].reshape((kA + kB, 7))
+    buf = block[n_in:]
     status = packed_status(T, kA, kB, buf)
     if status != OK:
         return status

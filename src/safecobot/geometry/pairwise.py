@@ -25,8 +25,7 @@ _KERNEL = None  # the frozen dispatcher once compiled; None makes the fast path 
 _FROZEN_PACKED = Frozen(K.pairwise_packed_kernel, (_MAT, _MAT, _BUF))
 _KERNEL_PACKED = None
 # PairwiseQuery owns both of its buffers (C-contiguous float64), so it may skip the type check.
-_QUERY = FastKernel(K.pairwise_query_kernel, types.Array(types.float64, 2, "C"), _BUF,
-                   slot=(globals(), "_QUERY"))
+_QUERY = FastKernel(K.pairwise_query_kernel, _BUF, slot=(globals(), "_QUERY"))
 
 
 class PairwiseResult:
@@ -53,12 +52,13 @@ class PairwiseResult:
 
     __slots__ = ("shape", "distances", "point_a", "point_b", "normal", "_buf", "_m")
 
-    def __init__(self, ka: int, kb: int) -> None:
+    def __init__(self, ka: int, kb: int, _buffer: np.ndarray | None = None) -> None:
         ka, kb = int(ka), int(kb)
         if ka < 1 or kb < 1:
             raise InputShapeError(f"both capsule sets need at least one capsule, got kA={ka}, kB={kb}")
         m = ka * kb
-        self._buf = np.zeros(m + K.META_LEN + TABLE_ROWS * kb)
+        # _buffer: a zeroed float64 view of the right length owned by a PairwiseQuery
+        self._buf = np.zeros(K.buffer_length.py_func(ka, kb)) if _buffer is None else _buffer
         self._buf[m + K.M_KA] = ka
         self._buf[m + K.M_KB] = kb
         self._m = m
@@ -209,20 +209,23 @@ class PairwiseQuery:
     layout straight to the compiled kernel: a 7 x 10 query costs under 2 µs from Python.
     """
 
-    __slots__ = ("a", "b", "result", "_in", "_out")
+    __slots__ = ("a", "b", "result", "_block")
 
     def __init__(self, ka: int, kb: int) -> None:
-        self.result = PairwiseResult(ka, kb)
-        ka, kb = self.result.shape
-        self._in = np.zeros((1 + ka + kb, 7))  # row 0: (ka, kb, unused...), then the two tables
-        self._in[0, 0], self._in[0, 1] = ka, kb
-        self.a = self._in[1:1 + ka]
-        self.b = self._in[1 + ka:]
-        self._out = self.result._buf
+        ka, kb = int(ka), int(kb)
+        if ka < 1 or kb < 1:
+            raise InputShapeError(f"both capsule sets need at least one capsule, got kA={ka}, kB={kb}")
+        # one block: (ka, kb), the two tables, then the result buffer -- a single kernel argument
+        n_in = 2 + 7 * (ka + kb)
+        self._block = np.zeros(n_in + K.buffer_length.py_func(ka, kb))
+        self._block[0], self._block[1] = ka, kb
+        self.a = self._block[2:2 + 7 * ka].reshape(ka, 7)
+        self.b = self._block[2 + 7 * ka:n_in].reshape(kb, 7)
+        self.result = PairwiseResult(ka, kb, _buffer=self._block[n_in:])
 
     def run(self) -> PairwiseResult:
         """Distances of every capsule of ``a`` to every capsule of ``b``; raises like :func:`pairwise`."""
-        if _QUERY(self._in, self._out) != 0:
+        if _QUERY(self._block) != 0:
             # the kernel found bad input: the checked path names it and raises
             pairwise_packed(self.a.copy(), self.b.copy(), out=PairwiseResult(*self.result.shape))
         return self.result
