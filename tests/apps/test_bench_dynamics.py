@@ -131,7 +131,7 @@ def test_christoffel_5dof_repairs_only_the_infeasible_links():
         else:
             assert np.trace(m.inertia[i]) == pytest.approx(np.trace(published), rel=1e-12)
             fixed = principal_moments(m.inertia[i])
-            assert fixed[0] + fixed[1] == pytest.approx(fixed[2], rel=1e-9)
+            assert 0.0 < (fixed[0] + fixed[1] - fixed[2]) / fixed[2] < 2e-6  # just inside the boundary
 
 
 # ----------------------------------------------------------------------------- end to end

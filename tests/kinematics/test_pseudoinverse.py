@@ -9,18 +9,29 @@ from hypothesis.extra.numpy import arrays
 from safecobot.errors import InputShapeError, NonFiniteError
 from safecobot.kinematics import dls, manipulability, pinv, singular_values
 
+# Entries below 1e-100 are flushed to 0: pinv deliberately treats singular values under 1e-150 as
+# zero (numpy would return ~1e+234 for J = [[1e-234]]); test_pinv_stays_finite covers that range.
 matrices = arrays(np.float64, st.tuples(st.integers(1, 6), st.integers(1, 9)),
-                  elements=st.floats(-10, 10, allow_nan=False, allow_infinity=False))
+                  elements=st.floats(-10, 10, allow_nan=False, allow_infinity=False).map(
+                      lambda x: 0.0 if abs(x) < 1e-100 else x))
 
 
 @given(matrices)
 @settings(max_examples=60, deadline=None)
-def test_pinv_satisfies_the_penrose_conditions(J):
+def test_pinv_matches_numpy_and_the_first_penrose_condition(J):
     X = pinv(J)
-    tol = 1e-8 * max(1.0, np.abs(J).max()) ** 2
-    np.testing.assert_allclose(J @ X @ J, J, atol=tol * max(1.0, np.abs(X).max()))
-    np.testing.assert_allclose((J @ X).T, J @ X, atol=1e-8)
-    np.testing.assert_allclose((X @ J).T, X @ J, atol=1e-8)
+    assert np.isfinite(X).all()
+    smax = np.linalg.svd(J, compute_uv=False).max(initial=0.0)
+    np.testing.assert_allclose(X, np.linalg.pinv(J, rcond=1e-10), atol=1e-8 * max(1.0, np.abs(X).max()))
+    # J X J = J up to the singular values cut off (below 1e-10 s_max)
+    np.testing.assert_allclose(J @ X @ J, J, atol=1e-8 * max(1.0, smax))
+
+
+@given(st.floats(0.0, 1e-100))
+@settings(max_examples=30, deadline=None)
+def test_pinv_stays_finite(tiny):
+    X = pinv(np.array([[tiny, 0.0], [0.0, 1.0]]))
+    assert np.isfinite(X).all() and abs(X[1, 1] - 1.0) < 1e-15
 
 
 def test_pinv_equals_eq_2_7_for_full_row_rank():

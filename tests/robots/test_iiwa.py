@@ -56,7 +56,7 @@ def test_only_triangle_violators_are_repaired_and_trace_is_kept(published, model
         if violates:
             assert np.trace(m.inertia[i]) == pytest.approx(np.trace(published[i]))
             lam2 = principal_moments(m.inertia[i])
-            assert lam2[0] + lam2[1] == pytest.approx(lam2[2])
+            assert 0.0 < (lam2[0] + lam2[1] - lam2[2]) / lam2[2] < 2e-6  # just inside the boundary
         else:
             np.testing.assert_allclose(m.inertia[i], published[i], atol=1e-18)
 

@@ -30,7 +30,7 @@ def test_repair_lands_on_the_boundary_and_keeps_trace_and_axes(moments, seed):
     if sorted(moments)[0] + sorted(moments)[1] >= sorted(moments)[2]:
         np.testing.assert_allclose(fixed, I, atol=1e-15)
     else:
-        assert lam[0] + lam[1] == pytest.approx(lam[2])
+        assert 0.0 < (lam[0] + lam[1] - lam[2]) / lam[2] < 2e-6  # just inside the boundary
         # principal axes unchanged: the repaired tensor commutes with the original
         np.testing.assert_allclose(fixed @ I, I @ fixed, atol=1e-12)
 

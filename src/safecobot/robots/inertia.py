@@ -42,19 +42,22 @@ def check_inertia(inertia: np.ndarray, link: int) -> None:
         )
 
 
-def repair_triangle(inertia: np.ndarray) -> np.ndarray:
+def repair_triangle(inertia: np.ndarray, margin: float = 1e-6) -> np.ndarray:
     """Nearest trace-preserving tensor with the same principal axes that meets the triangle inequality.
 
-    With the excess ``delta = l3 - l1 - l2 > 0`` the moments become ``l1 + delta/4``,
-    ``l2 + delta/4``, ``l3 - delta/2``: the trace and the principal axes are kept and the tensor lands
-    exactly on the boundary ``l1 + l2 = l3``. Tensors that already satisfy it are returned unchanged.
+    With the excess ``delta = l3 - l1 - l2 > 0`` the two smaller moments grow by ``x`` and the
+    largest shrinks by ``2x``, ``x = (delta + margin * l3) / 4``: the trace and the principal axes
+    are kept and the tensor lands just inside the boundary (``l1 + l2 - l3 ~ margin * l3``), so
+    that rounding cannot push it back out (physics engines such as MuJoCo check this too).
+    Tensors that already satisfy it are returned unchanged.
     """
     sym = 0.5 * (inertia + inertia.T)
     lam, vec = np.linalg.eigh(sym)
     delta = lam[2] - lam[0] - lam[1]
     if delta <= 0.0:
         return sym
-    lam = lam + np.array([0.25, 0.25, -0.5]) * delta
+    x = 0.25 * (delta + margin * lam[2])
+    lam = lam + np.array([x, x, -2.0 * x])
     return (vec * lam) @ vec.T
 
 

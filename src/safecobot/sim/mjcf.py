@@ -1,0 +1,237 @@
+"""MJCF (MuJoCo XML) of the collaborative cell built from a :class:`~safecobot.robots.RobotModel`.
+
+Kinematics, dynamics and the twin share one data source: every link body carries the model's
+mass, COM and inertia, joints its limits, actuators its torque limits, and geoms its capsules.
+
+Frames: link body i is placed in body i-1 at ``Trans(a_i, -sin(alpha_i) d_i, cos(alpha_i) d_i)
+RotX(alpha_i)`` with a hinge about its local z, which equals the modified DH transform
+``RotX(alpha_i) TransX(a_i) RotZ(q_i) TransZ(d_i)`` (RotZ and TransZ commute). The robot base
+frame sits at ``base_pos`` on the table top, axes parallel to the world frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from ..errors import ModelError
+from ..robots.model import RobotModel
+
+
+@dataclass(frozen=True)
+class Box:
+    """A static box obstacle: centre ``pos`` (3,) and half sizes ``half`` (3,) in the world frame [m]."""
+
+    pos: tuple[float, float, float]
+    half: tuple[float, float, float]
+    name: str = "box"
+
+
+@dataclass(frozen=True)
+class CellLayout:
+    """Geometry and servo settings of the simulated cell.
+
+    Attributes
+    ----------
+    timestep : float
+        Physics step [s] (1 kHz, the iiwa's servo rate, by default).
+    table_half : tuple of float
+        Half sizes of the robot table [m]; its top is at ``table_height``.
+    table_height : float
+        Height of the table top above the floor [m] (thesis cell: about 1 m).
+    base_pos : tuple of float
+        Robot base origin in the world frame [m]; default: centre of the table top.
+    servo_kp, servo_kv : float
+        Joint position-servo stiffness [N m/rad] and damping [N m s/rad] (per unit joint inertia
+        they are scaled by nothing: one stiff servo per joint, saturated at ``tau_max``).
+    obstacles : tuple of Box
+        Static boxes in the cell.
+    """
+
+    timestep: float = 0.001
+    table_half: tuple[float, float, float] = (0.6, 0.6, 0.5)
+    table_height: float = 1.0
+    base_pos: tuple[float, float, float] | None = None
+    servo_kp: float = 4000.0
+    servo_kv: float = 80.0
+    obstacles: tuple[Box, ...] = field(default_factory=tuple)
+
+    def robot_base(self) -> np.ndarray:
+        """Robot base origin in the world frame (3,) [m]."""
+        return np.array(self.base_pos if self.base_pos is not None else (0.0, 0.0, self.table_height))
+
+
+def _v(x) -> str:
+    return " ".join(f"{float(v):.17g}" for v in np.ravel(x))
+
+
+def _link_xml(model: RobotModel, i: int) -> tuple[str, str]:
+    """Opening tag and contents of link body i (0-based); returns (open+contents, close)."""
+    al, a, d = model.alpha[i], model.a[i], model.d[i]
+    pos = (a, -np.sin(al) * d, np.cos(al) * d)
+    quat = (np.cos(al / 2), np.sin(al / 2), 0.0, 0.0)  # RotX(alpha), w first
+    lines = [
+        f'<body name="link{i + 1}" pos="{_v(pos)}" quat="{_v(quat)}">',
+        "  " + _inertial(model.mass[i], model.com[i], model.inertia[i]),
+        f'  <joint name="joint{i + 1}" type="hinge" axis="0 0 1" limited="true"'
+        f' range="{model.q_min[i]:.17g} {model.q_max[i]:.17g}"/>',
+        f'  <site name="frame{i + 1}" size="0.005"/>',
+    ]
+    for k, c in enumerate(model.capsules):
+        if c.link == i + 1:
+            lines.append(f'  <geom name={quoteattr("robot_" + (c.name or str(k)))} class="robot" type="capsule"'
+                         f' fromto="{_v(c.start)} {_v(c.end)}" size="{c.radius:.17g}"/>')
+    return "\n".join(lines), "</body>"
+
+
+@dataclass(frozen=True)
+class MjcfPart:
+    """A piece another module adds to the cell (the coworker, a sensor): raw MJCF fragments.
+
+    Attributes
+    ----------
+    worldbody : str
+        Elements placed inside ``<worldbody>`` (bodies, geoms, sites; mocap bodies for scripted motion).
+    sensors : str
+        Elements placed inside ``<sensor>``.
+    assets : str
+        Elements placed inside ``<asset>``.
+    """
+
+    worldbody: str = ""
+    sensors: str = ""
+    assets: str = ""
+
+
+@dataclass(frozen=True)
+class ToolLoad:
+    """Rigid tool (or payload) carried at the flange, given in the TCP frame.
+
+    Attributes
+    ----------
+    mass : float
+        [kg], >= 0.
+    com : tuple of float
+        Centre of mass in the TCP frame [m].
+    inertia : ndarray, shape (3, 3)
+        Inertia about the COM, TCP-frame axes [kg m^2].
+
+    ``RobotModel.with_payload(mass, com, inertia)`` is the same body merged into link n, so
+    ``safecobot.dynamics`` on that model matches the twin carrying this tool.
+    """
+
+    mass: float
+    com: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+
+
+def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: ToolLoad | None = None,
+              actuators: bool = True, parts: tuple[MjcfPart, ...] = ()) -> str:
+    """MJCF text of the cell: floor, table, obstacles and the robot with servos, sites and sensors.
+
+    Parameters
+    ----------
+    model : RobotModel
+        The robot (without payload); its flange and tool transforms place the ``tool`` body and
+        the ``flange`` and ``tcp`` sites.
+    layout : CellLayout
+    tool : ToolLoad, optional
+        Mass carried by the ``tool`` body at the flange (the flange F/T sensor sees its weight).
+    actuators : bool
+        Add one position servo per joint (force-limited to ``tau_max``).
+    parts : tuple of MjcfPart
+        Further bodies and sensors (coworker, scanner, IMUs), inserted verbatim.
+
+    Returns
+    -------
+    str
+        The XML; load it with ``mujoco.MjModel.from_xml_string``.
+    """
+    if layout.timestep <= 0.0 or layout.servo_kp <= 0.0 or layout.servo_kv < 0.0:
+        raise ModelError("timestep and servo_kp must be > 0 and servo_kv >= 0")
+    base = layout.robot_base()
+    tx, ty, tz = layout.table_half
+    extra = parts
+    parts = [
+        f'<mujoco model={quoteattr("cell-" + model.name)}>',
+        '  <compiler angle="radian" autolimits="true"/>',
+        f'  <option timestep="{layout.timestep:.17g}" gravity="{_v(model.gravity)}" integrator="implicitfast"/>',
+        '  <default>',
+        '    <default class="robot"><geom contype="1" conaffinity="2" rgba="1 0.5 0.1 0.6"/></default>',
+        '    <default class="static"><geom contype="2" conaffinity="1" rgba="0.6 0.6 0.6 1"/></default>',
+        '  </default>',
+        '  <asset>' + "".join(p.assets for p in extra) + '</asset>',
+        '  <worldbody>',
+        '    <geom name="floor" class="static" type="plane" size="5 5 0.1" rgba="0.9 0.9 0.9 1"/>',
+        f'    <geom name="table" class="static" type="box" pos="{_v((base[0], base[1], layout.table_height - tz))}"'
+        f' size="{_v((tx, ty, tz))}"/>',
+    ]
+    for b in layout.obstacles:
+        parts.append(f'    <geom name={quoteattr("obstacle_" + b.name)} class="static" type="box"'
+                     f' pos="{_v(b.pos)}" size="{_v(b.half)}"/>')
+    parts.append(f'    <body name="base" pos="{_v(base)}">')
+    parts.append('      <site name="base" size="0.01"/>')
+    for c in model.capsules:
+        if c.link == 0:
+            parts.append(f'      <geom name={quoteattr("robot_" + c.name)} class="robot" type="capsule"'
+                         f' fromto="{_v(c.start)} {_v(c.end)}" size="{c.radius:.17g}"/>')
+    closes = []
+    for i in range(model.n):
+        opening, close = _link_xml(model, i)
+        indent = "      " + "  " * i
+        parts.extend(indent + line for line in opening.split("\n"))
+        closes.append(indent + close)
+    # The tool: a body welded at the flange; the flange F/T sensor measures what it transmits.
+    T_f, T_t = model.flange, model.tool
+    indent = "      " + "  " * model.n
+    parts.append(f'{indent}<body name="tool" pos="{_v(T_f[:3, 3])}" quat="{_v(_quat(T_f[:3, :3]))}">')
+    if tool is not None and tool.mass > 0.0:
+        R, p = T_t[:3, :3], T_t[:3, 3]
+        parts.append(f"{indent}  " + _inertial(tool.mass, R @ np.asarray(tool.com, float) + p,
+                                             R @ np.asarray(tool.inertia, float) @ R.T))
+    parts.append(f'{indent}  <site name="flange" size="0.01"/>')
+    parts.append(f'{indent}  <site name="tcp" pos="{_v(T_t[:3, 3])}" quat="{_v(_quat(T_t[:3, :3]))}" size="0.01"/>')
+    parts.append(f"{indent}</body>")
+    parts.extend(reversed(closes))
+    parts.append('    </body>')
+    parts.extend(p.worldbody for p in extra if p.worldbody)
+    parts.append('  </worldbody>')
+    if actuators:
+        parts.append('  <actuator>')
+        for i in range(model.n):
+            parts.append(f'    <position name="servo{i + 1}" joint="joint{i + 1}" kp="{layout.servo_kp:.17g}"'
+                         f' kv="{layout.servo_kv:.17g}" forcerange="{-model.tau_max[i]:.17g} {model.tau_max[i]:.17g}"/>')
+        parts.append('  </actuator>')
+    parts.append('  <sensor>')
+    for i in range(model.n):
+        parts.append(f'    <jointactuatorfrc name="tau{i + 1}" joint="joint{i + 1}"/>')
+    parts.append('    <force name="flange_force" site="flange"/>')
+    parts.append('    <torque name="flange_torque" site="flange"/>')
+    parts.append('    <accelerometer name="tcp_acc" site="tcp"/>')
+    parts.extend(p.sensors for p in extra if p.sensors)
+    parts.append('  </sensor>')
+    parts.append('</mujoco>')
+    return "\n".join(parts)
+
+
+def _inertial(mass: float, com, inertia) -> str:
+    I = np.asarray(inertia)
+    full = (I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2])
+    return f'<inertial pos="{_v(com)}" mass="{float(mass):.17g}" fullinertia="{_v(full)}"/>'
+
+
+def _quat(R: np.ndarray) -> np.ndarray:
+    from ..kinematics.rotations import quaternion_wxyz_from_matrix
+
+    return quaternion_wxyz_from_matrix(R)
+
+
+def load_cell(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: ToolLoad | None = None,
+              actuators: bool = True, parts: tuple[MjcfPart, ...] = ()):
+    """Compile the cell: returns ``(mujoco.MjModel, mujoco.MjData)``."""
+    import mujoco
+
+    mj = mujoco.MjModel.from_xml_string(cell_mjcf(model, layout, tool=tool, actuators=actuators, parts=parts))
+    return mj, mujoco.MjData(mj)
