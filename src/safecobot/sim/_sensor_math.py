@@ -1,0 +1,203 @@
+"""Pure helper math of the simulated sensors: quaternion kernels and a periodic sample clock.
+
+Quaternions are (w, x, y, z), Hamilton convention, active rotations: ``q_a_b`` rotates
+vectors given in frame b into frame a, and ``q_a_c = q_a_b * q_b_c``. Every output quaternion
+is unit length with ``w >= 0`` (one hemisphere, so that logs and averages are unambiguous).
+
+The Numba kernels work on plain float64 arrays, one row per sensor, and write into
+preallocated outputs; plain-numpy references of them live in ``tests/sim/test_imus.py``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..errors import ModelError, NonFiniteError
+
+
+@njit(cache=True, inline="always")
+def _qmul(aw, ax, ay, az, bw, bx, by, bz):
+    return (aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw)
+
+
+@njit(cache=True, inline="always")
+def _mat2quat(R, k):
+    """Quaternion (w, x, y, z) of the row-major 3x3 matrix R[k, 0:9] (Shepperd's method)."""
+    r00, r01, r02 = R[k, 0], R[k, 1], R[k, 2]
+    r10, r11, r12 = R[k, 3], R[k, 4], R[k, 5]
+    r20, r21, r22 = R[k, 6], R[k, 7], R[k, 8]
+    t = r00 + r11 + r22
+    if t >= r00 and t >= r11 and t >= r22:
+        w = 0.5 * math.sqrt(max(1.0 + t, 0.0))
+        f = 0.25 / w
+        return w, (r21 - r12) * f, (r02 - r20) * f, (r10 - r01) * f
+    if r00 >= r11 and r00 >= r22:
+        x = 0.5 * math.sqrt(max(1.0 + 2.0 * r00 - t, 0.0))
+        f = 0.25 / x
+        return (r21 - r12) * f, x, (r01 + r10) * f, (r02 + r20) * f
+    if r11 >= r22:
+        y = 0.5 * math.sqrt(max(1.0 + 2.0 * r11 - t, 0.0))
+        f = 0.25 / y
+        return (r02 - r20) * f, (r01 + r10) * f, y, (r12 + r21) * f
+    z = 0.5 * math.sqrt(max(1.0 + 2.0 * r22 - t, 0.0))
+    f = 0.25 / z
+    return (r10 - r01) * f, (r02 + r20) * f, (r12 + r21) * f, z
+
+
+@njit(cache=True, inline="always")
+def _store(out, k, w, x, y, z):
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if w < 0.0:
+        n = -n
+    out[k, 0] = w / n
+    out[k, 1] = x / n
+    out[k, 2] = y / n
+    out[k, 3] = z / n
+
+
+@njit(cache=True)
+def imu_orientations(site_xmat, q_world_base, q_site_imu, ref_yaw, drift_yaw, noise_rotvec,
+                     q_meas, q_true, q_base_seg):
+    """Orientation of k IMUs in their reference frames, noisy and noise-free.
+
+    For sensor k, with ``R_world_seg`` its site orientation:
+
+    * true segment orientation in the robot base frame ``q_base_seg = q_world_base^-1 q_world_seg``;
+    * true IMU orientation in its reference frame
+      ``q_ref_imu = Rz(-ref_yaw_k) q_world_seg q_site_imu_k`` (the reference frame is the world
+      frame turned by ``ref_yaw_k`` about the vertical);
+    * measured ``Rz(drift_yaw_k) q_ref_imu exp(noise_rotvec_k / 2)``: a heading error of the
+      reference and a small white rotation in the sensor frame.
+
+    Parameters
+    ----------
+    site_xmat : ndarray, shape (k, 9)
+        Row-major site orientations in the world frame (MuJoCo ``site_xmat`` rows).
+    q_world_base : ndarray, shape (4,)
+        Robot base orientation in the world frame (w, x, y, z).
+    q_site_imu : ndarray, shape (k, 4)
+        Mounting: IMU axes in the segment (site) frame (w, x, y, z).
+    ref_yaw, drift_yaw : ndarray, shape (k,)
+        Reference-frame heading and current heading drift [rad].
+    noise_rotvec : ndarray, shape (k, 3)
+        Rotation vectors of the white orientation noise, sensor frame [rad].
+    q_meas, q_true, q_base_seg : ndarray, shape (k, 4)
+        Outputs (w, x, y, z), unit, ``w >= 0``.
+
+    Returns
+    -------
+    bool
+        False when an input was not finite (outputs are then not to be used).
+    """
+    bw, bx, by, bz = q_world_base[0], -q_world_base[1], -q_world_base[2], -q_world_base[3]
+    ok = True
+    for k in range(site_xmat.shape[0]):
+        sw, sx, sy, sz = _mat2quat(site_xmat, k)
+        gw, gx, gy, gz = _qmul(bw, bx, by, bz, sw, sx, sy, sz)
+        _store(q_base_seg, k, gw, gx, gy, gz)
+        # Rz(-yaw) * q_world_seg * q_site_imu
+        h = -0.5 * ref_yaw[k]
+        tw, tx, ty, tz = _qmul(math.cos(h), 0.0, 0.0, math.sin(h), sw, sx, sy, sz)
+        tw, tx, ty, tz = _qmul(tw, tx, ty, tz, q_site_imu[k, 0], q_site_imu[k, 1], q_site_imu[k, 2],
+                               q_site_imu[k, 3])
+        _store(q_true, k, tw, tx, ty, tz)
+        # Rz(drift) * q_true * exp(noise)
+        h = 0.5 * drift_yaw[k]
+        mw, mx, my, mz = _qmul(math.cos(h), 0.0, 0.0, math.sin(h), tw, tx, ty, tz)
+        vx, vy, vz = noise_rotvec[k, 0], noise_rotvec[k, 1], noise_rotvec[k, 2]
+        a = math.sqrt(vx * vx + vy * vy + vz * vz)
+        if a > 1e-12:
+            s = math.sin(0.5 * a) / a
+            nw, nx, ny, nz = math.cos(0.5 * a), vx * s, vy * s, vz * s
+        else:
+            nw, nx, ny, nz = 1.0, 0.5 * vx, 0.5 * vy, 0.5 * vz
+        mw, mx, my, mz = _qmul(mw, mx, my, mz, nw, nx, ny, nz)
+        _store(q_meas, k, mw, mx, my, mz)
+        for j in range(4):
+            if not (math.isfinite(q_meas[k, j]) and math.isfinite(q_true[k, j])
+                    and math.isfinite(q_base_seg[k, j])):
+                ok = False
+    return ok
+
+
+def quat_wxyz_multiply(a, b) -> np.ndarray:
+    """Hamilton product ``a * b`` of quaternions (w, x, y, z), shape (4,)."""
+    return np.array(_qmul(*(float(v) for v in a), *(float(v) for v in b)))
+
+
+def quat_wxyz_about_z(angle: float) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) of a rotation by ``angle`` [rad] about z."""
+    return np.array([math.cos(0.5 * angle), 0.0, 0.0, math.sin(0.5 * angle)])
+
+
+def unit_quat_wxyz(q, name: str) -> np.ndarray:
+    """Validate a quaternion (w, x, y, z) of shape (4,), normalise it and put it in the w >= 0 hemisphere."""
+    from .._checks import as_float_array
+    from ..errors import InputShapeError
+
+    arr = as_float_array(q, name)
+    if arr.shape != (4,):
+        raise InputShapeError(f"{name} must be a quaternion (w, x, y, z) of shape (4,), got {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise NonFiniteError(f"{name} must be finite, got {arr.tolist()}")
+    n = float(np.linalg.norm(arr))
+    if not 0.5 < n < 2.0:
+        raise ModelError(f"{name} must be (close to) a unit quaternion, got norm {n:.6g}")
+    arr = arr / n
+    return arr if arr[0] >= 0.0 else -arr
+
+
+class SampleClock:
+    """Periodic sample times ``t0 + k / rate`` and which of them is due.
+
+    A simulated sensor samples at the first simulation time at or after each nominal sample time
+    (so with a 1 kHz physics step a 15 Hz scanner's samples carry up to 1 ms of jitter).
+
+    Parameters
+    ----------
+    rate : float
+        Samples per second [Hz], > 0.
+    t0 : float
+        Time of sample 0 [s].
+    """
+
+    #: Tolerance on time comparisons [s]: float sums of physics steps are not exact.
+    EPS = 1e-9
+
+    def __init__(self, rate: float, t0: float = 0.0) -> None:
+        rate, t0 = float(rate), float(t0)
+        if not (math.isfinite(rate) and rate > 0.0):
+            raise ModelError(f"sample rate must be a finite number > 0 Hz, got {rate}")
+        if not math.isfinite(t0):
+            raise NonFiniteError(f"t0 must be finite, got {t0}")
+        self.rate, self.period, self.t0 = rate, 1.0 / rate, t0
+        self.next_index = 0
+
+    @property
+    def next_time(self) -> float:
+        """Nominal time of the next sample [s]."""
+        return self.t0 + self.next_index * self.period
+
+    def is_due(self, t: float) -> bool:
+        """True when a sample is due at simulation time ``t`` [s] (``t >= next_time``)."""
+        t = float(t)
+        if not math.isfinite(t):
+            raise NonFiniteError(f"time must be finite, got {t}")
+        return t + self.EPS >= self.next_time
+
+    def advance(self, t: float) -> int:
+        """Mark a sample taken at time ``t``; returns its index and skips samples already past."""
+        k = self.next_index
+        passed = math.floor((float(t) - self.t0) / self.period + self.EPS)
+        self.next_index = max(k, passed) + 1
+        return max(k, passed)
+
+    def reset(self, t0: float = 0.0) -> None:
+        """Restart the schedule with sample 0 at ``t0`` [s]."""
+        self.__init__(self.rate, t0)

@@ -1,0 +1,120 @@
+"""The twin backend: servo behaviour, torques, wrench, command validation, pacing."""
+
+import time
+
+import mujoco
+import numpy as np
+import pytest
+
+import safecobot as sc
+from safecobot.errors import JointLimitError, ModelError, NonFiniteError
+from safecobot.interfaces import Robot
+from safecobot.sim import ToolLoad
+from safecobot.sim.twin import RealTimePacer, TwinRobot
+
+
+def test_implements_the_robot_protocol():
+    assert isinstance(TwinRobot(sc.robots.iiwa14()), Robot)
+
+
+def test_holds_the_home_pose_against_gravity():
+    m = sc.robots.iiwa14()
+    twin = TwinRobot(m, q0=sc.robots.HOME)
+    twin.command_joint_positions(sc.robots.HOME)
+    for _ in range(1000):
+        twin.step()
+    assert twin.time() == pytest.approx(1.0)
+    assert np.abs(twin.joint_positions() - sc.robots.HOME).max() < 2e-3
+    # at rest the drives deliver the gravity torques, and the external estimate is ~0
+    np.testing.assert_allclose(twin.measured_torques(), sc.dynamics.gravity_torques(m, twin.joint_positions()),
+                               atol=0.05)
+    assert np.abs(twin.external_torques()).max() < 0.05
+
+
+def test_tracks_a_streamed_trajectory_within_the_speed_limit():
+    m = sc.robots.iiwa7()
+    twin = TwinRobot(m, q0=np.zeros(7))
+    t = np.arange(1, 1501) * 1e-3
+    traj = 0.3 * np.sin(2 * np.pi * 0.5 * t)[:, None] * np.ones(7)
+    for q in traj:
+        twin.command_joint_positions(q)
+        twin.step()
+    assert np.abs(twin.joint_positions() - traj[-1]).max() < 0.02
+
+
+def test_external_torque_estimate_sees_a_push_at_the_tcp():
+    m = sc.robots.iiwa14()
+    twin = TwinRobot(m, q0=sc.robots.HOME, tool=ToolLoad(1.0, (0, 0, 0.05), np.eye(3) * 1e-3))
+    twin.command_joint_positions(sc.robots.HOME)
+    for _ in range(500):
+        twin.step()
+    force = np.array([0.0, 20.0, 0.0])  # 20 N sideways at the tool body origin (the flange)
+    body = twin.mj.body("tool").id
+    twin.data.xfrc_applied[body, :3] = force
+    for _ in range(1500):
+        twin.step()
+    q = twin.joint_positions()
+    J = sc.kinematics.jacobian(m, q, link=7, point=m.flange[:3, 3])
+    # xfrc acts at the body's COM; compare with the torque it produces there
+    com = twin.data.xipos[body] - twin.layout.robot_base()
+    T7 = sc.kinematics.link_frames(m, q)[6]
+    Jc = sc.kinematics.jacobian(m, q, link=7, point=T7[:3, :3].T @ (com - T7[:3, 3]))
+    expected = Jc[:3].T @ force
+    np.testing.assert_allclose(twin.external_torques(), expected, atol=0.3)
+    assert np.abs(J[:3].T @ force).max() > 5.0  # the push is clearly visible
+
+
+def test_flange_sensor_weighs_the_tool():
+    twin = TwinRobot(sc.robots.iiwa14(), tool=ToolLoad(2.0, (0, 0, 0.05), np.eye(3) * 1e-3))
+    twin.command_joint_positions(np.zeros(7))
+    for _ in range(500):
+        twin.step()
+    w = twin.flange_wrench()
+    assert w[2] == pytest.approx(2.0 * 9.81, rel=1e-2) and abs(w[0]) < 0.1 and abs(w[1]) < 0.1
+
+
+def test_commands_are_validated_and_never_applied_when_bad():
+    m = sc.robots.iiwa14()
+    twin = TwinRobot(m)
+    with pytest.raises(NonFiniteError):
+        twin.command_joint_positions([0, 0, np.nan, 0, 0, 0, 0])
+    beyond = np.zeros(7)
+    beyond[1] = np.deg2rad(125)
+    with pytest.raises(JointLimitError, match="joint 2"):
+        twin.command_joint_positions(beyond)
+    jump = np.zeros(7)
+    jump[0] = 0.01  # 10 rad/s at 1 kHz
+    with pytest.raises(JointLimitError, match="speed limit"):
+        twin.command_joint_positions(jump)
+    np.testing.assert_array_equal(twin.target, np.zeros(7))
+    with pytest.raises(JointLimitError, match="velocity"):
+        twin.command_joint_velocities(np.full(7, 5.0))
+    with pytest.raises(ModelError):
+        twin.set_digital_output(9, True)
+    twin.set_digital_output(2, True)
+    assert twin.digital_outputs[2]
+
+
+def test_velocity_commands_stop_at_the_joint_limit():
+    m = sc.robots.planar(2)
+    twin = TwinRobot(m, q0=[m.q_max[0] - 0.001, 0.0])
+    twin.command_joint_velocities([1.0, 0.0])
+    with pytest.raises(JointLimitError):
+        for _ in range(10):
+            twin.step()
+    assert twin.target[0] <= m.q_max[0]
+
+
+def test_pacer_keeps_the_period_and_counts_missed_deadlines():
+    pacer = RealTimePacer(0.002)
+    t0 = time.perf_counter()
+    for _ in range(50):
+        pacer.wait()
+    elapsed = time.perf_counter() - t0
+    assert 0.098 <= elapsed < 0.5
+    assert pacer.report.cycles == 50
+    time.sleep(0.02)  # a stall of 10 periods
+    pacer.wait()
+    assert pacer.report.missed_deadlines >= 1
+    with pytest.raises(ModelError):
+        RealTimePacer(0.0)
