@@ -4,9 +4,15 @@ The MJCF is built from the same :class:`~safecobot.robots.RobotModel` that kinem
 dynamics use, so the twin's mass matrix and bias forces equal ``safecobot.dynamics``.
 """
 
-from .mjcf import Box, CellLayout, MjcfPart, ToolLoad, cell_mjcf, load_cell
-from .recorder import Recorder, Recording, Series, load_recording
-from .twin import PacingReport, RealTimePacer, TwinRobot
+import os
+
+# Offscreen rendering without a screen: MuJoCo's EGL backend (before mujoco is first imported).
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from .mjcf import Box, CellLayout, MjcfPart, ToolLoad, cell_mjcf, load_cell  # noqa: E402
+from .recorder import Recorder, Recording, Series, load_recording  # noqa: E402
+from .render import CellRenderer, save_png  # noqa: E402
+from .twin import PacingReport, RealTimePacer, TwinRobot  # noqa: E402
 
 __all__ = [
     "cell_mjcf",
@@ -22,4 +28,6 @@ __all__ = [
     "Recording",
     "Series",
     "load_recording",
+    "CellRenderer",
+    "save_png",
 ]

@@ -162,11 +162,13 @@ def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: Too
         '    <default class="robot"><geom contype="1" conaffinity="2" rgba="1 0.5 0.1 0.6"/></default>',
         '    <default class="static"><geom contype="2" conaffinity="1" rgba="0.6 0.6 0.6 1"/></default>',
         '  </default>',
+        '  <visual><headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/></visual>',
         '  <asset>' + "".join(p.assets for p in extra) + '</asset>',
         '  <worldbody>',
+        '    <light name="ceiling" pos="0 0 4" dir="0 0 -1" diffuse="0.6 0.6 0.6"/>',
         '    <geom name="floor" class="static" type="plane" size="5 5 0.1" rgba="0.9 0.9 0.9 1"/>',
-        f'    <geom name="table" class="static" type="box" pos="{_v((base[0], base[1], layout.table_height - tz))}"'
-        f' size="{_v((tx, ty, tz))}"/>',
+        f'    <geom name="table" class="static" type="box" rgba="0.55 0.6 0.7 1"'
+        f' pos="{_v((base[0], base[1], layout.table_height - tz))}" size="{_v((tx, ty, tz))}"/>',
     ]
     for b in layout.obstacles:
         parts.append(f'    <geom name={quoteattr("obstacle_" + b.name)} class="static" type="box"'
