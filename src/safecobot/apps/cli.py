@@ -37,6 +37,28 @@ def bench(
 
 
 @app.command()
+def run(
+    scenario: str = typer.Argument(..., help="scenario name (see `safecobot run --help`)"),
+    out: Path = typer.Option(None, "--out", help="output folder (default out/<scenario>)"),
+    seed: int = typer.Option(0, "--seed", help="seed of every random choice (reproducible runs)"),
+    duration: float = typer.Option(None, "--duration", help="simulated duration [s] (scenario default if omitted)"),
+) -> None:
+    """Run a thesis experiment on the twin; writes metrics.json and report.html into --out."""
+    from .scenarios import SCENARIOS
+
+    if scenario not in SCENARIOS:
+        console.print(f"[red]unknown scenario {scenario!r}; choose one of {', '.join(SCENARIOS)}[/red]")
+        raise typer.Exit(2)
+    if duration is not None and not duration > 0:
+        console.print(f"[red]--duration must be > 0 s, got {duration}[/red]")
+        raise typer.Exit(2)
+    module = importlib.import_module(SCENARIOS[scenario])
+    out = Path("out") / scenario if out is None else out
+    metrics = module.run(out=out, seed=seed, duration=duration, console=console)
+    console.print(json.dumps(metrics, indent=2, default=str))
+
+
+@app.command()
 def demo(out: Path = typer.Option(Path("out/demo"), "--out", help="folder for the figure and metrics")) -> None:
     """Short showcase of what exists: iiwa14 kinematics and dynamics along a motion, with a figure."""
     from .demo import run_demo

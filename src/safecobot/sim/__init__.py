@@ -10,8 +10,31 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from .mjcf import Box, CellLayout, MjcfPart, ToolLoad, cell_mjcf, load_cell  # noqa: E402
+from .coworker import (  # noqa: E402
+    BODY_NAMES,
+    IMU_SITES,
+    Coworker,
+    HoldForearmOut,
+    LowerArm,
+    Reach,
+    Stand,
+    Walk,
+    reach_arm_angles,
+)
+from .imus import (  # noqa: E402
+    CHEST_MOUNTING_WXYZ,
+    LIMB_MOUNTING_WXYZ,
+    THESIS_IMUS,
+    AccelReading,
+    EefAccelerometer,
+    ImuConfig,
+    ImuReading,
+    ImuSet,
+    ImuSpec,
+)
 from .recorder import Recorder, Recording, Series, load_recording  # noqa: E402
 from .render import CellRenderer, save_png  # noqa: E402
+from .scanner import LaserScan, LaserScanner, ScannerConfig, scanner_mjcf_part  # noqa: E402
 from .twin import PacingReport, RealTimePacer, TwinRobot  # noqa: E402
 
 __all__ = [
@@ -30,4 +53,26 @@ __all__ = [
     "load_recording",
     "CellRenderer",
     "save_png",
+    "Coworker",
+    "Walk",
+    "Stand",
+    "Reach",
+    "HoldForearmOut",
+    "LowerArm",
+    "reach_arm_angles",
+    "BODY_NAMES",
+    "IMU_SITES",
+    "LaserScanner",
+    "LaserScan",
+    "ScannerConfig",
+    "scanner_mjcf_part",
+    "ImuSet",
+    "ImuConfig",
+    "ImuSpec",
+    "ImuReading",
+    "THESIS_IMUS",
+    "CHEST_MOUNTING_WXYZ",
+    "LIMB_MOUNTING_WXYZ",
+    "EefAccelerometer",
+    "AccelReading",
 ]

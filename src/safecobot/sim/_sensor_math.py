@@ -153,6 +153,36 @@ def unit_quat_wxyz(q, name: str) -> np.ndarray:
     return arr if arr[0] >= 0.0 else -arr
 
 
+class NormalBlocks:
+    """Standard-normal draws of a fixed shape, generated in blocks (one generator call per ``block`` draws).
+
+    Drawing a few numbers from a NumPy generator costs ~2 µs per call; sensors sampled at 1 kHz
+    take them from a block instead. The sequence depends only on the seed, shape and block size.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    shape : tuple of int
+        Shape of one draw.
+    block : int
+        Draws per generator call.
+    """
+
+    def __init__(self, rng: np.random.Generator, shape: tuple[int, ...], block: int = 256) -> None:
+        self.rng, self.shape, self.block = rng, tuple(shape), int(block)
+        self._buf = np.empty((0, *self.shape))
+        self._i = 0
+
+    def next(self) -> np.ndarray:
+        """One draw of shape ``shape`` (a read-only view; copy it to keep it)."""
+        if self._i >= len(self._buf):
+            self._buf = self.rng.standard_normal((self.block, *self.shape))
+            self._buf.setflags(write=False)
+            self._i = 0
+        self._i += 1
+        return self._buf[self._i - 1]
+
+
 class SampleClock:
     """Periodic sample times ``t0 + k / rate`` and which of them is due.
 
@@ -177,7 +207,10 @@ class SampleClock:
         if not math.isfinite(t0):
             raise NonFiniteError(f"t0 must be finite, got {t0}")
         self.rate, self.period, self.t0 = rate, 1.0 / rate, t0
+        #: Nominal sample k of the next due time ``t0 + k / rate``.
         self.next_index = 0
+        #: Samples taken so far (the sensor's sample counter).
+        self.count = 0
 
     @property
     def next_time(self) -> float:
@@ -192,12 +225,31 @@ class SampleClock:
         return t + self.EPS >= self.next_time
 
     def advance(self, t: float) -> int:
-        """Mark a sample taken at time ``t``; returns its index and skips samples already past."""
-        k = self.next_index
+        """Mark a sample taken at time ``t`` [s]; returns its counter value (0, 1, 2, ...).
+
+        The next sample is due at the first nominal time after ``t``; nominal times that passed
+        without a sample are skipped, and an early sample does not move the schedule back.
+        """
         passed = math.floor((float(t) - self.t0) / self.period + self.EPS)
-        self.next_index = max(k, passed) + 1
-        return max(k, passed)
+        self.next_index = max(self.next_index, passed + 1)
+        self.count += 1
+        return self.count - 1
 
     def reset(self, t0: float = 0.0) -> None:
         """Restart the schedule with sample 0 at ``t0`` [s]."""
         self.__init__(self.rate, t0)
+
+
+class Scheduled:
+    """Mixin for sensors that own a :class:`SampleClock` as ``self.clock``."""
+
+    clock: SampleClock
+
+    @property
+    def next_time(self) -> float:
+        """Nominal time of the next sample [s] (``t0 + k / rate``)."""
+        return self.clock.next_time
+
+    def is_due(self, t: float) -> bool:
+        """True when a sample is due at simulation time ``t`` [s]."""
+        return self.clock.is_due(t)

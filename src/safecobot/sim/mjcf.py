@@ -63,20 +63,27 @@ class CellLayout:
         return np.array(self.base_pos if self.base_pos is not None else (0.0, 0.0, self.table_height))
 
 
+#: The drives compensate gravity, like the iiwa's joint position control: MuJoCo adds each body's
+#: gravity compensation to the actuator forces of the joints that carry it, within actuatorfrcrange.
+_GRAVCOMP = ' gravcomp="1"'
+
+
 def _v(x) -> str:
     return " ".join(f"{float(v):.17g}" for v in np.ravel(x))
 
 
-def _link_xml(model: RobotModel, i: int) -> tuple[str, str]:
+def _link_xml(model: RobotModel, i: int, gravcomp: bool) -> tuple[str, str]:
     """Opening tag and contents of link body i (0-based); returns (open+contents, close)."""
     al, a, d = model.alpha[i], model.a[i], model.d[i]
     pos = (a, -np.sin(al) * d, np.cos(al) * d)
     quat = (np.cos(al / 2), np.sin(al / 2), 0.0, 0.0)  # RotX(alpha), w first
     lines = [
-        f'<body name="link{i + 1}" pos="{_v(pos)}" quat="{_v(quat)}">',
+        f'<body name="link{i + 1}" pos="{_v(pos)}" quat="{_v(quat)}"{_GRAVCOMP if gravcomp else ""}>',
         "  " + _inertial(model.mass[i], model.com[i], model.inertia[i]),
         f'  <joint name="joint{i + 1}" type="hinge" axis="0 0 1" limited="true"'
-        f' range="{model.q_min[i]:.17g} {model.q_max[i]:.17g}"/>',
+        f' range="{model.q_min[i]:.17g} {model.q_max[i]:.17g}"'
+        + (f' actuatorgravcomp="true" actuatorfrcrange="{-model.tau_max[i]:.17g} {model.tau_max[i]:.17g}"'
+           if gravcomp else "") + '/>',
         f'  <site name="frame{i + 1}" size="0.005"/>',
     ]
     for k, c in enumerate(model.capsules):
@@ -140,7 +147,7 @@ def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: Too
     tool : ToolLoad, optional
         Mass carried by the ``tool`` body at the flange (the flange F/T sensor sees its weight).
     actuators : bool
-        Add one position servo per joint (force-limited to ``tau_max``).
+        Add one gravity-compensated position servo per joint, its total torque limited to ``tau_max``.
     parts : tuple of MjcfPart
         Further bodies and sensors (coworker, scanner, IMUs), inserted verbatim.
 
@@ -181,14 +188,15 @@ def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: Too
                          f' fromto="{_v(c.start)} {_v(c.end)}" size="{c.radius:.17g}"/>')
     closes = []
     for i in range(model.n):
-        opening, close = _link_xml(model, i)
+        opening, close = _link_xml(model, i, actuators)
         indent = "      " + "  " * i
         parts.extend(indent + line for line in opening.split("\n"))
         closes.append(indent + close)
     # The tool: a body welded at the flange; the flange F/T sensor measures what it transmits.
     T_f, T_t = model.flange, model.tool
     indent = "      " + "  " * model.n
-    parts.append(f'{indent}<body name="tool" pos="{_v(T_f[:3, 3])}" quat="{_v(_quat(T_f[:3, :3]))}">')
+    parts.append(f'{indent}<body name="tool" pos="{_v(T_f[:3, 3])}" quat="{_v(_quat(T_f[:3, :3]))}"'
+                 f'{_GRAVCOMP if actuators else ""}>')
     if tool is not None and tool.mass > 0.0:
         R, p = T_t[:3, :3], T_t[:3, 3]
         parts.append(f"{indent}  " + _inertial(tool.mass, R @ np.asarray(tool.com, float) + p,
@@ -200,6 +208,9 @@ def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: Too
     parts.append('    </body>')
     parts.extend(p.worldbody for p in extra if p.worldbody)
     parts.append('  </worldbody>')
+    # The robot stands on the table: its base and first link must not collide with the world's geoms.
+    first = "link1" if model.n >= 1 else "base"
+    parts.append(f'  <contact><exclude body1="world" body2="base"/><exclude body1="world" body2="{first}"/></contact>')
     if actuators:
         parts.append('  <actuator>')
         for i in range(model.n):

@@ -14,7 +14,7 @@ from typing import Callable
 import numpy as np
 
 from .._checks import finite_joint_vector
-from ..dynamics import gravity_torques, inverse_dynamics
+from ..dynamics import inverse_dynamics
 from ..errors import JointLimitError, ModelError
 from ..robots.model import RobotModel
 from .mjcf import CellLayout, MjcfPart, ToolLoad, load_cell
@@ -67,8 +67,8 @@ class TwinRobot:
         self._target = q0.copy()
         self._velocity_mode = False
         self._qd_cmd = np.zeros(n)
-        self._g = np.zeros(n)
-        self._inv_kp = 1.0 / layout.servo_kp
+        self._ctrl = self.data.ctrl  # a view kept once: fetching it from MjData costs ~1 µs a cycle
+        self._mj_step = mujoco.mj_step
         self.digital_outputs = np.zeros(N_DIGITAL_OUTPUTS, dtype=bool)
         self.led = "off"
         mujoco.mj_forward(self.mj, self.data)
@@ -150,21 +150,21 @@ class TwinRobot:
     def step(self) -> None:
         """One control cycle: integrate velocity commands, apply the target, run hooks, step physics.
 
-        Like the iiwa's joint position control, the servo is PD plus model-based gravity
-        compensation: the position actuator's ``kp (ctrl - q) - kv qd`` with
-        ``ctrl = target + g(q) / kp`` delivers ``kp (target - q) - kv qd + g(q)``, and its force
-        range keeps that total within ``tau_max`` (damping is integrated implicitly by MuJoCo).
+        Like the iiwa's joint position control, the servo is PD plus gravity compensation,
+        ``kp (target - q) - kv qd + g(q)``, the total within ``tau_max``: MuJoCo's position
+        actuator with the bodies' gravity compensation routed through the actuators (see
+        ``mjcf``); damping is integrated implicitly.
         """
         if self._velocity_mode:
             nxt = self._target + self._qd_cmd * self.period
             self._check_position(nxt, "command_joint_velocities")
             self._target = nxt
-        gravity_torques(self._dyn_model, self.data.qpos[self._qadr], out=self._g)
-        self.data.ctrl[:] = self._target + self._g * self._inv_kp
-        t = self.data.time
-        for hook in self.hooks:
-            hook(self.data, t)
-        self._mujoco.mj_step(self.mj, self.data)
+        self._ctrl[:] = self._target
+        if self.hooks:
+            t = self.data.time
+            for hook in self.hooks:
+                hook(self.data, t)
+        self._mj_step(self.mj, self.data)
 
 
 @dataclass

@@ -1,0 +1,8 @@
+"""Scenarios run by ``safecobot run NAME``: each writes metrics.json, report.html and figures.
+
+Each scenario is a module here with ``run(out: Path, seed: int, duration: float | None, console) -> dict``.
+"""
+
+SCENARIOS = {
+    "idle-cell": "safecobot.apps.scenarios.idle_cell",
+}

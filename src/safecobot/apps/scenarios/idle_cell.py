@@ -1,0 +1,171 @@
+"""``safecobot run idle-cell``: the cell idling while the coworker walks around the table.
+
+The robot holds its home pose; the coworker walks laps around the robot table; the laser
+scanner (15 Hz), the five IMUs (100 Hz) and the TCP accelerometer are sampled with ground truth,
+and the robot-human capsule distance is computed at 100 Hz. The run steps the twin at 1 kHz as
+fast as it can and reports how much faster than real time it ran, and how many 1 ms cycles took
+longer than 1 ms of wall time (the deadlines a real-time loop would have missed).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+from rich.console import Console
+from rich.progress import Progress
+
+from ... import geometry, kinematics, robots
+from ...sim import CellRenderer, Recorder, TwinRobot
+from ...sim.coworker import Coworker, Stand, Walk
+from ...sim.imus import ImuSet
+from ...sim.scanner import LaserScanner, ScannerConfig, scanner_mjcf_part
+from ..report import write_report
+
+DEFAULT_DURATION = 30.0
+DISTANCE_EVERY = 10  # cycles: 100 Hz distance and joint logging
+#: Laps around the table 1.2 m from its centre (the table is 1.2 m x 1.2 m).
+LAP = ((1.2, 1.2), (-1.2, 1.2), (-1.2, -1.2), (1.2, -1.2), (1.5, 0.0))
+
+
+def coworker_script(duration: float) -> tuple:
+    """Enough laps (walk at 1 m/s, pause 1 s facing the robot) to fill ``duration``."""
+    lap_length = math.dist((1.5, 0.0), LAP[0]) + sum(math.dist(a, b) for a, b in zip(LAP, LAP[1:]))
+    laps = max(1, math.ceil(duration / (lap_length / 1.0 + 1.0)))
+    script = []
+    for _ in range(laps):
+        script += [Walk(LAP, speed=1.0), Stand(1.0, yaw=math.pi)]
+    return tuple(script)
+
+
+def run(out: Path, seed: int = 0, duration: float | None = None, console: Console | None = None) -> dict:
+    console = console or Console()
+    duration = DEFAULT_DURATION if duration is None else float(duration)
+    model = robots.iiwa14("media_flange_electric")
+    coworker = Coworker(script=coworker_script(duration), seed=seed)
+    scan_cfg = ScannerConfig()
+    twin = TwinRobot(model, parts=(coworker.mjcf_part(), scanner_mjcf_part(scan_cfg)),
+                     hooks=(coworker.apply,), q0=robots.HOME)
+    scanner = LaserScanner(twin.mj, scan_cfg, seed=seed)
+    imus = ImuSet(twin.mj, seed=seed)
+    base = twin.layout.robot_base()
+    query = geometry.PairwiseQuery(len(model.capsules), len(coworker.radius))
+    twin.command_joint_positions(robots.HOME)  # hold the pose: the target persists
+    rec = Recorder()
+    steps = int(round(duration / twin.period))
+    missed = 0
+    worst = 0.0
+    n_scans = n_imu = 0
+    renderer = CellRenderer(twin.mj, 480, 360, lookat=(0.0, 0.0, 0.9), distance=4.5, elevation=-35.0)
+    snap_every = max(1, steps // 8)
+    render_s = 0.0
+    wall0 = time.perf_counter()
+    with Progress(console=console, transient=True) as progress:
+        task = progress.add_task("idle cell: simulated seconds", total=duration)
+        for k in range(steps):
+            c0 = time.perf_counter()
+            twin.step()
+            t = twin.data.time
+            if scanner.is_due(t):
+                scan = scanner.scan(twin.data)
+                rec.record("scan/ranges", t, scan.ranges)
+                rec.record("scan/true_ranges", t, scan.true_ranges)
+                n_scans += 1
+            if imus.is_due(t):
+                reading = imus.read(twin.data)
+                rec.record("imu/quat_wxyz", t, reading.quat_wxyz)
+                rec.record("imu/true_quat_wxyz", t, reading.true_quat_wxyz)
+                n_imu += 1
+            if k % DISTANCE_EVERY == 0:
+                q = twin.joint_positions()
+                kinematics.capsule_table(model, q, out=query.a)
+                query.a[:, 0:3] += base
+                query.a[:, 3:6] += base
+                start, end, radius = coworker.capsules(t)
+                query.b[:, 0:3], query.b[:, 3:6], query.b[:, 6] = start, end, radius
+                res = query.run()
+                rec.record("distance", t, res.distance)
+                rec.record("joints", t, q)
+                rec.record("human/torso_xy", t, 0.5 * (start[0, :2] + end[0, :2]))
+            dt = time.perf_counter() - c0
+            if k % snap_every == 0:  # report frames: rendering is not part of the cell's time budget
+                r0 = time.perf_counter()
+                renderer.add_frame(twin.data)
+                render_s += time.perf_counter() - r0
+            if dt > twin.period:
+                missed += 1
+            worst = max(worst, dt)
+            if k % 1000 == 999:
+                progress.update(task, completed=t)
+    wall = time.perf_counter() - wall0 - render_s
+    renderer.add_frame(twin.data)
+    rec.event(twin.time(), "end", steps=steps)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rec.save(out / "recording.npz")
+    renderer.save_gif(out / "cell.gif", fps=4)
+    snapshot = renderer.frames[len(renderer.frames) // 2]
+    renderer.close()
+
+    dist = rec.series("distance")
+    q_err = np.abs(rec.series("joints").values - robots.HOME).max()
+    metrics = {
+        "real_time_factor": duration / wall,
+        "missed_deadlines": missed,
+        "steps": steps,
+        "wall_time_s": wall,
+        "render_time_s": render_s,
+        "worst_cycle_s": worst,
+        "simulated_s": twin.time(),
+        "scans": n_scans,
+        "imu_samples": n_imu,
+        "min_robot_human_distance_m": float(dist.values.min()),
+        "max_joint_deviation_rad": float(q_err),
+        "seed": seed,
+    }
+    figures = _figures(rec, scanner, snapshot, coworker)
+    write_report(out, "Idle cell: coworker walking around the holding robot", metrics, figures,
+                 f"The iiwa 14 holds its home pose while the coworker walks laps around the table for {duration:g} s; "
+                 "the twin steps at 1 kHz with the laser scanner at 15 Hz, five IMUs at 100 Hz and the "
+                 "robot-human capsule distance at 100 Hz. Recording: recording.npz; animation: cell.gif.")
+    console.print(f"idle-cell: {metrics['real_time_factor']:.1f}x real time, {missed} missed deadlines, "
+                  f"min distance {metrics['min_robot_human_distance_m']:.3f} m; report {out / 'report.html'}")
+    return metrics
+
+
+def _figures(rec: Recorder, scanner: LaserScanner, snapshot: np.ndarray, coworker: Coworker) -> list:
+    dist = rec.series("distance")
+    torso = rec.series("human/torso_xy")
+    scans = rec.series("scan/ranges")
+    fig1 = Figure(figsize=(11, 4.2), layout="constrained")
+    a, b = fig1.subplots(1, 2)
+    a.plot(dist.t, dist.values)
+    a.set(xlabel="time [s]", ylabel="min robot-human distance [m]", title="Capsule distance (QR, 100 Hz)")
+    a.grid(alpha=0.3)
+    b.plot(torso.values[:, 0], torso.values[:, 1], lw=1, label="torso path (ground truth)")
+    b.add_patch(_table_patch())
+    last = scans.values[len(scans.values) // 2]
+    ang = scanner.config.yaw + scanner.config.beam_angles()
+    ok = last > 0
+    p = np.asarray(scanner.config.position)
+    b.plot(p[0] + last[ok] * np.cos(ang[ok]), p[1] + last[ok] * np.sin(ang[ok]), ".", ms=2,
+           label=f"one scan, t = {scans.t[len(scans.t) // 2]:.1f} s")
+    b.plot(*p[:2], "k^", label="scanner")
+    b.set(xlabel="x [m]", ylabel="y [m]", title="Top view of the cell", aspect="equal", xlim=(-3, 3), ylim=(-3, 3))
+    b.legend(fontsize=8, loc="upper left")
+    fig2 = Figure(figsize=(6, 4.5), layout="constrained")
+    ax = fig2.subplots()
+    ax.imshow(snapshot)
+    ax.set_axis_off()
+    ax.set_title("Twin snapshot (offscreen render)")
+    return [("Robot-human distance over time, and the coworker's path with one laser scan (world frame)", fig1),
+            ("The simulated cell", fig2)]
+
+
+def _table_patch():
+    from matplotlib.patches import Rectangle
+
+    return Rectangle((-0.6, -0.6), 1.2, 1.2, color="0.7", label="robot table")
