@@ -23,6 +23,7 @@ $(DEV_STAMP): pyproject.toml | $(VENV)/bin/python
 
 demo: $(RUNTIME_STAMP)
 	$(VENV)/bin/safecobot demo --out $(OUT)
+	$(VENV)/bin/safecobot run idle-cell --duration 10 --out out/idle-cell
 
 test: $(DEV_STAMP)
 	$(PY) -m pytest -n 2 -q

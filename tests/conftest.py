@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering; must precede the first `import mujoco`
+from safecobot._gl import prefer_headless_gl  # noqa: E402
+
+prefer_headless_gl()  # offscreen rendering; must precede the first `import mujoco`
 
 import numpy as np
 import pytest

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import importlib
 import json
-import os
 from pathlib import Path
 
 import typer
 from rich.console import Console
 
+from .._gl import prefer_headless_gl
 from .bench import SUITES
 
-os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering of the twin (no screen needed)
+prefer_headless_gl()  # offscreen rendering of the twin, before mujoco is imported
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="safecobot: safe human-robot collaboration toolkit")
 console = Console()

@@ -4,10 +4,9 @@ The MJCF is built from the same :class:`~safecobot.robots.RobotModel` that kinem
 dynamics use, so the twin's mass matrix and bias forces equal ``safecobot.dynamics``.
 """
 
-import os
+from .._gl import prefer_headless_gl
 
-# Offscreen rendering without a screen: MuJoCo's EGL backend (before mujoco is first imported).
-os.environ.setdefault("MUJOCO_GL", "egl")
+prefer_headless_gl()  # offscreen rendering without a screen; must precede the first `import mujoco`
 
 from .mjcf import Box, CellLayout, MjcfPart, ToolLoad, cell_mjcf, load_cell  # noqa: E402
 from .coworker import (  # noqa: E402

@@ -8,4 +8,5 @@ measures side by side in one process, prints a table, writes its section of
 SUITES = {
     "dynamics": "safecobot.apps.bench.dynamics",
     "capsules": "safecobot.apps.bench.capsules",
+    "twin": "safecobot.apps.bench.twin",
 }

@@ -23,6 +23,7 @@ from ...sim import CellRenderer, Recorder, TwinRobot
 from ...sim.coworker import Coworker, Stand, Walk
 from ...sim.imus import ImuSet
 from ...sim.scanner import LaserScanner, ScannerConfig, scanner_mjcf_part
+from ...errors import ModelError
 from ..report import write_report
 
 DEFAULT_DURATION = 30.0
@@ -59,9 +60,14 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     missed = 0
     worst = 0.0
     n_scans = n_imu = 0
-    renderer = CellRenderer(twin.mj, 480, 360, lookat=(0.0, 0.0, 0.9), distance=4.5, elevation=-35.0)
+    try:
+        renderer = CellRenderer(twin.mj, 480, 360, lookat=(0.0, 0.0, 0.9), distance=4.5, elevation=-35.0)
+    except ModelError as exc:  # no OpenGL here: run and report without pictures of the cell
+        console.print(f"[yellow]no offscreen rendering ({exc}); the report will have no snapshots[/yellow]")
+        renderer = None
     snap_every = max(1, steps // 8)
     render_s = 0.0
+    next_scan = next_imu = 0.0
     wall0 = time.perf_counter()
     with Progress(console=console, transient=True) as progress:
         task = progress.add_task("idle cell: simulated seconds", total=duration)
@@ -69,16 +75,18 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
             c0 = time.perf_counter()
             twin.step()
             t = twin.data.time
-            if scanner.is_due(t):
+            if t >= next_scan and scanner.is_due(t):
                 scan = scanner.scan(twin.data)
                 rec.record("scan/ranges", t, scan.ranges)
                 rec.record("scan/true_ranges", t, scan.true_ranges)
                 n_scans += 1
-            if imus.is_due(t):
+                next_scan = scanner.next_time
+            if t >= next_imu and imus.is_due(t):
                 reading = imus.read(twin.data)
                 rec.record("imu/quat_wxyz", t, reading.quat_wxyz)
                 rec.record("imu/true_quat_wxyz", t, reading.true_quat_wxyz)
                 n_imu += 1
+                next_imu = imus.next_time
             if k % DISTANCE_EVERY == 0:
                 q = twin.joint_positions()
                 kinematics.capsule_table(model, q, out=query.a)
@@ -91,7 +99,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
                 rec.record("joints", t, q)
                 rec.record("human/torso_xy", t, 0.5 * (start[0, :2] + end[0, :2]))
             dt = time.perf_counter() - c0
-            if k % snap_every == 0:  # report frames: rendering is not part of the cell's time budget
+            if renderer is not None and k % snap_every == 0:  # report frames: rendering is not part of the cell's time budget
                 r0 = time.perf_counter()
                 renderer.add_frame(twin.data)
                 render_s += time.perf_counter() - r0
@@ -101,14 +109,16 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
             if k % 1000 == 999:
                 progress.update(task, completed=t)
     wall = time.perf_counter() - wall0 - render_s
-    renderer.add_frame(twin.data)
     rec.event(twin.time(), "end", steps=steps)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rec.save(out / "recording.npz")
-    renderer.save_gif(out / "cell.gif", fps=4)
-    snapshot = renderer.frames[len(renderer.frames) // 2]
-    renderer.close()
+    snapshot = None
+    if renderer is not None:
+        renderer.add_frame(twin.data)
+        renderer.save_gif(out / "cell.gif", fps=4)
+        snapshot = renderer.frames[len(renderer.frames) // 2]
+        renderer.close()
 
     dist = rec.series("distance")
     q_err = np.abs(rec.series("joints").values - robots.HOME).max()
@@ -147,22 +157,25 @@ def _figures(rec: Recorder, scanner: LaserScanner, snapshot: np.ndarray, coworke
     a.grid(alpha=0.3)
     b.plot(torso.values[:, 0], torso.values[:, 1], lw=1, label="torso path (ground truth)")
     b.add_patch(_table_patch())
-    last = scans.values[len(scans.values) // 2]
     ang = scanner.config.yaw + scanner.config.beam_angles()
-    ok = last > 0
     p = np.asarray(scanner.config.position)
-    b.plot(p[0] + last[ok] * np.cos(ang[ok]), p[1] + last[ok] * np.sin(ang[ok]), ".", ms=2,
-           label=f"one scan, t = {scans.t[len(scans.t) // 2]:.1f} s")
+    for idx in np.linspace(0, len(scans.t) - 1, 6).astype(int):  # echoes of six scans spread over the run
+        r = scans.values[idx]
+        ok = r > 0
+        b.plot(p[0] + r[ok] * np.cos(ang[ok]), p[1] + r[ok] * np.sin(ang[ok]), ".", ms=2,
+               label=f"scan echoes, t = {scans.t[idx]:.1f} s")
     b.plot(*p[:2], "k^", label="scanner")
     b.set(xlabel="x [m]", ylabel="y [m]", title="Top view of the cell", aspect="equal", xlim=(-3, 3), ylim=(-3, 3))
-    b.legend(fontsize=8, loc="upper left")
-    fig2 = Figure(figsize=(6, 4.5), layout="constrained")
-    ax = fig2.subplots()
-    ax.imshow(snapshot)
-    ax.set_axis_off()
-    ax.set_title("Twin snapshot (offscreen render)")
-    return [("Robot-human distance over time, and the coworker's path with one laser scan (world frame)", fig1),
-            ("The simulated cell", fig2)]
+    b.legend(fontsize=7, loc="lower left")
+    figures = [("Robot-human distance over time, and the coworker's path with laser echoes (world frame)", fig1)]
+    if snapshot is not None:
+        fig2 = Figure(figsize=(6, 4.5), layout="constrained")
+        ax = fig2.subplots()
+        ax.imshow(snapshot)
+        ax.set_axis_off()
+        ax.set_title("Twin snapshot (offscreen render)")
+        figures.append(("The simulated cell", fig2))
+    return figures
 
 
 def _table_patch():
