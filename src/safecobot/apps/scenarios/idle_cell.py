@@ -48,6 +48,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     model = robots.iiwa14("media_flange_electric")
     coworker = Coworker(script=coworker_script(duration), seed=seed)
     scan_cfg = ScannerConfig()
+    _warm_up(model, coworker, scan_cfg)
     twin = TwinRobot(model, parts=(coworker.mjcf_part(), scanner_mjcf_part(scan_cfg)),
                      hooks=(coworker.apply,), q0=robots.HOME)
     scanner = LaserScanner(twin.mj, scan_cfg, seed=seed)
@@ -144,6 +145,22 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     console.print(f"idle-cell: {metrics['real_time_factor']:.1f}x real time, {missed} missed deadlines, "
                   f"min distance {metrics['min_robot_human_distance_m']:.3f} m; report {out / 'report.html'}")
     return metrics
+
+
+def _warm_up(model, coworker: Coworker, scan_cfg: ScannerConfig) -> None:
+    """Compile (or load from Numba's cache) every kernel the loop uses, on a throwaway cell, so the
+    real-time factor measures the run and not one-off compilation."""
+    twin = TwinRobot(model, parts=(coworker.mjcf_part(), scanner_mjcf_part(scan_cfg)), hooks=(coworker.apply,),
+                     q0=robots.HOME)
+    twin.command_joint_positions(robots.HOME)
+    twin.step()
+    LaserScanner(twin.mj, scan_cfg).scan(twin.data)
+    ImuSet(twin.mj).read(twin.data)
+    query = geometry.PairwiseQuery(len(model.capsules), len(coworker.radius))
+    kinematics.capsule_table(model, twin.joint_positions(), out=query.a)
+    start, end, radius = coworker.capsules(0.0)
+    query.b[:, 0:3], query.b[:, 3:6], query.b[:, 6] = start, end, radius
+    query.run()
 
 
 def _figures(rec: Recorder, scanner: LaserScanner, snapshot: np.ndarray, coworker: Coworker) -> list:
