@@ -90,12 +90,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
                 next_imu = imus.next_time
             if k % DISTANCE_EVERY == 0:
                 q = twin.joint_positions()
-                kinematics.capsule_table(model, q, out=query.a)
-                query.a[:, 0:3] += base
-                query.a[:, 3:6] += base
-                start, end, radius = coworker.capsules(t)
-                query.b[:, 0:3], query.b[:, 3:6], query.b[:, 6] = start, end, radius
-                res = query.run()
+                res, start, end = _robot_human_distance(query, model, q, base, coworker, t)
                 rec.record("distance", t, res.distance)
                 rec.record("joints", t, q)
                 rec.record("human/torso_xy", t, 0.5 * (start[0, :2] + end[0, :2]))
@@ -157,10 +152,20 @@ def _warm_up(model, coworker: Coworker, scan_cfg: ScannerConfig) -> None:
     LaserScanner(twin.mj, scan_cfg).scan(twin.data)
     ImuSet(twin.mj).read(twin.data)
     query = geometry.PairwiseQuery(len(model.capsules), len(coworker.radius))
-    kinematics.capsule_table(model, twin.joint_positions(), out=query.a)
-    start, end, radius = coworker.capsules(0.0)
+    _robot_human_distance(query, model, twin.joint_positions(), twin.layout.robot_base(), coworker, 0.0)
+
+
+def _robot_human_distance(query, model, q, base, coworker: Coworker, t: float):
+    """Fill ``query`` with the robot's capsules at q (world frame) and the coworker's at t; run it.
+
+    Returns the :class:`~safecobot.geometry.PairwiseResult` and the coworker's capsule axes.
+    """
+    kinematics.capsule_table(model, q, out=query.a)
+    query.a[:, 0:3] += base
+    query.a[:, 3:6] += base
+    start, end, radius = coworker.capsules(t)
     query.b[:, 0:3], query.b[:, 3:6], query.b[:, 6] = start, end, radius
-    query.run()
+    return query.run(), start, end
 
 
 def _figures(rec: Recorder, scanner: LaserScanner, snapshot: np.ndarray, coworker: Coworker) -> list:
