@@ -33,3 +33,4 @@ bench: $(DEV_STAMP)
 
 clean:
 	rm -rf $(VENV) out .pytest_cache
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete  # Numba caches

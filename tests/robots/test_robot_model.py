@@ -38,8 +38,9 @@ def test_packed_columns_match_fields():
     np.testing.assert_allclose(P[:, L.SIGMA], [m.mass[i + 1:].sum() for i in range(6)])
     for i in range(6):
         I = m.inertia[i]
-        half_l = 0.5 * (np.trace(I) * np.eye(3) - 2 * I)
-        assert P[i, L.HLXY] == pytest.approx(half_l[0, 1])
+        # the kernels rebuild I (and from it L_i, eq. 5.14) from the split I = lmin E + Q Q^T
+        Q = P[i, L.Q00:L.Q21 + 1].reshape(3, 2)
+        np.testing.assert_allclose(P[i, L.LMIN] * np.eye(3) + Q @ Q.T, I, atol=1e-15)
         c = m.com[i]
         about_origin = I + m.mass[i] * (c @ c * np.eye(3) - np.outer(c, c))
         assert P[i, L.OZZ] == pytest.approx(about_origin[2, 2])

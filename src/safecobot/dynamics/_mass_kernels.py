@@ -17,38 +17,6 @@ from ..robots._layout import (
 
 
 @njit(cache=True, inline="always")
-def rotate_sym(R, k, P, i, col):
-    """R_k S R_k^T (6 unique entries xx, xy, xz, yy, yz, zz) of the symmetric S = P[i, col:col+6].
-
-    With ``col = IXX`` this is link i's inertia in the base frame, with ``col = HLXX`` half of L_i.
-    """
-    ixx = P[i, col]
-    ixy = P[i, col + 1]
-    ixz = P[i, col + 2]
-    iyy = P[i, col + 3]
-    iyz = P[i, col + 4]
-    izz = P[i, col + 5]
-    # T = R I
-    t00 = R[k, 0, 0] * ixx + R[k, 0, 1] * ixy + R[k, 0, 2] * ixz
-    t01 = R[k, 0, 0] * ixy + R[k, 0, 1] * iyy + R[k, 0, 2] * iyz
-    t02 = R[k, 0, 0] * ixz + R[k, 0, 1] * iyz + R[k, 0, 2] * izz
-    t10 = R[k, 1, 0] * ixx + R[k, 1, 1] * ixy + R[k, 1, 2] * ixz
-    t11 = R[k, 1, 0] * ixy + R[k, 1, 1] * iyy + R[k, 1, 2] * iyz
-    t12 = R[k, 1, 0] * ixz + R[k, 1, 1] * iyz + R[k, 1, 2] * izz
-    t20 = R[k, 2, 0] * ixx + R[k, 2, 1] * ixy + R[k, 2, 2] * ixz
-    t21 = R[k, 2, 0] * ixy + R[k, 2, 1] * iyy + R[k, 2, 2] * iyz
-    t22 = R[k, 2, 0] * ixz + R[k, 2, 1] * iyz + R[k, 2, 2] * izz
-    # X = T R^T (symmetric)
-    xx = t00 * R[k, 0, 0] + t01 * R[k, 0, 1] + t02 * R[k, 0, 2]
-    xy = t00 * R[k, 1, 0] + t01 * R[k, 1, 1] + t02 * R[k, 1, 2]
-    xz = t00 * R[k, 2, 0] + t01 * R[k, 2, 1] + t02 * R[k, 2, 2]
-    yy = t10 * R[k, 1, 0] + t11 * R[k, 1, 1] + t12 * R[k, 1, 2]
-    yz = t10 * R[k, 2, 0] + t11 * R[k, 2, 1] + t12 * R[k, 2, 2]
-    zz = t20 * R[k, 2, 0] + t21 * R[k, 2, 1] + t22 * R[k, 2, 2]
-    return xx, xy, xz, yy, yz, zz
-
-
-@njit(cache=True, inline="always")
 def com_offset(R, k, P):
     """r_k = R_k c_k (3 floats): link k's COM relative to the frame-k origin, base axes [m]."""
     cx = P[k, CX]
@@ -61,7 +29,10 @@ def com_offset(R, k, P):
 
 @njit(cache=True, inline="always")
 def rotate_inertia_lowrank(R, k, P, i):
-    """R_k I_i R_k^T (xx, xy, xz, yy, yz, zz) from I = lmin E + Q Q^T: S = R Q (3x2), then S S^T + lmin E."""
+    """R_k I_i R_k^T (xx, xy, xz, yy, yz, zz): link i's inertia about its COM in the base frame.
+
+    From the packed split I = lmin E + Q Q^T: S = R Q (3x2), then S S^T + lmin E (30 multiplications).
+    """
     q00 = P[i, Q00]
     q01 = P[i, Q01]
     q10 = P[i, Q10]

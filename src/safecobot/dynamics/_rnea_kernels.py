@@ -10,8 +10,8 @@ import numpy as np
 from numba import njit
 
 from ..kinematics._kernels import OK, SINGULAR, check_vec, frames_into
-from ..robots._layout import IXX, MASS
-from ._mass_kernels import com_offset, gdahj_from_frames, rotate_sym
+from ..robots._layout import MASS
+from ._mass_kernels import com_offset, gdahj_from_frames, rotate_inertia_lowrank
 
 
 
@@ -61,7 +61,7 @@ def rnea_from_frames(P, R, p, qd, qdd, g, tau):
         F[i, 0] = m * (ax + by * r2 - bz * r1 + wy * e2 - wz * e1)
         F[i, 1] = m * (ay + bz * r0 - bx * r2 + wz * e0 - wx * e2)
         F[i, 2] = m * (az + bx * r1 - by * r0 + wx * e1 - wy * e0)
-        xx, xy, xz, yy, yz, zz = rotate_sym(R, i, P, i, IXX)
+        xx, xy, xz, yy, yz, zz = rotate_inertia_lowrank(R, i, P, i)
         iw0 = xx * wx + xy * wy + xz * wz
         iw1 = xy * wx + yy * wy + yz * wz
         iw2 = xz * wx + yz * wy + zz * wz

@@ -231,13 +231,23 @@ def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def packed_status(T, kA, kB, buf):
-    """Checks of a capsule table T (kA + kB, 7) and the result buffer: SHAPE, NONFINITE, NEGATIVE_RADIUS or OK."""
-    if T.shape[1] != 7 or kA <= 0 or kB <= 0 or T.shape[0] != kA + kB:
+def result_buffer_status(buf, kA, kB):
+    """SHAPE unless ``buf`` is a result buffer made for kA x kB capsules (kA, kB >= 1), else OK."""
+    if kA <= 0 or kB <= 0 or buf.shape[0] != buffer_length(kA, kB):
         return SHAPE
-    if buf.shape[0] != buffer_length(kA, kB) or buf[kA * kB + M_KA] != kA or buf[kA * kB + M_KB] != kB:
+    if buf[kA * kB + M_KA] != kA or buf[kA * kB + M_KB] != kB:
         return SHAPE
-    # one pass over the table instead of six strided ones: finite, |x| <= COORD_LIMIT, radii >= 0
+    return OK
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def table_status(T):
+    """Checks of a capsule table T (k, 7): SHAPE, NONFINITE (incl. |x| > COORD_LIMIT), NEGATIVE_RADIUS or OK.
+
+    One pass over the table instead of six strided ones over its columns.
+    """
+    if T.shape[1] != 7:
+        return SHAPE
     if not coords_ok(T):
         return NONFINITE
     negative = 0
@@ -254,21 +264,9 @@ def pairwise_packed_kernel(A, B, buf):
     """
     kA = A.shape[0]
     kB = B.shape[0]
-    if A.shape[1] != 7 or B.shape[1] != 7:
-        return SHAPE
-    if kA == 0 or kB == 0:
-        return SHAPE
-    if buf.shape[0] != buffer_length(kA, kB) or buf[kA * kB + M_KA] != kA or buf[kA * kB + M_KB] != kB:
-        return SHAPE
-    if not (coords_ok(A) and coords_ok(B)):
-        return NONFINITE
-    negative = 0
-    for i in range(kA):
-        negative += A[i, 6] < 0.0
-    for j in range(kB):
-        negative += B[j, 6] < 0.0
-    if negative:
-        return NEGATIVE_RADIUS
+    status = result_buffer_status(buf, kA, kB) or table_status(A) or table_status(B)
+    if status != OK:
+        return status
     return pairwise_core(A[:, 0:3], A[:, 3:6], A[:, 6], B[:, 0:3], B[:, 3:6], B[:, 6], buf)
 
 
@@ -282,7 +280,7 @@ def pairwise_query_kernel(block):
         return SHAPE
     T = block[2:n_in].reshape((kA + kB, 7))
     buf = block[n_in:]
-    status = packed_status(T, kA, kB, buf)
+    status = result_buffer_status(buf, kA, kB) or table_status(T)
     if status != OK:
         return status
     return pairwise_core(T[:kA, 0:3], T[:kA, 3:6], T[:kA, 6], T[kA:, 0:3], T[kA:, 3:6], T[kA:, 6], buf)

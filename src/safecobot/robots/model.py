@@ -366,11 +366,9 @@ def _pack(m: RobotModel) -> np.ndarray:
     P[:, L.SIGMA] = np.concatenate([np.cumsum(m.mass[::-1])[::-1][1:], [0.0]])
     for i in range(n):
         I = m.inertia[i]
-        half_l = 0.5 * (np.trace(I) * np.eye(3) - 2.0 * I)  # eq. 5.14, halved
         c = m.com[i]
         about_origin = I + m.mass[i] * (c @ c * np.eye(3) - np.outer(c, c))
         for k, (r, cc) in enumerate(sym6):
-            P[i, L.HLXX + k] = half_l[r, cc]
             P[i, L.OXX + k] = about_origin[r, cc]
     P[:, L.MCX:L.MCZ + 1] = m.mass[:, None] * m.com
     for i in range(n):
