@@ -7,7 +7,7 @@ RUNTIME_STAMP := $(VENV)/.runtime-installed
 DEV_STAMP := $(VENV)/.dev-installed
 OUT ?= out/demo
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench clean clean-numba
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +31,8 @@ test: $(DEV_STAMP)
 bench: $(DEV_STAMP)
 	$(VENV)/bin/safecobot bench dynamics
 
-clean:
+clean: clean-numba
 	rm -rf $(VENV) out .pytest_cache
-	find src -name '*.nbi' -delete -o -name '*.nbc' -delete  # Numba caches
+
+clean-numba:  # Numba's caches only (needed after editing robots/_layout.py); keeps .venv
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete

@@ -1,5 +1,7 @@
 """link_frames, tcp_pose and capsule_endpoints against numpy DH products and Pinocchio."""
 
+from dataclasses import replace
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -58,14 +60,21 @@ def test_bad_out_buffer():
         sc.kinematics.link_frames(m, np.zeros(7), out=np.empty((7, 4, 4))[:, ::-1])
 
 
-def test_capsule_endpoints_follow_their_links(rng):
-    m = sc.robots.random_chain(6, 2)
+_ON_BASE = sc.robots.Capsule(link=0, start=(0.0, 0.0, 0.0), end=(0.0, 0.0, 0.2), radius=0.12, name="pedestal")
+
+
+@pytest.mark.parametrize("m", [sc.robots.random_chain(6, 2), sc.robots.iiwa14("media_flange_electric"),
+                               replace(sc.robots.iiwa7(), capsules=(_ON_BASE, *sc.robots.iiwa7().capsules))],
+                         ids=["random6", "iiwa14", "iiwa7+base capsule"])
+def test_capsule_endpoints_follow_their_links(m, rng):
     q = random_state(m, rng)[0]
     T = frames(m, q)
     start, end, radius = sc.kinematics.capsule_endpoints(m, q)
     assert start.shape == end.shape == (len(m.capsules), 3)
     for i, c in enumerate(m.capsules):
-        np.testing.assert_allclose(end[i], T[c.link - 1, :3, :3] @ c.end + T[c.link - 1, :3, 3], atol=1e-12)
+        R, p = (np.eye(3), np.zeros(3)) if c.link == 0 else (T[c.link - 1, :3, :3], T[c.link - 1, :3, 3])
+        np.testing.assert_allclose(start[i], R @ c.start + p, atol=1e-12)
+        np.testing.assert_allclose(end[i], R @ c.end + p, atol=1e-12)
         assert radius[i] == c.radius
 
 

@@ -95,6 +95,7 @@ def test_mujoco_geoms_equal_capsules_and_imu_sites():
         mujoco.mj_forward(mj, d)
         s, e, r = cw.capsules(t)
         F = cw.frames(t)
+        np.testing.assert_array_equal(cw.capsule_table(t), np.column_stack([s, e, r]))
         for c, name in enumerate(BODY_NAMES):
             g = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_GEOM, name)
             R = d.geom_xmat[g].reshape(3, 3)

@@ -219,11 +219,12 @@ def test_kernel_matches_numpy_reference(rng):
     ref_yaw, drift, noise = rng.uniform(-3, 3, k), rng.normal(0, 0.2, k), rng.normal(0, 0.3, (k, 3))
     noise[0] = 0.0
     out = [np.empty((k, 4)) for _ in range(3)]
-    assert imu_orientations(xmat, q_wb, mount, ref_yaw, drift, noise, *out)
-    for got, want in zip(out, _reference_kernel(xmat, q_wb, mount, ref_yaw, drift, noise)):
+    sites = rng.permutation(k)  # the IMUs' rows of site_xmat, in any order
+    assert imu_orientations(xmat, sites, q_wb, mount, ref_yaw, drift, 0.3, noise / 0.3, *out)
+    for got, want in zip(out, _reference_kernel(xmat[sites], q_wb, mount, ref_yaw, drift, noise)):
         np.testing.assert_allclose(got, want, atol=1e-12)
-    xmat[2, 4] = np.nan
-    assert not imu_orientations(xmat, q_wb, mount, ref_yaw, drift, noise, *out)
+    xmat[sites[2], 4] = np.nan
+    assert not imu_orientations(xmat, sites, q_wb, mount, ref_yaw, drift, 0.3, noise / 0.3, *out)
 
 
 def test_imu_schedule_and_bad_inputs(cell):
@@ -292,3 +293,30 @@ def test_eef_accelerometer_reads_mujoco_with_noise():
         EefAccelerometer(mj, bias=(0.0, 0.0))
     with pytest.raises(ModelError):
         EefAccelerometer(mj, noise_std=-0.1)
+
+
+def test_eef_accelerometer_reads_a_twin_sensor_log_like_single_reads():
+    from safecobot.sim import TwinRobot
+
+    twin = TwinRobot(ROBOT, q0=sc.robots.HOME)
+    twin.command_joint_velocities(np.full(7, 0.2))
+    log = np.empty((40, twin.mj.nsensordata))
+    twin.step(40, sensor_log=log)
+    times = 1e-3 * np.arange(1, 41)
+    block = EefAccelerometer(twin.mj, noise_std=0.0, bias=(0.0, 0.0, 0.2), rate=250.0)
+    t, acc, true = block.read_log(times, log)
+    adr = twin.mj.sensor_adr[twin.mj.sensor("tcp_acc").id]
+    rows = [0, *range(3, 40, 4)]  # 250 Hz: nominal times 0, 4, 8 ... ms, each at the first cycle at or after it
+    np.testing.assert_allclose(t, times[rows])
+    np.testing.assert_array_equal(true, log[rows, adr:adr + 3])
+    np.testing.assert_allclose(acc - true, np.tile([0.0, 0.0, 0.2], (len(rows), 1)), atol=1e-15)
+    assert np.linalg.norm(true, axis=1).min() > 5.0  # gravity and motion, not zeros
+    noisy = EefAccelerometer(twin.mj, noise_std=0.05, seed=4)
+    _, acc, true = noisy.read_log(times, log)
+    assert 0.02 < np.std(acc - true) < 0.08
+    with pytest.raises(InputShapeError):
+        noisy.read_log(times[:5], log)
+    bad = log.copy()
+    bad[8, adr] = np.nan
+    with pytest.raises(NonFiniteError):
+        EefAccelerometer(twin.mj).read_log(times, bad)

@@ -32,3 +32,20 @@ def test_inconsistent_samples_are_refused():
         rec.record("x", 0.1, [1.0])
     with pytest.raises(NonFiniteError):
         rec.record("x", float("nan"), [1.0, 2.0])
+
+
+def test_blocks_and_single_samples_make_one_series(tmp_path):
+    rec = Recorder()
+    rec.record("acc", 0.0, [1.0, 2.0, 3.0])
+    block = np.arange(12.0).reshape(4, 3)
+    rec.record_block("acc", [0.001, 0.002, 0.003, 0.004], block)
+    block[:] = -1.0  # the recorder keeps its own copy
+    s = load_recording(rec.save(tmp_path / "r.npz"))["acc"]
+    np.testing.assert_array_equal(s.t, [0.0, 0.001, 0.002, 0.003, 0.004])
+    np.testing.assert_array_equal(s.values[1:], np.arange(12.0).reshape(4, 3))
+    with pytest.raises(InputShapeError):
+        rec.record_block("acc", [0.005], np.zeros((1, 2)))
+    with pytest.raises(InputShapeError):
+        rec.record_block("acc", [0.005, 0.006], np.zeros((1, 3)))
+    with pytest.raises(NonFiniteError):
+        rec.record_block("acc", [np.inf], np.zeros((1, 3)))

@@ -118,3 +118,71 @@ def test_pacer_keeps_the_period_and_counts_missed_deadlines():
     assert pacer.report.missed_deadlines >= 1
     with pytest.raises(ModelError):
         RealTimePacer(0.0)
+
+
+def _walking_cell(compiled: bool):
+    from safecobot.sim import Coworker, Walk
+
+    cw = Coworker(script=(Walk(((1.2, 1.2), (-1.2, 1.2)), speed=1.2),), seed=3)
+    m = sc.robots.iiwa14()
+    if compiled:
+        twin = TwinRobot(m, coworker=cw, q0=sc.robots.HOME)
+    else:
+        twin = TwinRobot(m, parts=(cw.mjcf_part(),), hooks=(cw.apply,), q0=sc.robots.HOME)
+    return twin
+
+
+def test_compiled_cycles_equal_python_cycles_bit_for_bit():
+    """step(n) with the coworker moved in the compiled loop == n Python steps with Coworker.apply as a hook."""
+    fast, slow = _walking_cell(True), _walking_cell(False)
+    q = sc.robots.HOME.copy()
+    for twin in (fast, slow):
+        twin.command_joint_velocities(np.linspace(-0.3, 0.3, 7))
+    fast.step(137)
+    fast.step(0)
+    for _ in range(137):
+        slow.step()
+    for attr in ("qpos", "qvel", "qacc", "mocap_pos", "mocap_quat", "sensordata", "ctrl"):
+        np.testing.assert_array_equal(getattr(fast.data, attr), getattr(slow.data, attr), err_msg=attr)
+    assert fast.time() == slow.time()
+    np.testing.assert_array_equal(fast.target, slow.target)
+    np.testing.assert_array_equal(fast.flange_wrench(), slow.flange_wrench())
+    assert not np.array_equal(fast.joint_positions(), q)  # it moved
+
+
+def test_sensor_log_holds_every_cycle():
+    a, b = _walking_cell(True), _walking_cell(True)
+    for twin in (a, b):
+        twin.command_joint_positions(sc.robots.HOME)
+    log = np.empty((25, a.mj.nsensordata))
+    a.step(25, sensor_log=log)
+    rows = []
+    for _ in range(25):
+        b.step()
+        rows.append(b.data.sensordata.copy())
+    np.testing.assert_array_equal(log, np.array(rows))
+    np.testing.assert_array_equal(a.data.qpos, b.data.qpos)
+    with pytest.raises(sc.errors.InputShapeError, match="sensor_log"):
+        a.step(3, sensor_log=np.empty((2, a.mj.nsensordata)))
+    with pytest.raises(sc.errors.InputShapeError, match="sensor_log"):
+        a.step(2, sensor_log=np.empty((2, a.mj.nsensordata), dtype=np.float32))
+    with pytest.raises(sc.errors.InputTypeError):
+        a.step(-1)
+    with pytest.raises(sc.errors.InputTypeError):
+        a.step(2.0)
+
+
+def test_a_velocity_command_stops_a_compiled_run_at_the_limit_cycle():
+    m = sc.robots.planar(2)
+    twin = TwinRobot(m, q0=[m.q_max[0] - 0.0105, 0.0])
+    twin.command_joint_velocities([1.0, 0.0])  # 1 mrad a cycle: 10 cycles fit, the 11th would cross
+    with pytest.raises(JointLimitError, match="after 10 of 50 cycles"):
+        twin.step(50)
+    assert twin.time() == pytest.approx(0.010)
+    assert twin.target[0] == pytest.approx(m.q_max[0] - 0.0005)
+    assert twin.mj.opt.disableflags == 0  # sensors back on after the error
+
+
+def test_coworker_must_be_a_coworker():
+    with pytest.raises(sc.errors.InputTypeError, match="Coworker"):
+        TwinRobot(sc.robots.iiwa14(), coworker="someone")

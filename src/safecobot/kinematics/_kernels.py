@@ -112,6 +112,32 @@ def link_frames_kernel(P, q, out):
     return OK
 
 
+@njit(cache=True)
+def capsule_table_kernel(P, q, caps, out):
+    """out (k, 7): capsule rows (link, start, end, radius) of ``caps`` (k, 8) moved to the base frame at q.
+
+    Row layout of out: start (3), end (3), radius; link 0 is the fixed base (identity).
+    """
+    status = check_vec(q, P.shape[0])
+    if status:
+        return status
+    n = q.shape[0]
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
+    frames_into(P, q, R, p)
+    for c in range(caps.shape[0]):
+        i = int(caps[c, 0]) - 1
+        for e in range(2):  # start, end
+            x, y, z = caps[c, 1 + 3 * e], caps[c, 2 + 3 * e], caps[c, 3 + 3 * e]
+            if i < 0:  # on the base: already in the base frame
+                out[c, 3 * e], out[c, 3 * e + 1], out[c, 3 * e + 2] = x, y, z
+                continue
+            for r in range(3):
+                out[c, 3 * e + r] = R[i, r, 0] * x + R[i, r, 1] * y + R[i, r, 2] * z + p[i, r]
+        out[c, 6] = caps[c, 7]
+    return OK
+
+
 @njit(cache=True, inline="always")
 def tcp_from_frames(R, p, tcp, out):
     """out (4, 4) = T_n @ tcp, from the frames of frames_into."""

@@ -120,6 +120,8 @@ class RobotModel:
     tcp_offset: np.ndarray = field(init=False, repr=False)
     #: (3,) TCP position in frame n (the translation of ``tcp_offset``).
     tcp_point: np.ndarray = field(init=False, repr=False)
+    #: (k, 8) the capsules for kernels: link number, start (3), end (3) in the link frame [m], radius [m].
+    capsule_pack: np.ndarray = field(init=False, repr=False)
     #: Number of joints.
     n: int = field(init=False)
 
@@ -137,6 +139,8 @@ class RobotModel:
             if c.link > n:
                 raise ModelError(f"capsule {c.name!r} is attached to link {c.link}, but the model has {n} links")
         object.__setattr__(self, "capsules", caps)
+        object.__setattr__(self, "capsule_pack", _frozen(
+            np.array([[c.link, *c.start, *c.end, c.radius] for c in caps], dtype=float).reshape(len(caps), 8)))
         object.__setattr__(self, "packed", _frozen(_pack(self)))
         object.__setattr__(self, "tcp_offset", _frozen(self.flange @ self.tool))
         object.__setattr__(self, "tcp_point", _frozen(self.tcp_offset[:3, 3]))

@@ -12,8 +12,8 @@ import math
 import numpy as np
 from numba import njit
 
-from ..kinematics.rotations import quaternion_wxyz_from_matrix
 from ..perception._human_kernels import GEOMETRY_LEN, pose_from_angles
+from ._sensor_math import _mat2quat, _store
 
 (C_T0, C_T1, C_X0, C_Y0, C_X1, C_Y1, C_YAW0, C_DYAW, C_TURN, C_S0, C_SPEED, C_LEG_AMP, C_STEP,
  C_MOVE) = range(14)
@@ -36,8 +36,6 @@ def work_views(work):
     return (work[W_START:W_END].reshape((7, 3)), work[W_END:W_FRAMES].reshape((7, 3)),
             work[W_FRAMES:W_DIRS].reshape((7, 3, 3)), work[W_DIRS:W_ANGLES].reshape((2, 2, 3)),
             work[W_ANGLES:W_LEGS].reshape((2, 4)), work[W_LEGS:WORK_LEN])
-
-_quat = njit(cache=True)(quaternion_wxyz_from_matrix)
 
 
 @njit(cache=True)
@@ -85,14 +83,26 @@ def evaluate(t, table, t0s, params, work):
 
 
 @njit(cache=True)
+def capsule_rows(t, table, t0s, params, work, radius, out):
+    """Evaluate the pose at t and write the capsule table out (7, 7): start (3), end (3), radius."""
+    evaluate(t, table, t0s, params, work)
+    start, end = work_views(work)[:2]
+    for c in range(start.shape[0]):
+        for j in range(3):
+            out[c, j] = start[c, j]
+            out[c, 3 + j] = end[c, j]
+        out[c, 6] = radius[c]
+
+
+@njit(cache=True)
 def apply_mocap(t, table, t0s, params, ids, work, mocap_pos, mocap_quat):
     """Evaluate the pose and write body origins (axis midpoints) and orientations into mocap arrays."""
     evaluate(t, table, t0s, params, work)
-    start, end, frames = work_views(work)[:3]
+    start, end = work_views(work)[:2]
+    frames = work[W_FRAMES:W_DIRS].reshape((7, 9))  # row-major 3x3 per capsule
     for c in range(start.shape[0]):
         m = ids[c]
         for j in range(3):
             mocap_pos[m, j] = 0.5 * (start[c, j] + end[c, j])
-        q = _quat(frames[c])
-        for j in range(4):
-            mocap_quat[m, j] = q[j]
+        w, x, y, z = _mat2quat(frames, c)
+        _store(mocap_quat, m, w, x, y, z)  # unit, w >= 0, no allocation (a 1 kHz path)

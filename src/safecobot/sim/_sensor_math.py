@@ -62,7 +62,7 @@ def _store(out, k, w, x, y, z):
 
 
 @njit(cache=True)
-def imu_orientations(site_xmat, q_world_base, q_site_imu, ref_yaw, drift_yaw, noise_rotvec,
+def imu_orientations(site_xmat, sites, q_world_base, q_site_imu, ref_yaw, drift_yaw, noise_std, unit_noise,
                      q_meas, q_true, q_base_seg):
     """Orientation of k IMUs in their reference frames, noisy and noise-free.
 
@@ -77,16 +77,20 @@ def imu_orientations(site_xmat, q_world_base, q_site_imu, ref_yaw, drift_yaw, no
 
     Parameters
     ----------
-    site_xmat : ndarray, shape (k, 9)
-        Row-major site orientations in the world frame (MuJoCo ``site_xmat`` rows).
+    site_xmat : ndarray, shape (nsite, 9)
+        Row-major site orientations in the world frame (MuJoCo's ``data.site_xmat``).
+    sites : ndarray of int64, shape (k,)
+        Row of each IMU's site in ``site_xmat``.
     q_world_base : ndarray, shape (4,)
         Robot base orientation in the world frame (w, x, y, z).
     q_site_imu : ndarray, shape (k, 4)
         Mounting: IMU axes in the segment (site) frame (w, x, y, z).
     ref_yaw, drift_yaw : ndarray, shape (k,)
         Reference-frame heading and current heading drift [rad].
-    noise_rotvec : ndarray, shape (k, 3)
-        Rotation vectors of the white orientation noise, sensor frame [rad].
+    noise_std : float
+        Standard deviation of the white orientation noise per axis [rad].
+    unit_noise : ndarray, shape (k, 3)
+        Standard normal draws: the noise rotation vectors are ``noise_std * unit_noise``, sensor frame.
     q_meas, q_true, q_base_seg : ndarray, shape (k, 4)
         Outputs (w, x, y, z), unit, ``w >= 0``.
 
@@ -97,8 +101,8 @@ def imu_orientations(site_xmat, q_world_base, q_site_imu, ref_yaw, drift_yaw, no
     """
     bw, bx, by, bz = q_world_base[0], -q_world_base[1], -q_world_base[2], -q_world_base[3]
     ok = True
-    for k in range(site_xmat.shape[0]):
-        sw, sx, sy, sz = _mat2quat(site_xmat, k)
+    for k in range(sites.shape[0]):
+        sw, sx, sy, sz = _mat2quat(site_xmat, sites[k])
         gw, gx, gy, gz = _qmul(bw, bx, by, bz, sw, sx, sy, sz)
         _store(q_base_seg, k, gw, gx, gy, gz)
         # Rz(-yaw) * q_world_seg * q_site_imu
@@ -110,7 +114,7 @@ def imu_orientations(site_xmat, q_world_base, q_site_imu, ref_yaw, drift_yaw, no
         # Rz(drift) * q_true * exp(noise)
         h = 0.5 * drift_yaw[k]
         mw, mx, my, mz = _qmul(math.cos(h), 0.0, 0.0, math.sin(h), tw, tx, ty, tz)
-        vx, vy, vz = noise_rotvec[k, 0], noise_rotvec[k, 1], noise_rotvec[k, 2]
+        vx, vy, vz = noise_std * unit_noise[k, 0], noise_std * unit_noise[k, 1], noise_std * unit_noise[k, 2]
         a = math.sqrt(vx * vx + vy * vy + vz * vz)
         if a > 1e-12:
             s = math.sin(0.5 * a) / a
@@ -234,6 +238,25 @@ class SampleClock:
         self.next_index = max(self.next_index, passed + 1)
         self.count += 1
         return self.count - 1
+
+    def advance_rows(self, times) -> np.ndarray:
+        """:meth:`advance` over a block of non-decreasing sample instants ``times`` (m,) [s].
+
+        Returns the indices of the rows at which a sample was due (and is now taken): the
+        first row at or after each nominal time, exactly as calling ``is_due``/``advance`` row by row.
+        """
+        t = np.asarray(times, dtype=float)
+        if t.ndim != 1 or not np.isfinite(t).all():
+            raise NonFiniteError("times must be a finite 1-D array")
+        if t.size and np.any(np.diff(t) < 0.0):
+            raise ModelError("times must not decrease")
+        passed = np.floor((t - self.t0) / self.period + self.EPS).astype(np.int64)
+        prev = np.concatenate(([self.next_index - 1], passed[:-1]))
+        rows = np.flatnonzero((passed >= self.next_index) & (passed > prev))
+        if rows.size:
+            self.next_index = max(self.next_index, int(passed[rows[-1]]) + 1)
+            self.count += int(rows.size)
+        return rows
 
     def reset(self, t0: float = 0.0) -> None:
         """Restart the schedule with sample 0 at ``t0`` [s]."""

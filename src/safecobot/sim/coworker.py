@@ -28,6 +28,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from .._checks import check_out
 from ..errors import InputShapeError, InputTypeError, JointLimitError, ModelError, NonFiniteError, UnreachablePoseError
 from ..perception.anthropometry import BodyDimensions, body_dimensions
 from ..perception.human_capsules import (ARM_ANGLE_RANGES, CAPSULE_NAMES, N_CAPSULES, capsule_radii,
@@ -355,11 +356,27 @@ class Coworker:
         return np.ascontiguousarray(np.vstack(rows))
 
     # -------------------------------------------------------------- evaluation
-    def _eval(self, t) -> None:
-        tf = float(_finite(t, (), "t"))
+    @staticmethod
+    def _time(t) -> float:
+        tf = float(t) if type(t) is float else float(_finite(t, (), "t"))
+        if not math.isfinite(tf):
+            raise NonFiniteError(f"t must be finite, got {t}")
         if tf < 0.0:
             raise InputShapeError(f"t must be >= 0 s, got {tf}")
-        _k.evaluate(tf, self._table, self._t0s, self._params, self._work)
+        return tf
+
+    def _eval(self, t) -> None:
+        _k.evaluate(self._time(t), self._table, self._t0s, self._params, self._work)
+
+    def capsule_table(self, t: float, out: np.ndarray | None = None) -> np.ndarray:
+        """Capsules at time t [s] as a table (7, 7): world-frame start (3), end (3), radius [m].
+
+        The layout of ``PairwiseQuery.b``: pass ``out=query.b`` to fill a distance query in place
+        (a few microseconds; rows in :data:`BODY_NAMES` order).
+        """
+        out = np.empty((N_CAPSULES, 7)) if out is None else check_out(out, (N_CAPSULES, 7))
+        _k.capsule_rows(self._time(t), self._table, self._t0s, self._params, self._work, self.radius, out)
+        return out
 
     def capsules(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Capsules at time t [s] (>= 0; the last pose is held after ``duration``).
@@ -428,6 +445,17 @@ class Coworker:
         self._bound = (data, ids, data.mocap_pos, data.mocap_quat)
         return self._bound
 
+    def kernel_args(self, data) -> tuple:
+        """The compiled script and ``data``'s mocap views, in the order ``_coworker_kernels.apply_mocap``
+        takes them after t: (table, t0s, params, mocap ids, work, mocap_pos, mocap_quat).
+
+        For loops that move the coworker from compiled code (``TwinRobot`` does, every cycle).
+        """
+        b = self._bound
+        if b is None or b[0] is not data:
+            b = self._bind(data)
+        return self._table, self._t0s, self._params, b[1], self._work, b[2], b[3]
+
     def apply(self, data, t: float) -> None:
         """Move the coworker's mocap bodies in ``data`` (``mujoco.MjData``) to the pose at time t [s].
 
@@ -438,10 +466,7 @@ class Coworker:
         b = self._bound
         if b is None or b[0] is not data:
             b = self._bind(data)
-        tf = float(t)
-        if not (0.0 <= tf < math.inf):
-            raise InputShapeError(f"t must be finite and >= 0 s, got {t}")
-        _k.apply_mocap(tf, self._table, self._t0s, self._params, b[1], self._work, b[2], b[3])
+        _k.apply_mocap(self._time(t), self._table, self._t0s, self._params, b[1], self._work, b[2], b[3])
 
 
 def _v(x) -> str:

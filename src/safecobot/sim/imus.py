@@ -32,9 +32,14 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
+from numba import types
 
 from ..errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
+from .._fastcall import CONST_VEC, OUT1, OUT2, PACKED, VEC, FastKernel
 from ._sensor_math import NormalBlocks, SampleClock, Scheduled, imu_orientations, unit_quat_wxyz
+
+_IMU_ORIENTATIONS = FastKernel(imu_orientations, OUT2, types.Array(types.intp, 1, "C"), VEC, PACKED, CONST_VEC,
+                               OUT1, types.float64, PACKED, OUT2, OUT2, OUT2, slot=(globals(), "_IMU_ORIENTATIONS"))
 
 _S = math.sqrt(0.5)
 #: Chest IMU in the torso frame: x_imu = -z_seg (down), y_imu = y_seg, z_imu = x_seg (out of the chest) = RotY(+90 deg).
@@ -230,8 +235,9 @@ class ImuSet(Scheduled):
         self.drift_yaw = np.zeros(k)
         self._t_last: float | None = None
         self._identity = np.array([1.0, 0.0, 0.0, 0.0])
-        self._zeros = np.zeros((k, 3))
         self._normal = NormalBlocks(self.rng, (k, 3), 64)
+        self._walk = NormalBlocks(self.rng, (k,), 64)
+        self._bound: tuple | None = None
 
     # ------------------------------------------------------------------ schedule (next_time, is_due: Scheduled)
     def reset(self, seed: int | None = None, t0: float = 0.0) -> None:
@@ -242,6 +248,7 @@ class ImuSet(Scheduled):
         if seed is not None:
             self.rng = np.random.default_rng(seed)
             self._normal = NormalBlocks(self.rng, (len(self.names), 3), 64)
+            self._walk = NormalBlocks(self.rng, (len(self.names),), 64)
 
     # ------------------------------------------------------------------ measurement
     def _advance_drift(self, t: float) -> None:
@@ -256,8 +263,16 @@ class ImuSet(Scheduled):
         if dt > 0.0:
             self.drift_yaw += c.yaw_drift_rate * dt
             if c.yaw_random_walk > 0.0:
-                self.drift_yaw += c.yaw_random_walk * math.sqrt(dt) * self.rng.standard_normal(len(self.names))
+                self.drift_yaw += c.yaw_random_walk * math.sqrt(dt) * self._walk.next()
         self._t_last = t
+
+    def _views(self, data) -> tuple:
+        """(data, site_xmat, base orientation) views, fetched once per ``data`` (MjData attributes cost ~0.3 µs)."""
+        if data.site_xmat.shape[0] != self.model.nsite:
+            raise ModelError("data does not belong to the model the IMUs were built for")
+        q_wb = data.xquat[self._base] if self._base >= 0 else self._identity
+        self._bound = (data, data.site_xmat, q_wb)
+        return self._bound
 
     def read(self, data) -> ImuReading:
         """Sample every IMU at ``data.time`` (site poses of the last kinematics pass).
@@ -268,16 +283,14 @@ class ImuSet(Scheduled):
         t = float(data.time)
         if not math.isfinite(t):
             raise NonFiniteError(f"data.time must be finite, got {t}")
-        if data.site_xmat.shape[0] != self.model.nsite:
-            raise ModelError("data does not belong to the model the IMUs were built for")
+        b = self._bound
+        if b is None or b[0] is not data:
+            b = self._views(data)
         self._advance_drift(t)
         k = len(self.names)
-        xmat = data.site_xmat[self._sites]
-        q_wb = data.xquat[self._base] if self._base >= 0 else self._identity
-        noise = self.config.noise_std * self._normal.next() if self.config.noise_std > 0.0 else self._zeros
         meas, true, seg = np.empty((k, 4)), np.empty((k, 4)), np.empty((k, 4))
-        if not imu_orientations(xmat, q_wb, self.mounting_wxyz, self.reference_yaw, self.drift_yaw, noise,
-                                meas, true, seg):
+        if not _IMU_ORIENTATIONS(b[1], self._sites, b[2], self.mounting_wxyz, self.reference_yaw, self.drift_yaw,
+                                 self.config.noise_std, self._normal.next(), meas, true, seg):
             raise NonFiniteError("IMU site poses are not finite: run mj_forward on a finite state first")
         index = self.clock.advance(t)
         return ImuReading(time=t, index=index, names=self.names, quat_wxyz=meas, true_quat_wxyz=true,
@@ -371,3 +384,21 @@ class EefAccelerometer(Scheduled):
         t = data.time
         self.clock.advance(t)
         return AccelReading(t, acc, true)
+
+    def read_log(self, times, sensor_log) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Samples due within a block of cycles logged by ``TwinRobot.step(n, sensor_log=...)``.
+
+        ``times`` (m,) [s] are the cycles' times (after each step), ``sensor_log`` (m, nsensordata)
+        their sensor data. Returns (times (k,), measured (k, 3), true (k, 3)) of the k rows at
+        which the ``rate`` schedule samples, with bias and noise as :meth:`read`.
+        """
+        log = np.asarray(sensor_log, dtype=float)
+        if log.ndim != 2 or log.shape[1] != self.model.nsensordata or log.shape[0] != np.shape(times)[0]:
+            raise InputShapeError(f"sensor_log must have shape ({np.shape(times)[0]}, {self.model.nsensordata}), "
+                                  f"got {log.shape}")
+        rows = self.clock.advance_rows(times)
+        true = log[rows, self._adr:self._adr + 3]
+        if not np.isfinite(true).all():
+            raise NonFiniteError(f"accelerometer {self.sensor!r} logged non-finite values")
+        acc = true + self._bias + self.noise_std * self.rng.standard_normal(true.shape) if self._noisy else true.copy()
+        return np.asarray(times, dtype=float)[rows], acc, true

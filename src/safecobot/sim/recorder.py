@@ -8,6 +8,7 @@ JSON-able values (mode switches, warnings, missed deadlines).
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,13 +37,31 @@ class Recorder:
     def record(self, name: str, t: float, value) -> None:
         """Append one sample of series ``name`` at time ``t`` [s]; every sample must have the same shape."""
         v = np.array(value, dtype=np.float64)  # a copy: callers may reuse their buffers
-        shape = self._shape.setdefault(name, v.shape)
-        if v.shape != shape:
-            raise InputShapeError(f"series {name!r} holds samples of shape {shape}, got {v.shape}")
-        if not np.isfinite(t):
+        t = float(t)
+        if not math.isfinite(t):
             raise NonFiniteError(f"series {name!r}: time must be finite, got {t}")
-        self._t.setdefault(name, []).append(float(t))
-        self._v.setdefault(name, []).append(v)
+        times = self._t.get(name)
+        if times is None:  # a new series
+            self._shape[name], times = v.shape, []
+            self._t[name], self._v[name] = times, []
+        elif v.shape != self._shape[name]:
+            raise InputShapeError(f"series {name!r} holds samples of shape {self._shape[name]}, got {v.shape}")
+        times.append(t)
+        self._v[name].append(v)
+
+    def record_block(self, name: str, t, values) -> None:
+        """Append m samples at once: times ``t`` (m,) [s] and ``values`` (m, ...) (e.g. a 1 kHz sensor log)."""
+        t = np.array(t, dtype=np.float64).reshape(-1)
+        v = np.array(values, dtype=np.float64)  # a copy: callers may reuse their buffers
+        if v.shape[:1] != t.shape:
+            raise InputShapeError(f"series {name!r}: {t.shape[0]} times but values of shape {v.shape}")
+        shape = self._shape.setdefault(name, v.shape[1:])
+        if v.shape[1:] != shape:
+            raise InputShapeError(f"series {name!r} holds samples of shape {shape}, got {v.shape[1:]}")
+        if not np.isfinite(t).all():
+            raise NonFiniteError(f"series {name!r}: times must be finite")
+        self._t.setdefault(name, []).extend(t.tolist())
+        self._v.setdefault(name, []).extend(v)
 
     def event(self, t: float, kind: str, **info) -> None:
         """Record an event of type ``kind`` at time ``t`` with JSON-able details."""

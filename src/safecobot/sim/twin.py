@@ -1,8 +1,10 @@
 """The twin backend of the :class:`~safecobot.interfaces.robot.Robot` protocol, and real-time pacing.
 
-The physics step equals the control period (1 ms): each :meth:`TwinRobot.step` applies the
-current joint target to the position servos, lets every hook (coworker, sensors) update the
-scene, and integrates one step.
+The physics step equals the control period (1 ms): each cycle applies the current joint target
+to the position servos, moves the coworker, lets every Python hook update the scene, and
+integrates one step. ``step(n)`` runs n cycles under the current command in one compiled call
+(:mod:`._cycle_kernel`), which is what makes the cell run 50x faster than real time; a
+controller that decides every millisecond calls ``step()`` once per cycle.
 """
 
 from __future__ import annotations
@@ -13,11 +15,22 @@ from typing import Callable
 
 import numpy as np
 
+from numba import types
+
 from .._checks import finite_joint_vector
+from .._fastcall import CONST_VEC, INT, OUT1, OUT2, FastKernel
 from ..dynamics import inverse_dynamics
-from ..errors import JointLimitError, ModelError
+from ..errors import InputShapeError, InputTypeError, JointLimitError, ModelError
 from ..robots.model import RobotModel
+from . import _coworker_kernels as _ck
+from ._cycle_kernel import run_cycles
+from .coworker import Coworker
 from .mjcf import CellLayout, MjcfPart, ToolLoad, load_cell
+
+_INT_VEC = types.Array(types.int64, 1, "C")
+_RUN_CYCLES = FastKernel(run_cycles, INT, INT, INT, types.float64, types.float64, OUT1, OUT1, OUT1, types.boolean,
+                         CONST_VEC, CONST_VEC, types.boolean, OUT2, OUT1, OUT1, _INT_VEC, OUT1, OUT2, OUT2, OUT1, OUT2,
+                         slot=(globals(), "_RUN_CYCLES"))
 
 #: Tolerance on the per-cycle speed check (rounding of streamed targets).
 _SPEED_SLACK = 1.0 + 1e-9
@@ -36,21 +49,30 @@ class TwinRobot:
     tool : ToolLoad, optional
         Tool mass at the flange; the external-torque estimate uses ``model.with_payload`` of it.
     parts : tuple of MjcfPart
-        Further bodies and sensors (coworker, scanner sites).
+        Further bodies and sensors (scanner sites, obstacles).
+    coworker : Coworker, optional
+        The scripted coworker: its bodies are added to the cell and moved every cycle inside
+        the compiled loop.
     hooks : tuple of callables ``hook(mjdata, t)``
-        Called before every physics step (e.g. ``coworker.apply``).
+        Python code called before every physics step (then ``step(n)`` loops in Python).
     q0 : array_like, shape (n,), optional
         Initial joint positions [rad]; default the mid-range configuration clipped to 0.
     """
 
     def __init__(self, model: RobotModel, layout: CellLayout = CellLayout(), *, tool: ToolLoad | None = None,
-                 parts: tuple[MjcfPart, ...] = (), hooks: tuple[Callable, ...] = (), q0=None) -> None:
+                 parts: tuple[MjcfPart, ...] = (), coworker: Coworker | None = None,
+                 hooks: tuple[Callable, ...] = (), q0=None) -> None:
         import mujoco
 
+        if coworker is not None and not isinstance(coworker, Coworker):
+            raise InputTypeError(f"coworker must be a Coworker, got {type(coworker).__name__}")
         self._mujoco = mujoco
         self.model = model
         self.layout = layout
         self.period = float(layout.timestep)
+        self.coworker = coworker
+        if coworker is not None:
+            parts = (coworker.mjcf_part(), *parts)
         self.mj, self.data = load_cell(model, layout, tool=tool, parts=parts)
         self._dyn_model = model if tool is None or tool.mass == 0.0 else model.with_payload(
             tool.mass, tool.com, tool.inertia)
@@ -68,7 +90,17 @@ class TwinRobot:
         self._velocity_mode = False
         self._qd_cmd = np.zeros(n)
         self._ctrl = self.data.ctrl  # a view kept once: fetching it from MjData costs ~1 µs a cycle
-        self._mj_step = mujoco.mj_step
+        self._addr = (self.mj._address, self.data._address)
+        self._sensordata = self.data.sensordata
+        self._no_log = np.zeros((0, self.mj.nsensordata))
+        self._no_sensors = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+        self._q_min = np.ascontiguousarray(model.q_min, dtype=float)
+        self._q_max = np.ascontiguousarray(model.q_max, dtype=float)
+        if coworker is not None:
+            self._cw_args = coworker.kernel_args(self.data)
+        else:  # placeholders of the kernel's types; not read
+            self._cw_args = (np.zeros((1, _ck.NCOL)), np.zeros(1), np.zeros(_ck.PARAM_LEN), np.zeros(0, dtype=np.int64),
+                             np.zeros(_ck.WORK_LEN), np.zeros((0, 3)), np.zeros((0, 4)))
         self.digital_outputs = np.zeros(N_DIGITAL_OUTPUTS, dtype=bool)
         self.led = "off"
         mujoco.mj_forward(self.mj, self.data)
@@ -147,24 +179,66 @@ class TwinRobot:
         self.digital_outputs[int(index)] = bool(value)
 
     # ----------------------------------------------------------------- stepping
-    def step(self) -> None:
-        """One control cycle: integrate velocity commands, apply the target, run hooks, step physics.
+    def step(self, n: int = 1, sensor_log: np.ndarray | None = None) -> None:
+        """Run ``n`` control cycles (default 1) under the current command.
 
-        Like the iiwa's joint position control, the servo is PD plus gravity compensation,
+        ``sensor_log``, a float64 array (n, ``mj.nsensordata``), receives MuJoCo's sensor data
+        (joint torques ``tau1..``, flange force and torque, TCP accelerometer; see
+        ``mj.sensor_adr``) after every cycle.
+
+        Each cycle integrates a velocity command (refused, before that cycle, if it would cross a
+        joint limit: :class:`JointLimitError` says after how many cycles), applies the target,
+        moves the coworker, runs the Python hooks, and steps the physics. Like the iiwa's joint
+        position control, the servo is PD plus gravity compensation,
         ``kp (target - q) - kv qd + g(q)``, the total within ``tau_max``: MuJoCo's position
         actuator with the bodies' gravity compensation routed through the actuators (see
-        ``mjcf``); damping is integrated implicitly.
+        ``mjcf``); damping is integrated implicitly. Without hooks the n cycles run in one
+        compiled call; sensors (``measured_torques``, ``flange_wrench``, scans) then see the
+        state after the last one, as after n single steps (MuJoCo evaluates them on the last
+        cycle only, unless ``sensor_log`` asks for every cycle).
         """
-        if self._velocity_mode:
-            nxt = self._target + self._qd_cmd * self.period
-            self._check_position(nxt, "command_joint_velocities")
-            self._target = nxt
-        self._ctrl[:] = self._target
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+            raise InputTypeError(f"n must be an int >= 0, got {n!r}")
+        n = int(n)
+        log = self._no_log
+        if sensor_log is not None:
+            shape = (n, self.mj.nsensordata)
+            if not (isinstance(sensor_log, np.ndarray) and sensor_log.dtype == np.float64 and sensor_log.shape == shape
+                    and sensor_log.flags.c_contiguous and sensor_log.flags.writeable):
+                raise InputShapeError(f"sensor_log must be a writeable C-contiguous float64 array of shape {shape}")
+            log = sensor_log
         if self.hooks:
-            t = self.data.time
-            for hook in self.hooks:
-                hook(self.data, t)
-        self._mj_step(self.mj, self.data)
+            for k in range(n):
+                t = self.data.time
+                for hook in self.hooks:
+                    hook(self.data, t)
+                self._run(1, log[k:k + 1] if sensor_log is not None else log, k, n)
+        elif n > 1 and sensor_log is None and self.mj.nsensor:
+            # Nobody can read the sensors of cycles 1..n-1: skip them (the F/T sensor and the
+            # accelerometer need MuJoCo's post-constraint RNE pass, ~2 µs a cycle), evaluate the last.
+            opt = self.mj.opt
+            flags = opt.disableflags
+            opt.disableflags = flags | self._no_sensors
+            try:
+                self._run(n - 1, log, 0, n)
+            finally:
+                opt.disableflags = flags
+            self._run(1, log, n - 1, n)
+        else:
+            self._run(n, log, 0, n)
+
+    def _run(self, n: int, log: np.ndarray, before: int, total: int) -> None:
+        """n cycles of a ``step(total)`` call of which ``before`` are done."""
+        done, joint = _RUN_CYCLES(self._addr[0], self._addr[1], n, self.period, self.data.time, self._ctrl,
+                                  self._target, self._qd_cmd, self._velocity_mode, self._q_min, self._q_max,
+                                  self.coworker is not None, *self._cw_args, self._sensordata, log)
+        if joint >= 0:
+            m = self.model
+            nxt = self._target[joint] + self._qd_cmd[joint] * self.period
+            raise JointLimitError(
+                f"command_joint_velocities: joint {joint + 1} target {nxt:.6g} rad would leave "
+                f"[{m.q_min[joint]:.6g}, {m.q_max[joint]:.6g}] after {before + done} of {total} cycles; "
+                "the robot holds there")
 
 
 @dataclass

@@ -1,10 +1,12 @@
 """``safecobot run idle-cell``: the cell idling while the coworker walks around the table.
 
 The robot holds its home pose; the coworker walks laps around the robot table; the laser
-scanner (15 Hz), the five IMUs (100 Hz) and the TCP accelerometer are sampled with ground truth,
-and the robot-human capsule distance is computed at 100 Hz. The run steps the twin at 1 kHz as
-fast as it can and reports how much faster than real time it ran, and how many 1 ms cycles took
-longer than 1 ms of wall time (the deadlines a real-time loop would have missed).
+scanner (15 Hz, 811 beams), the five IMUs (100 Hz) and the TCP accelerometer (1 kHz) are sampled
+with ground truth, and the robot-human capsule distance is computed at 100 Hz. The twin runs
+1 kHz control cycles as fast as it can, from one sensor sample to the next in one compiled
+call (``TwinRobot.step(n)``), and reports how much faster than real time it ran and
+``missed_deadlines``: the stretches between samples that took longer in wall time than the
+time they simulate (where a real-time run would have fallen behind).
 """
 
 from __future__ import annotations
@@ -21,7 +23,8 @@ from rich.progress import Progress
 from ... import geometry, kinematics, robots
 from ...sim import CellRenderer, Recorder, TwinRobot
 from ...sim.coworker import Coworker, Stand, Walk
-from ...sim.imus import ImuSet
+from ...sim._sensor_math import SampleClock
+from ...sim.imus import EefAccelerometer, ImuSet
 from ...sim.scanner import LaserScanner, ScannerConfig, scanner_mjcf_part
 from ...errors import ModelError
 from ..report import write_report
@@ -42,6 +45,11 @@ def coworker_script(duration: float) -> tuple:
     return tuple(script)
 
 
+def _cycles_until(t_due: float, dt: float) -> int:
+    """The first cycle count k whose time k dt reaches ``t_due`` [s] (within the clocks' tolerance)."""
+    return max(1, math.ceil((t_due - SampleClock.EPS) / dt - 1e-6))
+
+
 def run(out: Path, seed: int = 0, duration: float | None = None, console: Console | None = None) -> dict:
     console = console or Console()
     duration = DEFAULT_DURATION if duration is None else float(duration)
@@ -49,16 +57,18 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     coworker = Coworker(script=coworker_script(duration), seed=seed)
     scan_cfg = ScannerConfig()
     _warm_up(model, coworker, scan_cfg)
-    twin = TwinRobot(model, parts=(coworker.mjcf_part(), scanner_mjcf_part(scan_cfg)),
-                     hooks=(coworker.apply,), q0=robots.HOME)
+    twin = TwinRobot(model, parts=(scanner_mjcf_part(scan_cfg),), coworker=coworker, q0=robots.HOME)
     scanner = LaserScanner(twin.mj, scan_cfg, seed=seed)
     imus = ImuSet(twin.mj, seed=seed)
+    accel = EefAccelerometer(twin.mj, seed=seed)  # 1 kHz, from the twin's per-cycle sensor log
     base = twin.layout.robot_base()
     query = geometry.PairwiseQuery(len(model.capsules), len(coworker.radius))
     twin.command_joint_positions(robots.HOME)  # hold the pose: the target persists
     rec = Recorder()
-    steps = int(round(duration / twin.period))
-    missed = 0
+    dt = twin.period
+    steps = int(round(duration / dt))
+    log = np.empty((steps, twin.mj.nsensordata))  # every cycle's sensor data (joint torques, F/T, accelerometer)
+    late_chunks = 0
     worst = 0.0
     n_scans = n_imu = 0
     try:
@@ -68,43 +78,49 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         renderer = None
     snap_every = max(1, steps // 8)
     render_s = 0.0
-    next_scan = next_imu = 0.0
+    c = 0  # cycles done
     wall0 = time.perf_counter()
     with Progress(console=console, transient=True) as progress:
         task = progress.add_task("idle cell: simulated seconds", total=duration)
-        for k in range(steps):
+        while c < steps:
+            # run to the next cycle at which a sensor samples: the 100 Hz grid or the scanner
+            nxt = max(c + 1, min(steps, (c // DISTANCE_EVERY + 1) * DISTANCE_EVERY,
+                                 _cycles_until(scanner.next_time, dt)))
+            n = nxt - c
             c0 = time.perf_counter()
-            twin.step()
+            twin.step(n, sensor_log=log[c:nxt])
+            c = nxt
             t = twin.data.time
-            if t >= next_scan and scanner.is_due(t):
+            if scanner.is_due(t):
                 scan = scanner.scan(twin.data)
                 rec.record("scan/ranges", t, scan.ranges)
                 rec.record("scan/true_ranges", t, scan.true_ranges)
                 n_scans += 1
-                next_scan = scanner.next_time
-            if t >= next_imu and imus.is_due(t):
+            if imus.is_due(t):
                 reading = imus.read(twin.data)
                 rec.record("imu/quat_wxyz", t, reading.quat_wxyz)
                 rec.record("imu/true_quat_wxyz", t, reading.true_quat_wxyz)
                 n_imu += 1
-                next_imu = imus.next_time
-            if k % DISTANCE_EVERY == 0:
+            if c % DISTANCE_EVERY == 0:
                 q = twin.joint_positions()
                 res, start, end = _robot_human_distance(query, model, q, base, coworker, t)
                 rec.record("distance", t, res.distance)
                 rec.record("joints", t, q)
                 rec.record("human/torso_xy", t, 0.5 * (start[0, :2] + end[0, :2]))
-            dt = time.perf_counter() - c0
-            if renderer is not None and k % snap_every == 0:  # report frames: rendering is not part of the cell's time budget
+            used = time.perf_counter() - c0
+            if used > n * dt:  # this stretch of cycles took longer than the real time it simulates
+                late_chunks += 1
+            worst = max(worst, used / n)
+            if renderer is not None and c % snap_every < n:  # report frames: not part of the cell's time budget
                 r0 = time.perf_counter()
                 renderer.add_frame(twin.data)
                 render_s += time.perf_counter() - r0
-            if dt > twin.period:
-                missed += 1
-            worst = max(worst, dt)
-            if k % 1000 == 999:
+            if c % 1000 < n:
                 progress.update(task, completed=t)
+    ta, acc, acc_true = accel.read_log(dt * np.arange(1, steps + 1), log)  # the 1 kHz accelerometer, in one go
     wall = time.perf_counter() - wall0 - render_s
+    rec.record_block("tcp_acc", ta, acc)
+    rec.record_block("tcp_acc_true", ta, acc_true)
     rec.event(twin.time(), "end", steps=steps)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -120,11 +136,12 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     q_err = np.abs(rec.series("joints").values - robots.HOME).max()
     metrics = {
         "real_time_factor": duration / wall,
-        "missed_deadlines": missed,
+        "missed_deadlines": late_chunks,
         "steps": steps,
         "wall_time_s": wall,
         "render_time_s": render_s,
         "worst_cycle_s": worst,
+        "tcp_acc_samples": int(rec.series("tcp_acc").t.size),
         "simulated_s": twin.time(),
         "scans": n_scans,
         "imu_samples": n_imu,
@@ -137,7 +154,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
                  f"The iiwa 14 holds its home pose while the coworker walks laps around the table for {duration:g} s; "
                  "the twin steps at 1 kHz with the laser scanner at 15 Hz, five IMUs at 100 Hz and the "
                  "robot-human capsule distance at 100 Hz. Recording: recording.npz; animation: cell.gif.")
-    console.print(f"idle-cell: {metrics['real_time_factor']:.1f}x real time, {missed} missed deadlines, "
+    console.print(f"idle-cell: {metrics['real_time_factor']:.1f}x real time, {late_chunks} missed deadlines, "
                   f"min distance {metrics['min_robot_human_distance_m']:.3f} m; report {out / 'report.html'}")
     return metrics
 
@@ -145,10 +162,11 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
 def _warm_up(model, coworker: Coworker, scan_cfg: ScannerConfig) -> None:
     """Compile (or load from Numba's cache) every kernel the loop uses, on a throwaway cell, so the
     real-time factor measures the run and not one-off compilation."""
-    twin = TwinRobot(model, parts=(coworker.mjcf_part(), scanner_mjcf_part(scan_cfg)), hooks=(coworker.apply,),
-                     q0=robots.HOME)
+    twin = TwinRobot(model, parts=(scanner_mjcf_part(scan_cfg),), coworker=coworker, q0=robots.HOME)
     twin.command_joint_positions(robots.HOME)
-    twin.step()
+    log = np.empty((2, twin.mj.nsensordata))
+    twin.step(2, sensor_log=log)
+    EefAccelerometer(twin.mj).read_log(np.array([0.001, 0.002]), log)
     LaserScanner(twin.mj, scan_cfg).scan(twin.data)
     ImuSet(twin.mj).read(twin.data)
     query = geometry.PairwiseQuery(len(model.capsules), len(coworker.radius))
@@ -160,12 +178,11 @@ def _robot_human_distance(query, model, q, base, coworker: Coworker, t: float):
 
     Returns the :class:`~safecobot.geometry.PairwiseResult` and the coworker's capsule axes.
     """
-    kinematics.capsule_table(model, q, out=query.a)
-    query.a[:, 0:3] += base
-    query.a[:, 3:6] += base
-    start, end, radius = coworker.capsules(t)
-    query.b[:, 0:3], query.b[:, 3:6], query.b[:, 6] = start, end, radius
-    return query.run(), start, end
+    a = kinematics.capsule_table(model, q, out=query.a)
+    a[:, 0:3] += base
+    a[:, 3:6] += base
+    b = coworker.capsule_table(t, out=query.b)
+    return query.run(), b[:, 0:3], b[:, 3:6]
 
 
 def _figures(rec: Recorder, scanner: LaserScanner, snapshot: np.ndarray, coworker: Coworker) -> list:

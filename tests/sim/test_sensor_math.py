@@ -1,0 +1,31 @@
+"""The sample clock's block form against its own row-by-row form (the quaternion kernel is tested in test_imus)."""
+
+import numpy as np
+import pytest
+
+from safecobot.errors import ModelError, NonFiniteError
+from safecobot.sim._sensor_math import SampleClock
+
+
+@pytest.mark.parametrize("rate", [15.0, 100.0, 1000.0, 1300.0])
+def test_advance_rows_equals_is_due_then_advance_row_by_row(rate):
+    times = np.cumsum(np.full(2000, 1e-3))  # MuJoCo-style accumulated 1 ms steps
+    block, single = SampleClock(rate, t0=0.0005), SampleClock(rate, t0=0.0005)
+    rows = []
+    for chunk in np.array_split(np.arange(times.size), 37):  # uneven blocks
+        rows += (chunk[0] + block.advance_rows(times[chunk])).tolist()
+    want = [i for i, t in enumerate(times) if single.is_due(t) and single.advance(t) is not None]
+    assert rows == want
+    assert block.count == single.count == len(want)
+    assert block.next_index == single.next_index
+    assert len(want) == pytest.approx(rate * 2.0 if rate <= 1000.0 else 2000, abs=1)
+
+
+def test_advance_rows_refuses_bad_times():
+    clock = SampleClock(100.0)
+    with pytest.raises(NonFiniteError):
+        clock.advance_rows([0.0, np.nan])
+    with pytest.raises(ModelError, match="decrease"):
+        clock.advance_rows([0.02, 0.01])
+    assert clock.count == 0
+    assert clock.advance_rows(np.zeros(0)).size == 0
