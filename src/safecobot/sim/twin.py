@@ -80,6 +80,11 @@ class TwinRobot:
         self._qadr = np.array([self.mj.joint(f"joint{i + 1}").qposadr[0] for i in range(n)])
         self._vadr = np.array([self.mj.joint(f"joint{i + 1}").dofadr[0] for i in range(n)])
         self._tau_adr = np.array([self.mj.sensor(f"tau{i + 1}").adr[0] for i in range(n)])
+        # Views of the joints' entries, kept once (an MjData attribute and a fancy index cost ~3 µs a read).
+        self._q_view = _entries(self.data.qpos, self._qadr)
+        self._qd_view = _entries(self.data.qvel, self._vadr)
+        self._qdd_view = _entries(self.data.qacc, self._vadr)
+        self._tau_view = _entries(self.data.sensordata, self._tau_adr)
         self._f_adr = self.mj.sensor("flange_force").adr[0]
         self._t_adr = self.mj.sensor("flange_torque").adr[0]
         self.hooks = tuple(hooks)
@@ -110,18 +115,18 @@ class TwinRobot:
         return float(self.data.time)
 
     def joint_positions(self) -> np.ndarray:
-        return self.data.qpos[self._qadr].copy()
+        return self._q_view.copy()
 
     def joint_velocities(self) -> np.ndarray:
-        return self.data.qvel[self._vadr].copy()
+        return self._qd_view.copy()
 
     def joint_accelerations(self) -> np.ndarray:
         """Joint accelerations of the last step (n,) [rad/s^2] (twin only: ground truth)."""
-        return self.data.qacc[self._vadr].copy()
+        return self._qdd_view.copy()
 
     def measured_torques(self) -> np.ndarray:
         """Torque each joint's drive delivers (n,) [N m] (the iiwa's joint torque sensors)."""
-        return self.data.sensordata[self._tau_adr].copy()
+        return self._tau_view.copy()
 
     def external_torques(self) -> np.ndarray:
         """Joint torques the environment applies to the robot (n,) [N m]: ``J^T F_ext`` for a force at a point.
@@ -239,6 +244,14 @@ class TwinRobot:
                 f"command_joint_velocities: joint {joint + 1} target {nxt:.6g} rad would leave "
                 f"[{m.q_min[joint]:.6g}, {m.q_max[joint]:.6g}] after {before + done} of {total} cycles; "
                 "the robot holds there")
+
+
+def _entries(array: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``array[index]`` as a view: the cell builds the robot's hinges first and in order."""
+    start = int(index[0])
+    if not np.array_equal(index, np.arange(start, start + index.size)):
+        raise ModelError(f"the robot's joint entries {index.tolist()} are not consecutive in the MuJoCo model")
+    return array[start:start + index.size]
 
 
 @dataclass

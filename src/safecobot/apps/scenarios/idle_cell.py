@@ -61,7 +61,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     scanner = LaserScanner(twin.mj, scan_cfg, seed=seed)
     imus = ImuSet(twin.mj, seed=seed)
     accel = EefAccelerometer(twin.mj, seed=seed)  # 1 kHz, from the twin's per-cycle sensor log
-    base = twin.layout.robot_base()
+    base = np.concatenate([twin.layout.robot_base()] * 2 + [[0.0]])  # shifts a capsule row to the world frame
     query = geometry.PairwiseQuery(len(model.capsules), len(coworker.radius))
     twin.command_joint_positions(robots.HOME)  # hold the pose: the target persists
     rec = Recorder()
@@ -170,17 +170,17 @@ def _warm_up(model, coworker: Coworker, scan_cfg: ScannerConfig) -> None:
     LaserScanner(twin.mj, scan_cfg).scan(twin.data)
     ImuSet(twin.mj).read(twin.data)
     query = geometry.PairwiseQuery(len(model.capsules), len(coworker.radius))
-    _robot_human_distance(query, model, twin.joint_positions(), twin.layout.robot_base(), coworker, 0.0)
+    _robot_human_distance(query, model, twin.joint_positions(), np.zeros(7), coworker, 0.0)
 
 
 def _robot_human_distance(query, model, q, base, coworker: Coworker, t: float):
-    """Fill ``query`` with the robot's capsules at q (world frame) and the coworker's at t; run it.
+    """Fill ``query`` with the robot's capsules at q (world frame: ``base`` (7,) shifts a row) and the
+    coworker's at t; run it.
 
     Returns the :class:`~safecobot.geometry.PairwiseResult` and the coworker's capsule axes.
     """
-    a = kinematics.capsule_table(model, q, out=query.a)
-    a[:, 0:3] += base
-    a[:, 3:6] += base
+    kinematics.capsule_table(model, q, out=query.a)
+    query.a += base  # (7,): the base position added to both end points, radius unchanged
     b = coworker.capsule_table(t, out=query.b)
     return query.run(), b[:, 0:3], b[:, 3:6]
 
