@@ -242,9 +242,18 @@ def _quat(R: np.ndarray) -> np.ndarray:
 
 
 def load_cell(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: ToolLoad | None = None,
-              actuators: bool = True, parts: tuple[MjcfPart, ...] = ()):
-    """Compile the cell: returns ``(mujoco.MjModel, mujoco.MjData)``."""
+              actuators: bool = True, parts: tuple[MjcfPart, ...] = (), explicit_pairs: bool = True):
+    """Compile the cell: returns ``(mujoco.MjModel, mujoco.MjData)``.
+
+    With ``explicit_pairs`` the contacts MuJoCo's geom filter admits are listed once as contact
+    pairs (:mod:`.contact_pairs`): the same contacts, ~1 µs a step cheaper.
+    """
     import mujoco
 
-    mj = mujoco.MjModel.from_xml_string(cell_mjcf(model, layout, tool=tool, actuators=actuators, parts=parts))
+    from .contact_pairs import with_explicit_pairs
+
+    xml = cell_mjcf(model, layout, tool=tool, actuators=actuators, parts=parts)
+    mj = mujoco.MjModel.from_xml_string(xml)
+    if explicit_pairs:
+        mj = with_explicit_pairs(xml, mj)
     return mj, mujoco.MjData(mj)

@@ -64,13 +64,18 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     base = np.concatenate([twin.layout.robot_base()] * 2 + [[0.0]])  # shifts a capsule row to the world frame
     query = geometry.PairwiseQuery(len(model.capsules), len(coworker.radius))
     twin.command_joint_positions(robots.HOME)  # hold the pose: the target persists
-    rec = Recorder()
     dt = twin.period
     steps = int(round(duration / dt))
+    # Preallocated records, filled in place (Recorder calls would cost more than the sensors).
     log = np.empty((steps, twin.mj.nsensordata))  # every cycle's sensor data (joint torques, F/T, accelerometer)
+    ticks = steps // DISTANCE_EVERY + 1
+    n_scan_max = int(math.ceil(duration * scan_cfg.rate)) + 2
+    scan_t, scan_r, scan_true = np.empty(n_scan_max), np.empty((n_scan_max, scanner.n_beams)), np.empty((n_scan_max, scanner.n_beams))
+    imu_t, imu_q, imu_true = np.empty(ticks + 1), np.empty((ticks + 1, len(imus.names), 4)), np.empty((ticks + 1, len(imus.names), 4))
+    joint_t, joints = np.empty(ticks), np.empty((ticks, model.n))
     late_chunks = 0
     worst = 0.0
-    n_scans = n_imu = 0
+    n_scans = n_imu = n_joint = 0
     try:
         renderer = CellRenderer(twin.mj, 480, 360, lookat=(0.0, 0.0, 0.9), distance=4.5, elevation=-35.0)
     except ModelError as exc:  # no OpenGL here: run and report without pictures of the cell
@@ -93,20 +98,15 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
             t = twin.data.time
             if scanner.is_due(t):
                 scan = scanner.scan(twin.data)
-                rec.record("scan/ranges", t, scan.ranges)
-                rec.record("scan/true_ranges", t, scan.true_ranges)
+                scan_t[n_scans], scan_r[n_scans], scan_true[n_scans] = t, scan.ranges, scan.true_ranges
                 n_scans += 1
             if imus.is_due(t):
                 reading = imus.read(twin.data)
-                rec.record("imu/quat_wxyz", t, reading.quat_wxyz)
-                rec.record("imu/true_quat_wxyz", t, reading.true_quat_wxyz)
+                imu_t[n_imu], imu_q[n_imu], imu_true[n_imu] = t, reading.quat_wxyz, reading.true_quat_wxyz
                 n_imu += 1
             if c % DISTANCE_EVERY == 0:
-                q = twin.joint_positions()
-                res, start, end = _robot_human_distance(query, model, q, base, coworker, t)
-                rec.record("distance", t, res.distance)
-                rec.record("joints", t, q)
-                rec.record("human/torso_xy", t, 0.5 * (start[0, :2] + end[0, :2]))
+                joint_t[n_joint], joints[n_joint] = t, twin.joint_positions()
+                n_joint += 1
             used = time.perf_counter() - c0
             if used > n * dt:  # this stretch of cycles took longer than the real time it simulates
                 late_chunks += 1
@@ -119,6 +119,21 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
                 progress.update(task, completed=t)
     ta, acc, acc_true = accel.read_log(dt * np.arange(1, steps + 1), log)  # the 1 kHz accelerometer, in one go
     wall = time.perf_counter() - wall0 - render_s
+    # Ground-truth metrics after the run: the coworker's pose is a function of time, the joints are recorded.
+    m0 = time.perf_counter()
+    dist, torso = np.empty(n_joint), np.empty((n_joint, 2))
+    for i in range(n_joint):
+        res, start, end = _robot_human_distance(query, model, joints[i], base, coworker, joint_t[i])
+        dist[i], torso[i] = res.distance, 0.5 * (start[0, :2] + end[0, :2])
+    metrics_s = time.perf_counter() - m0
+    rec = Recorder()
+    rec.record_block("joints", joint_t[:n_joint], joints[:n_joint])
+    rec.record_block("distance", joint_t[:n_joint], dist)
+    rec.record_block("human/torso_xy", joint_t[:n_joint], torso)
+    rec.record_block("scan/ranges", scan_t[:n_scans], scan_r[:n_scans])
+    rec.record_block("scan/true_ranges", scan_t[:n_scans], scan_true[:n_scans])
+    rec.record_block("imu/quat_wxyz", imu_t[:n_imu], imu_q[:n_imu])
+    rec.record_block("imu/true_quat_wxyz", imu_t[:n_imu], imu_true[:n_imu])
     rec.record_block("tcp_acc", ta, acc)
     rec.record_block("tcp_acc_true", ta, acc_true)
     rec.event(twin.time(), "end", steps=steps)
@@ -132,20 +147,20 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         snapshot = renderer.frames[len(renderer.frames) // 2]
         renderer.close()
 
-    dist = rec.series("distance")
-    q_err = np.abs(rec.series("joints").values - robots.HOME).max()
+    q_err = np.abs(joints[:n_joint] - robots.HOME).max()
     metrics = {
         "real_time_factor": duration / wall,
         "missed_deadlines": late_chunks,
         "steps": steps,
         "wall_time_s": wall,
         "render_time_s": render_s,
+        "metrics_time_s": metrics_s,
         "worst_cycle_s": worst,
         "tcp_acc_samples": int(rec.series("tcp_acc").t.size),
         "simulated_s": twin.time(),
         "scans": n_scans,
         "imu_samples": n_imu,
-        "min_robot_human_distance_m": float(dist.values.min()),
+        "min_robot_human_distance_m": float(dist.min()),
         "max_joint_deviation_rad": float(q_err),
         "seed": seed,
     }
