@@ -11,12 +11,14 @@ from __future__ import annotations
 
 from numba import njit
 
+from ..dynamics._rnea_kernels import gravity_kernel
 from . import _mjlib
 from ._coworker_kernels import apply_mocap
 
 
 @njit(cache=True)
 def run_cycles(m_addr, d_addr, n, dt, t0, ctrl, target, qd_cmd, velocity_mode, q_min, q_max,
+               P, gravity, qpos, kp, tau_g,
                with_coworker, table, t0s, params, ids, work, mocap_pos, mocap_quat, sensordata, sensor_log):
     """Run ``n`` control cycles; returns (cycles done, joint index that stopped it or -1).
 
@@ -39,6 +41,13 @@ def run_cycles(m_addr, d_addr, n, dt, t0, ctrl, target, qd_cmd, velocity_mode, q
     q_min, q_max : (n_joints,)
         Joint limits [rad]: a velocity command that would cross one stops the run *before* that
         cycle (target and simulation untouched), and the joint is returned.
+    P, gravity : RobotModel.packed (with the tool's payload) and its gravity (3,) [m/s^2]
+    qpos : (n_joints,) view of the robot's entries of ``data.qpos``
+    kp : float
+        Servo stiffness [N m/rad]: the servo target is ``target + g(q) / kp``, so the position
+        servo delivers ``kp (target - q) - kv qd + g(q)`` (the iiwa's model-based gravity
+        compensation), saturated as a whole at ``tau_max`` by the actuator's force range.
+    tau_g : (n_joints,) scratch for g(q) [N m]
     with_coworker : bool
         Move the coworker's mocap bodies each cycle (``table`` ... ``mocap_quat``: the
         compiled script of :class:`~safecobot.sim.Coworker` and views of ``data.mocap_*``).
@@ -58,8 +67,9 @@ def run_cycles(m_addr, d_addr, n, dt, t0, ctrl, target, qd_cmd, velocity_mode, q
                     return k, j
             for j in range(nj):
                 target[j] += qd_cmd[j] * dt
+        gravity_kernel(P, qpos, gravity, tau_g)
         for j in range(nj):
-            ctrl[j] = target[j]
+            ctrl[j] = target[j] + tau_g[j] / kp
         if with_coworker:
             apply_mocap(t, table, t0s, params, ids, work, mocap_pos, mocap_quat)
         _mjlib.mj_step(m_addr, d_addr)

@@ -135,7 +135,7 @@ class ToolLoad:
 
 
 def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: ToolLoad | None = None,
-              actuators: bool = True, parts: tuple[MjcfPart, ...] = ()) -> str:
+              actuators: bool = True, parts: tuple[MjcfPart, ...] = (), mujoco_gravcomp: bool = True) -> str:
     """MJCF text of the cell: floor, table, obstacles and the robot with servos, sites and sensors.
 
     Parameters
@@ -148,6 +148,10 @@ def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: Too
         Mass carried by the ``tool`` body at the flange (the flange F/T sensor sees its weight).
     actuators : bool
         Add one gravity-compensated position servo per joint, its total torque limited to ``tau_max``.
+    mujoco_gravcomp : bool
+        Let MuJoCo add the gravity compensation to the servos (``gravcomp`` bodies routed through
+        the actuators). ``False`` leaves it to the caller: :class:`~safecobot.sim.TwinRobot` adds
+        ``g(q)`` from ``safecobot.dynamics`` to the servo targets itself, which is cheaper.
     parts : tuple of MjcfPart
         Further bodies and sensors (coworker, scanner, IMUs), inserted verbatim.
 
@@ -188,7 +192,7 @@ def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: Too
                          f' fromto="{_v(c.start)} {_v(c.end)}" size="{c.radius:.17g}"/>')
     closes = []
     for i in range(model.n):
-        opening, close = _link_xml(model, i, actuators)
+        opening, close = _link_xml(model, i, actuators and mujoco_gravcomp)
         indent = "      " + "  " * i
         parts.extend(indent + line for line in opening.split("\n"))
         closes.append(indent + close)
@@ -196,7 +200,7 @@ def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: Too
     T_f, T_t = model.flange, model.tool
     indent = "      " + "  " * model.n
     parts.append(f'{indent}<body name="tool" pos="{_v(T_f[:3, 3])}" quat="{_v(_quat(T_f[:3, :3]))}"'
-                 f'{_GRAVCOMP if actuators else ""}>')
+                 f'{_GRAVCOMP if actuators and mujoco_gravcomp else ""}>')
     if tool is not None and tool.mass > 0.0:
         R, p = T_t[:3, :3], T_t[:3, 3]
         parts.append(f"{indent}  " + _inertial(tool.mass, R @ np.asarray(tool.com, float) + p,
@@ -242,17 +246,19 @@ def _quat(R: np.ndarray) -> np.ndarray:
 
 
 def load_cell(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: ToolLoad | None = None,
-              actuators: bool = True, parts: tuple[MjcfPart, ...] = (), explicit_pairs: bool = True):
+              actuators: bool = True, parts: tuple[MjcfPart, ...] = (), explicit_pairs: bool = True,
+              mujoco_gravcomp: bool = True):
     """Compile the cell: returns ``(mujoco.MjModel, mujoco.MjData)``.
 
     With ``explicit_pairs`` the contacts MuJoCo's geom filter admits are listed once as contact
-    pairs (:mod:`.contact_pairs`): the same contacts, ~1 µs a step cheaper.
+    pairs (:mod:`.contact_pairs`): the same contacts, ~1 µs a step cheaper. ``mujoco_gravcomp``:
+    see :func:`cell_mjcf`.
     """
     import mujoco
 
     from .contact_pairs import with_explicit_pairs
 
-    xml = cell_mjcf(model, layout, tool=tool, actuators=actuators, parts=parts)
+    xml = cell_mjcf(model, layout, tool=tool, actuators=actuators, parts=parts, mujoco_gravcomp=mujoco_gravcomp)
     mj = mujoco.MjModel.from_xml_string(xml)
     if explicit_pairs:
         mj = with_explicit_pairs(xml, mj)

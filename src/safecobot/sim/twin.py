@@ -18,7 +18,7 @@ import numpy as np
 from numba import types
 
 from .._checks import finite_joint_vector
-from .._fastcall import CONST_VEC, INT, OUT1, OUT2, FastKernel
+from .._fastcall import CONST_VEC, INT, OUT1, OUT2, PACKED, FastKernel
 from ..dynamics import inverse_dynamics
 from ..errors import InputShapeError, InputTypeError, JointLimitError, ModelError
 from ..robots.model import RobotModel
@@ -29,7 +29,7 @@ from .mjcf import CellLayout, MjcfPart, ToolLoad, load_cell
 
 _INT_VEC = types.Array(types.int64, 1, "C")
 _RUN_CYCLES = FastKernel(run_cycles, INT, INT, INT, types.float64, types.float64, OUT1, OUT1, OUT1, types.boolean,
-                         CONST_VEC, CONST_VEC, types.boolean, OUT2, OUT1, OUT1, _INT_VEC, OUT1, OUT2, OUT2, OUT1, OUT2,
+                         CONST_VEC, CONST_VEC, PACKED, CONST_VEC, OUT1, types.float64, OUT1, types.boolean, OUT2, OUT1, OUT1, _INT_VEC, OUT1, OUT2, OUT2, OUT1, OUT2,
                          slot=(globals(), "_RUN_CYCLES"))
 
 #: Tolerance on the per-cycle speed check (rounding of streamed targets).
@@ -73,7 +73,7 @@ class TwinRobot:
         self.coworker = coworker
         if coworker is not None:
             parts = (coworker.mjcf_part(), *parts)
-        self.mj, self.data = load_cell(model, layout, tool=tool, parts=parts)
+        self.mj, self.data = load_cell(model, layout, tool=tool, parts=parts, mujoco_gravcomp=False)
         self._dyn_model = model if tool is None or tool.mass == 0.0 else model.with_payload(
             tool.mass, tool.com, tool.inertia)
         n = model.n
@@ -99,6 +99,8 @@ class TwinRobot:
         self._sensordata = self.data.sensordata
         self._no_log = np.zeros((0, self.mj.nsensordata))
         self._no_sensors = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+        self._kp = float(layout.servo_kp)
+        self._tau_g = np.zeros(n)
         self._q_min = np.ascontiguousarray(model.q_min, dtype=float)
         self._q_max = np.ascontiguousarray(model.q_max, dtype=float)
         if coworker is not None:
@@ -196,8 +198,8 @@ class TwinRobot:
         moves the coworker, runs the Python hooks, and steps the physics. Like the iiwa's joint
         position control, the servo is PD plus gravity compensation,
         ``kp (target - q) - kv qd + g(q)``, the total within ``tau_max``: MuJoCo's position
-        actuator with the bodies' gravity compensation routed through the actuators (see
-        ``mjcf``); damping is integrated implicitly. Without hooks the n cycles run in one
+        actuator driven to ``target + g(q) / kp`` with g from ``safecobot.dynamics`` (tool payload
+        included), saturated by its force range; damping is integrated implicitly. Without hooks the n cycles run in one
         compiled call; sensors (``measured_torques``, ``flange_wrench``, scans) then see the
         state after the last one, as after n single steps (MuJoCo evaluates them on the last
         cycle only, unless ``sensor_log`` asks for every cycle).
@@ -236,6 +238,7 @@ class TwinRobot:
         """n cycles of a ``step(total)`` call of which ``before`` are done."""
         done, joint = _RUN_CYCLES(self._addr[0], self._addr[1], n, self.period, self.data.time, self._ctrl,
                                   self._target, self._qd_cmd, self._velocity_mode, self._q_min, self._q_max,
+                                  self._dyn_model.packed, self._dyn_model.gravity, self._q_view, self._kp, self._tau_g,
                                   self.coworker is not None, *self._cw_args, self._sensordata, log)
         if joint >= 0:
             m = self.model
