@@ -186,3 +186,23 @@ def test_a_velocity_command_stops_a_compiled_run_at_the_limit_cycle():
 def test_coworker_must_be_a_coworker():
     with pytest.raises(sc.errors.InputTypeError, match="Coworker"):
         TwinRobot(sc.robots.iiwa14(), coworker="someone")
+
+
+def test_the_twins_gravity_compensation_equals_mujocos_gravcomp():
+    """Servo target + g(q)/kp (safecobot.dynamics, tool included) == MuJoCo's gravcomp through the actuators."""
+    from safecobot.sim import load_cell
+
+    m = sc.robots.iiwa14()
+    tool = ToolLoad(1.5, (0.0, 0.02, 0.06), np.eye(3) * 2e-3)
+    twin = TwinRobot(m, q0=sc.robots.HOME, tool=tool)
+    mj, d = load_cell(m, tool=tool)  # MuJoCo's gravcomp bodies
+    assert mj.body_gravcomp.any() and not twin.mj.body_gravcomp.any()
+    rng = np.random.default_rng(7)
+    target = sc.robots.HOME + rng.uniform(-0.001, 0.001, 7)
+    twin.command_joint_positions(target)
+    twin.data.qvel[:7] = rng.uniform(-0.2, 0.2, 7)
+    d.qpos[:7], d.qvel[:7], d.ctrl[:] = twin.data.qpos[:7], twin.data.qvel[:7], target
+    mujoco.mj_forward(mj, d)
+    twin.step()
+    np.testing.assert_allclose(twin.data.qfrc_actuator[:7], d.qfrc_actuator[:7], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(twin.data.qacc[:7], d.qacc[:7], rtol=1e-7, atol=1e-7)

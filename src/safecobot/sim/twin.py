@@ -17,10 +17,10 @@ import numpy as np
 
 from numba import types
 
-from .._checks import finite_joint_vector
+from .._checks import check_out, finite_joint_vector
 from .._fastcall import CONST_VEC, INT, OUT1, OUT2, PACKED, FastKernel
 from ..dynamics import inverse_dynamics
-from ..errors import InputShapeError, InputTypeError, JointLimitError, ModelError
+from ..errors import InputTypeError, JointLimitError, ModelError
 from ..robots.model import RobotModel
 from . import _coworker_kernels as _ck
 from ._cycle_kernel import run_cycles
@@ -209,11 +209,7 @@ class TwinRobot:
         n = int(n)
         log = self._no_log
         if sensor_log is not None:
-            shape = (n, self.mj.nsensordata)
-            if not (isinstance(sensor_log, np.ndarray) and sensor_log.dtype == np.float64 and sensor_log.shape == shape
-                    and sensor_log.flags.c_contiguous and sensor_log.flags.writeable):
-                raise InputShapeError(f"sensor_log must be a writeable C-contiguous float64 array of shape {shape}")
-            log = sensor_log
+            log = check_out(sensor_log, (n, self.mj.nsensordata), "sensor_log")
         if self.hooks:
             for k in range(n):
                 t = self.data.time
