@@ -16,12 +16,16 @@ def test_idle_cell_runs_and_reports(tmp_path):
     for key in ("real_time_factor", "missed_deadlines", "steps"):
         assert key in saved
     assert saved["steps"] == 2000 and metrics["real_time_factor"] > 1.0
-    assert saved["scans"] == 30 and saved["imu_samples"] == 200  # 15 Hz and 100 Hz over 2 s
+    # 15 Hz and 100 Hz: nominal times 0, 1/rate, ... 2 s, each sampled at the first cycle at or after it
+    assert saved["scans"] == 31 and saved["imu_samples"] == 201
+    assert saved["tcp_acc_samples"] == 2000  # the 1 kHz accelerometer, every cycle
     assert saved["max_joint_deviation_rad"] < 1e-6  # the robot holds its pose
     assert 0.0 < saved["min_robot_human_distance_m"] < 3.0
     rec = load_recording(tmp_path / "recording.npz")
-    assert rec["scan/ranges"].values.shape == (30, 811)
-    assert rec["imu/quat_wxyz"].values.shape == (200, 5, 4)
+    assert rec["scan/ranges"].values.shape == (31, 811)
+    acc = rec["tcp_acc_true"].values
+    np.testing.assert_allclose(np.linalg.norm(acc, axis=1), 9.81, atol=0.01)  # a held pose: it reads gravity
+    assert rec["imu/quat_wxyz"].values.shape == (201, 5, 4)
     np.testing.assert_allclose(np.linalg.norm(rec["imu/quat_wxyz"].values, axis=-1), 1.0, atol=1e-12)
     # the coworker is seen: some beams hit something besides the floor-level clutter-free cell
     assert (rec["scan/ranges"].values > 0).any()

@@ -88,7 +88,7 @@ def test_same_seed_same_motion_other_seed_other_sway():
 
 def test_mujoco_geoms_equal_capsules_and_imu_sites():
     cw = Coworker(D, SCRIPT, seed=5)
-    mj, d = load_cell(sc.robots.iiwa14(), parts=(cw.mjcf_part(),))
+    mj, d = load_cell(sc.robots.iiwa14(), parts=(cw.mjcf_part(),), explicit_pairs=False)  # keep the geom classes
     assert cw.body_names == BODY_NAMES
     for t in [0.0, 0.77, 2.3, 4.9, 7.1, 9.4, 30.0]:
         cw.apply(d, t)

@@ -1,8 +1,11 @@
 """Simulated 2-D laser scanner standing in for a SICK TiM5xx at leg height (thesis sec. 3.2.1).
 
-The scanner casts one horizontal fan of rays per scan with a single ``mujoco.mj_multiRay`` call
-against everything in the cell except the robot (floor, table, obstacles, the coworker's geoms),
-adds the device's range noise, and reports 0 where there is no echo, as the real device does.
+The scanner casts one horizontal fan of rays per scan against everything in the cell except the
+robot (floor, table, obstacles, the coworker's geoms), adds the device's range noise, and reports 0
+where there is no echo, as the real device does. The fan is cast by a Numba kernel
+(:mod:`._ray_fan`) that culls geoms by their silhouette before calling MuJoCo's ``mju_rayGeom``, so
+the readings equal ``mujoco.mj_multiRay``'s at a tenth to a twentieth of its cost; models with visible
+meshes, height fields or SDFs (which that kernel does not cast) use ``mj_multiRay`` itself.
 
 Scanner frame: origin at the scanner's optical centre, z up (the scan plane is horizontal), x the
 middle beam. Beam angles theta run counter-clockwise seen from above from -135 deg to +135 deg
@@ -26,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
+from ._ray_fan import STATUS_GEOM_TYPE, STATUS_OK, RayFan, fan_castable
 from ._sensor_math import SampleClock, Scheduled
 from .mjcf import CellLayout, MjcfPart
 
@@ -227,6 +231,16 @@ class LaserScanner(Scheduled):
     seed : int
         Seed of the noise generator (same seed, same scans).
 
+    Notes
+    -----
+    Decided at construction: when every geom the scanner can see is a primitive (plane, sphere,
+    capsule, ellipsoid, cylinder, box) and the model has no flexes, :meth:`cast` runs the culling
+    fan kernel of :mod:`._ray_fan`, in which the robot's geoms simply do not take part; otherwise
+    (a visible mesh, height field or SDF) it calls ``mujoco.mj_multiRay`` and continues beams that
+    met the robot past it with ``mj_ray``. Both give MuJoCo's distances and geom ids. Visibility
+    (alpha, group) is read at every scan, as MuJoCo does; should an edit make a mesh visible
+    later, the scanner switches to ``mj_multiRay`` for good.
+
     Examples
     --------
     >>> scanner = LaserScanner(mj, ScannerConfig(n_beams=271), seed=1)   # doctest: +SKIP
@@ -258,6 +272,7 @@ class LaserScanner(Scheduled):
         self._gid = np.empty(n, dtype=np.int32)
         self._one = np.empty(1, dtype=np.int32)
         self._group = None if config.geomgroup is None else np.array(config.geomgroup, dtype=np.uint8)
+        self._checked = None   # the last MjData found to belong to the model
         self.geom_names = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, i) or ""
                                 for i in range(model.ngeom))
         # invisible[g] for geom ids 0..ngeom-1; the extra last slot is index -1 (no hit).
@@ -270,6 +285,9 @@ class LaserScanner(Scheduled):
                 b = int(model.body_parentid[b])
             if b > 0 or any(self.geom_names[g].startswith(p) for p in config.exclude_prefixes):
                 self._invisible[g] = True
+        seen = ~self._invisible[:-1]
+        self._fan = (RayFan(model, self._vec.reshape(n, 3), self._group, seen)
+                     if fan_castable(model, self._group, seen) else None)
 
     # ------------------------------------------------------------------ schedule (next_time, is_due: Scheduled)
     def reset(self, seed: int | None = None, t0: float = 0.0) -> None:
@@ -289,11 +307,37 @@ class LaserScanner(Scheduled):
         Distances are 0 and ids -1 where nothing visible lies within ``range_max``. Uses the geom
         poses of the last ``mj_kinematics`` / ``mj_forward`` / ``mj_step`` on ``data``. The returned
         arrays are new.
+
+        Raises
+        ------
+        ModelError
+            If ``data`` is not an MjData of the scanner's model.
+        NonFiniteError
+            If a visible geom's pose is not finite (fan kernel only; ``mj_multiRay`` does not check).
         """
-        m, mj = self.model, self._mujoco
+        if data is not self._checked:
+            self._check_data(data)
+        fan = self._fan
+        if fan is not None:
+            status, g, dist, gid = fan.cast_status(data, self.position, self.config.range_max, 0.0)
+            if status == STATUS_OK:
+                return dist, gid
+            if status != STATUS_GEOM_TYPE:
+                fan.raise_for_status(status, g, self.position)
+            self._fan = None   # a mesh (or the like) became visible: MuJoCo's cast from now on
+        return self._cast_multiray(data)
+
+    def _check_data(self, data) -> None:
+        """Raise ModelError unless ``data`` belongs to the scanner's model (remembered once it does)."""
+        m = self.model
         if data.geom_xpos.shape[0] != m.ngeom:
             raise ModelError(f"data has {data.geom_xpos.shape[0]} geoms but the scanner's model has {m.ngeom}: "
                              "pass the MjData of the model the scanner was built for")
+        self._checked = data
+
+    def _cast_multiray(self, data) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`cast` with one ``mj_multiRay`` call, robot geoms looked past one by one."""
+        m, mj = self.model, self._mujoco
         rmax = self.config.range_max
         dist, gid = self._dist, self._gid
         mj.mj_multiRay(m, data, self.position, self._vec, self._group, 1, -1, gid, dist, None, self.n_beams, rmax)
