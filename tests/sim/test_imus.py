@@ -220,11 +220,14 @@ def test_kernel_matches_numpy_reference(rng):
     noise[0] = 0.0
     out = [np.empty((k, 4)) for _ in range(3)]
     sites = rng.permutation(k)  # the IMUs' rows of site_xmat, in any order
-    assert imu_orientations(xmat, sites, q_wb, mount, ref_yaw, drift, 0.3, noise / 0.3, *out)
+    walk = rng.standard_normal(k)
+    d0 = drift.copy()
+    assert imu_orientations(xmat, sites, q_wb, mount, ref_yaw, drift, 0.01, 0.05, walk, 0.3, noise / 0.3, *out)
+    np.testing.assert_allclose(drift, d0 + 0.01 + 0.05 * walk, atol=1e-15)  # the drift advanced first
     for got, want in zip(out, _reference_kernel(xmat[sites], q_wb, mount, ref_yaw, drift, noise)):
         np.testing.assert_allclose(got, want, atol=1e-12)
     xmat[sites[2], 4] = np.nan
-    assert not imu_orientations(xmat, sites, q_wb, mount, ref_yaw, drift, 0.3, noise / 0.3, *out)
+    assert not imu_orientations(xmat, sites, q_wb, mount, ref_yaw, drift, 0.0, 0.0, walk, 0.3, noise / 0.3, *out)
 
 
 def test_imu_schedule_and_bad_inputs(cell):

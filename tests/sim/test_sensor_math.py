@@ -29,3 +29,22 @@ def test_advance_rows_refuses_bad_times():
         clock.advance_rows([0.02, 0.01])
     assert clock.count == 0
     assert clock.advance_rows(np.zeros(0)).size == 0
+
+
+def test_measured_ranges_equal_the_numpy_formula(rng):
+    from safecobot.sim._sensor_math import measured_ranges
+
+    n = 500
+    true_r = rng.uniform(0.0, 9.0, n)
+    true_r[:20] = 0.02                      # closer than range_min: no echo
+    gid = rng.integers(-1, 5, n).astype(np.int32)
+    unit = rng.standard_normal(n)
+    dropped = rng.random(n) < 0.1
+    for drop in (dropped, np.zeros(0, dtype=bool)):
+        out = np.empty(n)
+        measured_ranges(true_r, gid, unit, 0.02, 0.01, 0.05, 8.0, drop, out)
+        want = np.clip(true_r + 0.01 + 0.02 * unit, 0.05, 8.0)
+        mask = (gid < 0) | (true_r < 0.05) | (drop if drop.size else False)
+        want[mask] = 0.0
+        np.testing.assert_array_equal(out, want)
+        assert (out[~mask] > 0.0).all() and out.max() <= 8.0

@@ -62,8 +62,8 @@ def _store(out, k, w, x, y, z):
 
 
 @njit(cache=True)
-def imu_orientations(site_xmat, sites, q_world_base, q_site_imu, ref_yaw, drift_yaw, noise_std, unit_noise,
-                     q_meas, q_true, q_base_seg):
+def imu_orientations(site_xmat, sites, q_world_base, q_site_imu, ref_yaw, drift_yaw, drift_step, walk_scale,
+                     walk_unit, noise_std, unit_noise, q_meas, q_true, q_base_seg):
     """Orientation of k IMUs in their reference frames, noisy and noise-free.
 
     For sensor k, with ``R_world_seg`` its site orientation:
@@ -85,8 +85,15 @@ def imu_orientations(site_xmat, sites, q_world_base, q_site_imu, ref_yaw, drift_
         Robot base orientation in the world frame (w, x, y, z).
     q_site_imu : ndarray, shape (k, 4)
         Mounting: IMU axes in the segment (site) frame (w, x, y, z).
-    ref_yaw, drift_yaw : ndarray, shape (k,)
-        Reference-frame heading and current heading drift [rad].
+    ref_yaw : ndarray, shape (k,)
+        Reference-frame heading [rad].
+    drift_yaw : ndarray, shape (k,)
+        Heading drift [rad], first advanced in place by ``drift_step + walk_scale * walk_unit``
+        (constant rate times dt, and a random-walk step of standard deviation ``walk_scale``).
+    drift_step, walk_scale : float
+        [rad].
+    walk_unit : ndarray, shape (k,)
+        Standard normal draws of the random walk.
     noise_std : float
         Standard deviation of the white orientation noise per axis [rad].
     unit_noise : ndarray, shape (k, 3)
@@ -102,6 +109,7 @@ def imu_orientations(site_xmat, sites, q_world_base, q_site_imu, ref_yaw, drift_
     bw, bx, by, bz = q_world_base[0], -q_world_base[1], -q_world_base[2], -q_world_base[3]
     ok = True
     for k in range(sites.shape[0]):
+        drift_yaw[k] += drift_step + walk_scale * walk_unit[k]
         sw, sx, sy, sz = _mat2quat(site_xmat, sites[k])
         gw, gx, gy, gz = _qmul(bw, bx, by, bz, sw, sx, sy, sz)
         _store(q_base_seg, k, gw, gx, gy, gz)
@@ -155,6 +163,23 @@ def unit_quat_wxyz(q, name: str) -> np.ndarray:
         raise ModelError(f"{name} must be (close to) a unit quaternion, got norm {n:.6g}")
     arr = arr / n
     return arr if arr[0] >= 0.0 else -arr
+
+
+@njit(cache=True)
+def measured_ranges(true_r, gid, unit_noise, sigma, bias, range_min, range_max, dropped, out):
+    """Scanner ranges out (n,) [m]: ``clip(true + bias + sigma * noise, range_min, range_max)``, 0 = no echo.
+
+    No echo where the beam met nothing (``gid < 0``), closer than ``range_min``, or ``dropped``
+    (a bool mask (n,) of dropouts, or an empty array for none). The clip keeps a noisy echo
+    within the working range (at least 0.1 mm, so that it never reads as "no echo").
+    """
+    lo = max(range_min, 1e-4)
+    for i in range(true_r.shape[0]):
+        r = true_r[i]
+        if gid[i] < 0 or r < range_min or (dropped.shape[0] > 0 and dropped[i]):
+            out[i] = 0.0
+        else:
+            out[i] = min(max(r + bias + sigma * unit_noise[i], lo), range_max)
 
 
 class NormalBlocks:

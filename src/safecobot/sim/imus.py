@@ -39,7 +39,8 @@ from .._fastcall import CONST_VEC, OUT1, OUT2, PACKED, VEC, FastKernel
 from ._sensor_math import NormalBlocks, SampleClock, Scheduled, imu_orientations, unit_quat_wxyz
 
 _IMU_ORIENTATIONS = FastKernel(imu_orientations, OUT2, types.Array(types.intp, 1, "C"), VEC, PACKED, CONST_VEC,
-                               OUT1, types.float64, PACKED, OUT2, OUT2, OUT2, slot=(globals(), "_IMU_ORIENTATIONS"))
+                               OUT1, types.float64, types.float64, CONST_VEC, types.float64, PACKED, OUT2, OUT2, OUT2,
+                               slot=(globals(), "_IMU_ORIENTATIONS"))
 
 _S = math.sqrt(0.5)
 #: Chest IMU in the torso frame: x_imu = -z_seg (down), y_imu = y_seg, z_imu = x_seg (out of the chest) = RotY(+90 deg).
@@ -141,7 +142,7 @@ class ImuConfig:
             unit_quat_wxyz(s.mounting_wxyz, f"mounting_wxyz of IMU {s.name!r}")
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ImuReading:
     """One sample of every IMU, with ground truth.
 
@@ -237,6 +238,8 @@ class ImuSet(Scheduled):
         self._identity = np.array([1.0, 0.0, 0.0, 0.0])
         self._normal = NormalBlocks(self.rng, (k, 3), 64)
         self._walk = NormalBlocks(self.rng, (k,), 64)
+        self._no_walk = np.zeros(k)
+        self._no_walk.setflags(write=False)
         self._bound: tuple | None = None
 
     # ------------------------------------------------------------------ schedule (next_time, is_due: Scheduled)
@@ -251,20 +254,20 @@ class ImuSet(Scheduled):
             self._walk = NormalBlocks(self.rng, (len(self.names),), 64)
 
     # ------------------------------------------------------------------ measurement
-    def _advance_drift(self, t: float) -> None:
-        if self._t_last is None:
-            self._t_last = t
-            return
-        dt = t - self._t_last
+    def _drift_terms(self, t: float) -> tuple[float, float, np.ndarray]:
+        """(constant-rate step, random-walk scale, unit draws) of the heading drift since the last read."""
+        last, self._t_last = self._t_last, t
+        if last is None or t == last:
+            return 0.0, 0.0, self._no_walk
+        dt = t - last
         if dt < 0.0:
-            raise ModelError(f"IMU read at t = {t} s after a read at {self._t_last} s: time went backwards; "
+            self._t_last = last
+            raise ModelError(f"IMU read at t = {t} s after a read at {last} s: time went backwards; "
                              "call reset() when restarting a simulation")
         c = self.config
-        if dt > 0.0:
-            self.drift_yaw += c.yaw_drift_rate * dt
-            if c.yaw_random_walk > 0.0:
-                self.drift_yaw += c.yaw_random_walk * math.sqrt(dt) * self._walk.next()
-        self._t_last = t
+        if c.yaw_random_walk > 0.0:
+            return c.yaw_drift_rate * dt, c.yaw_random_walk * math.sqrt(dt), self._walk.next()
+        return c.yaw_drift_rate * dt, 0.0, self._no_walk
 
     def _views(self, data) -> tuple:
         """(data, site_xmat, base orientation) views, fetched once per ``data`` (MjData attributes cost ~0.3 µs)."""
@@ -286,11 +289,10 @@ class ImuSet(Scheduled):
         b = self._bound
         if b is None or b[0] is not data:
             b = self._views(data)
-        self._advance_drift(t)
-        k = len(self.names)
-        meas, true, seg = np.empty((k, 4)), np.empty((k, 4)), np.empty((k, 4))
+        step, walk, unit = self._drift_terms(t)
+        meas, true, seg = np.empty((3, len(self.names), 4))
         if not _IMU_ORIENTATIONS(b[1], self._sites, b[2], self.mounting_wxyz, self.reference_yaw, self.drift_yaw,
-                                 self.config.noise_std, self._normal.next(), meas, true, seg):
+                                 step, walk, unit, self.config.noise_std, self._normal.next(), meas, true, seg):
             raise NonFiniteError("IMU site poses are not finite: run mj_forward on a finite state first")
         index = self.clock.advance(t)
         return ImuReading(time=t, index=index, names=self.names, quat_wxyz=meas, true_quat_wxyz=true,

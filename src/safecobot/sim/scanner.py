@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
 from ._ray_fan import STATUS_GEOM_TYPE, STATUS_OK, RayFan, fan_castable
-from ._sensor_math import SampleClock, Scheduled
+from ._sensor_math import NormalBlocks, SampleClock, Scheduled, measured_ranges
 from .mjcf import CellLayout, MjcfPart
 
 #: Beam counts of the TiM5xx family over 270 deg: TiM551 (1 deg), TiM561/571 (0.3333 deg).
@@ -258,6 +258,9 @@ class LaserScanner(Scheduled):
         self._mujoco = mujoco
         self.model, self.config = model, config
         self.rng = np.random.default_rng(seed)
+        self._normal = NormalBlocks(self.rng, (int(config.n_beams),), 16)  # 16 scans' noise per generator call
+        self._no_noise = np.zeros(int(config.n_beams))
+        self._no_dropout = np.zeros(0, dtype=bool)
         self.clock = SampleClock(config.rate)
         n = int(config.n_beams)
         self.n_beams = n
@@ -295,6 +298,7 @@ class LaserScanner(Scheduled):
         self.clock.reset(t0)
         if seed is not None:
             self.rng = np.random.default_rng(seed)
+            self._normal = NormalBlocks(self.rng, (self.n_beams,), 16)
 
     def invisible_geoms(self) -> np.ndarray:
         """Ids of the geoms the scanner never sees (the robot), shape (m,) int."""
@@ -383,19 +387,10 @@ class LaserScanner(Scheduled):
         c = self.config
         t = float(data.time)
         true_r, gid = self.cast(data)
-        no_echo = true_r < c.range_min
-        no_echo |= gid < 0
-        if c.range_noise_std > 0.0 or c.range_bias != 0.0:
-            ranges = self.rng.standard_normal(self.n_beams) if c.range_noise_std > 0.0 else np.zeros(self.n_beams)
-            ranges *= c.range_noise_std
-            ranges += true_r
-            ranges += c.range_bias
-            np.clip(ranges, max(c.range_min, 1e-4), c.range_max, out=ranges)
-        else:
-            ranges = true_r.copy()
-        if c.dropout > 0.0:
-            no_echo |= self.rng.random(self.n_beams) < c.dropout
-        ranges[no_echo] = 0.0
+        unit = self._normal.next() if c.range_noise_std > 0.0 else self._no_noise
+        dropped = self.rng.random(self.n_beams) < c.dropout if c.dropout > 0.0 else self._no_dropout
+        ranges = np.empty(self.n_beams)
+        measured_ranges(true_r, gid, unit, c.range_noise_std, c.range_bias, c.range_min, c.range_max, dropped, ranges)
         index = self.clock.advance(t)
         return LaserScan(time=t, index=index, angles=self.angles, ranges=ranges, true_ranges=true_r,
                          hit_geom=gid, position=self.position, yaw=self.yaw, geom_names=self.geom_names)

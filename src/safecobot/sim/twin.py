@@ -108,6 +108,11 @@ class TwinRobot:
         else:  # placeholders of the kernel's types; not read
             self._cw_args = (np.zeros((1, _ck.NCOL)), np.zeros(1), np.zeros(_ck.PARAM_LEN), np.zeros(0, dtype=np.int64),
                              np.zeros(_ck.WORK_LEN), np.zeros((0, 3)), np.zeros((0, 4)))
+        # Everything run_cycles takes but n, t0, the mode and the log, gathered once (the arrays are
+        # updated in place by the command methods).
+        self._kernel_args = (self._addr[0], self._addr[1], self._ctrl, self._target, self._qd_cmd,
+                             self._q_min, self._q_max, self._dyn_model.packed, self._dyn_model.gravity, self._q_view,
+                             self._kp, self._tau_g, coworker is not None, *self._cw_args, self._sensordata)
         self.digital_outputs = np.zeros(N_DIGITAL_OUTPUTS, dtype=bool)
         self.led = "off"
         mujoco.mj_forward(self.mj, self.data)
@@ -170,14 +175,14 @@ class TwinRobot:
             raise JointLimitError(
                 f"command_joint_positions: joint {j + 1} would move {step[j]:.6g} rad in one {self.period * 1e3:g} ms "
                 f"cycle, above its speed limit {self.model.qd_max[j]:.6g} rad/s; the command was not applied")
-        self._target = q.copy()
+        self._target[:] = q  # in place: the compiled loop's argument tuple holds this array
         self._velocity_mode = False
 
     def command_joint_velocities(self, qd) -> None:
         """Joint velocity command (n,) [rad/s], integrated each cycle; refused above ``qd_max``."""
         qd = finite_joint_vector(qd, self.model.n, "qd")
         self.model.check_limits(qd=qd)
-        self._qd_cmd = qd.copy()
+        self._qd_cmd[:] = qd
         self._velocity_mode = True
 
     def set_digital_output(self, index: int, value: bool) -> None:
@@ -232,10 +237,9 @@ class TwinRobot:
 
     def _run(self, n: int, log: np.ndarray, before: int, total: int) -> None:
         """n cycles of a ``step(total)`` call of which ``before`` are done."""
-        done, joint = _RUN_CYCLES(self._addr[0], self._addr[1], n, self.period, self.data.time, self._ctrl,
-                                  self._target, self._qd_cmd, self._velocity_mode, self._q_min, self._q_max,
-                                  self._dyn_model.packed, self._dyn_model.gravity, self._q_view, self._kp, self._tau_g,
-                                  self.coworker is not None, *self._cw_args, self._sensordata, log)
+        a = self._kernel_args
+        done, joint = _RUN_CYCLES(a[0], a[1], n, self.period, self.data.time, a[2], a[3], a[4], self._velocity_mode,
+                                  *a[5:], log)
         if joint >= 0:
             m = self.model
             nxt = self._target[joint] + self._qd_cmd[joint] * self.period
