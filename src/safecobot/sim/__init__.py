@@ -1,4 +1,4 @@
-"""MuJoCo digital twin of the collaborative cell (work in progress, issue 4).
+"""MuJoCo digital twin of the collaborative cell: robot, coworker, sensors, recording, rendering.
 
 The MJCF is built from the same :class:`~safecobot.robots.RobotModel` that kinematics and
 dynamics use, so the twin's mass matrix and bias forces equal ``safecobot.dynamics``.
