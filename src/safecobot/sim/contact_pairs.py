@@ -32,7 +32,8 @@ def filtered_geom_pairs(mj) -> list[tuple[int, int]]:
             wi, wj = int(weld[mj.geom_bodyid[i]]), int(weld[mj.geom_bodyid[j]])
             if wi == wj:
                 continue
-            if filter_parent and ((wi != 0 and int(weld[parent[wj]]) == wi) or (wj != 0 and int(weld[parent[wi]]) == wj)):
+            if filter_parent and ((wi != 0 and int(weld[parent[wj]]) == wi)
+                                  or (wj != 0 and int(weld[parent[wi]]) == wj)):
                 continue
             lo, hi = min(wi, wj), max(wi, wj)
             if (lo << 16) + hi in excluded:

@@ -28,9 +28,14 @@ from .coworker import Coworker
 from .mjcf import CellLayout, MjcfPart, ToolLoad, load_cell
 
 _INT_VEC = types.Array(types.int64, 1, "C")
-_RUN_CYCLES = FastKernel(run_cycles, INT, INT, INT, types.float64, types.float64, OUT1, OUT1, OUT1, types.boolean,
-                         CONST_VEC, CONST_VEC, PACKED, CONST_VEC, OUT1, types.float64, OUT1, types.boolean, OUT2, OUT1, OUT1, _INT_VEC, OUT1, OUT2, OUT2, OUT1, OUT2,
-                         slot=(globals(), "_RUN_CYCLES"))
+_RUN_CYCLES = FastKernel(
+    run_cycles,
+    INT, INT, INT, types.float64, types.float64,                      # m, d, n, dt, t0
+    OUT1, OUT1, OUT1, types.boolean, CONST_VEC, CONST_VEC,            # ctrl, target, qd_cmd, mode, limits
+    PACKED, CONST_VEC, OUT1, types.float64, OUT1,                     # gravity compensation
+    types.boolean, OUT2, OUT1, OUT1, _INT_VEC, OUT1, OUT2, OUT2,      # coworker
+    OUT1, OUT2,                                                       # sensordata, sensor_log
+    slot=(globals(), "_RUN_CYCLES"))
 
 #: Tolerance on the per-cycle speed check (rounding of streamed targets).
 _SPEED_SLACK = 1.0 + 1e-9

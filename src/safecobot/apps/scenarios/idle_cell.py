@@ -70,8 +70,8 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     log = np.empty((steps, twin.mj.nsensordata))  # every cycle's sensor data (joint torques, F/T, accelerometer)
     ticks = steps // DISTANCE_EVERY + 1
     n_scan_max = int(math.ceil(duration * scan_cfg.rate)) + 2
-    scan_t, scan_r, scan_true = np.empty(n_scan_max), np.empty((n_scan_max, scanner.n_beams)), np.empty((n_scan_max, scanner.n_beams))
-    imu_t, imu_q, imu_true = np.empty(ticks + 1), np.empty((ticks + 1, len(imus.names), 4)), np.empty((ticks + 1, len(imus.names), 4))
+    scan_t, (scan_r, scan_true) = np.empty(n_scan_max), np.empty((2, n_scan_max, scanner.n_beams))
+    imu_t, (imu_q, imu_true) = np.empty(ticks + 1), np.empty((2, ticks + 1, len(imus.names), 4))
     joint_t, joints = np.empty(ticks), np.empty((ticks, model.n))
     late_chunks = 0
     worst = 0.0
