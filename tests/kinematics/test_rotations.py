@@ -46,3 +46,22 @@ def test_pose_error():
     Tt[:3, :3] = _rot([1, 0, 0], 0.3)
     Tt[:3, 3] = [0.1, 0.2, 0.3]
     np.testing.assert_allclose(pose_error(Tt, T), [0.1, 0.2, 0.3, 0.3, 0, 0], atol=1e-12)
+
+
+def test_quaternion_product_conjugate_and_rotation_match_matrices(rng):
+    from safecobot.kinematics.rotations import (quaternion_wxyz_conjugate, quaternion_wxyz_multiply,
+                                                rotate_by_quaternion_wxyz)
+
+    q = rng.normal(size=(6, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    p = rng.normal(size=(6, 4))
+    p /= np.linalg.norm(p, axis=1, keepdims=True)
+    v = rng.normal(size=(6, 3))
+    pq = quaternion_wxyz_multiply(p, q)
+    for k in range(6):
+        Rp, Rq = matrix_from_quaternion_wxyz(p[k]), matrix_from_quaternion_wxyz(q[k])
+        np.testing.assert_allclose(matrix_from_quaternion_wxyz(pq[k]), Rp @ Rq, atol=1e-12)
+        np.testing.assert_allclose(rotate_by_quaternion_wxyz(q[k], v[k]), Rq @ v[k], atol=1e-12)
+        np.testing.assert_allclose(matrix_from_quaternion_wxyz(quaternion_wxyz_conjugate(q[k])), Rq.T, atol=1e-12)
+    np.testing.assert_allclose(rotate_by_quaternion_wxyz(q, v), np.einsum("kij,kj->ki", np.array(
+        [matrix_from_quaternion_wxyz(x) for x in q]), v), atol=1e-12)  # broadcast over rows

@@ -9,7 +9,8 @@ from .inverse import IKResult, inverse
 from .jacobian import jacobian, tcp_pose_and_jacobian
 from .nullspace import null_space_projector
 from .pseudoinverse import dls, manipulability, pinv, singular_values
-from .rotations import matrix_from_quaternion_wxyz, pose_error, quaternion_wxyz_from_matrix, rotation_vector
+from .rotations import (matrix_from_quaternion_wxyz, pose_error, quaternion_wxyz_conjugate, quaternion_wxyz_from_matrix,
+                        quaternion_wxyz_multiply, rotate_by_quaternion_wxyz, rotation_vector)
 
 __all__ = [
     "link_frames",
@@ -29,4 +30,7 @@ __all__ = [
     "rotation_vector",
     "quaternion_wxyz_from_matrix",
     "matrix_from_quaternion_wxyz",
+    "quaternion_wxyz_multiply",
+    "quaternion_wxyz_conjugate",
+    "rotate_by_quaternion_wxyz",
 ]

@@ -52,3 +52,32 @@ def pose_error(T_target: np.ndarray, T: np.ndarray) -> np.ndarray:
     e[:3] = T_target[:3, 3] - T[:3, 3]
     e[3:] = rotation_vector(T_target[:3, :3] @ T[:3, :3].T)
     return e
+
+
+def quaternion_wxyz_multiply(a, b) -> np.ndarray:
+    """Hamilton product ``a * b`` of quaternions (w, x, y, z), broadcast over leading axes (..., 4).
+
+    With active rotations ``q_a_c = q_a_b * q_b_c`` (frame c expressed in frame a).
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack([aw * bw - ax * bx - ay * by - az * bz,
+                     aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw], axis=-1)
+
+
+def quaternion_wxyz_conjugate(q) -> np.ndarray:
+    """Conjugate (w, -x, -y, -z) (..., 4): the inverse rotation of a unit quaternion."""
+    q = np.array(q, dtype=float)
+    q[..., 1:] *= -1.0
+    return q
+
+
+def rotate_by_quaternion_wxyz(q, v) -> np.ndarray:
+    """``q v q^-1`` for unit quaternions q (..., 4) and vectors v (..., 3), broadcast (thesis eq. 3.17)."""
+    q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+    w, u = q[..., :1], q[..., 1:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)

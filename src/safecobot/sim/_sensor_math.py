@@ -138,11 +138,6 @@ def imu_orientations(site_xmat, sites, q_world_base, q_site_imu, ref_yaw, drift_
     return ok
 
 
-def quat_wxyz_multiply(a, b) -> np.ndarray:
-    """Hamilton product ``a * b`` of quaternions (w, x, y, z), shape (4,)."""
-    return np.array(_qmul(*(float(v) for v in a), *(float(v) for v in b)))
-
-
 def quat_wxyz_about_z(angle: float) -> np.ndarray:
     """Unit quaternion (w, x, y, z) of a rotation by ``angle`` [rad] about z."""
     return np.array([math.cos(0.5 * angle), 0.0, 0.0, math.sin(0.5 * angle)])

@@ -36,17 +36,17 @@ from numba import types
 
 from ..errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
 from .._fastcall import CONST_VEC, OUT1, OUT2, PACKED, VEC, FastKernel
+from ..perception import imu_calibration as _perception_imus
 from ._sensor_math import NormalBlocks, SampleClock, Scheduled, imu_orientations, unit_quat_wxyz
 
 _IMU_ORIENTATIONS = FastKernel(imu_orientations, OUT2, types.Array(types.intp, 1, "C"), VEC, PACKED, CONST_VEC,
                                OUT1, types.float64, types.float64, CONST_VEC, types.float64, PACKED, OUT2, OUT2, OUT2,
                                slot=(globals(), "_IMU_ORIENTATIONS"))
 
-_S = math.sqrt(0.5)
 #: Chest IMU in the torso frame: x_imu = -z_seg (down), y_imu = y_seg, z_imu = x_seg (out of the chest) = RotY(+90 deg).
-CHEST_MOUNTING_WXYZ = (_S, 0.0, _S, 0.0)
+CHEST_MOUNTING_WXYZ = tuple(_perception_imus.CHEST_MOUNTING_WXYZ.tolist())
 #: Arm IMU in the limb frame: x_imu = z_seg (along the limb, proximal -> distal) = RotY(-90 deg).
-LIMB_MOUNTING_WXYZ = (_S, 0.0, -_S, 0.0)
+LIMB_MOUNTING_WXYZ = tuple(_perception_imus.LIMB_MOUNTING_WXYZ.tolist())
 
 
 @dataclass(frozen=True)
@@ -221,7 +221,7 @@ class ImuSet(Scheduled):
         self.rng = np.random.default_rng(seed)
         mount = np.array([unit_quat_wxyz(s.mounting_wxyz, s.name) for s in config.sensors])
         if config.mount_misalignment_std > 0.0:
-            from ._sensor_math import quat_wxyz_multiply
+            from ..kinematics.rotations import quaternion_wxyz_multiply as quat_wxyz_multiply
 
             err = config.mount_misalignment_std * self.rng.standard_normal((k, 3))
             mount = np.array([quat_wxyz_multiply(q, _rotvec_quat(e)) for q, e in zip(mount, err)])

@@ -1,0 +1,113 @@
+"""IMU calibration into the robot base frame (thesis sec. 3.2.2.1-2, eqs. 3.15 and 3.16).
+
+Each IMU reports its orientation ``w_imu^ref`` (quaternion (w, x, y, z) that turns IMU-frame
+vectors into its own reference frame: magnetic north / gravity, or wherever a 6-axis filter
+started). The controller needs ``w_imu^b``, the IMU in the robot base frame. Calibration: the
+coworker holds a predefined pose, so each IMU's orientation in the base ``w_imu,init^b`` is
+known; one reading ``w_imu,init^ref`` in that pose gives the base in the reference frame
+
+    w_b^ref = w_imu,init^ref (w_imu,init^b)^-1                 (eq. 3.15; the thesis writes the
+                                                               second factor as w_b^imu,init)
+
+and every later reading maps into the base frame by ``w_imu^b = w_ref^b w_imu^ref`` with
+``w_ref^b = (w_b^ref)^-1`` (eq. 3.16). Each IMU has its own reference (their headings differ by
+a few degrees in practice), so there is one ``w_ref^b`` per sensor.
+
+:func:`calibration_pose_orientations` gives the IMU orientations of the standard calibration
+pose (standing upright facing a known heading, arms hanging) from the body model and the
+mountings of sec. 3.2.2; a real cell marks that spot and heading on the floor.
+
+Quaternions are unit, (w, x, y, z), and returned with w >= 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._checks import finite_array
+from ..errors import InputShapeError, NonFiniteError
+from ..kinematics.rotations import quaternion_wxyz_conjugate, quaternion_wxyz_from_matrix, quaternion_wxyz_multiply
+from .anthropometry import BodyDimensions
+from .human_capsules import human_capsules_from_angles
+
+_S = np.sqrt(0.5)
+#: IMU mountings in their segment frames (thesis sec. 3.2.2), (w, x, y, z). Chest: x down, y left,
+#: z out of the chest (segment frame [heading, left, up] -> RotY(+90 deg)). Arms: x along the
+#: segment (segment z) -> RotY(-90 deg). The same conventions as the twin's IMUs.
+CHEST_MOUNTING_WXYZ = np.array([_S, 0.0, _S, 0.0])
+LIMB_MOUNTING_WXYZ = np.array([_S, 0.0, -_S, 0.0])
+#: The five IMUs in thesis order, with the capsule index (``CAPSULE_NAMES``) of their segment.
+IMU_NAMES = ("chest", "upper_arm_left", "forearm_left", "upper_arm_right", "forearm_right")
+IMU_SEGMENTS = (0, 1, 2, 3, 4)
+
+
+def unit_quaternions_wxyz(q, shape: tuple[int, ...], name: str) -> np.ndarray:
+    """Validated unit quaternions (w, x, y, z) of ``shape`` (..., 4), normalised, w >= 0."""
+    q = np.array(finite_array(q, shape, name), dtype=float)
+    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    if np.any(n < 1e-9):
+        raise NonFiniteError(f"{name} holds a zero quaternion")
+    q /= n
+    return q * np.where(q[..., :1] < 0.0, -1.0, 1.0)
+
+
+def _hemisphere(q: np.ndarray) -> np.ndarray:
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return q * np.where(q[..., :1] < 0.0, -1.0, 1.0)
+
+
+@dataclass(frozen=True)
+class ImuCalibration:
+    """Result of eq. 3.15: one ``w_ref^b`` per IMU.
+
+    Attributes
+    ----------
+    q_base_ref : ndarray, shape (k, 4)
+        ``w_ref^b``: each IMU's reference frame in the robot base frame, (w, x, y, z).
+    """
+
+    q_base_ref: np.ndarray
+
+    def to_base(self, q_ref_imu) -> np.ndarray:
+        """Eq. 3.16: IMU orientations (k, 4) in their reference frames -> in the robot base frame (k, 4)."""
+        k = self.q_base_ref.shape[0]
+        q = unit_quaternions_wxyz(q_ref_imu, (k, 4), "q_ref_imu")
+        return _hemisphere(quaternion_wxyz_multiply(self.q_base_ref, q))
+
+
+def calibrate_imus(q_ref_imu_init, q_base_imu_init) -> ImuCalibration:
+    """Eq. 3.15 for k IMUs: readings (k, 4) taken in the calibration pose, whose base-frame
+    orientations (k, 4) are known -> :class:`ImuCalibration`.
+
+    ``w_b^ref = w_imu,init^ref (w_imu,init^b)^-1`` and ``w_ref^b = (w_b^ref)^-1``.
+    """
+    shape = np.shape(q_ref_imu_init)
+    if len(shape) != 2 or shape[1] != 4:
+        raise InputShapeError(f"q_ref_imu_init must have shape (k, 4), got {shape}")
+    meas = unit_quaternions_wxyz(q_ref_imu_init, shape, "q_ref_imu_init")
+    known = unit_quaternions_wxyz(q_base_imu_init, meas.shape, "q_base_imu_init")
+    q_ref_base = quaternion_wxyz_multiply(meas, quaternion_wxyz_conjugate(known))
+    q = _hemisphere(quaternion_wxyz_conjugate(q_ref_base))
+    q.setflags(write=False)
+    return ImuCalibration(q)
+
+
+def calibration_pose_orientations(dims: BodyDimensions, yaw: float, mountings=None) -> np.ndarray:
+    """Base-frame orientations (5, 4) of the five IMUs when the coworker stands upright facing ``yaw``
+    [rad] (heading in the robot base frame) with the arms hanging straight down.
+
+    ``mountings`` (5, 4): each IMU in its segment frame (default: the thesis mountings,
+    :data:`CHEST_MOUNTING_WXYZ` and :data:`LIMB_MOUNTING_WXYZ`).
+    """
+    if mountings is None:
+        mountings = np.array([CHEST_MOUNTING_WXYZ] + [LIMB_MOUNTING_WXYZ] * 4)
+    mount = unit_quaternions_wxyz(mountings, (5, 4), "mountings")
+    pose = human_capsules_from_angles(dims, (0.0, 0.0), yaw, np.zeros((2, 4)))
+    seg = np.array([quaternion_wxyz_from_matrix(pose.frames[c]) for c in IMU_SEGMENTS])
+    return _hemisphere(quaternion_wxyz_multiply(seg, mount))
+
+
+__all__ = ["ImuCalibration", "calibrate_imus", "calibration_pose_orientations", "unit_quaternions_wxyz",
+           "CHEST_MOUNTING_WXYZ", "LIMB_MOUNTING_WXYZ", "IMU_NAMES", "IMU_SEGMENTS"]
