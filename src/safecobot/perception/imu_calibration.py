@@ -70,11 +70,14 @@ class ImuCalibration:
 
     q_base_ref: np.ndarray
 
-    def to_base(self, q_ref_imu) -> np.ndarray:
-        """Eq. 3.16: IMU orientations (k, 4) in their reference frames -> in the robot base frame (k, 4)."""
-        k = self.q_base_ref.shape[0]
-        q = unit_quaternions_wxyz(q_ref_imu, (k, 4), "q_ref_imu")
-        return _hemisphere(quaternion_wxyz_multiply(self.q_base_ref, q))
+    def to_base(self, q_ref_imu, sensors=None) -> np.ndarray:
+        """Eq. 3.16: IMU orientations (k, 4) in their reference frames -> in the robot base frame (k, 4).
+
+        ``sensors``: indices (k,) of the calibrated IMUs the rows belong to (default: all, in order).
+        """
+        ref = self.q_base_ref if sensors is None else self.q_base_ref[np.asarray(sensors, dtype=int)]
+        q = unit_quaternions_wxyz(q_ref_imu, ref.shape, "q_ref_imu")
+        return _hemisphere(quaternion_wxyz_multiply(ref, q))
 
 
 def calibrate_imus(q_ref_imu_init, q_base_imu_init) -> ImuCalibration:

@@ -5,4 +5,5 @@ Each scenario is a module here with ``run(out: Path, seed: int, duration: float 
 
 SCENARIOS = {
     "idle-cell": "safecobot.apps.scenarios.idle_cell",
+    "human-pose": "safecobot.apps.scenarios.human_pose",
 }
