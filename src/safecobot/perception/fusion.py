@@ -11,7 +11,7 @@ returns at any time t (the controller's 1 kHz) a :class:`HumanPose`:
   velocity Kalman filter), the arm points' as torso velocity plus the rate of change of their
   offset from the torso over successive IMU samples, low-pass filtered (time constant
   ``velocity_time_constant_s``); the torso position is extrapolated with its velocity from the
-  scan time to t;
+  scan time to t (at most ``laser_max_age_s`` ahead);
 - :meth:`HumanPose.velocity_at` and :func:`relative_velocity`, the human-robot relative velocity
   the avoidance uses (thesis eqs. 3.23-3.28);
 - other people seen by the laser, without IMUs: one upright capsule each that covers every arm
@@ -274,7 +274,7 @@ class HumanPoseEstimator:
         if self._torso is None or "chest" in missing:
             return HumanPose(t, None, zeros, zeros.copy(), others, False, self._present, tuple(stale), tuple(missing),
                              age, 0.0, self._track)
-        dt_scan = max(0.0, t - self._laser_time)
+        dt_scan = min(max(0.0, t - self._laser_time), c.laser_max_age_s)  # no extrapolating far past a lost scan
         v2 = self._v_torso
         xy = self._torso + v2 * dt_scan                        # extrapolate from the scan to t
         caps = upper_body_capsules(self.dims, xy, c.floor_z, self._q_base)
