@@ -1,10 +1,15 @@
-"""Perception: the coworker's body model and (to come) laser-scan and IMU processing.
+"""Perception: the coworker's body model, laser-scan and IMU processing, and their fusion.
 
-Pure computation (numpy/Numba, no MuJoCo), shared by the MuJoCo twin and the real cell.
+Pure computation (numpy/Numba, no MuJoCo, no sockets), shared by the MuJoCo twin and the real cell.
 
 - :mod:`.anthropometry`: ANSUR II body dimensions, P5/P50/P95, men and women (spec sec. 6).
 - :mod:`.human_capsules`: torso, arm and leg capsules from torso position, heading and arm
   directions or angles (thesis sec. 3.2, eqs. 3.17-3.22).
+- :mod:`.laser`: scan filtering, background, legs, people and tracks (eqs. 3.11-3.14, 3.20).
+- :mod:`.imu_calibration`, :mod:`.imu_limbs`: IMUs into the robot base (eqs. 3.15, 3.16) and the
+  upper-body capsules from them (eqs. 3.17-3.22).
+- :mod:`.fusion`: capsules, velocities and staleness of the coworker for the controller.
+- :mod:`.accelerometer`: mounting calibration and gravity compensation (Appendix C).
 
 Not a certified safety function: see docs/coworker.md.
 """
