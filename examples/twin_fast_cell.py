@@ -29,7 +29,7 @@ def main(duration: float = 5.0) -> None:
     wall0 = time.perf_counter()
     while c < steps:
         # cycles until the next 100 Hz IMU sample or the next scan, whichever comes first
-        nxt = min(steps, (c // 10 + 1) * 10, max(c + 1, int(np.ceil(scanner.next_time / twin.period - 1e-6))))
+        nxt = min(steps, (c // 10 + 1) * 10, c + scanner.cycles_until_due(twin.time(), twin.period))
         twin.step(nxt - c, sensor_log=log[c:nxt])
         c = nxt
         if scanner.is_due(twin.time()):

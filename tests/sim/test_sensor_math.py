@@ -48,3 +48,23 @@ def test_measured_ranges_equal_the_numpy_formula(rng):
         want[mask] = 0.0
         np.testing.assert_array_equal(out, want)
         assert (out[~mask] > 0.0).all() and out.max() <= 8.0
+
+
+def test_cycles_until_due_lands_on_the_first_cycle_at_or_after_the_sample():
+    from safecobot.sim._sensor_math import Scheduled
+
+    class Sensor(Scheduled):
+        def __init__(self, rate):
+            self.clock = SampleClock(rate)
+
+    s = Sensor(15.0)
+    t, dt, taken = 0.0, 1e-3, []
+    for _ in range(40):
+        n = s.cycles_until_due(t, dt)
+        assert n >= 1
+        for _ in range(n):
+            t += dt  # MuJoCo-style accumulated time
+        assert s.is_due(t)
+        assert n == 1 or not s.is_due(t - dt)  # not due one cycle earlier: no cycle skipped past the sample
+        taken.append(s.clock.advance(t))
+    assert taken == list(range(40)) and t == pytest.approx(39 / 15, abs=1.5e-3)

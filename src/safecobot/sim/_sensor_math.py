@@ -296,3 +296,8 @@ class Scheduled:
     def is_due(self, t: float) -> bool:
         """True when a sample is due at simulation time ``t`` [s]."""
         return self.clock.is_due(t)
+
+    def cycles_until_due(self, t: float, dt: float) -> int:
+        """Control cycles of ``dt`` [s] from time ``t`` to the first cycle at or after the next sample
+        time (at least 1): how far ``TwinRobot.step(n)`` may run before this sensor must be read."""
+        return max(1, math.ceil((self.clock.next_time - float(t) - SampleClock.EPS) / dt - 1e-6))

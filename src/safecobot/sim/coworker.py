@@ -469,9 +469,23 @@ class Coworker:
         _k.apply_mocap(self._time(t), self._table, self._t0s, self._params, b[1], self._work, b[2], b[3])
 
 
+#: Laps around the cell's robot table, 1.2 m from its centre (the table is 1.2 m x 1.2 m), from
+#: and back to the default start 1.5 m in front of it [m, world xy].
+TABLE_LAP = ((1.2, 1.2), (-1.2, 1.2), (-1.2, -1.2), (1.2, -1.2), (1.5, 0.0))
+
+
+def table_laps(duration: float, speed: float = 1.0) -> tuple:
+    """A script of enough laps of :data:`TABLE_LAP` at ``speed`` [m/s], each followed by 1 s facing
+    the robot, to fill ``duration`` [s] (start the coworker at the default start)."""
+    lap_length = math.dist((1.5, 0.0), TABLE_LAP[0]) + sum(math.dist(a, b) for a, b in zip(TABLE_LAP, TABLE_LAP[1:]))
+    laps = max(1, math.ceil(float(duration) / (lap_length / _positive(speed, "speed") + 1.0)))
+    return (Walk(TABLE_LAP, speed=speed), Stand(1.0, yaw=math.pi)) * laps
+
+
 def _v(x) -> str:
     return " ".join(f"{float(v):.17g}" for v in np.ravel(x))
 
 
-__all__ = ["Coworker", "Walk", "Stand", "Reach", "HoldForearmOut", "LowerArm", "Segment", "BODY_NAMES",
+__all__ = ["Coworker", "Walk", "Stand", "Reach", "HoldForearmOut", "LowerArm", "Segment", "BODY_NAMES", "TABLE_LAP",
+           "table_laps",
            "IMU_SITES", "reach_arm_angles", "arm_angles_from_directions"]

@@ -110,7 +110,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     with Progress(console=console, transient=True) as progress:
         task = progress.add_task("human pose: simulated seconds", total=duration)
         while c < steps:
-            nxt = max(c + 1, min(steps, (c // TICK + 1) * TICK, int(math.ceil(scanner.next_time / dt - 1e-6))))
+            nxt = min(steps, (c // TICK + 1) * TICK, c + scanner.cycles_until_due(twin.data.time, dt))
             twin.step(nxt - c)
             c = nxt
             t = twin.data.time

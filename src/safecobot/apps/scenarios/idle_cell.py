@@ -22,8 +22,7 @@ from rich.progress import Progress
 
 from ... import geometry, kinematics, robots
 from ...sim import CellRenderer, Recorder, TwinRobot
-from ...sim.coworker import Coworker, Stand, Walk
-from ...sim._sensor_math import SampleClock
+from ...sim.coworker import Coworker, table_laps
 from ...sim.imus import EefAccelerometer, ImuSet
 from ...sim.scanner import LaserScanner, ScannerConfig, scanner_mjcf_part
 from ...errors import ModelError
@@ -31,23 +30,8 @@ from ..report import write_report
 
 DEFAULT_DURATION = 30.0
 DISTANCE_EVERY = 10  # cycles: 100 Hz distance and joint logging
-#: Laps around the table 1.2 m from its centre (the table is 1.2 m x 1.2 m).
-LAP = ((1.2, 1.2), (-1.2, 1.2), (-1.2, -1.2), (1.2, -1.2), (1.5, 0.0))
-
-
-def coworker_script(duration: float) -> tuple:
-    """Enough laps (walk at 1 m/s, pause 1 s facing the robot) to fill ``duration``."""
-    lap_length = math.dist((1.5, 0.0), LAP[0]) + sum(math.dist(a, b) for a, b in zip(LAP, LAP[1:]))
-    laps = max(1, math.ceil(duration / (lap_length / 1.0 + 1.0)))
-    script = []
-    for _ in range(laps):
-        script += [Walk(LAP, speed=1.0), Stand(1.0, yaw=math.pi)]
-    return tuple(script)
-
-
-def _cycles_until(t_due: float, dt: float) -> int:
-    """The first cycle count k whose time k dt reaches ``t_due`` [s] (within the clocks' tolerance)."""
-    return max(1, math.ceil((t_due - SampleClock.EPS) / dt - 1e-6))
+#: The coworker's script: laps around the table (shared with the TiM and IMU stream devices).
+coworker_script = table_laps
 
 
 def run(out: Path, seed: int = 0, duration: float | None = None, console: Console | None = None) -> dict:
@@ -89,8 +73,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         task = progress.add_task("idle cell: simulated seconds", total=duration)
         while c < steps:
             # run to the next cycle at which a sensor samples: the 100 Hz grid or the scanner
-            nxt = max(c + 1, min(steps, (c // DISTANCE_EVERY + 1) * DISTANCE_EVERY,
-                                 _cycles_until(scanner.next_time, dt)))
+            nxt = min(steps, (c // DISTANCE_EVERY + 1) * DISTANCE_EVERY, c + scanner.cycles_until_due(twin.data.time, dt))
             n = nxt - c
             c0 = time.perf_counter()
             twin.step(n, sensor_log=log[c:nxt])
