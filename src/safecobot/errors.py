@@ -58,6 +58,94 @@ class UnreachablePoseError(ConvergenceError):
     """Inverse kinematics found no joint configuration within limits that reaches the target pose."""
 
 
+class ProtocolError(SafecobotError, ValueError):
+    """Bytes on a wire do not follow the protocol (framing, field layout, values)."""
+
+
+class FramingError(ProtocolError):
+    """A frame of a byte stream is malformed: bad checksum, oversized, cut short, or not a frame at all.
+
+    Attributes
+    ----------
+    reason : str
+        ``"garbage"``, ``"cut"`` (a frame ended early), ``"checksum"``, ``"oversized"``, ``"length"`` or "".
+    dialect : str
+        Dialect of the offending frame where known (``"A"`` or ``"B"``), else "".
+    """
+
+    def __init__(self, message: str, reason: str = "", dialect: str = "") -> None:
+        super().__init__(message)
+        self.reason = reason
+        self.dialect = dialect
+
+
+class TelegramError(ProtocolError):
+    """A telegram's fields are missing, truncated, out of range or inconsistent with each other.
+
+    Attributes
+    ----------
+    field : str
+        Name of the field that was wrong (e.g. ``"number of data"``), or "" when not one field.
+    reason : str
+        What was wrong with it: ``"truncated"`` (the telegram ends before it), ``"trailing"`` (bytes
+        left after the last field), ``"syntax"`` (not a number/string of its type), ``"range"``
+        (does not fit or is not allowed), ``"inconsistent"`` (contradicts another field), or "".
+    """
+
+    def __init__(self, message: str, field: str = "", reason: str = "") -> None:
+        super().__init__(message)
+        self.field = field
+        self.reason = reason
+
+
+class DeviceError(SafecobotError, RuntimeError):
+    """A device refused a request with an error reply."""
+
+
+class SopasError(DeviceError):
+    """A SICK device answered ``sFA <code>``: the request was refused.
+
+    Attributes
+    ----------
+    code : int
+        SOPAS error code (0..26, see :data:`safecobot.interfaces.sick.SOPAS_ERRORS`).
+    name : str
+        Its SOPAS name, e.g. ``"Sopas_Error_METHODIN_ACCESSDENIED"``.
+    request : str
+        The request that was refused (readable form).
+    """
+
+    def __init__(self, message: str, code: int, name: str, request: str = "") -> None:
+        super().__init__(message)
+        self.code, self.name, self.request = code, name, request
+
+
+class DeviceTimeoutError(SafecobotError, TimeoutError):
+    """A device did not answer, or delivered no data, within the allowed time."""
+
+
+class StaleScanError(DeviceTimeoutError):
+    """No new scan arrived within the allowed time (the stream stalled or was never started)."""
+
+
+class ConnectionClosedError(SafecobotError, ConnectionError):
+    """The peer closed the connection (or it broke) while a reply or data were expected."""
+
+
+class ImuStreamError(ProtocolError):
+    """An IMU stream sample or datagram is invalid: bad magic, version or size, a non-finite value,
+    a quaternion that is not unit, or a bad sensor name, id or sequence number."""
+
+
+class ImuSendError(SafecobotError, OSError):
+    """An IMU sample could not be sent for a lasting reason (closed sender, unusable address);
+    transient network failures are counted instead of raised."""
+
+
+class StaleSampleError(DeviceTimeoutError):
+    """A sensor's newest sample is older than the consumer allows, or none has arrived."""
+
+
 __all__ = [
     "SafecobotError",
     "InputShapeError",
@@ -69,4 +157,15 @@ __all__ = [
     "SingularityError",
     "ConvergenceError",
     "UnreachablePoseError",
+    "ProtocolError",
+    "FramingError",
+    "TelegramError",
+    "DeviceError",
+    "SopasError",
+    "DeviceTimeoutError",
+    "StaleScanError",
+    "ConnectionClosedError",
+    "ImuStreamError",
+    "ImuSendError",
+    "StaleSampleError",
 ]
