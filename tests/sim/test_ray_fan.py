@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.apps.scenarios import idle_cell
 from safecobot.errors import InputShapeError, ModelError, NonFiniteError
 from safecobot.sim import Coworker, LaserScanner, ScannerConfig, scanner_mjcf_part
+from safecobot.sim.coworker import table_laps
 from safecobot.sim._ray_fan import (STATUS_OK, STATUS_SHAPE, _fan_interval, _half_extents, _inflate, RayFan,
                                     cast_fan, fan_castable, fan_layout, unsupported_geoms, visible_geoms)
 from safecobot.sim.mjcf import CellLayout, load_cell
@@ -62,7 +62,7 @@ def _interval(mj, d, g, pnt, cutoff=CUTOFF):
 @pytest.fixture(scope="module")
 def cell():
     """The idle cell as `safecobot bench twin` builds it: iiwa 14 at HOME, coworker, scanner site."""
-    cw = Coworker(script=idle_cell.coworker_script(30.0), seed=0)
+    cw = Coworker(script=table_laps(30.0), seed=0)
     mj, d = load_cell(sc.robots.iiwa14("media_flange_electric"), CellLayout(),
                       parts=(cw.mjcf_part(), scanner_mjcf_part(ScannerConfig())))
     d.qpos[:] = sc.robots.HOME

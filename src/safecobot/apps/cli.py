@@ -66,6 +66,29 @@ def demo(out: Path = typer.Option(Path("out/demo"), "--out", help="folder for th
     run_demo(out, console)
 
 
+serve_app = typer.Typer(no_args_is_help=True, help="run a simulated device on TCP, fed by the twin")
+app.add_typer(serve_app, name="serve")
+
+
+@serve_app.command("tim")
+def serve_tim(
+    host: str = typer.Option("127.0.0.1", "--host", help="address to listen on"),
+    port: int = typer.Option(2112, "--port", help="TCP port (2112 on the real TiM5xx)"),
+    beams: int = typer.Option(811, "--beams", help="811 (TiM561/571, 0.333 deg) or 271 (TiM551, 1 deg)"),
+    seed: int = typer.Option(0, "--seed", help="seed of the coworker's sway and the range noise"),
+    duration: float = typer.Option(None, "--duration", help="stop after this many seconds (default: until Ctrl-C)"),
+) -> None:
+    """Serve the twin cell's laser scanner as a simulated SICK TiM5xx (CoLa A/B, 15 Hz, real time)."""
+    from ..errors import ModelError
+    from .tim_device import serve
+
+    try:
+        serve(host=host, port=port, beams=beams, seed=seed, duration=duration, console=console)
+    except (ModelError, OSError) as exc:
+        console.print(f"[red]{exc}[/red]")
+        raise typer.Exit(2)
+
+
 def main() -> None:  # console-script entry point
     app()
 

@@ -18,6 +18,7 @@ from rich.table import Table
 
 from ... import robots
 from ...sim import Coworker, ImuSet, LaserScanner, ScannerConfig, TwinRobot, load_cell, scanner_mjcf_part
+from ...sim.coworker import table_laps
 from ..scenarios import idle_cell
 from ._report import machine_description, markdown_table, write_section
 from ._timing import compare, fmt_time
@@ -32,7 +33,7 @@ STEP_TWIN = "mj_step, twin's cell (contact pairs, own gravity compensation)"
 def run(quick: bool, markdown: Path, out: Path) -> dict:
     console = Console()
     model = robots.iiwa14("media_flange_electric")
-    cw = Coworker(script=idle_cell.coworker_script(30.0), seed=0)
+    cw = Coworker(script=table_laps(30.0), seed=0)
     cfg811, cfg271 = ScannerConfig(), ScannerConfig(n_beams=271)
     twin = TwinRobot(model, parts=(scanner_mjcf_part(cfg811),), coworker=cw, q0=robots.HOME)
     twin.command_joint_positions(robots.HOME)

@@ -30,15 +30,13 @@ from ..report import write_report
 
 DEFAULT_DURATION = 30.0
 DISTANCE_EVERY = 10  # cycles: 100 Hz distance and joint logging
-#: The coworker's script: laps around the table (shared with the TiM and IMU stream devices).
-coworker_script = table_laps
 
 
 def run(out: Path, seed: int = 0, duration: float | None = None, console: Console | None = None) -> dict:
     console = console or Console()
     duration = DEFAULT_DURATION if duration is None else float(duration)
     model = robots.iiwa14("media_flange_electric")
-    coworker = Coworker(script=coworker_script(duration), seed=seed)
+    coworker = Coworker(script=table_laps(duration), seed=seed)
     scan_cfg = ScannerConfig()
     _warm_up(model, coworker, scan_cfg)
     twin = TwinRobot(model, parts=(scanner_mjcf_part(scan_cfg),), coworker=coworker, q0=robots.HOME)
