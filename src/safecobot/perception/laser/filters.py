@@ -1,0 +1,104 @@
+"""Range filtering of one beam fan: clipping, temporal low-pass (eq. 3.11), spatial average (eq. 3.12).
+
+These are the stand-alone forms of the pipeline's first stages (the pipeline runs the same
+kernels fused into one call, :func:`._kernels.process_scan`).
+
+*No-echo beams.* A TiM reports 0 where no echo came back (spec §1.1, §2.2 item 7). That is
+"unknown", neither free space nor range 0: the low-pass never averages a 0 in (the beam reads
+0 for that scan and keeps its filter state for up to ``hold_scans`` scans), and the moving
+average skips such beams.
+
+*No smearing.* The low-pass restarts a beam at the new reading when it jumps by more than
+``reset_m`` (a leg entering or leaving the beam is a new surface, not noise). The moving average
+runs only inside *segments*: runs of beams whose consecutive points lie at most ``gap_m`` apart
+(Euclidean) with at most ``max_hole_beams`` no-echo beams between them; its window is centred on
+the beam and shrinks symmetrically near a segment's ends, so a leg's edge is never averaged
+with the wall behind it and the minimum of a leg stays at its angle. Eq. 3.12 is the recursive
+(running-sum) form of a trailing n-beam average; the centred window is that average shifted by
+(n - 1) / 2 beams, evaluated directly because n is small.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _kernels as K
+from ._validate import beam_angles, raise_for_ranges, ranges_vector
+
+
+def clip_ranges(ranges_m, clip_m: float) -> np.ndarray:
+    """Ranges limited to ``clip_m`` [m] (the thesis clips at 1.4 m); 0 (no echo) stays 0."""
+    r = ranges_vector(ranges_m, np.shape(ranges_m)[0] if np.ndim(ranges_m) == 1 else 1)
+    st, i = K.check_ranges(r)
+    if st != K.OK:
+        raise_for_ranges(st, i, r)
+    return np.minimum(r, float(clip_m))
+
+
+class TemporalFilter:
+    """Eq. 3.11 per beam, ``r = alpha r_meas + (1 - alpha) r_prev``, with no-echo handling.
+
+    Parameters
+    ----------
+    n_beams : int
+    alpha : float
+        Weight of the new reading, (0, 1].
+    reset_m : float
+        [m] Jump that restarts a beam at the new reading instead of averaging.
+    hold_scans : int
+        Consecutive no-echo scans after which a beam forgets its value.
+    clip_m : float
+        [m] Readings beyond are clipped first.
+    """
+
+    def __init__(self, n_beams: int, alpha: float = 0.7, reset_m: float = 0.10, hold_scans: int = 3,
+                 clip_m: float = np.inf) -> None:
+        self.n = int(n_beams)
+        self.alpha, self.reset_m = float(alpha), float(reset_m)
+        self.hold_scans, self.clip_m = int(hold_scans), float(clip_m)
+        self.state = np.zeros(self.n)
+        self.age = np.zeros(self.n)
+
+    def reset(self) -> None:
+        """Forget every beam's value (the next scan passes unfiltered)."""
+        self.state[:] = 0.0
+        self.age[:] = 0.0
+
+    def apply(self, ranges_m, out: np.ndarray | None = None) -> np.ndarray:
+        """Filter one scan (n,) [m] (0 = no echo); returns the filtered ranges (0 = unknown)."""
+        r = ranges_vector(ranges_m, self.n)
+        st, i = K.check_ranges(r)
+        if st != K.OK:
+            raise_for_ranges(st, i, r)
+        out = np.empty(self.n) if out is None else out
+        K.temporal_lpf(r, self.clip_m, self.alpha, self.reset_m, float(self.hold_scans), self.state, self.age, out)
+        return out
+
+
+def segments(ranges_m, angles_rad, gap_m: float = 0.10, max_hole_beams: int = 2) -> np.ndarray:
+    """Segment index of every beam (n,) int, -1 for beams without echo (see the module notes)."""
+    a = beam_angles(angles_rad)
+    r = ranges_vector(ranges_m, a.shape[0])
+    st, i = K.check_ranges(r)
+    if st != K.OK:
+        raise_for_ranges(st, i, r)
+    n = a.shape[0]
+    labels, first, last = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64)
+    K.segment(r, np.cos(a), np.sin(a), float(gap_m), int(max_hole_beams), labels, first, last)
+    return labels
+
+
+def moving_average(ranges_m, angles_rad, n_average: int = 5, gap_m: float = 0.10,
+                   max_hole_beams: int = 2) -> np.ndarray:
+    """Eq. 3.12 inside segments, centred window of ``n_average`` (odd) beams; 0 stays 0."""
+    a = beam_angles(angles_rad)
+    r = ranges_vector(ranges_m, a.shape[0])
+    st, i = K.check_ranges(r)
+    if st != K.OK:
+        raise_for_ranges(st, i, r)
+    n = a.shape[0]
+    labels, first, last = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64)
+    K.segment(r, np.cos(a), np.sin(a), float(gap_m), int(max_hole_beams), labels, first, last)
+    out = np.empty(n)
+    K.moving_average(r, labels, first, last, int(n_average), out)
+    return out
