@@ -9,4 +9,6 @@ SUITES = {
     "dynamics": "safecobot.apps.bench.dynamics",
     "capsules": "safecobot.apps.bench.capsules",
     "twin": "safecobot.apps.bench.twin",
+    "control": "safecobot.apps.bench.control",
+    "perception": "safecobot.apps.bench.perception",
 }

@@ -1,0 +1,155 @@
+"""Off-line task paths for the EEF: straight segments, each with a speed and an avoidance flag (Fig. 3.22).
+
+A :class:`TaskPath` is the nominal path of thesis sec. 3.3.3/3.3.6.3: connected straight
+segments in the robot base frame, each flagged collision-avoidance active (the "CA paths", green
+in Fig. 3.22) or not (the working path where the robot inserts trim clips). The
+:class:`~safecobot.control.TaskStateMachine` moves the goal point along it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._checks import finite_array
+from ..errors import InputShapeError, ModelError
+
+#: Largest gap allowed between one segment's end and the next one's start [m].
+CONNECT_TOLERANCE = 1e-6
+#: Shortest segment [m].
+MIN_LENGTH = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class Segment:
+    """One straight piece of a task path.
+
+    Attributes
+    ----------
+    start, end : ndarray, shape (3,)
+        End points, robot base frame [m].
+    speed : float or None
+        Speed of the goal point along this segment [m/s], > 0; None takes the path's speed.
+    avoidance : bool
+        Collision avoidance active on this segment (Alg. 3.4 "CA path"); False: the robot tracks
+        the segment without repulsion (the goal keeps moving while the human is near, unless the
+        state machine is told to pause there too).
+    name : str
+        Optional label (reports).
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+    speed: float | None = None
+    avoidance: bool = True
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        start = finite_array(self.start, (3,), "segment start").copy()
+        end = finite_array(self.end, (3,), "segment end").copy()
+        start.flags.writeable = end.flags.writeable = False
+        object.__setattr__(self, "start", start)
+        object.__setattr__(self, "end", end)
+        if self.speed is not None:
+            if isinstance(self.speed, bool) or not isinstance(self.speed, (int, float)) \
+                    or not (math.isfinite(self.speed) and self.speed > 0.0):
+                raise ModelError(f"segment speed must be a finite number > 0 m/s or None, got {self.speed!r}")
+            object.__setattr__(self, "speed", float(self.speed))
+        object.__setattr__(self, "avoidance", bool(self.avoidance))
+        if self.length < MIN_LENGTH:
+            raise ModelError(f"segment {self.name or ''} from {start.tolist()} to {end.tolist()} has no length")
+
+    @property
+    def length(self) -> float:
+        """[m]."""
+        return float(np.linalg.norm(self.end - self.start))
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Unit vector start -> end."""
+        return (self.end - self.start) / self.length
+
+    def point_at(self, s: float) -> np.ndarray:
+        """Point at arc length s in [0, length] from the start [m]."""
+        return self.start + min(max(s, 0.0), self.length) * self.direction
+
+
+class TaskPath:
+    """Connected straight segments with speeds and avoidance flags.
+
+    Parameters
+    ----------
+    segments : sequence of Segment
+        In order; each must start where the previous one ends (within 1 µm).
+    speed : float
+        Speed of the goal point on segments without their own [m/s] (default 0.1).
+    """
+
+    def __init__(self, segments, speed: float = 0.1) -> None:
+        segs = tuple(segments)
+        if not segs:
+            raise ModelError("a task path needs at least one segment")
+        for s in segs:
+            if not isinstance(s, Segment):
+                raise ModelError(f"task path segments must be Segment instances, got {type(s).__name__}")
+        if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not (math.isfinite(speed) and speed > 0):
+            raise ModelError(f"path speed must be a finite number > 0 m/s, got {speed!r}")
+        for i in range(len(segs) - 1):
+            gap = float(np.linalg.norm(segs[i + 1].start - segs[i].end))
+            if gap > CONNECT_TOLERANCE:
+                raise ModelError(f"segment {i + 1} starts {gap:.3g} m away from the end of segment {i};"
+                                 " a task path must be connected")
+        self.segments = segs
+        self.speed = float(speed)
+
+    @classmethod
+    def from_points(cls, points, *, speeds=None, avoidance=None, speed: float = 0.1) -> "TaskPath":
+        """The path through ``points`` (m+1, 3) [m], with per-segment ``speeds`` (m,) and ``avoidance`` flags (m,).
+
+        ``speeds`` entries may be None (path speed); ``avoidance`` defaults to all True.
+        """
+        P = finite_array(points, (None, 3), "points")
+        m = P.shape[0] - 1
+        if m < 1:
+            raise InputShapeError(f"points must hold at least two points, got {P.shape[0]}")
+        speeds = [None] * m if speeds is None else list(speeds)
+        avoidance = [True] * m if avoidance is None else list(avoidance)
+        if len(speeds) != m or len(avoidance) != m:
+            raise InputShapeError(f"{m} segments need {m} speeds and {m} avoidance flags, got {len(speeds)} and"
+                                  f" {len(avoidance)}")
+        return cls([Segment(P[i], P[i + 1], speeds[i], avoidance[i]) for i in range(m)], speed=speed)
+
+    def __len__(self) -> int:
+        return len(self.segments)
+
+    def __getitem__(self, i: int) -> Segment:
+        return self.segments[i]
+
+    @property
+    def length(self) -> float:
+        """Total length [m]."""
+        return float(sum(s.length for s in self.segments))
+
+    def speed_of(self, i: int) -> float:
+        """Goal speed on segment i [m/s]."""
+        s = self.segments[i].speed
+        return self.speed if s is None else s
+
+    @property
+    def start(self) -> np.ndarray:
+        """First point [m]."""
+        return self.segments[0].start.copy()
+
+    @property
+    def end(self) -> np.ndarray:
+        """Last point [m]."""
+        return self.segments[-1].end.copy()
+
+    def __repr__(self) -> str:
+        flags = "".join("A" if s.avoidance else "-" for s in self.segments)
+        return f"TaskPath({len(self)} segments, {self.length:.3f} m, avoidance {flags})"
+
+
+__all__ = ["Segment", "TaskPath", "CONNECT_TOLERANCE"]
