@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import inspect
 import json
 from pathlib import Path
 
@@ -42,6 +43,7 @@ def run(
     out: Path = typer.Option(None, "--out", help="output folder (default out/<scenario>)"),
     seed: int = typer.Option(0, "--seed", help="seed of every random choice (reproducible runs)"),
     duration: float = typer.Option(None, "--duration", help="simulated duration [s] (scenario default if omitted)"),
+    human_speed: float = typer.Option(None, "--human-speed", help="coworker walking speed [m/s] (avoidance scenarios)"),
 ) -> None:
     """Run a thesis experiment on the twin; writes metrics.json and report.html into --out."""
     from .scenarios import SCENARIOS
@@ -54,7 +56,16 @@ def run(
         raise typer.Exit(2)
     module = importlib.import_module(SCENARIOS[scenario])
     out = Path("out") / scenario if out is None else out
-    metrics = module.run(out=out, seed=seed, duration=duration, console=console)
+    extra = {}
+    if human_speed is not None:
+        if "human_speed" not in inspect.signature(module.run).parameters:
+            console.print(f"[red]--human-speed does not apply to {scenario!r}[/red]")
+            raise typer.Exit(2)
+        if not 0.05 <= human_speed <= 2.0:
+            console.print(f"[red]--human-speed must lie in [0.05, 2.0] m/s, got {human_speed}[/red]")
+            raise typer.Exit(2)
+        extra["human_speed"] = human_speed
+    metrics = module.run(out=out, seed=seed, duration=duration, console=console, **extra)
     console.print(json.dumps(metrics, indent=2, default=str))
 
 

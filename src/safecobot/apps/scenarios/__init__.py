@@ -6,4 +6,7 @@ Each scenario is a module here with ``run(out: Path, seed: int, duration: float 
 SCENARIOS = {
     "idle-cell": "safecobot.apps.scenarios.idle_cell",
     "human-pose": "safecobot.apps.scenarios.human_pose",
+    "avoid-arm": "safecobot.apps.scenarios.avoid_arm",
+    "avoid-approach": "safecobot.apps.scenarios.avoid_approach",
+    "assembly": "safecobot.apps.scenarios.assembly",
 }

@@ -1,0 +1,64 @@
+"""ISO/TS 15066 speed and separation monitoring as a scenario metric (spec sensors-and-safety.md §4.2).
+
+Protective separation distance, constant-speed form with a constant-deceleration stop:
+
+    S_p = v_h (T_r + T_s) + v_r T_r + B + C + Z_d + Z_r,   T_s = v_r / a_stop,   B = v_r^2 / (2 a_stop)
+
+with ``v_h`` the human's speed towards the robot and ``v_r`` the robot's towards the human (both
+along the line of minimum distance, clipped at 0), measured from ground truth. The separation
+is violated while the true minimum distance is below ``S_p``; ``ssm_violation_s`` adds up that
+time. This is a yardstick for the thesis' avoidance, which is not an SSM function itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SsmParameters:
+    """Parameters of the protective separation distance (written into every metrics.json).
+
+    Attributes
+    ----------
+    reaction_time_s : float
+        T_r: sensing and processing up to the stop command (a 15 Hz scan, the filters, a cycle).
+    stop_deceleration_mps2 : float
+        a_stop: the robot's braking at its closest point [m/s^2] (gives T_s and B).
+    intrusion_m : float
+        C: how far a body part can reach into the protected zone before it is seen (0.1 m: the
+        arms are tracked by IMUs, only the hand beyond the wrist is not).
+    human_uncertainty_m : float
+        Z_d: the TiM's ±60 mm systematic + 3 x 20 mm statistical error (spec §4.2).
+    robot_uncertainty_m : float
+        Z_r.
+    """
+
+    reaction_time_s: float = 0.15
+    stop_deceleration_mps2: float = 3.0
+    intrusion_m: float = 0.10
+    human_uncertainty_m: float = 0.12
+    robot_uncertainty_m: float = 0.01
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def protective_distance(v_h: np.ndarray, v_r: np.ndarray, p: SsmParameters = SsmParameters()) -> np.ndarray:
+    """S_p [m] for directed human and robot speeds [m/s] (arrays of the same shape; negatives count as 0)."""
+    v_h, v_r = np.maximum(np.asarray(v_h, float), 0.0), np.maximum(np.asarray(v_r, float), 0.0)
+    t_s = v_r / p.stop_deceleration_mps2
+    brake = v_r * v_r / (2.0 * p.stop_deceleration_mps2)
+    return (v_h * (p.reaction_time_s + t_s) + v_r * p.reaction_time_s + brake + p.intrusion_m
+            + p.human_uncertainty_m + p.robot_uncertainty_m)
+
+
+def violation_time(t: np.ndarray, distance: np.ndarray, s_p: np.ndarray) -> float:
+    """Total time [s] with ``distance < s_p`` for samples at times t (each sample counts until the next)."""
+    t = np.asarray(t, float)
+    if t.size < 2:
+        return 0.0
+    dt = np.diff(t, append=t[-1] + (t[-1] - t[-2]))
+    return float(np.sum(dt[np.asarray(distance) < np.asarray(s_p)]))
