@@ -21,7 +21,7 @@ from numba import njit
 
 from ..geometry._capsule_kernels import M_DIST, M_I, M_J, M_N, M_PA, M_PB, buffer_length, pairwise_core, table_status
 from ..geometry._segment_kernels import COORD_LIMIT
-from ..kinematics._kernels import frames_into, jacobian_from_frames
+from ..kinematics._kernels import capsules_from_frames, frames_into, jacobian_from_frames
 
 OK, NONFINITE, SHAPE, NEGATIVE_RADIUS, CAPACITY, NONFINITE_RESULT = 0, 1, 3, 4, 5, 6
 
@@ -243,16 +243,7 @@ def avoidance_step_kernel(P, tcp, caps, block, q, qd, goal, human, hvel, active,
 
     # forward kinematics and the robot's capsules in the base frame
     frames_into(P, q, R, p)
-    for c in range(kr):
-        i = int(caps[c, 0]) - 1
-        for e in range(2):
-            x, y, z = caps[c, 1 + 3 * e], caps[c, 2 + 3 * e], caps[c, 3 + 3 * e]
-            if i < 0:
-                A[c, 3 * e], A[c, 3 * e + 1], A[c, 3 * e + 2] = x, y, z
-            else:
-                for r in range(3):
-                    A[c, 3 * e + r] = R[i, r, 0] * x + R[i, r, 1] * y + R[i, r, 2] * z + p[i, r]
-        A[c, 6] = caps[c, 7]
+    capsules_from_frames(R, p, caps, A)
 
     # closest pair, relative velocity along s (eq. 3.24)
     d_min = np.inf

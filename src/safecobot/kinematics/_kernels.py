@@ -125,6 +125,14 @@ def capsule_table_kernel(P, q, caps, out):
     R = np.empty((n, 3, 3))
     p = np.empty((n, 3))
     frames_into(P, q, R, p)
+    capsules_from_frames(R, p, caps, out)
+    return OK
+
+
+@njit(cache=True)
+def capsules_from_frames(R, p, caps, out):
+    """out (k, 7): the capsule rows ``caps`` (k, 8) (link, start, end in the link frame, radius) moved to
+    the base frame with the link frames R (n, 3, 3), p (n, 3); link 0 is the base itself."""
     for c in range(caps.shape[0]):
         i = int(caps[c, 0]) - 1
         for e in range(2):  # start, end
@@ -135,7 +143,6 @@ def capsule_table_kernel(P, q, caps, out):
             for r in range(3):
                 out[c, 3 * e + r] = R[i, r, 0] * x + R[i, r, 1] * y + R[i, r, 2] * z + p[i, r]
         out[c, 6] = caps[c, 7]
-    return OK
 
 
 @njit(cache=True, inline="always")
