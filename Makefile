@@ -23,7 +23,8 @@ $(DEV_STAMP): pyproject.toml | $(VENV)/bin/python
 
 demo: $(RUNTIME_STAMP)
 	$(VENV)/bin/safecobot demo --out $(OUT)
-	$(VENV)/bin/safecobot run idle-cell --duration 10 --out out/idle-cell
+	$(VENV)/bin/safecobot run assembly --out out/assembly
+	@echo "report of the door-card assembly cell (thesis test 3): $(CURDIR)/out/assembly/report.html"
 
 test: $(DEV_STAMP)
 	$(PY) -m pytest -n 2 -q

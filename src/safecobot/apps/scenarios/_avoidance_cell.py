@@ -249,7 +249,7 @@ def _metrics(task, log, step_us, sm, held_stale, wall) -> dict:
 
 def _renderer(twin, console):
     try:
-        return CellRenderer(twin.mj, 480, 360, lookat=(0.5, 0.0, 1.2), distance=3.0, elevation=-25.0, azimuth=150.0)
+        return CellRenderer(twin.mj, 480, 360, lookat=(0.6, 0.0, 1.2), distance=2.8, elevation=-20.0, azimuth=-100.0)
     except (ModelError, TypeError) as exc:
         console.print(f"[yellow]no offscreen rendering ({exc}); the report will have no snapshots[/yellow]")
         return None
