@@ -6,12 +6,14 @@ Subpackages (layers point downwards only, see DESIGN.md):
 - :mod:`safecobot.kinematics`: frames, Jacobians, pseudo-inverses, null space, inverse kinematics
 - :mod:`safecobot.dynamics`: GDAHJ/CRBA mass matrix, RNEA, gravity, Christoffel symbols, Coriolis
 - :mod:`safecobot.geometry`: capsule distances (QR method)
-- :mod:`safecobot.perception`: anthropometry and the coworker's capsule model
+- :mod:`safecobot.perception`: anthropometry, the coworker's capsules, laser and IMU processing, fusion
+- :mod:`safecobot.control`: on-line collision avoidance and the task state machine
+- :mod:`safecobot.interfaces` (import explicitly): the Robot protocol, SICK TiM driver, IMU stream
 - :mod:`safecobot.sim` (import explicitly; needs MuJoCo): the digital twin of the cell
 """
 
-from . import dynamics, errors, geometry, kinematics, perception, robots
+from . import control, dynamics, errors, geometry, kinematics, perception, robots
 
 __version__ = "0.1.0"
 
-__all__ = ["robots", "kinematics", "dynamics", "geometry", "perception", "errors", "__version__"]
+__all__ = ["robots", "kinematics", "dynamics", "geometry", "perception", "control", "errors", "__version__"]
