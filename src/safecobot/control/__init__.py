@@ -13,6 +13,10 @@ joint velocities, so they run unchanged on the twin and on the real robot.
   :mod:`~safecobot.control.reshaping`, :mod:`~safecobot.control.limits`: the equations in plain
   numpy; :class:`ReferenceAvoidanceController`: the whole step in plain numpy (slow, readable).
 
+- :mod:`~safecobot.control.newton`: collision avoidance by Newton's method on the potential field
+  (sec. 3.4, Appendix A): joint-space gradient and Hessian from Cartesian ones, damped Newton,
+  fixed-step gradient and momentum baselines, the 15-DoF planar test.
+
 Not a certified safety function (no SSM or PFL certification): see docs/avoidance.md.
 """
 
@@ -24,8 +28,10 @@ from .path import Segment, TaskPath
 from .reference import ReferenceAvoidanceController
 from .reshaping import Reshaping, max_step_change, reshaping_gamma
 from .state_machine import TaskStateMachine, TaskStatus
+from . import newton  # noqa: E402  (subpackage: safecobot.control.newton)
 
 __all__ = [
+    "newton",
     "AvoidanceConfig",
     "AvoidanceController",
     "AvoidanceInfo",

@@ -11,4 +11,5 @@ SUITES = {
     "twin": "safecobot.apps.bench.twin",
     "control": "safecobot.apps.bench.control",
     "perception": "safecobot.apps.bench.perception",
+    "newton": "safecobot.apps.bench.newton",
 }

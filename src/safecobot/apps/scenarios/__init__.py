@@ -9,4 +9,5 @@ SCENARIOS = {
     "avoid-arm": "safecobot.apps.scenarios.avoid_arm",
     "avoid-approach": "safecobot.apps.scenarios.avoid_approach",
     "assembly": "safecobot.apps.scenarios.assembly",
+    "newton-planar": "safecobot.apps.scenarios.newton_planar",
 }

@@ -1,0 +1,125 @@
+"""``safecobot bench newton``: the Newton-method planar test (thesis sec. 3.4.3) over several seeds.
+
+For each seed: the full ``newton-planar`` scenario (Tests 1 and 2, each method with its largest
+safe step found by search, figures as Figs. 3.23-3.28 in ``out/seed<N>/report.html``). Then, for
+the suite: iterations per method and seed, the ratios against the issue's targets, and the time
+of one Newton iteration (15 DoF, 10 circles) from Python against the same iteration in plain
+numpy. Writes ``out/metrics.json``, ``out/report.html`` and its section of docs/benchmarks.md.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+from rich.console import Console
+from rich.table import Table
+
+from ...control.newton import PlanarPotential, PotentialParams, planar_world
+from ..report import write_report
+from ..scenarios import newton_planar
+from ._report import machine_description, markdown_table, write_section
+
+COMMAND = "safecobot bench newton"
+SEEDS_FULL = tuple(range(10))
+SEEDS_QUICK = (1, 3)
+
+
+def numpy_iteration_us(seed: int = 0, repeats: int = 5, calls: int = 50) -> float:
+    """The same iteration composed in Python: the compiled evaluation, then numpy eigh and solve."""
+    w = planar_world(seed)
+    p = PotentialParams()
+    pot = PlanarPotential(w, p)
+    q = newton_planar.run_method(w, "newton", 0.1, p, max_iter=5, record=True).Q[-1].copy()
+    best = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        for _ in range(calls):
+            ev = pot.evaluate(q)
+            wv, V = np.linalg.eigh(ev.H)
+            smin = np.abs(wv).min()
+            lam = p.lambda_max * (1 - (smin / p.eps) ** 2) if smin < p.eps else 0.0
+            q - 0.1 * (V @ ((V.T @ ev.g) / (np.abs(wv) + lam)))
+        best = min(best, (time.perf_counter() - t) / calls)
+    return best * 1e6
+
+
+def run(quick: bool, markdown: Path, out: Path) -> dict:
+    console = Console()
+    t0 = time.perf_counter()
+    out = Path(out) / "newton"
+    seeds = SEEDS_QUICK if quick else SEEDS_FULL
+    per_seed = []
+    for s in seeds:
+        m = newton_planar.run(out / f"seed{s}", seed=s, console=console)
+        per_seed.append(m)
+    us_numpy = numpy_iteration_us(seeds[0])
+    us = min(m["newton_iteration_us"] for m in per_seed)
+    ratios = [m["ratio_gd_over_newton"] for m in per_seed]
+    metrics = {
+        "quick": quick, "machine": machine_description(), "seeds": list(seeds),
+        "iterations_newton": [m["iterations_newton"] for m in per_seed],
+        "iterations_gd": [m["iterations_gd"] for m in per_seed],
+        "iterations_momentum": [m["iterations_momentum"] for m in per_seed],
+        "status": [[m["status_newton"], m["status_gd"], m["status_momentum"]] for m in per_seed],
+        "ratio_gd_over_newton": ratios,
+        "ratio_momentum_over_newton": [m["ratio_momentum_over_newton"] for m in per_seed],
+        "min_clearance_newton_m": min(m["min_clearance_newton_m"] for m in per_seed),
+        "min_clearance_gd_m": min(m["min_clearance_gd_m"] for m in per_seed),
+        "newton_iteration_us": us, "numpy_iteration_us": us_numpy,
+        "penetration": any(m["penetration"] for m in per_seed),
+        "targets": {"ratio_100x_every_seed": bool(min(ratios) >= 100.0), "iteration_under_50_us": bool(us < 50.0),
+                    "no_penetration": not any(m["penetration"] for m in per_seed)},
+        "wall_s": time.perf_counter() - t0,
+    }
+    table = Table(title=COMMAND)
+    for c in ("seed", "newton", "gd", "momentum", "gd/newton", "min clear. newton", "min clear. gd"):
+        table.add_column(c)
+    rows = []
+    for s, m in zip(seeds, per_seed):
+        row = [str(s), f"{m['iterations_newton']} ({m['status_newton']})", f"{m['iterations_gd']} ({m['status_gd']})",
+               f"{m['iterations_momentum']} ({m['status_momentum']})", f"{m['ratio_gd_over_newton']:.1f}x",
+               f"{m['min_clearance_newton_m'] * 100:.1f} cm", f"{m['min_clearance_gd_m'] * 100:.1f} cm"]
+        rows.append(row)
+        table.add_row(*row)
+    console.print(table)
+    console.print(f"one Newton iteration {us:.1f} µs (numpy composition {us_numpy:.1f} µs)")
+    write_section(markdown, "newton", _body(metrics, rows))
+    fig = Figure(figsize=(8, 4))
+    ax = fig.subplots()
+    x = np.arange(len(seeds))
+    for k, (name, key) in enumerate((("Newton", "iterations_newton"), ("fixed-step GD", "iterations_gd"),
+                                     ("momentum", "iterations_momentum"))):
+        ax.bar(x + (k - 1) * 0.27, metrics[key], 0.27, label=name)
+    ax.set_yscale("log")
+    ax.set_xticks(x, [str(s) for s in seeds])
+    ax.set_xlabel("seed")
+    ax.set_ylabel("iterations to 2 cm")
+    ax.legend()
+    write_report(out, "Newton-method benchmark: planar 15-DoF arm, 10 circles", metrics,
+                 [("Test 2 iterations per seed and method (log scale); per-seed reports with Figs. 3.23-3.28 in "
+                   "seed<N>/report.html.", fig)])
+    return metrics
+
+
+def _body(m: dict, rows: list) -> str:
+    t = m["targets"]
+    return "\n".join([
+        "## Newton-method collision avoidance (planar test)", "",
+        f"`{COMMAND}` on {m['machine']}; thesis sec. 3.4.3, 15-DoF planar arm, 10 circles, goal 2 cm; each method"
+        " with its largest step that never passes into or through an obstacle (searched, not tuned by hand);"
+        f" gradient runs capped at {newton_planar.GD_CAP} iterations. Thesis Table 3.3: Newton 55, fixed-step GD"
+        " 18073, momentum 7928.", "",
+        markdown_table(["seed", "Newton", "fixed-step GD", "momentum", "GD / Newton", "min clearance Newton",
+                        "min clearance GD"], rows), "",
+        markdown_table(["target (issue 7)", "measured", "verdict"], [
+            ["GD needs >= 100x the Newton iterations, every seed", f"min {min(m['ratio_gd_over_newton']):.1f}x",
+             "met" if t["ratio_100x_every_seed"] else "MISSED"],
+            ["one Newton iteration < 50 µs from Python", f"{m['newton_iteration_us']:.1f} µs"
+             f" (numpy composition {m['numpy_iteration_us']:.1f} µs)", "met" if t["iteration_under_50_us"] else "MISSED"],
+            ["no obstacle penetration on any seed", "none" if t["no_penetration"] else "PENETRATION",
+             "met" if t["no_penetration"] else "MISSED"],
+        ]),
+    ])

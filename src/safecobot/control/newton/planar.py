@@ -1,0 +1,126 @@
+"""The hyper-redundant planar test of thesis sec. 3.4.3 (Fig. 3.23): arm, circles and goal from a seed."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...errors import InputShapeError, NonFiniteError
+from ...robots import planar
+from . import _kernels as K
+
+
+@dataclass(frozen=True)
+class PlanarWorld:
+    """A planar arm of ``n`` links of ``link_length`` [m] based at the origin, circles and a goal.
+
+    obstacles : (m, 3) circles (cx, cy, radius) [m]; goal : (2,) [m]; q0 : (n,) start [rad]
+    (vertically straight: q0 = (pi/2, 0, ..., 0), as in the thesis). Link i is the segment from
+    joint i to joint i+1 with ``link_radius`` [m], the same arm as :func:`safecobot.robots.planar`.
+    """
+
+    n: int
+    link_length: float
+    link_radius: float
+    obstacles: np.ndarray
+    goal: np.ndarray
+    q0: np.ndarray
+    seed: int | None = None
+    packed: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        obs = np.ascontiguousarray(self.obstacles, dtype=float)
+        goal = np.asarray(self.goal, dtype=float)
+        q0 = np.asarray(self.q0, dtype=float)
+        if self.n < 2 or obs.ndim != 2 or obs.shape[1] != 3 or goal.shape != (2,) or q0.shape != (self.n,):
+            raise InputShapeError("PlanarWorld: need n >= 2, obstacles (m, 3), goal (2,), q0 (n,)")
+        if not (np.all(np.isfinite(obs)) and np.all(np.isfinite(goal)) and np.all(np.isfinite(q0))):
+            raise NonFiniteError("PlanarWorld: obstacles, goal and q0 must be finite")
+        if self.link_length <= 0 or self.link_radius < 0 or np.any(obs[:, 2] <= 0):
+            raise InputShapeError("PlanarWorld: link_length and circle radii must be > 0, link_radius >= 0")
+        object.__setattr__(self, "obstacles", obs)
+        object.__setattr__(self, "goal", goal)
+        object.__setattr__(self, "q0", q0)
+        w = np.concatenate([[self.n, self.link_length, self.link_radius, obs.shape[0]], goal, obs.ravel()])
+        w.flags.writeable = False
+        object.__setattr__(self, "packed", w)
+
+    @property
+    def m(self) -> int:
+        return self.obstacles.shape[0]
+
+    def model(self):
+        """The same arm as a :class:`~safecobot.robots.RobotModel` (``robots.planar``)."""
+        return planar(self.n, link_length=self.link_length, radius=max(self.link_radius, 1e-3))
+
+    def points(self, q) -> np.ndarray:
+        """(n+1, 2) joint positions, the last one the tip (EEF)."""
+        q = np.ascontiguousarray(q, dtype=float)
+        if q.shape != (self.n,):
+            raise InputShapeError(f"q must have shape ({self.n},), got {q.shape}")
+        o = np.empty((self.n + 1, 2))
+        K.chain_points(q, self.link_length, o)
+        return o
+
+
+def planar_world(seed: int = 0, n: int = 15, n_obstacles: int = 10, link_length: float = 0.1,
+                 link_radius: float = 0.005) -> PlanarWorld:
+    """The thesis' planar test (Fig. 3.23) drawn from ``numpy.random.default_rng(seed)``.
+
+    The arm starts vertically straight. The goal lies 55-80 % of the reach away from the base,
+    30-70 deg off the vertical to either side. The circles (radius 3-7 cm) are scattered around
+    the path the arm would sweep with no obstacles (the obstacle-free Newton run), 2-15 cm off
+    it, so that the arm has to bend around them, at least 10 cm from the start configuration and
+    the goal and 4 cm apart from each other: a path to the goal exists by construction, and the
+    repulsion (influence distance ``PotentialParams.rho1``) acts along most of the way.
+    """
+    if n < 2 or n_obstacles < 0:
+        raise InputShapeError("planar_world: need n >= 2 and n_obstacles >= 0")
+    rng = np.random.default_rng(seed)
+    reach = n * link_length
+    side = rng.choice([-1.0, 1.0])
+    ang = np.pi / 2 - side * np.deg2rad(rng.uniform(30.0, 70.0))
+    dist = reach * rng.uniform(0.55, 0.8)
+    goal = dist * np.array([np.cos(ang), np.sin(ang)])
+    q0 = np.zeros(n)
+    q0[0] = np.pi / 2
+    free = PlanarWorld(n, link_length, link_radius, np.zeros((0, 3)), goal, q0)
+    sweep = _free_sweep(free)
+    start = free.points(q0)
+    obs: list[tuple[float, float, float]] = []
+    tries = 0
+    while len(obs) < n_obstacles:
+        tries += 1
+        if tries > 200000:
+            raise InputShapeError("planar_world: could not place the circles; use fewer or a smaller arm")
+        r = rng.uniform(0.03, 0.07)
+        off = rng.uniform(0.02, 0.15)
+        a = np.pi / 2 - side * rng.uniform(-np.deg2rad(10.0), np.deg2rad(100.0))
+        rad = rng.uniform(0.2, 1.0) * reach
+        c = rad * np.array([np.cos(a), np.sin(a)])
+        ds = min(float(np.min(_seg_dist(P, c))) for P in sweep) - r - link_radius
+        if ds < off or ds > off + 0.05:
+            continue
+        if np.min(_seg_dist(start, c)) < r + 0.10 or np.linalg.norm(c - goal) < r + 0.10:
+            continue
+        if any(np.hypot(c[0] - x, c[1] - y) < r + rr + 0.04 for x, y, rr in obs):
+            continue
+        obs.append((float(c[0]), float(c[1]), float(r)))
+    return PlanarWorld(n, link_length, link_radius, np.array(obs).reshape(-1, 3), goal, q0, seed)
+
+
+def _free_sweep(world: PlanarWorld) -> list[np.ndarray]:
+    """Joint positions of every iterate of the obstacle-free damped Newton run (alpha 0.1)."""
+    from .solver import run  # local: solver imports this module
+
+    res = run(world, "newton", 0.1, tol=0.005, max_iter=400, record=True)
+    return [world.points(q) for q in res.Q]
+
+
+def _seg_dist(P: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Distance of point c to each segment P[i] - P[i+1]."""
+    a, b = P[:-1], P[1:]
+    d = b - a
+    t = np.clip(np.einsum("ij,ij->i", c - a, d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
+    return np.linalg.norm(a + t[:, None] * d - c, axis=1)

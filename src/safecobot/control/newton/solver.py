@@ -1,0 +1,100 @@
+"""Whole runs of one method on a planar world and the search for its largest safe step."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import InputShapeError
+from . import _kernels as K
+from .planar import PlanarWorld
+from .potentials import PotentialParams
+
+METHODS = {
+    "newton": K.METHOD_NEWTON,
+    "gd": K.METHOD_GD,
+    "momentum": K.METHOD_MOMENTUM,
+    "newton_unit": K.METHOD_NEWTON_UNIT,
+    "gd_unit": K.METHOD_GD_UNIT,
+}
+STATUS = {0: "reached", 1: "capped", 2: "unsafe", 3: "non-finite"}
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """One run: iterations, status ('reached', 'capped', 'unsafe', 'non-finite'), smallest
+    clearance rho - rho0 met over the run [m], final tip error [m] and, if recorded, the joint
+    positions Q (k+1, n), clearance per iteration C (k+1,) and last-link distances rho - rho0 to
+    each circle D (k+1, m)."""
+
+    method: str
+    alpha: float
+    iterations: int
+    status: str
+    min_clearance: float
+    final_error: float
+    Q: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+
+
+def run(world: PlanarWorld, method: str, alpha: float, params: PotentialParams | None = None,
+        tol: float = 0.02, max_iter: int = 1000, beta: float = 0.9, record: bool = False) -> RunResult:
+    """Iterate ``method`` (see METHODS) with step ``alpha`` from world.q0 until the tip is within ``tol``.
+
+    Every step is checked along the straight joint-space motion (conservative advancement): a
+    step that would enter rho0 of a circle -- or pass through one -- stops the run as 'unsafe'.
+    """
+    if method not in METHODS:
+        raise InputShapeError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    if not (alpha > 0 and np.isfinite(alpha)) or max_iter < 0 or tol <= 0:
+        raise InputShapeError("run: need alpha > 0, max_iter >= 0, tol > 0")
+    p = (params or PotentialParams()).packed()
+    rec = max_iter if record else 0
+    Q = np.zeros((rec + 1, world.n))
+    C = np.zeros(rec + 1)
+    D = np.zeros((rec + 1, world.m))
+    it, status, cmin, err = K.run_method(world.q0, world.packed, p, METHODS[method], float(alpha), float(beta),
+                                         float(tol), int(max_iter), rec, Q, C, D)
+    k = it + 1 if record else 0
+    return RunResult(method, float(alpha), int(it), STATUS[int(status)], float(cmin), float(err),
+                     Q[:k], C[:k], D[:k])
+
+
+def largest_safe_step(world: PlanarWorld, method: str, params: PotentialParams | None = None,
+                      alpha0: float = 1e-3, alpha_max: float = 1.0, tol: float = 0.02, max_iter: int = 1000,
+                      beta: float = 0.9, rel_tol: float = 0.02, max_runs: int = 40) -> tuple[float, RunResult, int]:
+    """Largest step (up to ``alpha_max``) whose run never passes into or through an obstacle.
+
+    Grows alpha by 2x from ``alpha0`` until a run is unsafe (or alpha_max is safe), then
+    bisects between the last safe and the first unsafe step to ``rel_tol``. A capped run counts
+    as safe (it never entered an obstacle). Returns (alpha, its run, number of runs made);
+    alpha = 0 with the last run if even alpha0 is unsafe.
+    """
+    runs = 0
+    lo, lo_res, hi = 0.0, None, None
+    a = alpha0
+    while runs < max_runs:
+        res = run(world, method, a, params, tol, max_iter, beta)
+        runs += 1
+        if res.status in ("unsafe", "non-finite"):
+            hi = a
+            break
+        lo, lo_res = a, res
+        if a >= alpha_max:
+            return lo, lo_res, runs
+        a = min(2.0 * a, alpha_max)
+    if hi is None:
+        return lo, lo_res, runs
+    if lo_res is None:
+        return 0.0, res, runs
+    while runs < max_runs and (hi - lo) > rel_tol * lo:
+        mid = 0.5 * (lo + hi)
+        res = run(world, method, mid, params, tol, max_iter, beta)
+        runs += 1
+        if res.status in ("unsafe", "non-finite"):
+            hi = mid
+        else:
+            lo, lo_res = mid, res
+    return lo, lo_res, runs

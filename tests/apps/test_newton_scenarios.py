@@ -1,0 +1,26 @@
+"""Issue 7: the planar Newton test (thesis Tests 1-2) writes its metrics and figures; targets checked honestly."""
+
+import json
+
+import pytest
+
+from safecobot.apps.scenarios import SCENARIOS, newton_planar
+
+KEYS = ("iterations_newton", "iterations_gd", "iterations_momentum", "min_clearance_newton_m", "min_clearance_gd_m",
+        "newton_iteration_us", "penetration")
+
+
+@pytest.mark.parametrize("seed", [1, 3])
+def test_newton_planar_metrics_and_report(seed, tmp_path):
+    m = newton_planar.run(tmp_path, seed=seed)
+    saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert all(k in saved for k in KEYS)
+    assert m["penetration"] is False
+    assert m["status_newton"] == "reached" and m["iterations_newton"] < 100
+    assert m["min_clearance_newton_m"] > 0 and m["min_clearance_gd_m"] > 0
+    # Newton needs fewer iterations than both baselines, each with its own largest safe step
+    assert m["iterations_newton"] < m["iterations_gd"] and m["iterations_newton"] < m["iterations_momentum"]
+    assert m["newton_iteration_us"] < 50.0
+    assert m["test1"]["newton_min_last_link_distance_m"] > 0 and m["test1"]["gd_min_last_link_distance_m"] > 0
+    assert (tmp_path / "report.html").read_text().count("<img") == 6
+    assert SCENARIOS["newton-planar"] == "safecobot.apps.scenarios.newton_planar"

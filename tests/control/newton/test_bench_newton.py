@@ -1,0 +1,24 @@
+"""The newton benchmark on a quick run (the recorded run is `safecobot bench newton`)."""
+
+import json
+from pathlib import Path
+
+from safecobot.apps.bench import SUITES
+from safecobot.apps.bench import newton as B
+
+
+def test_quick_run_writes_section_metrics_and_report(tmp_path: Path, monkeypatch):
+    monkeypatch.setattr(B, "SEEDS_QUICK", (3,))
+    assert SUITES["newton"] == "safecobot.apps.bench.newton"
+    md = tmp_path / "benchmarks.md"
+    md.write_text("# Benchmarks\n\n<!-- bench:twin:start -->\nkept\n<!-- bench:twin:end -->\n")
+    res = B.run(quick=True, markdown=md, out=tmp_path)
+    text = md.read_text()
+    assert "kept" in text and "<!-- bench:newton:start -->" in text and "## Newton" in text
+    saved = json.loads((tmp_path / "newton" / "metrics.json").read_text())
+    for k in ("iterations_newton", "iterations_gd", "iterations_momentum", "min_clearance_newton_m",
+              "min_clearance_gd_m", "newton_iteration_us", "penetration"):
+        assert k in saved
+    assert res["seeds"] == [3] and res["penetration"] is False
+    assert res["newton_iteration_us"] < 50.0
+    assert (tmp_path / "newton" / "report.html").exists() and (tmp_path / "newton" / "seed3" / "report.html").exists()

@@ -1,0 +1,47 @@
+import numpy as np
+import pytest
+
+from safecobot.control.newton import PlanarPotential, PotentialParams, largest_safe_step, planar_world, run
+from safecobot.errors import InputShapeError
+
+
+def test_world_is_deterministic_and_valid():
+    a, b = planar_world(5), planar_world(5)
+    np.testing.assert_array_equal(a.obstacles, b.obstacles)
+    np.testing.assert_array_equal(a.goal, b.goal)
+    assert a.n == 15 and a.m == 10
+    assert not np.array_equal(a.obstacles, planar_world(6).obstacles)
+    np.testing.assert_allclose(a.points(a.q0)[-1], [0.0, 1.5], atol=1e-12)  # vertically straight
+    assert PlanarPotential(a).clearance(a.q0) > 0.05
+
+
+def test_newton_reaches_goal_and_run_records():
+    w = planar_world(3)
+    r = run(w, "newton", 0.2, max_iter=500, record=True)
+    assert r.status == "reached" and r.final_error < 0.02
+    assert r.Q.shape == (r.iterations + 1, 15) and r.D.shape == (r.iterations + 1, 10)
+    assert r.min_clearance > 0 and np.all(r.C > 0)
+    np.testing.assert_allclose(r.Q[0], w.q0)
+
+
+def test_unsafe_step_is_detected_and_search_finds_safe_step():
+    w = planar_world(3)
+    big = run(w, "gd", 5.0, max_iter=200)
+    assert big.status in ("unsafe", "non-finite")
+    a, res, runs = largest_safe_step(w, "gd", alpha0=1e-3, max_iter=3000)
+    assert a > 0 and res.status in ("reached", "capped") and res.min_clearance > 0
+    assert run(w, "gd", a, max_iter=3000).status == res.status
+    with pytest.raises(InputShapeError):
+        run(w, "bogus", 0.1)
+
+
+def test_motion_check_catches_passing_through():
+    """A step that jumps a link across a circle is unsafe even if both ends are clear."""
+    w0 = planar_world(0)
+    from safecobot.control.newton import PlanarWorld
+
+    w = PlanarWorld(15, 0.1, 0.005, np.array([[-0.3, 1.2, 0.03]]), np.array([-0.6, 1.2]), w0.q0)
+    params = PotentialParams(k_rep=0.0, rho1=0.06)
+    # no repulsion: one huge normalised gradient step sweeps the arm over the circle
+    r = run(w, "gd_unit", 1.2, params, max_iter=1)
+    assert r.status == "unsafe"

@@ -1,0 +1,77 @@
+import time
+
+import numpy as np
+import pytest
+
+from safecobot.control.newton import (
+    MomentumState, NewtonStepper, PlanarPotential, damping_factor, gradient_step, momentum_step,
+    newton_direction, planar_world, run,
+)
+from safecobot.errors import InputShapeError
+
+
+def _ref_direction(H, g, eps, lam_max):
+    w, V = np.linalg.eigh(H)
+    smin = np.min(np.abs(w))
+    lam = lam_max * (1 - (smin / eps) ** 2) if smin < eps else 0.0
+    return V @ ((V.T @ g) / (np.abs(w) + lam)), lam
+
+
+def test_damping_from_smallest_singular_value():
+    assert damping_factor(0.0, 0.1, 0.5) == pytest.approx(0.5)
+    assert damping_factor(0.05, 0.1, 0.5) == pytest.approx(0.5 * 0.75)
+    assert damping_factor(0.2, 0.1, 0.5) == 0.0
+    with pytest.raises(InputShapeError):
+        damping_factor(-1.0, 0.1, 0.5)
+
+
+def test_newton_direction_matches_reference_and_solve_for_psd_h():
+    rng = np.random.default_rng(0)
+    A = rng.normal(size=(15, 15))
+    H = A @ A.T + 0.01 * np.eye(15)
+    g = rng.normal(size=15)
+    s, lam = newton_direction(H, g, 2.0, 1.0)
+    np.testing.assert_allclose(s, np.linalg.solve(H + lam * np.eye(15), g), rtol=1e-8)
+    Hi = A + A.T  # indefinite: still matches the reference and is a descent direction
+    s, lam = newton_direction(Hi, g, 2.0, 1.0)
+    s_ref, lam_ref = _ref_direction(Hi, g, 2.0, 1.0)
+    np.testing.assert_allclose(s, s_ref, rtol=1e-8)
+    assert lam == pytest.approx(lam_ref) and s @ g > 0
+
+
+def test_newton_stepper_matches_composed_step():
+    w = planar_world(2)
+    pot = PlanarPotential(w)
+    ev = pot.evaluate(w.q0)
+    s, _ = newton_direction(ev.H, ev.g, pot.params.eps, pot.params.lambda_max)
+    st = NewtonStepper(pot)
+    np.testing.assert_allclose(st.step(w.q0, 0.3), w.q0 - 0.3 * s, rtol=1e-10, atol=1e-12)
+    q1 = st.step(w.q0, 0.05, normalize=True)
+    assert np.linalg.norm(q1 - w.q0) == pytest.approx(0.05)
+
+
+def test_gradient_and_momentum_steps():
+    q, g = np.ones(3), np.array([3.0, 0.0, 4.0])
+    np.testing.assert_allclose(gradient_step(q, g, 0.1), q - 0.1 * g)
+    np.testing.assert_allclose(gradient_step(q, g, 0.5, normalize=True), q - 0.1 * g)
+    st, q1 = momentum_step(MomentumState(np.zeros(3)), q, g, 0.1, 0.9)
+    st, q2 = momentum_step(st, q1, g, 0.1, 0.9)
+    np.testing.assert_allclose(q2 - q1, -0.1 * g * 1.9)
+
+
+def test_one_newton_iteration_under_50_us_from_python():
+    """Issue 7 target: one Newton iteration (15 DoF, 10 obstacles) < 50 µs from Python."""
+    w = planar_world(0)
+    assert w.n == 15 and w.m == 10
+    st = NewtonStepper(PlanarPotential(w))
+    q = run(w, "newton", 0.1, max_iter=5, record=True).Q[-1]
+    assert PlanarPotential(w).clearance(q) < 0.3
+    out = np.empty(15)
+    st.step(q, 0.1, out=out)
+    best = np.inf
+    for _ in range(7):
+        t = time.perf_counter()
+        for _ in range(200):
+            st.step(q, 0.1, out=out)
+        best = min(best, (time.perf_counter() - t) / 200)
+    assert best < 50e-6, f"{best * 1e6:.1f} µs"
