@@ -23,3 +23,21 @@ def fd_christoffel(mass_matrix, q, h=1e-6) -> np.ndarray:
             for j in range(n):
                 G[k, i, j] = 0.5 * (dM[i][k, j] + dM[j][k, i] - dM[k][i, j])
     return G
+
+
+def expected_counters(arrivals):
+    """Reference: (received, lost, reordered, duplicates) of unwrapped sequence numbers in arrival order."""
+    seen, first, newest, reordered, dups = set(), None, None, 0, 0
+    for u in arrivals:
+        if u in seen:
+            dups += 1
+            continue
+        if first is None:
+            first = newest = u
+        elif u > newest:
+            newest = u
+        else:
+            reordered += 1
+        seen.add(u)
+    lost = (newest - first) - len({v for v in seen if first < v <= newest})
+    return len(seen), lost, reordered, dups

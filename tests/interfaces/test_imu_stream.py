@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from oracles import expected_counters
 
 from safecobot.errors import (ImuSendError, ImuStreamError, InputShapeError, InputTypeError, NonFiniteError,
                               ProtocolError, StaleSampleError)
@@ -245,24 +246,6 @@ def test_sequence_delta_wraps():
     assert sequence_delta(0, M - 1) == 1 and sequence_delta(M - 1, 0) == -1
     assert sequence_delta(5, 5) == 0 and sequence_delta(2, M - 3) == 5
     assert sequence_delta(M // 2 - 1, 0) == M // 2 - 1 and sequence_delta(M // 2, 0) == -(M // 2)
-
-
-def expected_counters(arrivals):
-    """Reference: (received, lost, reordered, duplicates) of unwrapped sequence numbers in arrival order."""
-    seen, first, newest, reordered, dups = set(), None, None, 0, 0
-    for u in arrivals:
-        if u in seen:
-            dups += 1
-            continue
-        if first is None:
-            first = newest = u
-        elif u > newest:
-            newest = u
-        else:
-            reordered += 1
-        seen.add(u)
-    lost = (newest - first) - len({v for v in seen if first < v <= newest})
-    return len(seen), lost, reordered, dups
 
 
 @settings(max_examples=300, deadline=None)

@@ -4,6 +4,7 @@ from collections import defaultdict
 
 import numpy as np
 import pytest
+from oracles import expected_counters
 
 import safecobot as sc
 from safecobot.errors import InputTypeError, ModelError
@@ -12,24 +13,6 @@ from safecobot.sim import ImuSet, TwinRobot
 from safecobot.sim.imu_feed import ImuFeed, LinkFaults, stream_cell, walking_coworker
 
 NAMES = tuple(THESIS_SENSOR_IDS)
-
-
-def expected_counters(arrivals):
-    """Reference: (received, lost, reordered, duplicates) of sequence numbers in arrival order (no wrap)."""
-    seen, first, newest, reordered, dups = set(), None, None, 0, 0
-    for u in arrivals:
-        if u in seen:
-            dups += 1
-            continue
-        if first is None:
-            first = newest = u
-        elif u > newest:
-            newest = u
-        else:
-            reordered += 1
-        seen.add(u)
-    lost = (newest - first) - len({v for v in seen if first < v <= newest})
-    return len(seen), lost, reordered, dups
 
 
 def test_twin_stream_end_to_end():

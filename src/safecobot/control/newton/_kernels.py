@@ -91,25 +91,29 @@ def _segseg(ax, ay, bx, by, cx, cy, dx, dy):
 
 
 @njit(cache=True)
-def _add_point_term(o, link, px, py, gx, gy, hxx, hxy, hyy, jac, g, H, hess, sign):
-    """g += J^T grad, H += J^T hess J for a point p on ``link`` (columns 0..link); sign scales J."""
-    for a in range(link + 1):
-        jx = -(py - o[a, 1]) * sign
-        jy = (px - o[a, 0]) * sign
-        g[a] += jx * gx + jy * gy
+def _add_columns(jac, ncols, gx, gy, hxx, hxy, hyy, g, H, hess):
+    """g += J^T grad and H += J^T hess J for a Cartesian term whose Jacobian columns 0..ncols-1 are
+    ``jac[0, a], jac[1, a]`` (x, y); hess (hxx, hxy, hyy) symmetric."""
+    for a in range(ncols):
+        g[a] += jac[0, a] * gx + jac[1, a] * gy
     if hess:
-        for a in range(link + 1):
-            ax_ = -(py - o[a, 1]) * sign
-            ay_ = (px - o[a, 0]) * sign
-            ha_x = hxx * ax_ + hxy * ay_
-            ha_y = hxy * ax_ + hyy * ay_
-            for b in range(a, link + 1):
-                bx_ = -(py - o[b, 1]) * sign
-                by_ = (px - o[b, 0]) * sign
-                v = ha_x * bx_ + ha_y * by_
+        for a in range(ncols):
+            ha_x = hxx * jac[0, a] + hxy * jac[1, a]
+            ha_y = hxy * jac[0, a] + hyy * jac[1, a]
+            for b in range(a, ncols):
+                v = ha_x * jac[0, b] + ha_y * jac[1, b]
                 H[a, b] += v
                 if b != a:
                     H[b, a] += v
+
+
+@njit(cache=True)
+def _add_point_term(o, link, px, py, gx, gy, hxx, hxy, hyy, jac, g, H, hess, sign):
+    """g += J^T grad, H += J^T hess J for a point p on ``link`` (columns 0..link); sign scales J."""
+    for a in range(link + 1):
+        jac[0, a] = -(py - o[a, 1]) * sign
+        jac[1, a] = (px - o[a, 0]) * sign
+    _add_columns(jac, link + 1, gx, gy, hxx, hxy, hyy, g, H, hess)
 
 
 @njit(cache=True)
@@ -134,6 +138,8 @@ def _rep_cart(dx, dy, R, k, rho0, rho1):
 @njit(cache=True)
 def evaluate(q, w, p, o, jac, g, H, hess):
     """Total potential (3.36) at q; g = joint gradient (3.39); H = joint Hessian (3.38) if ``hess``.
+
+    o (n + 1, 2) and jac (2, n) are scratch: joint positions and one term's Jacobian columns.
 
     Returns (u, min_clearance) where min_clearance is the smallest rho - rho0 over every link and
     circle (the thesis' "reach distance"); u is INSIDE when some distance is inside rho0.
@@ -195,33 +201,12 @@ def evaluate(q, w, p, o, jac, g, H, hess):
                     u += uk
                     # d = pa - pb: column a <= i: perp(pa - pb); i < a <= k: -perp(pb - o_a)
                     for a in range(i + 1):
-                        jx = -(pay - pby)
-                        jy = pax - pbx
-                        jac[a] = jx * gx + jy * gy
+                        jac[0, a] = -(pay - pby)
+                        jac[1, a] = pax - pbx
                     for a in range(i + 1, k + 1):
-                        jx = (pby - o[a, 1])
-                        jy = -(pbx - o[a, 0])
-                        jac[a] = jx * gx + jy * gy
-                    for a in range(k + 1):
-                        g[a] += jac[a]
-                    if hess:
-                        for a in range(k + 1):
-                            if a <= i:
-                                ax_ = -(pay - pby)
-                                ay_ = pax - pbx
-                            else:
-                                ax_ = pby - o[a, 1]
-                                ay_ = -(pbx - o[a, 0])
-                            hax = hxx * ax_ + hxy * ay_
-                            hay = hxy * ax_ + hyy * ay_
-                            for b in range(k + 1):
-                                if b <= i:
-                                    bx_ = -(pay - pby)
-                                    by_ = pax - pbx
-                                else:
-                                    bx_ = pby - o[b, 1]
-                                    by_ = -(pbx - o[b, 0])
-                                H[a, b] += hax * bx_ + hay * by_
+                        jac[0, a] = pby - o[a, 1]
+                        jac[1, a] = -(pbx - o[a, 0])
+                    _add_columns(jac, k + 1, gx, gy, hxx, hxy, hyy, g, H, hess)
     # joint-limit repulsion: rho = q - q_min and q_max - q, J = +-1 (joint space directly)
     k_lim = p[4]
     if k_lim > 0.0:
@@ -382,7 +367,7 @@ def run_method(q0, w, p, method, alpha, beta, tol, max_iter, record, Q, C, D):
     n = q0.shape[0]
     m = int(w[3])
     o = np.empty((n + 1, 2))
-    jac = np.empty(n)
+    jac = np.empty((2, n))
     g = np.empty(n)
     H = np.empty((n, n))
     s = np.empty(n)

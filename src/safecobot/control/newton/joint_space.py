@@ -37,7 +37,7 @@ class PlanarPotential:
         self.p = self.params.packed()
         n = world.n
         self._o = np.empty((n + 1, 2))
-        self._jac = np.empty(n)
+        self._jac = np.empty((2, n))  # Jacobian columns (x, y) of one Cartesian term
         self.g = np.empty(n)
         self.H = np.empty((n, n))
         self._s = np.empty(n)

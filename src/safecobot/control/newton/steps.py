@@ -47,7 +47,7 @@ class NewtonStepper:
         self.potential = potential
         n = potential.world.n
         self._o = np.empty((n + 1, 2))
-        self._jac = np.empty(n)
+        self._jac = np.empty((2, n))  # Jacobian columns (x, y) of one Cartesian term
         self._g = np.empty(n)
         self._H = np.empty((n, n))
         self._s = np.empty(n)

@@ -75,8 +75,8 @@ class TemporalFilter:
         return out
 
 
-def segments(ranges_m, angles_rad, gap_m: float = 0.10, max_hole_beams: int = 2) -> np.ndarray:
-    """Segment index of every beam (n,) int, -1 for beams without echo (see the module notes)."""
+def _segmented(ranges_m, angles_rad, gap_m: float, max_hole_beams: int):
+    """Validated ranges (n,) and their segmentation: (r, labels, first, last)."""
     a = beam_angles(angles_rad)
     r = ranges_vector(ranges_m, a.shape[0])
     st, i = K.check_ranges(r)
@@ -85,20 +85,18 @@ def segments(ranges_m, angles_rad, gap_m: float = 0.10, max_hole_beams: int = 2)
     n = a.shape[0]
     labels, first, last = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64)
     K.segment(r, np.cos(a), np.sin(a), float(gap_m), int(max_hole_beams), labels, first, last)
-    return labels
+    return r, labels, first, last
+
+
+def segments(ranges_m, angles_rad, gap_m: float = 0.10, max_hole_beams: int = 2) -> np.ndarray:
+    """Segment index of every beam (n,) int, -1 for beams without echo (see the module notes)."""
+    return _segmented(ranges_m, angles_rad, gap_m, max_hole_beams)[1]
 
 
 def moving_average(ranges_m, angles_rad, n_average: int = 5, gap_m: float = 0.10,
                    max_hole_beams: int = 2) -> np.ndarray:
     """Eq. 3.12 inside segments, centred window of ``n_average`` (odd) beams; 0 stays 0."""
-    a = beam_angles(angles_rad)
-    r = ranges_vector(ranges_m, a.shape[0])
-    st, i = K.check_ranges(r)
-    if st != K.OK:
-        raise_for_ranges(st, i, r)
-    n = a.shape[0]
-    labels, first, last = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64)
-    K.segment(r, np.cos(a), np.sin(a), float(gap_m), int(max_hole_beams), labels, first, last)
-    out = np.empty(n)
+    r, labels, first, last = _segmented(ranges_m, angles_rad, gap_m, max_hole_beams)
+    out = np.empty(r.shape[0])
     K.moving_average(r, labels, first, last, int(n_average), out)
     return out
