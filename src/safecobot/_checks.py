@@ -7,6 +7,8 @@ inside the Numba kernels, which report it back with a status code.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .errors import InputShapeError, InputTypeError, NonFiniteError
@@ -89,6 +91,19 @@ def finite_array(x, shape: tuple[int | None, ...], name: str) -> np.ndarray:
     if not np.isfinite(arr).all():
         raise NonFiniteError(f"{name} holds NaN or infinite values")
     return arr
+
+
+def finite_scalar(value, name: str) -> float:
+    """``value`` as a finite float; InputTypeError for strings and non-numbers, NonFiniteError for NaN/inf."""
+    if isinstance(value, (str, bytes)):
+        raise InputTypeError(f"{name} must be a number, got {type(value).__name__} {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputTypeError(f"{name} must be a number, got {type(value).__name__}") from None
+    if not math.isfinite(v):
+        raise NonFiniteError(f"{name} must be finite, got {v}")
+    return v
 
 
 def raise_nonfinite(names: tuple[str, ...], arrays: tuple[np.ndarray, ...]) -> None:

@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._checks import finite_array
-from ..errors import InputShapeError, NonFiniteError
+from .._checks import finite_array, finite_scalar
+from ..errors import InputShapeError
 from ..kinematics.rotations import rotate_by_quaternion_wxyz
 from .anthropometry import BodyDimensions
 from .human_capsules import CAPSULE_NAMES, HumanCapsules, capsule_radii
@@ -85,7 +85,7 @@ def upper_body_capsules(dims: BodyDimensions, torso_xy, floor_z: float, q_base_i
         elbow and elbow -> wrist per side; ``frames`` None.
     """
     xy = finite_array(torso_xy, (2,), "torso_xy")
-    fz = _finite_scalar(floor_z, "floor_z")
+    fz = finite_scalar(floor_z, "floor_z")
     pts = limb_points(dims, (xy[0], xy[1], fz + dims.chest_height), q_base_imu)
     start, end = np.empty((5, 3)), np.empty((5, 3))
     start[0] = (xy[0], xy[1], fz + dims.trochanterion_height + dims.torso_radius)
@@ -94,16 +94,6 @@ def upper_body_capsules(dims: BodyDimensions, torso_xy, floor_z: float, q_base_i
         start[1 + 2 * side], end[1 + 2 * side] = pts[side, 1], pts[side, 2]
         start[2 + 2 * side], end[2 + 2 * side] = pts[side, 2], pts[side, 3]
     return HumanCapsules(UPPER_BODY, start, end, capsule_radii(dims)[:5])
-
-
-def _finite_scalar(x, name: str) -> float:
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        raise InputShapeError(f"{name} must be a number, got {x!r}") from None
-    if not np.isfinite(v):
-        raise NonFiniteError(f"{name} must be finite, got {v}")
-    return v
 
 
 def heading_from_chest(q_base_chest) -> float:

@@ -38,6 +38,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from ..._checks import finite_scalar
 from ...errors import InputShapeError, InputTypeError, ImuStreamError, NonFiniteError
 
 MAGIC = b"SCIM"
@@ -106,18 +107,6 @@ def _int_in(value, lo: int, hi: int, what: str) -> int:
     if not lo <= value <= hi:
         raise ImuStreamError(f"{what} must be in {lo} .. {hi}, got {value}")
     return int(value)
-
-
-def _finite_float(value, what: str) -> float:
-    if isinstance(value, (str, bytes)):
-        raise InputTypeError(f"{what} must be a number, got {type(value).__name__} {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputTypeError(f"{what} must be a number, got {type(value).__name__}") from None
-    if not math.isfinite(v):
-        raise NonFiniteError(f"{what} must be finite, got {v}")
-    return v
 
 
 def _floats(value, n: int, what: str) -> list[float]:
@@ -239,7 +228,7 @@ class ImuSample:
         put(self, "sensor_id", _int_in(self.sensor_id, 0, 0xFFFF, "sensor id"))
         put(self, "name", sensor_name(self.name))
         put(self, "sequence", _int_in(self.sequence, 0, SEQUENCE_MODULUS - 1, "sequence number"))
-        put(self, "sensor_time", _finite_float(self.sensor_time, "sensor time"))
+        put(self, "sensor_time", finite_scalar(self.sensor_time, "sensor time"))
         put(self, "quat_wxyz", canonical_quat_wxyz(self.quat_wxyz))
         put(self, "frame", _frame(self.frame))
         if self.acc is not None:
@@ -329,7 +318,7 @@ def encode_datagram(samples: Iterable[ImuSample], *, session: int = 0, send_time
         raise ImuStreamError(f"{len(samples)} samples need {size} bytes, more than the {MAX_DATAGRAM_SIZE}-byte "
                              "datagram limit (an unfragmented UDP payload); send them in several datagrams")
     session = _int_in(session, 0, 0xFFFFFFFF, "session")
-    stamp = _finite_float(time.time() if send_time is None else send_time, "send time")
+    stamp = finite_scalar(time.time() if send_time is None else send_time, "send time")
     out = bytearray(size)
     HEADER.pack_into(out, 0, MAGIC, VERSION, len(samples), 0, session, stamp)
     off = HEADER_SIZE
