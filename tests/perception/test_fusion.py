@@ -132,3 +132,16 @@ def test_missing_sources_and_the_choice_of_the_coworker():
         HumanPoseEstimator(DIMS, "calibration")
     with pytest.raises(ModelError):
         FusionConfig(laser_max_age_s=0.0)
+
+
+def test_laser_filter_delay_is_the_mean_lag_of_eq_3_11():
+    from safecobot.perception.fusion import laser_filter_delay
+
+    # impulse response of r = a m + (1 - a) r_prev: weights a (1 - a)^k, mean lag (1 - a)/a samples
+    a, rate = 0.7, 15.0
+    k = np.arange(200)
+    w = a * (1 - a) ** k
+    assert laser_filter_delay(a, rate) == pytest.approx(np.sum(k * w) / np.sum(w) / rate)
+    assert laser_filter_delay(1.0, rate) == 0.0
+    with pytest.raises(ModelError):
+        laser_filter_delay(0.0, rate)

@@ -136,6 +136,14 @@ class HumanPose:
         return (1.0 - s) * self.velocity_start[capsule] + s * self.velocity_end[capsule]
 
 
+def laser_filter_delay(alpha: float, scan_rate_hz: float) -> float:
+    """Mean delay [s] of the temporal low-pass of eq. 3.11 with gain ``alpha`` at ``scan_rate_hz``:
+    ``(1 - alpha) / alpha`` scan periods (the value for ``FusionConfig.laser_filter_delay_s``)."""
+    if not (0.0 < alpha <= 1.0 and scan_rate_hz > 0.0):
+        raise ModelError(f"alpha must lie in (0, 1] and the scan rate be > 0 Hz, got {alpha}, {scan_rate_hz}")
+    return (1.0 - alpha) / alpha / scan_rate_hz
+
+
 def relative_velocity(pose: HumanPose, capsule: int, s: float, robot_point_velocity) -> np.ndarray:
     """Velocity (3,) [m/s] of a robot point relative to the human point at fraction s of ``capsule``:
     ``v_robot - v_human`` (the relative velocity of the avoidance, thesis eq. 3.24)."""
@@ -292,4 +300,4 @@ class HumanPoseEstimator:
         return HumanCapsules(("person",), start, end, np.array([self._other_radius]))
 
 
-__all__ = ["FusionConfig", "HumanPose", "HumanPoseEstimator", "relative_velocity", "UPPER_BODY"]
+__all__ = ["FusionConfig", "HumanPose", "HumanPoseEstimator", "relative_velocity", "laser_filter_delay", "UPPER_BODY"]

@@ -27,7 +27,7 @@ from ... import geometry, kinematics, robots
 from ...control import AvoidanceConfig, AvoidanceController, TaskPath, TaskStateMachine
 from ...errors import ModelError
 from ...perception import body_dimensions
-from ...perception.fusion import FusionConfig, HumanPoseEstimator
+from ...perception.fusion import FusionConfig, HumanPoseEstimator, laser_filter_delay
 from ...perception.imu_calibration import calibrate_imus, calibration_pose_orientations
 from ...perception.laser import LaserConfig, LaserPipeline
 from ...sim import CellLayout, CellRenderer, Coworker, ImuSet, LaserScanner, ScannerConfig, TwinRobot, scanner_mjcf_part
@@ -81,7 +81,8 @@ def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None 
     scan_cfg = ScannerConfig.at_table_corner(layout)
     twin = TwinRobot(model, layout, parts=(scanner_mjcf_part(scan_cfg),), coworker=cw, q0=q0)
     scanner, imus = LaserScanner(twin.mj, scan_cfg, seed=seed), ImuSet(twin.mj, seed=seed)
-    laser = LaserPipeline(scanner.angles, LaserConfig(),
+    laser_cfg = LaserConfig()
+    laser = LaserPipeline(scanner.angles, laser_cfg,
                           scanner_in_base=(scan_cfg.position[0] - base[0], scan_cfg.position[1] - base[1], scan_cfg.yaw))
     laser.learn_background(_empty_cell_scans(model, layout, scan_cfg, seed))
     ctrl = AvoidanceController(model, config or AvoidanceConfig(dt=twin.period))
@@ -118,7 +119,9 @@ def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None 
                     if est is None:
                         cal = calibrate_imus(np.mean(calib, axis=0),
                                              calibration_pose_orientations(dims, task.coworker_start[2]))
-                        est = HumanPoseEstimator(dims, cal, FusionConfig(floor_z=-layout.table_height))
+                        est = HumanPoseEstimator(dims, cal, FusionConfig(
+                            floor_z=-layout.table_height,
+                            laser_filter_delay_s=laser_filter_delay(laser_cfg.alpha, scan_cfg.rate)))
                         if pending is not None:
                             est.update_laser(pending)
                     est.update_imus(t, q_imu)

@@ -27,7 +27,7 @@ from rich.progress import Progress
 
 from ... import robots
 from ...perception import body_dimensions
-from ...perception.fusion import FusionConfig, HumanPoseEstimator
+from ...perception.fusion import FusionConfig, HumanPoseEstimator, laser_filter_delay
 from ...perception.imu_calibration import calibrate_imus, calibration_pose_orientations
 from ...perception.laser import LaserConfig, LaserPipeline
 from ...sim import (Box, CellLayout, CellRenderer, Coworker, HoldForearmOut, ImuSet, LaserScanner, LowerArm, Reach,
@@ -133,7 +133,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
                     if estimator is None:
                         cal = calibrate_imus(np.mean(calib, axis=0), calibration_pose_orientations(dims, START[2]))
                         estimator = HumanPoseEstimator(dims, cal, FusionConfig(
-                            floor_z=-layout.table_height, laser_filter_delay_s=_lpf_delay(laser_cfg, scan_cfg.rate)))
+                            floor_z=-layout.table_height, laser_filter_delay_s=laser_filter_delay(laser_cfg.alpha, scan_cfg.rate)))
                         if pending is not None:
                             estimator.update_laser(pending)
                     estimator.update_imus(t, reading.quat_wxyz)
@@ -161,11 +161,6 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
                   f"{metrics['false_positives_per_scan']:.3f} false positives/scan, scan p50 "
                   f"{metrics['scan_processing_us_p50']:.0f} µs; report {Path(out) / 'report.html'}")
     return metrics
-
-
-def _lpf_delay(cfg, rate: float) -> float:
-    alpha = float(getattr(cfg, "alpha", 1.0))
-    return (1.0 - alpha) / alpha / rate if alpha > 0.0 else 0.0
 
 
 def _score_scan(det, cw: Coworker, t_pose: float, base, scan_cfg, us: float) -> tuple:
