@@ -169,3 +169,37 @@ __all__ = [
     "ImuSendError",
     "StaleSampleError",
 ]
+
+
+class KstError(SafecobotError):
+    """Base class of the errors of the KUKA Sunrise Toolbox (KST) client and simulated server."""
+
+
+class KstNakError(KstError, DeviceError):
+    """The KST server answered ``nak``: it refused or failed the request.
+
+    Attributes
+    ----------
+    command : str
+        The request (its first ``_``-separated token, e.g. ``"doPTPinCS"``), or "" when unknown.
+    """
+
+    def __init__(self, message: str, command: str = "") -> None:
+        super().__init__(message)
+        self.command = command
+
+
+class KstStateError(KstError, RuntimeError):
+    """A KST request is not possible in the client's current mode (e.g. a main-thread getter during
+    DirectServo, which the real server would not answer until the servo stops)."""
+
+
+class KstReplyError(KstError, ProtocolError):
+    """A KST reply does not have the expected form (word, number of values, a non-number or NaN)."""
+
+
+class StaleFeedbackError(DeviceTimeoutError):
+    """The robot's newest feedback is older than the client allows (the stream stalled)."""
+
+
+__all__ += ["KstError", "KstNakError", "KstStateError", "KstReplyError", "StaleFeedbackError"]

@@ -100,6 +100,28 @@ def serve_tim(
         raise typer.Exit(2)
 
 
+@serve_app.command("kst")
+def serve_kst(
+    host: str = typer.Option("127.0.0.1", "--host", help="address to listen on (loopback unless told otherwise)"),
+    port: int = typer.Option(30001, "--port", help="TCP port (30001 on the real KST server)"),
+    robot: str = typer.Option("iiwa14", "--robot", help="iiwa14 or iiwa7"),
+    flange: str = typer.Option("none", "--flange", help="media flange (none, media_flange_electric, ...)"),
+    impedance_stop: str = typer.Option("auto", "--impedance-stop",
+                                       help="replies to an impedance stop: auto, faithful (2 done) or lenient (1)"),
+    duration: float = typer.Option(None, "--duration", help="stop after this many seconds (default: until Ctrl-C)"),
+) -> None:
+    """Serve the twin's iiwa as a simulated KUKA Sunrise Toolbox server (KST protocol, real time)."""
+    from ..errors import ModelError
+    from .kst_device import serve
+
+    try:
+        serve(host=host, port=port, robot=robot, flange=flange, impedance_stop=impedance_stop, duration=duration,
+              console=console)
+    except (ModelError, OSError) as exc:
+        console.print(f"[red]{exc}[/red]")
+        raise typer.Exit(2)
+
+
 def main() -> None:  # console-script entry point
     app()
 

@@ -12,4 +12,5 @@ SUITES = {
     "control": "safecobot.apps.bench.control",
     "perception": "safecobot.apps.bench.perception",
     "newton": "safecobot.apps.bench.newton",
+    "kst": "safecobot.apps.bench.kst",
 }

@@ -1,0 +1,61 @@
+"""``safecobot serve kst``: the twin's iiwa served as a simulated KUKA Sunrise Toolbox server on TCP.
+
+A :class:`~safecobot.sim.TwinRobot` (iiwa 14 or 7 in the MuJoCo cell, at the KST home pose)
+stands behind a :class:`~safecobot.interfaces.kst.KstServer`: the server's controller thread steps
+the twin once per millisecond of wall time, plays PTP motions with jerk-limited timing and follows
+the servo streams, so our ``KstClient``, the original iiwaPy3 and the MATLAB KST class can drive it
+as they would drive a real robot (default port 30001, loopback only unless ``--host`` says so).
+"""
+
+from __future__ import annotations
+
+import time
+
+from rich.console import Console
+
+from .. import robots
+from ..errors import ModelError
+from ..interfaces.kst import KstServer
+from ..sim import TwinRobot
+
+ROBOTS = {"iiwa14": robots.iiwa14, "iiwa7": robots.iiwa7}
+
+
+def make_twin(robot: str = "iiwa14", flange: str = "none", q0=None) -> TwinRobot:
+    """The twin behind the simulated server, holding ``q0`` (default the KST home pose)."""
+    if robot not in ROBOTS:
+        raise ModelError(f"--robot must be one of {sorted(ROBOTS)}, got {robot!r}")
+    model = ROBOTS[robot](flange)
+    q0 = robots.HOME if q0 is None else q0
+    twin = TwinRobot(model, q0=q0)
+    twin.command_joint_positions(q0)
+    return twin
+
+
+def serve(host: str = "127.0.0.1", port: int = 30001, robot: str = "iiwa14", flange: str = "none",
+          impedance_stop: str = "auto", duration: float | None = None, console: Console | None = None) -> int:
+    """Run the simulated KST server until ``duration`` [s] of wall time has passed, or Ctrl-C.
+
+    Returns the number of client sessions served.
+    """
+    console = console or Console()
+    if duration is not None and not duration > 0:
+        raise ModelError(f"--duration must be > 0 s, got {duration}")
+    twin = make_twin(robot, flange)
+    server = KstServer(twin, host, port, impedance_stop=impedance_stop)
+    server.start()
+    h, p = server.address
+    console.print(f"KST server simulator listening on {h}:{p} ({robot}, flange {flange}, 1 kHz twin); "
+                  "Ctrl-C stops it", highlight=False, soft_wrap=True)
+    console.file.flush()  # whoever waits for this line (a test, a script) reads a pipe
+    t0 = time.monotonic()
+    try:
+        while server.running and (duration is None or time.monotonic() - t0 < duration):
+            time.sleep(0.1)
+    except KeyboardInterrupt:
+        console.print("stopping (Ctrl-C)")
+    finally:
+        server.stop()
+    console.print(f"served {server.sessions} sessions, {server.naks} requests answered nak, "
+                  f"{server.controller.missed_deadlines} control cycles late", highlight=False, soft_wrap=True)
+    return server.sessions
