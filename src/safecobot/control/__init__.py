@@ -15,7 +15,10 @@ joint velocities, so they run unchanged on the twin and on the real robot.
 
 - :mod:`~safecobot.control.newton`: collision avoidance by Newton's method on the potential field
   (sec. 3.4, Appendix A): joint-space gradient and Hessian from Cartesian ones, damped Newton,
-  fixed-step gradient and momentum baselines, the 15-DoF planar test.
+  fixed-step gradient and momentum baselines, the 15-DoF planar test, and the same method as a
+  1 kHz controller for the iiwa against capsule obstacles and the coworker.
+- :mod:`~safecobot.control.handguide`: precision hand-guiding at the EEF (sec. 4.1), a joint-level
+  admittance baseline, and null-space navigation of in-contact obstacles (sec. 4.2).
 
 Not a certified safety function (no SSM or PFL certification): see docs/avoidance.md.
 """
@@ -28,10 +31,11 @@ from .path import Segment, TaskPath
 from .reference import ReferenceAvoidanceController
 from .reshaping import Reshaping, max_step_change, reshaping_gamma
 from .state_machine import TaskStateMachine, TaskStatus
-from . import newton  # noqa: E402  (subpackage: safecobot.control.newton)
+from . import handguide, newton  # noqa: E402  (subpackages: safecobot.control.handguide, .newton)
 
 __all__ = [
     "newton",
+    "handguide",
     "AvoidanceConfig",
     "AvoidanceController",
     "AvoidanceInfo",

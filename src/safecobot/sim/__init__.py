@@ -31,12 +31,15 @@ from .imus import (  # noqa: E402
     ImuSet,
     ImuSpec,
 )
+from .operator import SimulatedOperator, Stroke  # noqa: E402
 from .recorder import Recorder, Recording, Series, load_recording  # noqa: E402
 from .render import CellRenderer, save_png  # noqa: E402
 from .scanner import LaserScan, LaserScanner, ScannerConfig, scanner_mjcf_part  # noqa: E402
 from .twin import PacingReport, RealTimePacer, TwinRobot  # noqa: E402
 
 __all__ = [
+    "SimulatedOperator",
+    "Stroke",
     "cell_mjcf",
     "load_cell",
     "CellLayout",
