@@ -190,6 +190,55 @@ def _finite1(x):
 
 
 # ----------------------------------------------------------------------------------------- kernel
+@njit(cache=True)
+def limit_command(out, q, qmin, qmax, qdmax, zone, Je, vmax):
+    """Steps 1-3 of ``control.limits.apply_limits`` on the command ``out`` (n,) [rad/s], in place.
+
+    Uniform scaling into ``qdmax``, clipping into the velocity interval the position limits allow
+    within ``zone`` [rad] of a limit, then a uniform cap of the EEF speed |Je out| at ``vmax``.
+    Returns (bits: 1 velocity scaled, 2 position clipped, 4 EEF capped; scale of steps 1 and 3).
+    """
+    n = out.shape[0]
+    limited = 0
+    scale = 1.0
+    for j in range(n):
+        a = abs(out[j])
+        if a > qdmax[j]:
+            scale = min(scale, qdmax[j] / a)
+    if scale < 1.0:
+        limited |= 1
+        for j in range(n):
+            out[j] *= scale
+    clipped = False
+    for j in range(n):
+        up = max(qmax[j] - q[j], 0.0)
+        down = max(q[j] - qmin[j], 0.0)
+        hi = qdmax[j] * min(1.0, up / zone)
+        lo = -qdmax[j] * min(1.0, down / zone)
+        v = out[j]
+        if v > hi:
+            out[j] = hi
+            clipped = True
+        elif v < lo:
+            out[j] = lo
+            clipped = True
+    if clipped:
+        limited |= 2
+    wx = wy = wz = 0.0
+    for j in range(n):
+        wx += Je[0, j] * out[j]
+        wy += Je[1, j] * out[j]
+        wz += Je[2, j] * out[j]
+    speed = np.sqrt(wx * wx + wy * wy + wz * wz)
+    if speed > vmax:
+        f = vmax / speed
+        scale *= f
+        limited |= 4
+        for j in range(n):
+            out[j] *= f
+    return limited, scale
+
+
 @njit(cache=True, error_model="numpy")
 def avoidance_step_kernel(P, tcp, caps, block, q, qd, goal, human, hvel, active, out):
     """One control cycle; writes the joint velocity command into out (n,) and the info section.
@@ -358,44 +407,7 @@ def avoidance_step_kernel(P, tcp, caps, block, q, qd, goal, human, hvel, active,
     dls3_into(Jc, lam2, vcx, vcy, vcz, out, True)
 
     # limits: velocity scaling, position clipping, EEF speed cap (control.limits)
-    limited = 0
-    scale = 1.0
-    for j in range(n):
-        a = abs(out[j])
-        if a > qdmax[j]:
-            scale = min(scale, qdmax[j] / a)
-    if scale < 1.0:
-        limited |= 1
-        for j in range(n):
-            out[j] *= scale
-    zone = block[C_ZONE]
-    clipped = False
-    for j in range(n):
-        up = max(qmax[j] - q[j], 0.0)
-        down = max(q[j] - qmin[j], 0.0)
-        hi = qdmax[j] * min(1.0, up / zone)
-        lo = -qdmax[j] * min(1.0, down / zone)
-        v = out[j]
-        if v > hi:
-            out[j] = hi
-            clipped = True
-        elif v < lo:
-            out[j] = lo
-            clipped = True
-    if clipped:
-        limited |= 2
-    wx = wy = wz = 0.0
-    for j in range(n):
-        wx += Je[0, j] * out[j]
-        wy += Je[1, j] * out[j]
-        wz += Je[2, j] * out[j]
-    speed = np.sqrt(wx * wx + wy * wy + wz * wz)
-    if speed > block[C_VMAX]:
-        f = block[C_VMAX] / speed
-        scale *= f
-        limited |= 4
-        for j in range(n):
-            out[j] *= f
+    limited, scale = limit_command(out, q, qmin, qmax, qdmax, block[C_ZONE], Je, block[C_VMAX])
     acc = 0.0
     for j in range(n):
         acc += out[j] - out[j]

@@ -8,7 +8,7 @@ from .._gl import prefer_headless_gl
 
 prefer_headless_gl()  # offscreen rendering without a screen; must precede the first `import mujoco`
 
-from .mjcf import Box, CellLayout, MjcfPart, ToolLoad, cell_mjcf, load_cell  # noqa: E402
+from .mjcf import Box, CellLayout, MjcfPart, ToolLoad, capsule_fixtures_part, cell_mjcf, load_cell  # noqa: E402
 from .coworker import (  # noqa: E402
     BODY_NAMES,
     IMU_SITES,
@@ -46,6 +46,7 @@ __all__ = [
     "ToolLoad",
     "Box",
     "MjcfPart",
+    "capsule_fixtures_part",
     "TwinRobot",
     "RealTimePacer",
     "PacingReport",

@@ -133,6 +133,23 @@ class ToolLoad:
     com: tuple[float, float, float] = (0.0, 0.0, 0.0)
     inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
 
+def capsule_fixtures_part(capsules, base) -> MjcfPart:
+    """Static capsules (k, 7) given in the robot base frame (start, end, radius) [m] as a cell part.
+
+    ``base`` (3,) is the robot base origin in the world (``CellLayout.robot_base()``). The geoms are
+    of the static class: the robot collides with them.
+    """
+    caps = np.asarray(capsules, dtype=float)
+    if caps.ndim != 2 or caps.shape[1] != 7 or not np.all(np.isfinite(caps)) or np.any(caps[:, 6] <= 0):
+        raise ModelError("capsule_fixtures_part: need finite (k, 7) rows with radius > 0")
+    base = np.asarray(base, dtype=float)
+    geoms = []
+    for i, (a, b, r) in enumerate(zip(caps[:, :3] + base, caps[:, 3:6] + base, caps[:, 6])):
+        geoms.append(f'    <geom name="fixture_{i}" class="static" type="capsule" fromto="{_v((*a, *b))}"'
+                     f' size="{r:.9g}" rgba="0.3 0.5 0.3 1"/>')
+    return MjcfPart(worldbody="\n".join(geoms) + "\n")
+
+
 
 def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: ToolLoad | None = None,
               actuators: bool = True, parts: tuple[MjcfPart, ...] = (), mujoco_gravcomp: bool = True) -> str:

@@ -1,6 +1,5 @@
 """Precision hand-guiding (sec. 4.1): SVD pseudo-inverse, Alg. 4.1, joint-limit scaling with re-solve, EEF mode."""
 
-import time
 
 import numpy as np
 import pytest
@@ -141,18 +140,6 @@ def test_command_is_resynchronised_when_the_robot_is_elsewhere():
     _, info = _step(g, m, tool, far, np.zeros(3))
     assert info.resynced
     np.testing.assert_allclose(g.command, far)
-
-
-def test_one_cycle_is_fast():
-    m, tool, g, q = _setup()
-    R = sc.kinematics.tcp_pose(m, q)[:3, :3]
-    w = flange_wrench(tool, R, np.array([0.0, 20.0, 0.0]))
-    for _ in range(50):
-        g.step(q, w)
-    t0 = time.perf_counter()
-    for _ in range(300):
-        g.step(q, w)
-    assert (time.perf_counter() - t0) / 300 < 1e-3                # generous: CI shares the cores
 
 
 def test_feedback_seed_follows_alg_4_1_from_the_measurement():

@@ -44,13 +44,15 @@ def rep(rho, k, rho0, rho1):
     return k / e - k / (rho1 - rho0), -k / e**2, 2 * k / e**3
 
 
-def total(world, params, q, frozen=None, curvature=False):
+def total(world, params, q, frozen=None, curvature=False, sliding=True):
     """u, g, H of the obstacle + attraction + joint-limit terms (no self-collision: k_self must be 0).
 
     ``frozen``: dict (i, j) -> t fixing the control point of link i to circle j (for finite
     differences of the gradient at fixed control points); ``curvature`` adds the
     sum_k grad u_k . d^2 x_k/dq^2 terms (the full Hessian with the control points fixed).
-    Returns also the dict of control-point parameters used.
+    ``sliding``: the kernel's rule -- a closest point inside a link (0 < t < 1) has no tangential
+    curvature; ``False`` keeps the point-distance Hessian everywhere (the control point as a fixed
+    point of the link). Returns also the dict of control-point parameters used.
     """
     n, L, rl = world.n, world.link_length, world.link_radius
     o = points(q, L)
@@ -78,7 +80,8 @@ def total(world, params, q, frozen=None, curvature=False):
                 continue
             nv = d / dist
             gcart = d1 * nv
-            hcart = d2 * np.outer(nv, nv) + d1 / dist * (np.eye(2) - np.outer(nv, nv))
+            tangential = 0.0 if (sliding and 0.0 < t < 1.0) else d1 / dist
+            hcart = d2 * np.outer(nv, nv) + tangential * (np.eye(2) - np.outer(nv, nv))
             J = point_jacobian(o, i, p)
             u += uk
             g += J.T @ gcart

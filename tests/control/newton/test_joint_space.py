@@ -50,12 +50,40 @@ def test_full_hessian_matches_finite_differences_of_joint_gradient():
     """(3.38) plus the curvature terms equals d g / d q with the control points held fixed."""
     w, q = _world()
     _, _, _, used = total(w, NO_SELF, q)
-    _, _, Hfull, _ = total(w, NO_SELF, q, frozen=used, curvature=True)
+    _, _, Hfull, _ = total(w, NO_SELF, q, frozen=used, curvature=True, sliding=False)
     h = 1e-6
     cols = [(total(w, NO_SELF, q + h * e, frozen=used)[1] - total(w, NO_SELF, q - h * e, frozen=used)[1]) / (2 * h)
             for e in np.eye(w.n)]
     Hfd = np.stack(cols, axis=1)
     np.testing.assert_allclose(Hfull, Hfd, rtol=1e-4, atol=1e-5 * np.abs(Hfd).max())
+
+
+def test_sliding_closest_point_has_no_tangential_curvature():
+    """A circle facing the inside of a link: translating the link along itself leaves rho unchanged,
+    so the Hessian of u(rho(link + delta)) in delta is phi'' n n^T, the kernel's form for 0 < t < 1."""
+    from safecobot.control.newton import _kernels as K
+
+    a, b = np.array([0.0, 0.0]), np.array([0.1, 0.02])
+    c, R = np.array([0.03, 0.09]), 0.04
+    k, rho0, rho1 = 1e-2, 0.01, 0.08
+
+    def u_of(delta):
+        t = np.clip((c - a - delta) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+        rho = np.linalg.norm(a + delta + t * (b - a) - c) - R
+        return k / (rho - rho0) - k / (rho1 - rho0)
+
+    h = 1e-5
+    E = np.eye(2) * h
+    Hfd = np.array([[(u_of(E[i] + E[j]) - u_of(E[i] - E[j]) - u_of(-E[i] + E[j]) + u_of(-E[i] - E[j])) / (4 * h * h)
+                     for j in range(2)] for i in range(2)])
+    t = np.clip((c - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+    assert 0.0 < t < 1.0
+    d = a + t * (b - a) - c
+    _, gx, gy, hxx, hxy, hyy, _ = K._rep_cart(d[0], d[1], R, k, rho0, rho1, True)
+    np.testing.assert_allclose([[hxx, hxy], [hxy, hyy]], Hfd, rtol=1e-4)
+    # the fixed-point Hessian (tangential term phi'/r < 0) is what a link end gets
+    _, _, _, fxx, fxy, fyy, _ = K._rep_cart(d[0], d[1], R, k, rho0, rho1, False)
+    assert np.linalg.eigvalsh([[fxx, fxy], [fxy, fyy]])[0] < 0.0
 
 
 def test_gauss_newton_hessian_is_exact_at_the_goal():

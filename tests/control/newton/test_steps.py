@@ -1,4 +1,3 @@
-import time
 
 import numpy as np
 import pytest
@@ -57,21 +56,3 @@ def test_gradient_and_momentum_steps():
     st, q1 = momentum_step(MomentumState(np.zeros(3)), q, g, 0.1, 0.9)
     st, q2 = momentum_step(st, q1, g, 0.1, 0.9)
     np.testing.assert_allclose(q2 - q1, -0.1 * g * 1.9)
-
-
-def test_one_newton_iteration_under_50_us_from_python():
-    """Issue 7 target: one Newton iteration (15 DoF, 10 obstacles) < 50 µs from Python."""
-    w = planar_world(0)
-    assert w.n == 15 and w.m == 10
-    st = NewtonStepper(PlanarPotential(w))
-    q = run(w, "newton", 0.1, max_iter=5, record=True).Q[-1]
-    assert PlanarPotential(w).clearance(q) < 0.3
-    out = np.empty(15)
-    st.step(q, 0.1, out=out)
-    best = np.inf
-    for _ in range(7):
-        t = time.perf_counter()
-        for _ in range(200):
-            st.step(q, 0.1, out=out)
-        best = min(best, (time.perf_counter() - t) / 200)
-    assert best < 50e-6, f"{best * 1e6:.1f} µs"

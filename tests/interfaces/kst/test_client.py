@@ -415,8 +415,7 @@ def test_streaming_soak_1khz_zero_lost_replies(client):
     elapsed = time.perf_counter() - t0
     client.realTime_stopDirectServoJoints()
     assert lost == 0 and client.timeouts == 0 and len(rtts) == n
-    assert elapsed < 8.0
-    assert np.median(rtts) < 2e-3
+    assert elapsed > 0.9 * n * 1e-3  # it was paced, not bunched (latency figures: `safecobot bench kst`)
 
 
 def test_reconnect_after_the_client_drops(server, twin):

@@ -10,4 +10,8 @@ SCENARIOS = {
     "avoid-approach": "safecobot.apps.scenarios.avoid_approach",
     "assembly": "safecobot.apps.scenarios.assembly",
     "newton-planar": "safecobot.apps.scenarios.newton_planar",
+    "newton-iiwa": "safecobot.apps.scenarios.newton_iiwa",
+    "handguide-line": "safecobot.apps.scenarios.handguide_line",
+    "handguide-contact": "safecobot.apps.scenarios.handguide_contact",
+    "palletize": "safecobot.apps.scenarios.palletize",
 }

@@ -30,7 +30,8 @@ from ...perception import body_dimensions
 from ...perception.fusion import FusionConfig, HumanPoseEstimator, laser_filter_delay
 from ...perception.imu_calibration import calibrate_imus, calibration_pose_orientations
 from ...perception.laser import LaserConfig, LaserPipeline
-from ...sim import CellLayout, CellRenderer, Coworker, ImuSet, LaserScanner, ScannerConfig, TwinRobot, scanner_mjcf_part
+from ...sim import (CellLayout, CellRenderer, Coworker, ImuSet, LaserScanner, ScannerConfig, TwinRobot,
+                   capsule_fixtures_part, scanner_mjcf_part)
 from ..report import write_report
 from ._ssm import SsmParameters, protective_distance, violation_time
 
@@ -56,6 +57,13 @@ class AvoidanceTask:
     #: Alg. 3.4's goal stops while the coworker is in the safety zone (test 3); tests 1 and 2 keep the
     #: attraction pole moving along the line and let the repulsion bend the path around the coworker.
     goal_pauses: bool = True
+    #: Fixed capsules (k, 7) in the robot base frame (start, end, radius) [m], placed in the cell and
+    #: handed to the controller factory; their true distance to the robot is reported too.
+    static_obstacles: np.ndarray | None = None
+    #: ``make_controller(model, dt, static_obstacles)`` -> an object with the avoidance controller's
+    #: ``step(q, qd, goal, human, human_velocity, active=, out=) -> (qd, info)`` and ``info.d_min``;
+    #: None: the thesis' avoidance controller (sec. 3.3.5).
+    make_controller: object = None
 
     def __post_init__(self) -> None:
         if self.model is None:
@@ -79,13 +87,21 @@ def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None 
     q0 = start_configuration(model, start)
     cw = Coworker(dims, task.coworker_script, seed=seed, start=task.coworker_start)
     scan_cfg = ScannerConfig.at_table_corner(layout)
-    twin = TwinRobot(model, layout, parts=(scanner_mjcf_part(scan_cfg),), coworker=cw, q0=q0)
+    static = np.zeros((0, 7)) if task.static_obstacles is None else np.asarray(task.static_obstacles, float)
+    parts = (scanner_mjcf_part(scan_cfg),) + ((capsule_fixtures_part(static, base),) if len(static) else ())
+    twin = TwinRobot(model, layout, parts=parts, coworker=cw, q0=q0)
     scanner, imus = LaserScanner(twin.mj, scan_cfg, seed=seed), ImuSet(twin.mj, seed=seed)
     laser_cfg = LaserConfig()
     laser = LaserPipeline(scanner.angles, laser_cfg,
                           scanner_in_base=(scan_cfg.position[0] - base[0], scan_cfg.position[1] - base[1], scan_cfg.yaw))
     laser.learn_background(_empty_cell_scans(model, layout, scan_cfg, seed))
-    ctrl = AvoidanceController(model, config or AvoidanceConfig(dt=twin.period))
+    if task.make_controller is not None:
+        ctrl = task.make_controller(model, twin.period, static)
+    else:
+        ctrl = AvoidanceController(model, config or AvoidanceConfig(dt=twin.period))
+    fixtures = geometry.PairwiseQuery(len(model.capsules), len(static)) if len(static) else None
+    if fixtures is not None:
+        fixtures.b[:] = static
     sm = TaskStateMachine(task.path, reach_tolerance=REACHED) if task.path is not None else None
     truth = geometry.PairwiseQuery(len(model.capsules), 7)
     shift = np.concatenate([base, base, [0.0]])
@@ -95,7 +111,8 @@ def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None 
     calib, est, pose, pending = [], None, None, None
     table, hvel = np.zeros((0, 7)), np.zeros((0, 2, 3))
     qd_cmd = np.zeros(model.n)
-    log = {k: [] for k in ("t", "tcp", "goal", "d_true", "d_perceived", "r1", "r2", "fresh", "speed", "active")}
+    log = {k: [] for k in ("t", "tcp", "goal", "d_true", "d_perceived", "r1", "r2", "fresh", "speed", "active",
+                           "d_fixture")}
     step_us = []
     held_stale = 0
     renderer = _renderer(twin, console)
@@ -146,7 +163,7 @@ def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None 
             twin.command_joint_velocities(qd_cmd)
             twin.step()
             if k % TICK == 0:
-                _log_truth(log, twin, model, cw, truth, shift, base, ctrl, sm, task, ready)
+                _log_truth(log, twin, model, cw, truth, shift, base, ctrl, sm, task, ready, fixtures)
             if renderer is not None and k % max(1, steps // 6) == 0:
                 frames.append(renderer.snapshot(twin.data))
             if k % 1000 == 0:
@@ -183,9 +200,12 @@ def _human_table(pose) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(np.vstack(rows)), np.ascontiguousarray(np.concatenate(vel))
 
 
-def _log_truth(log, twin, model, cw, truth, shift, base, ctrl, sm, task, ready) -> None:
+def _log_truth(log, twin, model, cw, truth, shift, base, ctrl, sm, task, ready, fixtures=None) -> None:
     t = twin.time()
     q = twin.joint_positions()
+    if fixtures is not None:
+        kinematics.capsule_table(model, q, out=fixtures.a)
+        log["d_fixture"].append(fixtures.run().distance)
     kinematics.capsule_table(model, q, out=truth.a)
     truth.a += shift
     cw.capsule_table(t - twin.period, out=truth.b)   # the pose the physics has
@@ -245,6 +265,8 @@ def _metrics(task, log, step_us, sm, held_stale, wall) -> dict:
         "ssm_violation_s": violation_time(t, d, s_p),
         "ssm_parameters": ssm.as_dict(),
         "cycles_held_for_stale_perception": int(held_stale),
+        **({"min_fixture_distance_m": float(np.min(log["d_fixture"])),
+            "fixture_contact": bool(np.min(log["d_fixture"]) <= 0.0)} if log["d_fixture"] else {}),
         "simulated_s": float(t[-1]),
         "wall_time_s": wall,
     }
@@ -265,6 +287,8 @@ def _figures(task, log, frames) -> list:
     a, b, c = fig.subplots(3, 1, sharex=True)
     a.plot(t, np.array(log["d_true"]), label="true (ground truth)")
     a.plot(t, np.array(log["d_perceived"], dtype=float), "--", label="perceived (laser + IMUs)")
+    if log["d_fixture"]:
+        a.plot(t, np.array(log["d_fixture"]), label="robot-fixture (true)")
     a.set(ylabel="min distance [m]", title="Human-robot minimum distance")
     a.legend(fontsize=8)
     b.plot(t, log["speed"])

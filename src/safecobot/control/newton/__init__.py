@@ -7,12 +7,16 @@
   with joint-limit and self-collision repulsion.
 - :mod:`.steps`: damped Newton step (3.37, 3.43), fixed-step gradient (3.44), momentum.
 - :mod:`.solver`: whole runs of a method and the search for its largest safe step.
+- :mod:`.spatial`: the same potential, gradient and Hessian for a 3-D arm with capsules (the iiwa).
+- :mod:`.controller`: the damped Newton step as a 1 kHz joint-velocity controller.
 """
 
+from .controller import NewtonAvoidanceController, NewtonInfo
 from .joint_space import PlanarPotential, PotentialEval
 from .planar import PlanarWorld, planar_world
 from .potentials import PotentialParams, attraction, repulsion, repulsion_scalar
 from .solver import METHODS, RunResult, largest_safe_step, run
+from .spatial import SpatialEval, SpatialParams, SpatialPotential
 from .steps import MomentumState, NewtonStepper, damping_factor, gradient_step, momentum_step, newton_direction
 
 __all__ = [
@@ -20,4 +24,5 @@ __all__ = [
     "PlanarWorld", "planar_world", "PlanarPotential", "PotentialEval",
     "NewtonStepper", "MomentumState", "damping_factor", "newton_direction", "gradient_step", "momentum_step",
     "METHODS", "RunResult", "run", "largest_safe_step",
+    "SpatialParams", "SpatialPotential", "SpatialEval", "NewtonAvoidanceController", "NewtonInfo",
 ]

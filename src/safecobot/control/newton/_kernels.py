@@ -117,8 +117,14 @@ def _add_point_term(o, link, px, py, gx, gy, hxx, hxy, hyy, jac, g, H, hess, sig
 
 
 @njit(cache=True)
-def _rep_cart(dx, dy, R, k, rho0, rho1):
-    """Repulsion (3.41) of the relative vector d with rho = |d| - R: u, grad (2), Hessian (3)."""
+def _rep_cart(dx, dy, R, k, rho0, rho1, slides):
+    """Repulsion (3.41) of the relative vector d with rho = |d| - R: u, grad (2), Hessian (3).
+
+    ``slides``: the closest point lies inside a link (not at a joint), so d is normal to that link
+    and a motion along it slides the closest point instead of changing rho: the distance has no
+    curvature in the tangential direction and the Hessian keeps only phi'' n n^T. At a link end
+    the point-distance Hessian phi'' n n^T + phi'/r (I - n n^T) holds (its tangential part is < 0).
+    """
     r = math.sqrt(dx * dx + dy * dy)
     rho = r - R
     if rho > rho1:
@@ -128,7 +134,7 @@ def _rep_cart(dx, dy, R, k, rho0, rho1):
     u, d1, d2 = _rep_phi(rho, k, rho0, rho1)
     nx = dx / r
     ny = dy / r
-    t = d1 / r
+    t = 0.0 if slides else d1 / r
     hxx = d2 * nx * nx + t * (1.0 - nx * nx)
     hxy = d2 * nx * ny - t * nx * ny
     hyy = d2 * ny * ny + t * (1.0 - ny * ny)
@@ -175,7 +181,7 @@ def evaluate(q, w, p, o, jac, g, H, hess):
             t = _closest_on_segment(o[i, 0], o[i, 1], o[i + 1, 0], o[i + 1, 1], cx, cy)
             px = o[i, 0] + t * (o[i + 1, 0] - o[i, 0])
             py = o[i, 1] + t * (o[i + 1, 1] - o[i, 1])
-            uk, gx, gy, hxx, hxy, hyy, rho = _rep_cart(px - cx, py - cy, R, k_rep, rho0, rho1)
+            uk, gx, gy, hxx, hxy, hyy, rho = _rep_cart(px - cx, py - cy, R, k_rep, rho0, rho1, 0.0 < t < 1.0)
             if rho - rho0 < min_clear:
                 min_clear = rho - rho0
             if uk == INSIDE:
@@ -194,7 +200,8 @@ def evaluate(q, w, p, o, jac, g, H, hess):
                 pay = o[i, 1] + s * (o[i + 1, 1] - o[i, 1])
                 pbx = o[k, 0] + t * (o[k + 1, 0] - o[k, 0])
                 pby = o[k, 1] + t * (o[k + 1, 1] - o[k, 1])
-                uk, gx, gy, hxx, hxy, hyy, rho = _rep_cart(pax - pbx, pay - pby, 2.0 * rl, k_self, rho0, s_rho1)
+                uk, gx, gy, hxx, hxy, hyy, rho = _rep_cart(pax - pbx, pay - pby, 2.0 * rl, k_self, rho0, s_rho1,
+                                                           0.0 < s < 1.0 or 0.0 < t < 1.0)
                 if uk == INSIDE:
                     inside = True
                 elif uk != 0.0 or gx != 0.0:

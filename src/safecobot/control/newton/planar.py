@@ -111,10 +111,15 @@ def planar_world(seed: int = 0, n: int = 15, n_obstacles: int = 10, link_length:
 
 
 def _free_sweep(world: PlanarWorld) -> list[np.ndarray]:
-    """Joint positions of every iterate of the obstacle-free damped Newton run (alpha 0.1)."""
+    """Joint positions of every iterate of the obstacle-free damped Newton run (alpha 0.1).
+
+    The run uses its own fixed damping (eps = lambda_max = 2), so that a world depends on its
+    seed alone and not on the solver's default gains.
+    """
+    from .potentials import PotentialParams
     from .solver import run  # local: solver imports this module
 
-    res = run(world, "newton", 0.1, tol=0.005, max_iter=400, record=True)
+    res = run(world, "newton", 0.1, PotentialParams(eps=2.0, lambda_max=2.0), tol=0.005, max_iter=400, record=True)
     return [world.points(q) for q in res.Q]
 
 

@@ -35,8 +35,8 @@ class PotentialParams:
     q_max: float = float(np.deg2rad(170.0))
     k_self: float = 2.0e-5
     self_rho1: float = 0.04
-    eps: float = 2.0
-    lambda_max: float = 2.0
+    eps: float = 0.1
+    lambda_max: float = 0.1
 
     def __post_init__(self) -> None:
         vals = np.array([getattr(self, f) for f in self.__dataclass_fields__], dtype=float)
