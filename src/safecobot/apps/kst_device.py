@@ -9,7 +9,6 @@ as they would drive a real robot (default port 30001, loopback only unless ``--h
 
 from __future__ import annotations
 
-import time
 
 from rich.console import Console
 
@@ -17,6 +16,7 @@ from .. import robots
 from ..errors import ModelError
 from ..interfaces.kst import KstServer
 from ..sim import TwinRobot
+from ._serving import serve_until_stopped
 
 ROBOTS = {"iiwa14": robots.iiwa14, "iiwa7": robots.iiwa7}
 
@@ -43,19 +43,9 @@ def serve(host: str = "127.0.0.1", port: int = 30001, robot: str = "iiwa14", fla
         raise ModelError(f"--duration must be > 0 s, got {duration}")
     twin = make_twin(robot, flange)
     server = KstServer(twin, host, port, impedance_stop=impedance_stop)
-    server.start()
-    h, p = server.address
-    console.print(f"KST server simulator listening on {h}:{p} ({robot}, flange {flange}, 1 kHz twin); "
-                  "Ctrl-C stops it", highlight=False, soft_wrap=True)
-    console.file.flush()  # whoever waits for this line (a test, a script) reads a pipe
-    t0 = time.monotonic()
-    try:
-        while server.running and (duration is None or time.monotonic() - t0 < duration):
-            time.sleep(0.1)
-    except KeyboardInterrupt:
-        console.print("stopping (Ctrl-C)")
-    finally:
-        server.stop()
+    banner = (f"KST server simulator listening on {{host}}:{{port}} ({robot}, flange {flange}, 1 kHz twin); "
+              "Ctrl-C stops it")
+    serve_until_stopped(server, banner, duration, console)
     console.print(f"served {server.sessions} sessions, {server.naks} requests answered nak, "
                   f"{server.controller.missed_deadlines} control cycles late", highlight=False, soft_wrap=True)
     return server.sessions

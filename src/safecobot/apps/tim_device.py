@@ -12,7 +12,6 @@ nothing between scans. Any TiM5xx client (``TimClient``, sick_scan_xd, sick_tim)
 from __future__ import annotations
 
 import math
-import time
 
 from rich.console import Console
 
@@ -22,6 +21,7 @@ from ..interfaces.sick import SourceScan, TimServer
 from ..sim import TwinRobot
 from ..sim.coworker import Coworker, table_laps
 from ..sim.scanner import LaserScanner, ScannerConfig, scanner_mjcf_part
+from ._serving import serve_until_stopped
 
 #: Length of the coworker's walking script when serving without --duration [s]; the cell is
 #: rebuilt (a pause of about half a second) when it runs out, so the coworker keeps walking.
@@ -82,19 +82,9 @@ def serve(host: str = "127.0.0.1", port: int = 2112, beams: int = 811, seed: int
         raise ModelError(f"--duration must be > 0 s, got {duration}")
     source = TwinScanSource(beams, seed, SCRIPT_LENGTH if duration is None else max(duration, 60.0))
     server = TimServer(source, host, port, n_beams=beams, scan_rate_hz=source.config.rate)
-    server.start()
-    h, p = server.address
-    console.print(f"TiM5xx simulator listening on {h}:{p} ({beams} beams, {source.config.rate:g} Hz, "
-                  "CoLa A and CoLa B); Ctrl-C stops it", highlight=False, soft_wrap=True)
-    console.file.flush()  # whoever waits for this line (a test, a script) reads a pipe
-    t0 = time.monotonic()
-    try:
-        while server.running and (duration is None or time.monotonic() - t0 < duration):
-            time.sleep(0.1)
-    except KeyboardInterrupt:
-        console.print("stopping (Ctrl-C)")
-    finally:
-        server.stop()
+    banner = (f"TiM5xx simulator listening on {{host}}:{{port}} ({beams} beams, {source.config.rate:g} Hz, "
+              "CoLa A and CoLa B); Ctrl-C stops it")
+    serve_until_stopped(server, banner, duration, console)
     console.print(f"served {source.scans} scans, {server.dropped_telegrams} telegrams dropped for slow clients, "
                   f"{server.missed_scans} scan periods missed", highlight=False, soft_wrap=True)
     return source.scans

@@ -159,12 +159,9 @@ def evaluate(q, w, p, o, jac, g, H, hess):
     rho0 = p[2]
     rho1 = p[3]
     chain_points(q, L, o)
-    for a in range(n):
-        g[a] = 0.0
+    g[:] = 0.0
     if hess:
-        for a in range(n):
-            for b in range(n):
-                H[a, b] = 0.0
+        H[:, :] = 0.0
     # attraction (3.40) at the tip
     ex = o[n, 0] - w[4]
     ey = o[n, 1] - w[5]

@@ -110,12 +110,9 @@ def evaluate(P, caps, tcp, q, q_min, q_max, goal, obs, planes, p, hess, R, pf, c
     k_att, k_rep, rho0, rho1, k_lim, l_rho1, e_min = p[0], p[1], p[2], p[3], p[4], p[5], p[6]
     frames_into(P, q, R, pf)
     tcp_from_frames(R, pf, tcp, T)
-    for a in range(n):
-        g[a] = 0.0
+    g[:] = 0.0
     if hess:
-        for a in range(n):
-            for b in range(n):
-                H[a, b] = 0.0
+        H[:, :] = 0.0
     Hc = np.empty((3, 3))
     grad = np.empty(3)
     Si = np.empty(3)

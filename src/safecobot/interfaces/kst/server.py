@@ -37,6 +37,7 @@ import time
 import numpy as np
 
 from ...errors import FramingError, ModelError, ProtocolError, SafecobotError
+from .._lifecycle import ServerLifecycle
 from ..robot import Robot
 from . import codec
 from .codec import Command, format_pose, format_values, parse_command, pose_from_wire
@@ -79,7 +80,7 @@ class _Session:
                 self.closed.set()
 
 
-class KstServer:
+class KstServer(ServerLifecycle):
     """Simulated KST server.
 
     Parameters
@@ -183,20 +184,6 @@ class KstServer:
         if self._listener is not None:
             self._listener.close()
         self._listener = None
-
-    def serve_forever(self) -> None:
-        self.start()
-        try:
-            while not self._stop.wait(0.2):
-                pass
-        finally:
-            self.stop()
-
-    def __enter__(self) -> KstServer:
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
 
     # ------------------------------------------------------------------ accepting
     def _accept_loop(self) -> None:

@@ -28,6 +28,7 @@ import threading
 import time
 
 from ...errors import InputTypeError, ModelError, ProtocolError, SafecobotError
+from .._lifecycle import ServerLifecycle
 from . import sopas
 from .codec import writer_for
 from .device import Session, TimDevice, TimIdentity
@@ -55,7 +56,7 @@ class _Connection:
         self.dropped = 0
 
 
-class TimServer:
+class TimServer(ServerLifecycle):
     """Simulated SICK TiM5xx on TCP (CoLa A and CoLa B on one port).
 
     Parameters
@@ -191,21 +192,6 @@ class TimServer:
         if self._sel is not None:
             self._sel.close()
         self._listener = self._wake_r = self._wake_w = self._sel = None
-
-    def serve_forever(self) -> None:
-        """Start if needed and block until :meth:`stop` is called (from another thread) or Ctrl-C."""
-        self.start()
-        try:
-            while not self._stop.wait(0.2):
-                pass
-        finally:
-            self.stop()
-
-    def __enter__(self) -> TimServer:
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
 
     # ------------------------------------------------------------------ measurement thread
     def _measure_loop(self) -> None:
