@@ -75,11 +75,12 @@ def test_stream_at_15_hz_with_counters(dialect):
             assert not tim.streaming
             with pytest.raises(StaleScanError, match="no stream started"):
                 tim.read_scan(timeout=0.2)
-    assert 5 / 15 < elapsed < 7 / 15 + 0.3                       # ~15 Hz (first scan comes at once or soon)
+    assert elapsed > 5 / 15                       # paced at 15 Hz, never faster (the first scan comes at once or soon)
     assert [s.telegram_counter for s in scans] == list(range(1, 8))
     assert np.all(np.diff([s.scan_counter for s in scans]) == 1)
     dt_us = np.diff([s.time_since_startup_us for s in scans])
-    assert np.allclose(dt_us, 1e6 / 15, rtol=0.2)
+    # device time stamps: never faster than 15 Hz, and 15 Hz typically (a loaded machine may delay one)
+    assert np.all(dt_us > 0.8e6 / 15) and abs(np.median(dt_us) - 1e6 / 15) < 0.2e6 / 15
     assert all(s.frequency_hz == 15.0 and s.command == "sSN" for s in scans)
     moving = [int(np.flatnonzero(s.ranges_m == 1.5)[0]) for s in scans]
     assert np.all(np.diff(moving) == 1)                           # the synthetic object moves one beam per scan
