@@ -19,6 +19,7 @@ from ._coworker_kernels import apply_mocap
 @njit(cache=True)
 def run_cycles(m_addr, d_addr, n, dt, t0, ctrl, target, qd_cmd, velocity_mode, q_min, q_max,
                P, gravity, qpos, kp, tau_g,
+               qvel, kv, ki, integral, integral_max, tau_max, feedforward, prev_target, ff_alpha, ff_vel, sp_alpha, ref,
                with_coworker, table, t0s, params, ids, work, mocap_pos, mocap_quat, sensordata, sensor_log):
     """Run ``n`` control cycles; returns (cycles done, joint index that stopped it or -1).
 
@@ -46,8 +47,33 @@ def run_cycles(m_addr, d_addr, n, dt, t0, ctrl, target, qd_cmd, velocity_mode, q
     kp : float
         Servo stiffness [N m/rad]: the servo target is ``target + g(q) / kp``, so the position
         servo delivers ``kp (target - q) - kv qd + g(q)`` (the iiwa's model-based gravity
-        compensation), saturated as a whole at ``tau_max`` by the actuator's force range.
+        compensation), saturated as a whole at ``tau_max`` by the actuator's force range. The
+        integral and velocity feed-forward torques (below) enter the same way, ``/ kp`` on the
+        target, so they are inside that saturation and in the ``jointactuatorfrc`` sensors.
     tau_g : (n_joints,) scratch for g(q) [N m]
+    qvel : (n_joints,) view of the robot's entries of ``data.qvel``
+    kv : float
+        Servo damping [N m s/rad] (MuJoCo's actuator applies ``-kv qd``, implicitly integrated).
+    ki : float
+        Integral gain [N m/(rad s)]; 0 switches the integral off (``integral`` is then not touched).
+        Each cycle ``integral += (target - q) dt``, clamped to ``+-integral_max`` [rad s], and not
+        advanced while the drive saturates at ``tau_max`` in the error's direction (conditional
+        integration); ``ki * integral`` is added to the servo torque.
+    integral, integral_max, tau_max : (n_joints,)
+        Integrator state [rad s] (updated in place), its clamp [rad s], the drives' limits [N m].
+    feedforward : bool
+        Velocity feed-forward: ``kv qd_target`` is added, so the damping acts on
+        ``qd_target - qd``; ``qd_target`` is ``qd_cmd`` in velocity mode, else the finite
+        difference of successive targets ``(target - prev_target) / dt``.
+    prev_target : (n_joints,)
+        The target of the previous cycle [rad] (updated in place when ``feedforward``).
+    ff_alpha : float
+        Smoothing of the feed-forward velocity, ``dt / (T + dt)`` of a first-order low-pass of time
+        constant T (1: none); ``ff_vel`` (n_joints,) is its state [rad/s], updated in place.
+    sp_alpha : float
+        Set-point filter of the drive, ``dt / (T + dt)`` (1: none): the servo (PD, integral,
+        feed-forward) follows ``ref``, the target smoothed by a first-order low-pass of time
+        constant T, instead of the target itself; ``ref`` (n_joints,) is its state [rad].
     with_coworker : bool
         Move the coworker's mocap bodies each cycle (``table`` ... ``mocap_quat``: the
         compiled script of :class:`~safecobot.sim.Coworker` and views of ``data.mocap_*``).
@@ -69,7 +95,32 @@ def run_cycles(m_addr, d_addr, n, dt, t0, ctrl, target, qd_cmd, velocity_mode, q
                 target[j] += qd_cmd[j] * dt
         gravity_kernel(P, qpos, gravity, tau_g)
         for j in range(nj):
-            ctrl[j] = target[j] + tau_g[j] / kp
+            r = target[j]
+            if sp_alpha < 1.0:       # the drive's set-point filter: the servo follows the smoothed target
+                ref[j] += sp_alpha * (target[j] - ref[j])
+                r = ref[j]
+            bias = tau_g[j]          # torque added to the PD, as a shift of the position target
+            if feedforward:
+                if sp_alpha < 1.0 or not velocity_mode:
+                    v = (r - prev_target[j]) / dt
+                else:
+                    v = qd_cmd[j]
+                prev_target[j] = r
+                ff_vel[j] += ff_alpha * (v - ff_vel[j])
+                bias += kv * ff_vel[j]
+            if ki > 0.0:
+                e = r - qpos[j]
+                nxt = integral[j] + e * dt
+                lim = integral_max[j]
+                if nxt > lim:
+                    nxt = lim
+                elif nxt < -lim:
+                    nxt = -lim
+                u = kp * e - kv * qvel[j] + bias + ki * nxt
+                if not (abs(u) > tau_max[j] and u * e > 0.0):
+                    integral[j] = nxt
+                bias += ki * integral[j]
+            ctrl[j] = r + bias / kp
         if with_coworker:
             apply_mocap(t, table, t0s, params, ids, work, mocap_pos, mocap_quat)
         _mjlib.mj_step(m_addr, d_addr)

@@ -16,7 +16,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ..errors import ModelError
+from ..errors import InputTypeError, ModelError
 from ..robots.model import RobotModel
 
 
@@ -48,6 +48,29 @@ class CellLayout:
         they are scaled by nothing: one stiff servo per joint, saturated at ``tau_max``).
     obstacles : tuple of Box
         Static boxes in the cell.
+    servo_ki : float
+        Integral gain of the joint servos [N m/(rad s)] (:class:`~safecobot.sim.TwinRobot` only);
+        0 (default) keeps the plain PD. An industrial position-controlled joint (the iiwa's cascaded
+        position/velocity/current loop) has integral action and rejects a steady external torque;
+        ``servo_kp / servo_ki`` is the integral time constant. See docs/twin.md for gains that are
+        stable at 1 ms.
+    servo_integral_limit : float
+        Anti-windup: the integral torque stays within this fraction of each joint's ``tau_max``
+        (in [0, 1]); the integral is also frozen while the drive saturates in the error's direction.
+    servo_velocity_feedforward : bool
+        Damp ``qd_target - qd`` instead of ``qd`` (:class:`~safecobot.sim.TwinRobot` only):
+        ``qd_target`` is the finite difference of successive position targets (the controller is
+        expected to stream every cycle) or the commanded velocity in velocity mode. False (default)
+        keeps the servo's ``kv / kp`` (20 ms) lag behind a moving target.
+    servo_feedforward_filter : float
+        Time constant [s] of a first-order low-pass on that feed-forward velocity (0: the raw
+        finite difference), as a drive takes it from its smoothed, interpolated set point.
+    servo_setpoint_filter : float
+        Time constant [s] of the drive's set-point filter (:class:`~safecobot.sim.TwinRobot` only):
+        the servo (PD, integral, feed-forward) follows the streamed target through a first-order
+        low-pass, the same on every joint, as an industrial drive follows its interpolated set
+        point; the feed-forward velocity is then that smoothed target's derivative. 0 (default):
+        the servo acts on the streamed target directly.
     """
 
     timestep: float = 0.001
@@ -57,6 +80,11 @@ class CellLayout:
     servo_kp: float = 4000.0
     servo_kv: float = 80.0
     obstacles: tuple[Box, ...] = field(default_factory=tuple)
+    servo_ki: float = 0.0
+    servo_integral_limit: float = 0.3
+    servo_velocity_feedforward: bool = False
+    servo_feedforward_filter: float = 0.0
+    servo_setpoint_filter: float = 0.0
 
     def robot_base(self) -> np.ndarray:
         """Robot base origin in the world frame (3,) [m]."""
@@ -112,6 +140,23 @@ class MjcfPart:
     assets: str = ""
 
 
+def capsule_fixtures_part(capsules, base) -> MjcfPart:
+    """Static capsules (k, 7) given in the robot base frame (start, end, radius) [m] as a cell part.
+
+    ``base`` (3,) is the robot base origin in the world (``CellLayout.robot_base()``). The geoms are
+    of the static class: the robot collides with them.
+    """
+    caps = np.asarray(capsules, dtype=float)
+    if caps.ndim != 2 or caps.shape[1] != 7 or not np.all(np.isfinite(caps)) or np.any(caps[:, 6] <= 0):
+        raise ModelError("capsule_fixtures_part: need finite (k, 7) rows with radius > 0")
+    base = np.asarray(base, dtype=float)
+    geoms = []
+    for i, (a, b, r) in enumerate(zip(caps[:, :3] + base, caps[:, 3:6] + base, caps[:, 6])):
+        geoms.append(f'    <geom name="fixture_{i}" class="static" type="capsule" fromto="{_v((*a, *b))}"'
+                     f' size="{r:.9g}" rgba="0.3 0.5 0.3 1"/>')
+    return MjcfPart(worldbody="\n".join(geoms) + "\n")
+
+
 @dataclass(frozen=True)
 class ToolLoad:
     """Rigid tool (or payload) carried at the flange, given in the TCP frame.
@@ -132,23 +177,6 @@ class ToolLoad:
     mass: float
     com: tuple[float, float, float] = (0.0, 0.0, 0.0)
     inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
-
-def capsule_fixtures_part(capsules, base) -> MjcfPart:
-    """Static capsules (k, 7) given in the robot base frame (start, end, radius) [m] as a cell part.
-
-    ``base`` (3,) is the robot base origin in the world (``CellLayout.robot_base()``). The geoms are
-    of the static class: the robot collides with them.
-    """
-    caps = np.asarray(capsules, dtype=float)
-    if caps.ndim != 2 or caps.shape[1] != 7 or not np.all(np.isfinite(caps)) or np.any(caps[:, 6] <= 0):
-        raise ModelError("capsule_fixtures_part: need finite (k, 7) rows with radius > 0")
-    base = np.asarray(base, dtype=float)
-    geoms = []
-    for i, (a, b, r) in enumerate(zip(caps[:, :3] + base, caps[:, 3:6] + base, caps[:, 6])):
-        geoms.append(f'    <geom name="fixture_{i}" class="static" type="capsule" fromto="{_v((*a, *b))}"'
-                     f' size="{r:.9g}" rgba="0.3 0.5 0.3 1"/>')
-    return MjcfPart(worldbody="\n".join(geoms) + "\n")
-
 
 
 def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: ToolLoad | None = None,
@@ -177,8 +205,18 @@ def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: Too
     str
         The XML; load it with ``mujoco.MjModel.from_xml_string``.
     """
-    if layout.timestep <= 0.0 or layout.servo_kp <= 0.0 or layout.servo_kv < 0.0:
+    if not (layout.timestep > 0.0 and layout.servo_kp > 0.0 and layout.servo_kv >= 0.0):
         raise ModelError("timestep and servo_kp must be > 0 and servo_kv >= 0")
+    if not (np.isfinite(layout.servo_kp) and np.isfinite(layout.servo_kv) and np.isfinite(layout.servo_ki)
+            and layout.servo_ki >= 0.0 and 0.0 <= layout.servo_integral_limit <= 1.0
+            and 0.0 <= layout.servo_feedforward_filter < np.inf
+            and 0.0 <= layout.servo_setpoint_filter < np.inf):
+        raise ModelError(f"servo gains must be finite, servo_ki >= 0, servo_integral_limit in [0, 1] and "
+                         f"servo_feedforward_filter >= 0 s; got "
+                         f"kp={layout.servo_kp}, kv={layout.servo_kv}, ki={layout.servo_ki}, "
+                         f"limit={layout.servo_integral_limit}, feed-forward filter={layout.servo_feedforward_filter}")
+    if not isinstance(layout.servo_velocity_feedforward, (bool, np.bool_)):
+        raise InputTypeError(f"servo_velocity_feedforward must be a bool, got {layout.servo_velocity_feedforward!r}")
     base = layout.robot_base()
     tx, ty, tz = layout.table_half
     extra = parts

@@ -33,6 +33,9 @@ _RUN_CYCLES = FastKernel(
     INT, INT, INT, types.float64, types.float64,                      # m, d, n, dt, t0
     OUT1, OUT1, OUT1, types.boolean, CONST_VEC, CONST_VEC,            # ctrl, target, qd_cmd, mode, limits
     PACKED, CONST_VEC, OUT1, types.float64, OUT1,                     # gravity compensation
+    OUT1, types.float64, types.float64, OUT1, CONST_VEC, CONST_VEC,   # qvel, kv, ki, integral, its clamp, tau_max
+    types.boolean, OUT1, types.float64, OUT1,                         # velocity feed-forward, its filter
+    types.float64, OUT1,                                              # set-point filter
     types.boolean, OUT2, OUT1, OUT1, _INT_VEC, OUT1, OUT2, OUT2,      # coworker
     OUT1, OUT2,                                                       # sensordata, sensor_log
     slot=(globals(), "_RUN_CYCLES"))
@@ -106,6 +109,17 @@ class TwinRobot:
         self._no_sensors = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         self._kp = float(layout.servo_kp)
         self._tau_g = np.zeros(n)
+        # Integral action and velocity feed-forward (CellLayout.servo_ki, servo_velocity_feedforward).
+        self._ki = float(layout.servo_ki)
+        self._integral = np.zeros(n)
+        self._tau_max = np.ascontiguousarray(model.tau_max, dtype=float)
+        self._integral_max = (layout.servo_integral_limit * self._tau_max / self._ki if self._ki > 0.0
+                              else np.zeros(n))
+        self._prev_target = q0.copy()
+        self._ff_vel = np.zeros(n)
+        self._ff_alpha = self.period / (float(layout.servo_feedforward_filter) + self.period)
+        self._sp_alpha = self.period / (float(layout.servo_setpoint_filter) + self.period)
+        self._ref = q0.copy()
         self._q_min = np.ascontiguousarray(model.q_min, dtype=float)
         self._q_max = np.ascontiguousarray(model.q_max, dtype=float)
         if coworker is not None:
@@ -117,7 +131,10 @@ class TwinRobot:
         # updated in place by the command methods).
         self._kernel_args = (self._addr[0], self._addr[1], self._ctrl, self._target, self._qd_cmd,
                              self._q_min, self._q_max, self._dyn_model.packed, self._dyn_model.gravity, self._q_view,
-                             self._kp, self._tau_g, coworker is not None, *self._cw_args, self._sensordata)
+                             self._kp, self._tau_g, self._qd_view, float(layout.servo_kv), self._ki,
+                             self._integral, self._integral_max, self._tau_max, bool(layout.servo_velocity_feedforward),
+                             self._prev_target, self._ff_alpha, self._ff_vel,
+                             self._sp_alpha, self._ref, coworker is not None, *self._cw_args, self._sensordata)
         self.digital_outputs = np.zeros(N_DIGITAL_OUTPUTS, dtype=bool)
         self.led = "off"
         mujoco.mj_forward(self.mj, self.data)
@@ -158,6 +175,14 @@ class TwinRobot:
     def target(self) -> np.ndarray:
         """Current joint position target (n,) [rad]."""
         return self._target.copy()
+
+    def servo_integral_torque(self) -> np.ndarray:
+        """The servo's integral torque ``ki * integral(target - q) dt`` (n,) [N m] (zero without ``servo_ki``)."""
+        return self._ki * self._integral
+
+    def reset_servo_integral(self) -> None:
+        """Zero the servo's integrator (as a drive does when it is re-enabled); the next cycles build it again."""
+        self._integral[:] = 0.0
 
     # ----------------------------------------------------------------- commands
     def _check_position(self, q: np.ndarray, what: str) -> None:
@@ -209,9 +234,14 @@ class TwinRobot:
         position control, the servo is PD plus gravity compensation,
         ``kp (target - q) - kv qd + g(q)``, the total within ``tau_max``: MuJoCo's position
         actuator driven to ``target + g(q) / kp`` with g from ``safecobot.dynamics`` (tool payload
-        included), saturated by its force range; damping is integrated implicitly. Without hooks the n cycles run in one
-        compiled call; sensors (``measured_torques``, ``flange_wrench``, scans) then see the
-        state after the last one, as after n single steps (MuJoCo evaluates them on the last
+        included), saturated by its force range; damping is integrated implicitly. With the
+        layout's ``servo_ki`` and ``servo_velocity_feedforward`` it is
+        ``kp e + ki int(e) dt + kv (qd_target - qd) + g(q)`` (e = target - q; the integral clamped
+        and frozen while the drive saturates; see :class:`~safecobot.sim.CellLayout`), the extra
+        torques entering the same way, ``/ kp`` on the actuator's target; with
+        ``servo_setpoint_filter`` the servo follows the first-order smoothed target instead.
+        Without hooks the n cycles run in one compiled call; sensors (``measured_torques``,
+        ``flange_wrench``, scans) then see the state after the last one, as after n single steps (MuJoCo evaluates them on the last
         cycle only, unless ``sensor_log`` asks for every cycle).
         """
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:

@@ -35,6 +35,19 @@ SCENARIO_KEYS = ("offaxis_deviation_max_mm", "offaxis_deviation_push_max_mm", "o
 WARNING_OUTPUT = 0                  # digital output driven by limit_warning (the thesis' yellow light)
 WARMUP = 0.3                        # s of holding q0 before the trial (sensor transients of the start)
 SETTLE = 0.25                       # s after a stroke's release still counted in its deviation
+#: The twin's joint servos as an industrial position-controlled joint (docs/twin.md, docs/handguiding.md): a
+#: drive set-point filter (30 ms) that the servo follows with velocity feed-forward, integral action
+#: (T_i = kp / ki = 67 ms, within 30 % of tau_max) and a 3x stiffer, about critically damped PD than the twin's
+#: default (kp 12000 N m/rad keeps the lightest joint, 7, inside the 1 ms step's stability: sqrt(kp / J7) dt = 1.5;
+#: kv 600 N m s/rad damps the heaviest, joint 2 with up to ~6 kg m^2, at zeta >= 1). Every controller of the
+#: scenarios (precise, contact, joint-level baseline) runs on this servo.
+SERVO = dict(servo_kp=12000.0, servo_kv=600.0, servo_ki=180000.0, servo_integral_limit=0.3,
+             servo_velocity_feedforward=True, servo_setpoint_filter=0.03)
+
+
+def cell_layout(**kw) -> CellLayout:
+    """The hand-guiding cell: :data:`SERVO` plus ``kw`` (obstacles ...)."""
+    return CellLayout(**{**SERVO, **kw})
 
 
 def hand_model():
@@ -59,7 +72,7 @@ class Trial:
     strokes: tuple
     q0: np.ndarray
     seed: int
-    layout: CellLayout = field(default_factory=CellLayout)
+    layout: CellLayout = field(default_factory=cell_layout)
     max_time: float = 30.0
     precise_config: PreciseHandGuidingConfig = field(default_factory=PreciseHandGuidingConfig)
     contact_config: ContactConfig = field(default_factory=ContactConfig)
@@ -75,7 +88,7 @@ def calibrate_accelerometer(model, seed: int) -> np.ndarray:
         T[:3, :3] = (np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]]) if axis == 0 else
                      np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]))
         q = kinematics.inverse(model, T, robots.HOME).q
-        twin = TwinRobot(model, tool=TOOL, q0=q)
+        twin = TwinRobot(model, cell_layout(), tool=TOOL, q0=q)
         twin.command_joint_positions(q)
         twin.step(600)
         acc = EefAccelerometer(twin.mj, seed=seed + 7 + axis)

@@ -17,8 +17,8 @@ from rich.console import Console
 
 from ...sim import Box, CellLayout
 from ...sim.operator import Stroke
-from ._handguide_cell import (SCENARIO_KEYS, Trial, calibrate_accelerometer, fig_joints, fig_paths, fig_positions,
-                              hand_model, run_trials, start_configuration, stroke_metrics)
+from ._handguide_cell import (SCENARIO_KEYS, Trial, calibrate_accelerometer, cell_layout, fig_joints, fig_paths,
+                              fig_positions, hand_model, run_trials, start_configuration, stroke_metrics)
 from ..report import write_report
 
 START = (0.55, -0.20, 0.40)                                # base frame [m]
@@ -30,7 +30,7 @@ BOX_HALF = (0.10, 0.15, 0.20)
 
 def layout() -> CellLayout:
     base = CellLayout().robot_base()
-    return CellLayout(obstacles=(Box(tuple(np.add(BOX_CENTRE, base).tolist()), BOX_HALF, "box"),))
+    return cell_layout(obstacles=(Box(tuple(np.add(BOX_CENTRE, base).tolist()), BOX_HALF, "box"),))
 
 
 def run(out: Path, seed: int = 0, duration: float | None = None, console: Console | None = None) -> dict:
