@@ -203,3 +203,32 @@ class StaleFeedbackError(DeviceTimeoutError):
 
 
 __all__ += ["KstError", "KstNakError", "KstStateError", "KstReplyError", "StaleFeedbackError"]
+
+
+class InfeasiblePathError(SafecobotError, ValueError):
+    """No time parametrisation of a path satisfies the limits (e.g. gravity alone exceeds a torque
+    limit somewhere on the path, or the path cannot start or stop at rest).
+
+    Attributes
+    ----------
+    index : int
+        Grid point at which the controllable set became empty, or -1 when not one point.
+    """
+
+    def __init__(self, message: str, index: int = -1) -> None:
+        super().__init__(message)
+        self.index = index
+
+
+__all__ += ["InfeasiblePathError"]
+
+
+class ProgramFileError(SafecobotError, ValueError):
+    """A taught-program file (``safecobot.apps.viewer.program``) cannot be read: not JSON, wrong
+    format or version, or a step with a missing or bad field. ``path`` and ``where`` (e.g.
+    ``"steps[2].position"``) say which file and which field."""
+
+    def __init__(self, message: str, path: str = "", where: str = "") -> None:
+        super().__init__(message)
+        self.path = path
+        self.where = where

@@ -13,4 +13,5 @@ SUITES = {
     "perception": "safecobot.apps.bench.perception",
     "newton": "safecobot.apps.bench.newton",
     "kst": "safecobot.apps.bench.kst",
+    "topp": "safecobot.apps.bench.topp",
 }
