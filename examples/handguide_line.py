@@ -12,7 +12,7 @@ import numpy as np
 import safecobot as sc
 from safecobot.control.handguide import (HandGuidingTool, JointAdmittanceHandGuiding, PreciseHandGuiding,
                                          PreciseHandGuidingConfig)
-from safecobot.sim import ToolLoad, TwinRobot
+from safecobot.sim import PRECISION_SERVO, CellLayout, ToolLoad, TwinRobot
 from safecobot.sim.operator import SimulatedOperator, Stroke
 
 T_handle = np.eye(4)
@@ -26,7 +26,7 @@ q0 = sc.kinematics.inverse(model, target, sc.robots.HOME).q
 
 def run(kind: str) -> np.ndarray:
     op = SimulatedOperator((Stroke((0.0, 1.0, 0.0), length=0.1, force=20.0),), seed=0)
-    twin = TwinRobot(model, tool=load, q0=q0)
+    twin = TwinRobot(model, CellLayout(**PRECISION_SERVO), tool=load, q0=q0)   # an industrial position servo
     twin.command_joint_positions(q0)
     twin.step(300)                                      # settle before reading sensors
     twin.hooks = (op.apply,)

@@ -8,7 +8,9 @@ from .._gl import prefer_headless_gl
 
 prefer_headless_gl()  # offscreen rendering without a screen; must precede the first `import mujoco`
 
-from .mjcf import Box, CellLayout, MjcfPart, ToolLoad, capsule_fixtures_part, cell_mjcf, load_cell  # noqa: E402
+from .mjcf import (  # noqa: E402
+    PRECISION_SERVO, Box, CellLayout, MjcfPart, ToolLoad, capsule_fixtures_part, cell_mjcf, load_cell,
+)
 from .coworker import (  # noqa: E402
     BODY_NAMES,
     IMU_SITES,
@@ -47,6 +49,7 @@ __all__ = [
     "Box",
     "MjcfPart",
     "capsule_fixtures_part",
+    "PRECISION_SERVO",
     "TwinRobot",
     "RealTimePacer",
     "PacingReport",

@@ -140,6 +140,16 @@ class MjcfPart:
     assets: str = ""
 
 
+#: The joint servos as an industrial position-controlled joint (docs/twin.md, docs/handguiding.md): a
+#: drive set-point filter (30 ms) that the servo follows with velocity feed-forward, integral action
+#: (T_i = kp / ki = 67 ms, within 30 % of tau_max) and a 3x stiffer, about critically damped PD than the
+#: default (kp 12000 N m/rad keeps the lightest joint, 7, inside the 1 ms step's stability:
+#: sqrt(kp / J7) dt = 1.5; kv 600 N m s/rad damps the heaviest, joint 2 with up to ~6 kg m^2, at
+#: zeta >= 1). ``CellLayout(**PRECISION_SERVO)``; the hand-guiding scenarios use it.
+PRECISION_SERVO = dict(servo_kp=12000.0, servo_kv=600.0, servo_ki=180000.0, servo_integral_limit=0.3,
+                       servo_velocity_feedforward=True, servo_setpoint_filter=0.03)
+
+
 def capsule_fixtures_part(capsules, base) -> MjcfPart:
     """Static capsules (k, 7) given in the robot base frame (start, end, radius) [m] as a cell part.
 

@@ -22,7 +22,7 @@ from ...control.handguide import (ContactConfig, ContactHandGuiding, HandGuiding
                                   JointAdmittanceHandGuiding, PreciseHandGuiding, PreciseHandGuidingConfig)
 from ...errors import JointLimitError
 from ...perception.accelerometer import calibrate_mounting, compensate_gravity
-from ...sim import CellLayout, EefAccelerometer, ToolLoad, TwinRobot
+from ...sim import PRECISION_SERVO, CellLayout, EefAccelerometer, ToolLoad, TwinRobot
 from ...sim.operator import SimulatedOperator
 
 HANDLE = 0.12                       # handle (TCP) beyond the media flange along z [m]
@@ -35,14 +35,9 @@ SCENARIO_KEYS = ("offaxis_deviation_max_mm", "offaxis_deviation_push_max_mm", "o
 WARNING_OUTPUT = 0                  # digital output driven by limit_warning (the thesis' yellow light)
 WARMUP = 0.3                        # s of holding q0 before the trial (sensor transients of the start)
 SETTLE = 0.25                       # s after a stroke's release still counted in its deviation
-#: The twin's joint servos as an industrial position-controlled joint (docs/twin.md, docs/handguiding.md): a
-#: drive set-point filter (30 ms) that the servo follows with velocity feed-forward, integral action
-#: (T_i = kp / ki = 67 ms, within 30 % of tau_max) and a 3x stiffer, about critically damped PD than the twin's
-#: default (kp 12000 N m/rad keeps the lightest joint, 7, inside the 1 ms step's stability: sqrt(kp / J7) dt = 1.5;
-#: kv 600 N m s/rad damps the heaviest, joint 2 with up to ~6 kg m^2, at zeta >= 1). Every controller of the
-#: scenarios (precise, contact, joint-level baseline) runs on this servo.
-SERVO = dict(servo_kp=12000.0, servo_kv=600.0, servo_ki=180000.0, servo_integral_limit=0.3,
-             servo_velocity_feedforward=True, servo_setpoint_filter=0.03)
+#: The twin's joint servos as an industrial position-controlled joint (:data:`safecobot.sim.PRECISION_SERVO`):
+#: every controller of the scenarios (precise, contact, joint-level baseline) runs on this servo.
+SERVO = PRECISION_SERVO
 
 
 def cell_layout(**kw) -> CellLayout:
