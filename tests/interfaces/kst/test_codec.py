@@ -65,7 +65,13 @@ def test_abc_is_intrinsic_zyx():
 @given(st.lists(st.floats(-1, 1), min_size=4, max_size=4).filter(lambda q: np.linalg.norm(q) > 0.1))
 def test_abc_round_trip_of_any_rotation(q):
     R = matrix_from_quaternion_wxyz(q)
-    np.testing.assert_allclose(codec.matrix_from_abc(*codec.abc_from_matrix(R)), R, atol=1e-7)  # ill-conditioned near |B| = pi/2
+    np.testing.assert_allclose(codec.matrix_from_abc(*codec.abc_from_matrix(R)), R, atol=1e-12)  # also near |B| = pi/2
+
+
+def test_abc_round_trip_next_to_the_gimbal_lock():
+    """The case hypothesis found: B a nano-radian from pi/2, where A alone is poorly determined."""
+    R = matrix_from_quaternion_wxyz([0.0, 0.5, 5.35806110616419e-10, 0.5])
+    np.testing.assert_allclose(codec.matrix_from_abc(*codec.abc_from_matrix(R)), R, atol=1e-12)
 
 
 def test_abc_at_the_gimbal_lock():

@@ -102,13 +102,17 @@ def abc_from_matrix(R) -> np.ndarray:
     """KUKA angles (A, B, C) [rad] of a rotation matrix, B in [-pi/2, pi/2], A and C in (-pi, pi].
 
     At the gimbal lock (|B| = pi/2) C is set to 0 and A carries the whole rotation about z.
+    C is taken from the second row of Rz(-A) R = Ry(B) Rx(C), which is (0, cos C, -sin C) for any B:
+    near the lock A is poorly determined, and C computed this way absorbs A's error, so the angles
+    always reproduce R to rounding.
     """
     R = np.asarray(R, dtype=float)
     cb = math.hypot(R[0, 0], R[1, 0])
     b = math.atan2(-R[2, 0], cb)
-    if cb > 1e-9:
+    if cb > 1e-12:
         a = math.atan2(R[1, 0], R[0, 0])
-        c = math.atan2(R[2, 1], R[2, 2])
+        sa, ca = math.sin(a), math.cos(a)
+        c = math.atan2(sa * R[0, 2] - ca * R[1, 2], ca * R[1, 1] - sa * R[0, 1])
     else:
         a, c = math.atan2(-R[0, 1], R[1, 1]), 0.0
     return np.array([a, b, c]) + 0.0  # no -0.0 on the wire
