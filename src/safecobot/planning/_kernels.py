@@ -58,6 +58,21 @@ def path_dynamics_kernel(P, g, Q, Qs, Qss, m, c, d):
 
 
 @njit(cache=True, inline="always")
+def _half_plane(A, B, lo, hi, i, m, k, ds2, klo, khi):
+    """Half-plane k of stage i as (alpha, beta, gamma) of alpha u + beta x <= gamma: 2r the upper and
+    2r+1 the lower side of row r of ``lo <= A u + B x <= hi``; 2m and 2m+1 the two sides of
+    ``klo <= x + ds2 u <= khi``."""
+    if k < 2 * m:
+        r = k // 2
+        if k % 2 == 0:
+            return A[i, r], B[i, r], hi[i, r]
+        return -A[i, r], -B[i, r], -lo[i, r]
+    if k == 2 * m:
+        return ds2, 1.0, khi
+    return -ds2, -1.0, -klo
+
+
+@njit(cache=True, inline="always")
 def _x_bounds(A, B, lo, hi, i, xlo, xhi, klo, khi, ds2):
     """Feasible x-interval at stage i for ``lo <= A u + B x <= hi`` and ``klo <= x + ds2 u <= khi``.
 
@@ -72,16 +87,7 @@ def _x_bounds(A, B, lo, hi, i, xlo, xhi, klo, khi, ds2):
     # half-planes alpha u + beta x <= gamma: rows of (A, B, hi), (-A, -B, -lo), (ds2, 1, khi), (-ds2, -1, -klo)
     nh = 2 * m + 2
     for a_ in range(nh):
-        if a_ < 2 * m:
-            r = a_ // 2
-            sg = 1.0 if a_ % 2 == 0 else -1.0
-            al = sg * A[i, r]
-            be = sg * B[i, r]
-            ga = hi[i, r] if a_ % 2 == 0 else -lo[i, r]
-        elif a_ == 2 * m:
-            al, be, ga = ds2, 1.0, khi
-        else:
-            al, be, ga = -ds2, -1.0, -klo
+        al, be, ga = _half_plane(A, B, lo, hi, i, m, a_, ds2, klo, khi)
         if al == 0.0:
             if be > 0.0:
                 v = ga / be
@@ -98,16 +104,7 @@ def _x_bounds(A, B, lo, hi, i, xlo, xhi, klo, khi, ds2):
         if al > 0.0:
             continue  # pair upper sides with lower sides from the lower side's loop
         for b_ in range(nh):
-            if b_ < 2 * m:
-                r2 = b_ // 2
-                sg2 = 1.0 if b_ % 2 == 0 else -1.0
-                al2 = sg2 * A[i, r2]
-                be2 = sg2 * B[i, r2]
-                ga2 = hi[i, r2] if b_ % 2 == 0 else -lo[i, r2]
-            elif b_ == 2 * m:
-                al2, be2, ga2 = ds2, 1.0, khi
-            else:
-                al2, be2, ga2 = -ds2, -1.0, -klo
+            al2, be2, ga2 = _half_plane(A, B, lo, hi, i, m, b_, ds2, klo, khi)
             if al2 <= 0.0:
                 continue
             # al < 0 < al2: al2 * (row a) + (-al) * (row b) eliminates u
