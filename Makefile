@@ -7,7 +7,7 @@ RUNTIME_STAMP := $(VENV)/.runtime-installed
 DEV_STAMP := $(VENV)/.dev-installed
 OUT ?= out/demo
 
-.PHONY: demo test bench clean clean-numba
+.PHONY: demo test bench clean clean-numba chromium
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -26,7 +26,16 @@ demo: $(RUNTIME_STAMP)
 	$(VENV)/bin/safecobot run assembly --out out/assembly
 	@echo "report of the door-card assembly cell (thesis test 3): $(CURDIR)/out/assembly/report.html"
 
-test: $(DEV_STAMP)
+# The web HMI's browser test drives the system Chromium (Debian chromium + chromium-driver) with
+# Playwright; installed here when missing (CI runs `make test` as root on a fresh Debian machine).
+chromium:
+	@if [ ! -x /usr/bin/chromium ]; then \
+		echo "installing chromium and chromium-driver (apt-get)"; \
+		SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+		$$SUDO apt-get update -q && $$SUDO apt-get install -y -q chromium chromium-driver; \
+	fi
+
+test: $(DEV_STAMP) chromium
 	$(PY) -m pytest -n 2 -q
 
 bench: $(DEV_STAMP)

@@ -122,6 +122,45 @@ def serve_kst(
         raise typer.Exit(2)
 
 
+@app.command()
+def view(
+    target: str = typer.Argument("teach", help="'teach' (teach mode on the twin), a recording (.npz) to replay, "
+                                               "or a live scenario: avoid-arm, avoid-approach, assembly, newton-iiwa"),
+    host: str = typer.Option("127.0.0.1", "--host", help="address to listen on (loopback unless told otherwise)"),
+    port: int = typer.Option(8080, "--port", help="TCP port of the page"),
+    robot: str = typer.Option("iiwa14", "--robot", help="iiwa14 or iiwa7 (teach mode and replays)"),
+    program: Path = typer.Option(None, "--program", help="teach mode: program file (JSON): loaded if it exists, Save program writes it"),
+    out: Path = typer.Option(None, "--out", help="folder for recordings, reports and programs"),
+    seed: int = typer.Option(0, "--seed", help="live scenario: seed"),
+    duration: float = typer.Option(None, "--duration", help="live scenario: simulated duration [s]"),
+    speed: float = typer.Option(1.0, "--speed", help="live scenario: x real time (0 = as fast as possible)"),
+    fast: bool = typer.Option(False, "--fast", help="teach mode: run the twin as fast as the CPU allows"),
+    serve_for: float = typer.Option(None, "--serve-for", help="stop after this many wall seconds (default: Ctrl-C)"),
+) -> None:
+    """Serve the web HMI: 3-D view of the cell, replay with a time slider, or teach mode on the twin."""
+    import time
+
+    from ..errors import SafecobotError
+    from .viewer.server import open_viewer
+
+    try:
+        handle = open_viewer(target, host=host, port=port, robot=robot,
+                             program=None if program is None else str(program), realtime=not fast,
+                             out=None if out is None else str(out), seed=seed, duration=duration, speed=speed)
+    except (SafecobotError, OSError) as exc:
+        console.print(f"[red]{exc}[/red]")
+        raise typer.Exit(2)
+    console.print(f"safecobot view ({handle.mode}): open {handle.url} (Ctrl-C to stop)")
+    try:
+        t_end = None if serve_for is None else time.monotonic() + serve_for
+        while t_end is None or time.monotonic() < t_end:
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        handle.close()
+
+
 def main() -> None:  # console-script entry point
     app()
 

@@ -78,7 +78,12 @@ def start_configuration(model, point) -> np.ndarray:
 
 
 def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None = None,
-             config: AvoidanceConfig | None = None) -> dict:
+             config: AvoidanceConfig | None = None, observer=None) -> dict:
+    """Run ``task`` on the twin; ``observer(obs)``, if given, is called at every logging tick (100 Hz)
+    with a dict of plain arrays (robot base frame): ``t``, ``q``, ``human`` (k, 7) true coworker
+    capsules, ``segment`` (2, 3) true minimum-distance points (robot, coworker), ``d_true`` [m],
+    ``d0`` [m] (influence zone, nan before perception is ready), ``goal`` (3,), ``speed`` [m/s] and
+    ``nominal`` (p, 3) path vertices (the live web viewer uses it)."""
     console = console or Console()
     model, layout = task.model, task.layout
     base = layout.robot_base()
@@ -164,6 +169,8 @@ def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None 
             twin.step()
             if k % TICK == 0:
                 _log_truth(log, twin, model, cw, truth, shift, base, ctrl, sm, task, ready, fixtures)
+                if observer is not None:
+                    observer(_observation(log, twin, truth, shift, task, ctrl, ready))
             if renderer is not None and k % max(1, steps // 6) == 0:
                 frames.append(renderer.snapshot(twin.data))
             if k % 1000 == 0:
@@ -177,6 +184,15 @@ def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None 
                   f"{metrics['contact']}, task completed {metrics['task_completed']}, control step p50 "
                   f"{metrics['control_step_us_p50']:.0f} µs; report {Path(out) / 'report.html'}")
     return metrics
+
+
+def _observation(log, twin, truth, shift, task, ctrl, ready) -> dict:
+    nominal = (np.array([sg.start for sg in task.path.segments] + [task.path.end]) if task.path is not None
+               else np.asarray(task.hold_point, float).reshape(1, 3))
+    return {"t": log["t"][-1], "q": twin.joint_positions().copy(), "human": truth.b - shift,
+            "segment": np.array([log["r1"][-1], log["r2"][-1]]), "d_true": log["d_true"][-1],
+            "d0": float(ctrl.info.d0) if ready else math.nan, "goal": np.array(log["goal"][-1], float),
+            "speed": log["speed"][-1], "nominal": nominal}
 
 
 def _empty_cell_scans(model, layout, scan_cfg, seed) -> np.ndarray:

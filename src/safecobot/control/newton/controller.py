@@ -33,6 +33,7 @@ class NewtonInfo:
     r1: np.ndarray = field(default_factory=lambda: np.zeros(3))    #: its point on the robot [m]
     r2: np.ndarray = field(default_factory=lambda: np.zeros(3))    #: its point on the obstacle [m]
     in_safety_zone: bool = False  #: d_min below the controller's safety distance (the task pauses)
+    d0: float = 0.0              #: influence distance: repulsion acts within rho1 [m] (as AvoidanceInfo.d0)
     u: float = 0.0               #: total potential (3.36)
     tcp_error: float = 0.0       #: |TCP - goal| [m]
     damping: float = 0.0         #: lambda of (3.37)
@@ -161,6 +162,7 @@ class NewtonAvoidanceController:
         info.r1[:] = b[K.I_CLOSEST + 1:K.I_CLOSEST + 4]
         info.r2[:] = b[K.I_CLOSEST + 4:K.I_CLOSEST + 7]
         info.in_safety_zone = bool(info.d_min < self.safety_distance)
+        info.d0 = self.params.rho1
         info.u, info.tcp_error = float(b[K.I_U]), float(b[K.I_ERR])
         info.damping, info.sigma_min = float(b[K.I_LAMBDA]), float(b[K.I_SIGMA])
         info.active_pairs, info.limit_flags, info.scale = int(b[K.I_PAIRS]), int(b[K.I_LIMITED]), float(b[K.I_SCALE])

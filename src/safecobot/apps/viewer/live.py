@@ -1,0 +1,139 @@
+"""Live view of a running avoidance scenario (``avoid-arm``, ``avoid-approach``, ``assembly``, ``newton-iiwa``).
+
+The scenario runs its own loop (``_avoidance_cell.run_task``) in a background thread and calls
+:meth:`LiveScenario.observe` at every logging tick (100 Hz). The observer paces the run to wall
+time (``speed`` x real time; 0 = as fast as possible), redraws the page at most ``fps`` times a
+second and records every observation, so the run is saved as ``recording.npz`` (with
+``metrics.json`` and ``report.html``) in ``out`` and can be replayed with ``safecobot view``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import math
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ...errors import ModelError
+from ...sim.recorder import Recorder
+from .scene import SafetyZone, cell_frame
+from .view import CellView
+
+#: Scenarios with a live view (they run the avoidance cell).
+LIVE_SCENARIOS = {
+    "avoid-arm": "safecobot.apps.scenarios.avoid_arm",
+    "avoid-approach": "safecobot.apps.scenarios.avoid_approach",
+    "assembly": "safecobot.apps.scenarios.assembly",
+    "newton-iiwa": "safecobot.apps.scenarios.newton_iiwa",
+}
+
+
+def observation_frame(model, obs: dict):
+    """A CellFrame of one scenario observation (see ``run_task``'s ``observer``).
+
+    The minimum-distance segment (surface point to surface point) and ``min_distance_m`` are
+    computed from the robot's and the true coworker capsules; the safety zone is the influence
+    zone: a sphere of radius ``d0`` (eq. 3.26) about the robot's closest point, shown once the
+    perception is ready.
+    """
+    frame = cell_frame(model, obs["q"], t=float(obs["t"]), human=obs["human"], nominal_path=obs["nominal"],
+                       metrics={"tcp_speed_mps": float(obs["speed"])})
+    d0 = float(obs.get("d0", math.nan))
+    if frame.distance_segment is not None and math.isfinite(d0) and d0 > 0:
+        frame.metrics["influence_zone_d0_m"] = d0
+        frame = dataclasses.replace(frame, zone=SafetyZone(tuple(frame.distance_segment[0]), d0))
+    return frame
+
+
+class LiveScenario:
+    """Runs scenario ``name`` in a thread and shows it on ``server``."""
+
+    def __init__(self, server, name: str, *, out="out/view-live", seed: int = 0, duration: float | None = None,
+                 speed: float = 1.0, fps: float = 25.0) -> None:
+        if name not in LIVE_SCENARIOS:
+            raise ModelError(f"no live view for scenario {name!r}; choose one of {', '.join(LIVE_SCENARIOS)}")
+        if not (math.isfinite(speed) and speed >= 0):
+            raise ModelError(f"speed must be >= 0 (0 = as fast as possible), got {speed}")
+        self.server, self.name, self.out, self.seed = server, name, Path(out), int(seed)
+        self.module = importlib.import_module(LIVE_SCENARIOS[name])
+        self.task = self.module.task(duration, None)
+        self.model = self.task.model
+        self.speed, self.fps = float(speed), float(fps)
+        self.recorder = Recorder()
+        server.gui.configure_theme(control_width="medium", show_share_button=False)
+        with server.gui.add_folder("Scenario"):
+            self.status = server.gui.add_markdown(f"scenario {name}: starting ...")
+        self.view = CellView(server)
+        self.metrics: dict | None = None
+        self.error = ""
+        self._wall0 = None
+        self._last_draw = -1.0
+        self._thread: threading.Thread | None = None
+        self.frames = 0
+
+    def observe(self, obs: dict) -> None:
+        """``run_task`` observer: record, pace to wall time, redraw."""
+        t = float(obs["t"])
+        frame = observation_frame(self.model, obs)
+        rec = self.recorder
+        rec.record("joints", t, obs["q"])
+        rec.record("human/capsules", t, frame.human)
+        if "path/nominal" not in rec.names:
+            rec.record("path/nominal", t, frame.nominal_path)
+        if frame.distance_segment is not None:
+            rec.record("distance/segment", t, frame.distance_segment)
+        if frame.zone is not None:
+            rec.record("zone", t, [*frame.zone.center, frame.zone.radius])
+        for k, v in frame.metrics.items():
+            rec.record(k, t, v)
+        now = time.perf_counter()
+        if self._wall0 is None:
+            self._wall0 = now - t / self.speed if self.speed > 0 else now
+        if self.speed > 0:
+            ahead = t / self.speed - (now - self._wall0)
+            if ahead > 0:
+                time.sleep(ahead)
+        if now - self._last_draw >= 1.0 / self.fps:
+            self.view.show(frame)
+            self.status.content = f"scenario {self.name}: running, t = {t:.2f} s of {self.task.duration:.1f} s"
+            self._last_draw = now
+            self.frames += 1
+
+    def run(self) -> dict:
+        """Run the scenario to its end (blocking); saves the recording next to the report."""
+        from rich.console import Console
+
+        from ..scenarios._avoidance_cell import run_task
+
+        try:
+            self.metrics = run_task(self.task, self.out, self.seed, Console(quiet=True), observer=self.observe)
+        except Exception as exc:  # shown on the page, then re-raised
+            self.error = str(exc)
+            self.status.content = f"scenario {self.name}: failed: {exc}"
+            raise
+        path = self.recorder.save(self.out / "recording.npz")
+        self.status.content = (f"scenario {self.name}: finished; min distance "
+                               f"{self.metrics.get('min_true_distance_m', float('nan')):.3f} m; recording {path}")
+        return self.metrics
+
+    def start(self) -> "LiveScenario":
+        def _target():
+            try:
+                self.run()
+            except Exception:  # noqa: BLE001 - already on the page
+                pass
+
+        self._thread = threading.Thread(target=_target, name="safecobot-live", daemon=True)
+        self._thread.start()
+        return self
+
+    def join(self, timeout: float | None = None) -> None:
+        if self._thread is not None:
+            self._thread.join(timeout)
+
+
+__all__ = ["LiveScenario", "LIVE_SCENARIOS", "observation_frame"]

@@ -1,0 +1,102 @@
+"""``safecobot view``: one viser server on a loopback port showing teach mode, a replay or a live scenario.
+
+``target`` picks the page: ``"teach"`` (or None) the teach HMI on the twin; an existing ``.npz``
+file a recorded run (:class:`~safecobot.sim.Recording`) with a time slider; a scenario name
+(:data:`~safecobot.apps.viewer.live.LIVE_SCENARIOS`) the live view of that scenario running.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+from dataclasses import dataclass
+from pathlib import Path
+
+from ...errors import ModelError
+
+
+@dataclass
+class ViewerHandle:
+    """A running page: ``server`` (viser), ``page`` (TeachPage, ReplayPage or LiveScenario), ``url``."""
+
+    server: object
+    page: object
+    url: str
+    mode: str
+
+    def close(self) -> None:
+        close = getattr(self.page, "close", None)
+        if close is not None:
+            close()
+        self.server.stop()
+
+
+def check_endpoint(host: str, port: int) -> None:
+    """Raise ModelError for a host that is not an IP address / ``localhost`` or a port outside 1..65535."""
+    if host != "localhost":
+        try:
+            ipaddress.ip_address(host)
+        except ValueError:
+            raise ModelError(f"--host must be an IP address or localhost, got {host!r}") from None
+    if not isinstance(port, int) or not 1 <= port <= 65535:
+        raise ModelError(f"--port must be an integer in 1..65535, got {port!r}")
+
+
+def _robot(name: str):
+    from ... import robots
+
+    if name not in ("iiwa14", "iiwa7"):
+        raise ModelError(f"robot must be iiwa14 or iiwa7, got {name!r}")
+    return getattr(robots, name)("media_flange_electric")
+
+
+def open_viewer(target: str | None = None, *, host: str = "127.0.0.1", port: int = 8080, robot: str = "iiwa14",
+                program: str | None = None, realtime: bool = True, out: str | None = None, seed: int = 0,
+                duration: float | None = None, speed: float = 1.0) -> ViewerHandle:
+    """Start the server and the page for ``target`` (see the module docstring); returns at once."""
+    import viser
+
+    from ...sim.recorder import load_recording
+    from .live import LIVE_SCENARIOS, LiveScenario
+    from .program import load_program
+    from .replay import Replay
+    from .replay_page import ReplayPage
+    from .teach import twin_teach_session
+    from .teach_page import TeachPage
+
+    check_endpoint(host, port)
+    if target not in (None, "teach") and target not in LIVE_SCENARIOS and not Path(target).is_file():
+        raise ModelError(f"{target!r} is neither 'teach', a live scenario ({', '.join(LIVE_SCENARIOS)}) nor an "
+                         "existing recording file (.npz)")
+    # an existing program file is loaded (a bad one fails before the server starts); a new name is where Save writes
+    prog = load_program(program) if program is not None and Path(program).exists() else None
+    if target in (None, "teach"):
+        session = twin_teach_session(robot)
+        if prog is not None:
+            session.load(prog)
+        server = viser.ViserServer(host=host, port=port, label="safecobot teach", verbose=False)
+        out_dir = Path(out or "out/teach")
+        page = TeachPage(server, session, program_path=program or str(out_dir / "program.json"),
+                         recording_path=out_dir / "recording.npz", realtime=realtime).start()
+        mode = "teach"
+    elif target in LIVE_SCENARIOS:
+        server = viser.ViserServer(host=host, port=port, label=f"safecobot {target}", verbose=False)
+        page = LiveScenario(server, target, out=out or f"out/view-{target}", seed=seed, duration=duration,
+                            speed=speed).start()
+        mode = "live"
+    else:
+        try:
+            rec = load_recording(target)
+        except (OSError, ValueError, KeyError) as exc:
+            raise ModelError(f"{target}: not a recording written by safecobot ({exc})") from None
+        replay = Replay(_robot(robot), rec)
+        server = viser.ViserServer(host=host, port=port, label="safecobot replay", verbose=False)
+        page = ReplayPage(server, replay, title=Path(target).name).start()
+        mode = "replay"
+    server.scene.set_up_direction("+z")
+    server.initial_camera.position = (1.55, -1.2, 1.05)
+    server.initial_camera.look_at = (0.4, 0.0, 0.45)
+    server.initial_camera.up = (0.0, 0.0, 1.0)
+    return ViewerHandle(server, page, f"http://{host}:{server.get_port()}", mode)
+
+
+__all__ = ["open_viewer", "ViewerHandle", "check_endpoint"]

@@ -1,0 +1,217 @@
+"""Teach mode: programming by demonstration with precision hand-guiding, as the page drives it.
+
+:class:`TeachSession` owns the loop of one robot: while teaching it runs the precision hand-guiding
+controller (:class:`~safecobot.control.handguide.PreciseHandGuiding`) on the measured F/T wrench
+every control cycle; ``save_pose`` appends the exact TCP pose (from the measured joints) to the
+program, ``gripper`` sets the gripper output and appends the command, and ``play`` hands the robot
+to a :class:`~safecobot.apps.viewer.player.ProgramPlayer`. The page's buttons and the headless
+example call the same methods.
+
+On the twin the operator's hand is a :class:`~safecobot.apps.viewer.hand.VirtualHand` (``jog``
+pushes it); on a real robot the operator's hand pushes the real handle and ``hand`` is None.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ... import kinematics
+from ...control.handguide import REST, HandGuidingTool, PreciseHandGuiding
+from ...errors import ModelError
+from .hand import VirtualHand
+from .player import PlayerConfig, ProgramPlayer
+from .program import GripperStep, MoveStep, Program
+
+AXES = {"+x": (0, 1.0), "-x": (0, -1.0), "+y": (1, 1.0), "-y": (1, -1.0), "+z": (2, 1.0), "-z": (2, -1.0)}
+TEACH, PLAY = "teach", "play"
+
+
+@dataclass(frozen=True)
+class JogConfig:
+    """A jog push of the virtual hand: ``force`` [N] for ``duration`` [s] (20 N moves ~0.1 m/s)."""
+
+    force: float = 20.0
+    duration: float = 0.6
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.force) and 0.0 < self.force <= 60.0):
+            raise ModelError(f"jog force must lie in (0, 60] N, got {self.force}")
+        if not (math.isfinite(self.duration) and 0.3 <= self.duration <= 5.0):
+            raise ModelError(f"jog duration must lie in [0.3, 5] s, got {self.duration}")
+
+
+class TeachSession:
+    """Teach and play back a program on ``robot``.
+
+    Parameters
+    ----------
+    robot : Robot
+        Any Robot-protocol backend (``TwinRobot`` with ``hand.apply`` among its hooks, or ``KstClient``).
+    tool : HandGuidingTool
+        The F/T sensor mounting and the tool load the hand-guiding controller removes.
+    hand : VirtualHand, optional
+        The twin's virtual hand (None on a real robot).
+    robot_name : str
+        Stored in the program file (e.g. ``"iiwa14"``).
+    jog, player : JogConfig, PlayerConfig
+        The virtual hand's push and the playback settings.
+    settle_speed, settle_distance : float
+        The robot is at rest when every joint is slower than ``settle_speed`` [rad/s] and the
+        measured TCP is within ``settle_distance`` [m] of the commanded one.
+    """
+
+    def __init__(self, robot, tool: HandGuidingTool, hand: VirtualHand | None = None, *, robot_name: str = "",
+                 jog: JogConfig = JogConfig(), player: PlayerConfig = PlayerConfig(),
+                 settle_speed: float = 5e-4, settle_distance: float = 1e-5) -> None:
+        if not (math.isfinite(settle_speed) and settle_speed > 0):
+            raise ModelError(f"settle_speed must be a finite speed > 0 rad/s, got {settle_speed}")
+        if not (math.isfinite(settle_distance) and settle_distance > 0):
+            raise ModelError(f"settle_distance must be a finite length > 0 m, got {settle_distance}")
+        self.settle_speed, self.settle_distance = float(settle_speed), float(settle_distance)
+        self._q_cmd: np.ndarray | None = None
+        self.robot, self.model, self.hand = robot, robot.model, hand
+        self.guide = PreciseHandGuiding(self.model, tool)
+        self.guide.reset(robot.joint_positions())
+        self.program = Program((), robot_name, self.model.n)
+        self.jog_config, self.player_config = jog, player
+        self.mode = TEACH
+        self.player: ProgramPlayer | None = None
+        self.info = None
+        self.gripper_open = True
+
+    # ------------------------------------------------------------------ state
+    def tcp_pose(self) -> np.ndarray:
+        """Measured TCP pose (4, 4), base frame."""
+        return kinematics.tcp_pose(self.model, self.robot.joint_positions())
+
+    @property
+    def at_rest(self) -> bool:
+        """Teaching, no push in progress, the controller commands no motion, every joint is slower
+        than ``settle_speed`` [rad/s] and the measured TCP is within ``settle_distance`` [m] of the
+        commanded one (the servo has caught up: a saved pose is where the robot stands)."""
+        if self.mode != TEACH:
+            return False
+        if self.hand is not None and self.hand.pushing(self.robot.time()):
+            return False
+        if self.info is not None and (self.info.moving or self.info.group != REST):
+            return False
+        if float(np.max(np.abs(self.robot.joint_velocities()))) > self.settle_speed:
+            return False
+        if self._q_cmd is None:
+            return True
+        lag = kinematics.tcp_pose(self.model, self.robot.joint_positions())[:3, 3] - \
+            kinematics.tcp_pose(self.model, self._q_cmd)[:3, 3]
+        return float(np.linalg.norm(lag)) <= self.settle_distance
+
+    # ------------------------------------------------------------------ commands
+    def jog(self, axis: str) -> None:
+        """Start a push of the virtual hand along ``axis`` (``"+x"``, ``"-z"``, ...; base frame)."""
+        if axis not in AXES:
+            raise ModelError(f"axis must be one of {', '.join(AXES)}, got {axis!r}")
+        if self.hand is None:
+            raise ModelError("jog needs the twin's virtual hand; on a real robot push the handle")
+        if self.mode != TEACH:
+            raise ModelError("jog is only available in teach mode (the program is playing)")
+        i, sign = AXES[axis]
+        f = np.zeros(3)
+        f[i] = sign * self.jog_config.force
+        self.hand.push(f, self.jog_config.duration, self.robot.time())
+
+    def save_pose(self, name: str | None = None) -> MoveStep:
+        """Append the current TCP pose (exact, from the measured joints) as a move step."""
+        if self.mode != TEACH:
+            raise ModelError("save pose is only available in teach mode")
+        q = np.array(self.robot.joint_positions(), dtype=float)
+        name = name if name is not None else f"P{len(self.program.moves) + 1}"
+        step = MoveStep.from_pose(kinematics.tcp_pose(self.model, q), q, name)
+        self.program = self.program.append(step)
+        return step
+
+    def gripper(self, open_: bool, output: int = 0) -> GripperStep:
+        """Open or close the gripper now (output on = closed) and append the command to the program."""
+        if self.mode != TEACH:
+            raise ModelError("the gripper is only commanded from the page in teach mode")
+        step = GripperStep(bool(open_), output)
+        self.robot.set_digital_output(output, not step.open)
+        self.gripper_open = step.open
+        self.program = self.program.append(step)
+        return step
+
+    def clear(self) -> None:
+        self.program = Program((), self.program.robot, self.model.n)
+
+    def load(self, program: Program) -> None:
+        if program.n != self.model.n:
+            raise ModelError(f"the program is for {program.n} joints, the robot has {self.model.n}")
+        self.program = program
+
+    def play(self) -> ProgramPlayer:
+        """Switch to playback of the program (checked for reachability first)."""
+        if not self.program.moves:
+            raise ModelError("the program has no poses to play; save a pose first")
+        if self.hand is not None:
+            self.hand.release()
+        self.player = ProgramPlayer(self.robot, self.program, self.player_config)
+        self.mode = PLAY
+        return self.player
+
+    def stop(self) -> None:
+        """Back to teach mode where the robot is now."""
+        self.mode = TEACH
+        self.guide.reset(self.robot.joint_positions())
+        self.info = None
+        self._q_cmd = None
+
+    # ------------------------------------------------------------------ loop
+    def tick(self) -> None:
+        """One control cycle of the current mode."""
+        if self.mode == PLAY:
+            if not self.player.tick():
+                for s in self.program.steps:
+                    if isinstance(s, GripperStep):
+                        self.gripper_open = s.open
+                self.stop()
+            return
+        r = self.robot
+        t = r.time()
+        q_goal, self.info = self.guide.step(r.joint_positions(), r.flange_wrench(), t=t, wrench_time=t)
+        r.command_joint_positions(q_goal)
+        self._q_cmd = q_goal
+        r.step()
+
+    def run_until_rest(self, max_seconds: float = 10.0) -> None:
+        """Tick until the current push is over and the robot rests (or the program has played)."""
+        n = int(max_seconds / self.robot.period)
+        for _ in range(n):
+            self.tick()
+            if self.mode == TEACH and self.at_rest:
+                return
+        raise ModelError(f"the robot did not come to rest within {max_seconds} s")
+
+
+def twin_teach_session(robot_name: str = "iiwa14", *, hooks=(), coworker=None, **kwargs):
+    """A :class:`TeachSession` on a fresh twin: the iiwa with the electric media flange, a 1.2 kg
+    tool with its handle 0.12 m beyond the flange (the TCP), the virtual hand, an industrial position
+    servo (``PRECISION_SERVO``: integral action, velocity feed-forward), at ``HOME``."""
+    from ... import robots
+    from ...sim import PRECISION_SERVO, CellLayout, ToolLoad, TwinRobot
+
+    if robot_name not in ("iiwa14", "iiwa7"):
+        raise ModelError(f"robot must be iiwa14 or iiwa7, got {robot_name!r}")
+    T_handle = np.eye(4)
+    T_handle[2, 3] = 0.12
+    model = getattr(robots, robot_name)("media_flange_electric", tool=T_handle)
+    load = ToolLoad(1.2, (0.0, 0.0, -0.05), np.eye(3) * 3e-3)
+    hand = VirtualHand()
+    robot = TwinRobot(model, CellLayout(**PRECISION_SERVO), tool=load, q0=robots.HOME, hooks=(hand.apply, *hooks),
+                      coworker=coworker)
+    robot.command_joint_positions(robots.HOME)
+    robot.step(300)
+    tool = HandGuidingTool.at_flange(model, load.mass, load.com)
+    return TeachSession(robot, tool, hand, robot_name=robot_name, **kwargs)
+
+
+__all__ = ["TeachSession", "JogConfig", "AXES", "TEACH", "PLAY", "twin_teach_session"]
