@@ -402,11 +402,13 @@ class KstServer(ServerLifecycle):
                                  f"(Load Mass Validation), |COM| <= {MAX_COM_NORM} m, stiffnesses >= 0 and at most 7 "
                                  f"values; got {list(v)}")
             s.impedance_spelling = name
+        ctl.enter(mode)  # before the reply: a client may stream at once, and one that leaves ends the mode
         s.send("done\n")
-        ctl.enter(mode)
         self.mode_changes += 1
         log.info("client %s: %s started", s.peer, mode.value)
         ctl.wait_mode_end(s.closed)
+        if s.closed.is_set() and ctl.leave_mode():  # the client left while the mode was starting
+            log.info("servo mode ended because the client left")
         log.info("client %s: %s ended", s.peer, mode.value)
         if mode is Mode.IMPEDANCE:
             faithful = {"faithful": True, "lenient": False}.get(
