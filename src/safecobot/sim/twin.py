@@ -19,6 +19,7 @@ from numba import types
 
 from .._checks import check_out, finite_joint_vector
 from .._fastcall import CONST_VEC, INT, OUT1, OUT2, PACKED, FastKernel
+from ..control.limits import require_within_joint_limits
 from ..dynamics import inverse_dynamics
 from ..errors import InputTypeError, JointLimitError, ModelError
 from ..robots.model import RobotModel
@@ -186,12 +187,7 @@ class TwinRobot:
 
     # ----------------------------------------------------------------- commands
     def _check_position(self, q: np.ndarray, what: str) -> None:
-        m = self.model
-        bad = np.flatnonzero((q < m.q_min) | (q > m.q_max))
-        if bad.size:
-            j = bad[0]
-            raise JointLimitError(f"{what}: joint {j + 1} target {q[j]:.6g} rad is outside "
-                                  f"[{m.q_min[j]:.6g}, {m.q_max[j]:.6g}]; the command was not applied")
+        require_within_joint_limits(q, self.model.q_min, self.model.q_max, what, "the command was not applied")
 
     def command_joint_positions(self, q) -> None:
         """Stream a joint target (n,) [rad]; refused if outside the limits or faster than ``qd_max``."""

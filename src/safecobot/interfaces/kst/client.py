@@ -36,6 +36,7 @@ from collections import deque
 import numpy as np
 
 from ..._checks import finite_joint_vector
+from ...control.limits import require_within_joint_limits
 from ...dynamics import christoffel, coriolis_matrix, forward_dynamics, gravity_torques, inverse_dynamics, mass_matrix
 from ...errors import (ConnectionClosedError, DeviceTimeoutError, FramingError, JointLimitError, KstNakError,
                        KstReplyError, KstStateError, ModelError, StaleFeedbackError)
@@ -355,12 +356,7 @@ class KstClient:
     # ================================================================== checks
     def _joints(self, q, what: str) -> np.ndarray:
         q = finite_joint_vector(q, 7, what).copy()
-        m = self.model
-        bad = np.flatnonzero((q < m.q_min) | (q > m.q_max))
-        if bad.size:
-            j = bad[0]
-            raise JointLimitError(f"{what}: joint {j + 1} target {q[j]:.6g} rad is outside "
-                                  f"[{m.q_min[j]:.6g}, {m.q_max[j]:.6g}]; nothing was sent")
+        require_within_joint_limits(q, self.model.q_min, self.model.q_max, what, "nothing was sent")
         return q
 
     def _velocities(self, qd, what: str) -> np.ndarray:

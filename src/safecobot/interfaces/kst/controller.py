@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...control.limits import require_within_joint_limits
 from ...errors import DeviceTimeoutError, JointLimitError, ModelError, SafecobotError
 from ...kinematics import tcp_pose_and_jacobian
 from ...kinematics.rotations import rotation_vector
@@ -184,12 +185,7 @@ class SunriseController:
             self._snapshot = Snapshot(snap.time, snap.q, snap.qd, snap.tau_measured, snap.tau_external, T, J)
 
     def _check_joint_target(self, q: np.ndarray, what: str) -> None:
-        m = self.model
-        bad = np.flatnonzero((q < m.q_min) | (q > m.q_max))
-        if bad.size:
-            j = bad[0]
-            raise JointLimitError(f"{what}: joint {j + 1} target {q[j]:.6g} rad is outside "
-                                  f"[{m.q_min[j]:.6g}, {m.q_max[j]:.6g}]")
+        require_within_joint_limits(q, self.model.q_min, self.model.q_max, what)
 
     def set_joint_target(self, q) -> None:
         """KST ``jpos``: PTP target and servo destination (refused outside the joint limits)."""
