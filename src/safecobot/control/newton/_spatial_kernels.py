@@ -232,8 +232,8 @@ def newton_control_kernel(P, caps, tcp, q, q_min, q_max, qd_max, goal, table, m,
                           R, pf, capt, T, J, Jt, g, H, s, closest, out, info):
     """One control cycle: evaluate at q, damped Newton direction s (3.37), out = -gain s, limits.
 
-    ``table[:m]`` are the obstacle capsules, ``planes`` (kp, 4) the half-spaces; ``c`` the controller constants (C_*); ``info`` (INFO_LEN,)
-    receives the I_* record (closest: distance, point on the robot, point on the obstacle).
+    ``table[:m]`` are the obstacle capsules, ``planes`` (kp, 4) the half-spaces; ``c`` the controller
+    constants (C_*); ``info`` (INFO_LEN,) receives the I_* record (closest: distance, point on the robot, point on the obstacle).
     Returns a status (OK, NONFINITE, NEGATIVE_RADIUS); on any status but OK ``out`` is zero.
     """
     n = q.shape[0]

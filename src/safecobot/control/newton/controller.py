@@ -79,8 +79,9 @@ class NewtonAvoidanceController:
     """
 
     def __init__(self, model: RobotModel, params: SpatialParams | None = None, *, dt: float = 0.001,
-                 gain: float = 4.0, static_obstacles=None, planes=((0.0, 0.0, 1.0, 0.0),), v_max: float = 0.25, speed_fraction: float = 0.8,
-                 limit_zone: float = 0.1, limit_margin: float = 0.05, safety_distance: float = 0.3, max_obstacles: int = 32) -> None:
+                 gain: float = 4.0, static_obstacles=None, planes=((0.0, 0.0, 1.0, 0.0),), v_max: float = 0.25,
+                 speed_fraction: float = 0.8, limit_zone: float = 0.1, limit_margin: float = 0.05,
+                 safety_distance: float = 0.3, max_obstacles: int = 32) -> None:
         self.potential = SpatialPotential(model, params)
         self.model = model
         self.params = self.potential.params
@@ -118,7 +119,8 @@ class NewtonAvoidanceController:
         self._cmd = np.empty(model.n)
         self._info = np.zeros(K.INFO_LEN)
         self._c = np.zeros(5)
-        self._c[K.C_GAIN], self._c[K.C_EPS], self._c[K.C_LAMBDA_MAX] = self.gain, self.params.eps, self.params.lambda_max
+        self._c[K.C_GAIN] = self.gain
+        self._c[K.C_EPS], self._c[K.C_LAMBDA_MAX] = self.params.eps, self.params.lambda_max
         self._c[K.C_ZONE], self._c[K.C_VMAX] = self.limit_zone, self.v_max
         self.info = NewtonInfo()
 
@@ -136,7 +138,8 @@ class NewtonAvoidanceController:
         goal = vec(goal, "goal")
         m = self._ns
         if obstacles is not None and active:
-            obs = np.asarray(obstacles, dtype=float)
+            obs = finite_array(obstacles, (None, 7), "obstacles") if not (
+                type(obstacles) is np.ndarray and obstacles.dtype == np.float64) else obstacles
             if obs.ndim != 2 or obs.shape[1] != 7:
                 raise InputShapeError(f"obstacles must have shape (m, 7), got {obs.shape}")
             m += obs.shape[0]
