@@ -3,10 +3,11 @@
 The TCP follows a straight line across the table and back at 0.15 m/s; a fixed post stands beside
 the line, where the forearm would hit it, and the coworker holds the left forearm across the far
 half of the line for 4 s, then lowers it. Every 1 ms the damped Newton step (3.37) on the total
-potential -- attraction of the TCP to the moving goal (3.40), repulsion (3.41) of every robot capsule from the post and from the coworker's capsules as perceived by the
-laser scanner and the IMUs, joint limits -- gives the joint velocity command, through the joint
-and TCP speed limits. The loop, the perception and the metrics are the avoidance scenarios'
-(:mod:`._avoidance_cell`); the controller is :class:`~safecobot.control.newton.NewtonAvoidanceController`.
+potential -- attraction of the TCP to the moving goal (3.40), repulsion (3.41) of every robot
+capsule from the post, the table and the coworker's capsules as perceived by the laser scanner and
+the IMUs, joint limits -- gives the joint velocity command, through the joint and TCP speed limits.
+The loop, the perception and the metrics are the avoidance scenarios' (:mod:`._avoidance_cell`);
+the controller is :class:`~safecobot.control.newton.NewtonAvoidanceController`.
 """
 
 from __future__ import annotations
