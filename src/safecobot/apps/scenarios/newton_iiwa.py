@@ -56,9 +56,9 @@ def task(duration: float | None = None, human_speed: float | None = None) -> Avo
               Stand(60.0))
     return AvoidanceTask(
         name="newton-iiwa", title="Newton-method avoidance on the iiwa: a post beside the path and a forearm across it",
-        summary=f"TCP along base y and back at {SPEED} m/s; a fixed post (radius 4 cm) stands beside the line, where the "
-                f"forearm would hit it, and the coworker holds the left forearm across its far half for {HOLD:g} s, then "
-                "lowers it. Controller: damped Newton step (3.37) on the potential field (3.36, 3.40, 3.41) with the "
+        summary=f"TCP along base y and back at {SPEED} m/s; a fixed post (radius 4 cm) stands beside the line, "
+                f"where the forearm would hit it, and the coworker holds the left forearm across its far half for "
+                f"{HOLD:g} s, then lowers it. Controller: damped Newton step (3.37) on the potential field (3.36, 3.40, 3.41) with the "
                 "Hessian (3.38), the coworker seen through the laser scanner and five IMUs only.",
         path=TaskPath.from_points((A, B, A), speed=SPEED, avoidance=[True, True]), hold_point=None,
         coworker_script=script, coworker_start=(1.05, 0.22, math.pi), duration=24.0 if duration is None else duration,
