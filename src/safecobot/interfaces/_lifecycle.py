@@ -2,6 +2,21 @@
 
 from __future__ import annotations
 
+import socket
+
+
+def bind_listener(address: tuple[str, int], backlog: int) -> socket.socket:
+    """A listening TCP socket on ``address`` (SO_REUSEADDR); OSError (port in use ...) closes it first."""
+    listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        listener.bind(address)
+    except OSError:
+        listener.close()
+        raise
+    listener.listen(backlog)
+    return listener
+
 
 class ServerLifecycle:
     """Mixin for servers with ``start() -> self``, ``stop()`` and a ``threading.Event`` ``_stop``."""

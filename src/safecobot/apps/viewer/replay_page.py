@@ -5,11 +5,12 @@ from __future__ import annotations
 import threading
 import time
 
+from ._page_loop import PageLoop
 from .replay import Replay
 from .view import CellView
 
 
-class ReplayPage:
+class ReplayPage(PageLoop):
     """Builds the replay GUI on ``server`` for ``replay``; :meth:`start` runs the playback clock."""
 
     def __init__(self, server, replay: Replay, *, title: str = "recording", fps: float = 25.0) -> None:
@@ -48,14 +49,8 @@ class ReplayPage:
             last = now
 
     def start(self) -> "ReplayPage":
-        self._thread = threading.Thread(target=self._run, name="safecobot-replay", daemon=True)
-        self._thread.start()
+        self._start_loop(self._run, "safecobot-replay")
         return self
-
-    def close(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)
 
 
 __all__ = ["ReplayPage"]

@@ -17,6 +17,7 @@ import numpy as np
 
 from ...errors import SafecobotError
 from ...sim.recorder import Recorder
+from ._page_loop import PageLoop
 from .program import MoveStep, load_program, save_program
 from .scene import cell_frame
 from .teach import AXES, PLAY, TeachSession
@@ -41,7 +42,7 @@ def program_markdown(session: TeachSession) -> str:
     return "\n".join(lines)
 
 
-class TeachPage:
+class TeachPage(PageLoop):
     """Builds the teach GUI on ``server`` and runs ``session`` in a background thread.
 
     Parameters
@@ -219,14 +220,8 @@ class TeachPage:
 
     def start(self) -> "TeachPage":
         self.redraw()
-        self._thread = threading.Thread(target=self.run, name="safecobot-teach", daemon=True)
-        self._thread.start()
+        self._start_loop(self.run, "safecobot-teach")
         return self
-
-    def close(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)
 
 
 __all__ = ["TeachPage", "program_markdown", "RECORD_EVERY"]

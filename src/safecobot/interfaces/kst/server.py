@@ -37,7 +37,7 @@ import time
 import numpy as np
 
 from ...errors import FramingError, ModelError, ProtocolError, SafecobotError
-from .._lifecycle import ServerLifecycle
+from .._lifecycle import ServerLifecycle, bind_listener
 from ..robot import Robot
 from . import codec
 from .codec import Command, format_pose, format_values, parse_command, pose_from_wire
@@ -149,14 +149,7 @@ class KstServer(ServerLifecycle):
         """Bind, start the controller, the accept loop and the main thread (returns self)."""
         if self._threads:
             return self
-        listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            listener.bind(self._bind)
-        except OSError:
-            listener.close()
-            raise
-        listener.listen(4)
+        listener = bind_listener(self._bind, 4)
         listener.settimeout(0.2)
         self._listener = listener
         self._stop.clear()

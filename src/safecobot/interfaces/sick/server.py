@@ -28,7 +28,7 @@ import threading
 import time
 
 from ...errors import InputTypeError, ModelError, ProtocolError, SafecobotError
-from .._lifecycle import ServerLifecycle
+from .._lifecycle import ServerLifecycle, bind_listener
 from . import sopas
 from .codec import writer_for
 from .device import Session, TimDevice, TimIdentity
@@ -147,14 +147,7 @@ class TimServer(ServerLifecycle):
         """
         if self._threads:
             return self
-        listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            listener.bind(self._bind)
-        except OSError:
-            listener.close()
-            raise
-        listener.listen(16)
+        listener = bind_listener(self._bind, 16)
         listener.setblocking(False)
         self._listener = listener
         self._wake_r, self._wake_w = socket.socketpair()
