@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from safecobot import geometry, kinematics, robots
-from safecobot.control.newton import NewtonAvoidanceController, SpatialParams
+from safecobot.control.newton import NewtonAvoidanceController
 from safecobot.control.newton import _kernels as PK
 from safecobot.errors import InputShapeError, ModelError, NonFiniteError
 
@@ -121,4 +121,5 @@ def test_bad_inputs_raise_typed_errors():
     with pytest.raises(InputShapeError):
         NewtonAvoidanceController(MODEL, static_obstacles=np.zeros((1, 7)) - 1.0)
     assert np.all(ctrl.step(q, goal)[0] == ctrl.step(q, goal)[0])
-    assert not SpatialParams().rho1 < SpatialParams().rho0
+    with pytest.raises(InputShapeError):
+        NewtonAvoidanceController(MODEL, planes=[[0.0, 0.0, 2.0, 0.0]])   # not a unit normal
