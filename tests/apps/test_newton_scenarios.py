@@ -11,30 +11,37 @@ KEYS = ("iterations_newton", "iterations_gd", "iterations_momentum", "min_cleara
         "newton_iteration_us", "penetration")
 
 
-@pytest.mark.parametrize("seed", [1, 3])
+@pytest.mark.parametrize("seed", [6, 8])
 def test_newton_planar_metrics_and_report(seed, tmp_path):
+    """The default scene (cluttered start, the thesis' regime): recorded GD / Newton 1168x (seed 6) and 914x (seed 8)."""
     m = newton_planar.run(tmp_path, seed=seed)
     saved = json.loads((tmp_path / "metrics.json").read_text())
     assert all(k in saved for k in KEYS)
-    assert m["penetration"] is False
-    assert m["status_newton"] == "reached" and m["iterations_newton"] < 100
+    assert m["scene"] == newton_planar.DEFAULT_SCENE == "cluttered-start" and m["penetration"] is False
+    assert m["status_newton"] == "reached" and m["status_gd"] == "reached" and m["iterations_newton"] < 100
     assert m["min_clearance_newton_m"] > 0 and m["min_clearance_gd_m"] > 0
-    # Newton needs fewer iterations than both baselines, each with its own largest safe step
-    assert m["iterations_newton"] < m["iterations_gd"] and m["iterations_newton"] < m["iterations_momentum"]
+    # each method with its own largest safe step: the gradient's is held small by the circles beside the start
+    assert m["iterations_gd"] > 100 * m["iterations_newton"] and m["targets"]["met_ratio"] is True
+    assert m["iterations_newton"] < m["iterations_momentum"]
+    assert m["alpha_gd"] < 0.01 < m["alpha_newton"]
     assert m["newton_iteration_us"] > 0  # its target is shown by `safecobot bench newton`, not by a timed test
-    assert m["test1"]["newton_min_last_link_distance_m"] > 0 and m["test1"]["gd_min_last_link_distance_m"] > 0
+    t1 = m["test1"]   # one common normalised step with which both arrive: Newton's path does not zig-zag
+    assert t1["status_newton"] == t1["status_gd"] == "reached"
+    assert t1["newton_joint1_reversals"] < t1["gd_joint1_reversals"]
+    assert t1["newton_min_last_link_distance_m"] > t1["gd_min_last_link_distance_m"] > 0
     assert (tmp_path / "report.html").read_text().count("<img") == 6
     assert SCENARIOS["newton-planar"] == "safecobot.apps.scenarios.newton_planar"
 
 
-def test_newton_planar_cluttered_start_scene(tmp_path):
-    """The arm starts with two circles 2.5-5 cm beside it: the gradient's fixed step has to be small
-    enough for that start, Newton's is not (seed 6: 5 against 724 iterations when recorded)."""
-    m = newton_planar.run(tmp_path, seed=6, scene="cluttered-start")
-    assert m["scene"] == "cluttered-start" and m["penetration"] is False
-    assert m["status_newton"] == "reached" and m["status_gd"] == "reached"
-    assert m["iterations_gd"] > 100 * m["iterations_newton"]
-    assert m["alpha_gd"] < 0.01 < m["alpha_newton"]
+def test_newton_planar_open_scene(tmp_path):
+    """The arm starts 10 cm clear of every circle: the gradient's fixed step is not held small by a
+    repulsion, so it converges far sooner (seed 7: 182 against Newton's 4 iterations when recorded)."""
+    m = newton_planar.run(tmp_path, seed=7, scene="open")
+    assert m["scene"] == "open" and m["penetration"] is False
+    assert m["status_newton"] == "reached" and m["status_gd"] == "reached" and m["status_momentum"] == "reached"
+    assert m["iterations_newton"] < m["iterations_gd"] < 100 * m["iterations_newton"]
+    assert m["targets"]["met_ratio"] is False
+    assert m["alpha_gd"] > 0.05
     with pytest.raises(InputShapeError, match="unknown scene"):
         newton_planar.run(tmp_path, seed=8, scene="crowded")
 

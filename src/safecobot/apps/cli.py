@@ -46,7 +46,7 @@ def run(
     seed: int = typer.Option(0, "--seed", help="seed of every random choice (reproducible runs)"),
     duration: float = typer.Option(None, "--duration", help="simulated duration [s] (scenario default if omitted)"),
     human_speed: float = typer.Option(None, "--human-speed", help="coworker walking speed [m/s] (avoidance scenarios)"),
-    scene: str = typer.Option(None, "--scene", help="scene variant (newton-planar: open, cluttered-start)"),
+    scene: str = typer.Option(None, "--scene", help="scene variant (newton-planar: cluttered-start, the default, or open)"),
 ) -> None:
     """Run a thesis experiment on the twin; writes metrics.json and report.html into --out."""
     from .scenarios import SCENARIOS

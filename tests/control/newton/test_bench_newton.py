@@ -22,8 +22,13 @@ def test_quick_run_writes_section_metrics_and_report(tmp_path: Path, monkeypatch
     assert res["seeds"] == [8] and res["penetration"] is False
     assert res["newton_iteration_us"] > 0.0
     assert set(saved["scenes"]) == {"open", "cluttered-start"} and "Scene *cluttered-start*" in text
-    assert saved["iterations_gd"] == saved["scenes"]["open"]["iterations_gd"]   # top level: the default scene
+    assert saved["iterations_gd"] == saved["scenes"]["cluttered-start"]["iterations_gd"]   # top level: the default scene
+    stiff = saved["stiff_attraction"]
+    assert stiff["k_att"] == 1.0 and set(stiff["scenes"]) == {"open", "cluttered-start"}
+    assert "attraction 10x stiffer" in text
     for scene, m in saved["scenes"].items():
         assert m["status"][0][0] == "reached" and m["iterations_newton"][0] < m["iterations_gd"][0]
+        # the gradient's count falls with a stiffer attraction (its step is held by the repulsion)
+        assert stiff["scenes"][scene]["iterations_gd"][0] < m["iterations_gd"][0]
         assert (tmp_path / "newton" / scene / "seed8" / "report.html").exists()
     assert (tmp_path / "newton" / "report.html").exists()

@@ -61,3 +61,41 @@ def test_motion_check_catches_passing_through():
     # no repulsion: one huge normalised gradient step sweeps the arm over the circle
     r = run(w, "gd_unit", 1.2, params, max_iter=1)
     assert r.status == "unsafe"
+
+
+def test_search_prefers_a_step_that_reaches_over_one_stuck_in_a_local_minimum():
+    """Open scene, seed 7: momentum steps near 0.0115 are safe but settle 40 cm short of the goal
+    (a local minimum); the largest safe step would be one of them. The search returns the largest
+    step whose run arrives."""
+    w = planar_world(7)
+    tried = []
+    a, res, runs = largest_safe_step(w, "momentum", alpha0=1e-3, max_iter=20000, tried=tried)
+    assert runs == len(tried) and res.status == "reached" and res.final_error < 0.02
+    stuck = [b for b, r in tried if r.status == "capped" and r.final_error > 0.3]
+    assert stuck and max(stuck) > a                     # a larger safe step existed, and never arrived
+    assert a == max(b for b, r in tried if r.status == "reached")
+    assert run(w, "momentum", a, max_iter=20000).iterations == res.iterations
+
+
+def test_search_falls_back_to_the_largest_safe_step_when_no_run_arrives():
+    w = planar_world(3)
+    a, res, runs = largest_safe_step(w, "gd", alpha0=1e-3, max_iter=5)
+    assert res.status == "capped" and a > 0
+    assert all(run(w, "gd", b, max_iter=5).status == "capped" for b in (a / 2, a))
+
+
+def test_gradient_count_follows_the_attraction_gain_newton_does_not():
+    """Cluttered start, seed 8: a 10x stiffer attraction (damping scaled with it) leaves Newton's
+    iterations alone (6 and 6 when recorded) and cuts the gradient's about 10x (5486 -> 579): its
+    fixed step is held by the repulsion near the start, its rate near the goal is alpha k_att sigma^2."""
+    w = planar_world(8, start_obstacles=2)
+    counts = {}
+    for k_att in (0.1, 1.0):
+        p = PotentialParams(k_att=k_att, eps=0.1 * k_att, lambda_max=0.1 * k_att)
+        counts[k_att] = {m: largest_safe_step(w, m, p, alpha0=a0, max_iter=cap)[1]
+                         for m, a0, cap in (("newton", 0.05, 500), ("gd", 1e-4, 20000))}
+        assert all(r.status == "reached" for r in counts[k_att].values())
+    n_soft, n_stiff = counts[0.1]["newton"].iterations, counts[1.0]["newton"].iterations
+    g_soft, g_stiff = counts[0.1]["gd"].iterations, counts[1.0]["gd"].iterations
+    assert abs(n_soft - n_stiff) <= 2
+    assert 5.0 < g_soft / g_stiff < 20.0

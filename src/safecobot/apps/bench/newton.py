@@ -25,6 +25,10 @@ from ._report import machine_description, markdown_table, write_section
 COMMAND = "safecobot bench newton"
 SEEDS_FULL = tuple(range(10))
 SEEDS_QUICK = (1, 3)
+#: The gains the planar test was first recorded with: an attraction 10x stiffer against the same
+#: repulsion, the damping scaled with it (docs/newton.md, "Gains"). Run beside the defaults to show
+#: which method's iteration count depends on them.
+STIFF_ATTRACTION = PotentialParams(k_att=1.0, eps=0.1, lambda_max=0.1)
 
 
 def numpy_iteration_us(seed: int = 0, repeats: int = 5, calls: int = 50) -> float:
@@ -55,16 +59,17 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
     for scene in newton_planar.SCENES:
         per_seed = [newton_planar.run(out / scene / f"seed{s}", seed=s, console=console, scene=scene) for s in seeds]
         scenes[scene] = _scene_metrics(per_seed)
+    sensitivity = {scene: _gain_sensitivity(seeds, k) for scene, k in newton_planar.SCENES.items()}
     us_numpy = numpy_iteration_us(seeds[0])
     us = min(m["newton_iteration_us"] for m in scenes.values())
     penetration = any(m["penetration"] for m in scenes.values())
-    default = scenes["open"]   # the keys of issue 7 at the top level: the default scene, as `run newton-planar`
+    default = scenes[newton_planar.DEFAULT_SCENE]   # issue 7's keys at the top level: the scene `run newton-planar` runs
     metrics = {
         "quick": quick, "machine": machine_description(), "seeds": list(seeds),
         **{k: default[k] for k in ("iterations_newton", "iterations_gd", "iterations_momentum", "status",
                                    "ratio_gd_over_newton", "ratio_momentum_over_newton", "min_clearance_newton_m",
                                    "min_clearance_gd_m")},
-        "scenes": scenes,
+        "scenes": scenes, "stiff_attraction": {"k_att": STIFF_ATTRACTION.k_att, "scenes": sensitivity},
         "newton_iteration_us": us, "numpy_iteration_us": us_numpy, "penetration": penetration,
         "targets": {f"ratio_100x_every_seed_{scene}": m["ratio_100x_every_seed"] for scene, m in scenes.items()}
         | {"iteration_under_50_us": bool(us < 50.0), "no_penetration": not penetration},
@@ -85,7 +90,7 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
             table.add_row(*row)
         console.print(table)
     console.print(f"one Newton iteration {us:.1f} µs (numpy composition {us_numpy:.1f} µs)")
-    write_section(markdown, "newton", _body(metrics, rows))
+    write_section(markdown, "newton", _body(metrics, rows, _sensitivity_rows(scenes, sensitivity, seeds)))
     fig = Figure(figsize=(12, 4))
     axs = fig.subplots(1, len(scenes), sharey=True)
     x = np.arange(len(seeds))
@@ -103,6 +108,29 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
                  [("Test 2 iterations per seed and method (log scale), each scene; per-seed reports with "
                    "Figs. 3.23-3.28 in <scene>/seed<N>/report.html.", fig)])
     return metrics
+
+
+def _gain_sensitivity(seeds, start_obstacles: int) -> dict:
+    """Test 2 iterations per method and seed with STIFF_ATTRACTION instead of the default gains."""
+    its = {m: [] for m in ("newton", "gd", "momentum")}
+    for s in seeds:
+        t2 = newton_planar.test2(planar_world(s, start_obstacles=start_obstacles), STIFF_ATTRACTION)
+        for m in its:
+            its[m].append(t2[m]["run"].iterations)
+    return {f"iterations_{m}": v for m, v in its.items()} | {
+        "ratio_gd_over_newton": [g / max(n, 1) for g, n in zip(its["gd"], its["newton"])]}
+
+
+def _sensitivity_rows(scenes: dict, sensitivity: dict, seeds) -> list:
+    """One row per scene and seed: Newton, GD and their ratio under the default and the stiff gains."""
+    rows = []
+    for scene, m in scenes.items():
+        st = sensitivity[scene]
+        for i, s in enumerate(seeds):
+            rows.append([scene, str(s), f"{m['iterations_newton'][i]} / {st['iterations_newton'][i]}",
+                         f"{m['iterations_gd'][i]} / {st['iterations_gd'][i]}",
+                         f"{m['ratio_gd_over_newton'][i]:.0f}x / {st['ratio_gd_over_newton'][i]:.0f}x"])
+    return rows
 
 
 def _scene_metrics(per_seed: list) -> dict:
@@ -125,20 +153,24 @@ def _scene_metrics(per_seed: list) -> dict:
     }
 
 
-def _body(m: dict, rows: dict) -> str:
+def _body(m: dict, rows: dict, sensitivity_rows: list) -> str:
     t = m["targets"]
     lines = [
         "## Newton-method collision avoidance (planar test)", "",
         f"`{COMMAND}` on {m['machine']}; thesis sec. 3.4.3, 15-DoF planar arm, 10 circles, goal 2 cm; each method"
         " with its largest step that never passes into or through an obstacle (searched, not tuned by hand);"
         f" gradient runs capped at {newton_planar.GD_CAP} iterations. Thesis Table 3.3: Newton 55, fixed-step GD"
-        " 18073, momentum 7928. Scenes (docs/newton.md): *open*, the arm starts at least 10 cm from every circle;"
-        " *cluttered-start*, two of the ten circles stand 2.5-5 cm beside the straight start configuration.", "",
+        " 18073, momentum 7928. Scenes (docs/newton.md): *cluttered-start* (the default), two of the ten circles"
+        " stand 2.5-5 cm beside the straight start configuration; *open*, the arm starts at least 10 cm from every"
+        f" circle. Gains: k_att {PotentialParams().k_att:g}, k_rep {PotentialParams().k_rep:g}.", "",
     ]
     for scene, r in rows.items():
         lines += [f"Scene *{scene}*:", "",
                   markdown_table(["seed", "Newton", "fixed-step GD", "momentum", "GD / Newton", "min clearance Newton",
                                   "min clearance GD"], r), ""]
+    lines += [f"The same Test 2 with an attraction {STIFF_ATTRACTION.k_att / PotentialParams().k_att:g}x stiffer"
+              f" (k_att {STIFF_ATTRACTION.k_att:g}, damping {STIFF_ATTRACTION.lambda_max:g}), default / stiff:", "",
+              markdown_table(["scene", "seed", "Newton", "fixed-step GD", "GD / Newton"], sensitivity_rows), ""]
     verdict = []
     for scene, sm in m["scenes"].items():
         ok = t[f"ratio_100x_every_seed_{scene}"]

@@ -10,12 +10,12 @@
 Every method runs with the largest step that never passes into or through an obstacle (every
 step is checked along its whole joint-space motion), found here by doubling then bisection
 (:func:`safecobot.control.newton.largest_safe_step`), not tuned by hand. Gradient runs are capped
-(``GD_CAP`` iterations) to keep the run short; a capped run is reported as such.
+(``GD_CAP`` iterations); a capped run is reported as such.
 
-``--scene`` (``SCENES``): ``open`` (default) starts the arm at least 10 cm from every circle;
-``cluttered-start`` stands two of the ten circles 2.5-5 cm beside the straight start arm, which is
-where a fixed gradient step has to be small and a Newton step, scaled by the repulsions' curvature,
-does not (docs/newton.md).
+``--scene`` (``SCENES``): ``cluttered-start`` (the default, the thesis' regime) stands two of the
+ten circles 2.5-5 cm beside the straight start arm, so that the arm starts among the obstacles it
+navigates through; ``open`` starts the arm at least 10 cm from every circle, where a fixed gradient
+step is not held small by the repulsion and the comparison is far closer (docs/newton.md).
 """
 
 from __future__ import annotations
@@ -32,11 +32,13 @@ from ...errors import InputShapeError
 from ..report import write_report
 
 #: Scenes of the planar test: circles placed beside the straight start configuration (see
-#: :func:`safecobot.control.newton.planar_world`): "open" starts clear of them, "cluttered-start"
-#: starts with two of the ten 2.5-5 cm from the arm.
-SCENES = {"open": 0, "cluttered-start": 2}
+#: :func:`safecobot.control.newton.planar_world`): "cluttered-start" starts with two of the ten
+#: 2.5-5 cm from the arm, "open" starts clear of them.
+SCENES = {"cluttered-start": 2, "open": 0}
+DEFAULT_SCENE = "cluttered-start"
 NEWTON_CAP = 2000
-GD_CAP = 30000
+#: The slowest recorded gradient run needs 178,022 iterations (cluttered start, seed 3).
+GD_CAP = 250000
 TEST1_ITERATIONS = 300
 TOL = 0.02
 
@@ -67,18 +69,26 @@ def test2(world, params: PotentialParams, gd_cap: int = GD_CAP) -> dict:
 
 
 def test1(world, params: PotentialParams, iterations: int = TEST1_ITERATIONS) -> dict:
-    """Normalised Newton and gradient directions with one common step (the largest safe for both)."""
+    """Normalised Newton and gradient directions with one common step, the largest with which both
+    runs are safe and arrive (else the largest with which both are safe)."""
     alphas = {}
     for method in ("newton_unit", "gd_unit"):
         a, _, _ = largest_safe_step(world, method, params, alpha0=1e-3, alpha_max=0.2, tol=TOL, max_iter=iterations)
         alphas[method] = a
     alpha = min(alphas.values())
-    # safety is not monotone in the step: shrink the common step until both runs are safe
-    for _ in range(60):
-        if all(run_method(world, m, alpha, params, tol=TOL, max_iter=iterations).status in ("reached", "capped")
-               for m in alphas):
-            break
-        alpha *= 0.9
+    # Safety is not monotone in the step: shrink the common step until both runs are safe and
+    # arrive. A fixed-length step longer than the tolerance allows circles the goal for good,
+    # and its reversals there say nothing about the path. Failing that, until both are safe.
+    for want in (("reached",), ("reached", "capped")):
+        a = alpha
+        for _ in range(60):
+            if all(run_method(world, m, a, params, tol=TOL, max_iter=iterations).status in want for m in alphas):
+                break
+            a *= 0.9
+        else:
+            continue
+        alpha = a
+        break
     out = {"alpha": alpha, "alpha_each": alphas}
     for method in ("newton_unit", "gd_unit"):
         r = run_method(world, method, alpha, params, tol=TOL, max_iter=iterations, record=True)
@@ -91,7 +101,7 @@ def test1(world, params: PotentialParams, iterations: int = TEST1_ITERATIONS) ->
 
 
 def run(out: Path, seed: int = 0, duration: float | None = None, console: Console | None = None,
-        gd_cap: int = GD_CAP, scene: str = "open") -> dict:
+        gd_cap: int = GD_CAP, scene: str = DEFAULT_SCENE) -> dict:
     if scene not in SCENES:
         raise InputShapeError(f"unknown scene {scene!r}; choose one of {', '.join(SCENES)}")
     console = console or Console()
@@ -120,6 +130,8 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         "penetration": bool(penetration),
         "test1": {
             "alpha": t1["alpha"], "iterations": TEST1_ITERATIONS,
+            "status_newton": t1["newton_unit"]["run"].status, "status_gd": t1["gd_unit"]["run"].status,
+            "iterations_newton": t1["newton_unit"]["run"].iterations, "iterations_gd": t1["gd_unit"]["run"].iterations,
             "newton_min_last_link_distance_m": t1["newton_unit"]["min_last_link_distance_m"],
             "gd_min_last_link_distance_m": t1["gd_unit"]["min_last_link_distance_m"],
             "newton_joint1_reversals": t1["newton_unit"]["joint1_reversals"],
@@ -193,7 +205,7 @@ def _figures(world, t1, t2) -> list:
             ax.set_title(name)
             ax.set_xlabel("iteration")
         figs.append((title + ", Newton (left), gradient (right).", fig))
-    fig = Figure(figsize=(12, 4.5))
+    fig = Figure(figsize=(14, 4.5), layout="constrained")
     axs = fig.subplots(1, 4)
     for ax, m in zip(axs[:3], ("newton", "gd", "momentum")):
         r = t2[m]["run"]

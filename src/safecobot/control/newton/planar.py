@@ -9,6 +9,7 @@ import numpy as np
 from ...errors import InputShapeError, NonFiniteError
 from ...robots import planar
 from . import _kernels as K
+from .potentials import PotentialParams
 
 
 @dataclass(frozen=True)
@@ -78,7 +79,8 @@ def planar_world(seed: int = 0, n: int = 15, n_obstacles: int = 10, link_length:
     ``start_obstacles`` of the circles (0 by default: the scene above) instead stand beside the
     straight start configuration, 2.5-5 cm from the arm's surface, at 0.2-1.3 m up the arm and on
     either side, where the obstacle-free path still clears them by at least 2 cm: the arm starts
-    among obstacles, as an arm parked beside a cell's fixtures does (scene "cluttered-start").
+    among obstacles, as an arm parked beside a cell's fixtures does (scene "cluttered-start", the
+    default of ``safecobot run newton-planar``).
     """
     if n < 2 or n_obstacles < 0 or not 0 <= start_obstacles <= n_obstacles:
         raise InputShapeError("planar_world: need n >= 2, n_obstacles >= 0 and 0 <= start_obstacles <= n_obstacles")
@@ -131,16 +133,22 @@ def planar_world(seed: int = 0, n: int = 15, n_obstacles: int = 10, link_length:
     return PlanarWorld(n, link_length, link_radius, np.array(obs).reshape(-1, 3), goal, q0, seed)
 
 
+#: The gains of the obstacle-free sweep a world is built around, spelled out so that a world
+#: depends on its seed alone, not on the solver's defaults (PotentialParams may change).
+_SWEEP_PARAMS = PotentialParams(k_att=1.0, k_rep=1.0e-2, rho0=0.01, rho1=0.06, k_lim=1.0e-3, lim_rho1=0.3,
+                                q_min=float(np.deg2rad(-170.0)), q_max=float(np.deg2rad(170.0)), k_self=2.0e-5,
+                                self_rho1=0.04, eps=2.0, lambda_max=2.0)
+
+
 def _free_sweep(world: PlanarWorld) -> list[np.ndarray]:
     """Joint positions of every iterate of the obstacle-free damped Newton run (alpha 0.1).
 
-    The run uses its own fixed damping (eps = lambda_max = 2), so that a world depends on its
-    seed alone and not on the solver's default gains.
+    The run uses its own gains (``_SWEEP_PARAMS``: k_att 1, eps = lambda_max = 2), so that a world
+    depends on its seed alone and not on the solver's default gains.
     """
-    from .potentials import PotentialParams
     from .solver import run  # local: solver imports this module
 
-    res = run(world, "newton", 0.1, PotentialParams(eps=2.0, lambda_max=2.0), tol=0.005, max_iter=400, record=True)
+    res = run(world, "newton", 0.1, _SWEEP_PARAMS, tol=0.005, max_iter=400, record=True)
     return [world.points(q) for q in res.Q]
 
 

@@ -23,9 +23,15 @@ class PotentialParams:
     q_min, q_max : joint limits [rad] (the same for every joint of the planar arm).
     k_self, self_rho1 : self-collision repulsion between non-adjacent links (0 disables).
     eps, lambda_max : damping threshold on the smallest singular value of H and the largest damping.
+
+    The defaults are the planar test's. The thesis publishes neither its gains nor its scene; k_att
+    is set against k_rep so that the fixed-step gradient needs iterations of the thesis' order
+    (Table 3.3: 18073) on the default scene, and eps = lambda_max is a tenth of the smallest
+    attraction curvature k_att sigma^2 of a bent 15-link arm. Newton's iteration count hardly
+    depends on k_att, the gradient's is inversely proportional to it (docs/newton.md, "Gains").
     """
 
-    k_att: float = 1.0
+    k_att: float = 0.1
     k_rep: float = 1.0e-2
     rho0: float = 0.01
     rho1: float = 0.06
@@ -35,8 +41,8 @@ class PotentialParams:
     q_max: float = float(np.deg2rad(170.0))
     k_self: float = 2.0e-5
     self_rho1: float = 0.04
-    eps: float = 0.1
-    lambda_max: float = 0.1
+    eps: float = 0.01
+    lambda_max: float = 0.01
 
     def __post_init__(self) -> None:
         vals = np.array([getattr(self, f) for f in self.__dataclass_fields__], dtype=float)

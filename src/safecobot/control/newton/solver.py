@@ -64,37 +64,42 @@ def run(world: PlanarWorld, method: str, alpha: float, params: PotentialParams |
 
 def largest_safe_step(world: PlanarWorld, method: str, params: PotentialParams | None = None,
                       alpha0: float = 1e-3, alpha_max: float = 1.0, tol: float = 0.02, max_iter: int = 1000,
-                      beta: float = 0.9, rel_tol: float = 0.02, max_runs: int = 40) -> tuple[float, RunResult, int]:
-    """Largest step (up to ``alpha_max``) whose run never passes into or through an obstacle.
+                      beta: float = 0.9, rel_tol: float = 0.02, max_runs: int = 40,
+                      tried: list | None = None) -> tuple[float, RunResult, int]:
+    """Largest step (up to ``alpha_max``) whose run reaches the goal and never passes into or through an obstacle.
 
-    Grows alpha by 2x from ``alpha0`` until a run is unsafe (or alpha_max is safe), then
-    bisects between the last safe and the first unsafe step to ``rel_tol``. A capped run counts
-    as safe (it never entered an obstacle). Returns (alpha, its run, number of runs made);
-    alpha = 0 with the last run if even alpha0 is unsafe.
+    Grows alpha by 2x from ``alpha0`` while the runs are safe (reached, or capped at ``max_iter``),
+    then bisects between the last safe and the first unsafe step to ``rel_tol``. Of the steps
+    tried it returns the largest whose run reached the goal: a safe step whose run never arrives
+    (stuck in a local minimum, or circling one) is no step to choose. If no run reached, the
+    largest safe one (capped). Returns (alpha, its run, number of runs made); alpha = 0 with the
+    last run if even alpha0 is unsafe. ``tried``, if given, receives (alpha, run) of every run made.
     """
-    runs = 0
-    lo, lo_res, hi = 0.0, None, None
-    a = alpha0
-    while runs < max_runs:
+    tried = [] if tried is None else tried
+    tried.clear()
+
+    def safe(a: float) -> bool:
         res = run(world, method, a, params, tol, max_iter, beta)
-        runs += 1
-        if res.status in ("unsafe", "non-finite"):
+        tried.append((a, res))
+        return res.status not in ("unsafe", "non-finite")
+
+    lo, hi, a = 0.0, None, alpha0
+    while len(tried) < max_runs:
+        if not safe(a):
             hi = a
             break
-        lo, lo_res = a, res
+        lo = a
         if a >= alpha_max:
-            return lo, lo_res, runs
+            break
         a = min(2.0 * a, alpha_max)
-    if hi is None:
-        return lo, lo_res, runs
-    if lo_res is None:
-        return 0.0, res, runs
-    while runs < max_runs and (hi - lo) > rel_tol * lo:
+    while hi is not None and lo > 0.0 and len(tried) < max_runs and (hi - lo) > rel_tol * lo:
         mid = 0.5 * (lo + hi)
-        res = run(world, method, mid, params, tol, max_iter, beta)
-        runs += 1
-        if res.status in ("unsafe", "non-finite"):
-            hi = mid
+        if safe(mid):
+            lo = mid
         else:
-            lo, lo_res = mid, res
-    return lo, lo_res, runs
+            hi = mid
+    pool = [t for t in tried if t[1].status == "reached"] or [t for t in tried if t[1].status == "capped"]
+    if not pool:
+        return 0.0, tried[-1][1], len(tried)
+    alpha, res = max(pool, key=lambda t: t[0])
+    return alpha, res, len(tried)
