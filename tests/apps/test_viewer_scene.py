@@ -121,5 +121,21 @@ def test_cell_view_draws_and_updates_nodes():
         assert sum(h[0].visible for h in view._points) == 0
         view.show(cell_frame(MODEL, robots.HOME))
         assert not view._distance[0].visible
+        # a capsule hidden and shown again comes back where the new frame puts it
+        moved = HUMAN + np.array([0.1, 0, 0, 0.1, 0, 0, 0])
+        view.show(cell_frame(MODEL, robots.HOME, human=moved))
+        c, wxyz, length = capsule_pose(moved[1, :3], moved[1, 3:6])
+        assert all(h.visible for h in (view._human[1].cyl, view._human[1].a, view._human[1].b))
+        np.testing.assert_allclose(view._human[1].cyl.position, c)
+        np.testing.assert_allclose(view._human[1].b.position, moved[1, 3:6])
+        # an unchanged frame leaves every node as it is; a moved robot moves its capsules
+        before = [tuple(cap.cyl.position) for cap in view._robot]
+        view.show(cell_frame(MODEL, robots.HOME, human=moved))
+        assert [tuple(cap.cyl.position) for cap in view._robot] == before
+        f = cell_frame(MODEL, robots.HOME + 0.2, human=moved)
+        view.show(f)
+        for cap, row in zip(view._robot, f.robot):
+            np.testing.assert_allclose(cap.cyl.position, capsule_pose(row[:3], row[3:6])[0])
+            np.testing.assert_allclose(cap.cyl.wxyz, capsule_pose(row[:3], row[3:6])[1])
     finally:
         server.stop()

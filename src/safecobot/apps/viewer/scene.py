@@ -126,19 +126,25 @@ def cell_frame(model, q, *, t: float = 0.0, human=None, nominal_path=None, taugh
 
 
 def capsule_pose(start, end) -> tuple[np.ndarray, np.ndarray, float]:
-    """Centre (3,), orientation (w, x, y, z) turning +z onto start -> end, and axis length [m]."""
+    """Centre (3,), orientation (w, x, y, z) turning +z onto start -> end, and axis length [m].
+
+    The orientation is the shortest-arc rotation from +z (a cylinder is symmetric about its axis,
+    so the turn about it is free): q = (1 + z_z, -z_y, z_x, 0) normalised, half a turn about x for
+    an axis pointing down. Scalar arithmetic: the page redraws every capsule 25 times a second on
+    the robot's thread.
+    """
     p0, p1 = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
-    axis = p1 - p0
-    length = float(np.linalg.norm(axis))
     center = 0.5 * (p0 + p1)
+    ax, ay, az = float(p1[0] - p0[0]), float(p1[1] - p0[1]), float(p1[2] - p0[2])
+    length = math.sqrt(ax * ax + ay * ay + az * az)
     if length < 1e-12:
         return center, np.array([1.0, 0.0, 0.0, 0.0]), 0.0
-    z = axis / length
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    return center, quaternion_wxyz_from_matrix(np.column_stack([x, y, z])), length
+    zx, zy, zz = ax / length, ay / length, az / length
+    w = 1.0 + zz
+    if w < 1e-9:  # pointing straight down
+        return center, np.array([0.0, 1.0, 0.0, 0.0]), length
+    n = math.sqrt(w * w + zy * zy + zx * zx)
+    return center, np.array([w / n, -zy / n, zx / n, 0.0]), length
 
 
 def metrics_markdown(frame: CellFrame, extra: dict | None = None) -> str:

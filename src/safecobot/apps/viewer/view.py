@@ -22,13 +22,21 @@ ZONE_COLOR = (250, 200, 0)
 
 
 class _Capsule:
+    """A cylinder and two spheres. Writes only what changed: every property write costs a
+    comparison in viser, and the page redraws on the robot's thread."""
+
     def __init__(self, scene, name: str, radius: float, color) -> None:
         self.cyl = scene.add_cylinder(f"{name}/body", radius=max(radius, 1e-4), height=1e-3, color=color)
         self.a = scene.add_icosphere(f"{name}/a", radius=max(radius, 1e-4), color=color, subdivisions=2)
         self.b = scene.add_icosphere(f"{name}/b", radius=max(radius, 1e-4), color=color, subdivisions=2)
         self.radius = radius
+        self.row: np.ndarray | None = None   # the (7,) row last drawn
+        self.visible = True
 
     def update(self, row: np.ndarray) -> None:
+        self._set_visible(True)
+        if self.row is not None and np.array_equal(row, self.row):
+            return
         center, wxyz, length = capsule_pose(row[0:3], row[3:6])
         r = float(max(row[6], 1e-4))
         if r != self.radius:
@@ -37,12 +45,16 @@ class _Capsule:
         self.cyl.height = max(length, 1e-4)
         self.cyl.position, self.cyl.wxyz = center, wxyz
         self.a.position, self.b.position = row[0:3], row[3:6]
-        for h in (self.cyl, self.a, self.b):
-            h.visible = True
+        self.row = np.array(row, dtype=float)
 
     def hide(self) -> None:
-        for h in (self.cyl, self.a, self.b):
-            h.visible = False
+        self._set_visible(False)
+
+    def _set_visible(self, visible: bool) -> None:
+        if visible != self.visible:
+            for h in (self.cyl, self.a, self.b):
+                h.visible = visible
+            self.visible = visible
 
 
 def _segments(points: np.ndarray) -> np.ndarray:
