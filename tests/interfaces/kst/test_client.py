@@ -418,7 +418,9 @@ def test_hand_guiding_commands(client):
 
 class _Taps:
     """A twin hook: force pulses on the tool body, at sim times set by the test, or (``on_motion``) at
-    offsets from the moment the robot starts moving."""
+    wall-clock offsets from the moment the robot starts moving: an operator taps in real time, and
+    the client's detector times the taps by the wall clock, also when a loaded machine slows the
+    twin below real time."""
 
     def __init__(self) -> None:
         self.pulses: list[tuple[float, float, np.ndarray]] = []
@@ -433,6 +435,7 @@ class _Taps:
             self.body = mujoco.mj_name2id(data.model, mujoco.mjtObj.mjOBJ_BODY, "tool")
         t0 = 0.0
         if self.on_motion:
+            t = time.monotonic()
             if self.t_motion is None and np.abs(data.qvel[:7]).max() > 0.01:
                 self.t_motion = t
             if self.t_motion is None:
