@@ -17,7 +17,6 @@ import numpy as np
 
 from ... import kinematics
 from ...errors import InputShapeError, NonFiniteError
-from ...kinematics.rotations import quaternion_wxyz_from_matrix
 
 
 def _table(a, name: str) -> np.ndarray:
