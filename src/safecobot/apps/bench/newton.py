@@ -114,7 +114,8 @@ def _gain_sensitivity(seeds, start_obstacles: int) -> dict:
     """Test 2 iterations per method and seed with STIFF_ATTRACTION instead of the default gains."""
     its = {m: [] for m in ("newton", "gd", "momentum")}
     for s in seeds:
-        t2 = newton_planar.test2(planar_world(s, start_obstacles=start_obstacles), STIFF_ATTRACTION)
+        t2 = newton_planar.test2(planar_world(s, start_obstacles=start_obstacles), STIFF_ATTRACTION,
+                                 record=False)
         for m in its:
             its[m].append(t2[m]["run"].iterations)
     return {f"iterations_{m}": v for m, v in its.items()} | {

@@ -58,12 +58,13 @@ def newton_iteration_us(world, params: PotentialParams, repeats: int = 7, calls:
     return best * 1e6
 
 
-def test2(world, params: PotentialParams, gd_cap: int = GD_CAP) -> dict:
-    """Largest safe step and the run with it for each of newton, gd, momentum."""
+def test2(world, params: PotentialParams, gd_cap: int = GD_CAP, record: bool = True) -> dict:
+    """Largest safe step and the run with it for each of newton, gd, momentum (run again with its
+    joint path recorded, for the figures, if ``record``)."""
     res = {}
     for method, a0, cap in (("newton", 0.05, NEWTON_CAP), ("gd", 1e-4, gd_cap), ("momentum", 1e-5, gd_cap)):
         alpha, r, runs = largest_safe_step(world, method, params, alpha0=a0, alpha_max=1.0, tol=TOL, max_iter=cap)
-        rec = run_method(world, method, alpha, params, tol=TOL, max_iter=cap, record=True) if alpha > 0 else r
+        rec = run_method(world, method, alpha, params, tol=TOL, max_iter=cap, record=True) if alpha > 0 and record else r
         res[method] = dict(alpha=alpha, run=rec, search_runs=runs, cap=cap)
     return res
 
@@ -79,16 +80,16 @@ def test1(world, params: PotentialParams, iterations: int = TEST1_ITERATIONS) ->
     # Safety is not monotone in the step: shrink the common step until both runs are safe and
     # arrive. A fixed-length step longer than the tolerance allows circles the goal for good,
     # and its reversals there say nothing about the path. Failing that, until both are safe.
-    for want in (("reached",), ("reached", "capped")):
+
+    def shrunk(want) -> float | None:
         a = alpha
         for _ in range(60):
             if all(run_method(world, m, a, params, tol=TOL, max_iter=iterations).status in want for m in alphas):
-                break
+                return a
             a *= 0.9
-        else:
-            continue
-        alpha = a
-        break
+        return None
+
+    alpha = shrunk(("reached",)) or shrunk(("reached", "capped")) or alpha
     out = {"alpha": alpha, "alpha_each": alphas}
     for method in ("newton_unit", "gd_unit"):
         r = run_method(world, method, alpha, params, tol=TOL, max_iter=iterations, record=True)
