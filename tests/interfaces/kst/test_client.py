@@ -418,14 +418,16 @@ def test_hand_guiding_commands(client):
 
 class _Taps:
     """A twin hook: force pulses on the tool body, at sim times set by the test, or (``on_motion``) at
-    wall-clock offsets from the moment the robot starts moving: an operator taps in real time, and
-    the client's detector times the taps by the wall clock, also when a loaded machine slows the
-    twin below real time."""
+    offsets from the moment the robot starts moving; ``after_rest`` pulses at offsets from the
+    moment the arm is at rest again after the last of those (the operator taps once the robot has
+    stopped, not at a fixed time that a slow stop could overrun)."""
 
     def __init__(self) -> None:
         self.pulses: list[tuple[float, float, np.ndarray]] = []
+        self.after_rest: list[tuple[float, float, np.ndarray]] = []
         self.on_motion = False
         self.t_motion: float | None = None
+        self.t_rest: float | None = None
         self.body = None
 
     def __call__(self, data, t: float) -> None:
@@ -435,7 +437,6 @@ class _Taps:
             self.body = mujoco.mj_name2id(data.model, mujoco.mjtObj.mjOBJ_BODY, "tool")
         t0 = 0.0
         if self.on_motion:
-            t = time.monotonic()
             if self.t_motion is None and np.abs(data.qvel[:7]).max() > 0.01:
                 self.t_motion = t
             if self.t_motion is None:
@@ -446,6 +447,13 @@ class _Taps:
         for a, b, force in self.pulses:
             if t0 + a <= t < t0 + b:
                 f = force
+        if self.after_rest:
+            end = t0 + max((b for _, b, _ in self.pulses), default=0.0)
+            if self.t_rest is None and t > end and np.abs(data.qvel[:7]).max() < 1e-3:
+                self.t_rest = t
+            for a, b, force in self.after_rest if self.t_rest is not None else ():
+                if self.t_rest + a <= t < self.t_rest + b:
+                    f = force
         data.xfrc_applied[self.body, :3] = f
 
 
@@ -469,10 +477,27 @@ def test_line_waits_for_a_double_hit_after_contact():
         T = c.getEEFPos()
         T[0, 3] += 0.04
         push = np.array([0.0, 0.0, -60.0])
-        taps.on_motion = True  # a contact 0.2 s into the motion, two taps after it is released
-        taps.pulses = [(0.2, 0.35, push), (0.8, 0.88, push * 0.5), (1.15, 1.23, push * 0.5)]
+        taps.on_motion = True  # a contact 0.2 s into the motion, two taps once the arm rests again
+        taps.pulses = [(0.2, 0.35, push)]
+        taps.after_rest = [(0.3, 0.38, push * 0.5), (0.6, 0.68, push * 0.5)]
         done = c.moveWaitForDTWhenInterrupted(T, 0.03, torque_limit=8.0, timeout=5.0)
-        assert done is True
+        assert done is True and taps.t_rest is not None
+        np.testing.assert_allclose(c.getEEFPos()[:3, 3], T[:3, 3], atol=1.5e-3)
+
+
+def test_line_goes_on_only_once_the_second_tap_is_released():
+    """A second tap held 0.35 s: a line resumed on its rising edge would stop on the hand again and
+    wait for a double hit that never comes; it resumes once the hand is off the tool."""
+    taps = _Taps()
+    twin = make_twin(hooks=(taps,))
+    with KstServer(twin, port=0) as srv, KstClient(*srv.address, model=twin.model, ack_delay=0.0) as c:
+        T = c.getEEFPos()
+        T[0, 3] += 0.04
+        push = np.array([0.0, 0.0, -60.0])
+        taps.on_motion = True
+        taps.pulses = [(0.2, 0.35, push)]
+        taps.after_rest = [(0.3, 0.38, push * 0.5), (0.6, 0.95, push * 0.5)]
+        assert c.moveWaitForDTWhenInterrupted(T, 0.03, torque_limit=8.0, timeout=3.0) is True
         np.testing.assert_allclose(c.getEEFPos()[:3, 3], T[:3, 3], atol=1.5e-3)
 
 

@@ -1024,8 +1024,9 @@ class KstClient:
                                   axis: int = 2, max_interruptions: int = 10, timeout: float | None = None) -> bool:
         """Line that stops on contact (external torque beyond ``torque_limit`` N m on any joint, or
         ``conditions``), waits until the contact is released and the operator taps the tool twice along
-        ``axis``, and goes on; True once the target is reached, False if no double hit came within
-        ``timeout`` s (``moveWaitForDTWhenInterrupted``)."""
+        ``axis``, and goes on once the second tap is released too (a motion resumed under the hand
+        would stop on it again); True once the target is reached, False if the contact is not
+        released or no double hit came within ``timeout`` s (``moveWaitForDTWhenInterrupted``)."""
         if conditions is None:
             if not torque_limit > 0:
                 raise ModelError(f"torque_limit must be > 0 N m, got {torque_limit}")
@@ -1035,15 +1036,22 @@ class KstClient:
             if self.move_line_conditional(T, speed, conditions):
                 return True
             det = DoubleHitDetector(baseline=baseline)
-            t0 = time.monotonic()
-            while abs(self.tcp_force()[axis] - baseline) > 0.5 * det.threshold:  # the contact is still there
-                if timeout is not None and time.monotonic() - t0 > timeout:
-                    return False
-                time.sleep(0.005)
-            left = None if timeout is None else max(0.0, timeout - (time.monotonic() - t0))
-            if not self.wait_double_hit(axis=axis, timeout=left, detector=det):
+            deadline = None if timeout is None else time.monotonic() + timeout
+            if not (self._released(axis, baseline, 0.5 * det.threshold, deadline)
+                    and self.wait_double_hit(axis=axis, detector=det,
+                                             timeout=None if deadline is None else max(0.0, deadline - time.monotonic()))
+                    and self._released(axis, baseline, 0.5 * det.threshold, deadline)):
                 return False
         return False
+
+    def _released(self, axis: int, baseline: float, band: float, deadline: float | None) -> bool:
+        """Poll the TCP force until it is within ``band`` N of ``baseline`` along ``axis`` (the hand is
+        off the tool); False if ``deadline`` (time.monotonic) passes first."""
+        while abs(self.tcp_force()[axis] - baseline) > band:
+            if deadline is not None and time.monotonic() > deadline:
+                return False
+            time.sleep(0.005)
+        return True
 
 
 # ====================================================================== KST names
