@@ -470,23 +470,10 @@ def test_double_hit_on_the_twin():
         assert called == [1]
 
 
-def test_line_waits_for_a_double_hit_after_contact():
-    taps = _Taps()
-    twin = make_twin(hooks=(taps,))
-    with KstServer(twin, port=0) as srv, KstClient(*srv.address, model=twin.model, ack_delay=0.0) as c:
-        T = c.getEEFPos()
-        T[0, 3] += 0.04
-        push = np.array([0.0, 0.0, -60.0])
-        taps.on_motion = True  # a contact 0.2 s into the motion, two taps once the arm rests again
-        taps.pulses = [(0.2, 0.35, push)]
-        taps.after_rest = [(0.3, 0.38, push * 0.5), (0.6, 0.68, push * 0.5)]
-        done = c.moveWaitForDTWhenInterrupted(T, 0.03, torque_limit=8.0, timeout=5.0)
-        assert done is True and taps.t_rest is not None
-        np.testing.assert_allclose(c.getEEFPos()[:3, 3], T[:3, 3], atol=1.5e-3)
-
-
-def test_line_goes_on_only_once_the_second_tap_is_released():
-    """A second tap held 0.35 s: a line resumed on its rising edge would stop on the hand again and
+@pytest.mark.parametrize("second_tap_s", [0.08, 0.35])
+def test_line_waits_for_a_double_hit_after_contact(second_tap_s):
+    """A contact 0.2 s into a 4 cm line stops it; two taps once the arm rests again resume it. A
+    second tap held 0.35 s: a line resumed on its rising edge would stop on the hand again and
     wait for a double hit that never comes; it resumes once the hand is off the tool."""
     taps = _Taps()
     twin = make_twin(hooks=(taps,))
@@ -496,8 +483,9 @@ def test_line_goes_on_only_once_the_second_tap_is_released():
         push = np.array([0.0, 0.0, -60.0])
         taps.on_motion = True
         taps.pulses = [(0.2, 0.35, push)]
-        taps.after_rest = [(0.3, 0.38, push * 0.5), (0.6, 0.95, push * 0.5)]
-        assert c.moveWaitForDTWhenInterrupted(T, 0.03, torque_limit=8.0, timeout=3.0) is True
+        taps.after_rest = [(0.3, 0.38, push * 0.5), (0.6, 0.6 + second_tap_s, push * 0.5)]
+        done = c.moveWaitForDTWhenInterrupted(T, 0.03, torque_limit=8.0, timeout=5.0)
+        assert done is True and taps.t_rest is not None
         np.testing.assert_allclose(c.getEEFPos()[:3, 3], T[:3, 3], atol=1.5e-3)
 
 
