@@ -32,5 +32,4 @@ print(np.array2string(result.distances, precision=3, suppress_small=True))
 
 # the human steps closer: the same result object is refilled in place
 sc.geometry.pairwise(PA, UA, RA, PB - [0.5, 0, 0], UB - [0.5, 0, 0], RB, out=result)
-print(f"after a 0.5 m step towards the robot: {result.distance:.3f} m"
-      + (" (overlap)" if result.distance < 0 else ""))
+print(f"after a 0.5 m step towards the robot: {result.distance:.3f} m" + (" (overlap)" if result.distance < 0 else ""))

@@ -10,15 +10,19 @@ Run: python examples/handguide_line.py
 import numpy as np
 
 import safecobot as sc
-from safecobot.control.handguide import (HandGuidingTool, JointAdmittanceHandGuiding, PreciseHandGuiding,
-                                         PreciseHandGuidingConfig)
+from safecobot.control.handguide import (
+    HandGuidingTool,
+    JointAdmittanceHandGuiding,
+    PreciseHandGuiding,
+    PreciseHandGuidingConfig,
+)
 from safecobot.sim import PRECISION_SERVO, CellLayout, ToolLoad, TwinRobot
 from safecobot.sim.operator import SimulatedOperator, Stroke
 
 T_handle = np.eye(4)
-T_handle[2, 3] = 0.12                                    # the handle, 12 cm beyond the media flange
+T_handle[2, 3] = 0.12  # the handle, 12 cm beyond the media flange
 model = sc.robots.iiwa14("media_flange_electric", tool=T_handle)
-load = ToolLoad(1.2, (0.0, 0.0, -0.05), np.diag([4e-3, 4e-3, 2e-3]))   # what the F/T sensor carries
+load = ToolLoad(1.2, (0.0, 0.0, -0.05), np.diag([4e-3, 4e-3, 2e-3]))  # what the F/T sensor carries
 target = sc.kinematics.tcp_pose(model, sc.robots.HOME)
 target[:3, 3] = (0.5, -0.05, 0.45)
 q0 = sc.kinematics.inverse(model, target, sc.robots.HOME).q
@@ -26,13 +30,14 @@ q0 = sc.kinematics.inverse(model, target, sc.robots.HOME).q
 
 def run(kind: str) -> np.ndarray:
     op = SimulatedOperator((Stroke((0.0, 1.0, 0.0), length=0.1, force=20.0),), seed=0)
-    twin = TwinRobot(model, CellLayout(**PRECISION_SERVO), tool=load, q0=q0)   # an industrial position servo
+    twin = TwinRobot(model, CellLayout(**PRECISION_SERVO), tool=load, q0=q0)  # an industrial position servo
     twin.command_joint_positions(q0)
-    twin.step(300)                                      # settle before reading sensors
+    twin.step(300)  # settle before reading sensors
     twin.hooks = (op.apply,)
     if kind == "precise":
-        ctrl = PreciseHandGuiding(model, HandGuidingTool.at_flange(model, load.mass, load.com),
-                                  PreciseHandGuidingConfig(dt=twin.period))
+        ctrl = PreciseHandGuiding(
+            model, HandGuidingTool.at_flange(model, load.mass, load.com), PreciseHandGuidingConfig(dt=twin.period)
+        )
     else:
         ctrl = JointAdmittanceHandGuiding(model)
     ctrl.reset(q0)

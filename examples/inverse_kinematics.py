@@ -17,8 +17,10 @@ T_home = sc.kinematics.tcp_pose(m, sc.robots.HOME)
 target = T_home.copy()
 target[0, 3] += 0.1
 res = sc.kinematics.inverse(m, target, sc.robots.HOME)
-print(f"IK: success={res.success} in {res.iterations} iterations, "
-      f"error {res.position_error:.1e} m / {res.orientation_error:.1e} rad")
+print(
+    f"IK: success={res.success} in {res.iterations} iterations, "
+    f"error {res.position_error:.1e} m / {res.orientation_error:.1e} rad"
+)
 print("q [deg]:", np.round(np.rad2deg(res.q), 2))
 
 # Null-space self-motion: move the elbow while the TCP stays put (thesis eq. 2.11).

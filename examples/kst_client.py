@@ -52,8 +52,10 @@ def main() -> None:
             t0 = time.monotonic()
             target = robots.HOME + np.radians([15, -5, 0, 10, 0, -10, 20])
             iiwa.movePTPJointSpace(target, 0.5)  # blocks until the second "done"
-            print(f"joint PTP done in {time.monotonic() - t0:.2f} s; error "
-                  f"{np.degrees(np.abs(iiwa.getJointsPos() - target).max()):.3f} deg")
+            print(
+                f"joint PTP done in {time.monotonic() - t0:.2f} s; error "
+                f"{np.degrees(np.abs(iiwa.getJointsPos() - target).max()):.3f} deg"
+            )
 
             T = iiwa.getEEFPos()
             T[2, 3] -= 0.05
@@ -73,8 +75,10 @@ def main() -> None:
             rate = n / (time.perf_counter() - t0)
             lag = q[6] - iiwa.latest_joint_positions()[6]
             iiwa.stop_servo()
-            print(f"streamed {n} joint targets at {rate:.0f} Hz, joint 7 lag at the end {math.degrees(lag):.2f} deg, "
-                  f"{iiwa.timeouts} timeouts")
+            print(
+                f"streamed {n} joint targets at {rate:.0f} Hz, joint 7 lag at the end {math.degrees(lag):.2f} deg, "
+                f"{iiwa.timeouts} timeouts"
+            )
             print("external torques [N m]:", np.round(iiwa.getJointsExternalTorques(), 3))
             print("TCP force [N]:", np.round(iiwa.getEEF_Force(), 3))
             iiwa.movePTPJointSpace(robots.HOME, 0.5)

@@ -22,5 +22,7 @@ print(f"one damped Newton step moves the tip {np.linalg.norm(world.points(q1)[-1
 
 for method, alpha0, cap in (("newton", 0.05, 500), ("gd", 1e-4, 20000)):
     alpha, res, runs = largest_safe_step(world, method, alpha0=alpha0, max_iter=cap)
-    print(f"{method:>6}: largest safe step {alpha:.4g} ({runs} trial runs) -> {res.iterations} iterations, "
-          f"{res.status}, tip error {res.final_error * 100:.1f} cm, min clearance {res.min_clearance * 100:.1f} cm")
+    print(
+        f"{method:>6}: largest safe step {alpha:.4g} ({runs} trial runs) -> {res.iterations} iterations, "
+        f"{res.status}, tip error {res.final_error * 100:.1f} cm, min clearance {res.min_clearance * 100:.1f} cm"
+    )

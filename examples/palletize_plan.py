@@ -26,8 +26,9 @@ def pose(p):
 
 
 # Geometry once: lift the box 20 cm (Cartesian line through IK), then swing it in joint space.
-q_pick = sc.kinematics.inverse(robot, pose([0.55, -0.3, 0.3]), sc.robots.HOME, restarts=5,
-                               nullspace_gain=0.5, q_nominal=sc.robots.HOME).q
+q_pick = sc.kinematics.inverse(
+    robot, pose([0.55, -0.3, 0.3]), sc.robots.HOME, restarts=5, nullspace_gain=0.5, q_nominal=sc.robots.HOME
+).q
 lift = planning.line_path(robot, pose([0.55, -0.3, 0.3]), pose([0.55, -0.3, 0.5]), q_pick)
 q_place = lift.waypoints[-1] + np.deg2rad([70, 5, 0, 5, 0, 0, 0])
 transfer = planning.JointPath(np.stack([lift.waypoints[-1], q_place]), model=robot)
@@ -48,5 +49,7 @@ for mass in (0.0, 6.0, 14.0):
     print(f"{mass:6.1f} kg {plans[0].duration:9.3f} {plans[1].duration:13.3f} {ms:13.2f}  {summary}")
 
 t, q, qd, qdd = plans[1].sample(0.001)  # 1 kHz joint targets for a position-controlled robot
-print(f"transfer with 14 kg: {len(t)} samples at 1 kHz, peak speed {np.abs(qd).max(axis=0).round(2)} rad/s, "
-      f"peak planned |tau|/tau_max {(np.abs(plans[1].tau) / robot.tau_max).max():.2f}")
+print(
+    f"transfer with 14 kg: {len(t)} samples at 1 kHz, peak speed {np.abs(qd).max(axis=0).round(2)} rad/s, "
+    f"peak planned |tau|/tau_max {(np.abs(plans[1].tau) / robot.tau_max).max():.2f}"
+)

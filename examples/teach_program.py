@@ -19,21 +19,21 @@ import numpy as np
 from safecobot.apps.viewer import load_program, save_program, twin_teach_session
 
 wall = time.perf_counter()
-session = twin_teach_session("iiwa14")          # twin + 1.2 kg tool + virtual hand, at HOME
+session = twin_teach_session("iiwa14")  # twin + 1.2 kg tool + virtual hand, at HOME
 start = session.tcp_pose()[:3, 3]
 print(f"TCP at start: {np.round(1000 * start, 2)} mm (base frame)")
-for axis in ("+x", "+y", "-z"):                 # the page's "Jog +x" ... buttons
-    session.jog(axis)                           # 20 N on the handle for 0.6 s
-    session.run_until_rest()                    # hand-guiding until the robot has settled
-    step = session.save_pose()                  # "Save pose": the exact TCP pose and the joints
+for axis in ("+x", "+y", "-z"):  # the page's "Jog +x" ... buttons
+    session.jog(axis)  # 20 N on the handle for 0.6 s
+    session.run_until_rest()  # hand-guiding until the robot has settled
+    step = session.save_pose()  # "Save pose": the exact TCP pose and the joints
     print(f"taught {step.name} after jog {axis}: {np.round(1000 * np.array(step.position), 2)} mm")
-session.gripper(False)                          # "Gripper close": digital output 0 on
+session.gripper(False)  # "Gripper close": digital output 0 on
 
 path = save_program(session.program, Path(tempfile.mkdtemp()) / "program.json")
 program = load_program(path)
 print(f"saved and reloaded {path} ({len(program.steps)} steps)")
 
-session.jog("+z")                               # move away, open the gripper, then play
+session.jog("+z")  # move away, open the gripper, then play
 session.run_until_rest()
 session.robot.set_digital_output(0, False)
 session.load(program)
@@ -44,5 +44,7 @@ for step, T in zip(program.moves, player.reached):
     print(f"played {step.name}: TCP error {1e6 * err:.1f} um")
     assert err < 5e-5
 assert session.robot.digital_outputs[0], "the program ends with the gripper closed"
-print(f"gripper output 0 = {bool(session.robot.digital_outputs[0])} (closed); "
-      f"{session.robot.time():.2f} s simulated in {time.perf_counter() - wall:.1f} s")
+print(
+    f"gripper output 0 = {bool(session.robot.digital_outputs[0])} (closed); "
+    f"{session.robot.time():.2f} s simulated in {time.perf_counter() - wall:.1f} s"
+)

@@ -19,7 +19,7 @@ import numpy as np
 
 from safecobot.interfaces.sick import Dialect, ScanDataConfig, SourceScan, TimClient, TimServer
 
-ANGLES = np.deg2rad(np.linspace(-135.0, 135.0, 811))   # ROS convention: x forward, CCW
+ANGLES = np.deg2rad(np.linspace(-135.0, 135.0, 811))  # ROS convention: x forward, CCW
 
 
 class WalkingLegs:
@@ -33,15 +33,15 @@ class WalkingLegs:
     def __call__(self) -> SourceScan:
         self.k += 1
         t = self.k * self.dt
-        y = -1.5 + (t % 3.0)                              # walk from y = -1.5 m to +1.5 m, then again
-        swing = 0.15 * math.sin(2 * math.pi * 0.9 * t)     # the legs pass each other
+        y = -1.5 + (t % 3.0)  # walk from y = -1.5 m to +1.5 m, then again
+        swing = 0.15 * math.sin(2 * math.pi * 0.9 * t)  # the legs pass each other
         r = np.zeros_like(ANGLES)
         with np.errstate(divide="ignore"):
             wall = np.where(np.sin(ANGLES) < -1e-3, -6.0 / np.sin(ANGLES), 0.0)
         r[(wall > 0) & (wall < 8)] = wall[(wall > 0) & (wall < 8)]
         for cx, cy in ((2.0 + swing, y + 0.1), (2.0 - swing, y - 0.1)):
             hit = _circle(cx, cy, 0.065)
-            r = np.where((hit > 0) & ((r == 0) | (hit < r)), hit, r)   # a leg in front hides the wall
+            r = np.where((hit > 0) & ((r == 0) | (hit < r)), hit, r)  # a leg in front hides the wall
         noisy = np.where(r > 0, r + self.rng.normal(0.0, 0.02, r.size), 0.0)
         return SourceScan(np.clip(noisy, 0.0, 8.0), None, self.k)
 
@@ -59,24 +59,30 @@ def describe(scan) -> str:
     near = scan.ranges_m[scan.valid]
     closest = int(np.argmin(np.where(scan.valid, scan.ranges_m, np.inf)))
     t = scan.time_since_startup_us / 1e6
-    return (f"scan {scan.scan_counter:5d} (telegram {scan.telegram_counter:3d}, t = {t:6.3f} s): "
-            f"{near.size:3d} echoes, closest {scan.ranges_m[closest]:.3f} m at "
-            f"{math.degrees(scan.angles_rad[closest]):+7.2f} deg")
+    return (
+        f"scan {scan.scan_counter:5d} (telegram {scan.telegram_counter:3d}, t = {t:6.3f} s): "
+        f"{near.size:3d} echoes, closest {scan.ranges_m[closest]:.3f} m at "
+        f"{math.degrees(scan.angles_rad[closest]):+7.2f} deg"
+    )
 
 
 def session(host: str, port: int, dialect: Dialect, n: int) -> None:
     with TimClient(host, port, dialect=dialect, timeout=2.0) as tim:
         info = tim.device_info()
-        print(f"[CoLa {dialect.value}] {info.device_type} firmware {info.firmware_version}, serial "
-              f"{info.serial_number}, state {info.device_state}")
-        tim.login()                                                   # SetAccessMode 3 F4724744
-        tim.set_scan_config(ScanDataConfig(remission=1, time=1))      # RSSI (8 bit) and the time block
+        print(
+            f"[CoLa {dialect.value}] {info.device_type} firmware {info.firmware_version}, serial "
+            f"{info.serial_number}, state {info.device_state}"
+        )
+        tim.login()  # SetAccessMode 3 F4724744
+        tim.set_scan_config(ScanDataConfig(remission=1, time=1))  # RSSI (8 bit) and the time block
         tim.run()
-        scan = tim.poll()                                             # sRN LMDscandata
-        print(f"  polled: {describe(scan)}; {scan.frequency_hz:g} Hz, "
-              f"{math.degrees(scan.angles_rad[0]):.1f} .. {math.degrees(scan.angles_rad[-1]):.1f} deg, "
-              f"RSSI {scan.rssi_bits} bit, device clock {scan.time.to_datetime():%H:%M:%S}")
-        tim.start_stream()                                            # sEN LMDscandata 1
+        scan = tim.poll()  # sRN LMDscandata
+        print(
+            f"  polled: {describe(scan)}; {scan.frequency_hz:g} Hz, "
+            f"{math.degrees(scan.angles_rad[0]):.1f} .. {math.degrees(scan.angles_rad[-1]):.1f} deg, "
+            f"RSSI {scan.rssi_bits} bit, device clock {scan.time.to_datetime():%H:%M:%S}"
+        )
+        tim.start_stream()  # sEN LMDscandata 1
         for scan in tim.scans(count=n):
             print("  stream:", describe(scan))
         tim.stop_stream()
@@ -98,7 +104,7 @@ def main() -> None:
         source = TwinScanSource(811, seed=0)
     else:
         source = WalkingLegs()
-    with TimServer(source, port=0) as server:                         # port 0: a free port
+    with TimServer(source, port=0) as server:  # port 0: a free port
         host, port = server.address
         print(f"simulated TiM5xx on {host}:{port} ({'twin cell' if args.twin else 'synthetic legs'})")
         for dialect in (Dialect.COLA_A, Dialect.COLA_B):

@@ -11,20 +11,29 @@ import time
 import numpy as np
 
 import safecobot as sc
-from safecobot.sim import (Coworker, EefAccelerometer, ImuSet, LaserScanner, ScannerConfig, Stand, TwinRobot, Walk,
-                           scanner_mjcf_part)
+from safecobot.sim import (
+    Coworker,
+    EefAccelerometer,
+    ImuSet,
+    LaserScanner,
+    ScannerConfig,
+    Stand,
+    TwinRobot,
+    Walk,
+    scanner_mjcf_part,
+)
 
 
 def main(duration: float = 5.0) -> None:
     model = sc.robots.iiwa14("media_flange_electric")
     walker = Coworker(script=(Walk(((1.2, 1.2), (-1.2, 1.2)), speed=1.0), Stand(2.0, yaw=-np.pi / 2)), seed=1)
-    cfg = ScannerConfig()                                            # 811 beams, 15 Hz, at the table corner
+    cfg = ScannerConfig()  # 811 beams, 15 Hz, at the table corner
     twin = TwinRobot(model, parts=(scanner_mjcf_part(cfg),), coworker=walker, q0=sc.robots.HOME)
     scanner, imus, acc = LaserScanner(twin.mj, cfg, seed=1), ImuSet(twin.mj, seed=1), EefAccelerometer(twin.mj)
     twin.command_joint_velocities([0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # a slow turn of joint 1 [rad/s]
 
     steps = int(duration / twin.period)
-    log = np.empty((steps, twin.mj.nsensordata))                     # every cycle's torques, F/T, accelerometer
+    log = np.empty((steps, twin.mj.nsensordata))  # every cycle's torques, F/T, accelerometer
     echoes, imu_reads, c = [], 0, 0
     wall0 = time.perf_counter()
     while c < steps:
@@ -42,8 +51,10 @@ def main(duration: float = 5.0) -> None:
 
     print(f"{duration:g} s simulated in {wall:.2f} s: {duration / wall:.0f}x real time")
     print(f"joint 1 turned to {twin.joint_positions()[0]:+.3f} rad (commanded 0.1 rad/s from {sc.robots.HOME[0]:+.3f})")
-    print(f"{len(echoes)} scans, {min(echoes)}-{max(echoes)} echoes each; {imu_reads} IMU samples; "
-          f"{t_acc.size} accelerometer samples, |a| = {np.linalg.norm(a_meas, axis=1).mean():.2f} m/s^2 on average")
+    print(
+        f"{len(echoes)} scans, {min(echoes)}-{max(echoes)} echoes each; {imu_reads} IMU samples; "
+        f"{t_acc.size} accelerometer samples, |a| = {np.linalg.norm(a_meas, axis=1).mean():.2f} m/s^2 on average"
+    )
     tau = log[:, twin.mj.sensor("tau2").adr[0]]
     print(f"joint 2 torque over the run: {tau.min():.1f} .. {tau.max():.1f} N m (it carries the arm)")
 

@@ -76,7 +76,7 @@ def mass_matrix_gdahj(m, q):
     g = np.zeros((n, 3))
     for i in range(n - 1, -1, -1):
         l = p[i + 1] - p[i] if i < n - 1 else np.zeros(3)
-        sigma = m.mass[i + 1:].sum()
+        sigma = m.mass[i + 1 :].sum()
         E = E + R[i] @ m.inertia[i] @ R[i].T
         C = C - m.mass[i] * skew(r[i]) @ skew(pc[i]) - skew(l) @ skew(s)
         D = D - m.mass[i] * r[i] - sigma * l

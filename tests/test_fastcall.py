@@ -17,7 +17,10 @@ def test_fast_path_equals_dispatcher_for_unusual_layouts():
 
 def test_integer_and_list_inputs_are_converted():
     m = sc.robots.iiwa14()
-    np.testing.assert_array_equal(sc.dynamics.gravity_torques(m, [0, 1, 0, -1, 0, 1, 0]),
-                                  sc.dynamics.gravity_torques(m, np.array([0, 1, 0, -1, 0, 1, 0], dtype=float)))
-    np.testing.assert_array_equal(sc.kinematics.tcp_pose(m, np.zeros(7, dtype=np.int32)),
-                                  sc.kinematics.tcp_pose(m, np.zeros(7)))
+    np.testing.assert_array_equal(
+        sc.dynamics.gravity_torques(m, [0, 1, 0, -1, 0, 1, 0]),
+        sc.dynamics.gravity_torques(m, np.array([0, 1, 0, -1, 0, 1, 0], dtype=float)),
+    )
+    np.testing.assert_array_equal(
+        sc.kinematics.tcp_pose(m, np.zeros(7, dtype=np.int32)), sc.kinematics.tcp_pose(m, np.zeros(7))
+    )

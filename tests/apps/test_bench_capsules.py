@@ -25,8 +25,14 @@ def test_eq310_stats_against_numpy():
 
 def test_sweep_report_and_targets(tmp_path: Path):
     console = Console(file=open(tmp_path / "log.txt", "w"))
-    res = {"quick": True, "machine": "test", "wall_s": 1.0, "where_k": 80,
-           "sweep": B.all_pairs_sweep((10, 40), quick=True, console=console), "where": B.where_frequencies(80)}
+    res = {
+        "quick": True,
+        "machine": "test",
+        "wall_s": 1.0,
+        "where_k": 80,
+        "sweep": B.all_pairs_sweep((10, 40), quick=True, console=console),
+        "where": B.where_frequencies(80),
+    }
     for r in res["sweep"]:
         assert set(r["time_s"]) == set(B.METHODS) and r["error"]["max"] < 1e-5
     assert abs(sum(res["where"].values()) - 1.0) < 1e-12

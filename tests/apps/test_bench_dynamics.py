@@ -39,8 +39,9 @@ def test_chain_rule_over_cse_equals_direct_differentiation():
             assert sp.simplify(derivs[k][r].subs(subs) - sp.diff(e, v)) == 0
 
 
-@pytest.mark.parametrize("model", [sc.robots.random_chain(2, seed=5), sc.robots.random_chain(3, seed=6)],
-                         ids=["random2", "random3"])
+@pytest.mark.parametrize(
+    "model", [sc.robots.random_chain(2, seed=5), sc.robots.random_chain(3, seed=6)], ids=["random2", "random3"]
+)
 def test_symbolic_christoffel_reproduces_recursive(model):
     sym = generate_christoffel(model)
     n = model.n
@@ -77,20 +78,39 @@ def test_error_metrics():
 
 
 def _fake_results(iiwa_ratio=1.2, ratio30=0.5, speedup7=12.0, cross=12, err=1e-15):
-    rows = [{"n": n, "gdahj_kernel_s": 1.0, "crba_kernel_s": 0.9 + 0.01 * n, "gdahj_thesis_s": 1.0,
-             "crba_thesis_s": 0.9 + 0.01 * n, "rel_err_gdahj_vs_pin": err, "rel_err_crba_vs_pin": 1e-16}
-            for n in range(2, 21)]
-    api = [{"robot": "iiwa14", "n": 7, "function": "mass_matrix", "time_ratio": iiwa_ratio, "rel_err_vs_pin": 1e-16},
-           {"robot": "random30-seed0", "n": 30, "function": "mass_matrix", "time_ratio": ratio30,
-            "rel_err_vs_pin": 1e-16}]
-    return {"mass_sweep": {"rows": rows, "crossover_kernel": cross, "crossover_thesis": cross},
-            "christoffel": [{"n": 7, "speedup": speedup7, "rel_err_vs_pin": 1e-16}], "api": api}
+    rows = [
+        {
+            "n": n,
+            "gdahj_kernel_s": 1.0,
+            "crba_kernel_s": 0.9 + 0.01 * n,
+            "gdahj_thesis_s": 1.0,
+            "crba_thesis_s": 0.9 + 0.01 * n,
+            "rel_err_gdahj_vs_pin": err,
+            "rel_err_crba_vs_pin": 1e-16,
+        }
+        for n in range(2, 21)
+    ]
+    api = [
+        {"robot": "iiwa14", "n": 7, "function": "mass_matrix", "time_ratio": iiwa_ratio, "rel_err_vs_pin": 1e-16},
+        {"robot": "random30-seed0", "n": 30, "function": "mass_matrix", "time_ratio": ratio30, "rel_err_vs_pin": 1e-16},
+    ]
+    return {
+        "mass_sweep": {"rows": rows, "crossover_kernel": cross, "crossover_thesis": cross},
+        "christoffel": [{"n": 7, "speedup": speedup7, "rel_err_vs_pin": 1e-16}],
+        "api": api,
+    }
 
 
 def test_targets_pass_and_fail_as_measured():
     assert all(t["pass"] for t in bench.evaluate_targets(_fake_results()))
-    misses = [dict(iiwa_ratio=1.51), dict(ratio30=1.01), dict(speedup7=9.9), dict(cross=14), dict(cross=None),
-              dict(err=2e-10)]
+    misses = [
+        dict(iiwa_ratio=1.51),
+        dict(ratio30=1.01),
+        dict(speedup7=9.9),
+        dict(cross=14),
+        dict(cross=None),
+        dict(err=2e-10),
+    ]
     for i, kw in enumerate(misses):
         passed = [t["pass"] for t in bench.evaluate_targets(_fake_results(**kw))]
         assert passed.count(False) == 1, kw
@@ -104,19 +124,23 @@ def test_targets_pass_and_fail_as_measured():
 def test_christoffel_5dof_holds_the_published_table():
     m = sc.robots.christoffel_5dof()
     assert m.n == 5
-    np.testing.assert_array_equal(m.alpha, [.8147236863931789, .9057919370756192, .1269868162935061,
-                                            .9133758561390194, .6323592462254095])
-    np.testing.assert_array_equal(m.a, [.0975404049994095, .2784982188670484, .5468815192049838,
-                                        .9575068354342976, .9648885351992765])
-    np.testing.assert_array_equal(m.d, [.1576130816775483, .9705927817606157, .9571669482429456,
-                                        .4853756487228412, .8002804688888001])
-    np.testing.assert_array_equal(m.mass, [.7060460880196088, .0318328463774207, .27692298496089,
-                                           .0461713906311539, .0971317812358475])
-    np.testing.assert_array_equal(m.com[3], [.6787351548577735, .7577401305783334, .7431324681249162])
+    np.testing.assert_array_equal(
+        m.alpha, [0.8147236863931789, 0.9057919370756192, 0.1269868162935061, 0.9133758561390194, 0.6323592462254095]
+    )
+    np.testing.assert_array_equal(
+        m.a, [0.0975404049994095, 0.2784982188670484, 0.5468815192049838, 0.9575068354342976, 0.9648885351992765]
+    )
+    np.testing.assert_array_equal(
+        m.d, [0.1576130816775483, 0.9705927817606157, 0.9571669482429456, 0.4853756487228412, 0.8002804688888001]
+    )
+    np.testing.assert_array_equal(
+        m.mass, [0.7060460880196088, 0.0318328463774207, 0.27692298496089, 0.0461713906311539, 0.0971317812358475]
+    )
+    np.testing.assert_array_equal(m.com[3], [0.6787351548577735, 0.7577401305783334, 0.7431324681249162])
     # table columns xx yy zz xy xz yz, link 4
     I4 = CHRISTOFFEL_5DOF_PUBLISHED_INERTIA[3]
-    assert (I4[0, 0], I4[1, 1], I4[2, 2]) == (.8116616325462668, .4895182623451257, .5842175412705992)
-    assert (I4[0, 1], I4[0, 2], I4[1, 2]) == (-.2576107247940059, .058005506394575, .0126595836381075)
+    assert (I4[0, 0], I4[1, 1], I4[2, 2]) == (0.8116616325462668, 0.4895182623451257, 0.5842175412705992)
+    assert (I4[0, 1], I4[0, 2], I4[1, 2]) == (-0.2576107247940059, 0.058005506394575, 0.0126595836381075)
     np.testing.assert_array_equal(I4, I4.T)
 
 
@@ -143,10 +167,16 @@ def test_quick_suite_runs_end_to_end(tmp_path):
 
     text = md.read_text()
     assert "other suite" in text  # the other suite's section survives
-    for heading in ("## Dynamics", "### Targets", "| target | required | measured | result |",
-                    "| DoF | GDAHJ (thesis set-up) | CRBA (thesis set-up) | CRBA/GDAHJ | GDAHJ kernel | CRBA kernel |", "Pinocchio route call",
-                    "symbolic Lagrangian", "| robot | function | safecobot | Pinocchio |",
-                    "`safecobot bench dynamics --quick`"):
+    for heading in (
+        "## Dynamics",
+        "### Targets",
+        "| target | required | measured | result |",
+        "| DoF | GDAHJ (thesis set-up) | CRBA (thesis set-up) | CRBA/GDAHJ | GDAHJ kernel | CRBA kernel |",
+        "Pinocchio route call",
+        "symbolic Lagrangian",
+        "| robot | function | safecobot | Pinocchio |",
+        "`safecobot bench dynamics --quick`",
+    ):
         assert heading in text, heading
     for name in res["figures"]:
         assert (out / name).stat().st_size > 0 and (md.parent / "img" / name).stat().st_size > 0

@@ -12,9 +12,16 @@ from safecobot.apps.scenarios import SCENARIOS, handguide_contact, handguide_lin
 from safecobot.sim import CellLayout, TwinRobot
 from safecobot.sim.operator import Stroke
 
-KEYS = ("offaxis_deviation_max_mm", "baseline_offaxis_deviation_max_mm", "orientation_drift_max_deg",
-        "vibration_max_mps2", "baseline_vibration_max_mps2", "contact_force_max_n", "joint_limit_violations",
-        "cycle_us_p50")
+KEYS = (
+    "offaxis_deviation_max_mm",
+    "baseline_offaxis_deviation_max_mm",
+    "orientation_drift_max_deg",
+    "vibration_max_mps2",
+    "baseline_vibration_max_mps2",
+    "contact_force_max_n",
+    "joint_limit_violations",
+    "cycle_us_p50",
+)
 
 
 def test_registered():
@@ -26,8 +33,8 @@ def test_the_cell_runs_every_controller_on_the_industrial_joint_servo():
 
     layout = Trial("joint", (), None, 0).layout
     assert layout.servo_ki > 0.0 and layout.servo_velocity_feedforward and layout.servo_setpoint_filter > 0.0
-    assert layout.servo_dynamics_feedforward and layout.servo_setpoint_filter2 > 0.0   # model-based, 2nd-order set point
-    assert layout == CellLayout(**SERVO)                  # the same servo for every controller
+    assert layout.servo_dynamics_feedforward and layout.servo_setpoint_filter2 > 0.0  # model-based, 2nd-order set point
+    assert layout == CellLayout(**SERVO)  # the same servo for every controller
     assert handguide_contact.layout().servo_ki == SERVO["servo_ki"] and handguide_contact.layout().obstacles
 
 
@@ -99,7 +106,7 @@ def _held_push(model, q0, layout, stroke, push_s=1.5, after_s=0.5):
         else:
             level = 0.0
         f = stroke.force * level * u
-        data.xfrc_applied[body, :3] = f                     # at the handle: the moment about the tool's COM
+        data.xfrc_applied[body, :3] = f  # at the handle: the moment about the tool's COM
         data.xfrc_applied[body, 3:] = np.cross(data.site_xpos[site] - data.xipos[body], f)
 
     twin.hooks = (hand,)
@@ -123,12 +130,14 @@ def test_the_cell_servo_holds_the_hands_push():
 
     directions = [s.direction for s in handguide_line.strokes()]
     model, poses = _stroke_poses(handguide_line.START, directions, handguide_line.STROKE)
-    stroke = handguide_line.strokes()[-1]                 # -z, the operator's force and ramps
+    stroke = handguide_line.strokes()[-1]  # -z, the operator's force and ramps
     assert stroke.direction == (0.0, 0.0, -1.0)
     side = _held_push(model, poses[-1], cell_layout(), stroke)
     side_half = _held_push(model, poses[-1], cell_layout(servo_ki=0.5 * SERVO["servo_ki"]), stroke)
-    print(f"-z stroke end pose, {stroke.force:g} N push with {stroke.ramp:g} s ramps: off-axis deflection "
-          f"{side * 1e3:.3f} mm (ki {SERVO['servo_ki']:g}), {side_half * 1e3:.3f} mm (ki {0.5 * SERVO['servo_ki']:g})")
+    print(
+        f"-z stroke end pose, {stroke.force:g} N push with {stroke.ramp:g} s ramps: off-axis deflection "
+        f"{side * 1e3:.3f} mm (ki {SERVO['servo_ki']:g}), {side_half * 1e3:.3f} mm (ki {0.5 * SERVO['servo_ki']:g})"
+    )
     assert 0.0 < side < 1e-4 < side_half
 
 
@@ -143,15 +152,20 @@ def test_the_cell_servo_integral_is_stable_on_every_joint_over_the_strokes():
 
     directions = [s.direction for s in handguide_line.strokes()]
     model, line = _stroke_poses(handguide_line.START, directions, handguide_line.STROKE)
-    _, contact = _stroke_poses(handguide_contact.START, [(0.0, 1.0, 0.0)], handguide_contact.STROKE,
-                               handguide_contact.Q_HINT)
+    _, contact = _stroke_poses(
+        handguide_contact.START, [(0.0, 1.0, 0.0)], handguide_contact.STROKE, handguide_contact.Q_HINT
+    )
     dyn = model.with_payload(TOOL.mass, TOOL.com, TOOL.inertia)
     J = np.max([np.diag(sc.dynamics.mass_matrix(dyn, q)) for q in np.vstack((line, contact))], axis=0)
     stretched = np.diag(sc.dynamics.mass_matrix(dyn, np.array([0.0, np.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0])))
     kp, kv, ki = SERVO["servo_kp"], SERVO["servo_kv"], SERVO["servo_ki"]
     margin, worst = kv * kp / (J * ki), kv * kp / (stretched * ki)
     for name, inertia, m in (("largest over the strokes", J, margin), ("arm stretched horizontally", stretched, worst)):
-        print(f"{name}: M_jj [kg m^2] " + " ".join(f"{x:.3f}" for x in inertia)
-              + "; margin kv kp / (J ki) " + " ".join(f"{x:.1f}" for x in m))
+        print(
+            f"{name}: M_jj [kg m^2] "
+            + " ".join(f"{x:.3f}" for x in inertia)
+            + "; margin kv kp / (J ki) "
+            + " ".join(f"{x:.1f}" for x in m)
+        )
     assert margin.min() > 4.0
     assert worst.min() > 3.0

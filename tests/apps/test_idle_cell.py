@@ -35,10 +35,18 @@ def test_idle_cell_runs_and_reports(tmp_path):
 
 
 def test_cli_runs_a_scenario_and_refuses_unknown_ones(tmp_path):
-    ok = subprocess.run([sys.executable, "-m", "safecobot.apps.cli", "run", "idle-cell", "--duration", "0.5",
-                         "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
+    ok = subprocess.run(
+        [sys.executable, "-m", "safecobot.apps.cli", "run", "idle-cell", "--duration", "0.5", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert ok.returncode == 0, ok.stderr
     assert json.loads((tmp_path / "metrics.json").read_text())["steps"] == 500
-    bad = subprocess.run([sys.executable, "-m", "safecobot.apps.cli", "run", "no-such-scenario"],
-                         capture_output=True, text=True, timeout=120)
+    bad = subprocess.run(
+        [sys.executable, "-m", "safecobot.apps.cli", "run", "no-such-scenario"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert bad.returncode == 2 and "unknown scenario" in bad.stdout

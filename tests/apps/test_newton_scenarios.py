@@ -7,8 +7,15 @@ import pytest
 from safecobot.apps.scenarios import SCENARIOS, newton_iiwa, newton_planar
 from safecobot.errors import InputShapeError
 
-KEYS = ("iterations_newton", "iterations_gd", "iterations_momentum", "min_clearance_newton_m", "min_clearance_gd_m",
-        "newton_iteration_us", "penetration")
+KEYS = (
+    "iterations_newton",
+    "iterations_gd",
+    "iterations_momentum",
+    "min_clearance_newton_m",
+    "min_clearance_gd_m",
+    "newton_iteration_us",
+    "penetration",
+)
 
 
 @pytest.mark.parametrize("seed", [6, 8])
@@ -25,7 +32,7 @@ def test_newton_planar_metrics_and_report(seed, tmp_path):
     assert m["iterations_newton"] < m["iterations_momentum"]
     assert m["alpha_gd"] < 0.01 < m["alpha_newton"]
     assert m["newton_iteration_us"] > 0  # its target is shown by `safecobot bench newton`, not by a timed test
-    t1 = m["test1"]   # one common normalised step with which both arrive: Newton's path does not zig-zag
+    t1 = m["test1"]  # one common normalised step with which both arrive: Newton's path does not zig-zag
     assert t1["status_newton"] == t1["status_gd"] == "reached"
     assert t1["newton_joint1_reversals"] < t1["gd_joint1_reversals"]
     assert t1["newton_min_last_link_distance_m"] > t1["gd_min_last_link_distance_m"] > 0

@@ -44,15 +44,20 @@ def _screenshot_folder(tmp_path_factory):
 @pytest.fixture(scope="module")
 def browser():
     if not CHROMIUM.exists():
-        pytest.fail(f"{CHROMIUM} is missing: install the Debian packages chromium and chromium-driver "
-                    "(`make test` does it: apt-get install -y chromium chromium-driver)")
+        pytest.fail(
+            f"{CHROMIUM} is missing: install the Debian packages chromium and chromium-driver "
+            "(`make test` does it: apt-get install -y chromium chromium-driver)"
+        )
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
         pytest.fail("playwright is missing: pip install -e '.[dev]'")
     with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=str(CHROMIUM), headless=True,
-                              args=["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"])
+        b = p.chromium.launch(
+            executable_path=str(CHROMIUM),
+            headless=True,
+            args=["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
+        )
         yield b
         b.close()
 
@@ -116,13 +121,13 @@ def test_teach_three_points_and_play(browser, tmp_path):
         p = np.array([start] + [m.position for m in moves])
         steps = np.diff(p, axis=0)
         for step, (axis, sign) in zip(steps, ((0, 1), (1, 1), (2, -1))):
-            assert sign * step[axis] > 0.02                        # moved along the pushed axis ...
+            assert sign * step[axis] > 0.02  # moved along the pushed axis ...
             off = np.delete(step, axis)
-            assert np.abs(off).max() < 5e-5                       # ... and (precision hand-guiding) only along it
-        for m in moves:                                            # the page lists the exact poses in mm
+            assert np.abs(off).max() < 5e-5  # ... and (precision hand-guiding) only along it
+        for m in moves:  # the page lists the exact poses in mm
             x, y, z = (1000 * np.array(m.position)).round(1)
             assert f"move {m.name} ({x:.1f}, {y:.1f}, {z:.1f}) mm" in text
-        assert session.robot.digital_outputs[0]                    # output on = gripper closed
+        assert session.robot.digital_outputs[0]  # output on = gripper closed
 
         # save the program from the page; it is a readable file that loads back
         prog_file = tmp_path / "taught.json"
@@ -137,11 +142,11 @@ def test_teach_three_points_and_play(browser, tmp_path):
         _click(page, "Jog +z")
         done += 1
         _wait_text(page, f"commands done: {done}", "(at rest)")
-        _click(page, "Gripper open")       # opens the gripper now and appends "gripper open" to the program ...
+        _click(page, "Gripper open")  # opens the gripper now and appends "gripper open" to the program ...
         done += 1
         _wait_text(page, f"commands done: {done}", "gripper: open", "program: 3 poses, 5 steps")
         assert not session.robot.digital_outputs[0]
-        _click(page, "Load program")       # ... so load the saved program back (3 moves, then close)
+        _click(page, "Load program")  # ... so load the saved program back (3 moves, then close)
         done += 1
         _wait_text(page, f"commands done: {done}", "loaded", "program: 3 poses, 4 steps")
         _click(page, "Play program")
@@ -160,8 +165,10 @@ def test_teach_three_points_and_play(browser, tmp_path):
 
         # a bad program file gives a clear error on the page and leaves the program as it was
         bad = tmp_path / "bad.json"
-        bad.write_text('{"format": "safecobot-program", "version": 1, "robot": {"name": "iiwa14", "n": 7}, '
-                       '"steps": [{"kind": "move", "position": [0.5, 0.0]}]}')
+        bad.write_text(
+            '{"format": "safecobot-program", "version": 1, "robot": {"name": "iiwa14", "n": 7}, '
+            '"steps": [{"kind": "move", "position": [0.5, 0.0]}]}'
+        )
         _set_program_file(page, bad)
         _click(page, "Load program")
         done += 1
@@ -192,7 +199,7 @@ def test_replay_page_with_slider(browser, tmp_path):
         page = browser.new_page(viewport={"width": 1280, "height": 860})
         page.goto(handle.url)
         _wait_text(page, "replay of run.npz", "Time [s]", "min_distance_m")
-        handle.page.slider.value = 1.5          # what the slider does when dragged
+        handle.page.slider.value = 1.5  # what the slider does when dragged
         from playwright.sync_api import expect
 
         expect(page.get_by_role("row", name=re.compile(r"^t \[s\]"))).to_contain_text("1.500", timeout=WAIT_MS)
@@ -200,11 +207,16 @@ def test_replay_page_with_slider(browser, tmp_path):
         assert frame.t == pytest.approx(1.5)
         assert frame.distance_segment is not None and "min_distance_m" in frame.metrics
         expect(page.get_by_role("row", name=re.compile("min_distance_m"))).to_contain_text(
-            f"{frame.metrics['min_distance_m']:.4g}", timeout=WAIT_MS)
+            f"{frame.metrics['min_distance_m']:.4g}", timeout=WAIT_MS
+        )
         # the distance shown is the true smallest capsule distance of the frame
         from safecobot import geometry
-        d = min(geometry.capsule_distance(a[:3], a[3:6], a[6], b[:3], b[3:6], b[6]).distance
-                for a in frame.robot for b in frame.human)
+
+        d = min(
+            geometry.capsule_distance(a[:3], a[3:6], a[6], b[:3], b[3:6], b[6]).distance
+            for a in frame.robot
+            for b in frame.human
+        )
         assert frame.metrics["min_distance_m"] == pytest.approx(d)
         _screenshot(page, "hmi-replay.png")
         page.close()
@@ -225,7 +237,8 @@ def test_live_scenario_page(browser, tmp_path):
         frame = handle.page.view.last
         assert frame.human.shape == (7, 7) and frame.zone is not None and frame.distance_segment is not None
         expect(page.get_by_role("row", name=re.compile("min_distance_m"))).to_contain_text(
-            f"{frame.metrics['min_distance_m']:.4g}", timeout=WAIT_MS)
+            f"{frame.metrics['min_distance_m']:.4g}", timeout=WAIT_MS
+        )
         assert (tmp_path / "recording.npz").exists()
         _screenshot(page, "hmi-live.png")
         page.close()

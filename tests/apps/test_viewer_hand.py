@@ -20,8 +20,9 @@ def test_push_profile():
     assert not h.pushing(2.5) and h.level(2.5) == 0.0
 
 
-@pytest.mark.parametrize("force, duration", [([1.0, 2.0], 1.0), ([np.nan, 0, 0], 1.0), ([1.0, 0, 0], 0.1),
-                                             ([1.0, 0, 0], float("inf"))])
+@pytest.mark.parametrize(
+    "force, duration", [([1.0, 2.0], 1.0), ([np.nan, 0, 0], 1.0), ([1.0, 0, 0], 0.1), ([1.0, 0, 0], float("inf"))]
+)
 def test_bad_push(force, duration):
     with pytest.raises((InputShapeError, ModelError)):
         VirtualHand(ramp=0.1).push(force, duration, 0.0)
@@ -42,4 +43,4 @@ def test_the_twin_sensor_reads_the_push():
     hand.push([0.0, 0.0, -15.0], 0.5, twin.time())
     twin.step(250)
     np.testing.assert_allclose(hand.force, [0.0, 0.0, -15.0])
-    assert abs(np.linalg.norm(twin.flange_wrench()[:3] - w0[:3]) - 15.0) < 1.5   # the sensor feels the hand
+    assert abs(np.linalg.norm(twin.flange_wrench()[:3] - w0[:3]) - 15.0) < 1.5  # the sensor feels the hand

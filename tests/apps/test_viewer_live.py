@@ -35,8 +35,9 @@ def test_live_avoid_arm_runs_and_records(tmp_path):
         assert rec["human/capsules"].values.shape[1:] == (7, 7)
         last = live.view.last
         assert last.zone is not None and last.nominal_path.shape[1] == 3
-        assert last.metrics["min_distance_m"] == pytest.approx(np.linalg.norm(np.diff(last.distance_segment, axis=0)),
-                                                               abs=1e-9)
+        assert last.metrics["min_distance_m"] == pytest.approx(
+            np.linalg.norm(np.diff(last.distance_segment, axis=0)), abs=1e-9
+        )
         rp = Replay(robots.iiwa14("media_flange_electric"), rec)
         f = rp.frame_at(rp.end)
         assert f.zone is not None and f.distance_segment is not None

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from safecobot import kinematics, robots
-from safecobot.apps.viewer.player import (QUINTIC_PEAK, PlayerConfig, ProgramPlayer, move_duration, quintic)
+from safecobot.apps.viewer.player import QUINTIC_PEAK, PlayerConfig, ProgramPlayer, move_duration, quintic
 from safecobot.apps.viewer.program import GripperStep, MoveStep, Program
 from safecobot.errors import ModelError, UnreachablePoseError
 from safecobot.interfaces.robot import Robot
@@ -82,7 +82,7 @@ def test_plays_every_pose_within_the_speed_limit():
     per_cycle = np.abs(np.diff(np.vstack([robots.HOME, cmds]), axis=0))
     assert (per_cycle <= cfg.speed_fraction * model.qd_max * robot.period * (1 + 1e-9)).all()
     assert np.isfinite(cmds).all()
-    assert robot.outputs == [(2, True)]                 # GripperStep(open=False) on output 2: on = closed
+    assert robot.outputs == [(2, True)]  # GripperStep(open=False) on output 2: on = closed
 
 
 def test_unreachable_pose_fails_before_the_robot_moves():
@@ -117,8 +117,16 @@ def test_quintic_and_duration():
     assert move_duration(q0, q0, limit, 0.001, 0.2) == pytest.approx(0.2)
 
 
-@pytest.mark.parametrize("kwargs", [dict(speed_fraction=0.0), dict(speed_fraction=1.5), dict(settle=-1.0),
-                                    dict(gripper_dwell=float("nan")), dict(position_tolerance=0.0)])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(speed_fraction=0.0),
+        dict(speed_fraction=1.5),
+        dict(settle=-1.0),
+        dict(gripper_dwell=float("nan")),
+        dict(position_tolerance=0.0),
+    ],
+)
 def test_bad_config(kwargs):
     with pytest.raises(ModelError):
         PlayerConfig(**kwargs)
@@ -155,4 +163,4 @@ def test_plays_through_the_kst_client():
         assert player.done and len(player.reached) == 2
         for T, q in zip(player.reached, [q1, robots.HOME]):
             np.testing.assert_allclose(T[:3, 3], kinematics.tcp_pose(model, q)[:3, 3], atol=2e-3)
-    assert twin.digital_outputs[2]                   # the gripper step reached the robot's output
+    assert twin.digital_outputs[2]  # the gripper step reached the robot's output

@@ -8,8 +8,16 @@ import numpy as np
 import pytest
 
 from safecobot import kinematics, robots
-from safecobot.apps.viewer.program import (FORMAT, VERSION, GripperStep, MoveStep, Program, load_program,
-                                           program_from_dict, save_program)
+from safecobot.apps.viewer.program import (
+    FORMAT,
+    VERSION,
+    GripperStep,
+    MoveStep,
+    Program,
+    load_program,
+    program_from_dict,
+    save_program,
+)
 from safecobot.errors import ProgramFileError, SafecobotError
 
 
@@ -17,8 +25,11 @@ def _program() -> Program:
     model = robots.iiwa14()
     q = robots.HOME
     T = kinematics.tcp_pose(model, q)
-    return Program((MoveStep.from_pose(T, q, "P1"), GripperStep(False), MoveStep.from_pose(T, q, "P2"),
-                    GripperStep(True, 3)), "iiwa14", 7)
+    return Program(
+        (MoveStep.from_pose(T, q, "P1"), GripperStep(False), MoveStep.from_pose(T, q, "P2"), GripperStep(True, 3)),
+        "iiwa14",
+        7,
+    )
 
 
 def test_round_trip_is_exact(tmp_path):
@@ -29,7 +40,7 @@ def test_round_trip_is_exact(tmp_path):
     assert data["format"] == FORMAT and data["version"] == VERSION
     assert data["steps"][0]["kind"] == "move" and len(data["steps"][0]["q"]) == 7
     assert data["steps"][1] == {"kind": "gripper", "open": False, "output": 0}
-    assert "\n  " in path.read_text()                     # indented: readable and diffable
+    assert "\n  " in path.read_text()  # indented: readable and diffable
 
 
 def test_pose_survives_the_file(tmp_path):
@@ -52,21 +63,24 @@ def _bad(data: dict, where: str, tmp_path) -> ProgramFileError:
     return exc.value
 
 
-@pytest.mark.parametrize("mutate, where", [
-    (lambda d: d.update(format="other"), "format"),
-    (lambda d: d.update(version=2), "version"),
-    (lambda d: d.update(robot={"name": "iiwa14", "n": 0}), "robot.n"),
-    (lambda d: d.update(steps={}), "steps"),
-    (lambda d: d["steps"][0].pop("q"), "steps[0].q"),
-    (lambda d: d["steps"][0].update(position=[0.1, 0.2]), "steps[0].position"),
-    (lambda d: d["steps"][0].update(position=[0.1, "a", 0.2]), "steps[0].position[1]"),
-    (lambda d: d["steps"][0].update(quaternion_wxyz=[2.0, 0.0, 0.0, 0.0]), "steps[0].quaternion_wxyz"),
-    (lambda d: d["steps"][0].update(q=[0.0] * 6), "steps[0].q"),
-    (lambda d: d["steps"][1].update(open="yes"), "steps[1].open"),
-    (lambda d: d["steps"][1].update(output=-1), "steps[1].output"),
-    (lambda d: d["steps"][1].update(kind="weld"), "steps[1].kind"),
-    (lambda d: d["steps"].append(3), "steps[4]"),
-])
+@pytest.mark.parametrize(
+    "mutate, where",
+    [
+        (lambda d: d.update(format="other"), "format"),
+        (lambda d: d.update(version=2), "version"),
+        (lambda d: d.update(robot={"name": "iiwa14", "n": 0}), "robot.n"),
+        (lambda d: d.update(steps={}), "steps"),
+        (lambda d: d["steps"][0].pop("q"), "steps[0].q"),
+        (lambda d: d["steps"][0].update(position=[0.1, 0.2]), "steps[0].position"),
+        (lambda d: d["steps"][0].update(position=[0.1, "a", 0.2]), "steps[0].position[1]"),
+        (lambda d: d["steps"][0].update(quaternion_wxyz=[2.0, 0.0, 0.0, 0.0]), "steps[0].quaternion_wxyz"),
+        (lambda d: d["steps"][0].update(q=[0.0] * 6), "steps[0].q"),
+        (lambda d: d["steps"][1].update(open="yes"), "steps[1].open"),
+        (lambda d: d["steps"][1].update(output=-1), "steps[1].output"),
+        (lambda d: d["steps"][1].update(kind="weld"), "steps[1].kind"),
+        (lambda d: d["steps"].append(3), "steps[4]"),
+    ],
+)
 def test_bad_fields_are_named(mutate, where, tmp_path):
     data = _program().to_dict()
     mutate(data)

@@ -23,7 +23,7 @@ def _recording(tmp_path):
     rec.record("path/taught", 0.25, [0.5, 0.0, 0.5])
     rec.record("path/taught", 0.75, [0.5, 0.1, 0.5])
     rec.record("zone", 0.5, [0.4, 0.0, 0.6, 0.2])
-    rec.record("scan/ranges", 0.0, np.ones(10))          # not a scalar: ignored by the metrics panel
+    rec.record("scan/ranges", 0.0, np.ones(10))  # not a scalar: ignored by the metrics panel
     return load_recording(rec.save(tmp_path / "r.npz"))
 
 
@@ -31,8 +31,9 @@ def test_frames_follow_the_recording(tmp_path):
     rp = Replay(MODEL, _recording(tmp_path))
     assert rp.start == 0.0 and rp.end == pytest.approx(1.0)
     assert rp.scalars == ["speed_mps"]
-    f = rp.frame_at(0.55)                                  # last sample at or before t
+    f = rp.frame_at(0.55)  # last sample at or before t
     from safecobot import kinematics
+
     np.testing.assert_allclose(f.robot, kinematics.capsule_table(MODEL, robots.HOME + 0.5))
     assert f.metrics["speed_mps"] == pytest.approx(0.05)
     assert f.taught_path.shape == (1, 3) and f.zone.radius == pytest.approx(0.2)
@@ -40,7 +41,7 @@ def test_frames_follow_the_recording(tmp_path):
     assert f.nominal_path.shape == (2, 3)
     assert rp.frame_at(0.1).zone is None and rp.frame_at(0.1).taught_path.shape == (0, 3)
     assert rp.frame_at(0.9).taught_path.shape == (2, 3)
-    assert rp.frame_at(-5.0).t == 0.0 and rp.frame_at(50.0).t == pytest.approx(1.0)   # clamped
+    assert rp.frame_at(-5.0).t == 0.0 and rp.frame_at(50.0).t == pytest.approx(1.0)  # clamped
 
 
 def test_bad_recordings(tmp_path):

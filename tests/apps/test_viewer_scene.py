@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from safecobot import geometry, kinematics, robots
-from safecobot.apps.viewer.scene import (SafetyZone, capsule_pose, cell_frame, metrics_markdown,
-                                         min_distance_segment)
+from safecobot.apps.viewer.scene import SafetyZone, capsule_pose, cell_frame, metrics_markdown, min_distance_segment
 from safecobot.errors import InputShapeError, NonFiniteError
 from safecobot.kinematics.rotations import matrix_from_quaternion_wxyz
 
@@ -27,34 +26,44 @@ def test_frame_holds_robot_capsules_and_tcp():
 
 def test_min_distance_segment_is_the_true_one():
     f = cell_frame(MODEL, robots.HOME, human=HUMAN)
-    d = min(geometry.capsule_distance(a[:3], a[3:6], a[6], b[:3], b[3:6], b[6]).distance
-            for a in f.robot for b in f.human)
+    d = min(
+        geometry.capsule_distance(a[:3], a[3:6], a[6], b[:3], b[3:6], b[6]).distance for a in f.robot for b in f.human
+    )
     assert f.metrics["min_distance_m"] == pytest.approx(d)
     seg = f.distance_segment
-    assert np.linalg.norm(seg[1] - seg[0]) == pytest.approx(d)   # surface point to surface point
+    assert np.linalg.norm(seg[1] - seg[0]) == pytest.approx(d)  # surface point to surface point
     assert min_distance_segment(f.robot, np.zeros((0, 7))) is None
 
 
 def test_given_segment_and_flat_human_table():
     seg = np.array([[0.0, 0.0, 1.0], [0.5, 0.0, 1.0]])
-    f = cell_frame(MODEL, robots.HOME, human=HUMAN.ravel(), distance_segment=seg,
-                   zone=SafetyZone((0.1, 0.2, 0.3), 0.4), nominal_path=[[0, 0, 0], [1, 0, 0]])
+    f = cell_frame(
+        MODEL,
+        robots.HOME,
+        human=HUMAN.ravel(),
+        distance_segment=seg,
+        zone=SafetyZone((0.1, 0.2, 0.3), 0.4),
+        nominal_path=[[0, 0, 0], [1, 0, 0]],
+    )
     np.testing.assert_array_equal(f.distance_segment, seg)
     assert f.human.shape == (2, 7) and f.zone.radius == 0.4 and f.nominal_path.shape == (2, 3)
 
 
-@pytest.mark.parametrize("kwargs, err", [
-    (dict(q=np.zeros(6)), InputShapeError),
-    (dict(q=np.full(7, np.nan)), NonFiniteError),
-    (dict(human=np.zeros((2, 6))), InputShapeError),
-    (dict(human=np.full((1, 7), np.inf)), NonFiniteError),
-    (dict(human=np.array([[0, 0, 0, 1, 0, 0, -0.1]])), InputShapeError),
-    (dict(nominal_path=np.zeros((3, 2))), InputShapeError),
-    (dict(taught_path=np.array([[0.0, np.nan, 0.0]])), NonFiniteError),
-    (dict(distance_segment=np.zeros(3)), InputShapeError),
-    (dict(metrics={"x": float("nan")}), NonFiniteError),
-    (dict(t=float("inf")), NonFiniteError),
-])
+@pytest.mark.parametrize(
+    "kwargs, err",
+    [
+        (dict(q=np.zeros(6)), InputShapeError),
+        (dict(q=np.full(7, np.nan)), NonFiniteError),
+        (dict(human=np.zeros((2, 6))), InputShapeError),
+        (dict(human=np.full((1, 7), np.inf)), NonFiniteError),
+        (dict(human=np.array([[0, 0, 0, 1, 0, 0, -0.1]])), InputShapeError),
+        (dict(nominal_path=np.zeros((3, 2))), InputShapeError),
+        (dict(taught_path=np.array([[0.0, np.nan, 0.0]])), NonFiniteError),
+        (dict(distance_segment=np.zeros(3)), InputShapeError),
+        (dict(metrics={"x": float("nan")}), NonFiniteError),
+        (dict(t=float("inf")), NonFiniteError),
+    ],
+)
 def test_bad_input_is_refused(kwargs, err):
     q = kwargs.pop("q", robots.HOME)
     with pytest.raises(err):
@@ -101,9 +110,14 @@ def test_cell_view_draws_and_updates_nodes():
     server = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
     try:
         view = CellView(server)
-        f = cell_frame(MODEL, robots.HOME, human=HUMAN, nominal_path=[[0.5, 0, 0.5], [0.5, 0.4, 0.5]],
-                       taught_path=[[0.5, 0, 0.5], [0.5, 0.1, 0.5], [0.4, 0.1, 0.5]],
-                       zone=SafetyZone((0.5, 0.0, 0.5), 0.3))
+        f = cell_frame(
+            MODEL,
+            robots.HOME,
+            human=HUMAN,
+            nominal_path=[[0.5, 0, 0.5], [0.5, 0.4, 0.5]],
+            taught_path=[[0.5, 0, 0.5], [0.5, 0.1, 0.5], [0.4, 0.1, 0.5]],
+            zone=SafetyZone((0.5, 0.0, 0.5), 0.3),
+        )
         view.show(f)
         assert len(view._robot) == len(MODEL.capsules) and len(view._human) == 2
         cyl = view._robot[1].cyl

@@ -28,8 +28,8 @@ def test_jogs_move_along_one_axis_only(taught):
     s, start, poses = taught
     p = np.array([start] + [m.position for m in poses])
     for d, (axis, sign) in zip(np.diff(p, axis=0), ((0, 1), (1, 1), (2, -1))):
-        assert sign * d[axis] > 0.03                             # 20 N for 0.6 s moves ~4-6 cm
-        assert np.abs(np.delete(d, axis)).max() < 5e-5           # precision: off-axis below 0.05 mm
+        assert sign * d[axis] > 0.03  # 20 N for 0.6 s moves ~4-6 cm
+        assert np.abs(np.delete(d, axis)).max() < 5e-5  # precision: off-axis below 0.05 mm
 
 
 def test_saved_poses_are_exact(taught):

@@ -138,7 +138,7 @@ def test_teach_save_gripper_program_and_play_through_kst(cell, tmp_path):
         _push(srv, hand, (0.0, 20.0, 0.0))
         _wait_rest(page, srv, hand)
         p1 = kinematics.tcp_pose(twin.model, _server_q(srv))[:3, 3]
-        assert p1[1] - p0[1] > 2e-3                                   # it moved along the push
+        assert p1[1] - p0[1] > 2e-3  # it moved along the push
         assert np.abs(np.delete(p1 - p0, 1)).max() < 0.1 * (p1[1] - p0[1])  # and mostly along it only
 
         # save pose: the server robot's joints and its exact TCP pose
@@ -169,11 +169,11 @@ def test_teach_save_gripper_program_and_play_through_kst(cell, tmp_path):
         assert page.error == "" and len(page.session.program.moves) == 1
         _run(page, page._play)
         assert page.error == "" and page.session.mode == PLAY
-        _wait_for(lambda: page.session.mode, lambda mode: mode == TEACH)   # the program played to its end
+        _wait_for(lambda: page.session.mode, lambda mode: mode == TEACH)  # the program played to its end
         assert page.played.startswith("played 1/1 poses")
         reached = kinematics.tcp_pose(twin.model, _server_q(srv))[:3, 3]
         assert np.linalg.norm(reached - np.array(step.position)) < 5e-4
-        assert twin.digital_outputs[0]                                     # the program's gripper close
+        assert twin.digital_outputs[0]  # the program's gripper close
         assert client.mode == "servo_joints"
     finally:
         h.close()
@@ -186,8 +186,10 @@ def test_teach_save_gripper_program_and_play_through_kst(cell, tmp_path):
 def test_cli_serves_the_real_robot_page_and_hands_the_robot_back(cell):
     srv, _, _ = cell
     sessions0 = srv.sessions
-    r = CliRunner().invoke(app, ["view", "teach", "--kst", f"127.0.0.1:{srv.address[1]}", "--port", str(_free_port()),
-                                 "--serve-for", "0.5"])
+    r = CliRunner().invoke(
+        app,
+        ["view", "teach", "--kst", f"127.0.0.1:{srv.address[1]}", "--port", str(_free_port()), "--serve-for", "0.5"],
+    )
     assert r.exit_code == 0, r.output
     assert "safecobot view (teach, real robot): open http://127.0.0.1:" in r.output
     assert srv.sessions == sessions0 + 1
@@ -199,11 +201,24 @@ def test_ctrl_c_hands_the_robot_back(cell):
     """``safecobot view teach --kst`` as its own process: Ctrl-C (SIGINT) leaves DirectServo and disconnects."""
     srv, _, _ = cell
     sessions0 = srv.sessions
-    proc = subprocess.Popen([sys.executable, "-m", "safecobot.apps.cli", "view", "teach", "--kst",
-                             f"127.0.0.1:{srv.address[1]}", "--port", str(_free_port())],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env={**os.environ, "PYTHONUNBUFFERED": "1"},
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "safecobot.apps.cli",
+            "view",
+            "teach",
+            "--kst",
+            f"127.0.0.1:{srv.address[1]}",
+            "--port",
+            str(_free_port()),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     lines: list[str] = []
     reader = threading.Thread(target=lambda: lines.extend(proc.stdout), daemon=True)
     reader.start()
@@ -225,14 +240,15 @@ def test_ctrl_c_hands_the_robot_back(cell):
 
 
 def test_connection_failure_is_a_clear_error():
-    closed = _free_port()                                   # nothing listens there
+    closed = _free_port()  # nothing listens there
     with pytest.raises(ConnectionClosedError, match=f"cannot connect to the KST server at 127.0.0.1:{closed}"):
         kst_teach_session("127.0.0.1", closed)
     with pytest.raises(ConnectionClosedError, match="KST server"):
         open_viewer("teach", port=_free_port(), kst=f"127.0.0.1:{closed}")
     runner = CliRunner()
-    r = runner.invoke(app, ["view", "teach", "--kst", f"127.0.0.1:{closed}", "--port", str(_free_port()),
-                            "--serve-for", "0.5"])
+    r = runner.invoke(
+        app, ["view", "teach", "--kst", f"127.0.0.1:{closed}", "--port", str(_free_port()), "--serve-for", "0.5"]
+    )
     text = " ".join(r.output.split())
     assert r.exit_code == 2 and f"cannot connect to the KST server at 127.0.0.1:{closed}" in text, r.output
     assert "Traceback" not in r.output
@@ -248,13 +264,13 @@ def test_a_lost_connection_stops_the_loop_with_a_message_not_a_crash(tmp_path):
     srv = KstServer(twin_teach_session().robot, port=0).start()
     try:
         h = open_viewer("teach", port=_free_port(), kst=f"127.0.0.1:{srv.address[1]}", out=str(tmp_path))
-        _run(h.page, lambda: None)                         # the loop runs
+        _run(h.page, lambda: None)  # the loop runs
     finally:
-        srv.stop()                                         # the robot's server goes away under the page
+        srv.stop()  # the robot's server goes away under the page
     try:
         page = h.page
         _wait_for(lambda: page._thread.is_alive(), lambda alive: not alive)
         assert "the robot loop stopped" in page.error and "KST server" in page.error
         assert not page.session.robot.connected
     finally:
-        h.close()                                          # nothing left to hand back: no error either
+        h.close()  # nothing left to hand back: no error either

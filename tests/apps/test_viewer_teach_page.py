@@ -37,15 +37,15 @@ def test_commands_texts_and_recording(tmp_path):
     page = h.page
     try:
         assert program_markdown(page.session).startswith("*empty program")
-        _run(page, page.session.play)                       # nothing to play: an error on the page, no crash
+        _run(page, page.session.play)  # nothing to play: an error on the page, no crash
         _run(page, lambda: None)
-        assert page.error == ""                             # each command clears the last error
+        assert page.error == ""  # each command clears the last error
         _run(page, page.session.play)
         assert "no poses" in page.status_markdown()
         _run(page, lambda: page.session.jog("+y"))
         rest = threading.Event()
         _run(page, lambda: None)
-        while not rest.is_set():                            # wait for rest through the robot thread itself
+        while not rest.is_set():  # wait for rest through the robot thread itself
             _run(page, lambda: page.session.at_rest and rest.set())
         _run(page, page._save_pose)
         _run(page, lambda: page.session.gripper(False))

@@ -22,12 +22,13 @@ def test_beta_eq_3_32():
     d0, d_cr = 0.15, 0.05
     grid = np.concatenate([np.linspace(-0.1, 1.5, 1601), [d_cr, d_cr + 1e-12, d_cr + d0]])
     # the thesis form 2/(1+e)-1 loses digits by cancellation where beta is small: compare absolutely
-    np.testing.assert_allclose(A.attraction_scale(grid, d0, d_cr), [thesis_beta(d, d0, d_cr) for d in grid],
-                               rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(
+        A.attraction_scale(grid, d0, d_cr), [thesis_beta(d, d0, d_cr) for d in grid], rtol=1e-14, atol=1e-15
+    )
     # where it matters, relative accuracy against the thesis form in 50-digit arithmetic (mpmath, with sympy)
     mp.mp.dps = 50
     small = np.linspace(d_cr + 1e-6, d_cr + 1e-2, 50)
-    exact = [float(2 / (1 + mp.exp(-((mp.mpf(d) - mp.mpf(d_cr)) / mp.mpf(d0)) ** 2)) - 1) for d in small]
+    exact = [float(2 / (1 + mp.exp(-(((mp.mpf(d) - mp.mpf(d_cr)) / mp.mpf(d0)) ** 2))) - 1) for d in small]
     np.testing.assert_allclose(A.attraction_scale(small, d0, d_cr), exact, rtol=1e-14, atol=0)
     assert A.attraction_scale(d_cr + d0, d0, d_cr) == pytest.approx(2 / (1 + math.exp(-1)) - 1)
     assert A.attraction_scale(np.inf, d0, d_cr) == 1.0

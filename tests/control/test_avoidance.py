@@ -38,8 +38,20 @@ def test_step_returns_command_and_a_reused_record(ctrl):
     qd2, info2 = ctrl.step(HOME, qd, P0, forearm(0.3), out=out)
     assert qd2 is out and info2 is info and info.d_min > kept.d_min  # the record is overwritten, the copy is not
     d = info.as_dict()
-    assert set(d) >= {"d_min", "r1", "r2", "s", "v_rel", "v_rep", "gamma", "beta", "robot_capsule", "link",
-                      "human_capsule", "limited"} and isinstance(d["r1"], list)
+    assert set(d) >= {
+        "d_min",
+        "r1",
+        "r2",
+        "s",
+        "v_rel",
+        "v_rep",
+        "gamma",
+        "beta",
+        "robot_capsule",
+        "link",
+        "human_capsule",
+        "limited",
+    } and isinstance(d["r1"], list)
 
 
 def test_info_geometry_is_consistent(ctrl):
@@ -49,8 +61,10 @@ def test_info_geometry_is_consistent(ctrl):
     r1, r2, s = info.r1, info.r2, info.s
     np.testing.assert_allclose(s, (r1 - r2) / np.linalg.norm(r1 - r2), atol=1e-14)  # eq. 3.24
     A = sc.kinematics.capsule_table(M, HOME)
-    ref = min((sc.geometry.capsule_distance(a[:3], a[3:6], a[6], H[0, :3], H[0, 3:6], H[0, 6]).distance, i)
-              for i, a in enumerate(A))
+    ref = min(
+        (sc.geometry.capsule_distance(a[:3], a[3:6], a[6], H[0, :3], H[0, 3:6], H[0, 6]).distance, i)
+        for i, a in enumerate(A)
+    )
     assert info.d_min == pytest.approx(ref[0], abs=1e-14) and info.robot_capsule == ref[1]
     assert info.d_min == pytest.approx(np.linalg.norm(r1 - r2) - A[info.robot_capsule, 6] - H[0, 6], abs=1e-14)
     np.testing.assert_allclose(info.eef, P0, atol=1e-15)
@@ -103,25 +117,28 @@ def test_lists_and_readonly_arrays_are_accepted(ctrl):
     np.testing.assert_array_equal(a, b)
 
 
-@pytest.mark.parametrize("kwargs,error,match", [
-    ({"q": np.zeros(6)}, InputShapeError, "q must have shape"),
-    ({"qd": np.zeros(8)}, InputShapeError, "qd must have shape"),
-    ({"goal": np.zeros(2)}, InputShapeError, "goal"),
-    ({"human": np.zeros((2, 6))}, InputShapeError, r"\(k, 7\)"),
-    ({"human": np.zeros(7)}, InputShapeError, r"\(k, 7\)"),
-    ({"human_velocity": np.zeros((1, 3))}, InputShapeError, "human_velocity"),
-    ({"human_velocity": np.zeros((2, 2, 3))}, InputShapeError, "human_velocity"),
-    ({"human": np.zeros((17, 7))}, InputShapeError, "capacity"),
-    ({"human": np.array([[0, 0, 0, 1, 0, 0, -0.1]])}, InputShapeError, "radii"),
-    ({"human": np.array([[0, 0, np.nan, 1, 0, 0, 0.1]])}, NonFiniteError, "human"),
-    ({"human_velocity": np.full((1, 2, 3), np.inf)}, NonFiniteError, "human_velocity"),
-    ({"human_velocity": np.full((1, 2, 3), 1e300)}, NonFiniteError, "human_velocity"),
-    ({"qd": np.full(7, 1e300)}, NonFiniteError, "qd"),
-    ({"q": np.full(7, np.nan)}, NonFiniteError, "q holds"),
-    ({"goal": [0.0, np.nan, 0.0]}, NonFiniteError, "goal"),
-    ({"human": "torso"}, InputTypeError, "human"),
-    ({"q": ["a"] * 7}, InputTypeError, "q"),
-])
+@pytest.mark.parametrize(
+    "kwargs,error,match",
+    [
+        ({"q": np.zeros(6)}, InputShapeError, "q must have shape"),
+        ({"qd": np.zeros(8)}, InputShapeError, "qd must have shape"),
+        ({"goal": np.zeros(2)}, InputShapeError, "goal"),
+        ({"human": np.zeros((2, 6))}, InputShapeError, r"\(k, 7\)"),
+        ({"human": np.zeros(7)}, InputShapeError, r"\(k, 7\)"),
+        ({"human_velocity": np.zeros((1, 3))}, InputShapeError, "human_velocity"),
+        ({"human_velocity": np.zeros((2, 2, 3))}, InputShapeError, "human_velocity"),
+        ({"human": np.zeros((17, 7))}, InputShapeError, "capacity"),
+        ({"human": np.array([[0, 0, 0, 1, 0, 0, -0.1]])}, InputShapeError, "radii"),
+        ({"human": np.array([[0, 0, np.nan, 1, 0, 0, 0.1]])}, NonFiniteError, "human"),
+        ({"human_velocity": np.full((1, 2, 3), np.inf)}, NonFiniteError, "human_velocity"),
+        ({"human_velocity": np.full((1, 2, 3), 1e300)}, NonFiniteError, "human_velocity"),
+        ({"qd": np.full(7, 1e300)}, NonFiniteError, "qd"),
+        ({"q": np.full(7, np.nan)}, NonFiniteError, "q holds"),
+        ({"goal": [0.0, np.nan, 0.0]}, NonFiniteError, "goal"),
+        ({"human": "torso"}, InputTypeError, "human"),
+        ({"q": ["a"] * 7}, InputTypeError, "q"),
+    ],
+)
 def test_bad_inputs_raise_typed_errors_and_leave_the_state(ctrl, kwargs, error, match):
     ctrl.reset()
     ctrl.step(HOME, np.zeros(7), P0, forearm(0.2))
@@ -135,8 +152,9 @@ def test_bad_inputs_raise_typed_errors_and_leave_the_state(ctrl, kwargs, error, 
 
 def test_constructor_checks():
     with pytest.raises(ModelError, match="capsules"):
-        AvoidanceController(sc.robots.RobotModel.from_dh([0.0], [0.0], [0.3], [1.0], [[0, 0, 0]], [np.eye(3) * 0.01],
-                                                          capsules=()))
+        AvoidanceController(
+            sc.robots.RobotModel.from_dh([0.0], [0.0], [0.3], [1.0], [[0, 0, 0]], [np.eye(3) * 0.01], capsules=())
+        )
     with pytest.raises(InputTypeError):
         AvoidanceController(M, config={"kp": 1.0})
     with pytest.raises(ModelError, match="limit_zone"):
@@ -184,8 +202,9 @@ robot_q = st.lists(st.floats(-1.02, 1.02), min_size=7, max_size=7)
 
 
 @settings(max_examples=150, deadline=None)
-@given(robot_q, st.lists(st.floats(-3, 3), min_size=7, max_size=7), st.integers(0, 7), st.integers(0, 2**31),
-       st.booleans())
+@given(
+    robot_q, st.lists(st.floats(-3, 3), min_size=7, max_size=7), st.integers(0, 7), st.integers(0, 2**31), st.booleans()
+)
 def test_limits_are_never_violated(qf, vf, k, seed, active):
     c = AvoidanceController(M)
     c.reset(active=active)
@@ -194,8 +213,9 @@ def test_limits_are_never_violated(qf, vf, k, seed, active):
     qd = np.array(vf) * M.qd_max
     tcp = sc.kinematics.tcp_pose(M, q)[:3, 3]
     for _ in range(5):
-        H = np.column_stack([tcp + rng.normal(0, 0.3, (k, 3)), tcp + rng.normal(0, 0.3, (k, 3)),
-                             rng.uniform(0.0, 0.2, k)])
+        H = np.column_stack(
+            [tcp + rng.normal(0, 0.3, (k, 3)), tcp + rng.normal(0, 0.3, (k, 3)), rng.uniform(0.0, 0.2, k)]
+        )
         goal = tcp + rng.normal(0, 1.0, 3)  # far goals too: large attraction
         cmd, info = c.step(q, qd, goal, H, rng.normal(0, 2.0, (k, 2, 3)), active=active)
         assert np.all(np.isfinite(cmd))
@@ -233,12 +253,12 @@ def test_limit_margin_is_checked_and_zero_restores_the_bare_limits():
         AvoidanceConfig(limit_margin=-0.01)
     c = AvoidanceController(M, AvoidanceConfig(limit_margin=0.0))
     q = HOME.copy()
-    q[0] = M.q_max[0] - 0.02                      # inside the default margin, not past the bare limit
+    q[0] = M.q_max[0] - 0.02  # inside the default margin, not past the bare limit
     goal = sc.kinematics.tcp_pose(M, np.r_[M.q_max[0] + 0.5, q[1:]])[:3, 3]
     cmd, _ = c.step(q, np.zeros(7), goal, np.zeros((0, 7)))
-    assert cmd[0] > 0.0                           # no margin: it may still go on towards q_max
+    assert cmd[0] > 0.0  # no margin: it may still go on towards q_max
     cmd, _ = AvoidanceController(M).step(q, np.zeros(7), goal, np.zeros((0, 7)))
-    assert cmd[0] <= 0.0                          # the default margin: it moves back inside
+    assert cmd[0] <= 0.0  # the default margin: it moves back inside
 
 
 # ------------------------------------------------------------------------------------ continuity
@@ -272,8 +292,10 @@ def gamma_sensitivity(info, q):
     J_cp = sc.kinematics.jacobian(M, q, link=info.link, point=T[:3, :3].T @ (info.r1 - T[:3, 3]))[:3]
     J_e = sc.kinematics.jacobian(M, q)[:3]
     psi = -CFG.kp * info.error + info.psi_i
-    return (sc.kinematics.dls(J_cp, CFG.damping) @ (info.v_rep * info.s)
-            - (1 - info.beta) * sc.kinematics.dls(J_e, CFG.damping) @ psi)
+    return (
+        sc.kinematics.dls(J_cp, CFG.damping) @ (info.v_rep * info.s)
+        - (1 - info.beta) * sc.kinematics.dls(J_e, CFG.damping) @ psi
+    )
 
 
 @pytest.mark.parametrize("direction", ["on", "off", "fresh"])
@@ -300,15 +322,15 @@ def test_switching_with_the_coworker_close_gives_no_jump(direction):
     window = range(k0, k0 + 200)
     w_max = max(np.abs(gamma_sensitivity(rows[k], qs[k])).max() for k in window)
     # the per-cycle change at (almost) constant gamma: before the switch, or once settled (gamma > 0.98)
-    smooth = jumps[400:600].max() if fresh else jumps[k0 - 100:k0].max()
+    smooth = jumps[400:600].max() if fresh else jumps[k0 - 100 : k0].max()
     bound = max_step_change(CFG.dt, CFG.tau) * w_max + 2 * smooth
-    assert jumps[k0:k0 + 200].max() <= bound
+    assert jumps[k0 : k0 + 200].max() <= bound
     if fresh:
         assert jumps[0] == 0.0  # the first command of a fresh activation at the goal is zero
-    gammas = [r.gamma for r in rows[k0:k0 + 200]]
+    gammas = [r.gamma for r in rows[k0 : k0 + 200]]
     assert np.max(np.abs(np.diff(gammas))) <= max_step_change(CFG.dt, CFG.tau) + 1e-15
     # the same switch without reshaping (tau = 1e-5 s) jumps by about |w|
     cmds_hard, _ = switch_run("on" if fresh else direction, cfg=AvoidanceConfig(a_max=1e4), fresh=fresh)
-    hard = np.abs(np.diff(np.vstack([np.zeros(7), cmds_hard]), axis=0)).max(axis=1)[k0:k0 + 5].max()
+    hard = np.abs(np.diff(np.vstack([np.zeros(7), cmds_hard]), axis=0)).max(axis=1)[k0 : k0 + 5].max()
     w_switch = np.abs(gamma_sensitivity(rows[k0], qs[k0])).max()
-    assert hard > 30 * jumps[k0:k0 + 200].max() and hard > 0.5 * w_switch
+    assert hard > 30 * jumps[k0 : k0 + 200].max() and hard > 0.5 * w_switch

@@ -13,7 +13,7 @@ from safecobot.control import _kernels as K
 def test_fields_read_their_slots():
     buf = np.zeros(K.INFO_LEN)
     buf[K.I_DMIN] = 0.12
-    buf[K.I_R1:K.I_R1 + 3] = [1, 2, 3]
+    buf[K.I_R1 : K.I_R1 + 3] = [1, 2, 3]
     buf[K.I_ROBOT_CAP] = 2
     buf[K.I_LIMITED] = LIMIT_VELOCITY | LIMIT_EEF
     buf[K.I_IN_ZONE] = 1.0

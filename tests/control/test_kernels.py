@@ -32,29 +32,47 @@ def test_dls3_matches_numpy_also_for_partial_jacobians(rank):
             J6[:3, :cols] = rng.normal(size=(3, rank)) @ rng.normal(size=(rank, cols)) if rank else 0.0
         v = rng.normal(size=3)
         out = np.full(7, 0.25)
-        K.dls3_into(J6, 0.05 ** 2, v[0], v[1], v[2], out, False)
+        K.dls3_into(J6, 0.05**2, v[0], v[1], v[2], out, False)
         np.testing.assert_allclose(out, numpy_dls(J6[:3], 0.05, v), rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(out, sc.kinematics.dls(J6[:3], 0.05) @ v, rtol=1e-9, atol=1e-12)
         added = np.full(7, 0.25)
-        K.dls3_into(J6, 0.05 ** 2, v[0], v[1], v[2], added, True)
+        K.dls3_into(J6, 0.05**2, v[0], v[1], v[2], added, True)
         np.testing.assert_allclose(added, 0.25 + out, rtol=1e-12, atol=1e-15)
 
 
 def test_scalar_equations_match_the_numpy_ones_on_their_boundaries():
     c = CFG
     d0 = 0.2
-    ds = [-0.1, 0.0, c.d_cr, c.d_cr + 1e-13, c.d_cr + 0.01, c.d_cr + d0 / 2, c.d_cr + d0 - 1e-13, c.d_cr + d0,
-          c.d_cr + d0 + 1e-13, c.l1, c.l1 + 1e-13, 0.3, c.l2 - 1e-13, c.l2, 1.0, np.inf]
+    ds = [
+        -0.1,
+        0.0,
+        c.d_cr,
+        c.d_cr + 1e-13,
+        c.d_cr + 0.01,
+        c.d_cr + d0 / 2,
+        c.d_cr + d0 - 1e-13,
+        c.d_cr + d0,
+        c.d_cr + d0 + 1e-13,
+        c.l1,
+        c.l1 + 1e-13,
+        0.3,
+        c.l2 - 1e-13,
+        c.l2,
+        1.0,
+        np.inf,
+    ]
     vs = [-1.0, -1e-13, 0.0, 1e-13, 0.4]
     for v in vs:
         assert K.influence_distance(v, c.d1, c.c_v) == repulsion.influence_distance(v, c.d1, c.c_v)
     for d in ds:
         want = min(float(repulsion.distance_repulsion(d, d0, c.d_cr, c.k1)), c.v_rep_max)
         assert K.distance_repulsion(d, d0, c.d_cr, c.k1, c.v_rep_max) == pytest.approx(want, rel=1e-15, abs=0)
-        assert K.proximity_blend(d, c.l1, c.l2) == pytest.approx(float(repulsion.proximity_blend(d, c.l1, c.l2)),
-                                                                 rel=1e-15, abs=1e-300)
-        assert K.attraction_scale(d, d0, c.d_cr) == pytest.approx(float(attraction.attraction_scale(d, d0, c.d_cr)),
-                                                                  rel=1e-15, abs=1e-300)
+        assert K.proximity_blend(d, c.l1, c.l2) == pytest.approx(
+            float(repulsion.proximity_blend(d, c.l1, c.l2)), rel=1e-15, abs=1e-300
+        )
+        assert K.attraction_scale(d, d0, c.d_cr) == pytest.approx(
+            float(attraction.attraction_scale(d, d0, c.d_cr)), rel=1e-15, abs=1e-300
+        )
         for v in vs:
             cc = K.proximity_blend(d, c.l1, c.l2)
             assert K.velocity_repulsion(v, cc, c.k2) == float(repulsion.velocity_repulsion(v, cc, c.k2))

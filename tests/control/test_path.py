@@ -20,13 +20,16 @@ def test_segment_geometry():
         s.start[0] = 1.0  # read-only
 
 
-@pytest.mark.parametrize("kwargs,error", [
-    ({"start": [0, 0, 0], "end": [0, 0, 0]}, ModelError),
-    ({"start": [0, 0], "end": [1, 0, 0]}, InputShapeError),
-    ({"start": [0, 0, np.nan], "end": [1, 0, 0]}, NonFiniteError),
-    ({"start": [0, 0, 0], "end": [1, 0, 0], "speed": 0.0}, ModelError),
-    ({"start": [0, 0, 0], "end": [1, 0, 0], "speed": True}, ModelError),
-])
+@pytest.mark.parametrize(
+    "kwargs,error",
+    [
+        ({"start": [0, 0, 0], "end": [0, 0, 0]}, ModelError),
+        ({"start": [0, 0], "end": [1, 0, 0]}, InputShapeError),
+        ({"start": [0, 0, np.nan], "end": [1, 0, 0]}, NonFiniteError),
+        ({"start": [0, 0, 0], "end": [1, 0, 0], "speed": 0.0}, ModelError),
+        ({"start": [0, 0, 0], "end": [1, 0, 0], "speed": True}, ModelError),
+    ],
+)
 def test_segment_validation(kwargs, error):
     with pytest.raises(error):
         Segment(**kwargs)

@@ -13,9 +13,16 @@ from safecobot.robots.model import Capsule
 
 L, R_ARM = 0.8, 0.05  # arm length and capsule radius [m]
 ARM = sc.robots.RobotModel.from_dh(
-    [0.0], [0.0], [0.0], [1.0], [[0.4, 0.0, 0.0]], [np.eye(3) * 0.01],
+    [0.0],
+    [0.0],
+    [0.0],
+    [1.0],
+    [[0.4, 0.0, 0.0]],
+    [np.eye(3) * 0.01],
     tool=np.block([[np.eye(3), np.array([[L], [0.0], [0.0]])], [np.zeros((1, 3)), np.ones((1, 1))]]),
-    capsules=(Capsule(1, np.zeros(3), np.array([L, 0.0, 0.0]), R_ARM),), name="one-joint arm")
+    capsules=(Capsule(1, np.zeros(3), np.array([L, 0.0, 0.0]), R_ARM),),
+    name="one-joint arm",
+)
 
 
 def by_hand(cfg, theta, qd, goal, hx, hy, rh, vh, steps):
@@ -30,8 +37,13 @@ def by_hand(cfg, theta, qd, goal, hx, hy, rh, vh, steps):
     d0 = cfg.d1 - cfg.c_v * v_rel if v_rel < 0 else cfg.d1  # (3.26); the low-pass of a constant is itself
     gap = d_min - cfg.d_cr
     v1 = 0.0 if gap >= d0 else cfg.k1 * (d0 / gap - 1) if gap > 0 else cfg.v_rep_max  # (3.25), saturated inside d_cr
-    c = 1.0 if d_min <= cfg.l1 else 0.0 if d_min >= cfg.l2 else (1 + math.cos(math.pi * (d_min - cfg.l1)
-                                                                              / (cfg.l2 - cfg.l1))) / 2  # (3.28)
+    c = (
+        1.0
+        if d_min <= cfg.l1
+        else 0.0
+        if d_min >= cfg.l2
+        else (1 + math.cos(math.pi * (d_min - cfg.l1) / (cfg.l2 - cfg.l1))) / 2
+    )  # (3.28)
     v2 = -c * cfg.k2 * v_rel if v_rel < 0 else 0.0  # (3.27)
     v_rep = min(v1 + v2, cfg.v_rep_max)
     gamma = 1 - math.exp(-steps * cfg.dt / cfg.tau)  # Alg. 3.2, t = now - t0
@@ -39,7 +51,7 @@ def by_hand(cfg, theta, qd, goal, hx, hy, rh, vh, steps):
     e = L * u - goal  # (3.29)
     psi_i = -cfg.ki * cfg.dt * (steps + 1) * e if gap > d0 else np.zeros(3)  # Alg. 3.3 (zero while in the zone)
     v_att = (1 - gamma * (1 - beta)) * (-cfg.kp * e + psi_i)  # (3.30), (3.31) with the switch blend
-    lam2 = cfg.damping ** 2
+    lam2 = cfg.damping**2
     qd_att = (L * perp) @ v_att / (L * L + lam2)  # (3.34) for a 3 x 1 Jacobian: J^T v / (J^T J + lambda^2)
     qd_rep = (t * perp) @ (gamma * v_rep * s) / (t * t + lam2)  # (3.33) with (3.23)
     cmd = qd_att + qd_rep  # (3.35)
@@ -47,13 +59,16 @@ def by_hand(cfg, theta, qd, goal, hx, hy, rh, vh, steps):
     return cmd, (d_min, v_rel, v_rep, gamma, beta)
 
 
-@pytest.mark.parametrize("hx,hy,vh", [
-    (0.5, 0.25, [0.0, -0.3, 0.0]),  # overlapping (d_min < 0): saturated repulsion, beta = 0
-    (0.3, 0.35, [0.1, 0.0, 0.0]),  # inside the zone, human moving along x
-    (0.9, 0.6, [0.0, 0.0, 0.0]),  # outside the distance zone: velocity repulsion only, integral accumulates
-    (0.6, 0.3, [0.2, 0.2, 0.0]),  # inside d_cr
-    (0.45, 0.4, [0.0, -0.8, 0.0]),  # approaching fast: zone enlarged, velocity repulsion
-])
+@pytest.mark.parametrize(
+    "hx,hy,vh",
+    [
+        (0.5, 0.25, [0.0, -0.3, 0.0]),  # overlapping (d_min < 0): saturated repulsion, beta = 0
+        (0.3, 0.35, [0.1, 0.0, 0.0]),  # inside the zone, human moving along x
+        (0.9, 0.6, [0.0, 0.0, 0.0]),  # outside the distance zone: velocity repulsion only, integral accumulates
+        (0.6, 0.3, [0.2, 0.2, 0.0]),  # inside d_cr
+        (0.45, 0.4, [0.0, -0.8, 0.0]),  # approaching fast: zone enlarged, velocity repulsion
+    ],
+)
 @pytest.mark.parametrize("controller", [ReferenceAvoidanceController, AvoidanceController])
 def test_one_joint_arm_by_hand(controller, hx, hy, vh):
     cfg = AvoidanceConfig()
@@ -67,4 +82,5 @@ def test_one_joint_arm_by_hand(controller, hx, hy, vh):
         want, (d_min, v_rel, v_rep, gamma, beta) = by_hand(cfg, theta, qd, goal, hx, hy, rh, np.array(vh), k)
         assert cmd[0] == pytest.approx(want, rel=1e-10, abs=1e-14)
         assert (info.d_min, info.v_rel, info.v_rep, info.gamma, info.beta) == pytest.approx(
-            (d_min, v_rel, v_rep, gamma, beta), rel=1e-12, abs=1e-15)
+            (d_min, v_rel, v_rep, gamma, beta), rel=1e-12, abs=1e-15
+        )

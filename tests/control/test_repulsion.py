@@ -68,8 +68,12 @@ def test_influence_distance_is_continuous_and_grows_with_approach_speed():
 
 def test_distance_repulsion_eq_3_25_and_its_boundaries():
     d0, d_cr, k1 = 0.2, 0.05, 0.08
-    grid = np.concatenate([np.linspace(-0.1, 0.6, 701), [d_cr, d_cr + 1e-12, d_cr + d0, d_cr + d0 - 1e-12,
-                                                         d_cr + d0 + 1e-12, d_cr + d0 / 2]])
+    grid = np.concatenate(
+        [
+            np.linspace(-0.1, 0.6, 701),
+            [d_cr, d_cr + 1e-12, d_cr + d0, d_cr + d0 - 1e-12, d_cr + d0 + 1e-12, d_cr + d0 / 2],
+        ]
+    )
     got = R.distance_repulsion(grid, d0, d_cr, k1)
     want = np.array([thesis_v_rep1(d, d0, d_cr, k1) for d in grid])
     np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-17)

@@ -118,8 +118,11 @@ def test_straight_line_task_completes_without_a_human():
 def test_assembly_like_task_pauses_for_the_coworker_and_stays_continuous():
     """Alg. 3.4 / Fig. 3.22: avoidance on, off (clip insertion), on; the coworker comes close during
     the first segment and again around the switches."""
-    path = TaskPath.from_points([P0, P0 + [0, 0.15, 0], P0 + [0, 0.25, 0], P0 + [0, 0.4, 0]],
-                                avoidance=[True, False, True], speeds=[0.1, 0.05, 0.1])
+    path = TaskPath.from_points(
+        [P0, P0 + [0, 0.15, 0], P0 + [0, 0.25, 0], P0 + [0, 0.4, 0]],
+        avoidance=[True, False, True],
+        speeds=[0.1, 0.05, 0.1],
+    )
 
     def offset(t):
         """x of the coworker's forearm in front of the robot: 1 m away, 0.25 m during two visits (0.5 s ramps)."""
@@ -152,4 +155,4 @@ def test_assembly_like_task_pauses_for_the_coworker_and_stays_continuous():
     switches = [k for k in range(1, len(log)) if log[k][3] != log[k - 1][3]]
     assert len(switches) == 2
     for k in switches:  # no jump at the mode switches beyond the ordinary cycle-to-cycle change
-        assert jumps[k - 1:k + 50].max() < 0.01
+        assert jumps[k - 1 : k + 50].max() < 0.01

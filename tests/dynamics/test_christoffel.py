@@ -22,6 +22,7 @@ def test_christoffel_matches_pinocchio_route(model, rng):
 @pytest.mark.parametrize("name", ["iiwa14", "iiwa7-media-flange-tool", "random5", "random13"])
 def test_christoffel_matches_finite_differences_and_closed_form(name, rng):
     from models import MODELS
+
     m = MODELS[name]
     q = random_state(m, rng)[0]
     G = sc.dynamics.christoffel(m, q)

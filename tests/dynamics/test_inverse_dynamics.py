@@ -22,8 +22,11 @@ def test_inverse_dynamics_matches_pinocchio_and_numpy(model, rng):
 def test_decomposition_tau_equals_M_qdd_plus_C_qd_plus_g(model, rng):
     q, qd, qdd, _ = random_state(model, rng)
     tau = sc.dynamics.inverse_dynamics(model, q, qd, qdd)
-    rhs = (sc.dynamics.mass_matrix(model, q) @ qdd + sc.dynamics.coriolis_matrix(model, q, qd) @ qd
-           + sc.dynamics.gravity_torques(model, q))
+    rhs = (
+        sc.dynamics.mass_matrix(model, q) @ qdd
+        + sc.dynamics.coriolis_matrix(model, q, qd) @ qd
+        + sc.dynamics.gravity_torques(model, q)
+    )
     assert rel_err(tau, rhs) < 1e-10
 
 

@@ -37,6 +37,7 @@ def test_kinetic_energy_matches_link_sum(rng):
     m = sc.robots.iiwa14()
     q, qd, _, _ = random_state(m, rng)
     from oracles_numpy import com_jacobians
+
     ke = 0.0
     for l, (Jv, Jw, R) in enumerate(com_jacobians(m, q)):
         v, w = Jv @ qd, Jw @ qd

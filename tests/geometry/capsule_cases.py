@@ -15,8 +15,19 @@ coord = st.floats(-100.0, 100.0, allow_nan=False, allow_infinity=False, width=64
 vec3 = st.tuples(coord, coord, coord).map(lambda v: np.array(v, dtype=float))
 grid3 = st.tuples(*[st.integers(-3, 3)] * 3).map(lambda v: np.array(v, dtype=float))
 
-KINDS = ("parallel", "anti-parallel", "collinear", "near-parallel", "zero-length-1", "zero-length-2",
-         "zero-both", "touching", "crossing", "grid", "tiny")
+KINDS = (
+    "parallel",
+    "anti-parallel",
+    "collinear",
+    "near-parallel",
+    "zero-length-1",
+    "zero-length-2",
+    "zero-both",
+    "touching",
+    "crossing",
+    "grid",
+    "tiny",
+)
 
 
 def _perpendicular(v, w):
@@ -50,7 +61,7 @@ def degenerate_pair(draw, kinds=KINDS):
         offset = draw(st.sampled_from([0.0, 1e-9, 1e-3, 1.0]))
         p2 = p1 + draw(st.floats(-1.5, 1.5)) * s1 + offset * n
         sign = draw(st.sampled_from([-1.0, 1.0]))
-        u2 = p2 + sign * lam * s1 + 10.0 ** -exponent * np.linalg.norm(s1) * n
+        u2 = p2 + sign * lam * s1 + 10.0**-exponent * np.linalg.norm(s1) * n
     elif kind == "zero-length-1":
         u1 = p1.copy()
         p2, u2 = draw(vec3), draw(vec3)

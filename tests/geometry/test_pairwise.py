@@ -19,8 +19,12 @@ def _sets(rng, ka=7, kb=10):
 
 
 def _loop(PA, UA, RA, PB, UB, RB):
-    return np.array([[g.capsule_distance(PA[i], UA[i], RA[i], PB[j], UB[j], RB[j]).distance
-                      for j in range(len(PB))] for i in range(len(PA))])
+    return np.array(
+        [
+            [g.capsule_distance(PA[i], UA[i], RA[i], PB[j], UB[j], RB[j]).distance for j in range(len(PB))]
+            for i in range(len(PA))
+        ]
+    )
 
 
 def test_matrix_and_closest_pair_against_single_pairs_and_coal():

@@ -15,12 +15,33 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from oracles import expected_counters
 
-from safecobot.errors import (ImuSendError, ImuStreamError, InputShapeError, InputTypeError, NonFiniteError,
-                              ProtocolError, StaleSampleError)
-from safecobot.interfaces.imu import (HEADER_SIZE, MAGIC, MAX_DATAGRAM_SIZE, RECORD_SIZE, THESIS_SENSOR_IDS, Arrival,
-                                      Frame, ImuReceiver, ImuSample, ImuSender, SequenceTracker,
-                                      canonical_quat_wxyz, decode_datagram, encode_datagram, encode_sample,
-                                      sequence_delta)
+from safecobot.errors import (
+    ImuSendError,
+    ImuStreamError,
+    InputShapeError,
+    InputTypeError,
+    NonFiniteError,
+    ProtocolError,
+    StaleSampleError,
+)
+from safecobot.interfaces.imu import (
+    HEADER_SIZE,
+    MAGIC,
+    MAX_DATAGRAM_SIZE,
+    RECORD_SIZE,
+    THESIS_SENSOR_IDS,
+    Arrival,
+    Frame,
+    ImuReceiver,
+    ImuSample,
+    ImuSender,
+    SequenceTracker,
+    canonical_quat_wxyz,
+    decode_datagram,
+    encode_datagram,
+    encode_sample,
+    sequence_delta,
+)
 
 NAMES = tuple(THESIS_SENSOR_IDS)  # chest, upper_arm_left, forearm_left, upper_arm_right, forearm_right
 M = 1 << 32
@@ -37,8 +58,15 @@ def sample(name="chest", seq=0, t=0.25, q=(1.0, 0.0, 0.0, 0.0), **kw):
 
 
 def full_sample():
-    return sample("forearm_left", 7, 1.5, unit([0.3, -0.2, 0.9, 0.1]), frame=Frame.ENU,
-                  acc=(0.1, -0.2, 9.81), gyro=(0.01, 0.02, -0.03))
+    return sample(
+        "forearm_left",
+        7,
+        1.5,
+        unit([0.3, -0.2, 0.9, 0.1]),
+        frame=Frame.ENU,
+        acc=(0.1, -0.2, 9.81),
+        gyro=(0.01, 0.02, -0.03),
+    )
 
 
 def collect(rx, deadline_s=2.0, until=lambda rx: False):
@@ -63,21 +91,39 @@ def test_layout_byte_by_byte():
     """The documented layout (docs/imu-stream.md), packed by hand, equals the encoder's output."""
     s = full_sample()
     got = encode_sample(s, session=0xA1B2C3D4, send_time=1234.5)
-    want = (b"SCIM" + bytes([1, 1]) + b"\x00\x00" + struct.pack("<I", 0xA1B2C3D4) + struct.pack("<d", 1234.5)
-            + struct.pack("<H", 3) + bytes([0x03, 1]) + struct.pack("<I", 7) + b"forearm_left\0\0\0\0"
-            + struct.pack("<d", 1.5) + struct.pack("<4d", *s.quat_wxyz) + struct.pack("<3d", 0.1, -0.2, 9.81)
-            + struct.pack("<3d", 0.01, 0.02, -0.03))
+    want = (
+        b"SCIM"
+        + bytes([1, 1])
+        + b"\x00\x00"
+        + struct.pack("<I", 0xA1B2C3D4)
+        + struct.pack("<d", 1234.5)
+        + struct.pack("<H", 3)
+        + bytes([0x03, 1])
+        + struct.pack("<I", 7)
+        + b"forearm_left\0\0\0\0"
+        + struct.pack("<d", 1.5)
+        + struct.pack("<4d", *s.quat_wxyz)
+        + struct.pack("<3d", 0.1, -0.2, 9.81)
+        + struct.pack("<3d", 0.01, 0.02, -0.03)
+    )
     assert got == want
     assert (MAGIC, HEADER_SIZE, RECORD_SIZE, len(got)) == (b"SCIM", 20, 64, 20 + 112)
     assert len(encode_sample(sample())) == 84 and len(encode_sample(sample(acc=(0, 0, 9.8)))) == 108
 
 
 @settings(max_examples=200, deadline=None)
-@given(sid=st.integers(0, 0xFFFF), name=st.text("abcXYZ019_.-", min_size=1, max_size=16),
-       seq=st.integers(0, M - 1), t=st.floats(allow_nan=False, allow_infinity=False),
-       q=st.lists(st.floats(-1, 1), min_size=4, max_size=4).filter(lambda v: np.linalg.norm(v) > 0.1),
-       frame=st.sampled_from(list(Frame)), has_acc=st.booleans(), has_gyro=st.booleans(),
-       session=st.integers(0, M - 1), send_time=st.floats(0, 2e9))
+@given(
+    sid=st.integers(0, 0xFFFF),
+    name=st.text("abcXYZ019_.-", min_size=1, max_size=16),
+    seq=st.integers(0, M - 1),
+    t=st.floats(allow_nan=False, allow_infinity=False),
+    q=st.lists(st.floats(-1, 1), min_size=4, max_size=4).filter(lambda v: np.linalg.norm(v) > 0.1),
+    frame=st.sampled_from(list(Frame)),
+    has_acc=st.booleans(),
+    has_gyro=st.booleans(),
+    session=st.integers(0, M - 1),
+    send_time=st.floats(0, 2e9),
+)
 def test_round_trip(sid, name, seq, t, q, frame, has_acc, has_gyro, session, send_time):
     acc = (0.5, -9.81, 1e-3) if has_acc else None
     gyro = (-3.0, 0.0, 2.5) if has_gyro else None
@@ -134,8 +180,11 @@ def test_batch_limits():
         encode_datagram([sample(), sample(seq=1)])
 
 
-@pytest.mark.parametrize("make", [lambda: encode_sample(full_sample()),
-                                  lambda: encode_datagram([full_sample(), sample()])], ids=["one", "batch"])
+@pytest.mark.parametrize(
+    "make",
+    [lambda: encode_sample(full_sample()), lambda: encode_datagram([full_sample(), sample()])],
+    ids=["one", "batch"],
+)
 def test_truncated_at_every_length(make):
     data = make()
     decode_datagram(data)
@@ -174,12 +223,15 @@ BAD = {
     "acc NaN": (_patched("<d", R + 72, math.nan), "accelerometer"),
     "gyro -inf": (_patched("<d", R + 88 + 16, -math.inf), "gyro"),
     "oversized": (b"SCIM\x01\x01\x00\x00" + bytes(12) + bytes(MAX_DATAGRAM_SIZE), "exceeds"),
-    "repeated sensor": (_patched("<16s", R + 64 + 8, b"chest",
-                                 base=encode_datagram([sample(), sample("forearm_left")])), "repeat"),
+    "repeated sensor": (
+        _patched("<16s", R + 64 + 8, b"chest", base=encode_datagram([sample(), sample("forearm_left")])),
+        "repeat",
+    ),
     "empty": (b"", "shorter"),
 }
-BAD.update({f"quaternion {c} NaN": (_patched("<d", R + 32 + 8 * i, math.nan), "not finite")
-            for i, c in enumerate("wxyz")})
+BAD.update(
+    {f"quaternion {c} NaN": (_patched("<d", R + 32 + 8 * i, math.nan), "not finite") for i, c in enumerate("wxyz")}
+)
 
 
 @pytest.mark.parametrize("case", list(BAD), ids=list(BAD))
@@ -249,8 +301,12 @@ def test_sequence_delta_wraps():
 
 
 @settings(max_examples=300, deadline=None)
-@given(start=st.integers(M - 300, M - 1) | st.integers(0, 1000), n=st.integers(1, 200),
-       p_loss=st.sampled_from([0.0, 0.1, 0.5]), seed=st.integers(0, 2**32 - 1))
+@given(
+    start=st.integers(M - 300, M - 1) | st.integers(0, 1000),
+    n=st.integers(1, 200),
+    p_loss=st.sampled_from([0.0, 0.1, 0.5]),
+    seed=st.integers(0, 2**32 - 1),
+)
 def test_tracker_matches_reference(start, n, p_loss, seed):
     """Random loss, duplication and local reordering of a stream that may cross the wrap."""
     rng = np.random.default_rng(seed)
@@ -268,8 +324,15 @@ def test_tracker_matches_reference(start, n, p_loss, seed):
 def test_tracker_outcomes_and_restart():
     tr = SequenceTracker(window=16)
     out = [tr.observe(1, s) for s in (M - 2, M - 1, 2, 0, 0, 1, M - 1)]
-    assert out == [Arrival.FIRST, Arrival.NEWER, Arrival.NEWER, Arrival.LATE, Arrival.DUPLICATE, Arrival.LATE,
-                   Arrival.DUPLICATE]
+    assert out == [
+        Arrival.FIRST,
+        Arrival.NEWER,
+        Arrival.NEWER,
+        Arrival.LATE,
+        Arrival.DUPLICATE,
+        Arrival.LATE,
+        Arrival.DUPLICATE,
+    ]
     assert (tr.received, tr.lost, tr.reordered, tr.duplicates) == (5, 0, 2, 2)
     assert tr.observe(2, 0) is Arrival.FIRST and tr.restarts == 1 and tr.newest == 0  # a new sender session
     assert tr.observe(2, 100) is Arrival.NEWER and tr.lost == 99
@@ -284,8 +347,9 @@ def test_reading_over_loopback(link):
     reading = SimpleNamespace(names=NAMES, quat_wxyz=q, time=12.34)
     assert tx.send_reading(reading) == 5 and tx.datagrams_sent == 5
     got = collect(rx, until=lambda r: len(r.sensors) == 5)
-    assert [(g.sample.name, g.sample.sensor_id, g.sample.sequence) for g in got] == \
-        [(n, i + 1, 0) for i, n in enumerate(NAMES)]
+    assert [(g.sample.name, g.sample.sensor_id, g.sample.sequence) for g in got] == [
+        (n, i + 1, 0) for i, n in enumerate(NAMES)
+    ]
     for g, qi in zip(got, q):
         assert g.sample.quat_wxyz.tobytes() == qi.tobytes()
         assert g.sample.sensor_time == 12.34 and g.sample.frame is Frame.SENSOR_REFERENCE and not g.late
@@ -319,8 +383,8 @@ def test_loss_reordering_duplicates_exact(link):
     order = [i for i in range(40) if i not in dropped]
     order.remove(10), order.insert(order.index(13) + 1, 10)  # 10 arrives after 11, 12, 13
     order.remove(25), order.insert(order.index(26) + 1, 25)  # 25 after 26
-    order.insert(order.index(20) + 1, 20)                    # 20 twice
-    order.insert(order.index(26) + 1, 5)                     # an old one repeated later
+    order.insert(order.index(20) + 1, 20)  # 20 twice
+    order.insert(order.index(26) + 1, 5)  # an old one repeated later
     _send(tx, d, order)
     got = collect(rx, until=lambda r: r.stats("chest") and r.stats("chest").latest.sequence == 39)
     s = rx.stats("chest")
@@ -414,8 +478,7 @@ def test_background_thread(link):
     q = np.tile([1.0, 0.0, 0.0, 0.0], (5, 1))
     for i in range(100):
         tx.send(NAMES, q, 0.01 * i)
-    got = collect(rx, until=lambda r: all(s.received == 100 for s in r.all_stats().values())
-                         and len(r.sensors) == 5)
+    got = collect(rx, until=lambda r: all(s.received == 100 for s in r.all_stats().values()) and len(r.sensors) == 5)
     assert len(got) == 500 and all(s.lost == 0 for s in rx.all_stats().values())
     thread = rx._thread
     rx.close()

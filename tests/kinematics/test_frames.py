@@ -43,8 +43,15 @@ def test_out_buffer_and_strided_input():
     np.testing.assert_allclose(sc.kinematics.tcp_pose(m, list(q)), sc.kinematics.tcp_pose(m, q))
 
 
-@pytest.mark.parametrize("q, error", [(np.zeros(6), InputShapeError), (np.zeros((7, 1)), InputShapeError),
-                                      ([0, 0, 0, np.inf, 0, 0, 0], NonFiniteError), ("seven", InputTypeError)])
+@pytest.mark.parametrize(
+    "q, error",
+    [
+        (np.zeros(6), InputShapeError),
+        (np.zeros((7, 1)), InputShapeError),
+        ([0, 0, 0, np.inf, 0, 0, 0], NonFiniteError),
+        ("seven", InputTypeError),
+    ],
+)
 def test_bad_joint_vectors(q, error):
     m = sc.robots.iiwa14()
     for fn in (sc.kinematics.link_frames, sc.kinematics.tcp_pose, sc.kinematics.capsule_endpoints):
@@ -63,9 +70,15 @@ def test_bad_out_buffer():
 _ON_BASE = sc.robots.Capsule(link=0, start=(0.0, 0.0, 0.0), end=(0.0, 0.0, 0.2), radius=0.12, name="pedestal")
 
 
-@pytest.mark.parametrize("m", [sc.robots.random_chain(6, 2), sc.robots.iiwa14("media_flange_electric"),
-                               replace(sc.robots.iiwa7(), capsules=(_ON_BASE, *sc.robots.iiwa7().capsules))],
-                         ids=["random6", "iiwa14", "iiwa7+base capsule"])
+@pytest.mark.parametrize(
+    "m",
+    [
+        sc.robots.random_chain(6, 2),
+        sc.robots.iiwa14("media_flange_electric"),
+        replace(sc.robots.iiwa7(), capsules=(_ON_BASE, *sc.robots.iiwa7().capsules)),
+    ],
+    ids=["random6", "iiwa14", "iiwa7+base capsule"],
+)
 def test_capsule_endpoints_follow_their_links(m, rng):
     q = random_state(m, rng)[0]
     T = frames(m, q)

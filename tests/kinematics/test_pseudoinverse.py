@@ -11,9 +11,11 @@ from safecobot.kinematics import dls, manipulability, pinv, singular_values
 
 # Entries below 1e-100 are flushed to 0: pinv deliberately treats singular values under 1e-150 as
 # zero (numpy would return ~1e+234 for J = [[1e-234]]); test_pinv_stays_finite covers that range.
-matrices = arrays(np.float64, st.tuples(st.integers(1, 6), st.integers(1, 9)),
-                  elements=st.floats(-10, 10, allow_nan=False, allow_infinity=False).map(
-                      lambda x: 0.0 if abs(x) < 1e-100 else x))
+matrices = arrays(
+    np.float64,
+    st.tuples(st.integers(1, 6), st.integers(1, 9)),
+    elements=st.floats(-10, 10, allow_nan=False, allow_infinity=False).map(lambda x: 0.0 if abs(x) < 1e-100 else x),
+)
 
 
 @given(matrices)

@@ -14,8 +14,9 @@ def _rot(axis, angle):
     return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
 
 
-@given(st.lists(st.floats(-1, 1), min_size=3, max_size=3).filter(lambda v: np.linalg.norm(v) > 1e-3),
-       st.floats(0.0, np.pi))
+@given(
+    st.lists(st.floats(-1, 1), min_size=3, max_size=3).filter(lambda v: np.linalg.norm(v) > 1e-3), st.floats(0.0, np.pi)
+)
 @settings(max_examples=100, deadline=None)
 def test_rotation_vector_inverts_rodrigues_up_to_pi(axis, angle):
     R = _rot(axis, angle)
@@ -49,8 +50,11 @@ def test_pose_error():
 
 
 def test_quaternion_product_conjugate_and_rotation_match_matrices(rng):
-    from safecobot.kinematics.rotations import (quaternion_wxyz_conjugate, quaternion_wxyz_multiply,
-                                                rotate_by_quaternion_wxyz)
+    from safecobot.kinematics.rotations import (
+        quaternion_wxyz_conjugate,
+        quaternion_wxyz_multiply,
+        rotate_by_quaternion_wxyz,
+    )
 
     q = rng.normal(size=(6, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
@@ -63,5 +67,8 @@ def test_quaternion_product_conjugate_and_rotation_match_matrices(rng):
         np.testing.assert_allclose(matrix_from_quaternion_wxyz(pq[k]), Rp @ Rq, atol=1e-12)
         np.testing.assert_allclose(rotate_by_quaternion_wxyz(q[k], v[k]), Rq @ v[k], atol=1e-12)
         np.testing.assert_allclose(matrix_from_quaternion_wxyz(quaternion_wxyz_conjugate(q[k])), Rq.T, atol=1e-12)
-    np.testing.assert_allclose(rotate_by_quaternion_wxyz(q, v), np.einsum("kij,kj->ki", np.array(
-        [matrix_from_quaternion_wxyz(x) for x in q]), v), atol=1e-12)  # broadcast over rows
+    np.testing.assert_allclose(
+        rotate_by_quaternion_wxyz(q, v),
+        np.einsum("kij,kj->ki", np.array([matrix_from_quaternion_wxyz(x) for x in q]), v),
+        atol=1e-12,
+    )  # broadcast over rows

@@ -24,13 +24,16 @@ def test_default_is_p50_man_with_section6_values():
     assert d.label == "ANSUR II male P50"
 
 
-@pytest.mark.parametrize("sex, p, stature, upper_arm, forearm, shoulders, r_forearm", [
-    ("male", 5, 1.648, 0.307, 0.244, 0.384, 0.044),
-    ("male", 95, 1.870, 0.365, 0.295, 0.447, 0.055),
-    ("female", 5, 1.525, 0.283, 0.218, 0.335, 0.037),
-    ("female", 50, 1.626, 0.311, 0.241, 0.365, 0.042),
-    ("female", 95, 1.740, 0.340, 0.268, 0.396, 0.047),
-])
+@pytest.mark.parametrize(
+    "sex, p, stature, upper_arm, forearm, shoulders, r_forearm",
+    [
+        ("male", 5, 1.648, 0.307, 0.244, 0.384, 0.044),
+        ("male", 95, 1.870, 0.365, 0.295, 0.447, 0.055),
+        ("female", 5, 1.525, 0.283, 0.218, 0.335, 0.037),
+        ("female", 50, 1.626, 0.311, 0.241, 0.365, 0.042),
+        ("female", 95, 1.740, 0.340, 0.268, 0.396, 0.047),
+    ],
+)
 def test_tabulated_bodies(sex, p, stature, upper_arm, forearm, shoulders, r_forearm):
     d = body_dimensions(p, sex)
     assert d.stature == pytest.approx(stature)

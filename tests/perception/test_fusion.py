@@ -11,7 +11,17 @@ from safecobot.perception import body_dimensions
 from safecobot.perception.fusion import FusionConfig, HumanPoseEstimator, relative_velocity
 from safecobot.perception.imu_calibration import IMU_NAMES, calibrate_imus, calibration_pose_orientations
 from safecobot.perception.laser import LaserConfig, LaserDetections, LaserPipeline, PersonDetection
-from safecobot.sim import CellLayout, Coworker, ImuSet, LaserScanner, ScannerConfig, Stand, TwinRobot, Walk, scanner_mjcf_part
+from safecobot.sim import (
+    CellLayout,
+    Coworker,
+    ImuSet,
+    LaserScanner,
+    ScannerConfig,
+    Stand,
+    TwinRobot,
+    Walk,
+    scanner_mjcf_part,
+)
 
 DIMS = body_dimensions(50, "male")
 LAYOUT = CellLayout()
@@ -26,8 +36,9 @@ def _run(script, duration, drop_laser=(), drop_imu=None):
     twin = TwinRobot(sc.robots.iiwa14(), LAYOUT, parts=(scanner_mjcf_part(cfg),), coworker=cw, q0=sc.robots.HOME)
     twin.command_joint_positions(sc.robots.HOME)
     scanner, imus = LaserScanner(twin.mj, cfg, seed=2), ImuSet(twin.mj, seed=2)
-    pipe = LaserPipeline(scanner.angles, LaserConfig(),
-                         scanner_in_base=(cfg.position[0] - BASE[0], cfg.position[1] - BASE[1], cfg.yaw))
+    pipe = LaserPipeline(
+        scanner.angles, LaserConfig(), scanner_in_base=(cfg.position[0] - BASE[0], cfg.position[1] - BASE[1], cfg.yaw)
+    )
     calib, est, out = [], None, []
     for k in range(int(duration * 100)):
         twin.step(10)
@@ -61,7 +72,7 @@ def test_fresh_estimates_follow_the_coworker():
     assert len(fresh) > 0.9 * len(rows)
     torso = np.array([np.linalg.norm(p.capsules.start[0, :2] - s[0, :2]) for p, s, e in fresh])
     limbs = np.array([np.linalg.norm(p.capsules.end[1:5] - e[1:5], axis=1) for p, s, e in fresh])
-    assert np.sqrt(np.mean(torso ** 2)) < 0.05 and np.sqrt(np.mean(limbs ** 2)) < 0.05
+    assert np.sqrt(np.mean(torso**2)) < 0.05 and np.sqrt(np.mean(limbs**2)) < 0.05
     p = fresh[-1][0]
     assert p.capsules.names == ("torso", "upper_arm_left", "forearm_left", "upper_arm_right", "forearm_right")
     assert 0.0 <= p.latency_s < 0.2 and p.track_id is not None and p.others == ()
@@ -109,21 +120,21 @@ def test_missing_sources_and_the_choice_of_the_coworker():
     def det(t, *people):
         return LaserDetections(t, tuple(people), 811, 20, np.zeros((0, 2)))
 
-    est.update_laser(det(0.1, person(7, (2.0, 0.0)), person(3, (1.0, 0.5))))   # first sight: nearest the robot
+    est.update_laser(det(0.1, person(7, (2.0, 0.0)), person(3, (1.0, 0.5))))  # first sight: nearest the robot
     est.update_imus(0.1, calibration_pose_orientations(DIMS, 0.0))
     p = est.estimate(0.1)
     assert p.fresh and p.track_id == 3 and len(p.others) == 1
     np.testing.assert_allclose(p.capsules.start[0, :2], (1.0, 0.5))
     assert p.others[0].radius[0] == pytest.approx(DIMS.torso_radius + DIMS.d3 + DIMS.d4)
-    est.update_laser(det(0.2, person(7, (2.0, 0.0)), person(3, (0.4, 0.5))))   # followed by track, not distance
+    est.update_laser(det(0.2, person(7, (2.0, 0.0)), person(3, (0.4, 0.5))))  # followed by track, not distance
     assert est.estimate(0.2).track_id == 3
-    est.update_laser(det(0.3, person(9, (0.5, 0.6))))                          # track ended: re-acquired nearby
+    est.update_laser(det(0.3, person(9, (0.5, 0.6))))  # track ended: re-acquired nearby
     assert est.estimate(0.3).track_id == 9
-    est.update_laser(det(0.4, person(11, (3.0, 3.0))))                         # far away: the coworker is lost
+    est.update_laser(det(0.4, person(11, (3.0, 3.0))))  # far away: the coworker is lost
     p = est.estimate(0.4)
     assert not p.present and not p.fresh and len(p.others) == 1
     with pytest.raises(ModelError):
-        est.update_laser(det(0.35))                                            # time went backwards
+        est.update_laser(det(0.35))  # time went backwards
     with pytest.raises(ModelError):
         est.update_imus(0.5, np.zeros((1, 4)) + 1.0, which=["elbow"])
     with pytest.raises(NonFiniteError):

@@ -7,8 +7,15 @@ from hypothesis import strategies as st
 
 from safecobot.errors import InputShapeError, JointLimitError, NonFiniteError
 from safecobot.kinematics.rotations import quaternion_wxyz_from_matrix
-from safecobot.perception import (ARM_ANGLE_RANGES, CAPSULE_NAMES, arm_directions, arm_directions_from_imus,
-                                  body_dimensions, human_capsules, human_capsules_from_angles)
+from safecobot.perception import (
+    ARM_ANGLE_RANGES,
+    CAPSULE_NAMES,
+    arm_directions,
+    arm_directions_from_imus,
+    body_dimensions,
+    human_capsules,
+    human_capsules_from_angles,
+)
 
 D = body_dimensions()
 ZERO = np.zeros((2, 4))
@@ -18,19 +25,39 @@ def _lengths(c):
     return np.linalg.norm(c.end - c.start, axis=1)
 
 
-@pytest.mark.parametrize("dims", [body_dimensions(5, "female"), D, body_dimensions(95, "male")],
-                         ids=["f5", "m50", "m95"])
+@pytest.mark.parametrize(
+    "dims", [body_dimensions(5, "female"), D, body_dimensions(95, "male")], ids=["f5", "m50", "m95"]
+)
 def test_lengths_and_radii_match_dimensions(dims):
-    c = human_capsules_from_angles(dims, (0.3, -0.2), 0.4, [[0.5, 0.2, 1.0, 0.3], [1.0, 0.0, 0.2, 0.0]],
-                                   (0.2, -0.2))
+    c = human_capsules_from_angles(dims, (0.3, -0.2), 0.4, [[0.5, 0.2, 1.0, 0.3], [1.0, 0.0, 0.2, 0.0]], (0.2, -0.2))
     assert c.names == CAPSULE_NAMES
     L = _lengths(c)
     r = dims.torso_radius
-    np.testing.assert_allclose(L, [dims.stature - dims.trochanterion_height - 2 * r, dims.d3, dims.d4, dims.d3,
-                                   dims.d4, dims.tibial_height - dims.lateral_malleolus_height,
-                                   dims.tibial_height - dims.lateral_malleolus_height], atol=1e-12)
-    np.testing.assert_allclose(c.radius, [r, dims.upper_arm_radius, dims.forearm_radius, dims.upper_arm_radius,
-                                          dims.forearm_radius, dims.calf_radius, dims.calf_radius])
+    np.testing.assert_allclose(
+        L,
+        [
+            dims.stature - dims.trochanterion_height - 2 * r,
+            dims.d3,
+            dims.d4,
+            dims.d3,
+            dims.d4,
+            dims.tibial_height - dims.lateral_malleolus_height,
+            dims.tibial_height - dims.lateral_malleolus_height,
+        ],
+        atol=1e-12,
+    )
+    np.testing.assert_allclose(
+        c.radius,
+        [
+            r,
+            dims.upper_arm_radius,
+            dims.forearm_radius,
+            dims.upper_arm_radius,
+            dims.forearm_radius,
+            dims.calf_radius,
+            dims.calf_radius,
+        ],
+    )
     # torso covers the head and the chest depth
     assert r >= dims.head_radius and r >= dims.chest_depth / 2
 
@@ -40,10 +67,10 @@ def test_standing_pose_points_by_hand():
     c = human_capsules_from_angles(D, (1.0, 2.0), np.pi / 2, ZERO)
     np.testing.assert_allclose(c.start[0], [1.0, 2.0, 0.899 + 0.145], atol=1e-12)
     np.testing.assert_allclose(c.end[0], [1.0, 2.0, 1.755 - 0.145], atol=1e-12)
-    sh_l = [1.0 - 0.2075, 2.0, 1.439]       # eq. 3.18: chest point + v1, v1 = (-d1, d2, 0) in the chest IMU
+    sh_l = [1.0 - 0.2075, 2.0, 1.439]  # eq. 3.18: chest point + v1, v1 = (-d1, d2, 0) in the chest IMU
     np.testing.assert_allclose(c.start[1], sh_l, atol=1e-12)
-    np.testing.assert_allclose(c.end[1], [1.0 - 0.2075, 2.0, 1.439 - 0.335], atol=1e-12)   # eq. 3.21
-    np.testing.assert_allclose(c.end[2], [1.0 - 0.2075, 2.0, 1.439 - 0.602], atol=1e-12)   # eq. 3.22
+    np.testing.assert_allclose(c.end[1], [1.0 - 0.2075, 2.0, 1.439 - 0.335], atol=1e-12)  # eq. 3.21
+    np.testing.assert_allclose(c.end[2], [1.0 - 0.2075, 2.0, 1.439 - 0.602], atol=1e-12)  # eq. 3.22
     np.testing.assert_allclose(c.start[3], [1.0 + 0.2075, 2.0, 1.439], atol=1e-12)
     np.testing.assert_allclose(c.start[5], [1.0 - 0.11, 2.0, 0.073], atol=1e-12)
     np.testing.assert_allclose(c.end[6], [1.0 + 0.11, 2.0, 0.468], atol=1e-12)
@@ -68,7 +95,7 @@ def test_forearm_held_out_points_forward():
     d = arm_directions(0.0, a)
     np.testing.assert_allclose(d[0, 0], [0, 0, -1], atol=1e-12)
     np.testing.assert_allclose(d[0, 1], [1, 0, 0], atol=1e-12)
-    a[0, 3] = -np.pi / 2   # humeral rotation turns the horizontal forearm: -90 deg -> to the left
+    a[0, 3] = -np.pi / 2  # humeral rotation turns the horizontal forearm: -90 deg -> to the left
     np.testing.assert_allclose(arm_directions(0.0, a)[0, 1], [0, 1, 0], atol=1e-12)
     # abduction is outwards for both sides
     a = np.array([[0.0, np.pi / 2, 0.0, 0.0], [0.0, np.pi / 2, 0.0, 0.0]])

@@ -66,7 +66,7 @@ def test_calibration_with_noise_and_drift_stays_within_a_degree():
         r = _read(cw, mj, d, imus, t)
         errs.append(_angle(cal.to_base(r.quat_wxyz), quaternion_wxyz_multiply(r.segment_quat_wxyz, imus.mounting_wxyz)))
     errs = np.degrees(np.array(errs))
-    assert np.sqrt(np.mean(errs ** 2)) < 1.5 and errs.max() < 4.0
+    assert np.sqrt(np.mean(errs**2)) < 1.5 and errs.max() < 4.0
 
 
 def test_bad_inputs_raise_typed_errors():

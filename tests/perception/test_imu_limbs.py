@@ -11,7 +11,18 @@ from safecobot.errors import InputShapeError, NonFiniteError
 from safecobot.perception import body_dimensions
 from safecobot.perception.imu_calibration import calibrate_imus, calibration_pose_orientations
 from safecobot.perception.imu_limbs import UPPER_BODY, heading_from_chest, limb_points, upper_body_capsules
-from safecobot.sim import CellLayout, Coworker, HoldForearmOut, ImuConfig, ImuSet, LowerArm, Reach, Stand, Walk, load_cell
+from safecobot.sim import (
+    CellLayout,
+    Coworker,
+    HoldForearmOut,
+    ImuConfig,
+    ImuSet,
+    LowerArm,
+    Reach,
+    Stand,
+    Walk,
+    load_cell,
+)
 
 LAYOUT = CellLayout()
 FLOOR_Z = -LAYOUT.table_height  # the floor in the robot base frame
@@ -19,8 +30,14 @@ FLOOR_Z = -LAYOUT.table_height  # the floor in the robot base frame
 
 def _run(dims, config, seed=0):
     """Yield (truth capsules in the base frame, IMU orientations in the base frame) over a scripted motion."""
-    script = (Stand(1.0), Reach("left", (0.95, 0.25, 1.25), 1.0), HoldForearmOut("right", 1.0), LowerArm("left", 0.5),
-              Walk(((1.2, -0.6),), speed=0.8), Stand(1.0, yaw=2.0))
+    script = (
+        Stand(1.0),
+        Reach("left", (0.95, 0.25, 1.25), 1.0),
+        HoldForearmOut("right", 1.0),
+        LowerArm("left", 0.5),
+        Walk(((1.2, -0.6),), speed=0.8),
+        Stand(1.0, yaw=2.0),
+    )
     cw = Coworker(dims, script, seed=seed, start=(1.4, 0.2, math.pi))
     mj, d = load_cell(sc.robots.iiwa14(), LAYOUT, parts=(cw.mjcf_part(),))
     imus = ImuSet(mj, config, seed=seed)
@@ -56,7 +73,7 @@ def test_limb_end_points_within_5_cm_with_noisy_calibrated_imus():
         caps = upper_body_capsules(dims, s[0, :2], FLOOR_Z, q)
         errs.append(np.linalg.norm(caps.end[1:5] - e[1:5], axis=1))  # elbows and wrists
     errs = np.array(errs)
-    rms = np.sqrt(np.mean(errs ** 2))
+    rms = np.sqrt(np.mean(errs**2))
     assert rms < 0.02 and errs.max() < 0.05, (rms, errs.max())
 
 
@@ -66,7 +83,7 @@ def test_points_chain_the_segment_lengths_and_the_heading_is_the_chest_normal():
     pts = limb_points(dims, (0.3, -0.2, 0.4), q)
     np.testing.assert_allclose(np.linalg.norm(pts[:, 2] - pts[:, 1], axis=1), dims.d3, atol=1e-12)
     np.testing.assert_allclose(np.linalg.norm(pts[:, 3] - pts[:, 2], axis=1), dims.d4, atol=1e-12)
-    np.testing.assert_allclose(pts[:, 1, 2], 0.4 + dims.d1, atol=1e-12)       # shoulders d1 above the chest point
+    np.testing.assert_allclose(pts[:, 1, 2], 0.4 + dims.d1, atol=1e-12)  # shoulders d1 above the chest point
     np.testing.assert_allclose(np.linalg.norm(pts[0, 1] - pts[1, 1]), 2 * dims.d2, atol=1e-12)
     np.testing.assert_allclose(pts[:, 3, 2], 0.4 + dims.d1 - dims.d3 - dims.d4, atol=1e-12)  # arms hang
     assert heading_from_chest(q[0]) == pytest.approx(0.7)

@@ -129,12 +129,22 @@ def _toppra_duration(model, path, lim, grid):
 
     toppra.setup_logging("WARNING")
     coll = tc.DiscretizationType.Collocation
-    cons = [tc.JointVelocityConstraint(np.c_[-lim.qd_max, lim.qd_max]),
-            tc.JointAccelerationConstraint(np.c_[-lim.qdd_max, lim.qdd_max], discretization_scheme=coll),
-            tc.JointTorqueConstraint(lambda q, qd, qdd: sc.dynamics.inverse_dynamics(model, q, qd, qdd),
-                                     np.c_[-lim.tau_max, lim.tau_max], np.zeros(model.n), discretization_scheme=coll)]
-    inst = algo.TOPPRA(cons, toppra.SplineInterpolator(path.s_knots, path.waypoints, bc_type=path.bc_type),
-                       gridpoints=grid, solver_wrapper="seidel")
+    cons = [
+        tc.JointVelocityConstraint(np.c_[-lim.qd_max, lim.qd_max]),
+        tc.JointAccelerationConstraint(np.c_[-lim.qdd_max, lim.qdd_max], discretization_scheme=coll),
+        tc.JointTorqueConstraint(
+            lambda q, qd, qdd: sc.dynamics.inverse_dynamics(model, q, qd, qdd),
+            np.c_[-lim.tau_max, lim.tau_max],
+            np.zeros(model.n),
+            discretization_scheme=coll,
+        ),
+    ]
+    inst = algo.TOPPRA(
+        cons,
+        toppra.SplineInterpolator(path.s_knots, path.waypoints, bc_type=path.bc_type),
+        gridpoints=grid,
+        solver_wrapper="seidel",
+    )
     _, sd, _, _ = inst.compute_parameterization(0.0, 0.0, return_data=True)
     ds = np.diff(grid)
     return float(np.sum(2 * ds / (sd[:-1] + sd[1:]))), sd

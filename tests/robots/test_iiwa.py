@@ -9,8 +9,13 @@ from safecobot.robots import iiwa as iiwa_data
 from safecobot.robots.inertia import principal_moments
 
 
-@pytest.mark.parametrize("make, d, total_mass", [(sc.robots.iiwa14, [0.36, 0, 0.42, 0, 0.40, 0, 0.126], 20.69987),
-                                                 (sc.robots.iiwa7, [0.34, 0, 0.40, 0, 0.40, 0, 0.126], 22.11193)])
+@pytest.mark.parametrize(
+    "make, d, total_mass",
+    [
+        (sc.robots.iiwa14, [0.36, 0, 0.42, 0, 0.40, 0, 0.126], 20.69987),
+        (sc.robots.iiwa7, [0.34, 0, 0.40, 0, 0.40, 0, 0.126], 22.11193),
+    ],
+)
 def test_dh_table_and_mass(make, d, total_mass):
     m = make()
     np.testing.assert_allclose(m.d, d)
@@ -26,8 +31,15 @@ def test_zero_pose_is_straight_up():
         np.testing.assert_allclose(T[:3, :3], np.eye(3), atol=1e-12)
 
 
-@pytest.mark.parametrize("flange, h", [("none", 0.0), ("media_flange_electric", 0.035), ("Medien_Flansch_elektrisch", 0.035),
-                                       ("media_flange_touch_pneumatic", 0.061)])
+@pytest.mark.parametrize(
+    "flange, h",
+    [
+        ("none", 0.0),
+        ("media_flange_electric", 0.035),
+        ("Medien_Flansch_elektrisch", 0.035),
+        ("media_flange_touch_pneumatic", 0.061),
+    ],
+)
 def test_flange_options_move_the_tcp(flange, h):
     T = sc.kinematics.tcp_pose(sc.robots.iiwa14(flange), np.zeros(7))
     assert T[2, 3] == pytest.approx(1.306 + h)
@@ -43,10 +55,13 @@ def test_link7_com_shifted_to_frame7():
     assert sc.robots.iiwa7().com[6, 2] == pytest.approx(0.01464 - 0.126)
 
 
-@pytest.mark.parametrize("published, model, repaired_links", [
-    (iiwa_data.IIWA14_PUBLISHED_INERTIA, sc.robots.iiwa14, {4, 7}),
-    (iiwa_data.IIWA7_PUBLISHED_INERTIA, sc.robots.iiwa7, {2}),
-])
+@pytest.mark.parametrize(
+    "published, model, repaired_links",
+    [
+        (iiwa_data.IIWA14_PUBLISHED_INERTIA, sc.robots.iiwa14, {4, 7}),
+        (iiwa_data.IIWA7_PUBLISHED_INERTIA, sc.robots.iiwa7, {2}),
+    ],
+)
 def test_only_triangle_violators_are_repaired_and_trace_is_kept(published, model, repaired_links):
     m = model()
     for i in range(7):

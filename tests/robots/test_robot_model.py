@@ -9,8 +9,14 @@ from safecobot.robots import _layout as L
 
 
 def _dh(n=3):
-    return dict(alpha=np.zeros(n), a=np.full(n, 0.2), d=np.zeros(n), mass=np.ones(n),
-                com=np.tile([0.1, 0.0, 0.0], (n, 1)), inertia=np.tile(np.diag([0.01, 0.02, 0.02]), (n, 1, 1)))
+    return dict(
+        alpha=np.zeros(n),
+        a=np.full(n, 0.2),
+        d=np.zeros(n),
+        mass=np.ones(n),
+        com=np.tile([0.1, 0.0, 0.0], (n, 1)),
+        inertia=np.tile(np.diag([0.01, 0.02, 0.02]), (n, 1, 1)),
+    )
 
 
 def test_from_dh_builds_a_valid_model():
@@ -34,12 +40,12 @@ def test_packed_columns_match_fields():
     m = sc.robots.random_chain(6, 3)
     P = m.packed
     np.testing.assert_array_equal(P[:, L.MASS], m.mass)
-    np.testing.assert_array_equal(P[:, L.CX:L.CZ + 1], m.com)
-    np.testing.assert_allclose(P[:, L.SIGMA], [m.mass[i + 1:].sum() for i in range(6)])
+    np.testing.assert_array_equal(P[:, L.CX : L.CZ + 1], m.com)
+    np.testing.assert_allclose(P[:, L.SIGMA], [m.mass[i + 1 :].sum() for i in range(6)])
     for i in range(6):
         I = m.inertia[i]
         # the kernels rebuild I (and from it L_i, eq. 5.14) from the split I = lmin E + Q Q^T
-        Q = P[i, L.Q00:L.Q21 + 1].reshape(3, 2)
+        Q = P[i, L.Q00 : L.Q21 + 1].reshape(3, 2)
         np.testing.assert_allclose(P[i, L.LMIN] * np.eye(3) + Q @ Q.T, I, atol=1e-15)
         c = m.com[i]
         about_origin = I + m.mass[i] * (c @ c * np.eye(3) - np.outer(c, c))
@@ -85,11 +91,14 @@ def test_with_payload_matches_a_merged_rigid_body():
     assert mp.mass[-1] == pytest.approx(m.mass[-1] + 2.0)
     # first mass moment about frame 7 adds up
     np.testing.assert_allclose(mp.mass[-1] * mp.com[-1], m.mass[-1] * m.com[-1] + 2.0 * np.array([0, 0, 0.15]))
+
     # inertia about the frame-7 origin adds up (parallel axis on both sides)
     def about_origin(mass, c, I):
         return I + mass * (c @ c * np.eye(3) - np.outer(c, c))
-    expected = about_origin(m.mass[-1], m.com[-1], m.inertia[-1]) + about_origin(2.0, np.array([0, 0, 0.15]),
-                                                                                np.diag([0.01, 0.01, 0.005]))
+
+    expected = about_origin(m.mass[-1], m.com[-1], m.inertia[-1]) + about_origin(
+        2.0, np.array([0, 0, 0.15]), np.diag([0.01, 0.01, 0.005])
+    )
     np.testing.assert_allclose(about_origin(mp.mass[-1], mp.com[-1], mp.inertia[-1]), expected, atol=1e-14)
     # gravity torque changes by the payload weight's moment
     q = sc.robots.HOME
@@ -107,14 +116,14 @@ def test_with_payload_equals_a_model_built_from_scratch():
 
     m = sc.robots.iiwa7(tool=np.array([[0, -1, 0, 0.01], [1, 0, 0, 0], [0, 0, 1, 0.12], [0, 0, 0, 1.0]]))
     mp = m.with_payload(3.5, [0.02, -0.01, 0.04], np.array([[0.03, 0.001, 0], [0.001, 0.03, 0], [0, 0, 0.02]]))
-    full = replace(mp, mass=mp.mass.copy())          # __post_init__ validates and packs every link again
+    full = replace(mp, mass=mp.mass.copy())  # __post_init__ validates and packs every link again
     np.testing.assert_array_equal(mp.packed, full.packed)
     for name in ("mass", "com", "inertia", "packed"):
         assert not getattr(mp, name).flags.writeable
     assert mp.n == m.n and mp.capsules == m.capsules and mp.packed[:, L.SIGMA][0] == pytest.approx(mp.mass[1:].sum())
-    np.testing.assert_array_equal(m.packed, sc.robots.iiwa7(tool=m.tool).packed)   # the original is untouched
+    np.testing.assert_array_equal(m.packed, sc.robots.iiwa7(tool=m.tool).packed)  # the original is untouched
     with pytest.raises(InertiaError):
-        m.with_payload(1.0, [0, 0, 0], np.diag([1.0, 1.0, 3.0]))   # violates the triangle inequality
+        m.with_payload(1.0, [0, 0, 0], np.diag([1.0, 1.0, 3.0]))  # violates the triangle inequality
 
 
 def test_check_limits():
@@ -162,15 +171,15 @@ def test_with_tool_equals_a_model_built_from_scratch_and_checks_the_tool():
     m = sc.robots.iiwa7()
     tool = np.array([[0, -1, 0, 0.01], [1, 0, 0, 0], [0, 0, 1, 0.12], [0, 0, 0, 1.0]])
     mt = m.with_tool(tool)
-    full = replace(mt, tool=mt.tool.copy())            # __post_init__ validates everything again
+    full = replace(mt, tool=mt.tool.copy())  # __post_init__ validates everything again
     for name in ("tool", "tcp_offset", "tcp_point", "capsule_pack", "packed"):
         np.testing.assert_array_equal(getattr(mt, name), getattr(full, name))
         assert not getattr(mt, name).flags.writeable
     assert mt.capsules == full.capsules and mt.packed is m.packed
-    np.testing.assert_array_equal(m.tool, np.eye(4))                         # the original is untouched
+    np.testing.assert_array_equal(m.tool, np.eye(4))  # the original is untouched
     with pytest.raises(InputShapeError, match="tool"):
         m.with_tool(np.eye(3))
     with pytest.raises(NonFiniteError, match="tool"):
         m.with_tool(np.full((4, 4), np.nan))
     with pytest.raises(ModelError, match="homogeneous"):
-        m.with_tool(np.diag([1.0, 1.0, -1.0, 1.0]))                         # a reflection
+        m.with_tool(np.diag([1.0, 1.0, -1.0, 1.0]))  # a reflection

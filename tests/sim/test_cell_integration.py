@@ -10,8 +10,9 @@ from safecobot.sim import Coworker, ImuConfig, ImuSet, LaserScanner, ScannerConf
 def _cell(script):
     cw = Coworker(script=script, seed=1, sway=0.0, start=(1.2, 1.0, np.pi))
     cfg = ScannerConfig(range_noise_std=0.0)
-    twin = TwinRobot(sc.robots.iiwa14(), parts=(cw.mjcf_part(), scanner_mjcf_part(cfg)), hooks=(cw.apply,),
-                     q0=sc.robots.HOME)
+    twin = TwinRobot(
+        sc.robots.iiwa14(), parts=(cw.mjcf_part(), scanner_mjcf_part(cfg)), hooks=(cw.apply,), q0=sc.robots.HOME
+    )
     twin.command_joint_positions(sc.robots.HOME)
     for _ in range(20):
         twin.step()

@@ -24,11 +24,12 @@ def _broadphase_pairs():
     """Geom pairs MuJoCo's own collision pass reports as contacts when every geom has a 100 m margin."""
     cw = Coworker(script=(HoldForearmOut("left", 5.0),), start=(0.7, -0.3, np.pi))
     xml = cell_mjcf(sc.robots.iiwa14(), LAYOUT, parts=(cw.mjcf_part(),)).replace(
-        "<default>", '<default><geom margin="100"/>', 1)
+        "<default>", '<default><geom margin="100"/>', 1
+    )
     mj = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(mj)
     mujoco.mj_forward(mj, d)
-    return {tuple(sorted(int(g) for g in c.geom)) for c in d.contact[:d.ncon]}
+    return {tuple(sorted(int(g) for g in c.geom)) for c in d.contact[: d.ncon]}
 
 
 def test_the_pairs_are_the_ones_the_filter_admits():
@@ -55,10 +56,10 @@ def test_contacts_and_motion_equal_with_and_without_the_filter():
     for _ in range(600):
         mujoco.mj_step(mf, df)
         mujoco.mj_step(me, de)
-        a = sorted((tuple(sorted(c.geom)), round(c.dist, 9)) for c in df.contact[:df.ncon])
-        b = sorted((tuple(sorted(c.geom)), round(c.dist, 9)) for c in de.contact[:de.ncon])
+        a = sorted((tuple(sorted(c.geom)), round(c.dist, 9)) for c in df.contact[: df.ncon])
+        b = sorted((tuple(sorted(c.geom)), round(c.dist, 9)) for c in de.contact[: de.ncon])
         assert a == b
-        seen |= {mf.geom(g).name for c in df.contact[:df.ncon] for g in c.geom}
+        seen |= {mf.geom(g).name for c in df.contact[: df.ncon] for g in c.geom}
     assert "obstacle_bar" in seen and "human_upper_arm_right" in seen, seen  # hit the cell and the coworker
     np.testing.assert_allclose(de.qpos, df.qpos, atol=1e-9)
     np.testing.assert_allclose(de.sensordata, df.sensordata, atol=1e-6)
@@ -70,7 +71,9 @@ def test_models_it_cannot_convert_exactly_are_kept():
     xml = cell_mjcf(m, parts=(unnamed,))
     mj = mujoco.MjModel.from_xml_string(xml)
     assert with_explicit_pairs(xml, mj) is mj
-    slippery = MjcfPart(worldbody='<geom name="ice" class="static" type="sphere" size="0.1" pos="0.6 0 1.2" friction="0.1"/>')
+    slippery = MjcfPart(
+        worldbody='<geom name="ice" class="static" type="sphere" size="0.1" pos="0.6 0 1.2" friction="0.1"/>'
+    )
     xml = cell_mjcf(m, parts=(slippery,))
     mj = mujoco.MjModel.from_xml_string(xml)
     assert with_explicit_pairs(xml, mj) is mj

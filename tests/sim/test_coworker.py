@@ -9,20 +9,40 @@ import pytest
 import safecobot as sc
 from safecobot.errors import InputShapeError, ModelError, NonFiniteError, UnreachablePoseError
 from safecobot.perception import body_dimensions
-from safecobot.sim.coworker import (BODY_NAMES, IMU_SITES, Coworker, HoldForearmOut, LowerArm, Reach, Stand, Walk,
-                                    reach_arm_angles)
+from safecobot.sim.coworker import (
+    BODY_NAMES,
+    IMU_SITES,
+    Coworker,
+    HoldForearmOut,
+    LowerArm,
+    Reach,
+    Stand,
+    Walk,
+    reach_arm_angles,
+)
 from safecobot.sim.mjcf import load_cell
 
 D = body_dimensions()
-SCRIPT = (Walk([(1.5, 1.2), (-1.2, 1.2)], speed=1.0), Stand(1.0, yaw=-math.pi / 2),
-          Reach("left", (-0.75, 0.9, 1.2), 2.0), HoldForearmOut("right", 2.0), LowerArm("left", 1.0))
+SCRIPT = (
+    Walk([(1.5, 1.2), (-1.2, 1.2)], speed=1.0),
+    Stand(1.0, yaw=-math.pi / 2),
+    Reach("left", (-0.75, 0.9, 1.2), 2.0),
+    HoldForearmOut("right", 2.0),
+    LowerArm("left", 1.0),
+)
 
 
 def test_walk_follows_waypoints_at_speed():
     cw = Coworker(D, [Walk([(1.5, 1.5), (0.0, 1.5)], speed=0.75), Stand(1.0)], seed=1, start=(1.5, 0.0, 0.0), sway=0.0)
     assert cw.duration == pytest.approx(1.5 / 0.75 + 1.5 / 0.75 + 1.0)
-    for t, xy in [(0.0, (1.5, 0.0)), (1.0, (1.5, 0.75)), (2.0, (1.5, 1.5)), (3.0, (0.75, 1.5)), (4.5, (0.0, 1.5)),
-                  (99.0, (0.0, 1.5))]:
+    for t, xy in [
+        (0.0, (1.5, 0.0)),
+        (1.0, (1.5, 0.75)),
+        (2.0, (1.5, 1.5)),
+        (3.0, (0.75, 1.5)),
+        (4.5, (0.0, 1.5)),
+        (99.0, (0.0, 1.5)),
+    ]:
         s, e, _ = cw.capsules(t)
         np.testing.assert_allclose(s[0, :2], xy, atol=1e-12)
         np.testing.assert_allclose(e[0, :2], xy, atol=1e-12)
@@ -32,12 +52,11 @@ def test_walk_follows_waypoints_at_speed():
 
 
 def test_gait_alternates_legs_and_ends_together():
-    cw = Coworker(D, [Walk([(1.5, 3.0)], speed=1.0, step_length=0.6)], seed=2, start=(1.5, 0.0, math.pi / 2),
-                  sway=0.0)
+    cw = Coworker(D, [Walk([(1.5, 3.0)], speed=1.0, step_length=0.6)], seed=2, start=(1.5, 0.0, math.pi / 2), sway=0.0)
     ts = np.linspace(0.0, cw.duration, 301)
     sw = np.array([cw.leg_swing(t) for t in ts])
     np.testing.assert_allclose(sw[:, 0], -sw[:, 1], atol=1e-15)
-    assert sw[:, 0].max() > 0.3 and sw[:, 0].min() < -0.3            # both legs lead in turn
+    assert sw[:, 0].max() > 0.3 and sw[:, 0].min() < -0.3  # both legs lead in turn
     np.testing.assert_allclose(cw.leg_swing(cw.duration), 0.0, atol=1e-12)
     # five steps of 0.6 m: front-to-back ankle distance equals the step length at full split
     s, _, _ = cw.capsules(0.3)
@@ -52,9 +71,9 @@ def test_reach_puts_wrist_on_target_within_ranges():
     t_reach_end = 1.5 / 1.0 + 2.7 / 1.0 + 1.0 + 2.0
     _, e, _ = cw.capsules(t_reach_end - 1e-9)
     np.testing.assert_allclose(e[2], (-0.75, 0.9, 1.2), atol=1e-7)
-    _, e, _ = cw.capsules(t_reach_end + 1.5)   # the reach is held while the right forearm goes out
+    _, e, _ = cw.capsules(t_reach_end + 1.5)  # the reach is held while the right forearm goes out
     np.testing.assert_allclose(e[2], (-0.75, 0.9, 1.2), atol=1e-9)
-    s, e, _ = cw.capsules(t_reach_end + 2.0)   # right forearm horizontal along the heading (-y)
+    s, e, _ = cw.capsules(t_reach_end + 2.0)  # right forearm horizontal along the heading (-y)
     d = (e[4] - s[4]) / D.d4
     np.testing.assert_allclose(d, (0, -1, 0), atol=1e-12)
     for target in [(0.3, 0.4, 1.1), (0.4, 0.0, 1.5), (0.35, 0.2, 1.0), (0.0, 0.7, 1.3)]:
@@ -109,12 +128,12 @@ def test_mujoco_geoms_equal_capsules_and_imu_sites():
             k = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, site)
             assert mj.site_bodyid[k] == mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, BODY_NAMES[c])
             Rs = d.site_xmat[k].reshape(3, 3)
-            np.testing.assert_allclose(Rs, F[c], atol=1e-12)   # sites carry the segment frame
-            if c == 0:   # chest IMU on the chest surface at chest height, in front (sec. 3.2.2)
+            np.testing.assert_allclose(Rs, F[c], atol=1e-12)  # sites carry the segment frame
+            if c == 0:  # chest IMU on the chest surface at chest height, in front (sec. 3.2.2)
                 assert d.site_xpos[k][2] == pytest.approx(D.chest_height)
                 front = (d.site_xpos[k] - 0.5 * (s[0] + e[0])) @ F[0][:, 0]
                 assert front == pytest.approx(D.torso_radius)
-            else:        # arm IMUs at mid-segment on the surface
+            else:  # arm IMUs at mid-segment on the surface
                 mid = 0.5 * (s[c] + e[c])
                 assert np.linalg.norm(d.site_xpos[k] - mid) == pytest.approx(r[c])
 

@@ -10,8 +10,7 @@ import safecobot as sc
 from safecobot.errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
 from safecobot.kinematics.rotations import matrix_from_quaternion_wxyz, quaternion_wxyz_from_matrix
 from safecobot.sim._sensor_math import imu_orientations
-from safecobot.sim.imus import (CHEST_MOUNTING_WXYZ, THESIS_IMUS, EefAccelerometer, ImuConfig, ImuSet,
-                                ImuSpec)
+from safecobot.sim.imus import CHEST_MOUNTING_WXYZ, THESIS_IMUS, EefAccelerometer, ImuConfig, ImuSet, ImuSpec
 from safecobot.sim.mjcf import MjcfPart, load_cell
 
 ROBOT = sc.robots.iiwa14()
@@ -25,9 +24,11 @@ def _human_part() -> MjcfPart:
     for i, seg in enumerate(SEGMENTS):
         site = "imu_chest" if seg == "torso" else f"imu_{seg}"
         extra = ' pos="0.02 0 0.1" quat="0.9659258 0 0 0.2588190"' if seg == "forearm_left" else ' pos="0.1 0 0"'
-        out.append(f'<body name="human_{seg}" mocap="true" pos="1.5 {i * 0.3} 1.2">'
-                   f'<geom name="human_{seg}" type="capsule" size="0.05 0.15" contype="0" conaffinity="0"/>'
-                   f'<site name="{site}"{extra} size="0.01"/></body>')
+        out.append(
+            f'<body name="human_{seg}" mocap="true" pos="1.5 {i * 0.3} 1.2">'
+            f'<geom name="human_{seg}" type="capsule" size="0.05 0.15" contype="0" conaffinity="0"/>'
+            f'<site name="{site}"{extra} size="0.01"/></body>'
+        )
     return MjcfPart(worldbody="".join(out))
 
 
@@ -84,8 +85,9 @@ def test_noise_free_quaternions_are_the_site_orientation_composed_with_reference
         for k, spec in enumerate(THESIS_IMUS):
             R_ws = d.site_xmat[mj.site(spec.site).id].reshape(3, 3)
             R_mount = matrix_from_quaternion_wxyz(spec.mounting_wxyz)
-            np.testing.assert_allclose(matrix_from_quaternion_wxyz(r.quat_wxyz[k]), _rz(-0.6) @ R_ws @ R_mount,
-                                       atol=1e-12)
+            np.testing.assert_allclose(
+                matrix_from_quaternion_wxyz(r.quat_wxyz[k]), _rz(-0.6) @ R_ws @ R_mount, atol=1e-12
+            )
             np.testing.assert_allclose(matrix_from_quaternion_wxyz(r.segment_quat_wxyz[k]), R_ws, atol=1e-12)
         np.testing.assert_allclose(r["chest"], r.quat_wxyz[0])
 
@@ -97,17 +99,17 @@ def test_thesis_mounting_conventions(cell):
     _pose(mj, d, [(1, 0, 0, 0), (0, 1, 0, 0), (s, 0, s, 0), (0, 1, 0, 0), (s, 0, s, 0)])
     psi = math.radians(35.0)
     r = ImuSet(mj, ImuConfig(reference_yaw=psi, **EXACT)).read(d)
-    R = [_rz(psi) @ matrix_from_quaternion_wxyz(q) for q in r.quat_wxyz]   # IMU axes in the world frame
-    np.testing.assert_allclose(R[0][:, 0], [0, 0, -1], atol=1e-12)        # chest x points down
-    np.testing.assert_allclose(R[0][:, 2], [1, 0, 0], atol=1e-12)         # chest z out of the chest
-    np.testing.assert_allclose(R[0][:, 1], [0, 1, 0], atol=1e-12)         # chest y horizontal, coronal plane
-    d1, d2 = 0.3, 0.2                                                      # shoulder vector v1 = [-d1, d2, 0]
+    R = [_rz(psi) @ matrix_from_quaternion_wxyz(q) for q in r.quat_wxyz]  # IMU axes in the world frame
+    np.testing.assert_allclose(R[0][:, 0], [0, 0, -1], atol=1e-12)  # chest x points down
+    np.testing.assert_allclose(R[0][:, 2], [1, 0, 0], atol=1e-12)  # chest z out of the chest
+    np.testing.assert_allclose(R[0][:, 1], [0, 1, 0], atol=1e-12)  # chest y horizontal, coronal plane
+    d1, d2 = 0.3, 0.2  # shoulder vector v1 = [-d1, d2, 0]
     np.testing.assert_allclose(R[0] @ [-d1, d2, 0], [0, d2, d1], atol=1e-12)
-    np.testing.assert_allclose(R[1][:, 0], [0, 0, -1], atol=1e-12)        # upper arm x along the hanging arm
+    np.testing.assert_allclose(R[1][:, 0], [0, 0, -1], atol=1e-12)  # upper arm x along the hanging arm
     np.testing.assert_allclose(R[3][:, 0], [0, 0, -1], atol=1e-12)
     R_site_fl = d.site_xmat[mj.site("imu_forearm_left").id].reshape(3, 3)
-    np.testing.assert_allclose(R[2][:, 0], R_site_fl[:, 2], atol=1e-12)   # forearm x along the site z ...
-    np.testing.assert_allclose(R[4][:, 0], [1, 0, 0], atol=1e-12)         # ... = forward when held out
+    np.testing.assert_allclose(R[2][:, 0], R_site_fl[:, 2], atol=1e-12)  # forearm x along the site z ...
+    np.testing.assert_allclose(R[4][:, 0], [1, 0, 0], atol=1e-12)  # ... = forward when held out
 
 
 def test_calibration_eq_3_15_3_16_recovers_base_orientation_and_is_needed(cell, rng):
@@ -117,16 +119,15 @@ def test_calibration_eq_3_15_3_16_recovers_base_orientation_and_is_needed(cell, 
     q_init = _random_quats(rng, 5)
     _pose(mj, d, q_init)
     r0 = imus.read(d)
-    q_b_imu_init = [_qmul(g, m) for g, m in zip(r0.segment_quat_wxyz, mount)]     # known calibration pose
-    q_ref_b = [_qmul(q, _conj(b)) for q, b in zip(r0.quat_wxyz, q_b_imu_init)]   # eq. 3.15: w_b^ref
+    q_b_imu_init = [_qmul(g, m) for g, m in zip(r0.segment_quat_wxyz, mount)]  # known calibration pose
+    q_ref_b = [_qmul(q, _conj(b)) for q, b in zip(r0.quat_wxyz, q_b_imu_init)]  # eq. 3.15: w_b^ref
     _pose(mj, d, _random_quats(rng, 5))
     d.time = 1.0
     r1 = imus.read(d)
     for k in range(5):
-        q_b_imu = _qmul(_conj(q_ref_b[k]), r1.quat_wxyz[k])                      # eq. 3.16
+        q_b_imu = _qmul(_conj(q_ref_b[k]), r1.quat_wxyz[k])  # eq. 3.16
         truth = _qmul(r1.segment_quat_wxyz[k], mount[k])
-        np.testing.assert_allclose(matrix_from_quaternion_wxyz(q_b_imu), matrix_from_quaternion_wxyz(truth),
-                                   atol=1e-12)
+        np.testing.assert_allclose(matrix_from_quaternion_wxyz(q_b_imu), matrix_from_quaternion_wxyz(truth), atol=1e-12)
         # without calibration the error is the reference heading (35 deg about z)
         err = _rotvec(_qmul(truth, _conj(r1.quat_wxyz[k])))
         np.testing.assert_allclose(err, [0, 0, math.radians(35.0)], atol=1e-12)
@@ -141,7 +142,7 @@ def test_heading_drift_rate_and_random_walk_grow_as_configured(cell):
         r = imus.read(d)
     np.testing.assert_allclose(r.drift_yaw, 0.1, atol=1e-15)
     for k in range(5):
-        err = _rotvec(_qmul(r.quat_wxyz[k], _conj(r.true_quat_wxyz[k])))   # in the reference frame
+        err = _rotvec(_qmul(r.quat_wxyz[k], _conj(r.true_quat_wxyz[k])))  # in the reference frame
         np.testing.assert_allclose(err, [0, 0, 0.1], atol=1e-12)
     # random walk: std of the heading after T seconds = sigma sqrt(T), over 400 sensors
     sigma, T, dt = 0.01, 20.0, 0.01
@@ -183,17 +184,25 @@ def test_mount_misalignment_is_fixed_per_sensor_and_recorded(cell, rng):
     mj, d = cell
     _pose(mj, d, _random_quats(rng, 5))
     imus = ImuSet(mj, ImuConfig(mount_misalignment_std=math.radians(3.0), **EXACT), seed=2)
-    dev = [np.linalg.norm(_rotvec(_qmul(_conj(np.array(s.mounting_wxyz)), m)))
-           for s, m in zip(THESIS_IMUS, imus.mounting_wxyz)]
+    dev = [
+        np.linalg.norm(_rotvec(_qmul(_conj(np.array(s.mounting_wxyz)), m)))
+        for s, m in zip(THESIS_IMUS, imus.mounting_wxyz)
+    ]
     assert 0.0 < max(dev) < math.radians(15.0)
     r = imus.read(d)
     for k in range(5):
-        truth = _qmul(_qmul(np.array([math.cos(-imus.reference_yaw[k] / 2), 0, 0, math.sin(-imus.reference_yaw[k] / 2)]),
-                            r.segment_quat_wxyz[k]), imus.mounting_wxyz[k])
-        np.testing.assert_allclose(matrix_from_quaternion_wxyz(r.quat_wxyz[k]), matrix_from_quaternion_wxyz(truth),
-                                   atol=1e-12)
+        truth = _qmul(
+            _qmul(
+                np.array([math.cos(-imus.reference_yaw[k] / 2), 0, 0, math.sin(-imus.reference_yaw[k] / 2)]),
+                r.segment_quat_wxyz[k],
+            ),
+            imus.mounting_wxyz[k],
+        )
+        np.testing.assert_allclose(
+            matrix_from_quaternion_wxyz(r.quat_wxyz[k]), matrix_from_quaternion_wxyz(truth), atol=1e-12
+        )
     r2 = imus.read(d)
-    np.testing.assert_array_equal(r.quat_wxyz, r2.quat_wxyz)   # no noise, no drift: the mounting stays put
+    np.testing.assert_array_equal(r.quat_wxyz, r2.quat_wxyz)  # no noise, no drift: the mounting stays put
 
 
 def _reference_kernel(xmat, q_wb, mount, ref_yaw, drift, noise):
@@ -240,7 +249,7 @@ def test_imu_schedule_and_bad_inputs(cell):
             assert imus.read(d).index == n
             n += 1
     assert n == 100
-    with pytest.raises(ModelError):                     # time going backwards
+    with pytest.raises(ModelError):  # time going backwards
         d.time = 0.5
         imus.read(d)
     d.time = 0.0
@@ -275,21 +284,21 @@ def test_eef_accelerometer_reads_mujoco_with_noise():
     d.qpos[:] = sc.robots.HOME
     mujoco.mj_forward(mj, d)
     acc = EefAccelerometer(mj, noise_std=0.0)
-    np.testing.assert_allclose(acc.read(d).true_acc, 0.0, atol=1e-12)    # at rest without gravity
+    np.testing.assert_allclose(acc.read(d).true_acc, 0.0, atol=1e-12)  # at rest without gravity
     mj.opt.gravity[:] = (0, 0, -9.81)
     d.qvel[:] = 0.5
     mujoco.mj_forward(mj, d)
     adr = mj.sensor_adr[mj.sensor("tcp_acc").id]
     acc = EefAccelerometer(mj, noise_std=0.05, bias=(0.1, 0.0, -0.1), seed=9)
     rs = [acc.read(d) for _ in range(3000)]
-    true = d.sensordata[adr:adr + 3]
+    true = d.sensordata[adr : adr + 3]
     assert np.linalg.norm(true) > 1.0
     for r in rs[:3]:
         np.testing.assert_array_equal(r.true_acc, true)
     err = np.array([r.acc - r.true_acc for r in rs])
     np.testing.assert_allclose(err.mean(axis=0), (0.1, 0.0, -0.1), atol=4 * 0.05 / math.sqrt(3000))
     np.testing.assert_allclose(err.std(axis=0), 0.05, rtol=0.06)
-    assert not acc.is_due(0.0) and acc.is_due(1e-3)           # 1 kHz schedule after samples at t = 0
+    assert not acc.is_due(0.0) and acc.is_due(1e-3)  # 1 kHz schedule after samples at t = 0
     with pytest.raises(ModelError):
         EefAccelerometer(mj, sensor="flange_force")
     with pytest.raises(InputShapeError):
@@ -311,7 +320,7 @@ def test_eef_accelerometer_reads_a_twin_sensor_log_like_single_reads():
     adr = twin.mj.sensor_adr[twin.mj.sensor("tcp_acc").id]
     rows = [0, *range(3, 40, 4)]  # 250 Hz: nominal times 0, 4, 8 ... ms, each at the first cycle at or after it
     np.testing.assert_allclose(t, times[rows])
-    np.testing.assert_array_equal(true, log[rows, adr:adr + 3])
+    np.testing.assert_array_equal(true, log[rows, adr : adr + 3])
     np.testing.assert_allclose(acc - true, np.tile([0.0, 0.0, 0.2], (len(rows), 1)), atol=1e-15)
     assert np.linalg.norm(true, axis=1).min() > 5.0  # gravity and motion, not zeros
     noisy = EefAccelerometer(twin.mj, noise_std=0.05, seed=4)

@@ -8,8 +8,11 @@ import safecobot as sc
 from safecobot.errors import ModelError
 from safecobot.sim import Box, CellLayout, ToolLoad, cell_mjcf, load_cell
 
-ROBOTS = {"iiwa14": sc.robots.iiwa14("media_flange_electric"), "iiwa7": sc.robots.iiwa7(),
-          "random9": sc.robots.random_chain(9, 4)}
+ROBOTS = {
+    "iiwa14": sc.robots.iiwa14("media_flange_electric"),
+    "iiwa7": sc.robots.iiwa7(),
+    "random9": sc.robots.random_chain(9, 4),
+}
 
 
 def _state(mj, d, q, qd):
@@ -35,8 +38,9 @@ def test_twin_mass_matrix_and_bias_equal_safecobot_dynamics(name, rng):
 
 
 def test_tool_body_matches_a_payload_merged_into_the_last_link(rng):
-    m = sc.robots.iiwa14("media_flange_electric", tool=np.array(
-        [[0, -1, 0, 0.01], [1, 0, 0, 0.0], [0, 0, 1, 0.12], [0, 0, 0, 1.0]]))
+    m = sc.robots.iiwa14(
+        "media_flange_electric", tool=np.array([[0, -1, 0, 0.01], [1, 0, 0, 0.0], [0, 0, 1, 0.12], [0, 0, 0, 1.0]])
+    )
     load = ToolLoad(1.5, (0.02, 0.0, 0.04), np.diag([2e-3, 3e-3, 1e-3]))
     mj, d = load_cell(m, tool=load, actuators=False)
     merged = m.with_payload(load.mass, load.com, load.inertia)
@@ -101,8 +105,10 @@ def test_bad_layout_is_refused():
 def test_parts_are_inserted_into_the_cell():
     from safecobot.sim import MjcfPart
 
-    part = MjcfPart(worldbody='<body name="probe" mocap="true" pos="1 0 1"><site name="probe"/></body>',
-                    sensors='<framepos name="probe_pos" objtype="site" objname="probe"/>')
+    part = MjcfPart(
+        worldbody='<body name="probe" mocap="true" pos="1 0 1"><site name="probe"/></body>',
+        sensors='<framepos name="probe_pos" objtype="site" objname="probe"/>',
+    )
     mj, d = load_cell(ROBOTS["iiwa14"], parts=(part,))
     mujoco.mj_forward(mj, d)
     np.testing.assert_allclose(d.sensor("probe_pos").data, [1, 0, 1])

@@ -29,12 +29,12 @@ def test_push_has_the_set_force_off_axis_parts_and_tremor():
     f = _drive(SimulatedOperator((Stroke((1, 0, 0), length=0.2, force=20.0),), seed=1))
     plateau = f[1000:2500]
     assert 17.0 < np.mean(plateau[:, 0]) < 23.0
-    assert np.abs(plateau[:, 1:]).max() > 0.3                      # realistic off-axis components
+    assert np.abs(plateau[:, 1:]).max() > 0.3  # realistic off-axis components
     spec = np.abs(np.fft.rfft(plateau[:, 1] - plateau[:, 1].mean()))
     freqs = np.fft.rfftfreq(len(plateau), 1e-3)
     band = (freqs > 7) & (freqs < 13)
-    assert spec[band].max() > 3 * np.median(spec[(freqs > 20) & (freqs < 100)])   # a tremor peak at 8-12 Hz
-    assert np.abs(f[:400]).max() == 0.0                             # rest before the stroke
+    assert spec[band].max() > 3 * np.median(spec[(freqs > 20) & (freqs < 100)])  # a tremor peak at 8-12 Hz
+    assert np.abs(f[:400]).max() == 0.0  # rest before the stroke
 
 
 def test_stroke_ends_after_its_length_and_bad_strokes_are_refused():

@@ -12,8 +12,19 @@ import safecobot as sc
 from safecobot.errors import InputShapeError, ModelError, NonFiniteError
 from safecobot.sim import Coworker, LaserScanner, ScannerConfig, scanner_mjcf_part
 from safecobot.sim.coworker import table_laps
-from safecobot.sim._ray_fan import (STATUS_OK, STATUS_SHAPE, _fan_interval, _half_extents, _inflate, RayFan,
-                                    cast_fan, fan_castable, fan_layout, unsupported_geoms, visible_geoms)
+from safecobot.sim._ray_fan import (
+    STATUS_OK,
+    STATUS_SHAPE,
+    _fan_interval,
+    _half_extents,
+    _inflate,
+    RayFan,
+    cast_fan,
+    fan_castable,
+    fan_layout,
+    unsupported_geoms,
+    visible_geoms,
+)
 from safecobot.sim.mjcf import CellLayout, load_cell
 
 CUTOFF = 8.0
@@ -26,8 +37,9 @@ def _multiray(mj, d, pnt, vec, geomgroup=None, cutoff=CUTOFF, miss=-1.0):
     n = vec.shape[0]
     dist, gid = np.empty(n), np.empty(n, dtype=np.int32)
     group = None if geomgroup is None else np.asarray(geomgroup, dtype=np.uint8)
-    mujoco.mj_multiRay(mj, d, np.asarray(pnt, float), np.ascontiguousarray(vec).ravel(), group, 1, -1, gid, dist,
-                       None, n, cutoff)
+    mujoco.mj_multiRay(
+        mj, d, np.asarray(pnt, float), np.ascontiguousarray(vec).ravel(), group, 1, -1, gid, dist, None, n, cutoff
+    )
     none = (gid < 0) | (dist > cutoff)
     return np.where(none, miss, dist), np.where(none, -1, gid).astype(np.int32)
 
@@ -63,8 +75,11 @@ def _interval(mj, d, g, pnt, cutoff=CUTOFF):
 def cell():
     """The idle cell as `safecobot bench twin` builds it: iiwa 14 at HOME, coworker, scanner site."""
     cw = Coworker(script=table_laps(30.0), seed=0)
-    mj, d = load_cell(sc.robots.iiwa14("media_flange_electric"), CellLayout(),
-                      parts=(cw.mjcf_part(), scanner_mjcf_part(ScannerConfig())))
+    mj, d = load_cell(
+        sc.robots.iiwa14("media_flange_electric"),
+        CellLayout(),
+        parts=(cw.mjcf_part(), scanner_mjcf_part(ScannerConfig())),
+    )
     d.qpos[:] = sc.robots.HOME
     # the oracle's copy: robot geoms in group 5, which its geomgroup leaves out
     mo = copy.deepcopy(mj)
@@ -86,7 +101,7 @@ def test_idle_cell_scans_equal_mj_multiray_with_the_robot_in_an_excluded_group(c
     mj, d, mo, do, cw, robot = cell
     cfg = CELL_SCANNERS[name]
     s = LaserScanner(mj, cfg)
-    assert s._fan is not None                                   # the kernel path, not the fallback
+    assert s._fan is not None  # the kernel path, not the fallback
     vec = s._vec.reshape(-1, 3)
     seen, robot_in_the_way = set(), 0
     for t in TIMES:
@@ -126,21 +141,21 @@ def test_idle_cell_culling_tests_only_the_beams_that_can_hit(cell):
     # the scanner lies inside the table's bounding sphere, yet its box puts it in the blind sector
     assert np.linalg.norm(d.geom_xpos[mj.geom("table").id] - p) < mj.geom_rbound[mj.geom("table").id]
     code, lo, hi = interval("table")
-    blind_lo = s.yaw + 0.5 * TIM - 2 * math.pi          # the 90 deg blind sector, world frame
+    blind_lo = s.yaw + 0.5 * TIM - 2 * math.pi  # the 90 deg blind sector, world frame
     assert code == 1 and blind_lo <= lo < hi <= blind_lo + math.pi / 2
-    assert interval("human_torso")[0] == 0                # above the scan plane
+    assert interval("human_torso")[0] == 0  # above the scan plane
     for leg in ("human_leg_left", "human_leg_right"):
         code, lo, hi = interval(leg)
         assert code == 1 and 0.0 < hi - lo < math.radians(10.0)
         hits = np.flatnonzero(s.cast(d)[1] == mj.geom(leg).id)
-        a = np.angle(np.exp(1j * (s.angles[hits] + s.yaw - lo)))   # hit beams lie in the interval
+        a = np.angle(np.exp(1j * (s.angles[hits] + s.yaw - lo)))  # hit beams lie in the interval
         assert hits.size > 3 and np.all((a >= 0) & (a <= hi - lo))
-    assert fan[0] == 1.0 and fan[3] == 1.0                # even and planar: beams indexed from angles
+    assert fan[0] == 1.0 and fan[3] == 1.0  # even and planar: beams indexed from angles
 
 
 # ---------------------------------------------------------------------------------------------- (b) random scene
 PNT = np.array([0.1, -0.2, 0.3])
-YAW = 0.9 * math.pi          # the main fan looks across the ±180 deg direction
+YAW = 0.9 * math.pi  # the main fan looks across the ±180 deg direction
 GEOMGROUP = (1, 1, 0, 1, 1, 0)
 KINDS = ("box", "capsule", "sphere", "cylinder", "ellipsoid")
 
@@ -176,38 +191,64 @@ def _random_scene(seed=2024):
     def geom(cat, kind, size, pos, quat=(1, 0, 0, 0), extra=""):
         name = f"{cat}_{len(bodies)}"
         cats.setdefault(cat, []).append(name)
-        bodies.append(f'<body name="b_{name}" pos="{_v(pos)}" quat="{_v(quat)}">'
-                      f'<geom name="{name}" type="{kind}" size="{_v(size)}" {extra}/></body>')
+        bodies.append(
+            f'<body name="b_{name}" pos="{_v(pos)}" quat="{_v(quat)}">'
+            f'<geom name="{name}" type="{kind}" size="{_v(size)}" {extra}/></body>'
+        )
 
-    while len(cats.get("random", ())) < 45:                  # random, many straddling the plane
+    while len(cats.get("random", ())) < 45:  # random, many straddling the plane
         r, az = rng.uniform(0.4, 7.9), rng.uniform(-np.pi, np.pi)
         if abs(math.remainder(az - YAW, 2 * math.pi)) < 2.0 and r < 6.5:
             continue
         kind = KINDS[rng.integers(5)]
-        geom("random", kind, _random_size(rng, kind), _at(r, az, PNT[2] + rng.uniform(-0.6, 0.6)), _quat(rng),
-             f'group="{rng.integers(6)}"')
-    for az in (math.pi - 0.1, math.pi - 0.02, math.pi, -math.pi + 0.03, -math.pi + 0.12):   # across ±180 deg
+        geom(
+            "random",
+            kind,
+            _random_size(rng, kind),
+            _at(r, az, PNT[2] + rng.uniform(-0.6, 0.6)),
+            _quat(rng),
+            f'group="{rng.integers(6)}"',
+        )
+    for az in (math.pi - 0.1, math.pi - 0.02, math.pi, -math.pi + 0.03, -math.pi + 0.12):  # across ±180 deg
         kind = KINDS[rng.integers(5)]
-        geom("across", kind, _random_size(rng, kind), _at(rng.uniform(1.0, 4.0), az, PNT[2] + rng.uniform(-0.1, 0.1)),
-             _quat(rng))
-    for da in (-0.5, 0.0, 0.4):                              # in the main fan's blind sector
+        geom(
+            "across",
+            kind,
+            _random_size(rng, kind),
+            _at(rng.uniform(1.0, 4.0), az, PNT[2] + rng.uniform(-0.1, 0.1)),
+            _quat(rng),
+        )
+    for da in (-0.5, 0.0, 0.4):  # in the main fan's blind sector
         geom("behind", "box", (0.3, 0.3, 0.5), _at(2.0, YAW + math.pi + da, PNT[2]), _quat(rng))
     # just off the plane (never hit by a planar fan) ...
     box = (0.1, 0.2, 0.15)
-    for k, (kind, size, dz) in enumerate([("sphere", (0.2,), 0.2 + 1e-7), ("sphere", (0.2,), -0.2 - 1e-7),
-                                          ("box", box, 0.15 + 1e-9), ("box", box, -0.15 - 1e-9),
-                                          ("cylinder", (0.15, 0.1), 0.1 + 1e-9), ("capsule", (0.1, 0.2), -0.3 - 1e-9)]):
+    for k, (kind, size, dz) in enumerate(
+        [
+            ("sphere", (0.2,), 0.2 + 1e-7),
+            ("sphere", (0.2,), -0.2 - 1e-7),
+            ("box", box, 0.15 + 1e-9),
+            ("box", box, -0.15 - 1e-9),
+            ("cylinder", (0.15, 0.1), 0.1 + 1e-9),
+            ("capsule", (0.1, 0.2), -0.3 - 1e-9),
+        ]
+    ):
         geom("off", kind, size, _at(1.2 + 0.4 * k, YAW - 0.6 + 0.25 * k, PNT[2] + dz))
     # ... and just into it, by 1e-9 m
-    for k, (kind, size, dz) in enumerate([("box", box, 0.15 - 1e-9), ("box", box, -0.15 + 1e-9),
-                                          ("cylinder", (0.15, 0.1), 0.1 - 1e-9)]):
+    for k, (kind, size, dz) in enumerate(
+        [("box", box, 0.15 - 1e-9), ("box", box, -0.15 + 1e-9), ("cylinder", (0.15, 0.1), 0.1 - 1e-9)]
+    ):
         geom("into", kind, size, _at(1.5 + 0.3 * k, YAW + 0.8 + 0.25 * k, PNT[2] + dz))
     # the scanner inside its bounding sphere, outside the box and not in front of it: a wall
     # beside it (scanner at (-1.2, -0.25) in the wall's frame), filling the fan's two ends
     th = YAW + math.radians(108.0)
     rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
-    geom("around", "box", (1.5, 0.04, 0.4), PNT + np.append(rot @ (1.2, 0.25), 0.0),
-         (math.cos(th / 2), 0, 0, math.sin(th / 2)))
+    geom(
+        "around",
+        "box",
+        (1.5, 0.04, 0.4),
+        PNT + np.append(rot @ (1.2, 0.25), 0.0),
+        (math.cos(th / 2), 0, 0, math.sin(th / 2)),
+    )
     # two identical boxes: equal distances, the lower geom id wins (MuJoCo's loop order)
     for _ in range(2):
         geom("twin", "box", (0.1, 0.15, 0.3), _at(2.2, YAW + 0.6, PNT[2]), (math.cos(0.3), 0, 0, math.sin(0.3)))
@@ -220,20 +261,30 @@ def _random_scene(seed=2024):
     for k, grp in enumerate((2, 5, 9, -3)):
         geom(f"group{grp}".replace("-", "m"), "cylinder", (0.1, 0.4), _at(1.2, YAW + 1.5 + 0.12 * k, PNT[2]))
     # a rotated body with several offset geoms (MuJoCo's per-body bounding volumes)
-    multi = (f'<body name="multi" pos="{_v(_at(3.0, YAW - 1.6, PNT[2]))}" quat="{_v(_quat(rng))}">'
-             + "".join(f'<geom name="multi_{k}" type="{KINDS[k]}" pos="{_v(rng.uniform(-0.6, 0.6, 3))}" '
-                       f'size="{_v(_random_size(rng, KINDS[k]))}"/>' for k in range(5)) + "</body>")
+    multi = (
+        f'<body name="multi" pos="{_v(_at(3.0, YAW - 1.6, PNT[2]))}" quat="{_v(_quat(rng))}">'
+        + "".join(
+            f'<geom name="multi_{k}" type="{KINDS[k]}" pos="{_v(rng.uniform(-0.6, 0.6, 3))}" '
+            f'size="{_v(_random_size(rng, KINDS[k]))}"/>'
+            for k in range(5)
+        )
+        + "</body>"
+    )
     cats["multi"] = [f"multi_{k}" for k in range(5)]
     slope = (-0.4 * math.cos(YAW - 0.5), -0.4 * math.sin(YAW - 0.5), 0.9)
-    planes = ('<geom name="floor" type="plane" size="0 0 1"/>'
-              # a finite vertical wall facing the scanner, and a tilted unbounded plane
-              f'<geom name="wall" type="plane" pos="{_v(_at(7.0, YAW - 1.2, 1.0))}" size="1.5 1 0.1" '
-              f'zaxis="{_v((-math.cos(YAW - 1.2), -math.sin(YAW - 1.2), 0.0))}"/>'
-              f'<geom name="slope" type="plane" pos="{_v(_at(6.0, YAW - 0.5, 0.0))}" size="0 0 1" '
-              f'zaxis="{_v(slope)}"/>')
+    planes = (
+        '<geom name="floor" type="plane" size="0 0 1"/>'
+        # a finite vertical wall facing the scanner, and a tilted unbounded plane
+        f'<geom name="wall" type="plane" pos="{_v(_at(7.0, YAW - 1.2, 1.0))}" size="1.5 1 0.1" '
+        f'zaxis="{_v((-math.cos(YAW - 1.2), -math.sin(YAW - 1.2), 0.0))}"/>'
+        f'<geom name="slope" type="plane" pos="{_v(_at(6.0, YAW - 0.5, 0.0))}" size="0 0 1" '
+        f'zaxis="{_v(slope)}"/>'
+    )
     cats["plane"] = ["floor", "wall", "slope"]
-    xml = ('<mujoco><asset><material name="clear" rgba="1 1 1 0"/><material name="solid" rgba="0 1 0 1"/></asset>'
-           f'<worldbody>{planes}{"".join(bodies)}{multi}</worldbody></mujoco>')
+    xml = (
+        '<mujoco><asset><material name="clear" rgba="1 1 1 0"/><material name="solid" rgba="0 1 0 1"/></asset>'
+        f"<worldbody>{planes}{''.join(bodies)}{multi}</worldbody></mujoco>"
+    )
     return xml, cats
 
 
@@ -252,9 +303,10 @@ def scene():
 def _fans():
     rng = np.random.default_rng(5)
     tim811 = YAW + np.linspace(-0.5 * TIM, 0.5 * TIM, 811)
-    down = -0.05                                    # meets the floor 6 m out
-    tilted = np.column_stack((math.cos(down) * np.cos(tim811), math.cos(down) * np.sin(tim811),
-                              np.full(811, math.sin(down))))
+    down = -0.05  # meets the floor 6 m out
+    tilted = np.column_stack(
+        (math.cos(down) * np.cos(tim811), math.cos(down) * np.sin(tim811), np.full(811, math.sin(down)))
+    )
     return {
         "tim571": _planar(tim811),
         "tim551 other yaw": _planar(-2.5 + np.linspace(-0.5 * TIM, 0.5 * TIM, 271)),
@@ -280,11 +332,11 @@ def test_random_scene_equals_mj_multiray_and_mj_ray(scene, fan_name, geomgroup):
     gid = got[1]
     hit = set(gid[gid >= 0].tolist())
     assert (gid >= 0).mean() > 0.5 and len(hit) >= 10
-    assert not hit & (ids["alpha0"] | ids["mat0"])          # invisible ...
+    assert not hit & (ids["alpha0"] | ids["mat0"])  # invisible ...
     if fan_name.startswith("tilted"):
         assert "floor" in {mj.geom(g).name for g in hit}
     if fan_name == "tim571":
-        assert ids["shadowed"] | ids["mat1"] | ids["into"] | ids["around"] <= hit   # ... so these are seen
+        assert ids["shadowed"] | ids["mat1"] | ids["into"] | ids["around"] <= hit  # ... so these are seen
         assert ids["across"] & hit and ids["multi"] & hit and {"wall", "slope"} <= {mj.geom(g).name for g in hit}
         assert not hit & (ids["behind"] | ids["off"])
         assert min(ids["twin"]) in hit and max(ids["twin"]) not in hit
@@ -299,8 +351,8 @@ def test_random_scene_exercises_every_culling_case(scene):
     mj, d, ids = scene
     codes = {g: _interval(mj, d, g, PNT) for g in range(mj.ngeom) if mj.geom_type[g] != 0}
     assert {c for c, _, _ in codes.values()} == {0, 1, 2}
-    assert [codes[g][0] for g in ids["around"]] == [2]          # inside its sphere, beside its box
-    assert all(codes[g][0] == 0 for g in ids["off"] if mj.geom_type[g] == 2)   # spheres 1e-7 m off the plane
+    assert [codes[g][0] for g in ids["around"]] == [2]  # inside its sphere, beside its box
+    assert all(codes[g][0] == 0 for g in ids["off"] if mj.geom_type[g] == 2)  # spheres 1e-7 m off the plane
     # intervals reaching across ±180 deg, and a geom beyond the cutoff
     assert any(c == 1 and (lo < -math.pi or hi > math.pi) for c, lo, hi in codes.values())
     far = [g for g in ids["random"] if np.linalg.norm(d.geom_xpos[g] - PNT) > 3.0]
@@ -323,12 +375,18 @@ def test_bounds_from_sizes_are_mujocos_bounding_sphere_and_box(scene):
 
 def test_scanner_inside_a_geom_sees_its_inner_surface_on_every_beam():
     vec = FANS["tim571"]
-    for kind, size in [("sphere", "0.5"), ("box", "0.4 0.3 0.2"), ("capsule", "0.3 0.2"), ("cylinder", "0.6 0.1"),
-                       ("ellipsoid", "0.9 0.4 0.2")]:
+    for kind, size in [
+        ("sphere", "0.5"),
+        ("box", "0.4 0.3 0.2"),
+        ("capsule", "0.3 0.2"),
+        ("cylinder", "0.6 0.1"),
+        ("ellipsoid", "0.9 0.4 0.2"),
+    ]:
         mj = mujoco.MjModel.from_xml_string(
             f'<mujoco><worldbody><geom type="plane" size="0 0 1"/><body pos="{_v(PNT + 0.05)}" quat="0.9 0.1 0.2 0.3">'
             f'<geom name="shell" type="{kind}" size="{size}"/></body>'
-            f'<geom type="box" pos="{_v(PNT + (2, 0, 0))}" size="0.2 0.2 0.2"/></worldbody></mujoco>')
+            f'<geom type="box" pos="{_v(PNT + (2, 0, 0))}" size="0.2 0.2 0.2"/></worldbody></mujoco>'
+        )
         d = mujoco.MjData(mj)
         mujoco.mj_forward(mj, d)
         got = RayFan(mj, vec).cast(d, PNT, CUTOFF)
@@ -358,8 +416,8 @@ def test_moving_geoms_and_edited_visibility_are_seen_at_the_next_cast(scene):
     d2.qpos[:] = 0
     mujoco.mj_forward(mj2, d2)
     before = fan.cast(d2, PNT, CUTOFF)
-    mj2.geom_rgba[g, 3] = 1.0                                # becomes visible
-    mj2.body_pos[mj2.geom_bodyid[next(iter(ids["shadowed"]))]] += (0.0, 0.0, 2.0)   # lifted out of the plane
+    mj2.geom_rgba[g, 3] = 1.0  # becomes visible
+    mj2.body_pos[mj2.geom_bodyid[next(iter(ids["shadowed"]))]] += (0.0, 0.0, 2.0)  # lifted out of the plane
     mujoco.mj_forward(mj2, d2)
     after = fan.cast(d2, PNT, CUTOFF)
     _assert_same(after, _multiray(mj2, d2, PNT, vec))
@@ -492,7 +550,7 @@ def test_origins_are_converted_and_checked(scene):
     fan = RayFan(mj, FANS["tim551 other yaw"])
     want = fan.cast(d, PNT, CUTOFF)
     _assert_same(fan.cast(d, PNT.tolist(), CUTOFF), want)
-    _assert_same(fan.cast(d, np.array([PNT[0], 9.0, PNT[1], 9.0, PNT[2]])[::2], CUTOFF), want)   # strided
+    _assert_same(fan.cast(d, np.array([PNT[0], 9.0, PNT[1], 9.0, PNT[2]])[::2], CUTOFF), want)  # strided
     with pytest.raises(InputShapeError):
         fan.cast(d, PNT[:2], CUTOFF)
 
@@ -510,8 +568,8 @@ def test_kernel_rejects_inconsistent_shapes_and_layouts(scene):
     assert run(args) == STATUS_OK
     assert run(args, dist=np.empty(n - 1)) == STATUS_SHAPE
     bad = list(args)
-    bad[3] = np.asfortranarray(args[3])                # geom_xpos not C-contiguous: read through a pointer
+    bad[3] = np.asfortranarray(args[3])  # geom_xpos not C-contiguous: read through a pointer
     assert run(bad) == STATUS_SHAPE
     bad = list(args)
-    bad[4] = args[4][:-1]                              # one geom short
+    bad[4] = args[4][:-1]  # one geom short
     assert run(bad) == STATUS_SHAPE

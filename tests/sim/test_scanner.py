@@ -21,9 +21,12 @@ def _human_part() -> MjcfPart:
     legs = "".join(
         f'<body name="human_leg_{s}" mocap="true" pos="{FAR[0]} {FAR[1] + i} {LEG_HALF + 0.05}">'
         f'<geom name="human_leg_{s}" type="capsule" size="{LEG_R} {LEG_HALF}" contype="0" conaffinity="0"/></body>'
-        for i, s in enumerate(("left", "right")))
-    torso = ('<body name="human_torso" mocap="true" pos="20 22 1.3">'
-             '<geom name="human_torso" type="capsule" size="0.15 0.3" contype="0" conaffinity="0"/></body>')
+        for i, s in enumerate(("left", "right"))
+    )
+    torso = (
+        '<body name="human_torso" mocap="true" pos="20 22 1.3">'
+        '<geom name="human_torso" type="capsule" size="0.15 0.3" contype="0" conaffinity="0"/></body>'
+    )
     return MjcfPart(worldbody=legs + torso)
 
 
@@ -52,7 +55,7 @@ def test_leg_capsule_gives_the_analytic_ranges_and_angles(cell, n_beams):
     mj, d = cell
     cfg = _exact(n_beams)
     sc_ = LaserScanner(mj, cfg)
-    k0 = n_beams // 2 + n_beams // 9           # a beam some 30 deg left of the middle
+    k0 = n_beams // 2 + n_beams // 9  # a beam some 30 deg left of the middle
     theta0, dist = sc_.angles[k0], 2.0
     centre = np.array(cfg.position) + dist * np.array([math.cos(cfg.yaw + theta0), math.sin(cfg.yaw + theta0), 0])
     _place(mj, d, "human_leg_left", (centre[0], centre[1], LEG_HALF + 0.05))
@@ -138,7 +141,7 @@ def test_robot_geoms_are_never_seen_the_wall_behind_them_is():
     hit = mujoco.mj_ray(mj, d, np.array(cfg.position), np.array([-1.0, 0, 0]), None, 1, -1, gid)
     assert mj.geom(int(gid[0])).name.startswith("robot_") and hit < 1.0  # the robot is in the way ...
     scan = s.scan(d)
-    assert scan.ranges[405] == pytest.approx(0.63 + 1.5, abs=1e-9)    # ... but the scanner sees the wall
+    assert scan.ranges[405] == pytest.approx(0.63 + 1.5, abs=1e-9)  # ... but the scanner sees the wall
     assert scan.hit_names[405] == "obstacle_wall"
     assert not robot & set(scan.hit_geom.tolist())
 
@@ -157,7 +160,7 @@ def test_scans_are_due_at_15_hz(cell):
     mj, d = cell
     s = LaserScanner(mj, ScannerConfig(n_beams=271), seed=0)
     times = []
-    for k in range(2000):          # 2 s at 1 kHz
+    for k in range(2000):  # 2 s at 1 kHz
         d.time = k * 1e-3
         if s.is_due(d.time):
             scan = s.scan(d)
@@ -166,7 +169,7 @@ def test_scans_are_due_at_15_hz(cell):
     idx, t = np.array(times).T
     np.testing.assert_array_equal(idx, np.arange(30))
     nominal = idx / 15.0
-    assert np.all(t >= nominal - 1e-12) and np.all(t - nominal < 1e-3 + 1e-12)   # first step at/after k/15
+    assert np.all(t >= nominal - 1e-12) and np.all(t - nominal < 1e-3 + 1e-12)  # first step at/after k/15
     assert s.next_time == pytest.approx(30 / 15.0)
     d.time = 0.0
 
@@ -216,20 +219,28 @@ def test_default_pose_is_at_the_table_corner_and_the_visual_site_changes_nothing
     _place(mj, d, "human_leg_left", FAR)
     _place(mj, d, "human_leg_right", FAR)
     empty = LaserScanner(mj, _exact()).scan(d)
-    assert not empty.valid.any()           # the table sits in the 90 deg blind sector
+    assert not empty.valid.any()  # the table sits in the 90 deg blind sector
     mj2, d2 = _cell(parts=(scanner_mjcf_part(cfg),))
     site = mj2.site("scanner")
     np.testing.assert_allclose(d2.site_xpos[site.id], cfg.position, atol=1e-12)
-    np.testing.assert_allclose(d2.site_xmat[site.id].reshape(3, 3)[:, 0], [math.sqrt(.5), math.sqrt(.5), 0], atol=1e-12)
+    np.testing.assert_allclose(
+        d2.site_xmat[site.id].reshape(3, 3)[:, 0], [math.sqrt(0.5), math.sqrt(0.5), 0], atol=1e-12
+    )
     assert LaserScanner(mj2, cfg).mjcf_part().worldbody == scanner_mjcf_part(cfg).worldbody
     assert not LaserScanner(mj2, _exact()).scan(d2).valid.any()
 
 
 BAD_CONFIGS = [
-    (ModelError, dict(n_beams=300)), (ModelError, dict(n_beams=271.0)), (InputShapeError, dict(position=(0.0, 0.0))),
-    (NonFiniteError, dict(yaw=float("nan"))), (InputTypeError, dict(range_max="far")),
-    (ModelError, dict(range_min=9.0, range_max=8.0)), (ModelError, dict(range_noise_std=-0.01)),
-    (ModelError, dict(dropout=1.0)), (ModelError, dict(rate=0.0)), (InputShapeError, dict(geomgroup=(1, 1))),
+    (ModelError, dict(n_beams=300)),
+    (ModelError, dict(n_beams=271.0)),
+    (InputShapeError, dict(position=(0.0, 0.0))),
+    (NonFiniteError, dict(yaw=float("nan"))),
+    (InputTypeError, dict(range_max="far")),
+    (ModelError, dict(range_min=9.0, range_max=8.0)),
+    (ModelError, dict(range_noise_std=-0.01)),
+    (ModelError, dict(dropout=1.0)),
+    (ModelError, dict(rate=0.0)),
+    (InputShapeError, dict(geomgroup=(1, 1))),
 ]
 
 

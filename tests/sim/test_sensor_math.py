@@ -36,7 +36,7 @@ def test_measured_ranges_equal_the_numpy_formula(rng):
 
     n = 500
     true_r = rng.uniform(0.0, 9.0, n)
-    true_r[:20] = 0.02                      # closer than range_min: no echo
+    true_r[:20] = 0.02  # closer than range_min: no echo
     gid = rng.integers(-1, 5, n).astype(np.int32)
     unit = rng.standard_normal(n)
     dropped = rng.random(n) < 0.1

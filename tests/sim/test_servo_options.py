@@ -8,7 +8,7 @@ import safecobot as sc
 from safecobot.errors import InputTypeError, ModelError
 from safecobot.sim import PRECISION_SERVO, CellLayout, Coworker, ToolLoad, TwinRobot, Walk, cell_mjcf, load_cell
 
-PID = dict(servo_kv=250.0, servo_ki=60000.0)           # a PID on the default kp 4000 (T_i = kp / ki = 67 ms)
+PID = dict(servo_kv=250.0, servo_ki=60000.0)  # a PID on the default kp 4000 (T_i = kp / ki = 67 ms)
 
 
 def _pushed(layout, force=(0.0, 30.0, -20.0), seconds=3.0):
@@ -42,7 +42,7 @@ def test_integral_action_rejects_a_steady_external_force():
 
 def test_velocity_feedforward_removes_the_lag_on_a_ramp():
     m = sc.robots.iiwa14()
-    v = np.array([0.2, -0.15, 0.2, 0.25, -0.3, 0.3, 0.4])      # rad/s
+    v = np.array([0.2, -0.15, 0.2, 0.25, -0.3, 0.3, 0.4])  # rad/s
     lag = {}
     for ff in (False, True):
         twin = TwinRobot(m, CellLayout(servo_velocity_feedforward=ff), q0=sc.robots.HOME)
@@ -62,11 +62,11 @@ def test_velocity_feedforward_removes_the_lag_on_a_ramp():
 
 def test_integral_windup_is_bounded_and_frozen_in_saturation():
     layout = CellLayout(servo_integral_limit=0.2, **PID)
-    twin, err, tau = _pushed(layout, force=(0.0, 600.0, 0.0), seconds=2.0)   # far beyond what the drives hold
+    twin, err, tau = _pushed(layout, force=(0.0, 600.0, 0.0), seconds=2.0)  # far beyond what the drives hold
     m = twin.model
     assert np.all(np.abs(twin.servo_integral_torque()) <= 0.2 * m.tau_max + 1e-9)
     assert np.all(np.abs(tau) <= m.tau_max + 1e-6)
-    assert np.isfinite(err).all() and np.abs(err[-1]).max() > 1e-3          # it yields: the drive is saturated
+    assert np.isfinite(err).all() and np.abs(err[-1]).max() > 1e-3  # it yields: the drive is saturated
     # released, it comes back to the target without a wound-up overshoot
     twin.data.xfrc_applied[:] = 0.0
     twin.step(3000)
@@ -87,14 +87,20 @@ def _cell(compiled: bool, layout: CellLayout):
 @pytest.mark.parametrize("velocity", [False, True])
 @pytest.mark.parametrize("dynamics", [False, True])
 def test_step_n_equals_n_steps_with_the_options_on(velocity, dynamics):
-    extra = dict(servo_dynamics_feedforward=True, servo_setpoint_filter2=0.006, servo_acceleration_filter=0.002) if dynamics else {}
-    layout = CellLayout(servo_velocity_feedforward=True, servo_feedforward_filter=0.005, servo_setpoint_filter=0.01, **PID, **extra)
+    extra = (
+        dict(servo_dynamics_feedforward=True, servo_setpoint_filter2=0.006, servo_acceleration_filter=0.002)
+        if dynamics
+        else {}
+    )
+    layout = CellLayout(
+        servo_velocity_feedforward=True, servo_feedforward_filter=0.005, servo_setpoint_filter=0.01, **PID, **extra
+    )
     fast, slow = _cell(True, layout), _cell(False, layout)
     for twin in (fast, slow):
         if velocity:
             twin.command_joint_velocities(np.linspace(-0.3, 0.3, 7))
         else:
-            twin.command_joint_positions(sc.robots.HOME + 0.001)   # a step: feed-forward and integral both act
+            twin.command_joint_positions(sc.robots.HOME + 0.001)  # a step: feed-forward and integral both act
         twin.data.xfrc_applied[twin.mj.body("tool").id, :3] = (5.0, -8.0, 3.0)
     fast.step(137)
     fast.step(0)
@@ -114,8 +120,14 @@ def test_defaults_are_the_plain_pd_and_bad_options_are_refused():
     twin.step(50)
     assert not twin.servo_integral_torque().any()
     m = sc.robots.iiwa14()
-    for bad in (dict(servo_ki=-1.0), dict(servo_ki=float("nan")), dict(servo_integral_limit=1.5),
-                dict(servo_feedforward_filter=-0.01), dict(servo_setpoint_filter=-1.0), dict(servo_kv=float("nan"))):
+    for bad in (
+        dict(servo_ki=-1.0),
+        dict(servo_ki=float("nan")),
+        dict(servo_integral_limit=1.5),
+        dict(servo_feedforward_filter=-0.01),
+        dict(servo_setpoint_filter=-1.0),
+        dict(servo_kv=float("nan")),
+    ):
         with pytest.raises(ModelError):
             cell_mjcf(m, CellLayout(**bad))
     with pytest.raises(InputTypeError):
@@ -123,16 +135,19 @@ def test_defaults_are_the_plain_pd_and_bad_options_are_refused():
     assert not d.servo_dynamics_feedforward and d.servo_setpoint_filter2 == 0.0 and d.servo_acceleration_filter == 0.0
 
 
-@pytest.mark.parametrize("bad, error", [
-    (dict(servo_dynamics_feedforward="yes", servo_velocity_feedforward=True), InputTypeError),
-    (dict(servo_dynamics_feedforward=1, servo_velocity_feedforward=True), InputTypeError),
-    (dict(servo_dynamics_feedforward=True), ModelError),                     # needs the velocity feed-forward
-    (dict(servo_setpoint_filter2=0.01), ModelError),                         # a second stage without a first
-    (dict(servo_setpoint_filter=0.01, servo_setpoint_filter2=-0.01), ModelError),
-    (dict(servo_setpoint_filter=0.01, servo_setpoint_filter2=float("inf")), ModelError),
-    (dict(servo_acceleration_filter=float("nan")), ModelError),
-    (dict(servo_acceleration_filter="0.01"), InputTypeError),
-])
+@pytest.mark.parametrize(
+    "bad, error",
+    [
+        (dict(servo_dynamics_feedforward="yes", servo_velocity_feedforward=True), InputTypeError),
+        (dict(servo_dynamics_feedforward=1, servo_velocity_feedforward=True), InputTypeError),
+        (dict(servo_dynamics_feedforward=True), ModelError),  # needs the velocity feed-forward
+        (dict(servo_setpoint_filter2=0.01), ModelError),  # a second stage without a first
+        (dict(servo_setpoint_filter=0.01, servo_setpoint_filter2=-0.01), ModelError),
+        (dict(servo_setpoint_filter=0.01, servo_setpoint_filter2=float("inf")), ModelError),
+        (dict(servo_acceleration_filter=float("nan")), ModelError),
+        (dict(servo_acceleration_filter="0.01"), InputTypeError),
+    ],
+)
 def test_bad_dynamics_feedforward_options_are_refused(bad, error):
     m = sc.robots.iiwa14()
     with pytest.raises(error):
@@ -211,8 +226,13 @@ def test_the_compiled_servo_cycle_equals_its_python_reference(dynamics):
     """Bit for bit: with the option off the twin is the servo it was (gravity only); on, the RNEA feed-forward."""
     m = sc.robots.iiwa14()
     tool = ToolLoad(1.2, (0.0, 0.0, 0.05), np.diag([4e-3, 4e-3, 2e-3]))
-    layout = CellLayout(**{**PRECISION_SERVO, "servo_dynamics_feedforward": dynamics,
-                           "servo_acceleration_filter": 0.003 if dynamics else 0.0})
+    layout = CellLayout(
+        **{
+            **PRECISION_SERVO,
+            "servo_dynamics_feedforward": dynamics,
+            "servo_acceleration_filter": 0.003 if dynamics else 0.0,
+        }
+    )
     k = np.arange(1, 401)[:, None] * 1e-3
     targets = sc.robots.HOME + 0.2 * np.sin(2.0 * k) * np.linspace(0.5, 1.0, 7)
     force = (4.0, -6.0, 9.0)
@@ -225,7 +245,7 @@ def test_the_compiled_servo_cycle_equals_its_python_reference(dynamics):
         twin.step()
         q.append(twin.joint_positions())
     np.testing.assert_array_equal(np.array(q), ref)
-    assert np.abs(ref[-1] - sc.robots.HOME).max() > 0.1           # it moved
+    assert np.abs(ref[-1] - sc.robots.HOME).max() > 0.1  # it moved
 
 
 def _tracking_error(layout, tool, seconds=3.0):
@@ -236,7 +256,7 @@ def _tracking_error(layout, tool, seconds=3.0):
     err = []
     for k in range(1, int(seconds * 1000) + 1):
         target = sc.robots.HOME + amp * 0.5 * (1.0 - np.cos(np.pi * k * 1e-3))
-        q = twin.joint_positions()           # the state the cycle starts from: its target is to be there
+        q = twin.joint_positions()  # the state the cycle starts from: its target is to be there
         twin.command_joint_positions(target)
         twin.step()
         if k > 50:
@@ -246,12 +266,14 @@ def _tracking_error(layout, tool, seconds=3.0):
 
 def test_dynamics_feedforward_cuts_the_tracking_error_of_a_smooth_trajectory():
     tool = ToolLoad(1.2, (0.0, 0.0, 0.05), np.diag([4e-3, 4e-3, 2e-3]))
-    servo = {k: PRECISION_SERVO[k] for k in ("servo_kp", "servo_kv", "servo_ki")}    # the hand-guiding gains
+    servo = {k: PRECISION_SERVO[k] for k in ("servo_kp", "servo_kv", "servo_ki")}  # the hand-guiding gains
     servo["servo_velocity_feedforward"] = True
     plain = _tracking_error(CellLayout(**servo), tool)
     model_based = _tracking_error(CellLayout(servo_dynamics_feedforward=True, **servo), tool)
-    print(f"largest tracking error, velocity feed-forward {plain.max() * 1e6:.1f} µrad (joint {plain.argmax() + 1}), "
-          f"model-based {model_based.max() * 1e6:.2f} µrad")
+    print(
+        f"largest tracking error, velocity feed-forward {plain.max() * 1e6:.1f} µrad (joint {plain.argmax() + 1}), "
+        f"model-based {model_based.max() * 1e6:.2f} µrad"
+    )
     # the PD with velocity feed-forward lags under the arm's inertial and Coriolis torques (~0.3 mrad on the
     # heavy joints); with M qdd + C qd fed forward only a few µrad of discretisation are left
     assert plain.max() > 1e-4
@@ -263,9 +285,13 @@ def test_second_order_setpoint_keeps_the_feedforward_torque_of_a_step_bounded():
     """A target step through a first-order set point is a jump of its velocity, an acceleration impulse."""
     m = sc.robots.iiwa14()
     peak = {}
-    for name, filt in (("first", dict(servo_setpoint_filter=0.03)),
-                       ("second", dict(servo_setpoint_filter=0.015, servo_setpoint_filter2=0.015))):
-        layout = CellLayout(**{**PRECISION_SERVO, **filt, "servo_setpoint_filter2": filt.get("servo_setpoint_filter2", 0.0)})
+    for name, filt in (
+        ("first", dict(servo_setpoint_filter=0.03)),
+        ("second", dict(servo_setpoint_filter=0.015, servo_setpoint_filter2=0.015)),
+    ):
+        layout = CellLayout(
+            **{**PRECISION_SERVO, **filt, "servo_setpoint_filter2": filt.get("servo_setpoint_filter2", 0.0)}
+        )
         twin = TwinRobot(m, layout, q0=sc.robots.HOME)
         twin.command_joint_positions(sc.robots.HOME)
         twin.step(300)
@@ -277,12 +303,15 @@ def test_second_order_setpoint_keeps_the_feedforward_torque_of_a_step_bounded():
             dtau.append(twin.measured_torques() - hold)
             q.append(twin.joint_positions() - sc.robots.HOME)
         peak[name] = np.abs(dtau).max(axis=0)
-        print(f"1 mrad step, {name}-order set point: peak torque change " + " ".join(f"{x:.1f}" for x in peak[name])
-              + f" N m; largest q {np.max(q) * 1e3:.4f} mrad")
-        if name == "second":       # smooth, no overshoot, at the target
+        print(
+            f"1 mrad step, {name}-order set point: peak torque change "
+            + " ".join(f"{x:.1f}" for x in peak[name])
+            + f" N m; largest q {np.max(q) * 1e3:.4f} mrad"
+        )
+        if name == "second":  # smooth, no overshoot, at the target
             assert np.max(q) < 1e-3 + 1e-6
             np.testing.assert_allclose(q[-1], 1e-3, atol=1e-6)
-    assert peak["first"][:2].min() > 100.0              # M qdd of the jump on the heavy joints
+    assert peak["first"][:2].min() > 100.0  # M qdd of the jump on the heavy joints
     assert peak["second"].max() < 25.0
 
 
@@ -300,11 +329,11 @@ def test_setpoint_filter_is_the_same_first_order_lag_on_every_joint():
         moved.append((twin.joint_positions() - sc.robots.HOME) / step)
     moved = np.array(moved)
     k = np.arange(1, 301)
-    expected = 1.0 - (0.03 / 0.031) ** k           # the discrete first-order filter
+    expected = 1.0 - (0.03 / 0.031) ** k  # the discrete first-order filter
     # every joint follows the same curve (so a straight line stays straight), to within a few % of the step
     assert np.abs(moved[29:] - expected[29:, None]).max() < 0.08
     assert np.abs(moved[-1] - 1.0).max() < 1e-2
-    assert np.all(np.diff(moved[150:], axis=0) > -1e-3)   # no overshoot oscillation after the rise
+    assert np.all(np.diff(moved[150:], axis=0) > -1e-3)  # no overshoot oscillation after the rise
 
 
 def _pid_model(J, kp, kv, ki, tau, n, dt=1e-3):
@@ -354,11 +383,13 @@ def test_precision_servo_joints_follow_the_third_order_model_and_its_stability_l
         model = _pid_model(J[j], kp, kv, ki, 5.0, 1000)
         peak = np.abs(model).max()
         swing = -twin.min() / twin.max()
-        print(f"joint {j + 1}: J {J[j]:.3f} kg m^2, margin kv kp / (J ki) {kv * kp / (J[j] * ki):.1f}, "
-              f"peak {twin.max() * 1e6:.1f} µrad (model {peak * 1e6:.1f}), swing through zero {swing:.0%}, "
-              f"|twin - model| <= {np.abs(twin - model).max() / peak:.1%} of the peak")
+        print(
+            f"joint {j + 1}: J {J[j]:.3f} kg m^2, margin kv kp / (J ki) {kv * kp / (J[j] * ki):.1f}, "
+            f"peak {twin.max() * 1e6:.1f} µrad (model {peak * 1e6:.1f}), swing through zero {swing:.0%}, "
+            f"|twin - model| <= {np.abs(twin - model).max() / peak:.1%} of the peak"
+        )
         assert np.abs(twin - model).max() < 0.05 * peak
-        assert 0.1 < swing < 0.4 and np.abs(twin[-100:]).max() < 0.05 * peak     # underdamped, settled in 1 s
+        assert 0.1 < swing < 0.4 and np.abs(twin[-100:]).max() < 0.05 * peak  # underdamped, settled in 1 s
     limit = kv * kp / J[1]
     late = {}
     for f in (0.85, 1.15):

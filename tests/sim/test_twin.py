@@ -26,8 +26,9 @@ def test_holds_the_home_pose_against_gravity():
     assert twin.time() == pytest.approx(1.0)
     assert np.abs(twin.joint_positions() - sc.robots.HOME).max() < 2e-3
     # at rest the drives deliver the gravity torques, and the external estimate is ~0
-    np.testing.assert_allclose(twin.measured_torques(), sc.dynamics.gravity_torques(m, twin.joint_positions()),
-                               atol=0.05)
+    np.testing.assert_allclose(
+        twin.measured_torques(), sc.dynamics.gravity_torques(m, twin.joint_positions()), atol=0.05
+    )
     assert np.abs(twin.external_torques()).max() < 0.05
 
 

@@ -46,7 +46,9 @@ def run(
     seed: int = typer.Option(0, "--seed", help="seed of every random choice (reproducible runs)"),
     duration: float = typer.Option(None, "--duration", help="simulated duration [s] (scenario default if omitted)"),
     human_speed: float = typer.Option(None, "--human-speed", help="coworker walking speed [m/s] (avoidance scenarios)"),
-    scene: str = typer.Option(None, "--scene", help="scene variant (newton-planar: cluttered-start, the default, or open)"),
+    scene: str = typer.Option(
+        None, "--scene", help="scene variant (newton-planar: cluttered-start, the default, or open)"
+    ),
 ) -> None:
     """Run a thesis experiment on the twin; writes metrics.json and report.html into --out."""
     from .scenarios import SCENARIOS
@@ -118,8 +120,9 @@ def serve_kst(
     port: int = typer.Option(30001, "--port", help="TCP port (30001 on the real KST server)"),
     robot: str = typer.Option("iiwa14", "--robot", help="iiwa14 or iiwa7"),
     flange: str = typer.Option("none", "--flange", help="media flange (none, media_flange_electric, ...)"),
-    impedance_stop: str = typer.Option("auto", "--impedance-stop",
-                                       help="replies to an impedance stop: auto, faithful (2 done) or lenient (1)"),
+    impedance_stop: str = typer.Option(
+        "auto", "--impedance-stop", help="replies to an impedance stop: auto, faithful (2 done) or lenient (1)"
+    ),
     duration: float = typer.Option(None, "--duration", help="stop after this many seconds (default: until Ctrl-C)"),
 ) -> None:
     """Serve the twin's iiwa as a simulated KUKA Sunrise Toolbox server (KST protocol, real time)."""
@@ -127,8 +130,15 @@ def serve_kst(
     from .kst_device import serve
 
     try:
-        serve(host=host, port=port, robot=robot, flange=flange, impedance_stop=impedance_stop, duration=duration,
-              console=console)
+        serve(
+            host=host,
+            port=port,
+            robot=robot,
+            flange=flange,
+            impedance_stop=impedance_stop,
+            duration=duration,
+            console=console,
+        )
     except (ModelError, OSError) as exc:
         console.print(f"[red]{exc}[/red]")
         raise typer.Exit(2)
@@ -136,19 +146,30 @@ def serve_kst(
 
 @app.command()
 def view(
-    target: str = typer.Argument("teach", help="'teach' (teach mode on the twin, or with --kst on a real iiwa), "
-                                               "a recording (.npz) to replay, "
-                                               "or a live scenario: avoid-arm, avoid-approach, assembly, newton-iiwa"),
+    target: str = typer.Argument(
+        "teach",
+        help="'teach' (teach mode on the twin, or with --kst on a real iiwa), "
+        "a recording (.npz) to replay, "
+        "or a live scenario: avoid-arm, avoid-approach, assembly, newton-iiwa",
+    ),
     host: str = typer.Option("127.0.0.1", "--host", help="address to listen on (loopback unless told otherwise)"),
     port: int = typer.Option(8080, "--port", help="TCP port of the page"),
-    robot: str = typer.Option("iiwa14", "--robot", help="iiwa14 or iiwa7 (teach mode and replays; with --kst: "
-                                                         "the robot behind the server)"),
-    kst: str = typer.Option(None, "--kst", metavar="HOST[:PORT]",
-                            help="teach mode on a real iiwa: its KUKA Sunrise Toolbox server (MatlabToolboxServer; "
-                                 "port 30001 if none given), e.g. 172.31.1.147. Jog is off: push the handle"),
-    kst_timeout: float = typer.Option(3.0, "--kst-timeout", help="with --kst: timeout of the connect and of every "
-                                                                 "request [s]"),
-    program: Path = typer.Option(None, "--program", help="teach mode: program file (JSON): loaded if it exists, Save program writes it"),
+    robot: str = typer.Option(
+        "iiwa14", "--robot", help="iiwa14 or iiwa7 (teach mode and replays; with --kst: the robot behind the server)"
+    ),
+    kst: str = typer.Option(
+        None,
+        "--kst",
+        metavar="HOST[:PORT]",
+        help="teach mode on a real iiwa: its KUKA Sunrise Toolbox server (MatlabToolboxServer; "
+        "port 30001 if none given), e.g. 172.31.1.147. Jog is off: push the handle",
+    ),
+    kst_timeout: float = typer.Option(
+        3.0, "--kst-timeout", help="with --kst: timeout of the connect and of every request [s]"
+    ),
+    program: Path = typer.Option(
+        None, "--program", help="teach mode: program file (JSON): loaded if it exists, Save program writes it"
+    ),
     out: Path = typer.Option(None, "--out", help="folder for recordings, reports and programs"),
     seed: int = typer.Option(0, "--seed", help="live scenario: seed"),
     duration: float = typer.Option(None, "--duration", help="live scenario: simulated duration [s]"),
@@ -166,10 +187,20 @@ def view(
     from .viewer.server import open_viewer
 
     try:
-        handle = open_viewer(target, host=host, port=port, robot=robot,
-                             program=None if program is None else str(program), realtime=not fast,
-                             out=None if out is None else str(out), seed=seed, duration=duration, speed=speed,
-                             kst=kst, kst_timeout=kst_timeout)
+        handle = open_viewer(
+            target,
+            host=host,
+            port=port,
+            robot=robot,
+            program=None if program is None else str(program),
+            realtime=not fast,
+            out=None if out is None else str(out),
+            seed=seed,
+            duration=duration,
+            speed=speed,
+            kst=kst,
+            kst_timeout=kst_timeout,
+        )
     except (SafecobotError, OSError) as exc:
         console.print(f"[red]{exc}[/red]")
         raise typer.Exit(2)

@@ -99,14 +99,20 @@ def run_demo(out: Path, console: Console | None = None) -> dict:
         "ik_mean_time_s": ik_time,
     }
     path = write_report(
-        out, "safecobot demo: iiwa 14 R820 kinematics and dynamics", metrics,
-        [("Joint torques from RNEA and their gravity share along a sinusoidal motion from the home pose", fig1),
-         ("Torque margins, kinetic energy and IK accuracy", fig2),
-         ("TCP paths in the robot base frame", fig3)],
+        out,
+        "safecobot demo: iiwa 14 R820 kinematics and dynamics",
+        metrics,
+        [
+            ("Joint torques from RNEA and their gravity share along a sinusoidal motion from the home pose", fig1),
+            ("Torque margins, kinetic energy and IK accuracy", fig2),
+            ("TCP paths in the robot base frame", fig3),
+        ],
         "A sinusoidal joint motion (60 % of each speed limit) from the home pose of an iiwa 14 with an electric "
         "media flange, evaluated with the GDAHJ mass matrix, RNEA and gravity torques; then damped "
         "least-squares IK tracks a 10 cm TCP circle.",
     )
-    console.print(f"peak torque {100 * metrics['peak_torque_ratio']:.1f} % of the limit, "
-                  f"IK max error {metrics['ik_max_position_error_m']:.2e} m; report: {path}")
+    console.print(
+        f"peak torque {100 * metrics['peak_torque_ratio']:.1f} % of the limit, "
+        f"IK max error {metrics['ik_max_position_error_m']:.2e} m; report: {path}"
+    )
     return metrics

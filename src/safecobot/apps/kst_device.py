@@ -32,8 +32,15 @@ def make_twin(robot: str = "iiwa14", flange: str = "none", q0=None) -> TwinRobot
     return twin
 
 
-def serve(host: str = "127.0.0.1", port: int = 30001, robot: str = "iiwa14", flange: str = "none",
-          impedance_stop: str = "auto", duration: float | None = None, console: Console | None = None) -> int:
+def serve(
+    host: str = "127.0.0.1",
+    port: int = 30001,
+    robot: str = "iiwa14",
+    flange: str = "none",
+    impedance_stop: str = "auto",
+    duration: float | None = None,
+    console: Console | None = None,
+) -> int:
     """Run the simulated KST server until ``duration`` [s] of wall time has passed, or Ctrl-C.
 
     Returns the number of client sessions served.
@@ -43,9 +50,14 @@ def serve(host: str = "127.0.0.1", port: int = 30001, robot: str = "iiwa14", fla
         raise ModelError(f"--duration must be > 0 s, got {duration}")
     twin = make_twin(robot, flange)
     server = KstServer(twin, host, port, impedance_stop=impedance_stop)
-    banner = (f"KST server simulator listening on {{host}}:{{port}} ({robot}, flange {flange}, 1 kHz twin); "
-              "Ctrl-C stops it")
+    banner = (
+        f"KST server simulator listening on {{host}}:{{port}} ({robot}, flange {flange}, 1 kHz twin); Ctrl-C stops it"
+    )
     serve_until_stopped(server, banner, duration, console)
-    console.print(f"served {server.sessions} sessions, {server.naks} requests answered nak, "
-                  f"{server.controller.missed_deadlines} control cycles late", highlight=False, soft_wrap=True)
+    console.print(
+        f"served {server.sessions} sessions, {server.naks} requests answered nak, "
+        f"{server.controller.missed_deadlines} control cycles late",
+        highlight=False,
+        soft_wrap=True,
+    )
     return server.sessions

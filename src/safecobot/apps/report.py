@@ -54,16 +54,23 @@ def write_report(out: Path, title: str, metrics: dict, figures: list[tuple[str, 
         fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
         (out / f"figure{i + 1}.png").write_bytes(buf.getvalue())
         data = base64.b64encode(buf.getvalue()).decode()
-        parts.append(f'<figure><img alt="{html.escape(caption)}" src="data:image/png;base64,{data}">'
-                     f"<figcaption>{html.escape(caption)}</figcaption></figure>")
-    rows = "".join(f"<tr><td>{html.escape(str(k))}</td><td>{html.escape(_fmt(v))}</td></tr>"
-                   for k, v in _flatten(metrics))
+        parts.append(
+            f'<figure><img alt="{html.escape(caption)}" src="data:image/png;base64,{data}">'
+            f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+        )
+    rows = "".join(
+        f"<tr><td>{html.escape(str(k))}</td><td>{html.escape(_fmt(v))}</td></tr>" for k, v in _flatten(metrics)
+    )
     parts.append(f"<h2>Metrics</h2><table>{rows}</table>")
-    style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
-             "img{max-width:100%}table{border-collapse:collapse}td{border:1px solid #ccc;padding:4px 8px}"
-             "figcaption{color:#555;font-size:90%}")
-    page = f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>" \
-           f"<style>{style}</style></head><body>{''.join(parts)}</body></html>"
+    style = (
+        "body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
+        "img{max-width:100%}table{border-collapse:collapse}td{border:1px solid #ccc;padding:4px 8px}"
+        "figcaption{color:#555;font-size:90%}"
+    )
+    page = (
+        f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+        f"<style>{style}</style></head><body>{''.join(parts)}</body></html>"
+    )
     path = out / "report.html"
     path.write_text(page)
     return path

@@ -49,13 +49,19 @@ class ServedDevice:
         if kind not in ("kst", "tim"):
             raise ModelError(f"kind must be 'kst' or 'tim', got {kind!r}")
         env = dict(os.environ, PYTHONUNBUFFERED="1")
-        self.proc = subprocess.Popen([sys.executable, "-m", "safecobot.apps.cli", "serve", kind, "--port", "0",
-                                      *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                     text=True, env=env)
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "safecobot.apps.cli", "serve", kind, "--port", "0", *map(str, args)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+        )
         self._out: list[str] = []
         self._err: list[str] = []
-        self._readers = [threading.Thread(target=self._drain, args=(self.proc.stdout, self._out), daemon=True),
-                         threading.Thread(target=self._drain, args=(self.proc.stderr, self._err), daemon=True)]
+        self._readers = [
+            threading.Thread(target=self._drain, args=(self.proc.stdout, self._out), daemon=True),
+            threading.Thread(target=self._drain, args=(self.proc.stderr, self._err), daemon=True),
+        ]
         for t in self._readers:
             t.start()
         end = time.monotonic() + start_timeout
@@ -64,9 +70,11 @@ class ServedDevice:
             match = next((m for m in map(LISTENING.search, list(self._out)) if m), None)
             if match is None and (self.proc.poll() is not None or time.monotonic() > end):
                 self.kill()
-                raise DeviceTimeoutError(f"'safecobot serve {kind}' did not start within {start_timeout} s "
-                                         f"(exit code {self.proc.returncode}); output {self.output!r}, "
-                                         f"errors {self.errors!r}")
+                raise DeviceTimeoutError(
+                    f"'safecobot serve {kind}' did not start within {start_timeout} s "
+                    f"(exit code {self.proc.returncode}); output {self.output!r}, "
+                    f"errors {self.errors!r}"
+                )
             time.sleep(0.02)
         self.host, self.port = match.group(1), int(match.group(2))
 

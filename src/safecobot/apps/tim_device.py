@@ -69,8 +69,14 @@ class TwinScanSource:
         return SourceScan(scan.ranges, None, self.scans)
 
 
-def serve(host: str = "127.0.0.1", port: int = 2112, beams: int = 811, seed: int = 0,
-          duration: float | None = None, console: Console | None = None) -> int:
+def serve(
+    host: str = "127.0.0.1",
+    port: int = 2112,
+    beams: int = 811,
+    seed: int = 0,
+    duration: float | None = None,
+    console: Console | None = None,
+) -> int:
     """Run the simulated TiM5xx until ``duration`` [s] of wall time has passed, or Ctrl-C.
 
     Returns the number of scans the twin produced.
@@ -82,9 +88,15 @@ def serve(host: str = "127.0.0.1", port: int = 2112, beams: int = 811, seed: int
         raise ModelError(f"--duration must be > 0 s, got {duration}")
     source = TwinScanSource(beams, seed, SCRIPT_LENGTH if duration is None else max(duration, 60.0))
     server = TimServer(source, host, port, n_beams=beams, scan_rate_hz=source.config.rate)
-    banner = (f"TiM5xx simulator listening on {{host}}:{{port}} ({beams} beams, {source.config.rate:g} Hz, "
-              "CoLa A and CoLa B); Ctrl-C stops it")
+    banner = (
+        f"TiM5xx simulator listening on {{host}}:{{port}} ({beams} beams, {source.config.rate:g} Hz, "
+        "CoLa A and CoLa B); Ctrl-C stops it"
+    )
     serve_until_stopped(server, banner, duration, console)
-    console.print(f"served {source.scans} scans, {server.dropped_telegrams} telegrams dropped for slow clients, "
-                  f"{server.missed_scans} scan periods missed", highlight=False, soft_wrap=True)
+    console.print(
+        f"served {source.scans} scans, {server.dropped_telegrams} telegrams dropped for slow clients, "
+        f"{server.missed_scans} scan periods missed",
+        highlight=False,
+        soft_wrap=True,
+    )
     return source.scans

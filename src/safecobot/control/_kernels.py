@@ -27,8 +27,26 @@ OK, NONFINITE, SHAPE, NEGATIVE_RADIUS, CAPACITY, NONFINITE_RESULT = 0, 1, 3, 4, 
 
 # ----------------------------------------------------------------------------------- block layout
 #: Config section (copied from AvoidanceConfig and the model when the controller is built).
-(C_DT, C_D1, C_CV, C_DCR, C_K1, C_K2, C_L1, C_L2, C_VREPMAX, C_VMAX, C_TAU, C_KP, C_KI, C_IMAX, C_LAMBDA,
- C_ZONE, C_KMAX, C_FILTER) = range(18)
+(
+    C_DT,
+    C_D1,
+    C_CV,
+    C_DCR,
+    C_K1,
+    C_K2,
+    C_L1,
+    C_L2,
+    C_VREPMAX,
+    C_VMAX,
+    C_TAU,
+    C_KP,
+    C_KI,
+    C_IMAX,
+    C_LAMBDA,
+    C_ZONE,
+    C_KMAX,
+    C_FILTER,
+) = range(18)
 CFG_LEN = 18
 #: State section: last gamma, gamma at the last switch, time since it [s], mode (1 = avoidance
 #: active), quasi-integral psi_i (3) [m/s], number of steps since reset, filtered v_rel [m/s].
@@ -273,21 +291,21 @@ def avoidance_step_kernel(P, tcp, caps, block, q, qd, goal, human, hvel, active,
     dt = block[C_DT]
     dcr = block[C_DCR]
     vrep_max = block[C_VREPMAX]
-    st = block[STATE0:STATE0 + STATE_LEN]
-    info = block[INFO0:INFO0 + INFO_LEN]
-    qmin = block[LIM0:LIM0 + n]
-    qmax = block[LIM0 + n:LIM0 + 2 * n]
-    qdmax = block[LIM0 + 2 * n:LIM0 + 3 * n]
+    st = block[STATE0 : STATE0 + STATE_LEN]
+    info = block[INFO0 : INFO0 + INFO_LEN]
+    qmin = block[LIM0 : LIM0 + n]
+    qmax = block[LIM0 + n : LIM0 + 2 * n]
+    qdmax = block[LIM0 + 2 * n : LIM0 + 3 * n]
     o = LIM0 + 3 * n
-    R = block[o:o + 9 * n].reshape((n, 3, 3))
+    R = block[o : o + 9 * n].reshape((n, 3, 3))
     o += 9 * n
-    p = block[o:o + 3 * n].reshape((n, 3))
+    p = block[o : o + 3 * n].reshape((n, 3))
     o += 3 * n
-    A = block[o:o + 7 * kr].reshape((kr, 7))
+    A = block[o : o + 7 * kr].reshape((kr, 7))
     o += 7 * kr
-    Jc = block[o:o + 6 * n].reshape((6, n))
+    Jc = block[o : o + 6 * n].reshape((6, n))
     o += 6 * n
-    Je = block[o:o + 6 * n].reshape((6, n))
+    Je = block[o : o + 6 * n].reshape((6, n))
     o += 6 * n
 
     # forward kinematics and the robot's capsules in the base frame
@@ -305,7 +323,7 @@ def avoidance_step_kernel(P, tcp, caps, block, q, qd, goal, human, hvel, active,
     vrx = vry = vrz = vhx = vhy = vhz = 0.0
     v_rel = 0.0
     if k > 0:
-        buf = block[o:o + buffer_length(kr, k)]
+        buf = block[o : o + buffer_length(kr, k)]
         pairwise_core(A[:, 0:3], A[:, 3:6], A[:, 6], human[:, 0:3], human[:, 3:6], human[:, 6], buf)
         m0 = kr * k
         d_min = buf[m0 + M_DIST]

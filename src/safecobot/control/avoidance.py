@@ -38,8 +38,21 @@ from .info import AvoidanceInfo
 
 _TABLE = types.Array(types.float64, 2, "C")
 _HVEL = types.Array(types.float64, 3, "C")
-_STEP = FastKernel(K.avoidance_step_kernel, PACKED, PACKED, PACKED, OUT1, VEC, VEC, VEC, _TABLE, _HVEL, INT, OUT1,
-                   slot=(globals(), "_STEP"))
+_STEP = FastKernel(
+    K.avoidance_step_kernel,
+    PACKED,
+    PACKED,
+    PACKED,
+    OUT1,
+    VEC,
+    VEC,
+    VEC,
+    _TABLE,
+    _HVEL,
+    INT,
+    OUT1,
+    slot=(globals(), "_STEP"),
+)
 _F64 = np.dtype(np.float64)
 
 #: Default capacity for human capsules (the perception layer gives 5 to 7 per person).
@@ -67,8 +80,13 @@ class AvoidanceController:
     twin or of the real robot, and send its output to ``Robot.command_joint_velocities``.
     """
 
-    def __init__(self, model: RobotModel, config: AvoidanceConfig | None = None, *,
-                 max_human_capsules: int = DEFAULT_MAX_HUMAN_CAPSULES) -> None:
+    def __init__(
+        self,
+        model: RobotModel,
+        config: AvoidanceConfig | None = None,
+        *,
+        max_human_capsules: int = DEFAULT_MAX_HUMAN_CAPSULES,
+    ) -> None:
         if not isinstance(model, RobotModel):
             raise InputTypeError(f"model must be a RobotModel, got {type(model).__name__}")
         config = AvoidanceConfig() if config is None else config
@@ -76,16 +94,23 @@ class AvoidanceController:
             raise InputTypeError(f"config must be an AvoidanceConfig, got {type(config).__name__}")
         if len(model.capsules) == 0:
             raise ModelError(f"model {model.name!r} has no body capsules; the avoidance needs at least one")
-        if isinstance(max_human_capsules, bool) or not isinstance(max_human_capsules, (int, np.integer)) \
-                or max_human_capsules < 1:
+        if (
+            isinstance(max_human_capsules, bool)
+            or not isinstance(max_human_capsules, (int, np.integer))
+            or max_human_capsules < 1
+        ):
             raise ModelError(f"max_human_capsules must be an integer >= 1, got {max_human_capsules!r}")
         need = 2.0 * float(np.max(model.qd_max)) * config.dt
         if config.limit_zone < need:
-            raise ModelError(f"limit_zone {config.limit_zone} rad is below 2 qd_max dt = {need:.4g} rad for this"
-                             " model: a joint could reach its limit within one cycle")
+            raise ModelError(
+                f"limit_zone {config.limit_zone} rad is below 2 qd_max dt = {need:.4g} rad for this"
+                " model: a joint could reach its limit within one cycle"
+            )
         if not config.limit_margin < 0.5 * float(np.min(model.q_max - model.q_min)):
-            raise ModelError(f"limit_margin {config.limit_margin} rad must be below half the smallest joint range of"
-                             f" model {model.name!r}")
+            raise ModelError(
+                f"limit_margin {config.limit_margin} rad must be below half the smallest joint range of"
+                f" model {model.name!r}"
+            )
         self.model = model
         self.config = config
         self.max_human_capsules = int(max_human_capsules)
@@ -98,11 +123,11 @@ class AvoidanceController:
         b[K.C_VREPMAX], b[K.C_VMAX], b[K.C_TAU] = c.v_rep_max, c.v_max, c.tau
         b[K.C_KP], b[K.C_KI], b[K.C_IMAX], b[K.C_LAMBDA] = c.kp, c.ki, c.integral_max, c.damping
         b[K.C_ZONE], b[K.C_KMAX], b[K.C_FILTER] = c.limit_zone, self.max_human_capsules, c.v_rel_filter
-        b[K.LIM0:K.LIM0 + n] = model.q_min + c.limit_margin     # the servo's target runs ahead of q
-        b[K.LIM0 + n:K.LIM0 + 2 * n] = model.q_max - c.limit_margin
-        b[K.LIM0 + 2 * n:K.LIM0 + 3 * n] = model.qd_max
-        self._state = b[K.STATE0:K.STATE0 + K.STATE_LEN]
-        self.info = AvoidanceInfo(b[K.INFO0:K.INFO0 + K.INFO_LEN])
+        b[K.LIM0 : K.LIM0 + n] = model.q_min + c.limit_margin  # the servo's target runs ahead of q
+        b[K.LIM0 + n : K.LIM0 + 2 * n] = model.q_max - c.limit_margin
+        b[K.LIM0 + 2 * n : K.LIM0 + 3 * n] = model.qd_max
+        self._state = b[K.STATE0 : K.STATE0 + K.STATE_LEN]
+        self.info = AvoidanceInfo(b[K.INFO0 : K.INFO0 + K.INFO_LEN])
         self._zero_hvel = np.zeros((self.max_human_capsules, 2, 3))
         self._zero_hvel.flags.writeable = False
         self.reset()
@@ -132,7 +157,7 @@ class AvoidanceController:
     @property
     def integral(self) -> np.ndarray:
         """Quasi-integral term psi_i (3,) [m/s]."""
-        return self._state[K.S_PSI:K.S_PSI + 3].copy()
+        return self._state[K.S_PSI : K.S_PSI + 3].copy()
 
     @property
     def time_since_switch(self) -> float:
@@ -140,8 +165,9 @@ class AvoidanceController:
         return float(self._state[K.S_T])
 
     # ------------------------------------------------------------------------------------- step
-    def step(self, q, qd, goal, human, human_velocity=None, *, active: bool = True,
-             out: np.ndarray | None = None) -> tuple[np.ndarray, AvoidanceInfo]:
+    def step(
+        self, q, qd, goal, human, human_velocity=None, *, active: bool = True, out: np.ndarray | None = None
+    ) -> tuple[np.ndarray, AvoidanceInfo]:
         """One control cycle: the joint velocity command and what it was made of.
 
         Parameters
@@ -190,9 +216,13 @@ class AvoidanceController:
         if not (type(human) is np.ndarray and human.dtype is _F64 and human.ndim == 2 and human.flags.c_contiguous):
             human = _table(human)
         if human_velocity is None:
-            hvel = self._zero_hvel[:human.shape[0]]
-        elif (type(human_velocity) is np.ndarray and human_velocity.dtype is _F64 and human_velocity.ndim == 3
-              and human_velocity.flags.c_contiguous):
+            hvel = self._zero_hvel[: human.shape[0]]
+        elif (
+            type(human_velocity) is np.ndarray
+            and human_velocity.dtype is _F64
+            and human_velocity.ndim == 3
+            and human_velocity.flags.c_contiguous
+        ):
             hvel = human_velocity
         else:
             hvel = _velocities(human_velocity)
@@ -200,8 +230,19 @@ class AvoidanceController:
             out = np.empty(self.model.n)
         else:
             out = check_out(out, (self.model.n,), "out")
-        status = _STEP(self.model.packed, self.model.tcp_offset, self.model.capsule_pack, self._block, q, qd, goal,
-                       human, hvel, 1 if active else 0, out)
+        status = _STEP(
+            self.model.packed,
+            self.model.tcp_offset,
+            self.model.capsule_pack,
+            self._block,
+            q,
+            qd,
+            goal,
+            human,
+            hvel,
+            1 if active else 0,
+            out,
+        )
         if status:
             self._raise(status, q, qd, goal, human, hvel)
         return out, self.info
@@ -212,15 +253,20 @@ class AvoidanceController:
             if x.shape != want:
                 raise InputShapeError(f"{name} must have shape {want}, got {x.shape}")
         if human.shape[1] != 7:
-            raise InputShapeError(f"human must be a capsule table of shape (k, 7): start (3), end (3), radius [m];"
-                                  f" got {human.shape}")
+            raise InputShapeError(
+                f"human must be a capsule table of shape (k, 7): start (3), end (3), radius [m]; got {human.shape}"
+            )
         k = human.shape[0]
         if status == K.CAPACITY or k > self.max_human_capsules:
-            raise InputShapeError(f"{k} human capsules exceed this controller's capacity of {self.max_human_capsules};"
-                                  " build it with a larger max_human_capsules")
+            raise InputShapeError(
+                f"{k} human capsules exceed this controller's capacity of {self.max_human_capsules};"
+                " build it with a larger max_human_capsules"
+            )
         if hvel.shape != (k, 2, 3):
-            raise InputShapeError(f"human_velocity must have shape ({k}, 2, 3) (start and end point velocity of each"
-                                  f" human capsule, m/s), got {hvel.shape}")
+            raise InputShapeError(
+                f"human_velocity must have shape ({k}, 2, 3) (start and end point velocity of each"
+                f" human capsule, m/s), got {hvel.shape}"
+            )
         for name, x in (("q", q), ("qd", qd), ("goal", goal), ("human", human), ("human_velocity", hvel)):
             if not np.isfinite(x).all():
                 bad = np.argwhere(~np.isfinite(x)).tolist()
@@ -240,8 +286,9 @@ def _table(human) -> np.ndarray:
     if arr.size == 0:  # nobody there: an empty list or (0, 7) table
         return np.zeros((0, 7))
     if arr.ndim != 2 or arr.shape[1] != 7:
-        raise InputShapeError(f"human must be a capsule table of shape (k, 7): start (3), end (3), radius [m];"
-                              f" got {arr.shape}")
+        raise InputShapeError(
+            f"human must be a capsule table of shape (k, 7): start (3), end (3), radius [m]; got {arr.shape}"
+        )
     return arr
 
 

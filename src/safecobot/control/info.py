@@ -10,7 +10,7 @@ from .limits import LIMIT_EEF, LIMIT_POSITION, LIMIT_VELOCITY
 
 def _vec(name: str, offset: int, doc: str):
     def get(self) -> np.ndarray:
-        return self._buf[offset:offset + 3].copy()
+        return self._buf[offset : offset + 3].copy()
 
     get.__name__ = name
     get.__doc__ = doc
@@ -147,12 +147,43 @@ class AvoidanceInfo:
         return out
 
     def __repr__(self) -> str:
-        return (f"AvoidanceInfo(d_min={self.d_min:.4g}, v_rel={self.v_rel:.4g}, v_rep={self.v_rep:.4g}, "
-                f"gamma={self.gamma:.4g}, beta={self.beta:.4g}, limited={self.limited})")
+        return (
+            f"AvoidanceInfo(d_min={self.d_min:.4g}, v_rel={self.v_rel:.4g}, v_rep={self.v_rep:.4g}, "
+            f"gamma={self.gamma:.4g}, beta={self.beta:.4g}, limited={self.limited})"
+        )
 
 
-_FIELDS = ("d_min", "r1", "r2", "s", "v_rel", "v_rel_filtered", "d0", "v_rep1", "v_rep2", "c", "v_rep", "v_rep_mod",
-           "gamma", "beta", "beta_eff", "robot_capsule", "link", "human_capsule", "human_t", "limited",
-           "in_safety_zone", "eef", "error", "v_att", "v_cp_rep", "v_robot", "v_human", "psi_i", "active", "scale")
+_FIELDS = (
+    "d_min",
+    "r1",
+    "r2",
+    "s",
+    "v_rel",
+    "v_rel_filtered",
+    "d0",
+    "v_rep1",
+    "v_rep2",
+    "c",
+    "v_rep",
+    "v_rep_mod",
+    "gamma",
+    "beta",
+    "beta_eff",
+    "robot_capsule",
+    "link",
+    "human_capsule",
+    "human_t",
+    "limited",
+    "in_safety_zone",
+    "eef",
+    "error",
+    "v_att",
+    "v_cp_rep",
+    "v_robot",
+    "v_human",
+    "psi_i",
+    "active",
+    "scale",
+)
 
 __all__ = ["AvoidanceInfo"]

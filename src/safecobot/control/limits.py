@@ -35,8 +35,9 @@ def joint_velocity_bounds(q, q_min, q_max, qd_max, zone: float) -> tuple[np.ndar
     return -qd_max * np.minimum(1.0, down / zone), qd_max * np.minimum(1.0, up / zone)
 
 
-def apply_limits(qd, q, q_min, q_max, qd_max, zone: float, Jv_e=None, v_max: float = np.inf
-                 ) -> tuple[np.ndarray, int, float]:
+def apply_limits(
+    qd, q, q_min, q_max, qd_max, zone: float, Jv_e=None, v_max: float = np.inf
+) -> tuple[np.ndarray, int, float]:
     """Limited command (n,) [rad/s], the bits of the limits that changed it and the scale factor (steps 1-3).
 
     Parameters
@@ -90,9 +91,16 @@ def require_within_joint_limits(q: np.ndarray, q_min, q_max, what: str, conseque
     if bad.size:
         j = bad[0]
         tail = f"; {consequence}" if consequence else ""
-        raise JointLimitError(f"{what}: joint {j + 1} target {q[j]:.6g} rad is outside "
-                              f"[{q_min[j]:.6g}, {q_max[j]:.6g}]{tail}")
+        raise JointLimitError(
+            f"{what}: joint {j + 1} target {q[j]:.6g} rad is outside [{q_min[j]:.6g}, {q_max[j]:.6g}]{tail}"
+        )
 
 
-__all__ = ["LIMIT_VELOCITY", "LIMIT_POSITION", "LIMIT_EEF", "joint_velocity_bounds", "apply_limits",
-           "require_within_joint_limits"]
+__all__ = [
+    "LIMIT_VELOCITY",
+    "LIMIT_POSITION",
+    "LIMIT_EEF",
+    "joint_velocity_bounds",
+    "apply_limits",
+    "require_within_joint_limits",
+]

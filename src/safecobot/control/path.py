@@ -53,8 +53,11 @@ class Segment:
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "end", end)
         if self.speed is not None:
-            if isinstance(self.speed, bool) or not isinstance(self.speed, (int, float)) \
-                    or not (math.isfinite(self.speed) and self.speed > 0.0):
+            if (
+                isinstance(self.speed, bool)
+                or not isinstance(self.speed, (int, float))
+                or not (math.isfinite(self.speed) and self.speed > 0.0)
+            ):
                 raise ModelError(f"segment speed must be a finite number > 0 m/s or None, got {self.speed!r}")
             object.__setattr__(self, "speed", float(self.speed))
         object.__setattr__(self, "avoidance", bool(self.avoidance))
@@ -99,8 +102,10 @@ class TaskPath:
         for i in range(len(segs) - 1):
             gap = float(np.linalg.norm(segs[i + 1].start - segs[i].end))
             if gap > CONNECT_TOLERANCE:
-                raise ModelError(f"segment {i + 1} starts {gap:.3g} m away from the end of segment {i};"
-                                 " a task path must be connected")
+                raise ModelError(
+                    f"segment {i + 1} starts {gap:.3g} m away from the end of segment {i};"
+                    " a task path must be connected"
+                )
         self.segments = segs
         self.speed = float(speed)
 
@@ -117,8 +122,9 @@ class TaskPath:
         speeds = [None] * m if speeds is None else list(speeds)
         avoidance = [True] * m if avoidance is None else list(avoidance)
         if len(speeds) != m or len(avoidance) != m:
-            raise InputShapeError(f"{m} segments need {m} speeds and {m} avoidance flags, got {len(speeds)} and"
-                                  f" {len(avoidance)}")
+            raise InputShapeError(
+                f"{m} segments need {m} speeds and {m} avoidance flags, got {len(speeds)} and {len(avoidance)}"
+            )
         return cls([Segment(P[i], P[i + 1], speeds[i], avoidance[i]) for i in range(m)], speed=speed)
 
     def __len__(self) -> int:

@@ -42,8 +42,7 @@ class ReferenceAvoidanceController:
         self.integral = QuasiIntegral(c.ki, c.integral_max)
         self.v_rel_filtered: float | None = None  # low-passed v_rel (None until the first step)
 
-    def step(self, q, qd, goal, human, human_velocity=None, *, active: bool = True
-             ) -> tuple[np.ndarray, AvoidanceInfo]:
+    def step(self, q, qd, goal, human, human_velocity=None, *, active: bool = True) -> tuple[np.ndarray, AvoidanceInfo]:
         """As :meth:`AvoidanceController.step`; returns a fresh command and a fresh record."""
         m, c = self.model, self.config
         q = finite_joint_vector(q, m.n, "q")
@@ -115,18 +114,45 @@ class ReferenceAvoidanceController:
             qd_cmd = qd_cmd + kinematics.dls(J_cp, c.damping) @ v_cp_rep
 
         # 6. limits
-        qd_cmd, flags, scale = apply_limits(qd_cmd, q, m.q_min + c.limit_margin, m.q_max - c.limit_margin, m.qd_max,
-                                          c.limit_zone, J_e[:3], c.v_max)
+        qd_cmd, flags, scale = apply_limits(
+            qd_cmd, q, m.q_min + c.limit_margin, m.q_max - c.limit_margin, m.qd_max, c.limit_zone, J_e[:3], c.v_max
+        )
 
-        for offset, value in ((K.I_R1, r1), (K.I_R2, r2), (K.I_S, s), (K.I_EEF, p_e), (K.I_ERR, e),
-                              (K.I_VATT, v_att), (K.I_VCP, v_cp_rep), (K.I_VROBOT, v_robot), (K.I_VHUMAN, v_human),
-                              (K.I_PSI, self.integral.value)):
-            info[offset:offset + 3] = value
-        for offset, value in ((K.I_DMIN, d_min), (K.I_VREL, v_rel), (K.I_VREL_F, vf), (K.I_D0, d0), (K.I_VREP1, v_rep1),
-                              (K.I_VREP2, v_rep2), (K.I_C, cc), (K.I_VREP, v_rep), (K.I_VREPMOD, gamma * v_rep),
-                              (K.I_GAMMA, gamma), (K.I_BETA, beta), (K.I_BETA_EFF, beta_eff), (K.I_ROBOT_CAP, i),
-                              (K.I_LINK, link), (K.I_HUMAN_CAP, j), (K.I_HUMAN_T, t), (K.I_LIMITED, flags),
-                              (K.I_IN_ZONE, float(in_zone)), (K.I_ACTIVE, float(bool(active))), (K.I_SCALE, scale)):
+        for offset, value in (
+            (K.I_R1, r1),
+            (K.I_R2, r2),
+            (K.I_S, s),
+            (K.I_EEF, p_e),
+            (K.I_ERR, e),
+            (K.I_VATT, v_att),
+            (K.I_VCP, v_cp_rep),
+            (K.I_VROBOT, v_robot),
+            (K.I_VHUMAN, v_human),
+            (K.I_PSI, self.integral.value),
+        ):
+            info[offset : offset + 3] = value
+        for offset, value in (
+            (K.I_DMIN, d_min),
+            (K.I_VREL, v_rel),
+            (K.I_VREL_F, vf),
+            (K.I_D0, d0),
+            (K.I_VREP1, v_rep1),
+            (K.I_VREP2, v_rep2),
+            (K.I_C, cc),
+            (K.I_VREP, v_rep),
+            (K.I_VREPMOD, gamma * v_rep),
+            (K.I_GAMMA, gamma),
+            (K.I_BETA, beta),
+            (K.I_BETA_EFF, beta_eff),
+            (K.I_ROBOT_CAP, i),
+            (K.I_LINK, link),
+            (K.I_HUMAN_CAP, j),
+            (K.I_HUMAN_T, t),
+            (K.I_LIMITED, flags),
+            (K.I_IN_ZONE, float(in_zone)),
+            (K.I_ACTIVE, float(bool(active))),
+            (K.I_SCALE, scale),
+        ):
             info[offset] = value
         return qd_cmd, AvoidanceInfo(info)
 

@@ -74,8 +74,9 @@ def velocity_repulsion(v_rel, c, k2: float) -> np.ndarray:
     return np.where(v_rel < 0.0, -np.asarray(c, float) * k2 * v_rel, 0.0)
 
 
-def repulsion_amplitude(d_min, v_rel, *, d1: float, c_v: float, d_cr: float, k1: float, k2: float, l1: float,
-                        l2: float, v_rep_max: float) -> np.ndarray:
+def repulsion_amplitude(
+    d_min, v_rel, *, d1: float, c_v: float, d_cr: float, k1: float, k2: float, l1: float, l2: float, v_rep_max: float
+) -> np.ndarray:
     """Base repulsion amplitude ``v_rep = min(v_rep1 + v_rep2, v_rep_max)`` [m/s] (eqs. 3.25-3.28).
 
     The keyword arguments are the fields of :class:`~safecobot.control.AvoidanceConfig` of the

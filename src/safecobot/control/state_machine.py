@@ -90,12 +90,19 @@ class TaskStateMachine:
         thesis keeps working there).
     """
 
-    def __init__(self, path: TaskPath, *, safety_distance: float | None = None, reach_tolerance: float = 0.005,
-                 pause_inactive: bool = False) -> None:
+    def __init__(
+        self,
+        path: TaskPath,
+        *,
+        safety_distance: float | None = None,
+        reach_tolerance: float = 0.005,
+        pause_inactive: bool = False,
+    ) -> None:
         if not isinstance(path, TaskPath):
             raise ModelError(f"path must be a TaskPath, got {type(path).__name__}")
-        if safety_distance is not None and not (isinstance(safety_distance, (int, float))
-                                                and math.isfinite(safety_distance) and safety_distance > 0.0):
+        if safety_distance is not None and not (
+            isinstance(safety_distance, (int, float)) and math.isfinite(safety_distance) and safety_distance > 0.0
+        ):
             raise ModelError(f"safety_distance must be a finite number > 0 m or None, got {safety_distance!r}")
         if not (isinstance(reach_tolerance, (int, float)) and math.isfinite(reach_tolerance) and reach_tolerance > 0):
             raise ModelError(f"reach_tolerance must be a finite number > 0 m, got {reach_tolerance!r}")
@@ -137,8 +144,16 @@ class TaskStateMachine:
 
     def status(self) -> TaskStatus:
         """The current state as a :class:`TaskStatus`."""
-        return TaskStatus(self.goal, min(self.segment, len(self.path) - 1), self.avoidance_active, self.phase,
-                          self.progress, self.completed, self.human_in_zone, self._switched)
+        return TaskStatus(
+            self.goal,
+            min(self.segment, len(self.path) - 1),
+            self.avoidance_active,
+            self.phase,
+            self.progress,
+            self.completed,
+            self.human_in_zone,
+            self._switched,
+        )
 
     def step(self, dt: float, info=None, *, in_zone: bool | None = None, tcp=None) -> TaskStatus:
         """Advance one control cycle of ``dt`` seconds.
@@ -201,8 +216,10 @@ class TaskStateMachine:
         self._switched = self.avoidance_active != was
 
     def __repr__(self) -> str:
-        return (f"TaskStateMachine(segment={self.segment}/{len(self.path)}, phase={self.phase!r}, "
-                f"progress={self.progress:.3f})")
+        return (
+            f"TaskStateMachine(segment={self.segment}/{len(self.path)}, phase={self.phase!r}, "
+            f"progress={self.progress:.3f})"
+        )
 
 
 __all__ = ["TaskStateMachine", "TaskStatus", "MOVING", "PAUSED", "REACHING", "COMPLETED"]

@@ -11,8 +11,31 @@ from numba import njit
 
 from ..kinematics._kernels import OK, check_vec, frames_into
 from ..robots._layout import (
-    CA, CX, CY, CZ, LMIN, MASS, Q00, Q01, Q10, Q11, Q20, Q21, MCX, MCY, MCZ, OXX, OXY, OXZ, OYY, OYZ, OZZ, SA, SIGMA,
-    A as DH_A, D as DH_D,
+    CA,
+    CX,
+    CY,
+    CZ,
+    LMIN,
+    MASS,
+    Q00,
+    Q01,
+    Q10,
+    Q11,
+    Q20,
+    Q21,
+    MCX,
+    MCY,
+    MCZ,
+    OXX,
+    OXY,
+    OXZ,
+    OYY,
+    OYZ,
+    OZZ,
+    SA,
+    SIGMA,
+    A as DH_A,
+    D as DH_D,
 )
 
 
@@ -22,9 +45,11 @@ def com_offset(R, k, P):
     cx = P[k, CX]
     cy = P[k, CY]
     cz = P[k, CZ]
-    return (R[k, 0, 0] * cx + R[k, 0, 1] * cy + R[k, 0, 2] * cz,
-            R[k, 1, 0] * cx + R[k, 1, 1] * cy + R[k, 1, 2] * cz,
-            R[k, 2, 0] * cx + R[k, 2, 1] * cy + R[k, 2, 2] * cz)
+    return (
+        R[k, 0, 0] * cx + R[k, 0, 1] * cy + R[k, 0, 2] * cz,
+        R[k, 1, 0] * cx + R[k, 1, 1] * cy + R[k, 1, 2] * cz,
+        R[k, 2, 0] * cx + R[k, 2, 1] * cy + R[k, 2, 2] * cz,
+    )
 
 
 @njit(cache=True, inline="always")
@@ -46,8 +71,14 @@ def rotate_inertia_lowrank(R, k, P, i):
     s20 = R[k, 2, 0] * q00 + R[k, 2, 1] * q10 + R[k, 2, 2] * q20
     s21 = R[k, 2, 0] * q01 + R[k, 2, 1] * q11 + R[k, 2, 2] * q21
     lm = P[i, LMIN]
-    return (s00 * s00 + s01 * s01 + lm, s00 * s10 + s01 * s11, s00 * s20 + s01 * s21,
-            s10 * s10 + s11 * s11 + lm, s10 * s20 + s11 * s21, s20 * s20 + s21 * s21 + lm)
+    return (
+        s00 * s00 + s01 * s01 + lm,
+        s00 * s10 + s01 * s11,
+        s00 * s20 + s01 * s21,
+        s10 * s10 + s11 * s11 + lm,
+        s10 * s20 + s11 * s21,
+        s20 * s20 + s21 * s21 + lm,
+    )
 
 
 @njit(cache=True)

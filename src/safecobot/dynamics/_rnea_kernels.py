@@ -14,7 +14,6 @@ from ..robots._layout import MASS
 from ._mass_kernels import com_offset, gdahj_from_frames, rotate_inertia_lowrank
 
 
-
 @njit(cache=True)
 def rnea_from_frames(P, R, p, qd, qdd, g, tau):
     """tau (n,) = M qdd + C qd + g(q) by the recursive Newton-Euler algorithm.

@@ -9,8 +9,7 @@ from ..robots.model import RobotModel
 from .._fastcall import FastKernel, CONST_VEC, OUT1, PACKED, VEC
 from . import _rnea_kernels as K
 
-_FORWARD = FastKernel(K.forward_dynamics_kernel, PACKED, VEC, VEC, VEC, CONST_VEC, OUT1,
-                      slot=(globals(), "_FORWARD"))
+_FORWARD = FastKernel(K.forward_dynamics_kernel, PACKED, VEC, VEC, VEC, CONST_VEC, OUT1, slot=(globals(), "_FORWARD"))
 
 
 def forward_dynamics(model: RobotModel, q, qd, tau, out: np.ndarray | None = None) -> np.ndarray:

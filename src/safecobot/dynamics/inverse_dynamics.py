@@ -9,8 +9,7 @@ from ..robots.model import RobotModel
 from .._fastcall import FastKernel, CONST_VEC, OUT1, PACKED, VEC
 from . import _rnea_kernels as K
 
-_RNEA = FastKernel(K.inverse_dynamics_kernel, PACKED, VEC, VEC, VEC, CONST_VEC, OUT1,
-                   slot=(globals(), "_RNEA"))
+_RNEA = FastKernel(K.inverse_dynamics_kernel, PACKED, VEC, VEC, VEC, CONST_VEC, OUT1, slot=(globals(), "_RNEA"))
 _GRAVITY = FastKernel(K.gravity_kernel, PACKED, VEC, CONST_VEC, OUT1, slot=(globals(), "_GRAVITY"))
 
 

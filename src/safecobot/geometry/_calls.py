@@ -85,5 +85,6 @@ def raise_for_status(status: int, named: dict[str, np.ndarray]) -> None:
             if np.any(np.abs(np.asarray(arr)) > COORD_LIMIT):
                 raise NonFiniteError(
                     f"{name} holds values beyond ±{COORD_LIMIT:g} m; the distance kernels accept no larger "
-                    "coordinates so that no intermediate overflows")
+                    "coordinates so that no intermediate overflows"
+                )
     raise NonFiniteError(f"geometry kernel failed with status {status}")  # pragma: no cover

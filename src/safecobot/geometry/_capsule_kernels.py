@@ -10,9 +10,29 @@ import numpy as np
 from numba import njit
 
 from ._qr_kernels import WHERE_PARALLEL, qr_d2, qr_params
-from ._segment_kernels import (ISS, LEN2_TINY, NEGATIVE_RADIUS, NONFINITE, OK, PX, PY, PZ, SHAPE, SS, SX, SY, SZ, TABLE_ROWS,
-                               closest_params, contact_normal, coords_ok, gap2, point_segment_param, radii_status,
-                               vector_ok)
+from ._segment_kernels import (
+    ISS,
+    LEN2_TINY,
+    NEGATIVE_RADIUS,
+    NONFINITE,
+    OK,
+    PX,
+    PY,
+    PZ,
+    SHAPE,
+    SS,
+    SX,
+    SY,
+    SZ,
+    TABLE_ROWS,
+    closest_params,
+    contact_normal,
+    coords_ok,
+    gap2,
+    point_segment_param,
+    radii_status,
+    vector_ok,
+)
 
 #: Layout of the flat result buffer of ``pairwise_kernel``: the (kA, kB) distance matrix first,
 #: then META_LEN numbers, then as scratch the (8, kB) segment table of set B, (ROW_ROWS, kA) of A
@@ -27,6 +47,7 @@ ROW_ROWS = 5
 def buffer_length(kA, kB):
     """Length of the flat result buffer of ``pairwise_kernel`` for kA x kB capsules."""
     return kA * kB + META_LEN + TABLE_ROWS * kB + ROW_ROWS * kA + kB
+
 
 #: Layout of the 10-number result of ``capsule_pair_kernel``.
 C_DIST, C_P1, C_P2, C_N = 0, 1, 4, 7
@@ -73,8 +94,12 @@ def pair_into(p1x, p1y, p1z, s1x, s1y, s1z, r1, p2x, p2y, p2z, s2x, s2y, s2z, r2
     vx = c2x - c1x
     vy = c2y - c1y
     vz = c2z - c1z
-    scale = max(max(abs(p1x), abs(p1y), abs(p1z)), max(abs(p2x), abs(p2y), abs(p2z)),
-                max(abs(s1x), abs(s1y), abs(s1z)), max(abs(s2x), abs(s2y), abs(s2z)))
+    scale = max(
+        max(abs(p1x), abs(p1y), abs(p1z)),
+        max(abs(p2x), abs(p2y), abs(p2z)),
+        max(abs(s1x), abs(s1y), abs(s1z)),
+        max(abs(s2x), abs(s2y), abs(s2z)),
+    )
     mx = 0.5 * (s2x - s1x) - yx  # midpoint of axis 2 minus midpoint of axis 1
     my = 0.5 * (s2y - s1y) - yy
     mz = 0.5 * (s2z - s1z) - yz
@@ -103,8 +128,24 @@ def capsule_pair_kernel(p1, u1, p2, u2, radii, out):
         return NONFINITE
     if radii_status(radii) != OK:
         return radii_status(radii)
-    pair_into(p1[0], p1[1], p1[2], u1[0] - p1[0], u1[1] - p1[1], u1[2] - p1[2], radii[0],
-              p2[0], p2[1], p2[2], u2[0] - p2[0], u2[1] - p2[1], u2[2] - p2[2], radii[1], out, 0)
+    pair_into(
+        p1[0],
+        p1[1],
+        p1[2],
+        u1[0] - p1[0],
+        u1[1] - p1[1],
+        u1[2] - p1[2],
+        radii[0],
+        p2[0],
+        p2[1],
+        p2[2],
+        u2[0] - p2[0],
+        u2[1] - p2[1],
+        u2[2] - p2[2],
+        radii[1],
+        out,
+        0,
+    )
     return OK
 
 
@@ -151,14 +192,14 @@ def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
     kB = PB.shape[0]
     m0 = kA * kB
     t0 = m0 + META_LEN
-    px = buf[t0 + PX * kB: t0 + (PX + 1) * kB]
-    py = buf[t0 + PY * kB: t0 + (PY + 1) * kB]
-    pz = buf[t0 + PZ * kB: t0 + (PZ + 1) * kB]
-    sx = buf[t0 + SX * kB: t0 + (SX + 1) * kB]
-    sy = buf[t0 + SY * kB: t0 + (SY + 1) * kB]
-    sz = buf[t0 + SZ * kB: t0 + (SZ + 1) * kB]
-    ss = buf[t0 + SS * kB: t0 + (SS + 1) * kB]
-    iss = buf[t0 + ISS * kB: t0 + (ISS + 1) * kB]
+    px = buf[t0 + PX * kB : t0 + (PX + 1) * kB]
+    py = buf[t0 + PY * kB : t0 + (PY + 1) * kB]
+    pz = buf[t0 + PZ * kB : t0 + (PZ + 1) * kB]
+    sx = buf[t0 + SX * kB : t0 + (SX + 1) * kB]
+    sy = buf[t0 + SY * kB : t0 + (SY + 1) * kB]
+    sz = buf[t0 + SZ * kB : t0 + (SZ + 1) * kB]
+    ss = buf[t0 + SS * kB : t0 + (SS + 1) * kB]
+    iss = buf[t0 + ISS * kB : t0 + (ISS + 1) * kB]
     for j in range(kB):  # O(kB) part, hoisted out of the pair loop
         px[j] = PB[j, 0]
         py[j] = PB[j, 1]
@@ -170,7 +211,7 @@ def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
         iss[j] = 1.0 / ss[j] if ss[j] > LEN2_TINY else 0.0
     # O(kA) part first, so the square roots of all rows pipeline instead of stalling each row
     e0 = t0 + TABLE_ROWS * kB
-    E = buf[e0:e0 + ROW_ROWS * kA].reshape((ROW_ROWS, kA))
+    E = buf[e0 : e0 + ROW_ROWS * kA].reshape((ROW_ROWS, kA))
     for i in range(kA):
         six = UA[i, 0] - PA[i, 0]
         siy = UA[i, 1] - PA[i, 1]
@@ -205,7 +246,7 @@ def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
                     six, siy, siz = UA[i, 0] - ax, UA[i, 1] - ay, UA[i, 2] - az
                     s, t = closest_params(yx, yy, yz, six, siy, siz, sx[j], sy[j], sz[j])
                     buf[i * kB + j] = gap2(yx, yy, yz, six, siy, siz, sx[j], sy[j], sz[j], s, t)
-    rb = buf[e0 + ROW_ROWS * kA:e0 + ROW_ROWS * kA + kB]
+    rb = buf[e0 + ROW_ROWS * kA : e0 + ROW_ROWS * kA + kB]
     for j in range(kB):
         rb[j] = RB[j]
     for i in range(kA):  # straight-line on contiguous rows: vectorises (sqrt included)
@@ -222,8 +263,24 @@ def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
         bk = k if better else bk
     bi = bk // kB
     bj = bk - bi * kB
-    pair_into(PA[bi, 0], PA[bi, 1], PA[bi, 2], UA[bi, 0] - PA[bi, 0], UA[bi, 1] - PA[bi, 1], UA[bi, 2] - PA[bi, 2],
-              RA[bi], px[bj], py[bj], pz[bj], sx[bj], sy[bj], sz[bj], RB[bj], buf, m0 + M_DIST)
+    pair_into(
+        PA[bi, 0],
+        PA[bi, 1],
+        PA[bi, 2],
+        UA[bi, 0] - PA[bi, 0],
+        UA[bi, 1] - PA[bi, 1],
+        UA[bi, 2] - PA[bi, 2],
+        RA[bi],
+        px[bj],
+        py[bj],
+        pz[bj],
+        sx[bj],
+        sy[bj],
+        sz[bj],
+        RB[bj],
+        buf,
+        m0 + M_DIST,
+    )
     buf[m0 + M_I] = bi
     buf[m0 + M_J] = bj
     buf[bi * kB + bj] = buf[m0 + M_DIST]

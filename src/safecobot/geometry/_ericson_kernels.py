@@ -17,8 +17,22 @@ from __future__ import annotations
 
 from numba import njit
 
-from ._segment_kernels import (ISS, LEN2_TINY, OK, PX, PY, PZ, SS, SX, SY, SZ, clamp01, gap2, square_output_table,
-                               upper_row)
+from ._segment_kernels import (
+    ISS,
+    LEN2_TINY,
+    OK,
+    PX,
+    PY,
+    PZ,
+    SS,
+    SX,
+    SY,
+    SZ,
+    clamp01,
+    gap2,
+    square_output_table,
+    upper_row,
+)
 
 
 @njit(cache=True, error_model="numpy")
@@ -125,6 +139,7 @@ def all_pairs_ericson_branchless_kernel(P, U, out):
         ax, ay, az = px[i], py[i], pz[i]
         six, siy, siz, a, ia = sx[i], sy[i], sz[i], ss[i], iss[i]
         for j in range(i + 1, k):
-            row[j] = ericson_branchless_d2(ax - px[j], ay - py[j], az - pz[j], six, siy, siz,
-                                           sx[j], sy[j], sz[j], a, ss[j], ia, iss[j])
+            row[j] = ericson_branchless_d2(
+                ax - px[j], ay - py[j], az - pz[j], six, siy, siz, sx[j], sy[j], sz[j], a, ss[j], ia, iss[j]
+            )
     return OK

@@ -43,9 +43,28 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._segment_kernels import (ISS, LEN2_TINY, OK, PARALLEL_SIN2, PX, PY, PZ, SHAPE, SS, SX, SY, SZ, TABLE_ROWS,
-                               clamp01, gap2, pack_segments, point_segment_param, robust_pair_d2,
-                               square_output_table, upper_row)
+from ._segment_kernels import (
+    ISS,
+    LEN2_TINY,
+    OK,
+    PARALLEL_SIN2,
+    PX,
+    PY,
+    PZ,
+    SHAPE,
+    SS,
+    SX,
+    SY,
+    SZ,
+    TABLE_ROWS,
+    clamp01,
+    gap2,
+    pack_segments,
+    point_segment_param,
+    robust_pair_d2,
+    square_output_table,
+    upper_row,
+)
 
 #: Where the closest point of the parallelogram lies, as reported by ``qr_params``. The letters
 #: follow the author's branches (reference-implementations.md §1.2); "vertex" gathers D1, D2, E1, E2.
@@ -114,8 +133,9 @@ def qr_d2(yx, yy, yz, ex, ey, ez, rho, sx, sy, sz, ss, iss):
     lost more than six of its digits (the thesis' eq. 3.10 errors come from these pairs).
     Branch-free, so a loop over j vectorises.
     """
-    (yty, perp, r2sq, _, _, _, w0, _, _, _, _, _, _, bottom, top, oblique,
-     inside) = qr_core(yx, yy, yz, ex, ey, ez, rho, sx, sy, sz, ss, iss)
+    (yty, perp, r2sq, _, _, _, w0, _, _, _, _, _, _, bottom, top, oblique, inside) = qr_core(
+        yx, yy, yz, ex, ey, ez, rho, sx, sy, sz, ss, iss
+    )
     m = min(min(bottom, top), oblique)
     m = -(w0 * w0) / r2sq if inside else m  # u_min = 0: only the out-of-plane part is left
     d2 = max(perp + m, 0.0)
@@ -131,8 +151,9 @@ def qr_params(yx, yy, yz, ex, ey, ez, rho, sx, sy, sz, ss, iss):
     ``where == WHERE_PARALLEL`` means the pair is near-parallel and s, t are meaningless.
     On ties the candidates win in the order: inside, edge t = 0, edge t = 1, oblique.
     """
-    (_, _, r2sq, x00, x01, r1, w0, h, near0, xs, xb, xt, tob, bottom, top, oblique,
-     inside) = qr_core(yx, yy, yz, ex, ey, ez, rho, sx, sy, sz, ss, iss)
+    (_, _, r2sq, x00, x01, r1, w0, h, near0, xs, xb, xt, tob, bottom, top, oblique, inside) = qr_core(
+        yx, yy, yz, ex, ey, ez, rho, sx, sy, sz, ss, iss
+    )
     if r2sq * iss <= PARALLEL_SIN2:
         return 0.0, 0.0, WHERE_PARALLEL
     if inside:
@@ -209,8 +230,19 @@ def qr_where_histogram(P, U, counts):
             continue
         rho = np.sqrt(T[SS, i])
         for j in range(i + 1, k):
-            _, _, w = qr_params(T[PX, i] - T[PX, j], T[PY, i] - T[PY, j], T[PZ, i] - T[PZ, j],
-                                T[SX, i] / rho, T[SY, i] / rho, T[SZ, i] / rho, rho,
-                                T[SX, j], T[SY, j], T[SZ, j], T[SS, j], T[ISS, j])
+            _, _, w = qr_params(
+                T[PX, i] - T[PX, j],
+                T[PY, i] - T[PY, j],
+                T[PZ, i] - T[PZ, j],
+                T[SX, i] / rho,
+                T[SY, i] / rho,
+                T[SZ, i] / rho,
+                rho,
+                T[SX, j],
+                T[SY, j],
+                T[SZ, j],
+                T[SS, j],
+                T[ISS, j],
+            )
             counts[w] += 1
     return OK

@@ -88,8 +88,9 @@ def capsule_distance(p1, u1, r1, p2, u2, r2) -> CapsuleDistance:
     status = _KERNEL()(a[0], a[1], a[2], a[3], radii, out)
     if status:
         raise_for_status(status, {"p1": a[0], "u1": a[1], "p2": a[2], "u2": a[3], "r1": radii[:1], "r2": radii[1:]})
-    return CapsuleDistance(float(out[K.C_DIST]), out[K.C_P1:K.C_P1 + 3], out[K.C_P2:K.C_P2 + 3],
-                           out[K.C_N:K.C_N + 3])
+    return CapsuleDistance(
+        float(out[K.C_DIST]), out[K.C_P1 : K.C_P1 + 3], out[K.C_P2 : K.C_P2 + 3], out[K.C_N : K.C_N + 3]
+    )
 
 
 def segment_distance(p1, u1, p2, u2) -> float:

@@ -64,9 +64,9 @@ class PairwiseResult:
         self._m = m
         self.shape = (ka, kb)
         self.distances = self._buf[:m].reshape(ka, kb)
-        self.point_a = self._buf[m + K.M_PA:m + K.M_PA + 3]
-        self.point_b = self._buf[m + K.M_PB:m + K.M_PB + 3]
-        self.normal = self._buf[m + K.M_N:m + K.M_N + 3]
+        self.point_a = self._buf[m + K.M_PA : m + K.M_PA + 3]
+        self.point_b = self._buf[m + K.M_PB : m + K.M_PB + 3]
+        self.normal = self._buf[m + K.M_N : m + K.M_N + 3]
 
     @property
     def index(self) -> tuple[int, int]:
@@ -180,8 +180,9 @@ def _pairwise_packed_checked(A, B, out):
     for name, T in (("A", A), ("B", B)):
         T = np.ascontiguousarray(as_float_array(T, name))
         if T.ndim != 2 or T.shape[1] != 7:
-            raise InputShapeError(f"{name} must be a capsule table of shape (k, 7): start (3), end (3), radius;"
-                                  f" got {T.shape}")
+            raise InputShapeError(
+                f"{name} must be a capsule table of shape (k, 7): start (3), end (3), radius; got {T.shape}"
+            )
         tables.append(T)
     A, B = tables
     result = _pairwise_checked(A[:, 0:3], A[:, 3:6], A[:, 6], B[:, 0:3], B[:, 3:6], B[:, 6], out)
@@ -219,8 +220,8 @@ class PairwiseQuery:
         n_in = 2 + 7 * (ka + kb)
         self._block = np.zeros(n_in + K.buffer_length.py_func(ka, kb))
         self._block[0], self._block[1] = ka, kb
-        self.a = self._block[2:2 + 7 * ka].reshape(ka, 7)
-        self.b = self._block[2 + 7 * ka:n_in].reshape(kb, 7)
+        self.a = self._block[2 : 2 + 7 * ka].reshape(ka, 7)
+        self.b = self._block[2 + 7 * ka : n_in].reshape(kb, 7)
         self.result = PairwiseResult(ka, kb, _buffer=self._block[n_in:])
 
     def run(self) -> PairwiseResult:

@@ -9,8 +9,15 @@ from .inverse import IKResult, inverse
 from .jacobian import jacobian, tcp_pose_and_jacobian
 from .nullspace import null_space_projector
 from .pseudoinverse import dls, manipulability, pinv, singular_values
-from .rotations import (matrix_from_quaternion_wxyz, pose_error, quaternion_wxyz_conjugate, quaternion_wxyz_from_matrix,
-                        quaternion_wxyz_multiply, rotate_by_quaternion_wxyz, rotation_vector)
+from .rotations import (
+    matrix_from_quaternion_wxyz,
+    pose_error,
+    quaternion_wxyz_conjugate,
+    quaternion_wxyz_from_matrix,
+    quaternion_wxyz_multiply,
+    rotate_by_quaternion_wxyz,
+    rotation_vector,
+)
 
 __all__ = [
     "link_frames",

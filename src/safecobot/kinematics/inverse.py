@@ -98,15 +98,26 @@ def inverse(
         )
     if not (max_iterations >= 1 and restarts >= 0 and damping > 0 and max_step > 0):
         raise InputShapeError("max_iterations >= 1, restarts >= 0, damping > 0 and max_step > 0 are required")
-    q_nom = 0.5 * (model.q_min + model.q_max) if q_nominal is None else finite_joint_vector(q_nominal, model.n,
-                                                                                            "q_nominal")
+    q_nom = (
+        0.5 * (model.q_min + model.q_max) if q_nominal is None else finite_joint_vector(q_nominal, model.n, "q_nominal")
+    )
     rng = np.random.default_rng(seed)
     best: IKResult | None = None
     total = 0
     start = q0.copy()
     for attempt in range(restarts + 1):
-        q, it, ep, eo = _solve_from(model, T_target, start, position_tolerance, orientation_tolerance,
-                                    max_iterations, damping, max_step, q_nom, nullspace_gain)
+        q, it, ep, eo = _solve_from(
+            model,
+            T_target,
+            start,
+            position_tolerance,
+            orientation_tolerance,
+            max_iterations,
+            damping,
+            max_step,
+            q_nom,
+            nullspace_gain,
+        )
         total += it
         result = IKResult(q, ep <= position_tolerance and eo <= orientation_tolerance, total, ep, eo, attempt)
         if best is None or result.success or _score(result) < _score(best):

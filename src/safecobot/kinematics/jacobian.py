@@ -11,8 +11,9 @@ from .._fastcall import FastKernel, INT, OUT2, PACKED, VEC
 from . import _kernels as K
 
 _JACOBIAN = FastKernel(K.jacobian_kernel, PACKED, VEC, INT, VEC, OUT2, slot=(globals(), "_JACOBIAN"))
-_POSE_JACOBIAN = FastKernel(K.tcp_pose_jacobian_kernel, PACKED, VEC, PACKED, OUT2, OUT2,
-                            slot=(globals(), "_POSE_JACOBIAN"))
+_POSE_JACOBIAN = FastKernel(
+    K.tcp_pose_jacobian_kernel, PACKED, VEC, PACKED, OUT2, OUT2, slot=(globals(), "_POSE_JACOBIAN")
+)
 
 _ORIGIN = np.zeros(3)
 

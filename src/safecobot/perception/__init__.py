@@ -15,9 +15,20 @@ Not a certified safety function: see docs/coworker.md.
 """
 
 from .anthropometry import PERCENTILES, PROVENANCE, SEXES, BodyDimensions, body_dimensions
-from .human_capsules import (ARM_ANGLE_RANGES, CAPSULE_NAMES, MAX_LEG_SWING, N_CAPSULES, HumanCapsules,
-                             arm_directions, arm_directions_from_imus, capsule_radii, check_arm_angles,
-                             human_capsules, human_capsules_from_angles, pack_geometry)
+from .human_capsules import (
+    ARM_ANGLE_RANGES,
+    CAPSULE_NAMES,
+    MAX_LEG_SWING,
+    N_CAPSULES,
+    HumanCapsules,
+    arm_directions,
+    arm_directions_from_imus,
+    capsule_radii,
+    check_arm_angles,
+    human_capsules,
+    human_capsules_from_angles,
+    pack_geometry,
+)
 
 __all__ = [
     "BodyDimensions",

@@ -13,7 +13,9 @@ import math
 from numba import njit
 
 #: Layout of the packed geometry vector (see ``pack_geometry`` in human_capsules.py).
-G_TORSO_BOTTOM, G_TORSO_TOP, G_CHEST, G_D1, G_D2, G_D3, G_D4, G_HIP_Z, G_LEG_OFFSET, G_KNEE, G_ANKLE, G_TORSO_R = range(12)
+G_TORSO_BOTTOM, G_TORSO_TOP, G_CHEST, G_D1, G_D2, G_D3, G_D4, G_HIP_Z, G_LEG_OFFSET, G_KNEE, G_ANKLE, G_TORSO_R = range(
+    12
+)
 GEOMETRY_LEN = 12
 
 

@@ -56,15 +56,17 @@ def calibrate_mounting(f_x_up, f_y_up) -> np.ndarray:
         A reading far from 1 g, or the two readings (nearly) parallel (the second pose did not
         turn the EEF).
     """
-    X = _direction(f_x_up, "f_x_up")                                  # eq. 6.11
-    Y0 = _direction(f_y_up, "f_y_up")                                 # eq. 6.13
-    Y = Y0 - (Y0 @ X) * X                                             # eq. 6.14
+    X = _direction(f_x_up, "f_x_up")  # eq. 6.11
+    Y0 = _direction(f_y_up, "f_y_up")  # eq. 6.13
+    Y = Y0 - (Y0 @ X) * X  # eq. 6.14
     n = float(np.linalg.norm(Y))
     if n < 0.2:
-        raise SingularityError(f"the two calibration readings are {np.degrees(np.arccos(abs(Y0 @ X))):.1f} deg apart; "
-                               "the EEF's x and y axes must each point up in turn (90 deg)")
+        raise SingularityError(
+            f"the two calibration readings are {np.degrees(np.arccos(abs(Y0 @ X))):.1f} deg apart; "
+            "the EEF's x and y axes must each point up in turn (90 deg)"
+        )
     Y /= n
-    return np.column_stack([X, Y, np.cross(X, Y)])                    # eq. 6.15
+    return np.column_stack([X, Y, np.cross(X, Y)])  # eq. 6.15
 
 
 def compensate_gravity(f_s, R_s_ef, R_b_ef, gravity: float = STANDARD_GRAVITY) -> np.ndarray:
@@ -88,12 +90,13 @@ def compensate_gravity(f_s, R_s_ef, R_b_ef, gravity: float = STANDARD_GRAVITY) -
     R_s = finite_array(R_s_ef, (3, 3), "R_s_ef")
     R_b = np.asarray(R_b_ef, dtype=float)
     if R_b.shape[-2:] != (3, 3) or R_b.ndim > 3 or (R_b.ndim == 3 and (f.ndim != 2 or R_b.shape[0] != f.shape[0])):
-        raise InputShapeError(f"R_b_ef must have shape (3, 3) or ({f.shape[0] if f.ndim == 2 else 'm'}, 3, 3), "
-                              f"got {R_b.shape}")
+        raise InputShapeError(
+            f"R_b_ef must have shape (3, 3) or ({f.shape[0] if f.ndim == 2 else 'm'}, 3, 3), got {R_b.shape}"
+        )
     if not (np.isfinite(f).all() and np.isfinite(R_b).all() and np.isfinite(gravity)):
         raise NonFiniteError("f_s, R_b_ef and gravity must be finite")
     g_b = np.array([0.0, 0.0, -float(gravity)])
-    g_ef = np.einsum("...ji,j->...i", R_b, g_b)     # R_ef^b g = R_b_ef^T g
+    g_ef = np.einsum("...ji,j->...i", R_b, g_b)  # R_ef^b g = R_b_ef^T g
     return f + np.einsum("ij,...j->...i", R_s, g_ef)
 
 

@@ -150,15 +150,24 @@ class BodyDimensions:
                 raise InputTypeError(f"BodyDimensions.{f.name} must be a number [m], got {type(v).__name__}")
             if not math.isfinite(v) or v <= 0.0:
                 raise ModelError(f"BodyDimensions.{f.name} must be finite and > 0 [m], got {v!r}")
-        order = ("stature", "acromial_height", "chest_height", "trochanterion_height", "tibial_height",
-                 "lateral_malleolus_height")
+        order = (
+            "stature",
+            "acromial_height",
+            "chest_height",
+            "trochanterion_height",
+            "tibial_height",
+            "lateral_malleolus_height",
+        )
         for hi, lo in zip(order, order[1:]):
             if getattr(self, hi) <= getattr(self, lo):
-                raise ModelError(f"BodyDimensions: {hi} ({getattr(self, hi)} m) must exceed {lo} "
-                                 f"({getattr(self, lo)} m)")
+                raise ModelError(
+                    f"BodyDimensions: {hi} ({getattr(self, hi)} m) must exceed {lo} ({getattr(self, lo)} m)"
+                )
         if self.stature - self.trochanterion_height <= 2.0 * self.torso_radius:
-            raise ModelError("BodyDimensions: stature - trochanterion_height must exceed 2 torso_radius "
-                             "(the torso capsule needs a positive axis length)")
+            raise ModelError(
+                "BodyDimensions: stature - trochanterion_height must exceed 2 torso_radius "
+                "(the torso capsule needs a positive axis length)"
+            )
         if self.hip_breadth <= 2.0 * self.calf_radius:
             raise ModelError("BodyDimensions: hip_breadth must exceed 2 calf_radius (the legs would overlap)")
 
@@ -234,8 +243,9 @@ def body_dimensions(percentile: int = 50, sex: str = "male") -> BodyDimensions:
         raise ModelError(f"percentile must be one of {PERCENTILES}, got {percentile!r}")
     col = PERCENTILES.index(percentile)
     values = {name: row[col] / 1000.0 for name, row in _TABLE_MM[sex].items()}
-    return BodyDimensions(sex=sex, percentile=percentile,
-                          source="ANSUR II (Gordon et al. 2014) via spec sec. 6", **values)
+    return BodyDimensions(
+        sex=sex, percentile=percentile, source="ANSUR II (Gordon et al. 2014) via spec sec. 6", **values
+    )
 
 
 __all__ = ["BodyDimensions", "body_dimensions", "PROVENANCE", "SEXES", "PERCENTILES"]

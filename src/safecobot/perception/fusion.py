@@ -74,8 +74,14 @@ class FusionConfig:
     reacquire_distance_m: float = 0.6
 
     def __post_init__(self) -> None:
-        vals = (self.floor_z, self.laser_max_age_s, self.imu_max_age_s, self.velocity_time_constant_s,
-                self.laser_filter_delay_s, self.reacquire_distance_m)
+        vals = (
+            self.floor_z,
+            self.laser_max_age_s,
+            self.imu_max_age_s,
+            self.velocity_time_constant_s,
+            self.laser_filter_delay_s,
+            self.reacquire_distance_m,
+        )
         if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in vals):
             raise NonFiniteError(f"FusionConfig values must be finite numbers, got {vals}")
         if min(vals[1:4]) <= 0.0 or vals[4] < 0.0 or vals[5] <= 0.0:
@@ -173,7 +179,9 @@ class HumanPoseEstimator:
     config : FusionConfig
     """
 
-    def __init__(self, dims: BodyDimensions, calibration: ImuCalibration, config: FusionConfig = FusionConfig()) -> None:
+    def __init__(
+        self, dims: BodyDimensions, calibration: ImuCalibration, config: FusionConfig = FusionConfig()
+    ) -> None:
         if not isinstance(dims, BodyDimensions):
             raise InputTypeError(f"dims must be a BodyDimensions, got {type(dims).__name__}")
         if not isinstance(calibration, ImuCalibration) or calibration.q_base_ref.shape != (5, 4):
@@ -182,7 +190,7 @@ class HumanPoseEstimator:
             raise InputTypeError(f"config must be a FusionConfig, got {type(config).__name__}")
         self.dims, self.calibration, self.config = dims, calibration, config
         self._laser_time: float | None = None
-        self._torso: np.ndarray | None = None       # (2,) at the scan time
+        self._torso: np.ndarray | None = None  # (2,) at the scan time
         self._others: tuple[np.ndarray, ...] = ()
         self._present = False
         self._track: int | None = None
@@ -190,7 +198,7 @@ class HumanPoseEstimator:
         self._q_base = np.tile([1.0, 0.0, 0.0, 0.0], (5, 1))
         tau = config.velocity_time_constant_s
         self._v_torso = np.zeros(2)
-        self._v_offset = _Lowpass(tau, (2, 5, 3))   # start/end points relative to the torso axis
+        self._v_offset = _Lowpass(tau, (2, 5, 3))  # start/end points relative to the torso axis
         self._last_offset: tuple[float, np.ndarray] | None = None
         reach = dims.d3 + dims.d4
         self._other_radius = dims.torso_radius + reach
@@ -236,7 +244,7 @@ class HumanPoseEstimator:
         if not math.isfinite(t):
             raise NonFiniteError(f"IMU time must be finite, got {t}")
         idx = list(range(5)) if which is None else [self._imu_index(n) for n in which]
-        self._q_base[idx] = self.calibration.to_base(q_ref_imu, idx)   # eq. 3.16
+        self._q_base[idx] = self.calibration.to_base(q_ref_imu, idx)  # eq. 3.16
         self._imu_time[idx] = t
         if self._torso is not None and np.all(np.isfinite(self._imu_time)):
             offsets = self._offsets()
@@ -280,18 +288,31 @@ class HumanPoseEstimator:
         zeros = np.zeros((5, 3))
         others = tuple(self._other_capsule(xy) for xy in self._others)
         if self._torso is None or "chest" in missing:
-            return HumanPose(t, None, zeros, zeros.copy(), others, False, self._present, tuple(stale), tuple(missing),
-                             age, 0.0, self._track)
+            return HumanPose(
+                t,
+                None,
+                zeros,
+                zeros.copy(),
+                others,
+                False,
+                self._present,
+                tuple(stale),
+                tuple(missing),
+                age,
+                0.0,
+                self._track,
+            )
         dt_scan = min(max(0.0, t - self._laser_time), c.laser_max_age_s)  # no extrapolating far past a lost scan
         v2 = self._v_torso
-        xy = self._torso + v2 * dt_scan                        # extrapolate from the scan to t
+        xy = self._torso + v2 * dt_scan  # extrapolate from the scan to t
         caps = upper_body_capsules(self.dims, xy, c.floor_z, self._q_base)
         v_torso = np.array([v2[0], v2[1], 0.0])
         vs, ve = v_torso + self._v_offset.value[0], v_torso + self._v_offset.value[1]
         fresh = self._present and not stale and not missing
         latency = age.get("laser", 0.0) + c.laser_filter_delay_s
-        return HumanPose(t, caps, vs, ve, others, fresh, self._present, tuple(stale), tuple(missing), age, latency,
-                         self._track)
+        return HumanPose(
+            t, caps, vs, ve, others, fresh, self._present, tuple(stale), tuple(missing), age, latency, self._track
+        )
 
     def _other_capsule(self, xy: np.ndarray) -> HumanCapsules:
         d, fz = self.dims, self.config.floor_z

@@ -40,18 +40,19 @@ from ..errors import InputShapeError, JointLimitError, NonFiniteError
 from . import _human_kernels as _k
 from .anthropometry import BodyDimensions
 
-CAPSULE_NAMES = ("torso", "upper_arm_left", "forearm_left", "upper_arm_right", "forearm_right",
-                 "leg_left", "leg_right")
+CAPSULE_NAMES = ("torso", "upper_arm_left", "forearm_left", "upper_arm_right", "forearm_right", "leg_left", "leg_right")
 N_CAPSULES = len(CAPSULE_NAMES)
 
 #: Allowed arm angles [rad], rows flexion, abduction, elbow, humeral rotation; columns (min, max).
 #: Roughly the active ranges of motion of an adult (a simple model, not clinical data).
-ARM_ANGLE_RANGES = np.array([
-    [np.deg2rad(-60.0), np.deg2rad(180.0)],
-    [np.deg2rad(-30.0), np.deg2rad(90.0)],
-    [0.0, np.deg2rad(150.0)],
-    [np.deg2rad(-90.0), np.deg2rad(90.0)],
-])
+ARM_ANGLE_RANGES = np.array(
+    [
+        [np.deg2rad(-60.0), np.deg2rad(180.0)],
+        [np.deg2rad(-30.0), np.deg2rad(90.0)],
+        [0.0, np.deg2rad(150.0)],
+        [np.deg2rad(-90.0), np.deg2rad(90.0)],
+    ]
+)
 ARM_ANGLE_RANGES.setflags(write=False)
 #: Largest leg swing allowed [rad] (either direction).
 MAX_LEG_SWING = np.deg2rad(60.0)
@@ -135,8 +136,9 @@ def check_arm_angles(arm_angles) -> np.ndarray:
     if bad.any():
         k, j = map(int, np.argwhere(bad)[0])
         what = ("flexion", "abduction", "elbow", "humeral rotation")[j]
-        raise JointLimitError(f"{('left', 'right')[k]} arm {what} = {a[k, j]:.4f} rad lies outside "
-                              f"[{lo[j]:.4f}, {hi[j]:.4f}] rad")
+        raise JointLimitError(
+            f"{('left', 'right')[k]} arm {what} = {a[k, j]:.4f} rad lies outside [{lo[j]:.4f}, {hi[j]:.4f}] rad"
+        )
     return a
 
 
@@ -226,8 +228,7 @@ def human_capsules(dims: BodyDimensions, torso_xy, yaw, arm_dirs, leg_swing=(0.0
     return HumanCapsules(CAPSULE_NAMES, start, end, capsule_radii(dims))
 
 
-def human_capsules_from_angles(dims: BodyDimensions, torso_xy, yaw, arm_angles,
-                               leg_swing=(0.0, 0.0)) -> HumanCapsules:
+def human_capsules_from_angles(dims: BodyDimensions, torso_xy, yaw, arm_angles, leg_swing=(0.0, 0.0)) -> HumanCapsules:
     """Capsules and segment frames of the coworker from arm angles (see :func:`arm_directions`).
 
     Same as :func:`human_capsules` with ``arm_dirs = arm_directions(yaw, arm_angles)``; in
@@ -245,6 +246,17 @@ def human_capsules_from_angles(dims: BodyDimensions, torso_xy, yaw, arm_angles,
     return HumanCapsules(CAPSULE_NAMES, start, end, capsule_radii(dims), frames)
 
 
-__all__ = ["HumanCapsules", "human_capsules", "human_capsules_from_angles", "arm_directions",
-           "arm_directions_from_imus", "check_arm_angles", "capsule_radii", "pack_geometry",
-           "CAPSULE_NAMES", "N_CAPSULES", "ARM_ANGLE_RANGES", "MAX_LEG_SWING"]
+__all__ = [
+    "HumanCapsules",
+    "human_capsules",
+    "human_capsules_from_angles",
+    "arm_directions",
+    "arm_directions_from_imus",
+    "check_arm_angles",
+    "capsule_radii",
+    "pack_geometry",
+    "CAPSULE_NAMES",
+    "N_CAPSULES",
+    "ARM_ANGLE_RANGES",
+    "MAX_LEG_SWING",
+]

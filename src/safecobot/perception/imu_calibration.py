@@ -112,5 +112,13 @@ def calibration_pose_orientations(dims: BodyDimensions, yaw: float, mountings=No
     return _hemisphere(quaternion_wxyz_multiply(seg, mount))
 
 
-__all__ = ["ImuCalibration", "calibrate_imus", "calibration_pose_orientations", "unit_quaternions_wxyz",
-           "CHEST_MOUNTING_WXYZ", "LIMB_MOUNTING_WXYZ", "IMU_NAMES", "IMU_SEGMENTS"]
+__all__ = [
+    "ImuCalibration",
+    "calibrate_imus",
+    "calibration_pose_orientations",
+    "unit_quaternions_wxyz",
+    "CHEST_MOUNTING_WXYZ",
+    "LIMB_MOUNTING_WXYZ",
+    "IMU_NAMES",
+    "IMU_SEGMENTS",
+]

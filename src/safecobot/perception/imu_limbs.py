@@ -58,9 +58,9 @@ def limb_points(dims: BodyDimensions, chest_point, q_base_imu) -> np.ndarray:
     for side, s in ((0, 1.0), (1, -1.0)):
         upper, fore = q[1 + 2 * side], q[2 + 2 * side]
         out[side, 0] = p0
-        out[side, 1] = p0 + rotate_by_quaternion_wxyz(q[0], (-dims.d1, s * dims.d2, 0.0))   # eqs. 3.17, 3.18
+        out[side, 1] = p0 + rotate_by_quaternion_wxyz(q[0], (-dims.d1, s * dims.d2, 0.0))  # eqs. 3.17, 3.18
         out[side, 2] = out[side, 1] + rotate_by_quaternion_wxyz(upper, (dims.d3, 0.0, 0.0))  # eq. 3.21
-        out[side, 3] = out[side, 2] + rotate_by_quaternion_wxyz(fore, (dims.d4, 0.0, 0.0))   # eq. 3.22
+        out[side, 3] = out[side, 2] + rotate_by_quaternion_wxyz(fore, (dims.d4, 0.0, 0.0))  # eq. 3.22
     return out
 
 

@@ -66,8 +66,10 @@ class JointPath:
             bad = (dense < model.q_min - 1e-12) | (dense > model.q_max + 1e-12)
             if bad.any():
                 i, j = np.argwhere(bad)[0]
-                raise JointLimitError(f"the path leaves joint {j + 1}'s range [{model.q_min[j]:.4g}, "
-                                      f"{model.q_max[j]:.4g}] rad (q = {dense[i, j]:.4g})")
+                raise JointLimitError(
+                    f"the path leaves joint {j + 1}'s range [{model.q_min[j]:.4g}, "
+                    f"{model.q_max[j]:.4g}] rad (q = {dense[i, j]:.4g})"
+                )
 
     @property
     def s_start(self) -> float:
@@ -94,8 +96,11 @@ class JointPath:
         if s.size and (s.min() < self.s_start - tol or s.max() > self.s_end + tol):
             raise InputShapeError(f"s must lie in [{self.s_start:g}, {self.s_end:g}], got [{s.min():g}, {s.max():g}]")
         s = np.clip(s, self.s_start, self.s_end)
-        return (np.ascontiguousarray(self._spline(s)), np.ascontiguousarray(self._d1(s)),
-                np.ascontiguousarray(self._d2(s)))
+        return (
+            np.ascontiguousarray(self._spline(s)),
+            np.ascontiguousarray(self._d1(s)),
+            np.ascontiguousarray(self._d2(s)),
+        )
 
     def __call__(self, s) -> np.ndarray:
         return self.evaluate(s)[0]
@@ -110,14 +115,26 @@ def _ik_path(model: RobotModel, poses: np.ndarray, q_start, s: np.ndarray) -> Jo
         raise InputShapeError(f"q_start must have shape ({model.n},), got {prev.shape}")
     for i, T in enumerate(poses):
         try:
-            res = inverse(model, T, prev, restarts=0, max_iterations=200, position_tolerance=IK_POSITION_TOL,
-                          orientation_tolerance=IK_ORIENTATION_TOL, raise_on_failure=True)
+            res = inverse(
+                model,
+                T,
+                prev,
+                restarts=0,
+                max_iterations=200,
+                position_tolerance=IK_POSITION_TOL,
+                orientation_tolerance=IK_ORIENTATION_TOL,
+                raise_on_failure=True,
+            )
         except UnreachablePoseError as exc:
-            raise UnreachablePoseError(f"Cartesian path sample {i} of {len(poses)} is not reachable: {exc}",
-                                       getattr(exc, "result", None)) from None
+            raise UnreachablePoseError(
+                f"Cartesian path sample {i} of {len(poses)} is not reachable: {exc}", getattr(exc, "result", None)
+            ) from None
         if i and np.abs(res.q - prev).max() > MAX_IK_STEP:
-            raise UnreachablePoseError(f"inverse kinematics jumped {np.abs(res.q - prev).max():.3g} rad between "
-                                       f"samples {i - 1} and {i}: use more samples or another start", res)
+            raise UnreachablePoseError(
+                f"inverse kinematics jumped {np.abs(res.q - prev).max():.3g} rad between "
+                f"samples {i - 1} and {i}: use more samples or another start",
+                res,
+            )
         q[i] = res.q
         prev = res.q
     return JointPath(q, s=s, model=model)

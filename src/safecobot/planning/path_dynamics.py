@@ -61,7 +61,9 @@ def path_dynamics(model: RobotModel, q, qs, qss, out: PathDynamics | None = None
     q, qs, qss = arrays
     N = q.shape[0]
     if qs.shape[0] != N or qss.shape[0] != N:
-        raise InputShapeError(f"q, qs, qss must have the same number of samples, got {N}, {qs.shape[0]}, {qss.shape[0]}")
+        raise InputShapeError(
+            f"q, qs, qss must have the same number of samples, got {N}, {qs.shape[0]}, {qss.shape[0]}"
+        )
     if out is None:
         out = PathDynamics(np.empty((N, n)), np.empty((N, n)), np.empty((N, n)))
     else:

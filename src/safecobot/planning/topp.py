@@ -71,8 +71,9 @@ class Limits:
     tau_max: np.ndarray | None
 
     @classmethod
-    def for_model(cls, model: RobotModel, qdd_max, *, velocity_fraction: float = 1.0,
-                  torque_fraction: float | None = 1.0) -> "Limits":
+    def for_model(
+        cls, model: RobotModel, qdd_max, *, velocity_fraction: float = 1.0, torque_fraction: float | None = 1.0
+    ) -> "Limits":
         """``model.qd_max * velocity_fraction``, ``qdd_max`` (scalar or (n,)), ``model.tau_max * torque_fraction``
         (None: no torque constraint)."""
         vf = finite_scalar(velocity_fraction, "velocity_fraction")
@@ -171,8 +172,15 @@ class TimedPath:
         return tt, q, qd, qdd
 
 
-def time_optimal(model: RobotModel, path: JointPath | PathGrid, limits: Limits, *, points: int = 100,
-                 sd_start: float = 0.0, sd_end: float = 0.0) -> TimedPath:
+def time_optimal(
+    model: RobotModel,
+    path: JointPath | PathGrid,
+    limits: Limits,
+    *,
+    points: int = 100,
+    sd_start: float = 0.0,
+    sd_end: float = 0.0,
+) -> TimedPath:
     """Minimum-time parametrisation of ``path`` under ``limits`` with ``model``'s dynamics (payload included).
 
     Parameters
@@ -247,11 +255,17 @@ def time_optimal(model: RobotModel, path: JointPath | PathGrid, limits: Limits, 
         bad = np.flatnonzero(Kset[:, 0] > Kset[:, 1])
         idx = int(bad.max()) if bad.size else -1
         why = _why_infeasible(grid, dyn, tau_max, idx)
-        raise InfeasiblePathError(f"no time parametrisation satisfies the limits: the controllable set is empty at "
-                                  f"grid point {idx} (s = {grid.s[idx]:.4g}){why}", idx)
+        raise InfeasiblePathError(
+            f"no time parametrisation satisfies the limits: the controllable set is empty at "
+            f"grid point {idx} (s = {grid.s[idx]:.4g}){why}",
+            idx,
+        )
     if status == K.START_UNREACHABLE:
-        raise InfeasiblePathError(f"the start speed sd = {sd_start:g} is outside the controllable set "
-                                  f"[{np.sqrt(Kset[0, 0]):.4g}, {np.sqrt(Kset[0, 1]):.4g}]", 0)
+        raise InfeasiblePathError(
+            f"the start speed sd = {sd_start:g} is outside the controllable set "
+            f"[{np.sqrt(Kset[0, 0]):.4g}, {np.sqrt(Kset[0, 1]):.4g}]",
+            0,
+        )
     sd = np.sqrt(x)
     den = sd[:-1] + sd[1:]
     if (den <= 0.0).any():
@@ -273,8 +287,7 @@ def time_optimal(model: RobotModel, path: JointPath | PathGrid, limits: Limits, 
     if dyn is not None:
         uu = np.concatenate([sdd, sdd[-1:]])
         tau = dyn.m * uu[:, None] + dyn.c * x[:, None] + dyn.d
-    return TimedPath(grid, sd, sdd, t, float(t[-1]), kind, joint, tau, dyn,
-                     Limits(qd_max, qdd_max, tau_max), Kset)
+    return TimedPath(grid, sd, sdd, t, float(t[-1]), kind, joint, tau, dyn, Limits(qd_max, qdd_max, tau_max), Kset)
 
 
 def _why_infeasible(grid: PathGrid, dyn: PathDynamics | None, tau_max, idx: int) -> str:
@@ -283,6 +296,5 @@ def _why_infeasible(grid: PathGrid, dyn: PathDynamics | None, tau_max, idx: int)
     over = np.abs(dyn.d[idx]) - tau_max
     if (over > 0).any():
         j = int(np.argmax(over))
-        return (f"; gravity alone needs {dyn.d[idx, j]:.4g} N m at joint {j + 1}, above its limit "
-                f"{tau_max[j]:.4g} N m")
+        return f"; gravity alone needs {dyn.d[idx, j]:.4g} N m at joint {j + 1}, above its limit {tau_max[j]:.4g} N m"
     return ""

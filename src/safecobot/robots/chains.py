@@ -35,9 +35,19 @@ def planar(n: int, link_length: float = 0.1, link_mass: float = 1.0, radius: flo
     caps = tuple(Capsule(i + 1, np.zeros(3), np.array([L, 0.0, 0.0]), r, f"link{i + 1}") for i in range(n))
     lim = np.deg2rad(170.0)
     return RobotModel.from_dh(
-        np.zeros(n), a, np.zeros(n), np.full(n, m), com, inertia,
-        q_min=np.full(n, -lim), q_max=np.full(n, lim), qd_max=np.full(n, 2.0), tau_max=np.full(n, 100.0 * n),
-        tool=tool, capsules=caps, name=f"planar{n}",
+        np.zeros(n),
+        a,
+        np.zeros(n),
+        np.full(n, m),
+        com,
+        inertia,
+        q_min=np.full(n, -lim),
+        q_max=np.full(n, lim),
+        qd_max=np.full(n, 2.0),
+        tau_max=np.full(n, 100.0 * n),
+        tool=tool,
+        capsules=caps,
+        name=f"planar{n}",
     )
 
 

@@ -65,24 +65,28 @@ def _tensor(ixx, ixy, ixz, iyy, iyz, izz) -> np.ndarray:
 
 # 14 R820 (Stürz et al. 2017): mass [kg], COM [m], (ixx, ixy, ixz, iyy, iyz, izz) [kg m^2].
 _MASS14 = np.array([3.9781, 4.50275, 2.4552, 2.61155, 3.41, 3.38795, 0.35432])
-_COM14 = np.array([
-    [-0.00351, 0.00016, -0.03139],
-    [-0.00767, 0.16669, -0.00355],
-    [-0.00225, -0.03492, -0.02652],
-    [0.0002, -0.05268, 0.03818],
-    [0.0005, -0.00237, -0.21134],
-    [0.00049, 0.02019, -0.0275],
-    [-0.03466, -0.02324, 0.07138],  # relative to the wrist frame; shifted below
-])
-IIWA14_PUBLISHED_INERTIA = np.array([
-    _tensor(0.00455, 0.0, 0.0, 0.00454, 0.00001, 0.00029),
-    _tensor(0.00032, 0.0, 0.0, 0.0001, 0.0, 0.00042),
-    _tensor(0.00223, -0.00005, 0.00007, 0.00219, 0.00007, 0.00073),
-    _tensor(0.03844, 0.00088, -0.00112, 0.01144, -0.00111, 0.04988),
-    _tensor(0.00277, -0.00001, 0.00001, 0.00284, 0.0, 0.00012),
-    _tensor(0.0005, -0.00005, -0.00003, 0.00281, -0.00004, 0.00232),
-    _tensor(0.00795, 0.00022, -0.00029, 0.01089, -0.00029, 0.00294),
-])
+_COM14 = np.array(
+    [
+        [-0.00351, 0.00016, -0.03139],
+        [-0.00767, 0.16669, -0.00355],
+        [-0.00225, -0.03492, -0.02652],
+        [0.0002, -0.05268, 0.03818],
+        [0.0005, -0.00237, -0.21134],
+        [0.00049, 0.02019, -0.0275],
+        [-0.03466, -0.02324, 0.07138],  # relative to the wrist frame; shifted below
+    ]
+)
+IIWA14_PUBLISHED_INERTIA = np.array(
+    [
+        _tensor(0.00455, 0.0, 0.0, 0.00454, 0.00001, 0.00029),
+        _tensor(0.00032, 0.0, 0.0, 0.0001, 0.0, 0.00042),
+        _tensor(0.00223, -0.00005, 0.00007, 0.00219, 0.00007, 0.00073),
+        _tensor(0.03844, 0.00088, -0.00112, 0.01144, -0.00111, 0.04988),
+        _tensor(0.00277, -0.00001, 0.00001, 0.00284, 0.0, 0.00012),
+        _tensor(0.0005, -0.00005, -0.00003, 0.00281, -0.00004, 0.00232),
+        _tensor(0.00795, 0.00022, -0.00029, 0.01089, -0.00029, 0.00294),
+    ]
+)
 IIWA14_PUBLISHED_INERTIA.flags.writeable = False
 
 #: Viscous [N m s/rad] and static [N m] joint friction of the 14 R820 (KST class data).
@@ -96,24 +100,28 @@ def _tensor7(ixx, iyy, izz, ixy, iyz, ixz) -> np.ndarray:  # KST 7R800 argument 
 
 # 7 R800 (Hayat, Abhishek & Saha, CAD-based).
 _MASS7 = np.array([3.4525, 3.4821, 4.05623, 3.4822, 2.1633, 2.3466, 3.129])
-_COM7 = np.array([
-    [0.0, 0.06949, -0.03423],
-    [-0.03441, 0.0, 0.06733],
-    [-0.02, -0.089, -0.02906],
-    [0.0, -0.034412, 0.067329],
-    [0.0, 0.14, -0.02137],
-    [1e-6, 0.000485, 0.002115],
-    [2.37e-5, 0.063866, 0.01464],  # relative to the wrist frame; shifted below
-])
-IIWA7_PUBLISHED_INERTIA = np.array([
-    _tensor7(0.02183, 0.007703, 0.02083, -1.1785e-8, -0.003887, -8.01381e-9),
-    _tensor7(0.007703, 0.02179, 0.00779, -4.1482e-8, -4.7255e-8, -0.003626),
-    _tensor7(0.03204, 0.00972, 0.03042, -1.6251e-8, 0.006227, 4.9393e-8),
-    _tensor7(0.02178, 0.02075, 0.007785, 8.3438e-8, -0.003625, 5.6097e-8),
-    _tensor7(0.01287, 0.005708, 0.01112, 4.6669e-8, -0.003946, 6.2225e-8),
-    _tensor7(0.006509, 0.006259, 0.004527, 2.6398e-8, 0.00031891, 7.07101e-9),
-    _tensor7(0.01464, 0.01465, 0.002872, 0.0005912, 1.35593e-5, -2.55604e-6),
-])
+_COM7 = np.array(
+    [
+        [0.0, 0.06949, -0.03423],
+        [-0.03441, 0.0, 0.06733],
+        [-0.02, -0.089, -0.02906],
+        [0.0, -0.034412, 0.067329],
+        [0.0, 0.14, -0.02137],
+        [1e-6, 0.000485, 0.002115],
+        [2.37e-5, 0.063866, 0.01464],  # relative to the wrist frame; shifted below
+    ]
+)
+IIWA7_PUBLISHED_INERTIA = np.array(
+    [
+        _tensor7(0.02183, 0.007703, 0.02083, -1.1785e-8, -0.003887, -8.01381e-9),
+        _tensor7(0.007703, 0.02179, 0.00779, -4.1482e-8, -4.7255e-8, -0.003626),
+        _tensor7(0.03204, 0.00972, 0.03042, -1.6251e-8, 0.006227, 4.9393e-8),
+        _tensor7(0.02178, 0.02075, 0.007785, 8.3438e-8, -0.003625, 5.6097e-8),
+        _tensor7(0.01287, 0.005708, 0.01112, 4.6669e-8, -0.003946, 6.2225e-8),
+        _tensor7(0.006509, 0.006259, 0.004527, 2.6398e-8, 0.00031891, 7.07101e-9),
+        _tensor7(0.01464, 0.01465, 0.002872, 0.0005912, 1.35593e-5, -2.55604e-6),
+    ]
+)
 IIWA7_PUBLISHED_INERTIA.flags.writeable = False
 
 
@@ -150,9 +158,20 @@ def _build(name, d123, mass, com, published, tau, qd_deg, flange, tool) -> Robot
     flange_T[2, 3] = _flange_height(flange)
     tool_T = np.eye(4) if tool is None else np.asarray(tool, dtype=float)
     model = RobotModel.from_dh(
-        _ALPHA, np.zeros(7), d, mass, com, inertia,
-        q_min=-_Q_LIMIT, q_max=_Q_LIMIT, qd_max=np.deg2rad(qd_deg), tau_max=np.asarray(tau, float),
-        flange=flange_T, tool=tool_T, capsules=(), name=name,
+        _ALPHA,
+        np.zeros(7),
+        d,
+        mass,
+        com,
+        inertia,
+        q_min=-_Q_LIMIT,
+        q_max=_Q_LIMIT,
+        qd_max=np.deg2rad(qd_deg),
+        tau_max=np.asarray(tau, float),
+        flange=flange_T,
+        tool=tool_T,
+        capsules=(),
+        name=name,
     )
     return model.with_tool(model.tool, capsules=iiwa_capsules(d, model.tcp_offset))
 
@@ -167,11 +186,29 @@ def iiwa14(flange: str = "none", tool=None) -> RobotModel:
     tool : array_like, shape (4, 4), optional
         Flange -> TCP transform; identity by default.
     """
-    return _build("iiwa14", (0.36, 0.42, 0.40), _MASS14, _COM14, IIWA14_PUBLISHED_INERTIA,
-                  (320, 320, 176, 176, 110, 40, 40), (85, 85, 100, 75, 130, 135, 135), flange, tool)
+    return _build(
+        "iiwa14",
+        (0.36, 0.42, 0.40),
+        _MASS14,
+        _COM14,
+        IIWA14_PUBLISHED_INERTIA,
+        (320, 320, 176, 176, 110, 40, 40),
+        (85, 85, 100, 75, 130, 135, 135),
+        flange,
+        tool,
+    )
 
 
 def iiwa7(flange: str = "none", tool=None) -> RobotModel:
     """KUKA LBR iiwa 7 R800 (same arguments as :func:`iiwa14`)."""
-    return _build("iiwa7", (0.34, 0.40, 0.40), _MASS7, _COM7, IIWA7_PUBLISHED_INERTIA,
-                  (176, 176, 110, 110, 110, 40, 40), (98, 98, 100, 130, 140, 180, 180), flange, tool)
+    return _build(
+        "iiwa7",
+        (0.34, 0.40, 0.40),
+        _MASS7,
+        _COM7,
+        IIWA7_PUBLISHED_INERTIA,
+        (176, 176, 110, 110, 110, 40, 40),
+        (98, 98, 100, 130, 140, 180, 180),
+        flange,
+        tool,
+    )

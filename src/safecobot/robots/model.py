@@ -130,8 +130,21 @@ class RobotModel:
     def __post_init__(self) -> None:
         n = _validate_chain(self)
         object.__setattr__(self, "n", n)
-        for name in ("alpha", "a", "d", "mass", "com", "inertia", "q_min", "q_max", "qd_max", "tau_max",
-                     "flange", "tool", "gravity"):
+        for name in (
+            "alpha",
+            "a",
+            "d",
+            "mass",
+            "com",
+            "inertia",
+            "q_min",
+            "q_max",
+            "qd_max",
+            "tau_max",
+            "flange",
+            "tool",
+            "gravity",
+        ):
             object.__setattr__(self, name, _frozen(getattr(self, name)))
         object.__setattr__(self, "packed", _frozen(_pack(self)))
         self._set_tool(self.tool, self.capsules)
@@ -146,8 +159,11 @@ class RobotModel:
                 raise ModelError(f"capsule {c.name!r} is attached to link {c.link}, but the model has {self.n} links")
         object.__setattr__(self, "tool", _frozen(tool))
         object.__setattr__(self, "capsules", caps)
-        object.__setattr__(self, "capsule_pack", _frozen(
-            np.array([[c.link, *c.start, *c.end, c.radius] for c in caps], dtype=float).reshape(len(caps), 8)))
+        object.__setattr__(
+            self,
+            "capsule_pack",
+            _frozen(np.array([[c.link, *c.start, *c.end, c.radius] for c in caps], dtype=float).reshape(len(caps), 8)),
+        )
         object.__setattr__(self, "tcp_offset", _frozen(self.flange @ self.tool))
         object.__setattr__(self, "tcp_point", _frozen(self.tcp_offset[:3, 3]))
 
@@ -340,17 +356,44 @@ def link_segment_capsules(model: RobotModel, radius: float) -> tuple[Capsule, ..
 
 def _validate_chain(m: RobotModel) -> int:
     """Check shapes, finiteness and physical validity of every field; return n."""
-    arrays = {k: as_float_array(getattr(m, k), k) for k in (
-        "alpha", "a", "d", "mass", "com", "inertia", "q_min", "q_max", "qd_max", "tau_max",
-        "flange", "tool", "gravity")}
+    arrays = {
+        k: as_float_array(getattr(m, k), k)
+        for k in (
+            "alpha",
+            "a",
+            "d",
+            "mass",
+            "com",
+            "inertia",
+            "q_min",
+            "q_max",
+            "qd_max",
+            "tau_max",
+            "flange",
+            "tool",
+            "gravity",
+        )
+    }
     if arrays["alpha"].ndim != 1 or arrays["alpha"].shape[0] < 1:
         raise InputShapeError(f"alpha must be a 1-D array of n >= 1 joints, got shape {arrays['alpha'].shape}")
     n = arrays["alpha"].shape[0]
     if n > MAX_JOINTS:
         raise ModelError(f"at most {MAX_JOINTS} joints are supported, got {n}")
-    want = {"alpha": (n,), "a": (n,), "d": (n,), "mass": (n,), "com": (n, 3), "inertia": (n, 3, 3),
-            "q_min": (n,), "q_max": (n,), "qd_max": (n,), "tau_max": (n,), "flange": (4, 4), "tool": (4, 4),
-            "gravity": (3,)}
+    want = {
+        "alpha": (n,),
+        "a": (n,),
+        "d": (n,),
+        "mass": (n,),
+        "com": (n, 3),
+        "inertia": (n, 3, 3),
+        "q_min": (n,),
+        "q_max": (n,),
+        "qd_max": (n,),
+        "tau_max": (n,),
+        "flange": (4, 4),
+        "tool": (4, 4),
+        "gravity": (3,),
+    }
     for k, shape in want.items():
         if arrays[k].shape != shape:
             raise InputShapeError(f"{k} must have shape {shape} for an {n}-joint chain, got {arrays[k].shape}")
@@ -409,13 +452,13 @@ def _pack_inertials(P: np.ndarray, i: int, mass: float, com: np.ndarray, inertia
     """Row i's inertial columns: mass, COM, inertia about the COM and the frame origin, m c, and the
     factorisation of the inertia (smallest principal moment, Q) that the kernels read."""
     P[i, L.MASS] = mass
-    P[i, L.CX:L.CZ + 1] = com
+    P[i, L.CX : L.CZ + 1] = com
     about_origin = inertia + mass * (com @ com * np.eye(3) - np.outer(com, com))
     for k, (r, c) in enumerate(_SYM6):
         P[i, L.IXX + k] = inertia[r, c]
         P[i, L.OXX + k] = about_origin[r, c]
-    P[i, L.MCX:L.MCZ + 1] = mass * com
+    P[i, L.MCX : L.MCZ + 1] = mass * com
     lam, vec = np.linalg.eigh(0.5 * (inertia + inertia.T))
     P[i, L.LMIN] = lam[0]
     Q = vec[:, 1:] * np.sqrt(np.maximum(lam[1:] - lam[0], 0.0))
-    P[i, L.Q00:L.Q21 + 1] = Q.ravel()
+    P[i, L.Q00 : L.Q21 + 1] = Q.ravel()

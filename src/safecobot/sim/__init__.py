@@ -9,7 +9,14 @@ from .._gl import prefer_headless_gl
 prefer_headless_gl()  # offscreen rendering without a screen; must precede the first `import mujoco`
 
 from .mjcf import (  # noqa: E402
-    PRECISION_SERVO, Box, CellLayout, MjcfPart, ToolLoad, capsule_fixtures_part, cell_mjcf, load_cell,
+    PRECISION_SERVO,
+    Box,
+    CellLayout,
+    MjcfPart,
+    ToolLoad,
+    capsule_fixtures_part,
+    cell_mjcf,
+    load_cell,
 )
 from .coworker import (  # noqa: E402
     BODY_NAMES,

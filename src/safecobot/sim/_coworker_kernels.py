@@ -15,8 +15,7 @@ from numba import njit
 from ..perception._human_kernels import GEOMETRY_LEN, pose_from_angles
 from ._sensor_math import _mat2quat, _store
 
-(C_T0, C_T1, C_X0, C_Y0, C_X1, C_Y1, C_YAW0, C_DYAW, C_TURN, C_S0, C_SPEED, C_LEG_AMP, C_STEP,
- C_MOVE) = range(14)
+(C_T0, C_T1, C_X0, C_Y0, C_X1, C_Y1, C_YAW0, C_DYAW, C_TURN, C_S0, C_SPEED, C_LEG_AMP, C_STEP, C_MOVE) = range(14)
 C_A0, C_A1 = 14, 22
 NCOL = 30
 #: Sway parameters: per axis (x, y) three (amplitude, angular frequency, phase) triples.
@@ -33,9 +32,14 @@ WORK_LEN = 127
 @njit(cache=True, inline="always")
 def work_views(work):
     """Views (start, end, frames, dirs, angles, legs) into the flat work buffer."""
-    return (work[W_START:W_END].reshape((7, 3)), work[W_END:W_FRAMES].reshape((7, 3)),
-            work[W_FRAMES:W_DIRS].reshape((7, 3, 3)), work[W_DIRS:W_ANGLES].reshape((2, 2, 3)),
-            work[W_ANGLES:W_LEGS].reshape((2, 4)), work[W_LEGS:WORK_LEN])
+    return (
+        work[W_START:W_END].reshape((7, 3)),
+        work[W_END:W_FRAMES].reshape((7, 3)),
+        work[W_FRAMES:W_DIRS].reshape((7, 3, 3)),
+        work[W_DIRS:W_ANGLES].reshape((2, 2, 3)),
+        work[W_ANGLES:W_LEGS].reshape((2, 4)),
+        work[W_LEGS:WORK_LEN],
+    )
 
 
 @njit(cache=True)

@@ -21,11 +21,53 @@ from ._coworker_kernels import apply_mocap
 
 
 @njit(cache=True)
-def run_cycles(m_addr, d_addr, n, dt, t0, ctrl, target, qd_cmd, velocity_mode, q_min, q_max,
-               P, gravity, qpos, kp, tau_g,
-               qvel, kv, ki, integral, integral_max, tau_max, feedforward, prev_target, ff_alpha, ff_vel, sp_alpha, ref,
-               dyn_ff, prev_vel, acc_alpha, ff_acc, sp2_alpha, ref2, r_now,
-               with_coworker, table, t0s, params, ids, work, mocap_pos, mocap_quat, sensordata, sensor_log):
+def run_cycles(
+    m_addr,
+    d_addr,
+    n,
+    dt,
+    t0,
+    ctrl,
+    target,
+    qd_cmd,
+    velocity_mode,
+    q_min,
+    q_max,
+    P,
+    gravity,
+    qpos,
+    kp,
+    tau_g,
+    qvel,
+    kv,
+    ki,
+    integral,
+    integral_max,
+    tau_max,
+    feedforward,
+    prev_target,
+    ff_alpha,
+    ff_vel,
+    sp_alpha,
+    ref,
+    dyn_ff,
+    prev_vel,
+    acc_alpha,
+    ff_acc,
+    sp2_alpha,
+    ref2,
+    r_now,
+    with_coworker,
+    table,
+    t0s,
+    params,
+    ids,
+    work,
+    mocap_pos,
+    mocap_quat,
+    sensordata,
+    sensor_log,
+):
     """Run ``n`` control cycles; returns (cycles done, joint index that stopped it or -1).
 
     Parameters
@@ -122,7 +164,7 @@ def run_cycles(m_addr, d_addr, n, dt, t0, ctrl, target, qd_cmd, velocity_mode, q
         # options the cycle is bit-for-bit the one it was), then the model torques of this state.
         for j in range(nj):
             r = target[j]
-            if sp_alpha < 1.0:       # the drive's set-point filter: the servo follows the smoothed target
+            if sp_alpha < 1.0:  # the drive's set-point filter: the servo follows the smoothed target
                 ref[j] += sp_alpha * (target[j] - ref[j])
                 r = ref[j]
                 if sp2_alpha < 1.0:  # its second stage
@@ -146,10 +188,10 @@ def run_cycles(m_addr, d_addr, n, dt, t0, ctrl, target, qd_cmd, velocity_mode, q
             gravity_kernel(P, qpos, gravity, tau_g)
         for j in range(nj):
             r = r_now[j]
-            bias = tau_g[j]          # torque added to the PD, as a shift of the position target
+            bias = tau_g[j]  # torque added to the PD, as a shift of the position target
             if feedforward:
                 bias += kv * ff_vel[j]
-                if dyn_ff:           # MuJoCo damps the end-of-step velocity: the step's inertia is M + kv dt
+                if dyn_ff:  # MuJoCo damps the end-of-step velocity: the step's inertia is M + kv dt
                     bias += kv * dt * ff_acc[j]
             if ki > 0.0:
                 e = r - qpos[j]

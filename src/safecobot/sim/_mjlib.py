@@ -26,8 +26,11 @@ from ..errors import ModelError
 
 def _library_path() -> str:
     here = os.path.dirname(mujoco.__file__)
-    found = sorted(glob.glob(os.path.join(here, "libmujoco.so*")) + glob.glob(os.path.join(here, "libmujoco*.dylib"))
-                   + glob.glob(os.path.join(here, "mujoco.dll")))
+    found = sorted(
+        glob.glob(os.path.join(here, "libmujoco.so*"))
+        + glob.glob(os.path.join(here, "libmujoco*.dylib"))
+        + glob.glob(os.path.join(here, "mujoco.dll"))
+    )
     if not found:
         raise ModelError(f"libmujoco not found beside the mujoco package in {here}: the compiled twin loop needs it")
     return found[0]
@@ -50,4 +53,5 @@ mj_forward = types.ExternalFunction("mj_forward", types.void(_ptr, _ptr))
 #:                    const mjtNum pnt[3], const mjtNum vec[3], int geomtype, mjtNum normal[3]);
 #: the distance along ``vec`` (a unit vector gives metres) to the geom's surface, or -1 if missed.
 mju_rayGeom = types.ExternalFunction(
-    "mju_rayGeom", types.float64(_f64p, _f64p, _f64p, _f64p, _f64p, types.int32, _f64p))
+    "mju_rayGeom", types.float64(_f64p, _f64p, _f64p, _f64p, _f64p, types.int32, _f64p)
+)

@@ -52,8 +52,8 @@ STATUS_OK, STATUS_NONFINITE, STATUS_GEOM_TYPE, STATUS_SHAPE = 0, 1, 2, 3
 # geom poses' orthonormality) can never cull a beam that mju_rayGeom would report as a hit.
 # Testing a few extra beams costs time, never accuracy.
 _REL_MARGIN = 1e-9
-_ABS_MARGIN = 1e-9    # [m]
-_ANG_MARGIN = 1e-9    # [rad]
+_ABS_MARGIN = 1e-9  # [m]
+_ANG_MARGIN = 1e-9  # [rad]
 # |x| <= this for the two in-plane components of a plane's normal: a horizontal ray meets the
 # plane's local z with lvec[2] of magnitude < 1e-15 = mjMINVAL, which ray_plane rejects.
 _FLAT_NORMAL = 4e-16
@@ -65,7 +65,7 @@ _TWO_PI = 2.0 * math.pi
 # row views (xpos[g], vec[i]) and array arguments to helpers would cost reference-count updates
 # per call, which the hundreds of rays per scan would feel. Helpers take scalars or pointers.
 _F64P = types.CPointer(types.float64)
-_ROW3 = 3 * 8     # bytes per row of an (n, 3) float64 array
+_ROW3 = 3 * 8  # bytes per row of an (n, 3) float64 array
 _ROW9 = 9 * 8
 
 
@@ -94,7 +94,7 @@ def _half_extents(t, s0, s1, s2):
         return s0, s1, s2, max(s0, max(s1, s2))
     if t == CYLINDER:
         return s0, s0, s1, math.sqrt(s0 * s0 + s1 * s1)
-    return s0, s1, s2, math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)   # BOX
+    return s0, s1, s2, math.sqrt(s0 * s0 + s1 * s1 + s2 * s2)  # BOX
 
 
 @njit(cache=True, inline="always")
@@ -128,16 +128,16 @@ def _fan_interval(dx, dy, dz, m0, m1, m2, m3, m4, m5, m6, m7, m8, e0, e1, e2, ra
     hz = abs(m6) * e0 + abs(m7) * e1 + abs(m8) * e2
     if abs(dz) > min(hz, rad):
         return 0, 0.0, 0.0
-    r = math.sqrt(max(rad * rad - dz * dz, 0.0))    # the sphere's circle in the scan plane
+    r = math.sqrt(max(rad * rad - dz * dz, 0.0))  # the sphere's circle in the scan plane
     h = math.hypot(dx, dy)
-    if h - r > cutoff + _ABS_MARGIN:                  # all of it farther than cutoff
+    if h - r > cutoff + _ABS_MARGIN:  # all of it farther than cutoff
         return 0, 0.0, 0.0
-    if h <= _ABS_MARGIN:                              # right above or below the origin
+    if h <= _ABS_MARGIN:  # right above or below the origin
         return 2, 0.0, 0.0
     ux, uy = dx / h, dy / h
-    lo, hi = -math.pi, math.pi                        # angles relative to the direction u to the geom
+    lo, hi = -math.pi, math.pi  # angles relative to the direction u to the geom
     bounded = False
-    if h > r:                                         # origin outside the circle: its silhouette
+    if h > r:  # origin outside the circle: its silhouette
         beta = math.asin(r / h)
         lo, hi, bounded = -beta, beta, True
     # The box's silhouette: its 8 corners projected on the plane. When all lie in front of the
@@ -159,9 +159,9 @@ def _fan_interval(dx, dy, dz, m0, m1, m2, m3, m4, m5, m6, m7, m8, e0, e1, e2, ra
         tmax = max(tmax, t)
     if front:
         lo, hi, bounded = max(lo, math.atan(tmin)), min(hi, math.atan(tmax)), True
-    if not bounded:                                   # origin inside both silhouettes
+    if not bounded:  # origin inside both silhouettes
         return 2, 0.0, 0.0
-    if lo > hi:                                       # the two silhouettes do not overlap
+    if lo > hi:  # the two silhouettes do not overlap
         return 0, 0.0, 0.0
     alpha = math.atan2(dy, dx)
     return 1, alpha + lo - _ANG_MARGIN, alpha + hi + _ANG_MARGIN
@@ -183,8 +183,7 @@ def _cast_beams(k0, k1, order, use_order, g, t, p_pos, p_mat, p_size, p_pnt, vec
 
 
 @njit(cache=True)
-def _cast_interval(lo, hi, fan, by_angle, g, t, p_pos, p_mat, p_size, p_pnt, vec_addr, p_nrm, cutoff,
-                   dist, gid):
+def _cast_interval(lo, hi, fan, by_angle, g, t, p_pos, p_mat, p_size, p_pnt, vec_addr, p_nrm, cutoff, dist, gid):
     """Cast the beams with world angle in [lo, hi] [rad] (an interval shorter than 2 pi) at geom g.
 
     Even fans (``fan[0]`` = 1: beam k at angle ``fan[1] + k fan[2]``, modulo 2 pi) index the
@@ -196,11 +195,11 @@ def _cast_interval(lo, hi, fan, by_angle, g, t, p_pos, p_mat, p_size, p_pnt, vec
     order = by_angle[1]
     if fan[0] != 0.0:
         phi0, step = fan[1], fan[2]
-        x_lo, x_hi = lo - phi0, hi - phi0             # relative to beam 0
-        if step < 0.0:                                # mirror, so that beam k lies at +k |step|
+        x_lo, x_hi = lo - phi0, hi - phi0  # relative to beam 0
+        if step < 0.0:  # mirror, so that beam k lies at +k |step|
             x_lo, x_hi, step = -x_hi, -x_lo, -step
         wrap = math.floor((x_lo + math.pi) / _TWO_PI) * _TWO_PI
-        x_lo -= wrap                                  # now in [-pi, pi)
+        x_lo -= wrap  # now in [-pi, pi)
         x_hi -= wrap
         for s in (-_TWO_PI, 0.0, _TWO_PI):
             k0 = max(int(math.floor((x_lo + s) / step)) - 1, 0)
@@ -218,21 +217,61 @@ def _cast_interval(lo, hi, fan, by_angle, g, t, p_pos, p_mat, p_size, p_pnt, vec
 def _layout_ok(pnt, vec, by_angle, fan, xpos, xmat, size, gtype, rgba, matid, group, flags, dist, gid):
     """Shapes consistent, and the arrays read through raw pointers C-contiguous float64."""
     n, ng = vec.shape[0], xpos.shape[0]
-    rows = (pnt.shape[0] == 3 and pnt.strides[0] == 8 and vec.shape[1] == 3 and vec.strides == (_ROW3, 8)
-            and xpos.shape[1] == 3 and xpos.strides == (_ROW3, 8) and xmat.shape[1] == 9
-            and xmat.strides == (_ROW9, 8) and size.shape[1] == 3 and size.strides == (_ROW3, 8)
-            and pnt.itemsize == 8 and vec.itemsize == 8 and xpos.itemsize == 8 and xmat.itemsize == 8
-            and size.itemsize == 8)
-    counts = (xmat.shape[0] == ng and size.shape[0] == ng and gtype.shape[0] == ng and rgba.shape[0] == ng
-              and rgba.shape[1] == 4 and matid.shape[0] == ng and group.shape[0] == ng
-              and flags.shape[0] == N_GROUPS + ng and by_angle.shape[0] == 2 and by_angle.shape[1] == n
-              and fan.shape[0] == 4 and dist.shape[0] == n and gid.shape[0] == n)
+    rows = (
+        pnt.shape[0] == 3
+        and pnt.strides[0] == 8
+        and vec.shape[1] == 3
+        and vec.strides == (_ROW3, 8)
+        and xpos.shape[1] == 3
+        and xpos.strides == (_ROW3, 8)
+        and xmat.shape[1] == 9
+        and xmat.strides == (_ROW9, 8)
+        and size.shape[1] == 3
+        and size.strides == (_ROW3, 8)
+        and pnt.itemsize == 8
+        and vec.itemsize == 8
+        and xpos.itemsize == 8
+        and xmat.itemsize == 8
+        and size.itemsize == 8
+    )
+    counts = (
+        xmat.shape[0] == ng
+        and size.shape[0] == ng
+        and gtype.shape[0] == ng
+        and rgba.shape[0] == ng
+        and rgba.shape[1] == 4
+        and matid.shape[0] == ng
+        and group.shape[0] == ng
+        and flags.shape[0] == N_GROUPS + ng
+        and by_angle.shape[0] == 2
+        and by_angle.shape[1] == n
+        and fan.shape[0] == 4
+        and dist.shape[0] == n
+        and gid.shape[0] == n
+    )
     return rows and counts
 
 
 @njit(cache=True)
-def cast_fan(pnt, vec, by_angle, fan, xpos, xmat, size, gtype, rgba, matid, mat_rgba, group, flags,
-             cutoff, miss_distance, dist, gid):
+def cast_fan(
+    pnt,
+    vec,
+    by_angle,
+    fan,
+    xpos,
+    xmat,
+    size,
+    gtype,
+    rgba,
+    matid,
+    mat_rgba,
+    group,
+    flags,
+    cutoff,
+    miss_distance,
+    dist,
+    gid,
+):
     """Nearest visible geom along each ray ``pnt + x vec[i]``, 0 <= x <= cutoff.
 
     Parameters
@@ -292,8 +331,17 @@ def cast_fan(pnt, vec, by_angle, fan, xpos, xmat, size, gtype, rgba, matid, mat_
         t = gtype[g]
         if not (t == PLANE or t == SPHERE or t == CAPSULE or t == ELLIPSOID or t == CYLINDER or t == BOX):
             return STATUS_GEOM_TYPE, g
-        m0, m1, m2, m3, m4, m5, m6, m7, m8 = (xmat[g, 0], xmat[g, 1], xmat[g, 2], xmat[g, 3], xmat[g, 4],
-                                              xmat[g, 5], xmat[g, 6], xmat[g, 7], xmat[g, 8])
+        m0, m1, m2, m3, m4, m5, m6, m7, m8 = (
+            xmat[g, 0],
+            xmat[g, 1],
+            xmat[g, 2],
+            xmat[g, 3],
+            xmat[g, 4],
+            xmat[g, 5],
+            xmat[g, 6],
+            xmat[g, 7],
+            xmat[g, 8],
+        )
         s0, s1, s2 = size[g, 0], size[g, 1], size[g, 2]
         dx, dy, dz = xpos[g, 0] - px, xpos[g, 1] - py, xpos[g, 2] - pz
         # NaN or inf anywhere makes this NaN
@@ -317,8 +365,9 @@ def cast_fan(pnt, vec, by_angle, fan, xpos, xmat, size, gtype, rgba, matid, mat_
             continue
         code, lo, hi = _fan_interval(dx, dy, dz, m0, m1, m2, m3, m4, m5, m6, m7, m8, e0, e1, e2, rad, cutoff)
         if code == 1:
-            _cast_interval(lo, hi, fan, by_angle, g, tt, p_pos, p_mat, p_size, p_pnt, vec_addr, p_nrm, cutoff,
-                           dist, gid)
+            _cast_interval(
+                lo, hi, fan, by_angle, g, tt, p_pos, p_mat, p_size, p_pnt, vec_addr, p_nrm, cutoff, dist, gid
+            )
         elif code == 2:
             _cast_beams(0, n, order, False, g, tt, p_pos, p_mat, p_size, p_pnt, vec_addr, p_nrm, cutoff, dist, gid)
     return STATUS_OK, -1
@@ -330,8 +379,26 @@ _I1, _U1 = types.Array(types.int32, 1, "C"), types.Array(types.uint8, 1, "C")
 _RGBA = types.Array(types.float32, 2, "C")
 #: cast_fan called through the entry point of its one signature (see safecobot._fastcall): a
 #: dispatcher would spend ~2 µs resolving the types of its 16 arrays, a third of a culled cast.
-_CAST_FAN = FastKernel(cast_fan, _F1, _F2, _F2, _F1, _F2, _F2, _F2, _I1, _RGBA, _I1, _RGBA, _I1, _U1,
-                       types.float64, types.float64, _F1, _I1)
+_CAST_FAN = FastKernel(
+    cast_fan,
+    _F1,
+    _F2,
+    _F2,
+    _F1,
+    _F2,
+    _F2,
+    _F2,
+    _I1,
+    _RGBA,
+    _I1,
+    _RGBA,
+    _I1,
+    _U1,
+    types.float64,
+    types.float64,
+    _F1,
+    _I1,
+)
 
 
 def fan_layout(vec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -407,13 +474,13 @@ class RayFan:
     """
 
     def __init__(self, model, vec, geomgroup=None, allowed: np.ndarray | None = None) -> None:
-        v = np.array(vec, dtype=np.float64, order="C")     # own copy: the layout depends on it
+        v = np.array(vec, dtype=np.float64, order="C")  # own copy: the layout depends on it
         if v.ndim != 2 or v.shape[1] != 3 or v.shape[0] == 0:
             raise InputShapeError(f"vec must have shape (n, 3) with n >= 1, got {v.shape}")
         if not np.isfinite(v).all():
             raise NonFiniteError("ray directions hold NaN or infinity")
         norms = np.linalg.norm(v, axis=1)
-        if np.max(np.abs(norms - 1.0)) > 1e-9:   # the culling measures cutoff in metres along vec
+        if np.max(np.abs(norms - 1.0)) > 1e-9:  # the culling measures cutoff in metres along vec
             raise InputShapeError(f"ray directions must be unit vectors, got norms in [{norms.min()}, {norms.max()}]")
         ngeom = model.ngeom
         allow = np.ones(ngeom, dtype=bool) if allowed is None else np.asarray(allowed, dtype=bool)
@@ -424,25 +491,36 @@ class RayFan:
             raise InputShapeError(f"geomgroup must hold {N_GROUPS} flags, got shape {groups.shape}")
         if not fan_castable(model, groups, allow):
             bad = unsupported_geoms(model, groups, allow)
-            raise ModelError(f"the fan kernel casts primitive geoms only: visible geoms {bad.tolist()} (types "
-                             f"{model.geom_type[bad].tolist()}) and {model.nflex} flexes need mj_multiRay")
+            raise ModelError(
+                f"the fan kernel casts primitive geoms only: visible geoms {bad.tolist()} (types "
+                f"{model.geom_type[bad].tolist()}) and {model.nflex} flexes need mj_multiRay"
+            )
         self.model, self.n = model, v.shape[0]
         self.vec = v
         self.vec.setflags(write=False)
         self.by_angle, self.fan = fan_layout(v)
         self.flags = np.concatenate((groups != 0, allow)).astype(np.uint8)
         # live model views: edited rgba, groups and sizes count from the next cast, as in MuJoCo
-        self._model_args = (model.geom_size, model.geom_type, model.geom_rgba, model.geom_matid,
-                            model.mat_rgba, model.geom_group, self.flags)
+        self._model_args = (
+            model.geom_size,
+            model.geom_type,
+            model.geom_rgba,
+            model.geom_matid,
+            model.mat_rgba,
+            model.geom_group,
+            self.flags,
+        )
         self._data = None
         self._args = ()
-        self._kernel = _CAST_FAN.entry   # compiled (or loaded from Numba's cache) now, not at the first cast
+        self._kernel = _CAST_FAN.entry  # compiled (or loaded from Numba's cache) now, not at the first cast
 
     def _bind(self, data) -> None:
         """Cache the kernel's arguments for ``data`` (fetching MjData views costs ~0.2 µs each)."""
         if data.geom_xpos.shape[0] != self.model.ngeom:
-            raise ModelError(f"data has {data.geom_xpos.shape[0]} geoms but the model has {self.model.ngeom}: "
-                             "pass the MjData of the model the rays were built for")
+            raise ModelError(
+                f"data has {data.geom_xpos.shape[0]} geoms but the model has {self.model.ngeom}: "
+                "pass the MjData of the model the rays were built for"
+            )
         args = (self.vec, self.by_angle, self.fan, data.geom_xpos, data.geom_xmat, *self._model_args)
         # the entry point trusts these to be laid out as its signature says (they always are)
         for a, want in zip(args, _CAST_FAN.signature[1:14]):
@@ -472,9 +550,8 @@ class RayFan:
             If ``data`` belongs to another model, or a geom the kernel cannot cast (mesh ...) became
             visible after construction (edited rgba or group).
         """
-        if not (type(pnt) is np.ndarray and pnt.dtype == np.float64 and pnt.shape == (3,)
-                and pnt.flags.c_contiguous):
-            pnt = np.ascontiguousarray(pnt, dtype=np.float64)   # the kernel reads it through a pointer
+        if not (type(pnt) is np.ndarray and pnt.dtype == np.float64 and pnt.shape == (3,) and pnt.flags.c_contiguous):
+            pnt = np.ascontiguousarray(pnt, dtype=np.float64)  # the kernel reads it through a pointer
             if pnt.shape != (3,):
                 raise InputShapeError(f"pnt must be a point of shape (3,) [m], got shape {pnt.shape}")
         status, g, dist, gid = self.cast_status(data, pnt, cutoff, miss_distance)
@@ -499,12 +576,16 @@ class RayFan:
     def raise_for_status(self, status: int, g: int, pnt) -> None:
         """Raise the typed error for a non-zero status of :func:`cast_fan` (geom ``g``, origin ``pnt``)."""
         m = self.model
-        if status == STATUS_SHAPE:   # pragma: no cover - RayFan passes consistent arrays
+        if status == STATUS_SHAPE:  # pragma: no cover - RayFan passes consistent arrays
             raise InputShapeError("cast_fan got inconsistent shapes or non-contiguous arrays")
         if status == STATUS_GEOM_TYPE:
-            raise ModelError(f"geom {g} of type {int(m.geom_type[g])} is visible to the rays, but the fan kernel "
-                             "casts primitive geoms only: use mj_multiRay")
+            raise ModelError(
+                f"geom {g} of type {int(m.geom_type[g])} is visible to the rays, but the fan kernel "
+                "casts primitive geoms only: use mj_multiRay"
+            )
         if g < 0:
             raise NonFiniteError(f"the ray origin must be finite, got {np.asarray(pnt).tolist()}")
-        raise NonFiniteError(f"geom {g} has a non-finite pose or size (geom_xpos {self._data.geom_xpos[g].tolist()}, "
-                             f"geom_size {m.geom_size[g].tolist()}): run mj_kinematics or mj_forward first")
+        raise NonFiniteError(
+            f"geom {g} has a non-finite pose or size (geom_xpos {self._data.geom_xpos[g].tolist()}, "
+            f"geom_size {m.geom_size[g].tolist()}): run mj_kinematics or mj_forward first"
+        )

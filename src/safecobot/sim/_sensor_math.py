@@ -20,10 +20,12 @@ from ..errors import ModelError, NonFiniteError
 
 @njit(cache=True, inline="always")
 def _qmul(aw, ax, ay, az, bw, bx, by, bz):
-    return (aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw)
+    return (
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    )
 
 
 @njit(cache=True, inline="always")
@@ -62,8 +64,22 @@ def _store(out, k, w, x, y, z):
 
 
 @njit(cache=True)
-def imu_orientations(site_xmat, sites, q_world_base, q_site_imu, ref_yaw, drift_yaw, drift_step, walk_scale,
-                     walk_unit, noise_std, unit_noise, q_meas, q_true, q_base_seg):
+def imu_orientations(
+    site_xmat,
+    sites,
+    q_world_base,
+    q_site_imu,
+    ref_yaw,
+    drift_yaw,
+    drift_step,
+    walk_scale,
+    walk_unit,
+    noise_std,
+    unit_noise,
+    q_meas,
+    q_true,
+    q_base_seg,
+):
     """Orientation of k IMUs in their reference frames, noisy and noise-free.
 
     For sensor k, with ``R_world_seg`` its site orientation:
@@ -116,8 +132,7 @@ def imu_orientations(site_xmat, sites, q_world_base, q_site_imu, ref_yaw, drift_
         # Rz(-yaw) * q_world_seg * q_site_imu
         h = -0.5 * ref_yaw[k]
         tw, tx, ty, tz = _qmul(math.cos(h), 0.0, 0.0, math.sin(h), sw, sx, sy, sz)
-        tw, tx, ty, tz = _qmul(tw, tx, ty, tz, q_site_imu[k, 0], q_site_imu[k, 1], q_site_imu[k, 2],
-                               q_site_imu[k, 3])
+        tw, tx, ty, tz = _qmul(tw, tx, ty, tz, q_site_imu[k, 0], q_site_imu[k, 1], q_site_imu[k, 2], q_site_imu[k, 3])
         _store(q_true, k, tw, tx, ty, tz)
         # Rz(drift) * q_true * exp(noise)
         h = 0.5 * drift_yaw[k]
@@ -132,8 +147,7 @@ def imu_orientations(site_xmat, sites, q_world_base, q_site_imu, ref_yaw, drift_
         mw, mx, my, mz = _qmul(mw, mx, my, mz, nw, nx, ny, nz)
         _store(q_meas, k, mw, mx, my, mz)
         for j in range(4):
-            if not (math.isfinite(q_meas[k, j]) and math.isfinite(q_true[k, j])
-                    and math.isfinite(q_base_seg[k, j])):
+            if not (math.isfinite(q_meas[k, j]) and math.isfinite(q_true[k, j]) and math.isfinite(q_base_seg[k, j])):
                 ok = False
     return ok
 

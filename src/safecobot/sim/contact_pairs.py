@@ -32,8 +32,9 @@ def filtered_geom_pairs(mj) -> list[tuple[int, int]]:
             wi, wj = int(weld[mj.geom_bodyid[i]]), int(weld[mj.geom_bodyid[j]])
             if wi == wj:
                 continue
-            if filter_parent and ((wi != 0 and int(weld[parent[wj]]) == wi)
-                                  or (wj != 0 and int(weld[parent[wi]]) == wj)):
+            if filter_parent and (
+                (wi != 0 and int(weld[parent[wj]]) == wi) or (wj != 0 and int(weld[parent[wi]]) == wj)
+            ):
                 continue
             lo, hi = min(wi, wj), max(wi, wj)
             if (lo << 16) + hi in excluded:
@@ -54,9 +55,16 @@ def _params(mj, g: int) -> tuple:
     ``solmix`` only where the MuJoCo version still has it (4.2 dropped ``geom_solmix``).
     """
     solmix = getattr(mj, "geom_solmix", None)
-    return (int(mj.geom_condim[g]), int(mj.geom_priority[g]), float(mj.geom_margin[g]), float(mj.geom_gap[g]),
-            *np.asarray(mj.geom_friction[g], float).tolist(), *np.asarray(mj.geom_solref[g], float).tolist(),
-            *np.asarray(mj.geom_solimp[g], float).tolist(), *([] if solmix is None else [float(solmix[g])]))
+    return (
+        int(mj.geom_condim[g]),
+        int(mj.geom_priority[g]),
+        float(mj.geom_margin[g]),
+        float(mj.geom_gap[g]),
+        *np.asarray(mj.geom_friction[g], float).tolist(),
+        *np.asarray(mj.geom_solref[g], float).tolist(),
+        *np.asarray(mj.geom_solimp[g], float).tolist(),
+        *([] if solmix is None else [float(solmix[g])]),
+    )
 
 
 def with_explicit_pairs(xml: str, mj):

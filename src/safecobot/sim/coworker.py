@@ -31,16 +31,28 @@ import numpy as np
 from .._checks import check_out
 from ..errors import InputShapeError, InputTypeError, JointLimitError, ModelError, NonFiniteError, UnreachablePoseError
 from ..perception.anthropometry import BodyDimensions, body_dimensions
-from ..perception.human_capsules import (ARM_ANGLE_RANGES, CAPSULE_NAMES, N_CAPSULES, capsule_radii,
-                                         check_arm_angles, human_capsules_from_angles, pack_geometry)
+from ..perception.human_capsules import (
+    ARM_ANGLE_RANGES,
+    CAPSULE_NAMES,
+    N_CAPSULES,
+    capsule_radii,
+    check_arm_angles,
+    human_capsules_from_angles,
+    pack_geometry,
+)
 from . import _coworker_kernels as _k
 from .mjcf import MjcfPart
 
 #: MuJoCo body names, in capsule order (other modules rely on them).
 BODY_NAMES = tuple("human_" + n for n in CAPSULE_NAMES)
 #: IMU sites: (site name, capsule index) following thesis sec. 3.2.2 (IMU 1 chest, 2-5 arms).
-IMU_SITES = (("imu_chest", 0), ("imu_upper_arm_left", 1), ("imu_forearm_left", 2),
-             ("imu_upper_arm_right", 3), ("imu_forearm_right", 4))
+IMU_SITES = (
+    ("imu_chest", 0),
+    ("imu_upper_arm_left", 1),
+    ("imu_forearm_left", 2),
+    ("imu_upper_arm_right", 3),
+    ("imu_forearm_right", 4),
+)
 SIDES = ("left", "right")
 
 
@@ -161,7 +173,8 @@ def reach_arm_angles(dims: BodyDimensions, torso_xy, yaw: float, side: str, targ
     if dist > d3 + d4 + 1e-12 or dist < near - 1e-12:
         raise UnreachablePoseError(
             f"{side} wrist target {t.tolist()} is {dist:.4f} m from the shoulder {shoulder.round(4).tolist()}; "
-            f"reachable distances are [{near:.4f}, {d3 + d4:.4f}] m for this body")
+            f"reachable distances are [{near:.4f}, {d3 + d4:.4f}] m for this body"
+        )
     e = p / dist
     cb = max(-1.0, min(1.0, (d3 * d3 + dist * dist - d4 * d4) / (2.0 * d3 * dist)))
     sb = math.sqrt(1.0 - cb * cb)
@@ -173,7 +186,7 @@ def reach_arm_angles(dims: BodyDimensions, torso_xy, yaw: float, side: str, targ
     m0 /= np.linalg.norm(m0)
     m1 = np.cross(e, m0)
     for step in range(37):
-        for sign in ((1.0,) if step in (0, 36) else (1.0, -1.0)):
+        for sign in (1.0,) if step in (0, 36) else (1.0, -1.0):
             sw = sign * math.radians(5.0 * step)
             m = math.cos(sw) * m0 + math.sin(sw) * m1
             elbow = d3 * (cb * e + sb * m)
@@ -183,8 +196,10 @@ def reach_arm_angles(dims: BodyDimensions, torso_xy, yaw: float, side: str, targ
             a = arm_angles_from_directions(u, f, k)
             if _in_range(a):
                 return np.clip(a, ARM_ANGLE_RANGES[:, 0], ARM_ANGLE_RANGES[:, 1])
-    raise UnreachablePoseError(f"{side} wrist target {t.tolist()} is within reach but no elbow position "
-                               "keeps the arm angles inside ARM_ANGLE_RANGES")
+    raise UnreachablePoseError(
+        f"{side} wrist target {t.tolist()} is within reach but no elbow position "
+        "keeps the arm angles inside ARM_ANGLE_RANGES"
+    )
 
 
 # ------------------------------------------------------------------ helpers
@@ -246,8 +261,15 @@ class Coworker:
 
     body_names = BODY_NAMES
 
-    def __init__(self, dimensions: BodyDimensions | None = None, script=(), seed: int = 0, *,
-                 start=(1.5, 0.0, math.pi), sway: float = 0.01) -> None:
+    def __init__(
+        self,
+        dimensions: BodyDimensions | None = None,
+        script=(),
+        seed: int = 0,
+        *,
+        start=(1.5, 0.0, math.pi),
+        sway: float = 0.01,
+    ) -> None:
         self.dimensions = body_dimensions() if dimensions is None else dimensions
         if not isinstance(self.dimensions, BodyDimensions):
             raise InputTypeError(f"dimensions must be a BodyDimensions, got {type(self.dimensions).__name__}")
@@ -268,19 +290,20 @@ class Coworker:
         for ax in range(2):
             amp = rng.uniform(0.5, 1.0, 3)
             amp *= self.sway / amp.sum()
-            sw[9 * ax:9 * ax + 9] = np.column_stack([amp, 2 * np.pi * rng.uniform(0.1, 0.4, 3),
-                                                     rng.uniform(0, 2 * np.pi, 3)]).ravel()
+            sw[9 * ax : 9 * ax + 9] = np.column_stack(
+                [amp, 2 * np.pi * rng.uniform(0.1, 0.4, 3), rng.uniform(0, 2 * np.pi, 3)]
+            ).ravel()
         self._params = np.concatenate([self._geom, sw, [self._lead]])
         self._table = self._compile(float(s0[0]), float(s0[1]), float(s0[2]))
         self._t0s = np.ascontiguousarray(self._table[:, _k.C_T0])
         self.duration = float(self._table[-1, _k.C_T1])
         self._work = np.zeros(_k.WORK_LEN)
         w = self._work
-        self._start = w[_k.W_START:_k.W_END].reshape(N_CAPSULES, 3)
-        self._end = w[_k.W_END:_k.W_FRAMES].reshape(N_CAPSULES, 3)
-        self._frames = w[_k.W_FRAMES:_k.W_DIRS].reshape(N_CAPSULES, 3, 3)
-        self._angles = w[_k.W_ANGLES:_k.W_LEGS].reshape(2, 4)
-        self._legs = w[_k.W_LEGS:_k.WORK_LEN]
+        self._start = w[_k.W_START : _k.W_END].reshape(N_CAPSULES, 3)
+        self._end = w[_k.W_END : _k.W_FRAMES].reshape(N_CAPSULES, 3)
+        self._frames = w[_k.W_FRAMES : _k.W_DIRS].reshape(N_CAPSULES, 3, 3)
+        self._angles = w[_k.W_ANGLES : _k.W_LEGS].reshape(2, 4)
+        self._legs = w[_k.W_LEGS : _k.WORK_LEN]
         self._bound: tuple | None = None  # (data, mocap ids, mocap_pos view, mocap_quat view)
 
     def _initial_lengths(self) -> np.ndarray:
@@ -298,8 +321,8 @@ class Coworker:
             r[[_k.C_T0, _k.C_T1, _k.C_X0, _k.C_Y0, _k.C_X1, _k.C_Y1]] = t, t + dur, x, y, x1, y1
             r[[_k.C_YAW0, _k.C_DYAW, _k.C_TURN, _k.C_S0, _k.C_SPEED]] = yaw, dyaw, min(turn, dur), s0, speed
             r[[_k.C_LEG_AMP, _k.C_STEP, _k.C_MOVE]] = amp, step, min(move, dur)
-            r[_k.C_A0:_k.C_A0 + 8] = arms.ravel()
-            r[_k.C_A1:_k.C_A1 + 8] = (arms if a1 is None else a1).ravel()
+            r[_k.C_A0 : _k.C_A0 + 8] = arms.ravel()
+            r[_k.C_A1 : _k.C_A1 + 8] = (arms if a1 is None else a1).ravel()
             rows.append(r)
 
         for i, seg in enumerate(self.script):
@@ -425,11 +448,13 @@ class Coworker:
             pos = 0.5 * (self._start[c] + self._end[c])
             q = quat(self._frames[c])
             lines.append(f'    <body name={quoteattr(body)} mocap="true" pos="{_v(pos)}" quat="{_v(q)}">')
-            lines.append(f'      <geom name={quoteattr(body)} class="static" type="capsule"'
-                         f' size="{self.radius[c]:.17g} {self._half[c]:.17g}" rgba="0.2 0.5 0.9 0.7"/>')
+            lines.append(
+                f'      <geom name={quoteattr(body)} class="static" type="capsule"'
+                f' size="{self.radius[c]:.17g} {self._half[c]:.17g}" rgba="0.2 0.5 0.9 0.7"/>'
+            )
             for name, p in imu.get(c, []):
                 lines.append(f'      <site name={quoteattr(name)} pos="{_v(p)}" size="0.01"/>')
-            lines.append('    </body>')
+            lines.append("    </body>")
         return MjcfPart(worldbody="\n".join(lines))
 
     def _bind(self, data) -> tuple:
@@ -486,6 +511,18 @@ def _v(x) -> str:
     return " ".join(f"{float(v):.17g}" for v in np.ravel(x))
 
 
-__all__ = ["Coworker", "Walk", "Stand", "Reach", "HoldForearmOut", "LowerArm", "Segment", "BODY_NAMES", "TABLE_LAP",
-           "table_laps",
-           "IMU_SITES", "reach_arm_angles", "arm_angles_from_directions"]
+__all__ = [
+    "Coworker",
+    "Walk",
+    "Stand",
+    "Reach",
+    "HoldForearmOut",
+    "LowerArm",
+    "Segment",
+    "BODY_NAMES",
+    "TABLE_LAP",
+    "table_laps",
+    "IMU_SITES",
+    "reach_arm_angles",
+    "arm_angles_from_directions",
+]

@@ -29,6 +29,7 @@ from .coworker import Coworker, table_laps
 from .imus import ImuConfig, ImuReading, ImuSet
 from .twin import PacingReport, RealTimePacer, TwinRobot
 
+
 #: Laps around the robot table, 1.2 m from its centre (table 1.2 m x 1.2 m), as in ``idle-cell``.
 @dataclass(frozen=True)
 class LinkFaults:
@@ -128,8 +129,14 @@ class ImuFeed:
         Host monotonic clock [s] for the latency (default ``time.monotonic``).
     """
 
-    def __init__(self, imus: ImuSet, sender: ImuSender, *, faults: LinkFaults | None = None,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(
+        self,
+        imus: ImuSet,
+        sender: ImuSender,
+        *,
+        faults: LinkFaults | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
         if not isinstance(imus, ImuSet):
             raise InputTypeError(f"imus must be an ImuSet, got {type(imus).__name__}")
         if not isinstance(sender, ImuSender):
@@ -138,8 +145,9 @@ class ImuFeed:
             raise InputTypeError(f"faults must be a LinkFaults or None, got {type(faults).__name__}")
         missing = [n for n in imus.names if n not in sender.sensor_ids]
         if missing:
-            raise ModelError(f"the sender has no sensor id for IMU(s) {missing}; give it "
-                             f"sensor_ids= covering {list(imus.names)}")
+            raise ModelError(
+                f"the sender has no sensor id for IMU(s) {missing}; give it sensor_ids= covering {list(imus.names)}"
+            )
         self.imus, self.sender, self.clock = imus, sender, clock
         self._faults: LinkFaults | None = None
         self.faults = faults
@@ -214,8 +222,9 @@ class ImuFeed:
         due = [q for q in self._queue if everything or (q.release_tick <= self._tick and q.release_time <= now)]
         if not due:
             return 0
-        self._queue = [q for q in self._queue if not (everything or (q.release_tick <= self._tick
-                                                                       and q.release_time <= now))]
+        self._queue = [
+            q for q in self._queue if not (everything or (q.release_tick <= self._tick and q.release_time <= now))
+        ]
         # Fresh datagrams before held-back ones due at the same publish: that is what makes a
         # datagram held for one publish arrive after its successor.
         due.sort(key=lambda q: (q.release_tick, q.held, q.order))
@@ -272,9 +281,16 @@ class CellStream:
     wall_time: float
 
 
-def stream_cell(sender: ImuSender, duration: float, *, seed: int = 0, faults: LinkFaults | None = None,
-                realtime: bool = True, imu_config: ImuConfig = ImuConfig(),
-                on_reading: Callable[[ImuReading], None] | None = None) -> CellStream:
+def stream_cell(
+    sender: ImuSender,
+    duration: float,
+    *,
+    seed: int = 0,
+    faults: LinkFaults | None = None,
+    realtime: bool = True,
+    imu_config: ImuConfig = ImuConfig(),
+    on_reading: Callable[[ImuReading], None] | None = None,
+) -> CellStream:
     """Run the twin cell for ``duration`` simulated seconds and stream its IMUs through ``sender``.
 
     The iiwa 14 holds its home pose while the coworker walks laps around the table
@@ -301,8 +317,7 @@ def stream_cell(sender: ImuSender, duration: float, *, seed: int = 0, faults: Li
         raise NonFiniteError(f"duration must be finite, got {duration}")
     if duration <= 0.0:
         raise ModelError(f"duration must be > 0 s, got {duration}")
-    twin = TwinRobot(robots.iiwa14("media_flange_electric"), coworker=walking_coworker(duration, seed),
-                     q0=robots.HOME)
+    twin = TwinRobot(robots.iiwa14("media_flange_electric"), coworker=walking_coworker(duration, seed), q0=robots.HOME)
     imus = ImuSet(twin.mj, imu_config, seed=seed)
     feed = ImuFeed(imus, sender, faults=faults)
     pacer = RealTimePacer(1.0 / imu_config.rate) if realtime else None
@@ -319,4 +334,3 @@ def stream_cell(sender: ImuSender, duration: float, *, seed: int = 0, faults: Li
             pacer.wait()
     feed.flush()
     return CellStream(readings, feed.log, None if pacer is None else pacer.report, time.perf_counter() - wall0)
-

@@ -39,9 +39,24 @@ from .._fastcall import CONST_VEC, OUT1, OUT2, PACKED, VEC, FastKernel
 from ..perception import imu_calibration as _perception_imus
 from ._sensor_math import NormalBlocks, SampleClock, Scheduled, imu_orientations, unit_quat_wxyz
 
-_IMU_ORIENTATIONS = FastKernel(imu_orientations, OUT2, types.Array(types.intp, 1, "C"), VEC, PACKED, CONST_VEC,
-                               OUT1, types.float64, types.float64, CONST_VEC, types.float64, PACKED, OUT2, OUT2, OUT2,
-                               slot=(globals(), "_IMU_ORIENTATIONS"))
+_IMU_ORIENTATIONS = FastKernel(
+    imu_orientations,
+    OUT2,
+    types.Array(types.intp, 1, "C"),
+    VEC,
+    PACKED,
+    CONST_VEC,
+    OUT1,
+    types.float64,
+    types.float64,
+    CONST_VEC,
+    types.float64,
+    PACKED,
+    OUT2,
+    OUT2,
+    OUT2,
+    slot=(globals(), "_IMU_ORIENTATIONS"),
+)
 
 #: Chest IMU in the torso frame: x_imu = -z_seg (down), y_imu = y_seg, z_imu = x_seg (out of the chest) = RotY(+90 deg).
 CHEST_MOUNTING_WXYZ = tuple(_perception_imus.CHEST_MOUNTING_WXYZ.tolist())
@@ -118,15 +133,27 @@ class ImuConfig:
     base_body: str = "base"
 
     def __post_init__(self) -> None:
-        if not isinstance(self.sensors, tuple) or not self.sensors or \
-                not all(isinstance(s, ImuSpec) for s in self.sensors):
+        if (
+            not isinstance(self.sensors, tuple)
+            or not self.sensors
+            or not all(isinstance(s, ImuSpec) for s in self.sensors)
+        ):
             raise InputTypeError("sensors must be a non-empty tuple of ImuSpec")
         names = [s.name for s in self.sensors]
         if len(set(names)) != len(names):
             raise ModelError(f"IMU names must be unique, got {names}")
         try:
-            nums = [float(v) for v in (self.rate, self.reference_yaw, self.noise_std, self.yaw_random_walk,
-                                      self.yaw_drift_rate, self.mount_misalignment_std)]
+            nums = [
+                float(v)
+                for v in (
+                    self.rate,
+                    self.reference_yaw,
+                    self.noise_std,
+                    self.yaw_random_walk,
+                    self.yaw_drift_rate,
+                    self.mount_misalignment_std,
+                )
+            ]
             nums += [float(s.heading_offset) for s in self.sensors]
         except (TypeError, ValueError) as exc:
             raise InputTypeError(f"IMU parameters must be numbers: {exc}") from None
@@ -134,8 +161,11 @@ class ImuConfig:
             raise NonFiniteError(f"IMU parameters must be finite, got {nums}")
         if self.rate <= 0.0:
             raise ModelError(f"IMU rate must be > 0 Hz, got {self.rate}")
-        for label, v in (("noise_std", self.noise_std), ("yaw_random_walk", self.yaw_random_walk),
-                         ("mount_misalignment_std", self.mount_misalignment_std)):
+        for label, v in (
+            ("noise_std", self.noise_std),
+            ("yaw_random_walk", self.yaw_random_walk),
+            ("mount_misalignment_std", self.mount_misalignment_std),
+        ):
             if v < 0.0:
                 raise ModelError(f"{label} must be >= 0, got {v}")
         for s in self.sensors:
@@ -262,8 +292,10 @@ class ImuSet(Scheduled):
         dt = t - last
         if dt < 0.0:
             self._t_last = last
-            raise ModelError(f"IMU read at t = {t} s after a read at {last} s: time went backwards; "
-                             "call reset() when restarting a simulation")
+            raise ModelError(
+                f"IMU read at t = {t} s after a read at {last} s: time went backwards; "
+                "call reset() when restarting a simulation"
+            )
         c = self.config
         if c.yaw_random_walk > 0.0:
             return c.yaw_drift_rate * dt, c.yaw_random_walk * math.sqrt(dt), self._walk.next()
@@ -291,12 +323,33 @@ class ImuSet(Scheduled):
             b = self._views(data)
         step, walk, unit = self._drift_terms(t)
         meas, true, seg = np.empty((3, len(self.names), 4))
-        if not _IMU_ORIENTATIONS(b[1], self._sites, b[2], self.mounting_wxyz, self.reference_yaw, self.drift_yaw,
-                                 step, walk, unit, self.config.noise_std, self._normal.next(), meas, true, seg):
+        if not _IMU_ORIENTATIONS(
+            b[1],
+            self._sites,
+            b[2],
+            self.mounting_wxyz,
+            self.reference_yaw,
+            self.drift_yaw,
+            step,
+            walk,
+            unit,
+            self.config.noise_std,
+            self._normal.next(),
+            meas,
+            true,
+            seg,
+        ):
             raise NonFiniteError("IMU site poses are not finite: run mj_forward on a finite state first")
         index = self.clock.advance(t)
-        return ImuReading(time=t, index=index, names=self.names, quat_wxyz=meas, true_quat_wxyz=true,
-                          segment_quat_wxyz=seg, drift_yaw=self.drift_yaw.copy())
+        return ImuReading(
+            time=t,
+            index=index,
+            names=self.names,
+            quat_wxyz=meas,
+            true_quat_wxyz=true,
+            segment_quat_wxyz=seg,
+            drift_yaw=self.drift_yaw.copy(),
+        )
 
 
 # ---------------------------------------------------------------------- accelerometer
@@ -371,7 +424,7 @@ class EefAccelerometer(Scheduled):
     def read(self, data) -> AccelReading:
         """Sample at ``data.time``: MuJoCo's value (from the last ``mj_forward``/``mj_step``) + bias + noise."""
         a = self._adr
-        true = data.sensordata[a:a + 3].copy()
+        true = data.sensordata[a : a + 3].copy()
         x, y, z = true.tolist()
         if not math.isfinite(x + y + z):
             raise NonFiniteError(f"accelerometer {self.sensor!r} reads non-finite values {[x, y, z]}")
@@ -396,10 +449,11 @@ class EefAccelerometer(Scheduled):
         """
         log = np.asarray(sensor_log, dtype=float)
         if log.ndim != 2 or log.shape[1] != self.model.nsensordata or log.shape[0] != np.shape(times)[0]:
-            raise InputShapeError(f"sensor_log must have shape ({np.shape(times)[0]}, {self.model.nsensordata}), "
-                                  f"got {log.shape}")
+            raise InputShapeError(
+                f"sensor_log must have shape ({np.shape(times)[0]}, {self.model.nsensordata}), got {log.shape}"
+            )
         rows = self.clock.advance_rows(times)
-        true = log[rows, self._adr:self._adr + 3]
+        true = log[rows, self._adr : self._adr + 3]
         if not np.isfinite(true).all():
             raise NonFiniteError(f"accelerometer {self.sensor!r} logged non-finite values")
         acc = true + self._bias + self.noise_std * self.rng.standard_normal(true.shape) if self._noisy else true.copy()

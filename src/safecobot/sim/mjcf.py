@@ -132,14 +132,20 @@ def _link_xml(model: RobotModel, i: int, gravcomp: bool) -> tuple[str, str]:
         "  " + _inertial(model.mass[i], model.com[i], model.inertia[i]),
         f'  <joint name="joint{i + 1}" type="hinge" axis="0 0 1" limited="true"'
         f' range="{model.q_min[i]:.17g} {model.q_max[i]:.17g}"'
-        + (f' actuatorgravcomp="true" actuatorfrcrange="{-model.tau_max[i]:.17g} {model.tau_max[i]:.17g}"'
-           if gravcomp else "") + '/>',
+        + (
+            f' actuatorgravcomp="true" actuatorfrcrange="{-model.tau_max[i]:.17g} {model.tau_max[i]:.17g}"'
+            if gravcomp
+            else ""
+        )
+        + "/>",
         f'  <site name="frame{i + 1}" size="0.005"/>',
     ]
     for k, c in enumerate(model.capsules):
         if c.link == i + 1:
-            lines.append(f'  <geom name={quoteattr("robot_" + (c.name or str(k)))} class="robot" type="capsule"'
-                         f' fromto="{_v(c.start)} {_v(c.end)}" size="{c.radius:.17g}"/>')
+            lines.append(
+                f'  <geom name={quoteattr("robot_" + (c.name or str(k)))} class="robot" type="capsule"'
+                f' fromto="{_v(c.start)} {_v(c.end)}" size="{c.radius:.17g}"/>'
+            )
     return "\n".join(lines), "</body>"
 
 
@@ -188,9 +194,16 @@ class MjcfPart:
 #: change it): in the hand-guiding line and contact runs it peaks at 6.1 of joint 6's 12 N m and below
 #: 20 % of the clamp on the others.
 #: ``CellLayout(**PRECISION_SERVO)``; the hand-guiding scenarios use it.
-PRECISION_SERVO = dict(servo_kp=12000.0, servo_kv=600.0, servo_ki=360000.0, servo_integral_limit=0.3,
-                       servo_velocity_feedforward=True, servo_setpoint_filter=0.015, servo_setpoint_filter2=0.015,
-                       servo_dynamics_feedforward=True)
+PRECISION_SERVO = dict(
+    servo_kp=12000.0,
+    servo_kv=600.0,
+    servo_ki=360000.0,
+    servo_integral_limit=0.3,
+    servo_velocity_feedforward=True,
+    servo_setpoint_filter=0.015,
+    servo_setpoint_filter2=0.015,
+    servo_dynamics_feedforward=True,
+)
 
 
 def capsule_fixtures_part(capsules, base) -> MjcfPart:
@@ -205,8 +218,10 @@ def capsule_fixtures_part(capsules, base) -> MjcfPart:
     base = np.asarray(base, dtype=float)
     geoms = []
     for i, (a, b, r) in enumerate(zip(caps[:, :3] + base, caps[:, 3:6] + base, caps[:, 6])):
-        geoms.append(f'    <geom name="fixture_{i}" class="static" type="capsule" fromto="{_v((*a, *b))}"'
-                     f' size="{r:.9g}" rgba="0.3 0.5 0.3 1"/>')
+        geoms.append(
+            f'    <geom name="fixture_{i}" class="static" type="capsule" fromto="{_v((*a, *b))}"'
+            f' size="{r:.9g}" rgba="0.3 0.5 0.3 1"/>'
+        )
     return MjcfPart(worldbody="\n".join(geoms) + "\n")
 
 
@@ -232,8 +247,15 @@ class ToolLoad:
     inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
 
 
-def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: ToolLoad | None = None,
-              actuators: bool = True, parts: tuple[MjcfPart, ...] = (), mujoco_gravcomp: bool = True) -> str:
+def cell_mjcf(
+    model: RobotModel,
+    layout: CellLayout = CellLayout(),
+    *,
+    tool: ToolLoad | None = None,
+    actuators: bool = True,
+    parts: tuple[MjcfPart, ...] = (),
+    mujoco_gravcomp: bool = True,
+) -> str:
     """MJCF text of the cell: floor, table, obstacles and the robot with servos, sites and sensors.
 
     Parameters
@@ -260,14 +282,21 @@ def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: Too
     """
     if not (layout.timestep > 0.0 and layout.servo_kp > 0.0 and layout.servo_kv >= 0.0):
         raise ModelError("timestep and servo_kp must be > 0 and servo_kv >= 0")
-    if not (np.isfinite(layout.servo_kp) and np.isfinite(layout.servo_kv) and np.isfinite(layout.servo_ki)
-            and layout.servo_ki >= 0.0 and 0.0 <= layout.servo_integral_limit <= 1.0
-            and 0.0 <= layout.servo_feedforward_filter < np.inf
-            and 0.0 <= layout.servo_setpoint_filter < np.inf):
-        raise ModelError(f"servo gains must be finite, servo_ki >= 0, servo_integral_limit in [0, 1] and "
-                         f"servo_feedforward_filter >= 0 s; got "
-                         f"kp={layout.servo_kp}, kv={layout.servo_kv}, ki={layout.servo_ki}, "
-                         f"limit={layout.servo_integral_limit}, feed-forward filter={layout.servo_feedforward_filter}")
+    if not (
+        np.isfinite(layout.servo_kp)
+        and np.isfinite(layout.servo_kv)
+        and np.isfinite(layout.servo_ki)
+        and layout.servo_ki >= 0.0
+        and 0.0 <= layout.servo_integral_limit <= 1.0
+        and 0.0 <= layout.servo_feedforward_filter < np.inf
+        and 0.0 <= layout.servo_setpoint_filter < np.inf
+    ):
+        raise ModelError(
+            f"servo gains must be finite, servo_ki >= 0, servo_integral_limit in [0, 1] and "
+            f"servo_feedforward_filter >= 0 s; got "
+            f"kp={layout.servo_kp}, kv={layout.servo_kv}, ki={layout.servo_ki}, "
+            f"limit={layout.servo_integral_limit}, feed-forward filter={layout.servo_feedforward_filter}"
+        )
     for name in ("servo_velocity_feedforward", "servo_dynamics_feedforward"):
         if not isinstance(getattr(layout, name), (bool, np.bool_)):
             raise InputTypeError(f"{name} must be a bool, got {getattr(layout, name)!r}")
@@ -278,39 +307,47 @@ def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: Too
         if not 0.0 <= v < np.inf:
             raise ModelError(f"{name} must be a finite time constant >= 0 s, got {v}")
     if layout.servo_setpoint_filter2 > 0.0 and not layout.servo_setpoint_filter > 0.0:
-        raise ModelError(f"servo_setpoint_filter2 ({layout.servo_setpoint_filter2} s) is the second stage of the "
-                         "set-point filter: it needs servo_setpoint_filter > 0 s")
+        raise ModelError(
+            f"servo_setpoint_filter2 ({layout.servo_setpoint_filter2} s) is the second stage of the "
+            "set-point filter: it needs servo_setpoint_filter > 0 s"
+        )
     if layout.servo_dynamics_feedforward and not layout.servo_velocity_feedforward:
-        raise ModelError("servo_dynamics_feedforward feeds the inverse dynamics of the set point forward with the "
-                         "velocity of the velocity feed-forward: it needs servo_velocity_feedforward=True")
+        raise ModelError(
+            "servo_dynamics_feedforward feeds the inverse dynamics of the set point forward with the "
+            "velocity of the velocity feed-forward: it needs servo_velocity_feedforward=True"
+        )
     base = layout.robot_base()
     tx, ty, tz = layout.table_half
     extra = parts
     parts = [
-        f'<mujoco model={quoteattr("cell-" + model.name)}>',
+        f"<mujoco model={quoteattr('cell-' + model.name)}>",
         '  <compiler angle="radian" autolimits="true"/>',
         f'  <option timestep="{layout.timestep:.17g}" gravity="{_v(model.gravity)}" integrator="implicitfast"/>',
-        '  <default>',
+        "  <default>",
         '    <default class="robot"><geom contype="1" conaffinity="2" rgba="1 0.5 0.1 0.6"/></default>',
         '    <default class="static"><geom contype="2" conaffinity="1" rgba="0.6 0.6 0.6 1"/></default>',
-        '  </default>',
+        "  </default>",
         '  <visual><headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/></visual>',
-        '  <asset>' + "".join(p.assets for p in extra) + '</asset>',
-        '  <worldbody>',
+        "  <asset>" + "".join(p.assets for p in extra) + "</asset>",
+        "  <worldbody>",
         '    <light name="ceiling" pos="0 0 4" dir="0 0 -1" diffuse="0.6 0.6 0.6"/>',
         '    <geom name="floor" class="static" type="plane" size="5 5 0.1" rgba="0.9 0.9 0.9 1"/>',
         f'    <geom name="table" class="static" type="box" rgba="0.55 0.6 0.7 1"'
         f' pos="{_v((base[0], base[1], layout.table_height - tz))}" size="{_v((tx, ty, tz))}"/>',
     ]
     for b in layout.obstacles:
-        parts.append(f'    <geom name={quoteattr("obstacle_" + b.name)} class="static" type="box"'
-                     f' pos="{_v(b.pos)}" size="{_v(b.half)}"/>')
+        parts.append(
+            f'    <geom name={quoteattr("obstacle_" + b.name)} class="static" type="box"'
+            f' pos="{_v(b.pos)}" size="{_v(b.half)}"/>'
+        )
     parts.append(f'    <body name="base" pos="{_v(base)}">')
     parts.append('      <site name="base" size="0.01"/>')
     for c in model.capsules:
         if c.link == 0:
-            parts.append(f'      <geom name={quoteattr("robot_" + c.name)} class="robot" type="capsule"'
-                         f' fromto="{_v(c.start)} {_v(c.end)}" size="{c.radius:.17g}"/>')
+            parts.append(
+                f'      <geom name={quoteattr("robot_" + c.name)} class="robot" type="capsule"'
+                f' fromto="{_v(c.start)} {_v(c.end)}" size="{c.radius:.17g}"/>'
+            )
     closes = []
     for i in range(model.n):
         opening, close = _link_xml(model, i, actuators and mujoco_gravcomp)
@@ -320,37 +357,43 @@ def cell_mjcf(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: Too
     # The tool: a body welded at the flange; the flange F/T sensor measures what it transmits.
     T_f, T_t = model.flange, model.tool
     indent = "      " + "  " * model.n
-    parts.append(f'{indent}<body name="tool" pos="{_v(T_f[:3, 3])}" quat="{_v(_quat(T_f[:3, :3]))}"'
-                 f'{_GRAVCOMP if actuators and mujoco_gravcomp else ""}>')
+    parts.append(
+        f'{indent}<body name="tool" pos="{_v(T_f[:3, 3])}" quat="{_v(_quat(T_f[:3, :3]))}"'
+        f"{_GRAVCOMP if actuators and mujoco_gravcomp else ''}>"
+    )
     if tool is not None and tool.mass > 0.0:
         R, p = T_t[:3, :3], T_t[:3, 3]
-        parts.append(f"{indent}  " + _inertial(tool.mass, R @ np.asarray(tool.com, float) + p,
-                                             R @ np.asarray(tool.inertia, float) @ R.T))
+        parts.append(
+            f"{indent}  "
+            + _inertial(tool.mass, R @ np.asarray(tool.com, float) + p, R @ np.asarray(tool.inertia, float) @ R.T)
+        )
     parts.append(f'{indent}  <site name="flange" size="0.01"/>')
     parts.append(f'{indent}  <site name="tcp" pos="{_v(T_t[:3, 3])}" quat="{_v(_quat(T_t[:3, :3]))}" size="0.01"/>')
     parts.append(f"{indent}</body>")
     parts.extend(reversed(closes))
-    parts.append('    </body>')
+    parts.append("    </body>")
     parts.extend(p.worldbody for p in extra if p.worldbody)
-    parts.append('  </worldbody>')
+    parts.append("  </worldbody>")
     # The robot stands on the table: its base and first link must not collide with the world's geoms.
     first = "link1" if model.n >= 1 else "base"
     parts.append(f'  <contact><exclude body1="world" body2="base"/><exclude body1="world" body2="{first}"/></contact>')
     if actuators:
-        parts.append('  <actuator>')
+        parts.append("  <actuator>")
         for i in range(model.n):
-            parts.append(f'    <position name="servo{i + 1}" joint="joint{i + 1}" kp="{layout.servo_kp:.17g}"'
-                         f' kv="{layout.servo_kv:.17g}" forcerange="{-model.tau_max[i]:.17g} {model.tau_max[i]:.17g}"/>')
-        parts.append('  </actuator>')
-    parts.append('  <sensor>')
+            parts.append(
+                f'    <position name="servo{i + 1}" joint="joint{i + 1}" kp="{layout.servo_kp:.17g}"'
+                f' kv="{layout.servo_kv:.17g}" forcerange="{-model.tau_max[i]:.17g} {model.tau_max[i]:.17g}"/>'
+            )
+        parts.append("  </actuator>")
+    parts.append("  <sensor>")
     for i in range(model.n):
         parts.append(f'    <jointactuatorfrc name="tau{i + 1}" joint="joint{i + 1}"/>')
     parts.append('    <force name="flange_force" site="flange"/>')
     parts.append('    <torque name="flange_torque" site="flange"/>')
     parts.append('    <accelerometer name="tcp_acc" site="tcp"/>')
     parts.extend(p.sensors for p in extra if p.sensors)
-    parts.append('  </sensor>')
-    parts.append('</mujoco>')
+    parts.append("  </sensor>")
+    parts.append("</mujoco>")
     return "\n".join(parts)
 
 
@@ -366,9 +409,16 @@ def _quat(R: np.ndarray) -> np.ndarray:
     return quaternion_wxyz_from_matrix(R)
 
 
-def load_cell(model: RobotModel, layout: CellLayout = CellLayout(), *, tool: ToolLoad | None = None,
-              actuators: bool = True, parts: tuple[MjcfPart, ...] = (), explicit_pairs: bool = True,
-              mujoco_gravcomp: bool = True):
+def load_cell(
+    model: RobotModel,
+    layout: CellLayout = CellLayout(),
+    *,
+    tool: ToolLoad | None = None,
+    actuators: bool = True,
+    parts: tuple[MjcfPart, ...] = (),
+    explicit_pairs: bool = True,
+    mujoco_gravcomp: bool = True,
+):
     """Compile the cell: returns ``(mujoco.MjModel, mujoco.MjData)``.
 
     With ``explicit_pairs`` the contacts MuJoCo's geom filter admits are listed once as contact

@@ -105,7 +105,7 @@ class SimulatedOperator:
             ang = math.radians(self.misalign_deg) * rng.standard_normal()
             push = d * math.cos(ang) + perp * math.sin(ang)
             self._dirs.append((d, push))
-        self._freq = rng.uniform(8.0, 12.0, size=(2, 3, 3))        # force / moment, axis, component
+        self._freq = rng.uniform(8.0, 12.0, size=(2, 3, 3))  # force / moment, axis, component
         self._phase = rng.uniform(0.0, 2 * math.pi, size=(2, 3, 3))
         self._rng = rng
         self._wander = np.zeros(6)
@@ -137,7 +137,7 @@ class SimulatedOperator:
         a = math.exp(-dt / self.wander_tau) if dt > 0 else 1.0
         sig = np.array([self.wander_n] * 3 + [self.moment_n_m] * 3)
         self._wander = a * self._wander + math.sqrt(max(1.0 - a * a, 0.0)) * sig * self._rng.standard_normal(6)
-        amp = np.array([self.tremor_n, self.moment_tremor_n_m]) * math.sqrt(2.0 / 3.0)   # RMS per axis
+        amp = np.array([self.tremor_n, self.moment_tremor_n_m]) * math.sqrt(2.0 / 3.0)  # RMS per axis
         trem = np.sin(2 * math.pi * self._freq * t + self._phase).sum(axis=2) * amp[:, None]
         return self._wander[:3] + trem[0], self._wander[3:] + trem[1]
 
@@ -186,7 +186,7 @@ class SimulatedOperator:
         grip = self._level > 0.0
         force = self._level * s.force * push
         moment = np.zeros(3)
-        if grip:   # the hand is on the handle: imperfections and correction act
+        if grip:  # the hand is on the handle: imperfections and correction act
             line = self._start if self._start is not None else seen
             err = seen - line
             err -= (err @ d) * d
@@ -197,7 +197,7 @@ class SimulatedOperator:
                 c = float(np.linalg.norm(corr))
                 if c > self.correction_max:
                     corr *= self.correction_max / c
-            force = force + self._level * (f_ff + corr)     # everything fades in and out with the grip
+            force = force + self._level * (f_ff + corr)  # everything fades in and out with the grip
             moment = self._level * m_ff
         return force, moment
 

@@ -38,13 +38,17 @@ class CellRenderer:
         import mujoco
 
         if width < 16 or height < 16 or width > mj.vis.global_.offwidth or height > mj.vis.global_.offheight:
-            raise ModelError(f"image size must be 16..{mj.vis.global_.offwidth} x 16..{mj.vis.global_.offheight} px,"
-                             f" got {width} x {height}")
+            raise ModelError(
+                f"image size must be 16..{mj.vis.global_.offwidth} x 16..{mj.vis.global_.offheight} px,"
+                f" got {width} x {height}"
+            )
         try:
             self._renderer = mujoco.Renderer(mj, height, width)
         except Exception as exc:  # no OpenGL context: say how to get one
-            raise ModelError(f"offscreen rendering is unavailable ({exc}); set MUJOCO_GL=egl (or osmesa) before "
-                             "mujoco is first imported") from exc
+            raise ModelError(
+                f"offscreen rendering is unavailable ({exc}); set MUJOCO_GL=egl (or osmesa) before "
+                "mujoco is first imported"
+            ) from exc
         self._camera = _camera(**camera)
         self.frames: list[np.ndarray] = []
 

@@ -94,19 +94,35 @@ class ScannerConfig:
     def __post_init__(self) -> None:
         try:
             pos = np.asarray(self.position, dtype=float)
-            nums = [float(v) for v in (self.yaw, self.rate, self.range_min, self.range_max,
-                                      self.range_noise_std, self.range_bias, self.dropout)]
+            nums = [
+                float(v)
+                for v in (
+                    self.yaw,
+                    self.rate,
+                    self.range_min,
+                    self.range_max,
+                    self.range_noise_std,
+                    self.range_bias,
+                    self.dropout,
+                )
+            ]
         except (TypeError, ValueError) as exc:
             raise InputTypeError(f"scanner position and parameters must be numbers: {exc}") from None
         if pos.shape != (3,):
             raise InputShapeError(f"scanner position must have shape (3,), got {pos.shape}")
         if not (np.isfinite(pos).all() and all(math.isfinite(v) for v in nums)):
-            raise NonFiniteError(f"scanner pose and parameters must be finite, got position {pos.tolist()}, "
-                                 f"yaw/rate/ranges/noise/bias/dropout {nums}")
-        if isinstance(self.n_beams, bool) or not isinstance(self.n_beams, (int, np.integer)) \
-                or int(self.n_beams) not in BEAM_COUNTS:
-            raise ModelError(f"n_beams must be one of {BEAM_COUNTS} (1 deg or 0.3333 deg over 270 deg), "
-                             f"got {self.n_beams!r}")
+            raise NonFiniteError(
+                f"scanner pose and parameters must be finite, got position {pos.tolist()}, "
+                f"yaw/rate/ranges/noise/bias/dropout {nums}"
+            )
+        if (
+            isinstance(self.n_beams, bool)
+            or not isinstance(self.n_beams, (int, np.integer))
+            or int(self.n_beams) not in BEAM_COUNTS
+        ):
+            raise ModelError(
+                f"n_beams must be one of {BEAM_COUNTS} (1 deg or 0.3333 deg over 270 deg), got {self.n_beams!r}"
+            )
         if self.rate <= 0.0:
             raise ModelError(f"scan rate must be > 0 Hz, got {self.rate}")
         if not 0.0 <= self.range_min < self.range_max:
@@ -119,8 +135,14 @@ class ScannerConfig:
             raise InputShapeError(f"geomgroup must hold 6 flags (MuJoCo groups 0..5), got {len(self.geomgroup)}")
 
     @classmethod
-    def at_table_corner(cls, layout: CellLayout = CellLayout(), corner: tuple[int, int] = (1, 1),
-                        height: float = 0.30, clearance: float = 0.03, **kwargs) -> ScannerConfig:
+    def at_table_corner(
+        cls,
+        layout: CellLayout = CellLayout(),
+        corner: tuple[int, int] = (1, 1),
+        height: float = 0.30,
+        clearance: float = 0.03,
+        **kwargs,
+    ) -> ScannerConfig:
         """Scanner just outside a corner of the robot table, looking diagonally away from it.
 
         Parameters
@@ -275,9 +297,8 @@ class LaserScanner(Scheduled):
         self._gid = np.empty(n, dtype=np.int32)
         self._one = np.empty(1, dtype=np.int32)
         self._group = None if config.geomgroup is None else np.array(config.geomgroup, dtype=np.uint8)
-        self._checked = None   # the last MjData found to belong to the model
-        self.geom_names = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, i) or ""
-                                for i in range(model.ngeom))
+        self._checked = None  # the last MjData found to belong to the model
+        self.geom_names = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, i) or "" for i in range(model.ngeom))
         # invisible[g] for geom ids 0..ngeom-1; the extra last slot is index -1 (no hit).
         self._invisible = np.zeros(model.ngeom + 1, dtype=bool)
         roots = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in config.exclude_bodies]
@@ -289,8 +310,11 @@ class LaserScanner(Scheduled):
             if b > 0 or any(self.geom_names[g].startswith(p) for p in config.exclude_prefixes):
                 self._invisible[g] = True
         seen = ~self._invisible[:-1]
-        self._fan = (RayFan(model, self._vec.reshape(n, 3), self._group, seen)
-                     if fan_castable(model, self._group, seen) else None)
+        self._fan = (
+            RayFan(model, self._vec.reshape(n, 3), self._group, seen)
+            if fan_castable(model, self._group, seen)
+            else None
+        )
 
     # ------------------------------------------------------------------ schedule (next_time, is_due: Scheduled)
     def reset(self, seed: int | None = None, t0: float = 0.0) -> None:
@@ -328,15 +352,17 @@ class LaserScanner(Scheduled):
                 return dist, gid
             if status != STATUS_GEOM_TYPE:
                 fan.raise_for_status(status, g, self.position)
-            self._fan = None   # a mesh (or the like) became visible: MuJoCo's cast from now on
+            self._fan = None  # a mesh (or the like) became visible: MuJoCo's cast from now on
         return self._cast_multiray(data)
 
     def _check_data(self, data) -> None:
         """Raise ModelError unless ``data`` belongs to the scanner's model (remembered once it does)."""
         m = self.model
         if data.geom_xpos.shape[0] != m.ngeom:
-            raise ModelError(f"data has {data.geom_xpos.shape[0]} geoms but the scanner's model has {m.ngeom}: "
-                             "pass the MjData of the model the scanner was built for")
+            raise ModelError(
+                f"data has {data.geom_xpos.shape[0]} geoms but the scanner's model has {m.ngeom}: "
+                "pass the MjData of the model the scanner was built for"
+            )
         self._checked = data
 
     def _cast_multiray(self, data) -> tuple[np.ndarray, np.ndarray]:
@@ -359,7 +385,7 @@ class LaserScanner(Scheduled):
     def _cast_past_robot(self, data, i: int, s: float, g: int) -> tuple[float, int]:
         """Continue beam i past robot geoms, one body excluded at a time; (distance, geom id)."""
         mj, m = self._mujoco, self.model
-        v = self._vec[3 * i:3 * i + 3]
+        v = self._vec[3 * i : 3 * i + 3]
         travelled = s
         for _ in range(4 * int(self._invisible.sum()) + 4):
             if g < 0 or not self._invisible[g]:
@@ -392,8 +418,17 @@ class LaserScanner(Scheduled):
         ranges = np.empty(self.n_beams)
         measured_ranges(true_r, gid, unit, c.range_noise_std, c.range_bias, c.range_min, c.range_max, dropped, ranges)
         index = self.clock.advance(t)
-        return LaserScan(time=t, index=index, angles=self.angles, ranges=ranges, true_ranges=true_r,
-                         hit_geom=gid, position=self.position, yaw=self.yaw, geom_names=self.geom_names)
+        return LaserScan(
+            time=t,
+            index=index,
+            angles=self.angles,
+            ranges=ranges,
+            true_ranges=true_r,
+            hit_geom=gid,
+            position=self.position,
+            yaw=self.yaw,
+            geom_names=self.geom_names,
+        )
 
     # ------------------------------------------------------------------ visual
     def mjcf_part(self, rgba: str = "0.95 0.8 0.1 1") -> MjcfPart:
@@ -410,8 +445,10 @@ def scanner_mjcf_part(config: ScannerConfig = ScannerConfig(), rgba: str = "0.95
     p = config.position
     h = 0.5 * config.yaw
     quat = f"{math.cos(h):.17g} 0 0 {math.sin(h):.17g}"
-    body = (f'<body name="{config.name}_mount" pos="{p[0]:.17g} {p[1]:.17g} {p[2]:.17g}" quat="{quat}">'
-            f'<site name="{config.name}" type="cylinder" size="0.03 0.035" rgba="{rgba}" group="2"/>'
-            f'<site name="{config.name}_front" type="box" pos="0.03 0 0" size="0.006 0.006 0.02" '
-            f'rgba="0.1 0.1 0.1 1" group="2"/></body>')
+    body = (
+        f'<body name="{config.name}_mount" pos="{p[0]:.17g} {p[1]:.17g} {p[2]:.17g}" quat="{quat}">'
+        f'<site name="{config.name}" type="cylinder" size="0.03 0.035" rgba="{rgba}" group="2"/>'
+        f'<site name="{config.name}_front" type="box" pos="0.03 0 0" size="0.006 0.006 0.02" '
+        f'rgba="0.1 0.1 0.1 1" group="2"/></body>'
+    )
     return MjcfPart(worldbody=body)

@@ -31,16 +31,53 @@ from .mjcf import CellLayout, MjcfPart, ToolLoad, load_cell
 _INT_VEC = types.Array(types.int64, 1, "C")
 _RUN_CYCLES = FastKernel(
     run_cycles,
-    INT, INT, INT, types.float64, types.float64,                      # m, d, n, dt, t0
-    OUT1, OUT1, OUT1, types.boolean, CONST_VEC, CONST_VEC,            # ctrl, target, qd_cmd, mode, limits
-    PACKED, CONST_VEC, OUT1, types.float64, OUT1,                     # gravity compensation
-    OUT1, types.float64, types.float64, OUT1, CONST_VEC, CONST_VEC,   # qvel, kv, ki, integral, its clamp, tau_max
-    types.boolean, OUT1, types.float64, OUT1,                         # velocity feed-forward, its filter
-    types.float64, OUT1,                                              # set-point filter
-    types.boolean, OUT1, types.float64, OUT1, types.float64, OUT1, OUT1,  # dynamics feed-forward, 2nd stage
-    types.boolean, OUT2, OUT1, OUT1, _INT_VEC, OUT1, OUT2, OUT2,      # coworker
-    OUT1, OUT2,                                                       # sensordata, sensor_log
-    slot=(globals(), "_RUN_CYCLES"))
+    INT,
+    INT,
+    INT,
+    types.float64,
+    types.float64,  # m, d, n, dt, t0
+    OUT1,
+    OUT1,
+    OUT1,
+    types.boolean,
+    CONST_VEC,
+    CONST_VEC,  # ctrl, target, qd_cmd, mode, limits
+    PACKED,
+    CONST_VEC,
+    OUT1,
+    types.float64,
+    OUT1,  # gravity compensation
+    OUT1,
+    types.float64,
+    types.float64,
+    OUT1,
+    CONST_VEC,
+    CONST_VEC,  # qvel, kv, ki, integral, its clamp, tau_max
+    types.boolean,
+    OUT1,
+    types.float64,
+    OUT1,  # velocity feed-forward, its filter
+    types.float64,
+    OUT1,  # set-point filter
+    types.boolean,
+    OUT1,
+    types.float64,
+    OUT1,
+    types.float64,
+    OUT1,
+    OUT1,  # dynamics feed-forward, 2nd stage
+    types.boolean,
+    OUT2,
+    OUT1,
+    OUT1,
+    _INT_VEC,
+    OUT1,
+    OUT2,
+    OUT2,  # coworker
+    OUT1,
+    OUT2,  # sensordata, sensor_log
+    slot=(globals(), "_RUN_CYCLES"),
+)
 
 #: Tolerance on the per-cycle speed check (rounding of streamed targets).
 _SPEED_SLACK = 1.0 + 1e-9
@@ -69,9 +106,17 @@ class TwinRobot:
         Initial joint positions [rad]; default the mid-range configuration clipped to 0.
     """
 
-    def __init__(self, model: RobotModel, layout: CellLayout = CellLayout(), *, tool: ToolLoad | None = None,
-                 parts: tuple[MjcfPart, ...] = (), coworker: Coworker | None = None,
-                 hooks: tuple[Callable, ...] = (), q0=None) -> None:
+    def __init__(
+        self,
+        model: RobotModel,
+        layout: CellLayout = CellLayout(),
+        *,
+        tool: ToolLoad | None = None,
+        parts: tuple[MjcfPart, ...] = (),
+        coworker: Coworker | None = None,
+        hooks: tuple[Callable, ...] = (),
+        q0=None,
+    ) -> None:
         import mujoco
 
         if coworker is not None and not isinstance(coworker, Coworker):
@@ -84,8 +129,9 @@ class TwinRobot:
         if coworker is not None:
             parts = (coworker.mjcf_part(), *parts)
         self.mj, self.data = load_cell(model, layout, tool=tool, parts=parts, mujoco_gravcomp=False)
-        self._dyn_model = model if tool is None or tool.mass == 0.0 else model.with_payload(
-            tool.mass, tool.com, tool.inertia)
+        self._dyn_model = (
+            model if tool is None or tool.mass == 0.0 else model.with_payload(tool.mass, tool.com, tool.inertia)
+        )
         n = model.n
         self._qadr = np.array([self.mj.joint(f"joint{i + 1}").qposadr[0] for i in range(n)])
         self._vadr = np.array([self.mj.joint(f"joint{i + 1}").dofadr[0] for i in range(n)])
@@ -115,8 +161,7 @@ class TwinRobot:
         self._ki = float(layout.servo_ki)
         self._integral = np.zeros(n)
         self._tau_max = np.ascontiguousarray(model.tau_max, dtype=float)
-        self._integral_max = (layout.servo_integral_limit * self._tau_max / self._ki if self._ki > 0.0
-                              else np.zeros(n))
+        self._integral_max = layout.servo_integral_limit * self._tau_max / self._ki if self._ki > 0.0 else np.zeros(n)
         self._prev_target = q0.copy()
         self._ff_vel = np.zeros(n)
         self._ff_alpha = self.period / (float(layout.servo_feedforward_filter) + self.period)
@@ -135,18 +180,53 @@ class TwinRobot:
         if coworker is not None:
             self._cw_args = coworker.kernel_args(self.data)
         else:  # placeholders of the kernel's types; not read
-            self._cw_args = (np.zeros((1, _ck.NCOL)), np.zeros(1), np.zeros(_ck.PARAM_LEN), np.zeros(0, dtype=np.int64),
-                             np.zeros(_ck.WORK_LEN), np.zeros((0, 3)), np.zeros((0, 4)))
+            self._cw_args = (
+                np.zeros((1, _ck.NCOL)),
+                np.zeros(1),
+                np.zeros(_ck.PARAM_LEN),
+                np.zeros(0, dtype=np.int64),
+                np.zeros(_ck.WORK_LEN),
+                np.zeros((0, 3)),
+                np.zeros((0, 4)),
+            )
         # Everything run_cycles takes but n, t0, the mode and the log, gathered once (the arrays are
         # updated in place by the command methods).
-        self._kernel_args = (self._addr[0], self._addr[1], self._ctrl, self._target, self._qd_cmd,
-                             self._q_min, self._q_max, self._dyn_model.packed, self._dyn_model.gravity, self._q_view,
-                             self._kp, self._tau_g, self._qd_view, float(layout.servo_kv), self._ki,
-                             self._integral, self._integral_max, self._tau_max, bool(layout.servo_velocity_feedforward),
-                             self._prev_target, self._ff_alpha, self._ff_vel,
-                             self._sp_alpha, self._ref, self._dyn_ff, self._prev_vel, self._acc_alpha, self._ff_acc,
-                             self._sp2_alpha, self._ref2, self._r_now,
-                             coworker is not None, *self._cw_args, self._sensordata)
+        self._kernel_args = (
+            self._addr[0],
+            self._addr[1],
+            self._ctrl,
+            self._target,
+            self._qd_cmd,
+            self._q_min,
+            self._q_max,
+            self._dyn_model.packed,
+            self._dyn_model.gravity,
+            self._q_view,
+            self._kp,
+            self._tau_g,
+            self._qd_view,
+            float(layout.servo_kv),
+            self._ki,
+            self._integral,
+            self._integral_max,
+            self._tau_max,
+            bool(layout.servo_velocity_feedforward),
+            self._prev_target,
+            self._ff_alpha,
+            self._ff_vel,
+            self._sp_alpha,
+            self._ref,
+            self._dyn_ff,
+            self._prev_vel,
+            self._acc_alpha,
+            self._ff_acc,
+            self._sp2_alpha,
+            self._ref2,
+            self._r_now,
+            coworker is not None,
+            *self._cw_args,
+            self._sensordata,
+        )
         self.digital_outputs = np.zeros(N_DIGITAL_OUTPUTS, dtype=bool)
         self.led = "off"
         mujoco.mj_forward(self.mj, self.data)
@@ -175,13 +255,17 @@ class TwinRobot:
         Estimated as the iiwa does, from the model and the joint torques:
         ``(M qdd + C qd + g) - tau_drive``, with the payload of ``tool`` in the model.
         """
-        return inverse_dynamics(self._dyn_model, self.joint_positions(), self.joint_velocities(),
-                                self.joint_accelerations()) - self.measured_torques()
+        return (
+            inverse_dynamics(
+                self._dyn_model, self.joint_positions(), self.joint_velocities(), self.joint_accelerations()
+            )
+            - self.measured_torques()
+        )
 
     def flange_wrench(self) -> np.ndarray:
         """Force [N] and torque [N m] the flange exerts on the tool, in the flange frame, (6,)."""
         s = self.data.sensordata
-        return np.concatenate([s[self._f_adr:self._f_adr + 3], s[self._t_adr:self._t_adr + 3]])
+        return np.concatenate([s[self._f_adr : self._f_adr + 3], s[self._t_adr : self._t_adr + 3]])
 
     @property
     def target(self) -> np.ndarray:
@@ -211,7 +295,8 @@ class TwinRobot:
             j = bad[0]
             raise JointLimitError(
                 f"command_joint_positions: joint {j + 1} would move {step[j]:.6g} rad in one {self.period * 1e3:g} ms "
-                f"cycle, above its speed limit {self.model.qd_max[j]:.6g} rad/s; the command was not applied")
+                f"cycle, above its speed limit {self.model.qd_max[j]:.6g} rad/s; the command was not applied"
+            )
         self._target[:] = q  # in place: the compiled loop's argument tuple holds this array
         self._velocity_mode = False
 
@@ -265,7 +350,7 @@ class TwinRobot:
                 t = self.data.time
                 for hook in self.hooks:
                     hook(self.data, t)
-                self._run(1, log[k:k + 1] if sensor_log is not None else log, k, n)
+                self._run(1, log[k : k + 1] if sensor_log is not None else log, k, n)
         elif n > 1 and sensor_log is None and self.mj.nsensor:
             # Nobody can read the sensors of cycles 1..n-1: skip them (the F/T sensor and the
             # accelerometer need MuJoCo's post-constraint RNE pass, ~2 µs a cycle), evaluate the last.
@@ -283,15 +368,17 @@ class TwinRobot:
     def _run(self, n: int, log: np.ndarray, before: int, total: int) -> None:
         """n cycles of a ``step(total)`` call of which ``before`` are done."""
         a = self._kernel_args
-        done, joint = _RUN_CYCLES(a[0], a[1], n, self.period, self.data.time, a[2], a[3], a[4], self._velocity_mode,
-                                  *a[5:], log)
+        done, joint = _RUN_CYCLES(
+            a[0], a[1], n, self.period, self.data.time, a[2], a[3], a[4], self._velocity_mode, *a[5:], log
+        )
         if joint >= 0:
             m = self.model
             nxt = self._target[joint] + self._qd_cmd[joint] * self.period
             raise JointLimitError(
                 f"command_joint_velocities: joint {joint + 1} target {nxt:.6g} rad would leave "
                 f"[{m.q_min[joint]:.6g}, {m.q_max[joint]:.6g}] after {before + done} of {total} cycles; "
-                "the robot holds there")
+                "the robot holds there"
+            )
 
 
 def _entries(array: np.ndarray, index: np.ndarray) -> np.ndarray:
@@ -299,7 +386,7 @@ def _entries(array: np.ndarray, index: np.ndarray) -> np.ndarray:
     start = int(index[0])
     if not np.array_equal(index, np.arange(start, start + index.size)):
         raise ModelError(f"the robot's joint entries {index.tolist()} are not consecutive in the MuJoCo model")
-    return array[start:start + index.size]
+    return array[start : start + index.size]
 
 
 @dataclass

@@ -4,8 +4,14 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.control.handguide import (ContactConfig, ContactHandGuiding, HandGuidingTool, PreciseHandGuiding,
-                                         null_space_velocity, sensor_weight_torques)
+from safecobot.control.handguide import (
+    ContactConfig,
+    ContactHandGuiding,
+    HandGuidingTool,
+    PreciseHandGuiding,
+    null_space_velocity,
+    sensor_weight_torques,
+)
 from safecobot.errors import ModelError
 from safecobot.sim import ToolLoad, TwinRobot
 
@@ -34,8 +40,9 @@ def test_sensor_weight_torques_are_the_gravity_of_that_mass():
     q = sc.robots.HOME
     tau = sensor_weight_torques(m, q, 0.8, (0.0, 0.0, 0.13))
     heavy = m.with_payload(0.8, np.linalg.solve(m.tcp_offset, [0, 0, 0.13, 1.0])[:3], np.eye(3) * 1e-4)
-    np.testing.assert_allclose(-tau, sc.dynamics.gravity_torques(heavy, q) - sc.dynamics.gravity_torques(m, q),
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        -tau, sc.dynamics.gravity_torques(heavy, q) - sc.dynamics.gravity_torques(m, q), atol=1e-9
+    )
 
 
 def _twin(q, push=None):
@@ -73,7 +80,7 @@ def test_a_push_on_the_elbow_is_the_contact_torque_and_moves_the_null_space():
     twin.command_joint_positions(q)
     twin.step(300)
     F = np.array([0.0, 25.0, 0.0])
-    twin.data.xfrc_applied[twin.mj.body("link4").id, :3] = F          # at link 4's COM
+    twin.data.xfrc_applied[twin.mj.body("link4").id, :3] = F  # at link 4's COM
     twin.step(1500)
     qm = twin.joint_positions()
     c = _controller(m)
@@ -88,9 +95,9 @@ def test_a_push_on_the_elbow_is_the_contact_torque_and_moves_the_null_space():
         qc, info = c.step(qm, twin.flange_wrench(), twin.external_torques())
     assert info.in_contact and np.linalg.norm(info.qd_n) > 0.01
     T = sc.kinematics.tcp_pose(m, qc)
-    assert np.linalg.norm(T[:3, 3] - T0[:3, 3]) < 1e-8                 # the EEF stays where it is (eq. 4.31)
-    assert np.linalg.norm(qc - qm) > 1e-3                              # while the arm yields
-    assert (qc - qm) @ (J[:3].T @ F) > 0.0                             # in the direction the push drives it
+    assert np.linalg.norm(T[:3, 3] - T0[:3, 3]) < 1e-8  # the EEF stays where it is (eq. 4.31)
+    assert np.linalg.norm(qc - qm) > 1e-3  # while the arm yields
+    assert (qc - qm) @ (J[:3].T @ F) > 0.0  # in the direction the push drives it
 
 
 def test_configuration_is_validated():

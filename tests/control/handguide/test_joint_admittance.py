@@ -13,7 +13,7 @@ def test_a_torque_moves_its_joint_at_torque_over_damping():
     c = JointAdmittanceHandGuiding(m)
     q = sc.robots.HOME.copy()
     tau = np.zeros(7)
-    tau[0] = 10.3                                               # 10 N m after the 0.3 N m dead zone
+    tau[0] = 10.3  # 10 N m after the 0.3 N m dead zone
     for _ in range(1000):
         q, info = c.step(q, tau)
     assert info.qd[0] == pytest.approx(10.0 / 80.0, rel=1e-3)

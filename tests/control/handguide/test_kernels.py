@@ -4,8 +4,16 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 import safecobot as sc
-from safecobot.control.handguide import (ContactConfig, ContactHandGuiding, HandGuidingTool, PreciseHandGuiding,
-                                         hand_wrench, joint_limit_factors, moment_commands, null_space_velocity)
+from safecobot.control.handguide import (
+    ContactConfig,
+    ContactHandGuiding,
+    HandGuidingTool,
+    PreciseHandGuiding,
+    hand_wrench,
+    joint_limit_factors,
+    moment_commands,
+    null_space_velocity,
+)
 from safecobot.control.handguide import _kernels as K
 
 TOOL_T = np.eye(4)
@@ -38,7 +46,9 @@ def test_pose_kernels_match_kinematics(rng):
     T = np.empty((4, 4))
     K.goal_pose(T_ref, xdot, 0.7, 0.01, T)
     np.testing.assert_allclose(T[:3, 3], T_ref[:3, 3] + 0.007 * xdot[:3], atol=1e-15)
-    np.testing.assert_allclose(T[:3, :3], Rotation.from_rotvec(0.007 * xdot[3:]).as_matrix() @ T_ref[:3, :3], atol=1e-14)
+    np.testing.assert_allclose(
+        T[:3, :3], Rotation.from_rotvec(0.007 * xdot[3:]).as_matrix() @ T_ref[:3, :3], atol=1e-14
+    )
     e = np.empty(6)
     for ang in (1e-9, 0.3, 2.0, np.pi - 1e-6):
         Tg = T_ref.copy()
@@ -64,8 +74,15 @@ def test_limit_factor_kernel_matches_numpy(rng):
 def test_contact_kernel_matches_numpy(rng):
     m = _model()
     tool = HandGuidingTool.at_flange(m, 1.3, (0.01, -0.02, -0.04))
-    cfg = ContactConfig(deadband=0.0, qd_n_max=100.0, filter_time=0.0, sensor_mass=0.4, sensor_com_n=(0.0, 0.0, 0.14),
-                        modeled_payload_mass=1.3, modeled_payload_com_tcp=(0.01, -0.02, -0.04))
+    cfg = ContactConfig(
+        deadband=0.0,
+        qd_n_max=100.0,
+        filter_time=0.0,
+        sensor_mass=0.4,
+        sensor_com_n=(0.0, 0.0, 0.14),
+        modeled_payload_mass=1.3,
+        modeled_payload_com_tcp=(0.01, -0.02, -0.04),
+    )
     c = ContactHandGuiding(PreciseHandGuiding(m, tool), cfg)
     for _ in range(5):
         q = rng.uniform(m.q_min * 0.5, m.q_max * 0.5)

@@ -1,12 +1,10 @@
 """Precision hand-guiding (sec. 4.1): SVD pseudo-inverse, Alg. 4.1, joint-limit scaling with re-solve, EEF mode."""
 
-
 import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.control.handguide import (LINEAR, HandGuidingTool, PreciseHandGuiding, PreciseHandGuidingConfig,
-                                         pinv_svd)
+from safecobot.control.handguide import LINEAR, HandGuidingTool, PreciseHandGuiding, PreciseHandGuidingConfig, pinv_svd
 from safecobot.errors import InputShapeError, ModelError, NonFiniteError
 
 TOOL_T = np.eye(4)
@@ -35,7 +33,7 @@ def test_svd_pseudo_inverse_matches_numpy(rng):
         J = rng.normal(size=shape)
         np.testing.assert_allclose(pinv_svd(J), np.linalg.pinv(J), atol=1e-12)
     J = rng.normal(size=(6, 7))
-    J[5] = J[4]                                                   # rank 5
+    J[5] = J[4]  # rank 5
     np.testing.assert_allclose(pinv_svd(J, 1e-10), np.linalg.pinv(J, rcond=1e-10), atol=1e-9)
 
 
@@ -47,7 +45,7 @@ def _step(g, m, tool, q, f_b, m_b=np.zeros(3)):
 def test_a_push_along_y_moves_the_eef_on_a_line_with_the_coulomb_speed():
     m, tool, g, q = _setup()
     T0 = sc.kinematics.tcp_pose(m, q)
-    f = np.array([1.5, 20.0, -2.0])                               # off-axis components are ignored
+    f = np.array([1.5, 20.0, -2.0])  # off-axis components are ignored
     for _ in range(500):
         q, info = _step(g, m, tool, q, f)
     T = sc.kinematics.tcp_pose(m, q)
@@ -71,7 +69,7 @@ def test_moments_turn_the_eef_axis_or_roll_about_it():
     T0 = sc.kinematics.tcp_pose(m, q)
     z = T0[:3, 2]
     for _ in range(200):
-        q, info = _step(g, m, tool, q, np.zeros(3), 1.5 * z)     # roll about the EEF axis
+        q, info = _step(g, m, tool, q, np.zeros(3), 1.5 * z)  # roll about the EEF axis
     T = sc.kinematics.tcp_pose(m, q)
     rv = sc.kinematics.rotation_vector(T[:3, :3] @ T0[:3, :3].T)
     assert info.group == 3
@@ -86,8 +84,8 @@ def test_eef_referenced_mode_moves_along_the_tool_axis():
     for _ in range(200):
         q, info = _step(g, m, tool, q, 15.0 * z + np.array([2.0, 0.0, 0.0]))
     d = sc.kinematics.tcp_pose(m, q)[:3, 3] - T0[:3, 3]
-    np.testing.assert_allclose(d / np.linalg.norm(d), z, atol=1e-6)   # a few nm over 11.5 mm
-    g.set_frame("base")                    # requested while moving: applied once the EEF is at rest
+    np.testing.assert_allclose(d / np.linalg.norm(d), z, atol=1e-6)  # a few nm over 11.5 mm
+    g.set_frame("base")  # requested while moving: applied once the EEF is at rest
     assert g.frame == "eef"
     _step(g, m, tool, q, np.zeros(3))
     assert g.frame == "base"
@@ -145,7 +143,7 @@ def test_command_is_resynchronised_when_the_robot_is_elsewhere():
 def test_feedback_seed_follows_alg_4_1_from_the_measurement():
     m, tool, g, q = _setup(PreciseHandGuidingConfig(seed="feedback"))
     T0 = sc.kinematics.tcp_pose(m, q)
-    for _ in range(100):                       # an ideal servo: the measurement is the last command
+    for _ in range(100):  # an ideal servo: the measurement is the last command
         q, info = _step(g, m, tool, q, np.array([0.0, 0.0, 18.0]))
     d = sc.kinematics.tcp_pose(m, q)[:3, 3] - T0[:3, 3]
     assert d[2] == pytest.approx(100 * 1e-3 * (18.0 - 8.1) / 120.0, rel=1e-5)

@@ -36,8 +36,14 @@ def test_synthetic_reading_is_inverted_exactly(rng):
         np.testing.assert_allclose(R @ m_e, mo, atol=1e-10)
 
 
-@pytest.mark.parametrize("q", [np.deg2rad([0, 20, 0, -70, 0, 90, 0]), np.deg2rad([30, -40, 50, -90, 60, 45, -30]),
-                               np.deg2rad([-60, 60, -30, 80, -90, -70, 100])])
+@pytest.mark.parametrize(
+    "q",
+    [
+        np.deg2rad([0, 20, 0, -70, 0, 90, 0]),
+        np.deg2rad([30, -40, 50, -90, 60, 45, -30]),
+        np.deg2rad([-60, 60, -30, 80, -90, -70, 100]),
+    ],
+)
 def test_tool_weight_is_compensated_on_the_twin(q):
     m = _model()
     load = ToolLoad(1.5, (0.01, 0.02, -0.05), np.diag([4e-3, 4e-3, 2e-3]))
@@ -48,7 +54,7 @@ def test_tool_weight_is_compensated_on_the_twin(q):
     R = sc.kinematics.tcp_pose(m, twin.joint_positions())[:3, :3]
     reading = sensor_reading_from_flange_wrench(twin.flange_wrench())
     _, f_b, m_e = hand_wrench(reading, R, tool)
-    assert np.abs(f_b).max() < 0.05 and np.abs(m_e).max() < 0.01       # raw weight is 14.7 N
+    assert np.abs(f_b).max() < 0.05 and np.abs(m_e).max() < 0.01  # raw weight is 14.7 N
     assert np.linalg.norm(reading[:3]) == pytest.approx(1.5 * 9.81, rel=2e-3)
 
 
@@ -63,7 +69,7 @@ def test_a_push_at_the_handle_is_measured_on_the_twin():
     F = np.array([5.0, -12.0, 3.0])
     r = twin.data.site_xpos[site] - twin.data.xipos[body]
     twin.data.xfrc_applied[body, :3] = F
-    twin.data.xfrc_applied[body, 3:] = np.cross(r, F)     # the force acts at the handle
+    twin.data.xfrc_applied[body, 3:] = np.cross(r, F)  # the force acts at the handle
     twin.step(1500)
     tool = HandGuidingTool.at_flange(m, load.mass, load.com)
     R = sc.kinematics.tcp_pose(m, twin.joint_positions())[:3, :3]

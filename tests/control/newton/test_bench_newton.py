@@ -16,13 +16,20 @@ def test_quick_run_writes_section_metrics_and_report(tmp_path: Path, monkeypatch
     text = md.read_text()
     assert "kept" in text and "<!-- bench:newton:start -->" in text and "## Newton" in text
     saved = json.loads((tmp_path / "newton" / "metrics.json").read_text())
-    for k in ("iterations_newton", "iterations_gd", "iterations_momentum", "min_clearance_newton_m",
-              "min_clearance_gd_m", "newton_iteration_us", "penetration"):
+    for k in (
+        "iterations_newton",
+        "iterations_gd",
+        "iterations_momentum",
+        "min_clearance_newton_m",
+        "min_clearance_gd_m",
+        "newton_iteration_us",
+        "penetration",
+    ):
         assert k in saved
     assert res["seeds"] == [8] and res["penetration"] is False
     assert res["newton_iteration_us"] > 0.0
     assert set(saved["scenes"]) == {"open", "cluttered-start"} and "Scene *cluttered-start*" in text
-    assert saved["iterations_gd"] == saved["scenes"]["cluttered-start"]["iterations_gd"]   # top level: the default scene
+    assert saved["iterations_gd"] == saved["scenes"]["cluttered-start"]["iterations_gd"]  # top level: the default scene
     stiff = saved["stiff_attraction"]
     assert stiff["k_att"] == 1.0 and set(stiff["scenes"]) == {"open", "cluttered-start"}
     assert "attraction 10x stiffer" in text

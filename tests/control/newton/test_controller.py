@@ -32,8 +32,14 @@ def _run(ctrl, goal, steps, obstacles=None, static=np.zeros((0, 7))):
         assert np.all(q >= MODEL.q_min) and np.all(q <= MODEL.q_max)
         if len(all_obs):
             tab = kinematics.capsule_table(MODEL, q)
-            d_min = min(d_min, float(geometry.pairwise(tab[:, :3], tab[:, 3:6], tab[:, 6], all_obs[:, :3],
-                                                       all_obs[:, 3:6], all_obs[:, 6]).distance))
+            d_min = min(
+                d_min,
+                float(
+                    geometry.pairwise(
+                        tab[:, :3], tab[:, 3:6], tab[:, 6], all_obs[:, :3], all_obs[:, 3:6], all_obs[:, 6]
+                    ).distance
+                ),
+            )
     return q, info, worst, d_min
 
 
@@ -43,7 +49,7 @@ def test_reaches_a_free_goal_like_damped_least_squares_ik():
     q, info, worst, _ = _run(ctrl, goal, 8000)
     assert np.linalg.norm(kinematics.tcp_pose(MODEL, q)[:3, 3] - goal) < 2e-3
     assert info.tcp_error < 2e-3 and worst <= 0.8 + 1e-9
-    assert info.damping == pytest.approx(ctrl.params.lambda_max)     # H is rank-deficient: full damping
+    assert info.damping == pytest.approx(ctrl.params.lambda_max)  # H is rank-deficient: full damping
 
 
 def test_bends_around_a_post_beside_the_straight_line_without_touching_it():
@@ -54,7 +60,7 @@ def test_bends_around_a_post_beside_the_straight_line_without_touching_it():
     q, info, _, d_min = _run(ctrl, goal, 9000, static=post)
     free = NewtonAvoidanceController(MODEL, dt=DT)
     _, _, _, d_free = _run(free, goal, 9000, static=post)
-    assert d_free < 0.0 < ctrl.params.rho0 * 0.5 < d_min    # without the post in the potential it would hit it
+    assert d_free < 0.0 < ctrl.params.rho0 * 0.5 < d_min  # without the post in the potential it would hit it
     assert info.d_min > 0
     assert np.linalg.norm(kinematics.tcp_pose(MODEL, q)[:3, 3] - goal) < 0.03
 
@@ -70,8 +76,9 @@ def test_step_matches_the_composed_numpy_step():
     ev = ctrl.potential.evaluate(q, goal, obs, ctrl.planes)
     s = np.empty(MODEL.n)
     PK.newton_direction(ev.H, ev.g, ctrl.params.eps, ctrl.params.lambda_max, s)
-    want, flags, _ = apply_limits(-ctrl.gain * s, q, MODEL.q_min, MODEL.q_max, 0.8 * MODEL.qd_max, ctrl.limit_zone,
-                                  ev.tcp_jacobian, ctrl.v_max)
+    want, flags, _ = apply_limits(
+        -ctrl.gain * s, q, MODEL.q_min, MODEL.q_max, 0.8 * MODEL.qd_max, ctrl.limit_zone, ev.tcp_jacobian, ctrl.v_max
+    )
     np.testing.assert_allclose(qd, want, rtol=1e-12, atol=1e-15)
     assert info.limit_flags == flags and info.d_min == pytest.approx(ev.d_min)
 
@@ -84,16 +91,17 @@ def test_inactive_mode_ignores_the_coworker_but_not_the_fixtures():
     _, on = ctrl.step(q, goal, arm, active=True)
     d_on = on.d_min
     _, off = ctrl.step(q, goal, arm, active=False)
-    assert d_on < off.d_min   # the coworker's capsule is nearer than the post
+    assert d_on < off.d_min  # the coworker's capsule is nearer than the post
     tab = kinematics.capsule_table(MODEL, q)
-    assert off.d_min == pytest.approx(geometry.pairwise(tab[:, :3], tab[:, 3:6], tab[:, 6], post[:, :3], post[:, 3:6],
-                                                        post[:, 6]).distance)
+    assert off.d_min == pytest.approx(
+        geometry.pairwise(tab[:, :3], tab[:, 3:6], tab[:, 6], post[:, :3], post[:, 3:6], post[:, 6]).distance
+    )
 
 
 def test_a_joint_at_its_limit_is_only_moved_away_and_out_is_filled():
     ctrl = NewtonAvoidanceController(MODEL, dt=DT)
     q = _start()
-    q[1] = MODEL.q_max[1] - 0.01                        # inside the margin
+    q[1] = MODEL.q_max[1] - 0.01  # inside the margin
     out = np.empty(MODEL.n)
     qd, _ = ctrl.step(q, np.array([0.9, 0.0, 0.2]), out=out)
     assert qd is out and qd[1] <= 0.0
@@ -113,7 +121,7 @@ def test_bad_inputs_raise_typed_errors():
     with pytest.raises(InputShapeError):
         ctrl.step(q[:5], goal)
     with pytest.raises(InputShapeError):
-        ctrl.step(q, goal, np.zeros((40, 7)))            # beyond max_obstacles
+        ctrl.step(q, goal, np.zeros((40, 7)))  # beyond max_obstacles
     with pytest.raises(ModelError):
         NewtonAvoidanceController(MODEL, dt=DT, limit_zone=1e-4)
     with pytest.raises(ModelError):
@@ -122,4 +130,4 @@ def test_bad_inputs_raise_typed_errors():
         NewtonAvoidanceController(MODEL, static_obstacles=np.zeros((1, 7)) - 1.0)
     assert np.all(ctrl.step(q, goal)[0] == ctrl.step(q, goal)[0])
     with pytest.raises(InputShapeError):
-        NewtonAvoidanceController(MODEL, planes=[[0.0, 0.0, 2.0, 0.0]])   # not a unit normal
+        NewtonAvoidanceController(MODEL, planes=[[0.0, 0.0, 2.0, 0.0]])  # not a unit normal

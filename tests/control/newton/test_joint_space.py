@@ -52,8 +52,10 @@ def test_full_hessian_matches_finite_differences_of_joint_gradient():
     _, _, _, used = total(w, NO_SELF, q)
     _, _, Hfull, _ = total(w, NO_SELF, q, frozen=used, curvature=True, sliding=False)
     h = 1e-6
-    cols = [(total(w, NO_SELF, q + h * e, frozen=used)[1] - total(w, NO_SELF, q - h * e, frozen=used)[1]) / (2 * h)
-            for e in np.eye(w.n)]
+    cols = [
+        (total(w, NO_SELF, q + h * e, frozen=used)[1] - total(w, NO_SELF, q - h * e, frozen=used)[1]) / (2 * h)
+        for e in np.eye(w.n)
+    ]
     Hfd = np.stack(cols, axis=1)
     np.testing.assert_allclose(Hfull, Hfd, rtol=1e-4, atol=1e-5 * np.abs(Hfd).max())
 
@@ -74,8 +76,15 @@ def test_sliding_closest_point_has_no_tangential_curvature():
 
     h = 1e-5
     E = np.eye(2) * h
-    Hfd = np.array([[(u_of(E[i] + E[j]) - u_of(E[i] - E[j]) - u_of(-E[i] + E[j]) + u_of(-E[i] - E[j])) / (4 * h * h)
-                     for j in range(2)] for i in range(2)])
+    Hfd = np.array(
+        [
+            [
+                (u_of(E[i] + E[j]) - u_of(E[i] - E[j]) - u_of(-E[i] + E[j]) + u_of(-E[i] - E[j])) / (4 * h * h)
+                for j in range(2)
+            ]
+            for i in range(2)
+        ]
+    )
     t = np.clip((c - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
     assert 0.0 < t < 1.0
     d = a + t * (b - a) - c

@@ -19,12 +19,12 @@ def test_cluttered_start_places_circles_beside_the_start_arm():
     base = planar_world(4)
     w = planar_world(4, start_obstacles=2)
     assert w.m == 10 and np.array_equal(base.q0, w.q0) and np.array_equal(base.goal, w.goal)
-    P = w.points(w.q0)                              # the straight arm along +y at x = 0
+    P = w.points(w.q0)  # the straight arm along +y at x = 0
     assert np.allclose(P[:, 0], 0.0, atol=1e-12)
     for cx, cy, r in w.obstacles[:2]:
-        gap = abs(cx) - r - w.link_radius           # surface distance to the straight arm
+        gap = abs(cx) - r - w.link_radius  # surface distance to the straight arm
         assert 0.025 <= gap <= 0.05 and 0.2 <= cy <= 1.3
-    for cx, cy, r in w.obstacles[2:]:                # the others keep 10 cm from the start arm, as in "open"
+    for cx, cy, r in w.obstacles[2:]:  # the others keep 10 cm from the start arm, as in "open"
         nearest_y = min(max(cy, 0.0), P[-1, 1])
         assert np.hypot(cx, cy - nearest_y) - r >= 0.10
     with pytest.raises(InputShapeError):
@@ -72,7 +72,7 @@ def test_search_prefers_a_step_that_reaches_over_one_stuck_in_a_local_minimum():
     a, res, runs = largest_safe_step(w, "momentum", alpha0=1e-3, max_iter=20000, tried=tried)
     assert runs == len(tried) and res.status == "reached" and res.final_error < 0.02
     stuck = [b for b, r in tried if r.status == "capped" and r.final_error > 0.3]
-    assert stuck and max(stuck) > a                     # a larger safe step existed, and never arrived
+    assert stuck and max(stuck) > a  # a larger safe step existed, and never arrived
     assert a == max(b for b, r in tried if r.status == "reached")
     assert run(w, "momentum", a, max_iter=20000).iterations == res.iterations
 
@@ -92,8 +92,10 @@ def test_gradient_count_follows_the_attraction_gain_newton_does_not():
     counts = {}
     for k_att in (0.1, 1.0):
         p = PotentialParams(k_att=k_att, eps=0.1 * k_att, lambda_max=0.1 * k_att)
-        counts[k_att] = {m: largest_safe_step(w, m, p, alpha0=a0, max_iter=cap)[1]
-                         for m, a0, cap in (("newton", 0.05, 500), ("gd", 1e-4, 20000))}
+        counts[k_att] = {
+            m: largest_safe_step(w, m, p, alpha0=a0, max_iter=cap)[1]
+            for m, a0, cap in (("newton", 0.05, 500), ("gd", 1e-4, 20000))
+        }
         assert all(r.status == "reached" for r in counts[k_att].values())
     n_soft, n_stiff = counts[0.1]["newton"].iterations, counts[1.0]["newton"].iterations
     g_soft, g_stiff = counts[0.1]["gd"].iterations, counts[1.0]["gd"].iterations

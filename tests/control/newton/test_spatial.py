@@ -8,9 +8,8 @@ from safecobot.control.newton import SpatialParams, SpatialPotential
 from safecobot.errors import InputShapeError, NonFiniteError
 
 MODEL = robots.iiwa14("media_flange_electric")
-Q = np.array([0.3, 0.7, -0.2, -1.3, 0.4, 0.9, 0.1])          # generic: no capsule parallel to an obstacle
-OBSTACLES = np.array([[0.62, -0.25, 0.05, 0.55, 0.10, 0.75, 0.05],
-                      [0.15, 0.45, 0.55, 0.45, 0.30, 0.35, 0.06]])
+Q = np.array([0.3, 0.7, -0.2, -1.3, 0.4, 0.9, 0.1])  # generic: no capsule parallel to an obstacle
+OBSTACLES = np.array([[0.62, -0.25, 0.05, 0.55, 0.10, 0.75, 0.05], [0.15, 0.45, 0.55, 0.45, 0.30, 0.35, 0.06]])
 PLANES = np.array([[0.0, 0.0, 1.0, 0.0]])
 P = SpatialParams()
 
@@ -72,7 +71,7 @@ def _reference(q, goal, obstacles, planes, p=P):
 def test_kernel_matches_numpy_reference_with_capsules_planes_and_limits():
     pot = SpatialPotential(MODEL)
     q = Q.copy()
-    q[3] = MODEL.q_min[3] + 0.1                                   # a joint-limit term active too
+    q[3] = MODEL.q_min[3] + 0.1  # a joint-limit term active too
     ev = pot.evaluate(q, _goal(), OBSTACLES, PLANES)
     u, g, H = _reference(q, _goal(), OBSTACLES, PLANES)
     assert ev.active_pairs >= 3
@@ -80,7 +79,7 @@ def test_kernel_matches_numpy_reference_with_capsules_planes_and_limits():
     np.testing.assert_allclose(ev.g, g, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(ev.H, H, rtol=1e-9, atol=1e-10)
     np.testing.assert_allclose(ev.tcp_jacobian, kinematics.jacobian(MODEL, q)[:3], atol=1e-14)
-    assert np.all(np.linalg.eigvalsh(ev.H) > -1e-9)               # Gauss-Newton: positive semi-definite
+    assert np.all(np.linalg.eigvalsh(ev.H) > -1e-9)  # Gauss-Newton: positive semi-definite
 
 
 def test_gradient_matches_finite_differences_of_the_potential():
@@ -89,9 +88,13 @@ def test_gradient_matches_finite_differences_of_the_potential():
     goal = _goal()
     ev = pot.evaluate(Q, goal, OBSTACLES, PLANES)
     h = 1e-7
-    gfd = np.array([(pot.evaluate(Q + h * e, goal, OBSTACLES, PLANES).u - pot.evaluate(Q - h * e, goal, OBSTACLES,
-                                                                                        PLANES).u) / (2 * h)
-                    for e in np.eye(MODEL.n)])
+    gfd = np.array(
+        [
+            (pot.evaluate(Q + h * e, goal, OBSTACLES, PLANES).u - pot.evaluate(Q - h * e, goal, OBSTACLES, PLANES).u)
+            / (2 * h)
+            for e in np.eye(MODEL.n)
+        ]
+    )
     np.testing.assert_allclose(ev.g, gfd, rtol=1e-5, atol=1e-6 * np.abs(gfd).max())
 
 
@@ -118,7 +121,7 @@ def test_repulsion_is_c1_at_rho1_and_finite_inside_rho0():
 
 def test_capsules_on_links_0_and_1_ignore_planes():
     pot = SpatialPotential(MODEL, SpatialParams(k_att=0.0, k_lim=0.0))
-    q = np.zeros(MODEL.n)                                         # upright: only the base stands on the table
+    q = np.zeros(MODEL.n)  # upright: only the base stands on the table
     ev = pot.evaluate(q, np.zeros(3), np.zeros((0, 7)), PLANES)
     assert ev.u == 0.0 and ev.active_pairs == 0
 
@@ -134,7 +137,7 @@ def test_bad_inputs_raise_typed_errors():
     with pytest.raises(InputShapeError):
         pot.evaluate(Q, _goal(), OBSTACLES * np.array([1, 1, 1, 1, 1, 1, -1.0]))
     with pytest.raises(InputShapeError):
-        pot.evaluate(Q, _goal(), OBSTACLES, np.array([[0.0, 0.0, 2.0, 0.0]]))   # not a unit normal
+        pot.evaluate(Q, _goal(), OBSTACLES, np.array([[0.0, 0.0, 2.0, 0.0]]))  # not a unit normal
     with pytest.raises(InputShapeError):
         SpatialParams(rho0=0.3, rho1=0.2)
     with pytest.raises(InputShapeError):

@@ -1,10 +1,16 @@
-
 import numpy as np
 import pytest
 
 from safecobot.control.newton import (
-    MomentumState, NewtonStepper, PlanarPotential, damping_factor, gradient_step, momentum_step,
-    newton_direction, planar_world, run,
+    MomentumState,
+    NewtonStepper,
+    PlanarPotential,
+    damping_factor,
+    gradient_step,
+    momentum_step,
+    newton_direction,
+    planar_world,
+    run,
 )
 from safecobot.errors import InputShapeError
 

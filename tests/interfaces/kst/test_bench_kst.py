@@ -20,8 +20,11 @@ def test_registered_and_a_chunk_measures_round_trips(server):
 
 
 def test_markdown_section():
-    res = {"command": "safecobot bench kst --quick", "machine": "test box", "load_average": [0.5, 0.6],
-           "cases": [{"case": "x", "n": 10, "p50_s": 3e-4, "p99_s": 9e-4, "max_s": 2e-3, "rate_hz": 1000.0,
-                      "lost": 0}]}
+    res = {
+        "command": "safecobot bench kst --quick",
+        "machine": "test box",
+        "load_average": [0.5, 0.6],
+        "cases": [{"case": "x", "n": 10, "p50_s": 3e-4, "p99_s": 9e-4, "max_s": 2e-3, "rate_hz": 1000.0, "lost": 0}],
+    }
     body = bench.markdown_body(res)
     assert "`safecobot bench kst --quick`" in body and "| x | 10 | 300 µs | 900 µs | 2.00 ms | 1000 Hz | 0 |" in body

@@ -13,8 +13,15 @@ from kst_helpers import executed_velocity, make_twin, settle
 
 import safecobot as sc
 from safecobot import robots
-from safecobot.errors import (ConnectionClosedError, DeviceTimeoutError, JointLimitError, KstNakError, KstStateError,
-                              ModelError, StaleFeedbackError)
+from safecobot.errors import (
+    ConnectionClosedError,
+    DeviceTimeoutError,
+    JointLimitError,
+    KstNakError,
+    KstStateError,
+    ModelError,
+    StaleFeedbackError,
+)
 from safecobot.interfaces import Robot
 from safecobot.interfaces.kst import KST_NAMES, KstClient, KstServer
 
@@ -27,42 +34,121 @@ def test_client_implements_the_robot_protocol(client):
 
 
 def test_kst_names_are_aliases(client):
-    for name in ("net_establishConnection", "net_turnOffServer", "net_pingIIWA", "net_updateDelay",
-                 "realTime_startDirectServoJoints", "realTime_stopDirectServoJoints", "realTime_startImpedanceJoints",
-                 "realTime_stopImpedanceJoints", "realTime_startDirectServoCartesian", "realTime_startVelControlJoints",
-                 "realTime_moveOnPathInJointSpace", "sendJointsPositions", "sendJointsPositionsExTorque",
-                 "sendJointsPositionsMTorque", "sendJointsPositionsGetActualJpos", "sendEEfPosition",
-                 "sendEEfPositionExTorque", "sendEEfPositionMTorque", "sendJointsVelocities",
-                 "sendJointsVelocitiesExTorques", "sendJointsVelocitiesMTorques", "sendJointsVelocitiesGetActualJpos",
-                 "sendJointsVelocitiesGetActualEEfPos", "movePTPJointSpace", "movePTPLineEEF", "movePTPHomeJointSpace",
-                 "movePTPTransportPositionJointSpace", "movePTPLineEefRelBase", "movePTPLineEefRelEef",
-                 "movePTPCirc1OrientationInterpolation", "movePTPArc_AC", "movePTPArcXY_AC", "movePTPArcXZ_AC",
-                 "movePTPArcYZ_AC", "movePTPEllipseXY", "movePTPEllipseXZ", "movePTPEllipseYZ",
-                 "nonBlocking_isGoalReached", "nonBlocking_movePTPArcXY_AC", "nonBlocking_movePTPArcXZ_AC",
-                 "nonBlocking_movePTPArcYZ_AC", "nonBlocking_movePTPArc_AC",
-                 "nonBlocking_movePTPCirc1OrientationInterpolation", "nonBlocking_movePTPHomeJointSpace",
-                 "nonBlocking_movePTPJointSpace", "nonBlocking_movePTPLineEEF",
-                 "nonBlocking_movePTPTransportPositionJointSpace", "movePTP_ConditionalTorque_ArcXY_AC",
-                 "movePTP_ConditionalTorque_ArcXZ_AC", "movePTP_ConditionalTorque_ArcYZ_AC",
-                 "movePTP_ConditionalTorque_Circ1OrientationInterpolation", "movePTP_ConditionalTorque_HomeJointSpace",
-                 "movePTP_ConditionalTorque_JointSpace", "movePTP_ConditionalTorque_LineEEF",
-                 "movePTP_ConditionalTorque_LineEefRelBase", "movePTP_ConditionalTorque_TransportPositionJointSpace",
-                 "setBlueOff", "setBlueOn", "setPin1Off", "setPin1On", "setPin2Off", "setPin2On", "setPin11Off",
-                 "setPin11On", "setPin12Off", "setPin12On", "getEEF_Force", "getEEF_Moment",
-                 "getEEFCartesianOrientation", "getEEFCartesianPosition", "getEEFPos", "getJointsExternalTorques",
-                 "getJointsMeasuredTorques", "getJointsPos", "getMeasuredTorqueAtJoint", "getExternalTorqueAtJoint",
-                 "getEEFOrientationR", "getEEFOrientationQuat", "getPin3State", "getPin4State", "getPin10State",
-                 "getPin13State", "getPin16State", "gen_DirectKinematics", "gen_partialJacobeian",
-                 "gen_InverseKinematics", "gen_MassMatrix", "gen_CoriolisMatrix", "gen_CentrifugalMatrix",
-                 "gen_GravityVector", "gen_InverseDynamics", "gen_DirectDynamics", "gen_NullSpaceMatrix",
-                 "startHandGuiding", "startPreciseHandGuiding", "performEventFunctionAtDoubleHit",
-                 "eventFunctionAtDoubleHit", "moveWaitForDTWhenInterrupted",
-                 # iiwaPy3 spellings
-                 "movePTPCirc1OrintationInter", "getEEFCartizianPosition", "getEEFCartizianOrientation",
-                 "sendJointsPositionsGetMTorque", "sendJointsPositionsGetExTorque", "sendJointsPositionsGetActualEEFpos",
-                 "sendJointsPositionsGetEEF_Force_rel_EEF", "sendEEfPositionGetExTorque", "sendEEfPositionGetActualJpos",
-                 "sendEEfPositionGetActualEEFpos", "sendEEfPositionGetEEF_Force_rel_EEF", "sendEEfPositionGetMTorque",
-                 "preciseHandGuiding", "close"):
+    for name in (
+        "net_establishConnection",
+        "net_turnOffServer",
+        "net_pingIIWA",
+        "net_updateDelay",
+        "realTime_startDirectServoJoints",
+        "realTime_stopDirectServoJoints",
+        "realTime_startImpedanceJoints",
+        "realTime_stopImpedanceJoints",
+        "realTime_startDirectServoCartesian",
+        "realTime_startVelControlJoints",
+        "realTime_moveOnPathInJointSpace",
+        "sendJointsPositions",
+        "sendJointsPositionsExTorque",
+        "sendJointsPositionsMTorque",
+        "sendJointsPositionsGetActualJpos",
+        "sendEEfPosition",
+        "sendEEfPositionExTorque",
+        "sendEEfPositionMTorque",
+        "sendJointsVelocities",
+        "sendJointsVelocitiesExTorques",
+        "sendJointsVelocitiesMTorques",
+        "sendJointsVelocitiesGetActualJpos",
+        "sendJointsVelocitiesGetActualEEfPos",
+        "movePTPJointSpace",
+        "movePTPLineEEF",
+        "movePTPHomeJointSpace",
+        "movePTPTransportPositionJointSpace",
+        "movePTPLineEefRelBase",
+        "movePTPLineEefRelEef",
+        "movePTPCirc1OrientationInterpolation",
+        "movePTPArc_AC",
+        "movePTPArcXY_AC",
+        "movePTPArcXZ_AC",
+        "movePTPArcYZ_AC",
+        "movePTPEllipseXY",
+        "movePTPEllipseXZ",
+        "movePTPEllipseYZ",
+        "nonBlocking_isGoalReached",
+        "nonBlocking_movePTPArcXY_AC",
+        "nonBlocking_movePTPArcXZ_AC",
+        "nonBlocking_movePTPArcYZ_AC",
+        "nonBlocking_movePTPArc_AC",
+        "nonBlocking_movePTPCirc1OrientationInterpolation",
+        "nonBlocking_movePTPHomeJointSpace",
+        "nonBlocking_movePTPJointSpace",
+        "nonBlocking_movePTPLineEEF",
+        "nonBlocking_movePTPTransportPositionJointSpace",
+        "movePTP_ConditionalTorque_ArcXY_AC",
+        "movePTP_ConditionalTorque_ArcXZ_AC",
+        "movePTP_ConditionalTorque_ArcYZ_AC",
+        "movePTP_ConditionalTorque_Circ1OrientationInterpolation",
+        "movePTP_ConditionalTorque_HomeJointSpace",
+        "movePTP_ConditionalTorque_JointSpace",
+        "movePTP_ConditionalTorque_LineEEF",
+        "movePTP_ConditionalTorque_LineEefRelBase",
+        "movePTP_ConditionalTorque_TransportPositionJointSpace",
+        "setBlueOff",
+        "setBlueOn",
+        "setPin1Off",
+        "setPin1On",
+        "setPin2Off",
+        "setPin2On",
+        "setPin11Off",
+        "setPin11On",
+        "setPin12Off",
+        "setPin12On",
+        "getEEF_Force",
+        "getEEF_Moment",
+        "getEEFCartesianOrientation",
+        "getEEFCartesianPosition",
+        "getEEFPos",
+        "getJointsExternalTorques",
+        "getJointsMeasuredTorques",
+        "getJointsPos",
+        "getMeasuredTorqueAtJoint",
+        "getExternalTorqueAtJoint",
+        "getEEFOrientationR",
+        "getEEFOrientationQuat",
+        "getPin3State",
+        "getPin4State",
+        "getPin10State",
+        "getPin13State",
+        "getPin16State",
+        "gen_DirectKinematics",
+        "gen_partialJacobeian",
+        "gen_InverseKinematics",
+        "gen_MassMatrix",
+        "gen_CoriolisMatrix",
+        "gen_CentrifugalMatrix",
+        "gen_GravityVector",
+        "gen_InverseDynamics",
+        "gen_DirectDynamics",
+        "gen_NullSpaceMatrix",
+        "startHandGuiding",
+        "startPreciseHandGuiding",
+        "performEventFunctionAtDoubleHit",
+        "eventFunctionAtDoubleHit",
+        "moveWaitForDTWhenInterrupted",
+        # iiwaPy3 spellings
+        "movePTPCirc1OrintationInter",
+        "getEEFCartizianPosition",
+        "getEEFCartizianOrientation",
+        "sendJointsPositionsGetMTorque",
+        "sendJointsPositionsGetExTorque",
+        "sendJointsPositionsGetActualEEFpos",
+        "sendJointsPositionsGetEEF_Force_rel_EEF",
+        "sendEEfPositionGetExTorque",
+        "sendEEfPositionGetActualJpos",
+        "sendEEfPositionGetActualEEFpos",
+        "sendEEfPositionGetEEF_Force_rel_EEF",
+        "sendEEfPositionGetMTorque",
+        "preciseHandGuiding",
+        "close",
+    ):
         assert callable(getattr(client, name)), name
     assert "movePTPJointSpace" in KST_NAMES
 
@@ -197,8 +283,11 @@ def test_torque_conditional_motions(client):
     assert client.movePTP_ConditionalTorque_LineEefRelBase([0, 0, 0.02], 0.2, {1: (-300, 300)}) is True
     Ta = client.getEEFPos()
     assert client.movePTP_ConditionalTorque_ArcXY_AC(np.pi / 4, Ta[:2, 3] + (0.03, 0), 0.2, {1: (-300, 300)}) is True
-    np.testing.assert_allclose(client.getEEFPos()[:3, 3], Ta[:3, 3] + 0.03 * np.array(
-        [1 - np.cos(np.pi / 4), -np.sin(np.pi / 4), 0]), atol=1.5e-3)
+    np.testing.assert_allclose(
+        client.getEEFPos()[:3, 3],
+        Ta[:3, 3] + 0.03 * np.array([1 - np.cos(np.pi / 4), -np.sin(np.pi / 4), 0]),
+        atol=1.5e-3,
+    )
 
 
 def test_joint_streaming_with_every_feedback(client):
@@ -236,8 +325,10 @@ def test_cartesian_streaming_with_every_feedback(client):
         T[2, 3] -= 0.0001
         pose = client.sendEEfPositionGetActualEEFpos(T)
     assert pose.shape == (4, 4)
-    pose = settle(lambda: client.sendEEfPositionGetActualEEFpos(T),  # hold the last target until it is reached
-                  lambda p: np.abs(p[:3, 3] - T[:3, 3]).max() < 1e-4 and np.abs(p[:3, :3] - T[:3, :3]).max() < 1e-3)
+    pose = settle(
+        lambda: client.sendEEfPositionGetActualEEFpos(T),  # hold the last target until it is reached
+        lambda p: np.abs(p[:3, 3] - T[:3, 3]).max() < 1e-4 and np.abs(p[:3, :3] - T[:3, :3]).max() < 1e-3,
+    )
     np.testing.assert_allclose(pose[:3, 3], T0[:3, 3] + (0, 0, -0.01), atol=1e-4)  # 1 cm down, in metres
     np.testing.assert_allclose(pose[:3, :3], T0[:3, :3], atol=1e-3)
     assert client.sendEEfPosition(T) is None
@@ -371,18 +462,18 @@ def test_a_control_cycle_takes_the_joints_from_the_streamed_reply(server, twin):
         c.start_joint_servo()
         q = c.joint_positions()
         c.command_joint_positions(q)
-        c.step()                                  # the reply carried the joints, then it waited 50 ms at most
+        c.step()  # the reply carried the joints, then it waited 50 ms at most
         n = c.requests
         np.testing.assert_array_equal(c.joint_positions(), c.latest_joint_positions())
-        assert c.requests == n                    # this cycle's measurement, no round trip
+        assert c.requests == n  # this cycle's measurement, no round trip
         time.sleep(0.11)
         q_now = c.joint_positions()
-        assert c.requests == n + 1                # two periods later: asked again
+        assert c.requests == n + 1  # two periods later: asked again
         np.testing.assert_allclose(q_now, q, atol=1e-3)
         c.stop_servo()
         n = c.requests
         c.joint_positions()
-        assert c.requests == n + 1                # no stream: always asked
+        assert c.requests == n + 1  # no stream: always asked
 
 
 def test_general_purpose_uses_safecobot_models(client):
@@ -391,8 +482,9 @@ def test_general_purpose_uses_safecobot_models(client):
     T, J = client.gen_DirectKinematics(q)
     np.testing.assert_allclose(T, sc.kinematics.tcp_pose(m, q))
     np.testing.assert_allclose(J, sc.kinematics.jacobian(m, q))
-    np.testing.assert_allclose(client.gen_partialJacobeian(q, 4, [0, 0, 0.1]),
-                               sc.kinematics.jacobian(m, q, link=4, point=[0, 0, 0.1]))
+    np.testing.assert_allclose(
+        client.gen_partialJacobeian(q, 4, [0, 0, 0.1]), sc.kinematics.jacobian(m, q, link=4, point=[0, 0, 0.1])
+    )
     r = client.gen_InverseKinematics(Q, T)
     assert r.success
     M = client.gen_MassMatrix(q)
@@ -400,7 +492,7 @@ def test_general_purpose_uses_safecobot_models(client):
     C = client.gen_CoriolisMatrix(q, qd)
     Cc = client.gen_CentrifugalMatrix(q)
     G = sc.dynamics.christoffel(m, q)
-    np.testing.assert_allclose(Cc @ qd ** 2, np.einsum("kii,i->k", G, qd ** 2), atol=1e-12)
+    np.testing.assert_allclose(Cc @ qd**2, np.einsum("kii,i->k", G, qd**2), atol=1e-12)
     g = client.gen_GravityVector(q)
     tau = client.gen_InverseDynamics(q, qd, np.zeros(7))
     np.testing.assert_allclose(tau, C @ qd + g, atol=1e-9)
@@ -535,9 +627,14 @@ def test_connect_errors_are_typed():
     s.close()
     with pytest.raises(ConnectionClosedError):
         KstClient("127.0.0.1", port, timeout=0.5)
-    for host, bad_port, what in (("", 30001, "host"), (None, 30001, "host"), ("127.0.0.1", 0, "port"),
-                                 ("127.0.0.1", 70000, "port"), ("127.0.0.1", "30001", "port"),
-                                 ("127.0.0.1", True, "port")):
+    for host, bad_port, what in (
+        ("", 30001, "host"),
+        (None, 30001, "host"),
+        ("127.0.0.1", 0, "port"),
+        ("127.0.0.1", 70000, "port"),
+        ("127.0.0.1", "30001", "port"),
+        ("127.0.0.1", True, "port"),
+    ):
         with pytest.raises(ModelError, match=f"the KST {what} must be"):
             KstClient(host, bad_port, connect=False)
 

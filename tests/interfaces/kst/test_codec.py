@@ -14,13 +14,29 @@ from safecobot.interfaces.kst import codec
 from safecobot.kinematics.rotations import matrix_from_quaternion_wxyz
 
 
-@pytest.mark.parametrize("x, text", [
-    (0.0, "0.0"), (-0.0, "-0.0"), (1.0, "1.0"), (-1.5707963267948966, "-1.5707963267948966"),
-    (math.pi, "3.141592653589793"), (1.2345e-4, "1.2345E-4"), (0.001, "0.001"), (1e7, "1.0E7"),
-    (9999999.0, "9999999.0"), (123456789.0, "1.23456789E8"), (100.0, "100.0"), (0.5, "0.5"),
-    (1e-10, "1.0E-10"), (float("nan"), "NaN"), (float("inf"), "Infinity"), (-float("inf"), "-Infinity"),
-    (500.124, "500.124"), (12.0, "12.0"),
-])
+@pytest.mark.parametrize(
+    "x, text",
+    [
+        (0.0, "0.0"),
+        (-0.0, "-0.0"),
+        (1.0, "1.0"),
+        (-1.5707963267948966, "-1.5707963267948966"),
+        (math.pi, "3.141592653589793"),
+        (1.2345e-4, "1.2345E-4"),
+        (0.001, "0.001"),
+        (1e7, "1.0E7"),
+        (9999999.0, "9999999.0"),
+        (123456789.0, "1.23456789E8"),
+        (100.0, "100.0"),
+        (0.5, "0.5"),
+        (1e-10, "1.0E-10"),
+        (float("nan"), "NaN"),
+        (float("inf"), "Infinity"),
+        (-float("inf"), "-Infinity"),
+        (500.124, "500.124"),
+        (12.0, "12.0"),
+    ],
+)
 def test_java_double_matches_java_double_to_string(x, text):
     assert codec.java_double(x) == text
 
@@ -31,10 +47,21 @@ def test_java_double_round_trips_through_the_java_parser(x):
     assert codec.parse_java_double(codec.java_double(x)) == x
 
 
-@pytest.mark.parametrize("token, value", [
-    ("1e-05", 1e-5), ("1E+16", 1e16), ("+1.0", 1.0), (".5", 0.5), ("2.", 2.0), ("1.0d", 1.0), ("3F", 3.0),
-    (" 7 ", 7.0), ("-0.0", -0.0), ("1.2345E-4", 1.2345e-4),
-])
+@pytest.mark.parametrize(
+    "token, value",
+    [
+        ("1e-05", 1e-5),
+        ("1E+16", 1e16),
+        ("+1.0", 1.0),
+        (".5", 0.5),
+        ("2.", 2.0),
+        ("1.0d", 1.0),
+        ("3F", 3.0),
+        (" 7 ", 7.0),
+        ("-0.0", -0.0),
+        ("1.2345E-4", 1.2345e-4),
+    ],
+)
 def test_parse_java_double_accepts_what_java_accepts(token, value):
     assert codec.parse_java_double(token) == value
 
@@ -113,11 +140,15 @@ def test_exact_command_bytes():
     assert codec.encode_cartesian_target(T, "joints").startswith(b"DcSeCarJP_500.0_")
     tool = codec.pose_from_wire([50, 25, 0, 0, 0, 0.5])
     assert codec.encode_tool(tool) == b"TFtrans_50.0_25.0_0.0_0.0_0.0_0.5\n"
-    assert codec.encode_impedance(1.0, [0, 0, 0], 900, 80, 50) == \
-        b"startSmartImpedneceJoints_1.0_0.0_0.0_0.0_900.0_80.0_50.0_\n"
+    assert (
+        codec.encode_impedance(1.0, [0, 0, 0], 900, 80, 50)
+        == b"startSmartImpedneceJoints_1.0_0.0_0.0_0.0_900.0_80.0_50.0_\n"
+    )
     assert codec.encode_precise_hand_guiding(1, 1.5, [0, 0, 0.1]) == b"preciseHandGuiding1_-1.5_0.0_0.0_0.1\n"
-    assert codec.encode_torque_conditions("inJS", [(1, -5, 5), (7, -2.5, 2.5)]) == \
-        b"doPTP!inJS_0.0_-5.0_5.0_6.0_-2.5_2.5_\n"
+    assert (
+        codec.encode_torque_conditions("inJS", [(1, -5, 5), (7, -2.5, 2.5)])
+        == b"doPTP!inJS_0.0_-5.0_5.0_6.0_-2.5_2.5_\n"
+    )
     assert codec.encode_joint_velocities([0.1] * 7, "pose").startswith(b"velJDCEEfP_0.1_")
     assert codec.encode_get_pin(10) == b"getPin10\n"
     assert codec.encode_set_output(11, True) == b"pin11on\n" and codec.encode_set_output("blue", False) == b"blueOff\n"
@@ -142,8 +173,9 @@ def test_encoders_refuse_bad_values():
 def test_reply_parsing():
     assert codec.reply_kind("done") == "done" and codec.reply_kind("nak") == "nak"
     assert codec.reply_kind("interrupted") == "interrupted" and codec.reply_kind("1") == "pin"
-    np.testing.assert_array_equal(codec.parse_values("0.0_-1.5707963267948966_1.2345E-4_", 3),
-                                  [0.0, -1.5707963267948966, 1.2345e-4])
+    np.testing.assert_array_equal(
+        codec.parse_values("0.0_-1.5707963267948966_1.2345E-4_", 3), [0.0, -1.5707963267948966, 1.2345e-4]
+    )
     T = codec.parse_pose_reply("500.0_0.0_600.0_3.141592653589793_0.0_3.141592653589793_")
     np.testing.assert_allclose(T[:3, 3], (0.5, 0.0, 0.6))
     assert codec.parse_pin_reply("1") is True and codec.parse_pin_reply("0") is False
@@ -165,6 +197,13 @@ def test_parse_command_classifies_like_the_server():
     assert codec.parse_command("doPTP!inJS_0_-1_1_").values == (0, -1, 1)
     assert codec.parse_command("endNow").name == "end"
     assert codec.parse_command("startSmartImpedanceJoints_1_0_0_0_900_80_50_").thread == "M"
-    for bad in ("hello", "jp_1_2_3", "jp_0_0_0_nan_0_0_0_", "jp_0_0_0_NaN_0_0_0_", "jRelVel_1,5_", "getJointsPositions_1"):
+    for bad in (
+        "hello",
+        "jp_1_2_3",
+        "jp_0_0_0_nan_0_0_0_",
+        "jp_0_0_0_NaN_0_0_0_",
+        "jRelVel_1,5_",
+        "getJointsPositions_1",
+    ):
         with pytest.raises(ProtocolError):
             codec.parse_command(bad)

@@ -32,7 +32,7 @@ def test_servo_joints_follows_the_lts_limiter_and_the_speed_limits():
     steps = np.diff(np.array(cmd), axis=0)
     np.testing.assert_allclose(steps[:, 0], twin.model.qd_max[0] * twin.period)  # capped by the speed limit
     dj = target[6] - cmd[0][6]
-    expected = LIMITER_CAP * (1 - np.exp(-(dj / LIMITER_WIDTH) ** 2))
+    expected = LIMITER_CAP * (1 - np.exp(-((dj / LIMITER_WIDTH) ** 2)))
     assert steps[0, 6] == pytest.approx(expected, rel=1e-9)  # small errors are attenuated
     assert steps[0, 6] < 0.05 * dj
     with pytest.raises(JointLimitError):

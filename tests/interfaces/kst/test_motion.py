@@ -122,7 +122,7 @@ def test_arc_frames_and_ellipse_geometry():
     poses = motion.ellipse_poses(T0, (0.05, 0.02), "xz", 0.1, 0.004)
     p = np.array([T[:3, 3] for T in poses])
     u, w = (p[:, 0] - 0.45) / 0.05, (p[:, 2] - 0.4) / 0.02
-    np.testing.assert_allclose(u ** 2 + w ** 2, 1.0, atol=1e-9)
+    np.testing.assert_allclose(u**2 + w**2, 1.0, atol=1e-9)
     np.testing.assert_allclose(p[-1], T0[:3, 3], atol=1e-9)
     with pytest.raises(ModelError):
         motion.ellipse_poses(T0, (0.05, -1), "xy", 0.1, 0.004)

@@ -42,13 +42,26 @@ def test_getters_reply_in_java_format(server, twin):
         assert "E" in codec.java_double(1.2345e-4)
 
 
-@pytest.mark.parametrize("bad", [
-    b"hello\n", b"jp_0.1_0_0_0_0_0\n", b"jp_0.1_0_0_x_0_0_0_\n", b"jp_0_0_0_nan_0_0_0_\n",
-    b"cArtixanPosition_1_2_3_4_5_abc_\n", b"DcSeCarJP_1,5_0_0_0_0_0_\n", b"jf_0_0_0_0_0_0_NaN_\n",
-    b"velJDC_9_0_0_0_0_0_0_\n", b"jp_3.5_0_0_0_0_0_0_\n", b"\x00\xff\xfe\n", b"TFtrans_1_2_3_4_5\n",
-    b"jRelVel_-1_\n", b"startSmartImpedneceJoints_20_0_0_0_900_80_50_\n", b"preciseHandGuiding1_1.5_0_0_0.1\n",
-    b"Eef_posX\n",
-])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        b"hello\n",
+        b"jp_0.1_0_0_0_0_0\n",
+        b"jp_0.1_0_0_x_0_0_0_\n",
+        b"jp_0_0_0_nan_0_0_0_\n",
+        b"cArtixanPosition_1_2_3_4_5_abc_\n",
+        b"DcSeCarJP_1,5_0_0_0_0_0_\n",
+        b"jf_0_0_0_0_0_0_NaN_\n",
+        b"velJDC_9_0_0_0_0_0_0_\n",
+        b"jp_3.5_0_0_0_0_0_0_\n",
+        b"\x00\xff\xfe\n",
+        b"TFtrans_1_2_3_4_5\n",
+        b"jRelVel_-1_\n",
+        b"startSmartImpedneceJoints_20_0_0_0_900_80_50_\n",
+        b"preciseHandGuiding1_1.5_0_0_0.1\n",
+        b"Eef_posX\n",
+    ],
+)
 def test_bad_input_is_answered_nak_and_the_server_keeps_serving(server, bad):
     with Raw(server.address) as r:
         assert r.ask(bad) == "nak"
@@ -115,8 +128,10 @@ def test_ptp_sends_two_dones_and_answers_fast_commands_during_it(server):
         t0 = time.monotonic()
         assert r.ask(b"doPTPinJS\n") == "done"
         seen = []  # answered during the motion: poll until it shows (it may start late on a loaded machine)
-        settle(lambda: seen.append(codec.parse_values(r.ask(b"getJointsPositions\n"), 7)[0]) or seen[-1],
-               lambda q0: q0 > Q[0] + 0.05)
+        settle(
+            lambda: seen.append(codec.parse_values(r.ask(b"getJointsPositions\n"), 7)[0]) or seen[-1],
+            lambda q0: q0 > Q[0] + 0.05,
+        )
         r.send(b"Eef_pos\n")  # main thread: answered after the motion
         assert r.line(30.0) == "done"
         elapsed = time.monotonic() - t0
@@ -180,8 +195,10 @@ def test_servo_mode_defers_main_thread_commands_until_stop(server):
         target = Q + np.array([0, 0, 0, 0, 0, 0, 0.05])
         for _ in range(200):
             fb = codec.parse_values(r.ask(jp("jpJP", target)), 7)
-        fb = settle(lambda: codec.parse_values(r.ask(jp("jpJP", target)), 7),  # the server may lag: wait for it
-                    lambda fb: np.abs(fb - target).max() < 2e-4)
+        fb = settle(
+            lambda: codec.parse_values(r.ask(jp("jpJP", target)), 7),  # the server may lag: wait for it
+            lambda fb: np.abs(fb - target).max() < 2e-4,
+        )
         np.testing.assert_allclose(fb, target, atol=2e-4)
         r.send(b"Eef_pos\n")
         assert r.silent(0.1)  # the main thread is in the servo loop

@@ -25,18 +25,26 @@ def scans(draw):
     mm = draw(arrays(np.int64, n, elements=st.integers(0, 65535)))
     bits = draw(st.sampled_from([8, 16]))
     rssi = draw(st.none() | arrays(np.int64, n, elements=st.integers(0, (1 << bits) - 1)))
-    return dict(ranges_m=mm / 1000.0, rssi=rssi, rssi_bits=bits,
-                dialect=draw(st.sampled_from(list(Dialect))), command=draw(st.sampled_from(["sSN", "sRA"])),
-                telegram_counter=draw(st.integers(0, 0xFFFF)), scan_counter=draw(st.integers(0, 0xFFFF)),
-                time_since_startup_us=draw(st.integers(0, 2**32 - 1)),
-                time_of_transmission_us=draw(st.integers(0, 2**32 - 1)),
-                serial_number=draw(st.integers(0, 2**32 - 1)), device_status=(0, draw(st.integers(0, 1))),
-                output_status=(draw(st.integers(0, 255)), 0),
-                angular_step=None if n in (271, 811) else draw(st.integers(1, 20000)),
-                start_angle=draw(st.integers(-450000, 450000)),
-                encoders=draw(st.lists(st.tuples(st.integers(0, 2**32 - 1), st.integers(0, 65535)), max_size=2)),
-                name=draw(st.none() | printable), comment=draw(st.none() | printable),
-                time=draw(st.none() | st.datetimes(dt.datetime(2000, 1, 1), dt.datetime(2099, 12, 31))))
+    return dict(
+        ranges_m=mm / 1000.0,
+        rssi=rssi,
+        rssi_bits=bits,
+        dialect=draw(st.sampled_from(list(Dialect))),
+        command=draw(st.sampled_from(["sSN", "sRA"])),
+        telegram_counter=draw(st.integers(0, 0xFFFF)),
+        scan_counter=draw(st.integers(0, 0xFFFF)),
+        time_since_startup_us=draw(st.integers(0, 2**32 - 1)),
+        time_of_transmission_us=draw(st.integers(0, 2**32 - 1)),
+        serial_number=draw(st.integers(0, 2**32 - 1)),
+        device_status=(0, draw(st.integers(0, 1))),
+        output_status=(draw(st.integers(0, 255)), 0),
+        angular_step=None if n in (271, 811) else draw(st.integers(1, 20000)),
+        start_angle=draw(st.integers(-450000, 450000)),
+        encoders=draw(st.lists(st.tuples(st.integers(0, 2**32 - 1), st.integers(0, 65535)), max_size=2)),
+        name=draw(st.none() | printable),
+        comment=draw(st.none() | printable),
+        time=draw(st.none() | st.datetimes(dt.datetime(2000, 1, 1), dt.datetime(2099, 12, 31))),
+    )
 
 
 @given(scans())
@@ -50,8 +58,17 @@ def test_round_trip_every_field(kw):
     else:
         np.testing.assert_array_equal(s.rssi, kw["rssi"])
         assert s.rssi_bits == kw["rssi_bits"]
-    for key in ("telegram_counter", "scan_counter", "time_since_startup_us", "time_of_transmission_us",
-                "serial_number", "device_status", "output_status", "name", "comment"):
+    for key in (
+        "telegram_counter",
+        "scan_counter",
+        "time_since_startup_us",
+        "time_of_transmission_us",
+        "serial_number",
+        "device_status",
+        "output_status",
+        "name",
+        "comment",
+    ):
         assert getattr(s, key) == kw[key], key
     assert s.encoders == tuple(Encoder(*e) for e in kw["encoders"])
     assert s.time == (None if kw["time"] is None else ScanTime.from_datetime(kw["time"]))
@@ -66,11 +83,13 @@ def test_tim5xx_defaults_and_field_values():
     assert np.rad2deg(s.angles_rad[[0, 405]]) == pytest.approx([-135.0, -0.0135])
     assert measurement_frequency_field(15.0, 10000) == 0x36 and measurement_frequency_field(15.0, 3333) == 0xA2
     frame = build_lmdscandata(np.full(271, 1.0), dialect=Dialect.COLA_A)
-    assert frame.startswith(b"\x02sSN LMDscandata 1 1 0 0 0 0 0 0 0 0 0 0 0 0 5DC 36 0 1 DIST1 3F800000 00000000 "
-                            b"FFF92230 2710 10F 3E8 3E8")
-    assert frame.endswith(b" 0 0 0 0 0 0\x03")               # no 8-bit channel, then the trailer 0 0 0 0 0
-    assert decode_frame(build_lmdscandata([1.0], angular_step=100, framed=True, dialect=Dialect.COLA_B)).payload \
-        == build_lmdscandata([1.0], angular_step=100, framed=False, dialect=Dialect.COLA_B)
+    assert frame.startswith(
+        b"\x02sSN LMDscandata 1 1 0 0 0 0 0 0 0 0 0 0 0 0 5DC 36 0 1 DIST1 3F800000 00000000 FFF92230 2710 10F 3E8 3E8"
+    )
+    assert frame.endswith(b" 0 0 0 0 0 0\x03")  # no 8-bit channel, then the trailer 0 0 0 0 0
+    assert decode_frame(
+        build_lmdscandata([1.0], angular_step=100, framed=True, dialect=Dialect.COLA_B)
+    ).payload == build_lmdscandata([1.0], angular_step=100, framed=False, dialect=Dialect.COLA_B)
 
 
 def test_millimetre_rounding():
@@ -78,16 +97,19 @@ def test_millimetre_rounding():
     np.testing.assert_array_equal(s.ranges_m, [0.0, 1.234, 1.235, 0.001])
 
 
-@pytest.mark.parametrize("ranges, exc", [
-    (np.array([1.0, np.nan]), NonFiniteError),
-    (np.array([1.0, np.inf]), NonFiniteError),
-    (np.array([1.0, -0.1]), TelegramError),
-    (np.array([1.0, 70.0]), TelegramError),
-    (np.array([1.0, 0.0001]), TelegramError),          # positive but rounds to "no echo"
-    (np.zeros((2, 2)), InputShapeError),
-    (np.zeros(0), InputShapeError),
-    (np.zeros(7), InputShapeError),                    # not a TiM grid and no angular_step
-])
+@pytest.mark.parametrize(
+    "ranges, exc",
+    [
+        (np.array([1.0, np.nan]), NonFiniteError),
+        (np.array([1.0, np.inf]), NonFiniteError),
+        (np.array([1.0, -0.1]), TelegramError),
+        (np.array([1.0, 70.0]), TelegramError),
+        (np.array([1.0, 0.0001]), TelegramError),  # positive but rounds to "no echo"
+        (np.zeros((2, 2)), InputShapeError),
+        (np.zeros(0), InputShapeError),
+        (np.zeros(7), InputShapeError),  # not a TiM grid and no angular_step
+    ],
+)
 def test_bad_ranges_are_refused(ranges, exc):
     with pytest.raises(exc):
         build_lmdscandata(ranges)

@@ -28,10 +28,14 @@ DIALECTS = [Dialect.COLA_A, Dialect.COLA_B]
 def test_device_info_login_and_configuration(server, dialect):
     with TimClient(*server.address, dialect=dialect, timeout=1.0) as tim:
         info = tim.device_info()
-        assert (info.device_type, info.firmware_version, info.serial_number, info.device_state) == \
-            ("TiM561", "V2.60", "17250140", 1)
+        assert (info.device_type, info.firmware_version, info.serial_number, info.device_state) == (
+            "TiM561",
+            "V2.60",
+            "17250140",
+            1,
+        )
         assert tim.output_range() == (3333, -450000, 2250000)
-        with pytest.raises(SopasError) as denied:                # writing needs level 3
+        with pytest.raises(SopasError) as denied:  # writing needs level 3
             tim.set_scan_config(ScanDataConfig(remission=1))
         assert denied.value.code == 10 and denied.value.name == "Sopas_Error_VARIABLE_WRITE_ACCESSDENIED"
         assert "sWN LMDscandatacfg" in str(denied.value)
@@ -60,7 +64,7 @@ def test_sopas_errors_carry_the_sopas_name(server, dialect):
         with pytest.raises(SopasError) as e:
             tim.start_measurement()
         assert e.value.name == "Sopas_Error_METHODIN_ACCESSDENIED"
-        assert tim.device_state() == 1                           # the connection still works
+        assert tim.device_state() == 1  # the connection still works
 
 
 @pytest.mark.parametrize("dialect", DIALECTS)
@@ -75,7 +79,7 @@ def test_stream_at_15_hz_with_counters(dialect):
             assert not tim.streaming
             with pytest.raises(StaleScanError, match="no stream started"):
                 tim.read_scan(timeout=0.2)
-    assert elapsed > 5 / 15                       # paced at 15 Hz, never faster (the first scan comes at once or soon)
+    assert elapsed > 5 / 15  # paced at 15 Hz, never faster (the first scan comes at once or soon)
     assert [s.telegram_counter for s in scans] == list(range(1, 8))
     assert np.all(np.diff([s.scan_counter for s in scans]) == 1)
     dt_us = np.diff([s.time_since_startup_us for s in scans])
@@ -83,15 +87,15 @@ def test_stream_at_15_hz_with_counters(dialect):
     assert np.all(dt_us > 0.8e6 / 15) and abs(np.median(dt_us) - 1e6 / 15) < 0.2e6 / 15
     assert all(s.frequency_hz == 15.0 and s.command == "sSN" for s in scans)
     moving = [int(np.flatnonzero(s.ranges_m == 1.5)[0]) for s in scans]
-    assert np.all(np.diff(moving) == 1)                           # the synthetic object moves one beam per scan
+    assert np.all(np.diff(moving) == 1)  # the synthetic object moves one beam per scan
 
 
 def test_replies_are_found_between_streamed_scans(server):
     with TimClient(*server.address, timeout=1.0) as tim:
         tim.start_stream()
-        time.sleep(0.05)                                          # scans pile up in front of the reply
+        time.sleep(0.05)  # scans pile up in front of the reply
         assert tim.serial_number() == "17250140"
-        assert tim.read_scan().telegram_counter == 1              # none was lost
+        assert tim.read_scan().telegram_counter == 1  # none was lost
         polled = tim.poll()
         assert polled.command == "sRA"
 
@@ -99,9 +103,9 @@ def test_replies_are_found_between_streamed_scans(server):
 def test_stale_stream_raises_stale_scan_error(server):
     with TimClient(*server.address, timeout=1.0) as tim:
         tim.login()
-        tim.stop_measurement()                                   # the device stops producing scans
+        tim.stop_measurement()  # the device stops producing scans
         tim.start_stream()
-        while True:                                               # drain what was measured before
+        while True:  # drain what was measured before
             try:
                 tim.read_scan(timeout=0.1)
             except StaleScanError as exc:

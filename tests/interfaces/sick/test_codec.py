@@ -16,7 +16,7 @@ def test_cola_a_numbers_hex_and_signed_decimal():
     assert r.uint(32, "f") == 1500
     assert r.uint(16, "p") == 500
     assert r.int(32, "d") == -45
-    assert r.int(32, "start angle") == -450000          # hex of a signed field: two's complement
+    assert r.int(32, "start angle") == -450000  # hex of a signed field: two's complement
     assert r.float32("scale") == 1.0
     assert r.float32("decimal float") == 1.5
     assert r.uint(8, "lower-case hex") == 255
@@ -31,23 +31,26 @@ def test_cola_a_string_with_spaces_and_empty_string():
     assert r.uint(16, "next") == 1
 
 
-@pytest.mark.parametrize("text, call, reason", [
-    (b"", lambda r: r.uint(16, "x"), "truncated"),
-    (b"12  3", lambda r: (r.uint(16, "a"), r.uint(16, "b")), "syntax"),
-    (b"G1", lambda r: r.uint(16, "x"), "syntax"),
-    (b"0x10", lambda r: r.uint(16, "x"), "syntax"),
-    (b"1_0", lambda r: r.uint(16, "x"), "syntax"),
-    (b"10000", lambda r: r.uint(16, "x"), "range"),
-    (b"-1", lambda r: r.uint(16, "x"), "range"),
-    (b"+70000", lambda r: r.uint(16, "x"), "range"),
-    (b"+2147483648", lambda r: r.int(32, "x"), "range"),
-    (b"7FC00000", lambda r: r.float32("x"), "range"),       # NaN bits
-    (b"7F800000", lambda r: r.float32("x"), "range"),       # +inf bits
-    (b"B not", lambda r: r.string("name"), "truncated"),
-    (b"3 abcd", lambda r: r.string("name"), "syntax"),      # longer than its length
-    (b"1 2", lambda r: (r.uint(8, "a"), r.expect_end()), "trailing"),
-    (b"DIST", lambda r: r.fixed(5, "content"), "syntax"),
-])
+@pytest.mark.parametrize(
+    "text, call, reason",
+    [
+        (b"", lambda r: r.uint(16, "x"), "truncated"),
+        (b"12  3", lambda r: (r.uint(16, "a"), r.uint(16, "b")), "syntax"),
+        (b"G1", lambda r: r.uint(16, "x"), "syntax"),
+        (b"0x10", lambda r: r.uint(16, "x"), "syntax"),
+        (b"1_0", lambda r: r.uint(16, "x"), "syntax"),
+        (b"10000", lambda r: r.uint(16, "x"), "range"),
+        (b"-1", lambda r: r.uint(16, "x"), "range"),
+        (b"+70000", lambda r: r.uint(16, "x"), "range"),
+        (b"+2147483648", lambda r: r.int(32, "x"), "range"),
+        (b"7FC00000", lambda r: r.float32("x"), "range"),  # NaN bits
+        (b"7F800000", lambda r: r.float32("x"), "range"),  # +inf bits
+        (b"B not", lambda r: r.string("name"), "truncated"),
+        (b"3 abcd", lambda r: r.string("name"), "syntax"),  # longer than its length
+        (b"1 2", lambda r: (r.uint(8, "a"), r.expect_end()), "trailing"),
+        (b"DIST", lambda r: r.fixed(5, "content"), "syntax"),
+    ],
+)
 def test_cola_a_errors_name_the_field_and_the_reason(text, call, reason):
     with pytest.raises(TelegramError) as info:
         call(TokenReader(text, "test"))
@@ -102,16 +105,21 @@ def test_writers_refuse_values_that_do_not_fit():
 
 def test_token_writer_style_matches_the_device():
     w = TokenWriter().uint(1, 16).uint(0xD05, 32).int(-450000, 32).int(0x225510, 32)
-    assert w.payload() == b"1 D05 FFF92230 225510"          # as in "sRA LMPoutputRange 1 D05 FFF92230 225510"
+    assert w.payload() == b"1 D05 FFF92230 225510"  # as in "sRA LMPoutputRange 1 D05 FFF92230 225510"
     assert TokenWriter().int(500, 16, decimal=True).int(-5, 16, decimal=True).payload() == b"+500 -5"
     assert TokenWriter().float32(1.0).float32(0.0).payload() == b"3F800000 00000000"
     assert TokenWriter().string("not defined").string("").uint(0, 16).payload() == b"B not defined 0 0"
 
 
-values = st.tuples(st.integers(0, 255), st.integers(0, 65535), st.integers(0, 2**32 - 1),
-                   st.integers(-2**31, 2**31 - 1), st.floats(-1e6, 1e6, width=32),
-                   st.text(st.characters(min_codepoint=32, max_codepoint=126), max_size=20),
-                   st.lists(st.integers(0, 65535), max_size=20))
+values = st.tuples(
+    st.integers(0, 255),
+    st.integers(0, 65535),
+    st.integers(0, 2**32 - 1),
+    st.integers(-(2**31), 2**31 - 1),
+    st.floats(-1e6, 1e6, width=32),
+    st.text(st.characters(min_codepoint=32, max_codepoint=126), max_size=20),
+    st.lists(st.integers(0, 65535), max_size=20),
+)
 
 
 @given(values)

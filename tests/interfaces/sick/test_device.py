@@ -40,7 +40,7 @@ def dev():
 def test_identity_reads_cola_a(dev):
     s = Session()
     assert one(dev, s, b"sRN DeviceIdent").body == b"6 TiM561 5 V2.60"
-    assert one(dev, s, b"sRI0").body == b"6 TiM561 5 V2.60"          # uos/sick_tim
+    assert one(dev, s, b"sRI0").body == b"6 TiM561 5 V2.60"  # uos/sick_tim
     assert one(dev, s, b"sRN SerialNumber").body == b"8 17250140"
     assert one(dev, s, b"sRN FirmwareVersion").body == b"5 V2.60"
     assert one(dev, s, b"sRN SCdevicestate").body == b"1"
@@ -55,7 +55,8 @@ def test_identity_reads_cola_b_match_the_real_log(dev):
     s = Session()
     assert ask(dev, s, b"sRN FirmwareVersion", B)[1].payloads[0] == b"sRA FirmwareVersion \x00\x05V2.60"
     assert ask(dev, s, b"sRN LMPoutputRange", B)[1].payloads[0] == (
-        b"sRA LMPoutputRange \x00\x01\x00\x00\x0d\x05\xff\xf9\x22\x30\x00\x22\x55\x10")
+        b"sRA LMPoutputRange \x00\x01\x00\x00\x0d\x05\xff\xf9\x22\x30\x00\x22\x55\x10"
+    )
     assert ask(dev, s, b"sRN LocationName", B)[1].payloads[0] == b"sRA LocationName \x00\x0bnot defined"
     assert ask(dev, s, b"sRI\x00\x00", B)[1].payloads[0] == b"sRA\x00\x00\x00\x06TiM561\x00\x05V2.60"
 
@@ -65,31 +66,34 @@ def test_login_levels_and_passwords(dev):
     assert one(dev, s, b"sMN SetAccessMode 03 12345678").body == b"0" and s.access_level == 0
     assert one(dev, s, b"sMN SetAccessMode 3 F4724744").body == b"1" and s.access_level == 3
     assert one(dev, s, b"sMN SetAccessMode 04 81BE23AA").body == b"1" and s.access_level == 4
-    assert one(dev, s, b"sMN Run").body == b"1" and s.access_level == 0          # Run logs out
+    assert one(dev, s, b"sMN Run").body == b"1" and s.access_level == 0  # Run logs out
     binary = b"sMN SetAccessMode \x03\xf4\x72\x47\x44"
     assert ask(dev, s, binary, B)[1].payloads[0] == b"sAN SetAccessMode \x01"
 
 
-@pytest.mark.parametrize("request_, expected", [
-    (b"sWN LMDscandatacfg 01 00 1 0 0 00 00 0 0 0 1 1", 10),   # write without login
-    (b"sMN LMCstartmeas", 1),                                   # method without login
-    (b"sMN mEEwriteall", 1),
-    (b"sMN mSCreboot", 1),
-    (b"sRN NoSuchVariable", 3),
-    (b"sWN NoSuchVariable 1", 3),
-    (b"sWN SerialNumber 1 A", 10),                              # read-only variable
-    (b"sMN NoSuchMethod", 2),
-    (b"sEN NoSuchEvent 1", 15),
-    (b"sXY LMDscandata", 12),
-    (b"sRA LMDscandata", 12),                                   # a reply type is no request
-    (b"sRI 5", 3),
-    (b"sEN LMDscandata 2", 4),
-    (b"sEN LMDscandata", 8),                                    # parameter missing
-    (b"sEN LMDscandata 1 1", 7),                                # one too many
-    (b"sEN LMDscandata Q", 17),                                 # not a number
-    (b"sEN LMDscandata 100", 16),                               # does not fit uint8
-    (b"sRN LMDscandata 1", 7),
-])
+@pytest.mark.parametrize(
+    "request_, expected",
+    [
+        (b"sWN LMDscandatacfg 01 00 1 0 0 00 00 0 0 0 1 1", 10),  # write without login
+        (b"sMN LMCstartmeas", 1),  # method without login
+        (b"sMN mEEwriteall", 1),
+        (b"sMN mSCreboot", 1),
+        (b"sRN NoSuchVariable", 3),
+        (b"sWN NoSuchVariable 1", 3),
+        (b"sWN SerialNumber 1 A", 10),  # read-only variable
+        (b"sMN NoSuchMethod", 2),
+        (b"sEN NoSuchEvent 1", 15),
+        (b"sXY LMDscandata", 12),
+        (b"sRA LMDscandata", 12),  # a reply type is no request
+        (b"sRI 5", 3),
+        (b"sEN LMDscandata 2", 4),
+        (b"sEN LMDscandata", 8),  # parameter missing
+        (b"sEN LMDscandata 1 1", 7),  # one too many
+        (b"sEN LMDscandata Q", 17),  # not a number
+        (b"sEN LMDscandata 100", 16),  # does not fit uint8
+        (b"sRN LMDscandata 1", 7),
+    ],
+)
 def test_refusals_have_the_right_sopas_code(dev, request_, expected):
     assert code(one(dev, Session(), request_)) == expected
 
@@ -103,11 +107,19 @@ def test_configuration_writes_need_level_3_and_are_checked(dev):
     one(dev, s, b"sMN SetAccessMode 03 F4724744")
     assert one(dev, s, b"sWN LMDscandatacfg 01 00 1 1 0 00 00 0 1 0 1 +2").kind == "sWA"
     assert one(dev, s, b"sRN LMDscandatacfg").body == b"1 0 1 1 0 0 0 0 1 0 1 2"
-    for bad in (b"sWN LMDscandatacfg 02 00 1 0 0 00 00 0 0 0 1 1", b"sWN LMDscandatacfg 01 00 2 0 0 00 00 0 0 0 1 1",
-                b"sWN LMDscandatacfg 01 00 1 0 0 00 00 1 0 0 1 1", b"sWN LMDscandatacfg 01 00 1 0 0 00 00 0 0 0 1 0",
-                b"sWN LMPoutputRange 1 2710 FFF92230 225510", b"sWN LMPoutputRange 2 D05 FFF92230 225510",
-                b"sWN LMPoutputRange 1 D05 FFF00000 225510", b"sWN LMPoutputRange 1 D05 0 -1",
-                b"sWN EIHstCola 2", b"sWN LFPparticle 3 +500", b"sWN LFPmeanfilter 1 +0 0"):
+    for bad in (
+        b"sWN LMDscandatacfg 02 00 1 0 0 00 00 0 0 0 1 1",
+        b"sWN LMDscandatacfg 01 00 2 0 0 00 00 0 0 0 1 1",
+        b"sWN LMDscandatacfg 01 00 1 0 0 00 00 1 0 0 1 1",
+        b"sWN LMDscandatacfg 01 00 1 0 0 00 00 0 0 0 1 0",
+        b"sWN LMPoutputRange 1 2710 FFF92230 225510",
+        b"sWN LMPoutputRange 2 D05 FFF92230 225510",
+        b"sWN LMPoutputRange 1 D05 FFF00000 225510",
+        b"sWN LMPoutputRange 1 D05 0 -1",
+        b"sWN EIHstCola 2",
+        b"sWN LFPparticle 3 +500",
+        b"sWN LFPmeanfilter 1 +0 0",
+    ):
         assert code(one(dev, s, bad)) == 4, bad
     assert one(dev, s, b"sWN LMPoutputRange 1 D05 -450000 +450000").kind == "sWA"
     assert one(dev, s, b"sRN LMPoutputRange").body == b"1 D05 FFF92230 6DDD0"
@@ -124,7 +136,7 @@ def test_configuration_writes_need_level_3_and_are_checked(dev):
 def test_poll_applies_output_range_and_scan_config(dev):
     s = Session()
     one(dev, s, b"sMN SetAccessMode 03 F4724744")
-    one(dev, s, b"sWN LMPoutputRange 1 D05 -450000 +450000")       # -45 .. +45 deg SICK = -135 .. -45 ROS
+    one(dev, s, b"sWN LMPoutputRange 1 D05 -450000 +450000")  # -45 .. +45 deg SICK = -135 .. -45 ROS
     one(dev, s, b"sWN LMDscandatacfg 01 00 1 1 0 00 00 0 1 1 1 1")  # 16-bit RSSI, name, comment, time
     msgs, _ = ask(dev, s, b"sRN LMDscandata", B)
     scan = parse_lmdscandata(build_payload(msgs[0].kind, msgs[0].name, msgs[0].body, B), dialect=B)
@@ -171,12 +183,12 @@ def test_scan_counter_wraps_and_repeated_index_is_skipped():
 
 def test_scans_are_stamped_at_their_measurement_time_on_the_device_clock():
     now = [100.0]
-    d = TimDevice(271, clock=lambda: now[0])                       # powered on at t = 100 s
+    d = TimDevice(271, clock=lambda: now[0])  # powered on at t = 100 s
     now[0] = 100.5
     assert d.time_us() == 500_000 and d.time_us(at=100.25) == 250_000
     assert d.accept_scan(np.ones(271), measured_at=100.125).time_us == 125_000
-    assert d.accept_scan(np.ones(271)).time_us == 500_000            # now, without a measurement time
-    assert d.time_us(at=100.0 + 2**32 / 1e6 + 1e-6) == 1               # uint32 wraps as on the device
+    assert d.accept_scan(np.ones(271)).time_us == 500_000  # now, without a measurement time
+    assert d.time_us(at=100.0 + 2**32 / 1e6 + 1e-6) == 1  # uint32 wraps as on the device
 
 
 def test_stream_output_rate_sends_every_nth_scan(dev):
@@ -187,13 +199,16 @@ def test_stream_output_rate_sends_every_nth_scan(dev):
     assert [dev.stream_due(s) for _ in range(7)] == [True, False, False, True, False, False, True]
 
 
-@pytest.mark.parametrize("scan, exc", [
-    (SourceScan(np.ones(10)), InputShapeError),
-    (SourceScan(np.full(811, np.nan)), NonFiniteError),
-    (SourceScan(-np.ones(811)), ModelError),
-    (SourceScan(np.ones(811), np.full(811, 300)), ModelError),
-    ("not a scan", Exception),
-])
+@pytest.mark.parametrize(
+    "scan, exc",
+    [
+        (SourceScan(np.ones(10)), InputShapeError),
+        (SourceScan(np.full(811, np.nan)), NonFiniteError),
+        (SourceScan(-np.ones(811)), ModelError),
+        (SourceScan(np.ones(811), np.full(811, 300)), ModelError),
+        ("not a scan", Exception),
+    ],
+)
 def test_bad_scans_from_the_source_are_refused(scan, exc):
     with pytest.raises(exc):
         TimDevice(811).accept_scan(scan)

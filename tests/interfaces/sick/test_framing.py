@@ -30,18 +30,27 @@ def _b(kind, name, fill=None):
 
 # CoLa B bytes of the sensors-and-safety spec §1.3 table, written out in full there.
 SPEC_FRAMES = {
-    "SetAccessMode": (lambda: _b("sMN", "SetAccessMode", lambda w: w.uint(3, 8).uint(0xF4724744, 32)),
-                      "02 02 02 02 00 00 00 17 73 4D 4E 20 53 65 74 41 63 63 65 73 73 4D 6F 64 65 20 "
-                      "03 F4 72 47 44 B3"),
-    "SCdevicestate": (lambda: _b("sRN", "SCdevicestate"),
-                      "02 02 02 02 00 00 00 11 73 52 4E 20 53 43 64 65 76 69 63 65 73 74 61 74 65 30"),
+    "SetAccessMode": (
+        lambda: _b("sMN", "SetAccessMode", lambda w: w.uint(3, 8).uint(0xF4724744, 32)),
+        "02 02 02 02 00 00 00 17 73 4D 4E 20 53 65 74 41 63 63 65 73 73 4D 6F 64 65 20 03 F4 72 47 44 B3",
+    ),
+    "SCdevicestate": (
+        lambda: _b("sRN", "SCdevicestate"),
+        "02 02 02 02 00 00 00 11 73 52 4E 20 53 43 64 65 76 69 63 65 73 74 61 74 65 30",
+    ),
     "Run": (lambda: _b("sMN", "Run"), "02 02 02 02 00 00 00 07 73 4D 4E 20 52 75 6E 19"),
-    "poll": (lambda: _b("sRN", "LMDscandata"),
-             "02 02 02 02 00 00 00 0F 73 52 4E 20 4C 4D 44 73 63 61 6E 64 61 74 61 05"),
-    "stream on": (lambda: _b("sEN", "LMDscandata", lambda w: w.uint(1, 8)),
-                  "02 02 02 02 00 00 00 11 73 45 4E 20 4C 4D 44 73 63 61 6E 64 61 74 61 20 01 33"),
-    "stream off": (lambda: _b("sEN", "LMDscandata", lambda w: w.uint(0, 8)),
-                   "02 02 02 02 00 00 00 11 73 45 4E 20 4C 4D 44 73 63 61 6E 64 61 74 61 20 00 32"),
+    "poll": (
+        lambda: _b("sRN", "LMDscandata"),
+        "02 02 02 02 00 00 00 0F 73 52 4E 20 4C 4D 44 73 63 61 6E 64 61 74 61 05",
+    ),
+    "stream on": (
+        lambda: _b("sEN", "LMDscandata", lambda w: w.uint(1, 8)),
+        "02 02 02 02 00 00 00 11 73 45 4E 20 4C 4D 44 73 63 61 6E 64 61 74 61 20 01 33",
+    ),
+    "stream off": (
+        lambda: _b("sEN", "LMDscandata", lambda w: w.uint(0, 8)),
+        "02 02 02 02 00 00 00 11 73 45 4E 20 4C 4D 44 73 63 61 6E 64 61 74 61 20 00 32",
+    ),
 }
 
 # (frame, payload length, checksum) of the other requests in the table and the real start-up log.
@@ -55,10 +64,20 @@ SPEC_LENGTHS = [
     (lambda: _b("sRN", "ODpwrc"), 0x0A, 0x52),
     (lambda: _b("sRN", "LocationName"), 0x10, 0x55),
     (lambda: _b("sRN", "LMDscandatacfg"), 0x12, 0x67),
-    (lambda: _b("sWN", "LMPoutputRange", lambda w: w.uint(1, 16).uint(0xD05, 32).int(-450000, 32).int(0x225510, 32)),
-     0x21, 0x01),
-    (lambda: _b("sWN", "LMDscandatacfg", lambda w: [w.uint(v, 8) for v in (1, 0, 1, 0, 0, 0, 0, 0, 0, 0, 1)]
-                and w.uint(1, 16)), 0x20, 0x42),
+    (
+        lambda: _b("sWN", "LMPoutputRange", lambda w: w.uint(1, 16).uint(0xD05, 32).int(-450000, 32).int(0x225510, 32)),
+        0x21,
+        0x01,
+    ),
+    (
+        lambda: _b(
+            "sWN",
+            "LMDscandatacfg",
+            lambda w: [w.uint(v, 8) for v in (1, 0, 1, 0, 0, 0, 0, 0, 0, 0, 1)] and w.uint(1, 16),
+        ),
+        0x20,
+        0x42,
+    ),
 ]
 
 
@@ -78,8 +97,9 @@ def test_cola_b_lengths_and_checksums_match_the_real_device_log(build, length, c
 def test_cola_a_framing():
     assert frame_cola_a("sRN LMDscandata") == b"\x02sRN LMDscandata\x03"
     assert encode_frame(b"sRI0", Dialect.COLA_A) == b"\x02sRI0\x03"
-    assert decode_frame(b"\x02sMN SetAccessMode 03 F4724744\x03") == Frame(Dialect.COLA_A,
-                                                                         b"sMN SetAccessMode 03 F4724744")
+    assert decode_frame(b"\x02sMN SetAccessMode 03 F4724744\x03") == Frame(
+        Dialect.COLA_A, b"sMN SetAccessMode 03 F4724744"
+    )
     for bad in (b"sRN\x03x", "sRN \x02", b"\x01"):
         with pytest.raises(FramingError):
             frame_cola_a(bad)
@@ -127,8 +147,11 @@ def test_splitter_byte_by_byte_both_dialects():
     got = []
     for byte in a + b + a:
         got += sp.feed(bytes((byte,)))
-    assert got == [Frame(Dialect.COLA_A, b"sRN SCdevicestate"), Frame(Dialect.COLA_B, b"sRA SCdevicestate \x01"),
-                   Frame(Dialect.COLA_A, b"sRN SCdevicestate")]
+    assert got == [
+        Frame(Dialect.COLA_A, b"sRN SCdevicestate"),
+        Frame(Dialect.COLA_B, b"sRA SCdevicestate \x01"),
+        Frame(Dialect.COLA_A, b"sRN SCdevicestate"),
+    ]
     assert sp.pending == 0
 
 
@@ -163,7 +186,7 @@ def test_splitter_oversized_cola_b_header_is_rejected_then_resyncs():
 
 def test_splitter_oversized_cola_a_is_dropped_to_its_etx():
     sp = FrameSplitter(max_frame=64)
-    first = sp.feed(b"\x02sRN " + b"A" * 100)          # no ETX yet, already too long
+    first = sp.feed(b"\x02sRN " + b"A" * 100)  # no ETX yet, already too long
     assert [e.reason for e in _errors(first)] == ["oversized"] and first[0].dialect == "A"
     rest = sp.feed(b"B" * 500 + b"\x03" + frame_cola_a("sMN Run"))
     assert [x for x in rest if isinstance(x, Frame)] == [Frame(Dialect.COLA_A, b"sMN Run")]
@@ -185,8 +208,10 @@ def test_splitter_rejects_bad_limits():
         FrameSplitter(max_frame=4)
 
 
-@given(st.lists(st.tuples(st.sampled_from(list(Dialect)), st.binary(min_size=1, max_size=60)), min_size=1, max_size=6),
-       st.lists(st.integers(1, 40), min_size=1, max_size=30))
+@given(
+    st.lists(st.tuples(st.sampled_from(list(Dialect)), st.binary(min_size=1, max_size=60)), min_size=1, max_size=6),
+    st.lists(st.integers(1, 40), min_size=1, max_size=30),
+)
 @settings(max_examples=80, deadline=None)
 def test_splitter_any_chunking_gives_the_same_frames(messages, chunks):
     frames = []
@@ -198,6 +223,6 @@ def test_splitter_any_chunking_gives_the_same_frames(messages, chunks):
     sp, got, pos, i = FrameSplitter(), [], 0, 0
     while pos < len(stream):
         n = chunks[i % len(chunks)]
-        got += _frames(sp, stream[pos:pos + n])
+        got += _frames(sp, stream[pos : pos + n])
         pos, i = pos + n, i + 1
     assert got == frames

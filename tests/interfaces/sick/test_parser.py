@@ -15,14 +15,18 @@ from safecobot.interfaces.sick.parser import parse_lmdscandata
 from safecobot.interfaces.sick.scan import ScanTime
 
 # A TiM551-style poll reply, 5 beams from -45 deg at 1 deg, 8-bit RSSI, device name with a space.
-COLA_A = ("sRA LMDscandata 1 1 107375C 0 0 2A 3B 1E8480 1E8C50 0 0 1 0 0 5DC 36 0 1 "
-          "DIST1 3F800000 00000000 FFF92230 2710 5 0 3E8 7D0 FFFF 1F4 "
-          "1 RSSI1 3F800000 00000000 FFF92230 2710 5 0 64 C8 FF 10 "
-          "0 1 B not defined 0 0 0")
+COLA_A = (
+    "sRA LMDscandata 1 1 107375C 0 0 2A 3B 1E8480 1E8C50 0 0 1 0 0 5DC 36 0 1 "
+    "DIST1 3F800000 00000000 FFF92230 2710 5 0 3E8 7D0 FFFF 1F4 "
+    "1 RSSI1 3F800000 00000000 FFF92230 2710 5 0 64 C8 FF 10 "
+    "0 1 B not defined 0 0 0"
+)
 # The same with an encoder, no RSSI, no name, and the time block 2024-05-01 12:34:56.500000.
-COLA_A_TIME = ("sSN LMDscandata 1 1 107375C 0 0 2A 3B 1E8480 1E8C50 0 0 1 0 0 5DC 36 1 3E8 A 1 "
-               "DIST1 3F800000 00000000 FFF92230 2710 5 0 3E8 7D0 FFFF 1F4 "
-               "0 0 0 0 1 7E8 5 1 C 22 38 7A120 0")
+COLA_A_TIME = (
+    "sSN LMDscandata 1 1 107375C 0 0 2A 3B 1E8480 1E8C50 0 0 1 0 0 5DC 36 1 3E8 A 1 "
+    "DIST1 3F800000 00000000 FFF92230 2710 5 0 3E8 7D0 FFFF 1F4 "
+    "0 0 0 0 1 7E8 5 1 C 22 38 7A120 0"
+)
 
 
 def _cola_b_payload(rssi16=False, name=b"not defined", time=True, encoders=((1000, 10),)) -> bytes:
@@ -39,11 +43,11 @@ def _cola_b_payload(rssi16=False, name=b"not defined", time=True, encoders=((100
         p += header(b"RSSI1") + struct.pack(">5H", *rssi) + struct.pack(">H", 0)
     else:
         p += struct.pack(">H", 1) + header(b"RSSI1") + struct.pack(">5B", *rssi)
-    p += struct.pack(">H", 0)                                                   # position
+    p += struct.pack(">H", 0)  # position
     p += struct.pack(">HH", 1, len(name)) + name if name is not None else struct.pack(">H", 0)
-    p += struct.pack(">H", 0)                                                   # comment
+    p += struct.pack(">H", 0)  # comment
     p += struct.pack(">HHBBBBBI", 1, 2024, 5, 1, 12, 34, 56, 500_000) if time else struct.pack(">H", 0)
-    p += struct.pack(">H", 0)                                                   # event
+    p += struct.pack(">H", 0)  # event
     return p
 
 
@@ -89,11 +93,11 @@ def test_cola_a_time_block_and_encoder():
 def test_cola_b_offsets_match_the_spec_table():
     frame = frame_cola_b(_cola_b_payload(encoders=()))
     assert frame[8:11] == b"sSN" and frame[12:23] == b"LMDscandata"
-    assert frame[24:26] == b"\x00\x01"                      # version number
-    assert frame[34:36] == b"\x00\x2a"                      # telegram counter
-    assert frame[52:56] == struct.pack(">I", 1500)          # scanning frequency
-    assert frame[64:69] == b"DIST1"                         # channel at 64 + 6 * n_encoders
-    assert frame[64 + 13:64 + 17] == struct.pack(">i", -450000)
+    assert frame[24:26] == b"\x00\x01"  # version number
+    assert frame[34:36] == b"\x00\x2a"  # telegram counter
+    assert frame[52:56] == struct.pack(">I", 1500)  # scanning frequency
+    assert frame[64:69] == b"DIST1"  # channel at 64 + 6 * n_encoders
+    assert frame[64 + 13 : 64 + 17] == struct.pack(">i", -450000)
     s = parse_lmdscandata(frame)
     assert s.dialect is Dialect.COLA_B and s.telegram_counter == 0x2A
 
@@ -122,7 +126,7 @@ def test_name_and_comment_with_spaces():
 
 
 def test_scale_factor_is_applied_and_zero_stays_no_echo():
-    text = COLA_A.replace("DIST1 3F800000 00000000", "DIST1 40000000 41200000")    # scale 2, offset 10 mm
+    text = COLA_A.replace("DIST1 3F800000 00000000", "DIST1 40000000 41200000")  # scale 2, offset 10 mm
     s = parse_lmdscandata(text)
     np.testing.assert_allclose(s.ranges_m, [0.0, 2.01, 4.01, 131.08, 1.01])
 
@@ -133,24 +137,27 @@ def test_extra_channels_are_listed():
     assert s.extra_channels == ("DIST2",) and s.ranges_m[1] == 1.0
 
 
-@pytest.mark.parametrize("old, new, field", [
-    ("2710 5 0 3E8 7D0 FFFF 1F4 1", "2710 6 0 3E8 7D0 FFFF 1F4 1", ""),                 # count larger than the data
-    ("FFFF 1F4 1 RSSI1", "FFFF 1F4 2 RSSI1", ""),                                        # 8-bit channel count
-    ("2710 5 0 64 C8 FF 10", "2710 4 0 64 C8 FF", "RSSI1 number of data"),              # RSSI count != DIST count
-    ("00000000 FFF92230 2710 5 0 64", "00000000 FFF92231 2710 5 0 64", "RSSI1 start angle"),
-    ("0 3E8 7D0 FFFF 1F4", "0 3E8 7G0 FFFF 1F4", "DIST1 data [2]"),                      # bad hex
-    ("0 3E8 7D0 FFFF 1F4", "0 3E8 10000 FFFF 1F4", "DIST1 data [2]"),                    # does not fit uint16
-    ("5DC 36", "5DC +-36", "measurement frequency"),
-    ("DIST1 3F800000", "DIST1 7FC00000", "DIST1 scale factor"),                          # NaN scale
-    ("DIST1 3F800000", "DIST1 BF800000", "DIST1 scale factor"),                          # negative scale
-    ("DIST1 3F800000", "DIST9 3F800000", "16-bit channel 0 content"),
-    ("2710 5 0 3E8", "0 5 0 3E8", "DIST1 angular step"),
-    ("B not defined 0 0 0", "C not defined 0 0 0", "device name"),
-    ("B not defined 0 0 0", "B not defined 0 2 0", "time flag"),
-    ("B not defined 0 0 0", "B not defined 0 0 1", "event flag"),
-    ("0 1 B not defined", "1 1 B not defined", "position flag"),
-    ("not defined 0 0 0", "not defined 0 0 0 0", "end"),                                 # trailing token
-])
+@pytest.mark.parametrize(
+    "old, new, field",
+    [
+        ("2710 5 0 3E8 7D0 FFFF 1F4 1", "2710 6 0 3E8 7D0 FFFF 1F4 1", ""),  # count larger than the data
+        ("FFFF 1F4 1 RSSI1", "FFFF 1F4 2 RSSI1", ""),  # 8-bit channel count
+        ("2710 5 0 64 C8 FF 10", "2710 4 0 64 C8 FF", "RSSI1 number of data"),  # RSSI count != DIST count
+        ("00000000 FFF92230 2710 5 0 64", "00000000 FFF92231 2710 5 0 64", "RSSI1 start angle"),
+        ("0 3E8 7D0 FFFF 1F4", "0 3E8 7G0 FFFF 1F4", "DIST1 data [2]"),  # bad hex
+        ("0 3E8 7D0 FFFF 1F4", "0 3E8 10000 FFFF 1F4", "DIST1 data [2]"),  # does not fit uint16
+        ("5DC 36", "5DC +-36", "measurement frequency"),
+        ("DIST1 3F800000", "DIST1 7FC00000", "DIST1 scale factor"),  # NaN scale
+        ("DIST1 3F800000", "DIST1 BF800000", "DIST1 scale factor"),  # negative scale
+        ("DIST1 3F800000", "DIST9 3F800000", "16-bit channel 0 content"),
+        ("2710 5 0 3E8", "0 5 0 3E8", "DIST1 angular step"),
+        ("B not defined 0 0 0", "C not defined 0 0 0", "device name"),
+        ("B not defined 0 0 0", "B not defined 0 2 0", "time flag"),
+        ("B not defined 0 0 0", "B not defined 0 0 1", "event flag"),
+        ("0 1 B not defined", "1 1 B not defined", "position flag"),
+        ("not defined 0 0 0", "not defined 0 0 0 0", "end"),  # trailing token
+    ],
+)
 def test_malformed_cola_a_names_the_field(old, new, field):
     bad = COLA_A.replace(old, new)
     assert bad != COLA_A
@@ -184,17 +191,17 @@ def test_bad_checksum_and_bad_framing():
     with pytest.raises(FramingError, match="checksum"):
         parse_lmdscandata(bytes(frame))
     with pytest.raises(FramingError):
-        parse_lmdscandata(b"\x02" + COLA_A.encode())        # no ETX
+        parse_lmdscandata(b"\x02" + COLA_A.encode())  # no ETX
 
 
 def test_truncated_at_every_byte_position_both_dialects():
     payloads = {Dialect.COLA_B: _cola_b_payload(), Dialect.COLA_A: COLA_A.encode()}
     for dialect, payload in payloads.items():
         frame = frame_cola_b(payload) if dialect is Dialect.COLA_B else frame_cola_a(payload)
-        for cut in range(len(frame)):                        # a frame cut short: a framing error
+        for cut in range(len(frame)):  # a frame cut short: a framing error
             with pytest.raises(ProtocolError):
                 parse_lmdscandata(frame[:cut])
-        for cut in range(len(payload)):                      # a well-framed but short telegram: says which field
+        for cut in range(len(payload)):  # a well-framed but short telegram: says which field
             short = payload[:cut]
             framed = frame_cola_b(short) if dialect is Dialect.COLA_B else frame_cola_a(short)
             with pytest.raises(ProtocolError) as info:
@@ -218,7 +225,7 @@ def test_corrupted_bytes_never_escape_as_other_errors_or_nan(pos, value):
 @given(st.text(st.sampled_from("0123456789ABCDEF +-"), max_size=12), st.integers(0, 400))
 @settings(max_examples=150, deadline=None)
 def test_corrupted_cola_a_text_never_escapes(junk, pos):
-    text = COLA_A[:pos] + junk + COLA_A[pos + len(junk):]
+    text = COLA_A[:pos] + junk + COLA_A[pos + len(junk) :]
     try:
         s = parse_lmdscandata(text)
     except ProtocolError:

@@ -14,7 +14,7 @@ from safecobot.interfaces.sick.scan import ScanTime
 
 def test_points_follow_the_ros_convention():
     r = np.zeros(271)
-    r[45], r[135], r[225] = 1.0, 2.0, 3.0                      # ROS -90 deg (right), 0 (ahead), +90 deg (left)
+    r[45], r[135], r[225] = 1.0, 2.0, 3.0  # ROS -90 deg (right), 0 (ahead), +90 deg (left)
     s = parse_lmdscandata(build_lmdscandata(r))
     np.testing.assert_allclose(s.points(), [[0.0, -1.0], [2.0, 0.0], [0.0, 3.0]], atol=1e-12)
     assert s.valid.sum() == 3 and s.n_beams == 271

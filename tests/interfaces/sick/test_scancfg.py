@@ -8,13 +8,13 @@ from safecobot.errors import TelegramError
 from safecobot.interfaces.sick.codec import BinaryReader, BinaryWriter, TokenReader, TokenWriter
 from safecobot.interfaces.sick.scancfg import ScanDataConfig
 
-SICK_SCAN_XD = ScanDataConfig(remission=1, time=1)   # "01 00 1 0 0 00 00 0 0 0 1 1", spec §1.3
+SICK_SCAN_XD = ScanDataConfig(remission=1, time=1)  # "01 00 1 0 0 00 00 0 0 0 1 1", spec §1.3
 
 
 def test_layout_matches_the_real_device_log():
     w = BinaryWriter()
     SICK_SCAN_XD.write(w)
-    assert w.payload() == bytes.fromhex("01 00 01 00 00 00 00 00 00 00 01 00 01")   # 13 bytes
+    assert w.payload() == bytes.fromhex("01 00 01 00 00 00 00 00 00 00 01 00 01")  # 13 bytes
     assert ScanDataConfig.read(TokenReader(b"01 00 1 0 0 00 00 0 0 0 1 1")) == SICK_SCAN_XD
     t = TokenWriter()
     SICK_SCAN_XD.write(t)
@@ -31,16 +31,19 @@ def test_wrong_counts_raise():
     assert info.value.reason == "trailing"
 
 
-@pytest.mark.parametrize("cfg, ok", [
-    (ScanDataConfig(), True),
-    (SICK_SCAN_XD, True),
-    (ScanDataConfig(remission=1, resolution=1, device_name=1, comment=1, time=1, output_rate=5), True),
-    (ScanDataConfig(channel=(3, 0)), False),
-    (ScanDataConfig(remission=2), False),
-    (ScanDataConfig(unit=1), False),
-    (ScanDataConfig(encoder=(1, 0)), False),
-    (ScanDataConfig(position=1), False),
-    (ScanDataConfig(output_rate=0), False),
-])
+@pytest.mark.parametrize(
+    "cfg, ok",
+    [
+        (ScanDataConfig(), True),
+        (SICK_SCAN_XD, True),
+        (ScanDataConfig(remission=1, resolution=1, device_name=1, comment=1, time=1, output_rate=5), True),
+        (ScanDataConfig(channel=(3, 0)), False),
+        (ScanDataConfig(remission=2), False),
+        (ScanDataConfig(unit=1), False),
+        (ScanDataConfig(encoder=(1, 0)), False),
+        (ScanDataConfig(position=1), False),
+        (ScanDataConfig(output_rate=0), False),
+    ],
+)
 def test_what_a_tim5xx_accepts(cfg, ok):
     assert (cfg.problem() is None) == ok

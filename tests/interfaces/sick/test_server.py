@@ -28,16 +28,26 @@ SICK_SCAN_XD = [
     (b"\x02\x02\x02\x02\x00\x00\x00\x0asRN ODoprh\x41", b"sRA ODoprh \x00\x00\x06\x8c"),
     (b"\x02\x02\x02\x02\x00\x00\x00\x0asRN ODpwrc\x52", b"sRA ODpwrc \x00\x00\x00\x79"),
     (b"\x02\x02\x02\x02\x00\x00\x00\x10sRN LocationName\x55", b"sRA LocationName \x00\x0bnot defined"),
-    (b"\x02\x02\x02\x02\x00\x00\x00\x12sRN LMPoutputRange\x5e",
-     b"sRA LMPoutputRange \x00\x01\x00\x00\x0d\x05\xff\xf9\x22\x30\x00\x22\x55\x10"),
-    (b"\x02\x02\x02\x02\x00\x00\x00\x21sWN LMPoutputRange \x00\x01\x00\x00\x0d\x05\xff\xf9\x22\x30\x00\x22\x55\x10\x01",
-     b"sWA LMPoutputRange "),
-    (b"\x02\x02\x02\x02\x00\x00\x00\x12sRN LMPoutputRange\x5e",
-     b"sRA LMPoutputRange \x00\x01\x00\x00\x0d\x05\xff\xf9\x22\x30\x00\x22\x55\x10"),
-    (b"\x02\x02\x02\x02\x00\x00\x00\x20sWN LMDscandatacfg \x01\x00\x01\x00\x00\x00\x00\x00\x00\x00\x01\x00\x01\x42",
-     b"sWA LMDscandatacfg "),
-    (b"\x02\x02\x02\x02\x00\x00\x00\x12sRN LMDscandatacfg\x67",
-     b"sRA LMDscandatacfg \x01\x00\x01\x00\x00\x00\x00\x00\x00\x00\x01\x00\x01"),
+    (
+        b"\x02\x02\x02\x02\x00\x00\x00\x12sRN LMPoutputRange\x5e",
+        b"sRA LMPoutputRange \x00\x01\x00\x00\x0d\x05\xff\xf9\x22\x30\x00\x22\x55\x10",
+    ),
+    (
+        b"\x02\x02\x02\x02\x00\x00\x00\x21sWN LMPoutputRange \x00\x01\x00\x00\x0d\x05\xff\xf9\x22\x30\x00\x22\x55\x10\x01",
+        b"sWA LMPoutputRange ",
+    ),
+    (
+        b"\x02\x02\x02\x02\x00\x00\x00\x12sRN LMPoutputRange\x5e",
+        b"sRA LMPoutputRange \x00\x01\x00\x00\x0d\x05\xff\xf9\x22\x30\x00\x22\x55\x10",
+    ),
+    (
+        b"\x02\x02\x02\x02\x00\x00\x00\x20sWN LMDscandatacfg \x01\x00\x01\x00\x00\x00\x00\x00\x00\x00\x01\x00\x01\x42",
+        b"sWA LMDscandatacfg ",
+    ),
+    (
+        b"\x02\x02\x02\x02\x00\x00\x00\x12sRN LMDscandatacfg\x67",
+        b"sRA LMDscandatacfg \x01\x00\x01\x00\x00\x00\x00\x00\x00\x00\x01\x00\x01",
+    ),
     (b"\x02\x02\x02\x02\x00\x00\x00\x10sMN LMCstartmeas\x68", b"sAN LMCstartmeas \x00"),
     (b"\x02\x02\x02\x02\x00\x00\x00\x07sMN Run\x19", b"sAN Run \x01"),
     (b"\x02\x02\x02\x02\x00\x00\x00\x11sEN LMDscandata \x01\x33", b"sEA LMDscandata \x01"),
@@ -106,7 +116,7 @@ def test_uos_sick_tim_startup_and_stop_byte_for_byte(server):
         time.sleep(3 / FAST_RATE)
         sock.settimeout(0.1)
         with pytest.raises(socket.timeout):
-            rd.frame(timeout=0.1)                           # nothing streams any more
+            rd.frame(timeout=0.1)  # nothing streams any more
 
 
 def test_uos_sick_tim_reboot_sequence_closes_the_connection(server):
@@ -118,7 +128,7 @@ def test_uos_sick_tim_reboot_sequence_closes_the_connection(server):
         assert rd.reply()[0].payload == b"sAN mSCreboot"
         with pytest.raises((ConnectionError, OSError)):
             rd.frame(timeout=1.0)
-    with raw_connect(server) as sock:                       # the device is back at once
+    with raw_connect(server) as sock:  # the device is back at once
         sock.sendall(b"\x02sRN SCdevicestate\x03")
         assert RawReader(sock).reply()[0].payload == b"sRA SCdevicestate 1"
 
@@ -142,7 +152,7 @@ def test_two_clients_stream_at_once_in_different_dialects(server):
         assert server.client_count == 2
     assert {s.dialect for s in sa} == {Dialect.COLA_A} and {s.dialect for s in sb} == {Dialect.COLA_B}
     for scans in (sa, sb):
-        assert [s.telegram_counter for s in scans] == list(range(1, 7))     # per connection
+        assert [s.telegram_counter for s in scans] == list(range(1, 7))  # per connection
         assert np.all(np.diff([s.scan_counter for s in scans]) == 1)
     assert set(s.scan_counter for s in sa) & set(s.scan_counter for s in sb)  # the same scans went to both
 
@@ -151,16 +161,16 @@ def test_garbage_oversized_and_truncated_input_do_not_break_the_server(server):
     with raw_connect(server) as bad:
         rd = RawReader(bad)
         bad.sendall(b"\xff\xfe garbage \x00\x01")
-        bad.sendall(b"\x02" + b"A" * 5000 + b"\x03")                          # oversized CoLa A
+        bad.sendall(b"\x02" + b"A" * 5000 + b"\x03")  # oversized CoLa A
         assert read_sopas_error(rd.reply()[1]) == 7
-        bad.sendall(b"\x02\x02\x02\x02\x7f\xff\xff\xff")                      # CoLa B header announcing 2 GB
+        bad.sendall(b"\x02\x02\x02\x02\x7f\xff\xff\xff")  # CoLa B header announcing 2 GB
         assert read_sopas_error(rd.reply()[1]) == 7
-        bad.sendall(b"\x02\x02\x02\x02\x00\x00\x00\x07sMN Run\x00")           # bad checksum: dropped
-        bad.sendall(b"\x02hello world\x03")                                   # not SOPAS
+        bad.sendall(b"\x02\x02\x02\x02\x00\x00\x00\x07sMN Run\x00")  # bad checksum: dropped
+        bad.sendall(b"\x02hello world\x03")  # not SOPAS
         assert read_sopas_error(rd.reply()[1]) == 12
-        bad.sendall(b"\x02sRN \x80\x81\x03")                                  # binary inside CoLa A
+        bad.sendall(b"\x02sRN \x80\x81\x03")  # binary inside CoLa A
         assert read_sopas_error(rd.reply()[1]) == 17
-        bad.sendall(b"\x02sRN SCdevi")                                        # truncated, then hang up
+        bad.sendall(b"\x02sRN SCdevi")  # truncated, then hang up
     with raw_connect(server) as good:
         good.sendall(b"\x02sRN SCdevicestate\x03")
         assert RawReader(good).reply()[0].payload == b"sRA SCdevicestate 1"
@@ -169,7 +179,7 @@ def test_garbage_oversized_and_truncated_input_do_not_break_the_server(server):
 
 def test_a_client_sending_only_garbage_is_disconnected(server):
     with raw_connect(server) as bad:
-        bad.sendall(b"\x02x" * 200)                                           # 200 frames cut short
+        bad.sendall(b"\x02x" * 200)  # 200 frames cut short
         with pytest.raises((ConnectionError, OSError)):
             rd = RawReader(bad)
             while True:
@@ -182,7 +192,7 @@ def test_a_slow_client_does_not_stall_the_others():
         slow = socket.socket()
         slow.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 2048)
         slow.connect(srv.address)
-        slow.sendall(frame_cola_a("sEN LMDscandata 1"))                       # ... and never reads
+        slow.sendall(frame_cola_a("sEN LMDscandata 1"))  # ... and never reads
         with raw_connect(srv) as fast:
             rd = RawReader(fast)
             fast.sendall(frame_cola_a("sEN LMDscandata 1"))
@@ -191,9 +201,9 @@ def test_a_slow_client_does_not_stall_the_others():
             got = [decode_scan_message(_next_scan(rd)) for _ in range(60)]
             elapsed = time.monotonic() - t0
         slow.close()
-    assert elapsed < 60 / FAST_RATE * 1.6                                     # kept the scan rate
+    assert elapsed < 60 / FAST_RATE * 1.6  # kept the scan rate
     assert np.all(np.diff([s.telegram_counter for s in got]) == 1)
-    assert srv.dropped_telegrams > 0                                          # the slow one lost telegrams
+    assert srv.dropped_telegrams > 0  # the slow one lost telegrams
 
 
 class _StallingSource(MovingObject):
@@ -216,7 +226,7 @@ def test_device_time_stamps_keep_the_scan_schedule_when_the_source_is_late():
     periods = np.diff([s.time_since_startup_us for s in got]) / (1e6 / FAST_RATE)
     # stamped at their slot on the schedule (as a spinning mirror's), never at the moment a late thread ran
     assert np.allclose(periods, np.rint(periods), atol=2e-4) and periods.min() >= 1
-    assert periods.max() >= 2 and srv.missed_scans >= 1                     # the stall skipped a revolution
+    assert periods.max() >= 2 and srv.missed_scans >= 1  # the stall skipped a revolution
     assert np.all(np.diff([s.scan_counter for s in got]) == 1)
 
 
@@ -240,7 +250,7 @@ def test_too_many_clients_are_refused_politely():
         with raw_connect(srv) as first:
             time.sleep(0.05)
             with raw_connect(srv) as second:
-                assert second.recv(10) == b""                               # closed at once
+                assert second.recv(10) == b""  # closed at once
             first.sendall(b"\x02sRN SCdevicestate\x03")
             assert RawReader(first).reply()[0].payload == b"sRA SCdevicestate 1"
 
@@ -257,7 +267,7 @@ def test_stop_closes_clients_and_returns_quickly(source):
         while True:
             assert sock.recv(65536)
     sock.close()
-    srv.stop()                                                                # idempotent
+    srv.stop()  # idempotent
 
 
 def test_construction_and_binding_errors(source):

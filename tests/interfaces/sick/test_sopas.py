@@ -33,14 +33,14 @@ def test_name_and_parameters():
     m = parse_message(Frame(B, b"sMN SetAccessMode \x03\xf4\x72\x47\x44"))
     assert m.body == b"\x03\xf4\x72\x47\x44" and m.body_offset == 8 + 18
     assert m.reader().uint(8, "level") == 3 and m.reader().uint(8, "x") == 3
-    m = parse_message(Frame(B, b"sWA EIHstCola "))             # the device's binary sWA: trailing space
+    m = parse_message(Frame(B, b"sWA EIHstCola "))  # the device's binary sWA: trailing space
     assert (m.kind, m.name, m.body) == ("sWA", "EIHstCola", b"")
     assert parse_message(Frame(A, b"sRN LMDscandata")).body == b""
     assert "SetAccessMode" in str(parse_message(Frame(B, b"sMN SetAccessMode \x03")))
 
 
 def test_reads_by_index():
-    for raw in (b"sRI0", b"sRI 0"):                             # uos/sick_tim sends sRI0
+    for raw in (b"sRI0", b"sRI 0"):  # uos/sick_tim sends sRI0
         m = parse_message(Frame(A, raw))
         assert (m.kind, m.name, m.body) == ("sRI", "0", b"")
     m = parse_message(Frame(B, b"sRI\x00\x00"))
@@ -61,8 +61,10 @@ def test_error_replies_in_both_dialects():
     assert read_sopas_error(parse_message(Frame(B, b"sFA\x05"))) == 5
 
 
-@pytest.mark.parametrize("payload", [b"", b"hello", b"SRN x", b"sRNLMDscandata", b"sRN 9abc", b"sRN " + b"x" * 80,
-                                     b"sRI", b"sRI zz", b"sRN Bad-Name"])
+@pytest.mark.parametrize(
+    "payload",
+    [b"", b"hello", b"SRN x", b"sRNLMDscandata", b"sRN 9abc", b"sRN " + b"x" * 80, b"sRI", b"sRI zz", b"sRN Bad-Name"],
+)
 def test_malformed_heads_raise_protocol_error(payload):
     with pytest.raises(ProtocolError):
         parse_message(Frame(A, payload))

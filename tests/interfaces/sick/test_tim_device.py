@@ -25,13 +25,13 @@ def test_serve_tim_streams_the_coworkers_legs_and_stops_on_ctrl_c(served):
     assert all(s.n_beams == 811 and s.frequency_hz == 15.0 for s in scans)
     assert np.all(np.diff([s.scan_counter for s in scans]) == 1)
     echoes = [s.ranges_m[s.valid] for s in scans]
-    assert all(3 <= e.size < 811 for e in echoes)             # the legs, nothing else in range (blind: the robot)
+    assert all(3 <= e.size < 811 for e in echoes)  # the legs, nothing else in range (blind: the robot)
     assert all(((e > 0.05) & (e < 8.0)).all() for e in echoes)
-    first, last = scans[0], scans[-1]                          # 11/15 s of walking at 1 m/s moves the legs
+    first, last = scans[0], scans[-1]  # 11/15 s of walking at 1 m/s moves the legs
     moved = np.abs(np.where(first.valid, first.ranges_m, 0) - np.where(last.valid, last.ranges_m, 0))
     assert moved.max() > 0.2 and not np.array_equal(first.valid, last.valid)
     dt = np.diff([s.time_since_startup_us for s in scans]) * 1e-6
-    assert np.allclose(dt, 1 / 15, atol=0.03)                 # paced in real time by the device clock
+    assert np.allclose(dt, 1 / 15, atol=0.03)  # paced in real time by the device clock
     assert served.stop() == 0, served.errors  # Ctrl-C
     assert "stopping (Ctrl-C)" in served.output and "served" in served.output
 

@@ -35,9 +35,9 @@ class MovingObject:
             self.calls += 1
             k = self.calls
         r = np.full(self.n, 4.0)
-        r[:10] = 0.0                              # no echo at the left edge
+        r[:10] = 0.0  # no echo at the left edge
         c = (100 + k) % (self.n - 20) + 10
-        r[c:c + 5] = 1.5                          # the moving object
+        r[c : c + 5] = 1.5  # the moving object
         rssi = np.where(r > 0, 50 + (np.arange(self.n) % 200), 0) if self.rssi else None
         return SourceScan(r, rssi, k)
 

@@ -50,7 +50,7 @@ def segment(r, angles, gap, holes):
     if idx.size == 0:
         return labels, 0
     p = np.column_stack([r * np.cos(angles), r * np.sin(angles)])
-    neg = np.concatenate([[0], np.cumsum(r < 0.0)])          # breaks before each beam
+    neg = np.concatenate([[0], np.cumsum(r < 0.0)])  # breaks before each beam
     a, b = idx[:-1], idx[1:]
     join = (b - a - 1 <= holes) & (neg[b] - neg[a + 1] == 0) & (np.linalg.norm(p[b] - p[a], axis=1) <= gap)
     lab = np.concatenate([[0], np.cumsum(~join)])
@@ -132,7 +132,7 @@ def side_occluded(r_s, edge, step, holes):
 
 def range_along(r_t, angles, sel, radius, beta):
     phi = angles[sel] - beta
-    q = radius ** 2 - (r_t[sel] * np.sin(phi)) ** 2
+    q = radius**2 - (r_t[sel] * np.sin(phi)) ** 2
     return float(np.mean(r_t[sel] * np.cos(phi) + np.sqrt(np.maximum(q, 0.0))))
 
 
@@ -223,8 +223,9 @@ def leg_candidates(r_t, r_s, angles, labels, ncl, cfg, dtheta):
 def scan_candidates(meas, angles, cfg, bg, state, age):
     """The whole per-scan kernel chain; returns (table, r_t, r_s, fg, n_valid, n_fg, state, age)."""
     n = angles.shape[0]
-    r_t, state, age, n_valid = temporal_lpf(meas, cfg.clip_m, cfg.alpha, cfg.lpf_reset_m, cfg.lpf_hold_scans,
-                                            state, age)
+    r_t, state, age, n_valid = temporal_lpf(
+        meas, cfg.clip_m, cfg.alpha, cfg.lpf_reset_m, cfg.lpf_hold_scans, state, age
+    )
     labels, _ = segment(r_t, angles, cfg.segment_gap_m, cfg.max_hole_beams)
     r_s = moving_average(r_t, labels, cfg.n_average)
     fg = foreground(r_s, bg, cfg.clip_m, cfg.background_margin_m)

@@ -25,8 +25,18 @@ import numpy as np
 
 import safecobot as sc
 from safecobot.kinematics.rotations import quaternion_wxyz_from_matrix
-from safecobot.sim import (Box, CellLayout, Coworker, LaserScanner, MjcfPart, ScannerConfig, Stand, TwinRobot, Walk,
-                           scanner_mjcf_part)
+from safecobot.sim import (
+    Box,
+    CellLayout,
+    Coworker,
+    LaserScanner,
+    MjcfPart,
+    ScannerConfig,
+    Stand,
+    TwinRobot,
+    Walk,
+    scanner_mjcf_part,
+)
 from safecobot.sim.coworker import BODY_NAMES
 
 ROBOT = sc.robots.iiwa14()
@@ -71,7 +81,7 @@ class ExtraCoworker:
 
     def __init__(self, coworker: Coworker, prefix: str = "human2_") -> None:
         self.coworker, self.prefix = coworker, prefix
-        self.names = tuple(prefix + n[len("human_"):] for n in BODY_NAMES)
+        self.names = tuple(prefix + n[len("human_") :] for n in BODY_NAMES)
         self._ids: np.ndarray | None = None
 
     def mjcf_part(self) -> MjcfPart:
@@ -83,8 +93,9 @@ class ExtraCoworker:
         """Hook ``hook(data, t)``: mocap poses of the capsules at time t."""
         if self._ids is None:
             m = data.model
-            self._ids = np.array([m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)]
-                                  for n in self.names])
+            self._ids = np.array(
+                [m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)] for n in self.names]
+            )
         start, end, _ = self.coworker.capsules(t)
         frames = self.coworker.frames(t)
         data.mocap_pos[self._ids] = 0.5 * (start + end)
@@ -96,11 +107,11 @@ class ExtraCoworker:
 class Frame:
     """One scan with the truth at the time the geoms show."""
 
-    scan: object                 # LaserScan
-    t: float                     # scan time [s] (what process() gets)
-    torso_base: np.ndarray       # (m, 2) true torso axes in the base frame, one row per coworker
-    legs_base: np.ndarray        # (m, 2, 2) true leg axes at scanner height, base frame
-    legs_hit: np.ndarray         # (m, 2) beams that hit each leg geom (ground truth of visibility)
+    scan: object  # LaserScan
+    t: float  # scan time [s] (what process() gets)
+    torso_base: np.ndarray  # (m, 2) true torso axes in the base frame, one row per coworker
+    legs_base: np.ndarray  # (m, 2, 2) true leg axes at scanner height, base frame
+    legs_hit: np.ndarray  # (m, 2) beams that hit each leg geom (ground truth of visibility)
 
 
 @dataclass
@@ -110,7 +121,7 @@ class Scene:
     coworkers: list
     layout: CellLayout
     cfg: ScannerConfig
-    leg_geoms: list = field(default_factory=list)   # per coworker: (left id, right id)
+    leg_geoms: list = field(default_factory=list)  # per coworker: (left id, right id)
 
     @property
     def pose(self) -> tuple[float, float, float]:
@@ -141,14 +152,23 @@ class Scene:
             twin.step(k)
             scan = scanner.scan(twin.data)
             torso, legs = self.truth(scan.time - dt)
-            hit = np.array([[np.count_nonzero((scan.hit_geom == g) & (scan.ranges > 0)) for g in pair]
-                            for pair in self.leg_geoms]).reshape(-1, 2)
+            hit = np.array(
+                [[np.count_nonzero((scan.hit_geom == g) & (scan.ranges > 0)) for g in pair] for pair in self.leg_geoms]
+            ).reshape(-1, 2)
             out.append(Frame(scan, scan.time, torso, legs, hit))
         return out
 
 
-def build(scripts, starts, *, seed: int = 0, cfg: ScannerConfig = SCANNER, obstacles=(), scan_seed: int = 1,
-          sway: float = 0.01) -> Scene:
+def build(
+    scripts,
+    starts,
+    *,
+    seed: int = 0,
+    cfg: ScannerConfig = SCANNER,
+    obstacles=(),
+    scan_seed: int = 1,
+    sway: float = 0.01,
+) -> Scene:
     """A cell with one coworker per (script, start); ``scripts`` may be empty (an empty cell)."""
     layout = CellLayout(obstacles=tuple(obstacles))
     cws = [Coworker(script=s, seed=seed + i, start=st, sway=sway) for i, (s, st) in enumerate(zip(scripts, starts))]
@@ -158,13 +178,16 @@ def build(scripts, starts, *, seed: int = 0, cfg: ScannerConfig = SCANNER, obsta
     for e in extras:
         parts.append(e.mjcf_part())
         hooks.append(e.apply)
-    twin = TwinRobot(ROBOT, layout, parts=tuple(parts), coworker=cws[0] if cws else None, hooks=tuple(hooks),
-                     q0=sc.robots.HOME)
+    twin = TwinRobot(
+        ROBOT, layout, parts=tuple(parts), coworker=cws[0] if cws else None, hooks=tuple(hooks), q0=sc.robots.HOME
+    )
     twin.command_joint_positions(sc.robots.HOME)
     scanner = LaserScanner(twin.mj, cfg, seed=scan_seed)
     prefixes = ["human_"] + [e.prefix for e in extras]
-    leg_geoms = [tuple(mujoco.mj_name2id(twin.mj, mujoco.mjtObj.mjOBJ_GEOM, p + s) for s in ("leg_left", "leg_right"))
-                 for p in prefixes[:len(cws)]]
+    leg_geoms = [
+        tuple(mujoco.mj_name2id(twin.mj, mujoco.mjtObj.mjOBJ_GEOM, p + s) for s in ("leg_left", "leg_right"))
+        for p in prefixes[: len(cws)]
+    ]
     return Scene(twin, scanner, cws, layout, cfg, leg_geoms)
 
 
@@ -213,8 +236,11 @@ def two_people(**kw) -> tuple[Scene, list]:
     3 m (partly hidden by the first while passing)."""
     a = at_range(1.5, 0.0)
     b0, b1 = at_range(3.0, -35.0), at_range(3.0, 35.0)
-    scene = build([(Stand(4.0),), (Walk((tuple(b1),), speed=1.0),)],
-                  [(a[0], a[1], facing_scanner(a)), (b0[0], b0[1], math.atan2(b1[1] - b0[1], b1[0] - b0[0]))], **kw)
+    scene = build(
+        [(Stand(4.0),), (Walk((tuple(b1),), speed=1.0),)],
+        [(a[0], a[1], facing_scanner(a)), (b0[0], b0[1], math.atan2(b1[1] - b0[1], b1[0] - b0[0]))],
+        **kw,
+    )
     return scene, scene.frames(3.5)
 
 
@@ -224,15 +250,15 @@ class Score:
     """How a pipeline did on a scene's frames (one person: row 0 of the truth)."""
 
     n_scans: int
-    found: int                 # scans with a person within MATCH_M of the truth
-    found_after_start: int     # the same from scan index START on (after track confirmation)
-    errors: np.ndarray         # torso error [m] of every found scan
-    ids: set                   # track ids that matched the person
-    false_people: int          # reported people farther than MATCH_M from every coworker
+    found: int  # scans with a person within MATCH_M of the truth
+    found_after_start: int  # the same from scan index START on (after track confirmation)
+    errors: np.ndarray  # torso error [m] of every found scan
+    ids: set  # track ids that matched the person
+    false_people: int  # reported people farther than MATCH_M from every coworker
 
     @property
     def rms(self) -> float:
-        return float(np.sqrt(np.mean(self.errors ** 2))) if self.errors.size else math.inf
+        return float(np.sqrt(np.mean(self.errors**2))) if self.errors.size else math.inf
 
     @property
     def rate(self) -> float:

@@ -58,18 +58,36 @@ class Track:
     """One person: constant-velocity Kalman filter on the torso (scanner frame, isotropic
     covariance) and the two legs' last positions (slots a and b)."""
 
-    __slots__ = ("x", "y", "vx", "vy", "p11", "p12", "p22", "hits", "misses", "t_seen", "born", "id",
-                 "confidence", "legs", "legs_seen", "sep", "la", "lb")
+    __slots__ = (
+        "x",
+        "y",
+        "vx",
+        "vy",
+        "p11",
+        "p12",
+        "p22",
+        "hits",
+        "misses",
+        "t_seen",
+        "born",
+        "id",
+        "confidence",
+        "legs",
+        "legs_seen",
+        "sep",
+        "la",
+        "lb",
+    )
 
     def __init__(self, x: float, y: float, sigma: float, t: float, serial: int, la, lb) -> None:
         self.x, self.y, self.vx, self.vy = x, y, 0.0, 0.0
-        self.p11, self.p12, self.p22 = sigma * sigma, 0.0, 1.0   # velocity prior: 1 m/s 1-sigma
+        self.p11, self.p12, self.p22 = sigma * sigma, 0.0, 1.0  # velocity prior: 1 m/s 1-sigma
         self.hits, self.misses, self.t_seen, self.born, self.id = 1, 0, t, serial, 0
         self.confidence = _CONF_GAIN
-        self.legs: list = []    # leg centres (x, y) seen this scan (a merged blob: its centre)
+        self.legs: list = []  # leg centres (x, y) seen this scan (a merged blob: its centre)
         self.legs_seen = 0
         self.la, self.lb = list(la), list(lb)
-        self.sep = math.hypot(la[0] - lb[0], la[1] - lb[1])   # leg distance when last seen both [m]
+        self.sep = math.hypot(la[0] - lb[0], la[1] - lb[1])  # leg distance when last seen both [m]
 
     def predict(self, dt: float, q: float) -> None:
         if dt <= 0.0:
@@ -77,11 +95,11 @@ class Track:
         dx, dy = self.vx * dt, self.vy * dt
         self.x += dx
         self.y += dy
-        for leg in (self.la, self.lb):   # the legs move on with the torso (on average)
+        for leg in (self.la, self.lb):  # the legs move on with the torso (on average)
             leg[0] += dx
             leg[1] += dy
         p11, p12, p22 = self.p11, self.p12, self.p22
-        self.p11 = p11 + 2.0 * dt * p12 + dt * dt * p22 + q * dt ** 3 / 3.0
+        self.p11 = p11 + 2.0 * dt * p12 + dt * dt * p22 + q * dt**3 / 3.0
         self.p12 = p12 + dt * p22 + q * dt * dt / 2.0
         self.p22 = p22 + q * dt
 
@@ -89,7 +107,7 @@ class Track:
         ex, ey = zx - self.x, zy - self.y
         s = self.p11 + sigma * sigma
         e2 = ex * ex + ey * ey
-        if e2 > 9.0 * s:   # beyond 3 sigma: inflate the noise (Huber-like), so one bad leg cannot fling the track
+        if e2 > 9.0 * s:  # beyond 3 sigma: inflate the noise (Huber-like), so one bad leg cannot fling the track
             s = e2 / 9.0
         k1, k2 = self.p11 / s, self.p12 / s
         self.x += k1 * ex
@@ -157,7 +175,7 @@ class ReferenceTracker:
         xs = cand[:, K.C_X].tolist()
         ys = cand[:, K.C_Y].tolist()
         cols = []
-        for tr in self.tracks:   # plain Python: a few legs and tracks, cheaper than numpy's overhead
+        for tr in self.tracks:  # plain Python: a few legs and tracks, cheaper than numpy's overhead
             spread = 2.0 * math.sqrt(tr.p11)
             gate = min(cfg.gate_m + spread, 2.0 * cfg.gate_m)
             leg_gate = min(self._half_pair + spread, gate)
@@ -181,7 +199,7 @@ class ReferenceTracker:
             slots = out.get(k, {})
             if len(slots) != 1:
                 continue
-            (slot, i), = slots.items()
+            ((slot, i),) = slots.items()
             cx, cy = xs[i], ys[i]
             hx, hy = tr.lb if slot == 0 else tr.la
             if _in_shadow(cx, cy, hx, hy, self._radius):
@@ -209,8 +227,8 @@ class ReferenceTracker:
         if len(slots) == 2:
             a, b = slots[0], slots[1]
             ax, ay, bx, by = cand[a, K.C_X], cand[a, K.C_Y], cand[b, K.C_X], cand[b, K.C_Y]
-            zx, zy = 0.5 * (ax + bx), 0.5 * (ay + by)   # eq. 3.14
-            if int(cand[a, K.C_PARTNER]) == b:          # the two halves of one merged blob
+            zx, zy = 0.5 * (ax + bx), 0.5 * (ay + by)  # eq. 3.14
+            if int(cand[a, K.C_PARTNER]) == b:  # the two halves of one merged blob
                 tr.correct(zx, zy, cfg.merged_sigma_m)
                 tr.legs = [(zx, zy)]
                 support, seen = "merged", 1
@@ -221,7 +239,7 @@ class ReferenceTracker:
                 support, seen = "pair", 2
             tr.la, tr.lb = [ax, ay], [bx, by]
         else:
-            (slot, i), = slots.items()
+            ((slot, i),) = slots.items()
             cx, cy = cand[i, K.C_X], cand[i, K.C_Y]
             tr.legs = [(cx, cy)]
             other = tr.lb if slot == 0 else tr.la
@@ -230,7 +248,7 @@ class ReferenceTracker:
                 tr.correct(zx, zy, cfg.single_sigma_m)
             elif support == "weak":
                 tr.correct(zx, zy, cfg.weak_sigma_m)
-            hidden = [2.0 * tr.x - cx, 2.0 * tr.y - cy]   # the unseen leg: mirrored about the torso
+            hidden = [2.0 * tr.x - cx, 2.0 * tr.y - cy]  # the unseen leg: mirrored about the torso
             tr.la, tr.lb = ([cx, cy], hidden) if slot == 0 else (hidden, [cx, cy])
             seen = 1
         tr.hits += 1
@@ -278,8 +296,9 @@ class ReferenceTracker:
                     if int(cand[ia, K.C_PARTNER]) == ib:
                         starts.append((mid[0], mid[1], cfg.merged_sigma_m, [mid], tuple(xy[a]), tuple(xy[b])))
                     else:
-                        starts.append((mid[0], mid[1], cfg.pair_sigma_m, [tuple(xy[a]), tuple(xy[b])],
-                                       tuple(xy[a]), tuple(xy[b])))
+                        starts.append(
+                            (mid[0], mid[1], cfg.pair_sigma_m, [tuple(xy[a]), tuple(xy[b])], tuple(xy[a]), tuple(xy[b]))
+                        )
         for zx, zy, sigma, members, la, lb in starts:
             if any(math.hypot(tr.x - zx, tr.y - zy) < cfg.new_track_min_dist_m for tr in self.tracks):
                 continue
@@ -302,11 +321,11 @@ class ReferenceTracker:
             elif t - tr.t_seen > cfg.max_coast_s:
                 continue
             keep.append(tr)
-        if len(keep) > 1:   # duplicates: keep the older of two tracks on the same person
+        if len(keep) > 1:  # duplicates: keep the older of two tracks on the same person
             close = 4.0 * self._radius
             drop = set()
             for i, a in enumerate(keep):
-                for b in keep[i + 1:]:
+                for b in keep[i + 1 :]:
                     if math.hypot(a.x - b.x, a.y - b.y) < close:
                         drop.add(id(b) if (a.id or 1e18, a.born) < (b.id or 1e18, b.born) else id(a))
             keep = [tr for tr in keep if id(tr) not in drop]

@@ -13,9 +13,9 @@ def test_learned_background_is_the_median_of_echoes_and_inf_without_enough(rng):
     k, n = 30, 300
     truth = rng.uniform(0.5, 7.0, n)
     scans = truth + rng.normal(0, 0.02, (k, n))
-    scans[rng.random((k, n)) < 0.3] = 0.0          # dropouts
-    scans[:, :10] = 0.0                             # open space: never an echo
-    scans[:28, 10:20] = 0.0                         # 2 echoes of 30: below 10 %
+    scans[rng.random((k, n)) < 0.3] = 0.0  # dropouts
+    scans[:, :10] = 0.0  # open space: never an echo
+    scans[:28, 10:20] = 0.0  # 2 echoes of 30: below 10 %
     model = BackgroundModel.learn(scans, min_echo_fraction=0.1, dilate_beams=0)
     np.testing.assert_allclose(model.ranges_m, R.learn_background(scans, 0.1), rtol=0, atol=1e-15)
     assert np.isinf(model.ranges_m[:20]).all()
@@ -44,7 +44,7 @@ def test_foreground_kernel_equals_numpy_and_respects_margin_and_clip(rng):
     assert n == int((want > 0).sum())
     one = np.empty(3)
     K.foreground(np.array([1.0, 1.95, 4.95]), np.array([2.0, 2.0, np.inf]), 5.0, 0.1, one)
-    np.testing.assert_array_equal(one, [1.0, -1.0, -1.0])   # in front; within the margin; at the clip
+    np.testing.assert_array_equal(one, [1.0, -1.0, -1.0])  # in front; within the margin; at the clip
 
 
 def test_save_load_roundtrip(tmp_path):

@@ -12,7 +12,7 @@ def test_quick_bench_writes_its_section_and_meets_the_target(tmp_path: Path):
     md = tmp_path / "benchmarks.md"
     md.write_text("# Benchmarks\n\n<!-- bench:twin:start -->\nkept\n<!-- bench:twin:end -->\n")
     res = B.run(quick=True, markdown=md, out=tmp_path)
-    json.dumps(res)                                          # JSON-able, as the CLI writes it
+    json.dumps(res)  # JSON-able, as the CLI writes it
     text = md.read_text()
     assert "<!-- bench:perception:start -->" in text and "kept" in text
     assert "safecobot bench perception --quick" in text and "ratio to 200 µs" in text

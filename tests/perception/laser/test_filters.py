@@ -38,12 +38,12 @@ def test_temporal_lpf_kernel_equals_numpy_over_many_scans(rng):
 def test_no_echo_is_unknown_not_averaged_and_held_for_hold_scans():
     f = TemporalFilter(3, alpha=0.5, reset_m=0.1, hold_scans=2)
     np.testing.assert_allclose(f.apply([1.0, 2.0, 3.0]), [1.0, 2.0, 3.0])
-    np.testing.assert_allclose(f.apply([1.02, 0.0, 3.5]), [1.01, 0.0, 3.5])   # 0 is not averaged in; a jump restarts
-    assert f.state[1] == 2.0                                                    # the state is kept
+    np.testing.assert_allclose(f.apply([1.02, 0.0, 3.5]), [1.01, 0.0, 3.5])  # 0 is not averaged in; a jump restarts
+    assert f.state[1] == 2.0  # the state is kept
     f.apply([1.0, 0.0, 3.5])
     np.testing.assert_allclose(f.apply([1.0, 2.04, 3.5])[1], 0.5 * 2.04 + 0.5 * 2.0)  # 2 scans old: still blended
     f.apply([1.0, 0.0, 3.5]), f.apply([1.0, 0.0, 3.5]), f.apply([1.0, 0.0, 3.5])
-    assert f.apply([1.0, 2.04, 3.5])[1] == 2.04                                 # 3 scans without echo: forgotten
+    assert f.apply([1.0, 2.04, 3.5])[1] == 2.04  # 3 scans without echo: forgotten
     f.reset()
     assert (f.state == 0).all()
 
@@ -62,7 +62,7 @@ def test_clipping_keeps_no_echo_and_checks_values():
 def test_segment_kernel_equals_numpy(rng, holes):
     for _ in range(10):
         r = _scan(rng)
-        r[rng.random(r.size) < 0.05] = -1.0     # breaks
+        r[rng.random(r.size) < 0.05] = -1.0  # breaks
         labels, first, last = (np.empty(r.size, np.int64) for _ in range(3))
         nseg = K.segment(r, np.cos(ANGLES), np.sin(ANGLES), 0.13, holes, labels, first, last)
         want, n_want = R.segment(r, ANGLES, 0.13, holes)
@@ -77,19 +77,20 @@ def test_segment_kernel_equals_numpy(rng, holes):
 def test_moving_average_kernel_equals_numpy(rng, n_avg):
     r = _scan(rng)
     labels = segments(r, ANGLES, 0.13, 2)
-    np.testing.assert_allclose(moving_average(r, ANGLES, n_avg, 0.13, 2), R.moving_average(r, labels, n_avg),
-                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        moving_average(r, ANGLES, n_avg, 0.13, 2), R.moving_average(r, labels, n_avg), rtol=0, atol=1e-12
+    )
 
 
 def test_moving_average_does_not_smear_across_a_jump_or_a_gap():
     angles = np.linspace(-0.2, 0.2, 41)
     r = np.full(41, 4.0)
-    r[15:25] = 1.0           # a leg in front of a wall: jumps at both edges
-    r[30:34] = 0.0           # no-echo gap of 4 beams
+    r[15:25] = 1.0  # a leg in front of a wall: jumps at both edges
+    r[30:34] = 0.0  # no-echo gap of 4 beams
     s = moving_average(r, angles, 5, 0.13, 2)
-    np.testing.assert_array_equal(s[15:25], 1.0)     # the leg keeps its range up to its edges
+    np.testing.assert_array_equal(s[15:25], 1.0)  # the leg keeps its range up to its edges
     np.testing.assert_array_equal(s[[14, 25]], 4.0)  # the wall next to it too
-    np.testing.assert_array_equal(s[30:34], 0.0)     # unknown stays unknown, nothing averaged into it
+    np.testing.assert_array_equal(s[30:34], 0.0)  # unknown stays unknown, nothing averaged into it
     # eq. 3.12 (centred): the mean of the n beams around i, away from boundaries
     noisy = 2.0 + 0.01 * np.sin(np.arange(41))
     np.testing.assert_allclose(moving_average(noisy, angles, 5)[10], noisy[8:13].mean())

@@ -48,7 +48,7 @@ def test_silhouette_and_circle_fit_beat_the_thesis_minimum_in_noise(rng):
 
 
 def test_two_touching_legs_give_two_centres():
-    c1, c2 = _at(2.0, 0.0) + [0, -RHO], _at(2.0, 0.0) + [0, RHO + 0.001]   # side by side, touching
+    c1, c2 = _at(2.0, 0.0) + [0, -RHO], _at(2.0, 0.0) + [0, RHO + 0.001]  # side by side, touching
     r = R.circle_scan(ANGLES, [c1, c2], [RHO, RHO])
     legs = find_legs(r, ANGLES)
     # eq. 3.12 fills in the narrow cusp between them, so they come as the two halves of a blob
@@ -61,23 +61,24 @@ def test_minima_split_at_the_deepest_ridge(rng):
     from safecobot.perception.laser import _kernels as K
 
     idx = np.arange(60)
-    prof = 2.0 + 0.0004 * (idx - 15) ** 2            # two legs' fronts at beams 15 and 45 ...
+    prof = 2.0 + 0.0004 * (idx - 15) ** 2  # two legs' fronts at beams 15 and 45 ...
     prof = np.minimum(prof, 2.05 + 0.0004 * (idx - 45) ** 2)
     labels = np.zeros(60, np.int64)
     k = K.find_split(prof, labels, 0, 0, 59, RHO, 0.0058, 0.03)
-    assert k == int(np.argmax(prof[15:46])) + 15     # ... split where they meet
-    assert K.find_split(prof, labels, 0, 0, 59, RHO, 0.0058, 0.5) == -1   # not deep enough
+    assert k == int(np.argmax(prof[15:46])) + 15  # ... split where they meet
+    assert K.find_split(prof, labels, 0, 0, 59, RHO, 0.0058, 0.5) == -1  # not deep enough
     for _ in range(50):
         noisy = prof + rng.normal(0, 0.01, 60)
         labels = np.where(rng.random(60) < 0.1, -1, 0)
         sel = np.flatnonzero(labels == 0)
-        assert K.find_split(noisy, labels, 0, sel[0], sel[-1], RHO, 0.0058, 0.03) == \
-            R.find_split(noisy, sel, RHO, 0.0058, 0.03)
+        assert K.find_split(noisy, labels, 0, sel[0], sel[-1], RHO, 0.0058, 0.03) == R.find_split(
+            noisy, sel, RHO, 0.0058, 0.03
+        )
 
 
 def test_an_unsplittable_wide_blob_is_reported_as_two_partnered_halves():
     c = _at(2.0, 5.0)
-    r = R.circle_scan(ANGLES, c, 0.14)          # one convex blob 0.28 m wide: no ridge inside
+    r = R.circle_scan(ANGLES, c, 0.14)  # one convex blob 0.28 m wide: no ridge inside
     legs = find_legs(r, ANGLES)
     assert len(legs) == 2 and (legs.kind == KIND_MERGED).all()
     assert legs.partner.tolist() == [1, 0]
@@ -86,18 +87,18 @@ def test_an_unsplittable_wide_blob_is_reported_as_two_partnered_halves():
 
 def test_a_sliver_of_a_leg_hidden_behind_the_other_is_a_leg_centred_from_its_free_edge():
     near = _at(1.5, 0.0)
-    far = _at(1.9, 0.0) + [0.0, 0.07]          # most of it behind the near leg: 4 beams visible
+    far = _at(1.9, 0.0) + [0.0, 0.07]  # most of it behind the near leg: 4 beams visible
     r = R.circle_scan(ANGLES, [near, far], [RHO, RHO])
     legs = find_legs(r, ANGLES)
     assert len(legs) == 2
-    assert legs.width.min() < LaserConfig().leg_width_min_m     # too narrow for a leg of its own
+    assert legs.width.min() < LaserConfig().leg_width_min_m  # too narrow for a leg of its own
     d = np.linalg.norm(legs.xy[:, None, :] - np.array([near, far])[None], axis=2).min(axis=0)
     assert d.max() < 0.01
 
 
 def test_size_limits_reject_thin_posts_and_walls():
     cfg = LaserConfig()
-    r = R.circle_scan(ANGLES, [_at(1.5, -20), _at(1.5, 20)], [0.015, 0.5])   # 3 cm post, 1 m drum
+    r = R.circle_scan(ANGLES, [_at(1.5, -20), _at(1.5, 20)], [0.015, 0.5])  # 3 cm post, 1 m drum
     assert len(find_legs(r, ANGLES, cfg)) == 0
     assert cfg.leg_width_min_m < 2 * RHO < cfg.leg_width_max_m < cfg.merged_width_max_m
 
@@ -107,10 +108,10 @@ def test_clusters_bridge_dropouts_but_not_background_beams():
     r = R.circle_scan(ANGLES, c, RHO, far=6.0)
     hit = np.flatnonzero(r < 5.0)
     holed = r.copy()
-    holed[hit[4]] = 0.0                        # a dropout inside the leg
+    holed[hit[4]] = 0.0  # a dropout inside the leg
     assert len(find_legs(holed, ANGLES)) == 1
     cut = r.copy()
-    cut[hit[4:6]] = 6.0                        # two beams through to the wall: two pieces, too narrow
+    cut[hit[4:6]] = 6.0  # two beams through to the wall: two pieces, too narrow
     assert len(find_legs(cut, ANGLES)) != 1
 
 

@@ -11,7 +11,7 @@ from safecobot.perception.laser import ScannerMount
 
 def test_parallel_mount_is_the_thesis_translation():
     m = ScannerMount.from_pose((0.3, -0.2, 0.0))
-    np.testing.assert_allclose(m.to_base([[1.0, 2.0]]), [[1.3, 1.8]])   # x_b = x_t + (c1, c2)
+    np.testing.assert_allclose(m.to_base([[1.0, 2.0]]), [[1.3, 1.8]])  # x_b = x_t + (c1, c2)
 
 
 def test_heading_rotates_and_round_trips(rng):

@@ -17,7 +17,7 @@ from safecobot.perception.laser import _track_kernels as T
 def test_hungarian_finds_scipys_optimum(rng, shape):
     for _ in range(20):
         cost = rng.uniform(0.0, 1.0, shape)
-        cost[rng.random(shape) < 0.4] = T.BIG      # forbidden pairs, as the tracker builds them
+        cost[rng.random(shape) < 0.4] = T.BIG  # forbidden pairs, as the tracker builds them
         col = np.empty(shape[0], np.int64)
         total = T.hungarian(cost, col)
         rows, cols = linear_sum_assignment(cost)
@@ -69,14 +69,18 @@ def test_compiled_tracker_equals_the_python_reference(scene):
     compared = 0
     for i, f in enumerate(frames):
         if i % 7 == 3:
-            continue                             # missed scans: longer dt
+            continue  # missed scans: longer dt
         det = pipe.process(f.scan.ranges, f.t)
         reported = ref.update(pipe.candidate_table, f.t)
         live = pipe.tracker.tracks
         assert len(live) == len(ref.tracks)
         for row, tr in zip(live, ref.tracks):
-            np.testing.assert_allclose(row[[T.T_X, T.T_Y, T.T_VX, T.T_VY, T.T_P11, T.T_CONF]],
-                                       [tr.x, tr.y, tr.vx, tr.vy, tr.p11, tr.confidence], rtol=0, atol=1e-9)
+            np.testing.assert_allclose(
+                row[[T.T_X, T.T_Y, T.T_VX, T.T_VY, T.T_P11, T.T_CONF]],
+                [tr.x, tr.y, tr.vx, tr.vy, tr.p11, tr.confidence],
+                rtol=0,
+                atol=1e-9,
+            )
             np.testing.assert_allclose(row[[T.T_LAX, T.T_LAY, T.T_LBX, T.T_LBY]], [*tr.la, *tr.lb], atol=1e-9)
             assert (int(row[T.T_ID]), int(row[T.T_SEEN]), int(row[T.T_NL])) == (tr.id, tr.legs_seen, len(tr.legs))
         assert sorted(p.track_id for p in det.people) == sorted(tr.id for tr in reported)
@@ -92,15 +96,15 @@ def test_tracker_wrapper_reports_confirmed_tracks_and_resets():
     cand[:, K.C_PARTNER] = -1
     cand[0, [K.C_X, K.C_Y]] = 2.0, 0.1
     cand[1, [K.C_X, K.C_Y]] = 2.0, -0.1
-    assert tr.update(cand, 0.0) == [] and tr.n == 1          # tentative
+    assert tr.update(cand, 0.0) == [] and tr.n == 1  # tentative
     tr.update(cand, 0.1)
-    assert tr.update(cand, 0.2) == [0]                        # confirmed on the third scan
+    assert tr.update(cand, 0.2) == [0]  # confirmed on the third scan
     assert tr.tracks[0, T.T_ID] == 1
     np.testing.assert_allclose(tr.tracks[0, [T.T_X, T.T_Y]], [2.0, 0.0], atol=1e-12)
     none = np.zeros((0, K.N_COLS))
-    for k in range(8):                                        # coasting, then dropped after max_coast_s
+    for k in range(8):  # coasting, then dropped after max_coast_s
         rows = tr.update(none, 0.3 + 0.1 * k)
     assert rows == [] and tr.n == 0
     tr.reset()
     tr.update(cand, 5.0), tr.update(cand, 5.1), tr.update(cand, 5.2)
-    assert tr.tracks[0, T.T_ID] == 2                          # ids are never reused
+    assert tr.tracks[0, T.T_ID] == 2  # ids are never reused

@@ -14,11 +14,17 @@ import pytest
 
 import laser_scenes as S
 from safecobot.errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
-from safecobot.perception.laser import (BackgroundModel, LaserConfig, LaserDetections, LaserPipeline,
-                                        PersonDetection, ScanValueError)
+from safecobot.perception.laser import (
+    BackgroundModel,
+    LaserConfig,
+    LaserDetections,
+    LaserPipeline,
+    PersonDetection,
+    ScanValueError,
+)
 from safecobot.sim import ScannerConfig
 
-TORSO_RMS_M = 0.05          # requirement: 1 sigma (RMS) torso error under 5 cm
+TORSO_RMS_M = 0.05  # requirement: 1 sigma (RMS) torso error under 5 cm
 
 
 def _pipe(scene, cfg=LaserConfig()):
@@ -36,9 +42,9 @@ def test_torso_accuracy_and_detection_rate(distance, motion):
     score, dets = S.score(_pipe(scene), frames)
     assert score.n_scans >= 30
     assert score.rms < TORSO_RMS_M
-    assert score.rms < 0.015                                   # what it does (docs/laser-perception.md)
-    assert score.rate >= 0.9                                   # all scans, the start-up ones included
-    assert score.rate_after_start >= 0.96                      # from the third scan on
+    assert score.rms < 0.015  # what it does (docs/laser-perception.md)
+    assert score.rate >= 0.9  # all scans, the start-up ones included
+    assert score.rate_after_start >= 0.96  # from the third scan on
     assert len(score.ids) == 1 and score.false_people == 0
     assert all(len(d.people) <= 1 for d in dets)
 
@@ -72,19 +78,20 @@ def test_without_background_the_table_legs_do_look_like_people(furniture):
     _, scene, frames = furniture
     pipe = _pipe(scene)
     dets = [pipe.process(f.scan.ranges, f.t) for f in frames]
-    assert sum(len(d.people) > 0 for d in dets) > 0.9 * len(dets)   # the test above can fail
+    assert sum(len(d.people) > 0 for d in dets) > 0.9 * len(dets)  # the test above can fail
     table = np.array([b.pos[:2] for b in S.FURNITURE if b.name.startswith("table")]) - scene.layout.robot_base()[:2]
     for p in dets[-1].people:
-        assert np.linalg.norm(table - p.torso_xy, axis=1).min() < 0.4   # between two table legs
+        assert np.linalg.norm(table - p.torso_xy, axis=1).min() < 0.4  # between two table legs
 
 
 def test_a_coworker_walking_among_the_furniture_is_tracked_alone(furniture):
     empty = furniture[0]
     a, b = S.at_range(2.2, -45), S.at_range(2.2, 45)
-    scene = S.build([(S.Walk((tuple(b),), speed=1.0),)], [(a[0], a[1], math.atan2(b[1] - a[1], b[0] - a[0]))],
-                    obstacles=S.FURNITURE)
+    scene = S.build(
+        [(S.Walk((tuple(b),), speed=1.0),)], [(a[0], a[1], math.atan2(b[1] - a[1], b[0] - a[0]))], obstacles=S.FURNITURE
+    )
     pipe = _pipe(scene)
-    pipe.background = BackgroundModel.learn(empty, dilate_beams=1)       # the setter takes a model
+    pipe.background = BackgroundModel.learn(empty, dilate_beams=1)  # the setter takes a model
     score, _ = S.score(pipe, scene.frames(3.0))
     assert score.rms < 0.02 and score.rate_after_start >= 0.95
     assert score.false_people == 0 and len(score.ids) == 1
@@ -101,7 +108,7 @@ def test_two_coworkers_have_distinct_stable_ids():
     assert s0.rate_after_start >= 0.95 and s1.rate_after_start >= 0.95
     assert s0.false_people == 0
     assert max(len(d.people) for d in dets) == 2
-    for d in dets:       # nearest to the robot base first
+    for d in dets:  # nearest to the robot base first
         dist = [np.hypot(*p.torso_xy) for p in d.people]
         assert dist == sorted(dist)
 
@@ -109,7 +116,7 @@ def test_two_coworkers_have_distinct_stable_ids():
 def test_a_leg_hidden_behind_the_other_does_not_lose_the_person():
     scene, frames = S.radial_with_occlusion()
     hidden = np.array([f.legs_hit[0].min() < 3 for f in frames])
-    assert hidden.sum() >= 20                                   # the scene does hide a leg, for > 1 s
+    assert hidden.sum() >= 20  # the scene does hide a leg, for > 1 s
     score, dets = S.score(_pipe(scene), frames)
     assert len(score.ids) == 1 and score.rate_after_start == 1.0
     errs = np.array([np.linalg.norm(d.people[0].torso_xy - f.torso_base[0]) for d, f in zip(dets, frames) if d.people])
@@ -132,12 +139,12 @@ def test_no_echo_beams_are_tolerated(dropout):
 def test_missed_scans_do_not_lose_the_person():
     scene, frames = S.walking(2.0)
     keep = np.ones(len(frames), bool)
-    keep[10:16] = False          # 0.4 s without any scan
-    keep[25::3] = False          # then every third scan missing
+    keep[10:16] = False  # 0.4 s without any scan
+    keep[25::3] = False  # then every third scan missing
     score, dets = S.score(_pipe(scene), frames, keep=keep)
     assert len(score.ids) == 1 and score.rms < 0.03
     index = np.flatnonzero(keep)
-    assert all(d.people for i, d in zip(index, dets) if i >= 3)   # (scan 0 sees one leg: confirmed at 3)
+    assert all(d.people for i, d in zip(index, dets) if i >= 3)  # (scan 0 sees one leg: confirmed at 3)
 
 
 def test_frames_units_and_types():
@@ -150,14 +157,14 @@ def test_frames_units_and_types():
     assert isinstance(p, PersonDetection) and p.track_id == 1 and 0.0 < p.confidence <= 1.0 and p.legs_seen == 2
     x, y, yaw = scene.pose
     R = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
-    np.testing.assert_allclose(p.torso_xy, R @ p.torso_xy_scanner + (x, y), atol=1e-12)   # eq. 3.20
-    np.testing.assert_allclose(p.torso_xy, p.legs_xy.mean(axis=0), atol=0.01)              # eq. 3.14
+    np.testing.assert_allclose(p.torso_xy, R @ p.torso_xy_scanner + (x, y), atol=1e-12)  # eq. 3.20
+    np.testing.assert_allclose(p.torso_xy, p.legs_xy.mean(axis=0), atol=0.01)  # eq. 3.14
     assert abs(np.linalg.norm(p.torso_xy_scanner) - 2.0) < 0.05
     assert np.linalg.norm(p.velocity_xy) < 0.1
     assert det.n_valid_beams == np.count_nonzero(frames[-1].scan.ranges)
     assert 10 < det.n_foreground_beams < 40
     with pytest.raises(ValueError):
-        p.torso_xy[0] = 0.0                                      # outputs are read-only
+        p.torso_xy[0] = 0.0  # outputs are read-only
     # a scanner at the base origin, parallel to it: the scanner frame is the base frame (eq. 3.20, c = 0)
     q = LaserPipeline(scene.scanner.angles).process(frames[0].scan.ranges, 0.0)
     assert q.people == ()
@@ -172,7 +179,7 @@ def test_reset_forgets_tracks_and_filter_but_keeps_background(furniture):
     pipe.reset()
     assert (pipe.filtered_ranges >= 0).all() and pipe.tracker.n == 0
     assert np.isfinite(pipe.background.ranges_m).any()
-    pipe.process(frames[0].scan.ranges, frames[0].t)            # time may restart after reset
+    pipe.process(frames[0].scan.ranges, frames[0].t)  # time may restart after reset
     pipe.background = None
     assert np.isinf(pipe.background.ranges_m).all()
 

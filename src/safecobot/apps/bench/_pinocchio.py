@@ -43,14 +43,15 @@ def pinocchio_model(m: RobotModel) -> tuple["pin.Model", "pin.Data"]:
     parent = 0
     for i in range(m.n):
         placement = pin.SE3(pin.utils.rotate("x", float(m.alpha[i])), np.array([m.a[i], 0.0, 0.0])) * pin.SE3(
-            np.eye(3), np.array([0.0, 0.0, m.d[i]]))
+            np.eye(3), np.array([0.0, 0.0, m.d[i]])
+        )
         jid = model.addJoint(parent, pin.JointModelRZ(), placement, f"joint{i + 1}")
-        model.appendBodyToJoint(jid, pin.Inertia(float(m.mass[i]), m.com[i].copy(), m.inertia[i].copy()),
-                                pin.SE3.Identity())
+        model.appendBodyToJoint(
+            jid, pin.Inertia(float(m.mass[i]), m.com[i].copy(), m.inertia[i].copy()), pin.SE3.Identity()
+        )
         parent = jid
     T = m.tcp_offset
-    model.addFrame(pin.Frame(TCP_FRAME, parent, 0, pin.SE3(T[:3, :3].copy(), T[:3, 3].copy()),
-                             pin.FrameType.OP_FRAME))
+    model.addFrame(pin.Frame(TCP_FRAME, parent, 0, pin.SE3(T[:3, :3].copy(), T[:3, 3].copy()), pin.FrameType.OP_FRAME))
     return model, model.createData()
 
 

@@ -203,10 +203,8 @@ def generate_christoffel(m: RobotModel) -> SymbolicChristoffel:
     def dm(a, i, j):  # d M_ij / d q_a
         return dM[a][slot[(i, j)]]
 
-    entries = [(dm(i, k, j) + dm(j, k, i) - dm(k, i, j)) / 2
-               for k in range(n) for i in range(n) for j in range(i, n)]
+    entries = [(dm(i, k, j) + dm(j, k, i) - dm(k, i, j)) / 2 for k in range(n) for i in range(n) for j in range(i, n)]
     definitions = _needed(definitions, entries)
-    function = sp.lambdify([q], entries, modules="math", cse=lambda exprs: (definitions, exprs),
-                           docstring_limit=0)
+    function = sp.lambdify([q], entries, modules="math", cse=lambda exprs: (definitions, exprs), docstring_limit=0)
     source = inspect.getsource(function)
     return SymbolicChristoffel(n, function, source, time.perf_counter() - t0)

@@ -27,8 +27,9 @@ def calls_per_round(fn: Callable[[], object], target_s: float = 2e-3) -> int:
         n *= 4
 
 
-def compare(candidates: dict[str, Callable[[], object]], rounds: int = 30, target_s: float = 2e-3,
-            warmup: int = 3) -> dict[str, float]:
+def compare(
+    candidates: dict[str, Callable[[], object]], rounds: int = 30, target_s: float = 2e-3, warmup: int = 3
+) -> dict[str, float]:
     """Median seconds per call of each zero-argument callable, timed in interleaved rounds."""
     counts = {k: calls_per_round(f, target_s) for k, f in candidates.items()}
     samples: dict[str, list[float]] = {k: [] for k in candidates}

@@ -81,14 +81,22 @@ def all_pairs_sweep(sizes, quick: bool, console: Console) -> list[dict]:
         t = compare(calls, rounds=rounds, target_s=5e-3 if quick else 2e-2, warmup=1 if k >= 2000 else 3)
         pairs = k * (k - 1) // 2
         emax, emin, emean, same = eq310_stats(outs["qr"], outs["ericson"])
-        row = {"k": k, "pairs": pairs, "time_s": t, "ns_per_pair": {m: t[m] / pairs * 1e9 for m in METHODS},
-               "ericson_over_qr": t["ericson"] / t["qr"], "modified_over_qr": t["ericson-modified"] / t["qr"],
-               "ericson_over_modified": t["ericson"] / t["ericson-modified"],
-               "branchless_over_qr": t["ericson-branchless"] / t["qr"],
-               "error": {"max": emax, "min_nonzero": emin, "mean": emean, "identical_share": same}}
+        row = {
+            "k": k,
+            "pairs": pairs,
+            "time_s": t,
+            "ns_per_pair": {m: t[m] / pairs * 1e9 for m in METHODS},
+            "ericson_over_qr": t["ericson"] / t["qr"],
+            "modified_over_qr": t["ericson-modified"] / t["qr"],
+            "ericson_over_modified": t["ericson"] / t["ericson-modified"],
+            "branchless_over_qr": t["ericson-branchless"] / t["qr"],
+            "error": {"max": emax, "min_nonzero": emin, "mean": emean, "identical_share": same},
+        }
         rows.append(row)
-        console.print(f"k = {k:5d}: qr {fmt_time(t['qr'])} ({row['ns_per_pair']['qr']:.1f} ns/pair), ericson/qr"
-                      f" {row['ericson_over_qr']:.2f}, branch-free ericson/qr {row['branchless_over_qr']:.2f}")
+        console.print(
+            f"k = {k:5d}: qr {fmt_time(t['qr'])} ({row['ns_per_pair']['qr']:.1f} ns/pair), ericson/qr"
+            f" {row['ericson_over_qr']:.2f}, branch-free ericson/qr {row['branchless_over_qr']:.2f}"
+        )
     return rows
 
 
@@ -107,11 +115,18 @@ def robot_human_sets(seed: int = SEED):
     joints = np.cumsum(np.vstack([[0.0, 0.0, 0.0], rng.normal(0.0, 0.15, (ROBOT_K, 3)) + [0.05, 0.0, 0.12]]), axis=0)
     PA, UA, RA = joints[:-1], joints[1:], np.linspace(0.09, 0.05, ROBOT_K)
     c = np.array([0.9, 0.1, 0.0])
-    bones = [((0, 0, 0.9), (0, 0, 1.4), 0.16), ((0, 0, 1.5), (0, 0, 1.65), 0.1),
-             ((0, 0.2, 1.35), (0.1, 0.25, 1.1), 0.05), ((0.1, 0.25, 1.1), (-0.1, 0.2, 0.9), 0.045),
-             ((0, -0.2, 1.35), (-0.1, -0.25, 1.1), 0.05), ((-0.1, -0.25, 1.1), (-0.3, -0.2, 1.15), 0.045),
-             ((0, 0.1, 0.9), (0, 0.12, 0.5), 0.08), ((0, 0.12, 0.5), (0, 0.12, 0.05), 0.06),
-             ((0, -0.1, 0.9), (0, -0.12, 0.5), 0.08), ((0, -0.12, 0.5), (0.05, -0.12, 0.05), 0.06)]
+    bones = [
+        ((0, 0, 0.9), (0, 0, 1.4), 0.16),
+        ((0, 0, 1.5), (0, 0, 1.65), 0.1),
+        ((0, 0.2, 1.35), (0.1, 0.25, 1.1), 0.05),
+        ((0.1, 0.25, 1.1), (-0.1, 0.2, 0.9), 0.045),
+        ((0, -0.2, 1.35), (-0.1, -0.25, 1.1), 0.05),
+        ((-0.1, -0.25, 1.1), (-0.3, -0.2, 1.15), 0.045),
+        ((0, 0.1, 0.9), (0, 0.12, 0.5), 0.08),
+        ((0, 0.12, 0.5), (0, 0.12, 0.05), 0.06),
+        ((0, -0.1, 0.9), (0, -0.12, 0.5), 0.08),
+        ((0, -0.12, 0.5), (0.05, -0.12, 0.05), 0.06),
+    ]
     PB = np.array([b[0] for b in bones]) + c
     UB = np.array([b[1] for b in bones]) + c
     RB = np.array([b[2] for b in bones])
@@ -168,8 +183,12 @@ def pairwise_comparison(rounds: int) -> dict:
 
     place(PA, UA, tfs_a)
     place(PB, UB, tfs_b)
-    coal_matrix = np.array([[coal.distance(oa, ta, ob, tb, req, coal.DistanceResult())
-                             for ob, tb in zip(objs_b, tfs_b)] for oa, ta in zip(objs_a, tfs_a)])
+    coal_matrix = np.array(
+        [
+            [coal.distance(oa, ta, ob, tb, req, coal.DistanceResult()) for ob, tb in zip(objs_b, tfs_b)]
+            for oa, ta in zip(objs_a, tfs_a)
+        ]
+    )
 
     gmodel = pin.GeometryModel()
     for n, (o, t) in enumerate(zip(objs_a + objs_b, tfs_a + tfs_b)):
@@ -201,8 +220,10 @@ def pairwise_comparison(rounds: int) -> dict:
         "fastest_us": min(t[k] for k in t if k.startswith("safecobot")) * 1e6,
         "fastest_form": min((k for k in t if k.startswith("safecobot")), key=t.get),
         "max_abs_diff_vs_coal": float(np.abs(res.distances - coal_matrix).max()),
-        "min_distance": res.distance, "closest_pair": list(res.index),
-        "coal_min": float(coal_matrix.min()), "pin_min": float(pin_min),
+        "min_distance": res.distance,
+        "closest_pair": list(res.index),
+        "coal_min": float(coal_matrix.min()),
+        "pin_min": float(pin_min),
         "dispatch_note": "Numba's type check of the 7 array arguments alone costs ~1 µs of the call",
     }
 
@@ -214,26 +235,49 @@ def evaluate_targets(res: dict) -> list[dict]:
     out = []
     if sweep:
         worst = min(sweep, key=lambda r: r["ericson_over_qr"])
-        out.append({"target": f"QR >= 15% faster than Ericson (book) for all k >= {TARGET_SPEEDUP_FROM_K}",
-                    "measured": f"worst ericson/qr = {worst['ericson_over_qr']:.2f} (k = {worst['k']})",
-                    "met": worst["ericson_over_qr"] >= TARGET_SPEEDUP})
+        out.append(
+            {
+                "target": f"QR >= 15% faster than Ericson (book) for all k >= {TARGET_SPEEDUP_FROM_K}",
+                "measured": f"worst ericson/qr = {worst['ericson_over_qr']:.2f} (k = {worst['k']})",
+                "met": worst["ericson_over_qr"] >= TARGET_SPEEDUP,
+            }
+        )
         wb = min(sweep, key=lambda r: r["branchless_over_qr"])
-        out.append({"target": "(context, not an issue target) QR vs our branch-free Ericson, k >= 500",
-                    "measured": f"worst branch-free-ericson/qr = {wb['branchless_over_qr']:.2f} (k = {wb['k']})",
-                    "met": None})
+        out.append(
+            {
+                "target": "(context, not an issue target) QR vs our branch-free Ericson, k >= 500",
+                "measured": f"worst branch-free-ericson/qr = {wb['branchless_over_qr']:.2f} (k = {wb['k']})",
+                "met": None,
+            }
+        )
     at = [r for r in res["sweep"] if r["k"] == TARGET_NS_AT_K]
     if at:
         ns = at[0]["ns_per_pair"]["qr"]
-        out.append({"target": f"QR < {TARGET_NS_PAIR:g} ns per pair at k = {TARGET_NS_AT_K}",
-                    "measured": f"{ns:.1f} ns", "met": ns < TARGET_NS_PAIR})
+        out.append(
+            {
+                "target": f"QR < {TARGET_NS_PAIR:g} ns per pair at k = {TARGET_NS_AT_K}",
+                "measured": f"{ns:.1f} ns",
+                "met": ns < TARGET_NS_PAIR,
+            }
+        )
     else:
-        out.append({"target": f"QR < {TARGET_NS_PAIR:g} ns per pair at k = {TARGET_NS_AT_K}",
-                    "measured": "not measured (quick run)", "met": None})
+        out.append(
+            {
+                "target": f"QR < {TARGET_NS_PAIR:g} ns per pair at k = {TARGET_NS_AT_K}",
+                "measured": "not measured (quick run)",
+                "met": None,
+            }
+        )
     pw = res["pairwise"]
     us = pw["fastest_us"]
-    out.append({"target": f"7x10 pairwise with closest points < {TARGET_PAIRWISE_US:g} µs from Python",
-                "measured": f"{us:.2f} µs ({pw['fastest_form'].replace('safecobot ', '')}); six-array"
-                            f" pairwise(out=) {pw['ours_us']:.2f} µs", "met": us < TARGET_PAIRWISE_US})
+    out.append(
+        {
+            "target": f"7x10 pairwise with closest points < {TARGET_PAIRWISE_US:g} µs from Python",
+            "measured": f"{us:.2f} µs ({pw['fastest_form'].replace('safecobot ', '')}); six-array"
+            f" pairwise(out=) {pw['ours_us']:.2f} µs",
+            "met": us < TARGET_PAIRWISE_US,
+        }
+    )
     return out
 
 
@@ -244,29 +288,66 @@ def _verdict(met) -> str:
 def tables(res: dict) -> dict:
     """(header, rows) of every table of the report."""
     sw = res["sweep"]
-    time_rows = [[str(r["k"]), *[fmt_time(r["time_s"][m]) for m in METHODS],
-                  *[f"{r['ns_per_pair'][m]:.1f}" for m in ("qr", "ericson", "ericson-branchless")]] for r in sw]
-    ratio_rows = [[str(r["k"]), f"{r['ericson_over_qr']:.2f}", f"{r['modified_over_qr']:.2f}",
-                   f"{r['ericson_over_modified']:.2f}", f"{r['branchless_over_qr']:.2f}"] for r in sw]
-    err_rows = [[str(r["k"]), f"{r['error']['max']:.2e}", f"{r['error']['min_nonzero']:.2e}",
-                 f"{r['error']['mean']:.2e}", f"{100 * r['error']['identical_share']:.1f} %"] for r in sw]
+    time_rows = [
+        [
+            str(r["k"]),
+            *[fmt_time(r["time_s"][m]) for m in METHODS],
+            *[f"{r['ns_per_pair'][m]:.1f}" for m in ("qr", "ericson", "ericson-branchless")],
+        ]
+        for r in sw
+    ]
+    ratio_rows = [
+        [
+            str(r["k"]),
+            f"{r['ericson_over_qr']:.2f}",
+            f"{r['modified_over_qr']:.2f}",
+            f"{r['ericson_over_modified']:.2f}",
+            f"{r['branchless_over_qr']:.2f}",
+        ]
+        for r in sw
+    ]
+    err_rows = [
+        [
+            str(r["k"]),
+            f"{r['error']['max']:.2e}",
+            f"{r['error']['min_nonzero']:.2e}",
+            f"{r['error']['mean']:.2e}",
+            f"{100 * r['error']['identical_share']:.1f} %",
+        ]
+        for r in sw
+    ]
     pw = res["pairwise"]
-    pw_rows = [[name, fmt_time(t), f"{t / pw['times_s']['safecobot pairwise(out=)']:.1f}x"]
-               for name, t in sorted(pw["times_s"].items(), key=lambda kv: kv[1])]
+    pw_rows = [
+        [name, fmt_time(t), f"{t / pw['times_s']['safecobot pairwise(out=)']:.1f}x"]
+        for name, t in sorted(pw["times_s"].items(), key=lambda kv: kv[1])
+    ]
     where = res["where"]
-    where_rows = [[name, f"{100 * where[name]:.1f} %", ref] for name, ref in
-                  (("C", "41.9 %"), ("A", "12.0 %"), ("B", "11.9 %"), ("D3", "12.1 %"), ("E3", "12.0 %"),
-                   ("vertex", "~10 % (4 x 2.5 %)"), ("parallel", "-"), ("point", "-"))]
+    where_rows = [
+        [name, f"{100 * where[name]:.1f} %", ref]
+        for name, ref in (
+            ("C", "41.9 %"),
+            ("A", "12.0 %"),
+            ("B", "11.9 %"),
+            ("D3", "12.1 %"),
+            ("E3", "12.0 %"),
+            ("vertex", "~10 % (4 x 2.5 %)"),
+            ("parallel", "-"),
+            ("point", "-"),
+        )
+    ]
     return {
-        "time": (["k", *[f"{m} time" for m in METHODS], "qr ns/pair", "ericson ns/pair", "branch-free ns/pair"],
-                 time_rows),
-        "ratio": (["k", "ericson / qr", "modified / qr", "ericson / modified", "branch-free ericson / qr"],
-                  ratio_rows),
+        "time": (
+            ["k", *[f"{m} time" for m in METHODS], "qr ns/pair", "ericson ns/pair", "branch-free ns/pair"],
+            time_rows,
+        ),
+        "ratio": (["k", "ericson / qr", "modified / qr", "ericson / modified", "branch-free ericson / qr"], ratio_rows),
         "error": (["k", "max e (3.10)", "min e > 0", "mean e", "pairs identical"], err_rows),
         "pairwise": (["7 x 10 capsules, per call", "time", "vs ours"], pw_rows),
         "where": (["closest point", f"share (k = {res['where_k']})", "reference (200k pairs)"], where_rows),
-        "targets": (["target", "measured", "verdict"],
-                    [[t["target"], t["measured"], _verdict(t["met"])] for t in res["targets"]]),
+        "targets": (
+            ["target", "measured", "verdict"],
+            [[t["target"], t["measured"], _verdict(t["met"])] for t in res["targets"]],
+        ),
     }
 
 
@@ -278,8 +359,8 @@ def markdown_body(res: dict, figures: list[str]) -> str:
     lines = [
         "## Capsules",
         "",
-        f"Command: `{COMMAND}{quick}`" + (" (quick smoke run: fewer sizes and rounds; not for the record)"
-                                          if res["quick"] else ""),
+        f"Command: `{COMMAND}{quick}`"
+        + (" (quick smoke run: fewer sizes and rounds; not for the record)" if res["quick"] else ""),
         "",
         f"Machine: {res['machine']}. Total run time {res['wall_s']:.0f} s.",
         "",
@@ -298,24 +379,28 @@ def markdown_body(res: dict, figures: list[str]) -> str:
     lines += _block("Time per call and per pair (thesis Fig. 3.5)", t["time"])
     lines += _block("Time ratios (thesis Fig. 3.6)", t["ratio"])
     lines += _block(
-        "Relative error of eq. 3.10 between QR and Ericson (thesis Fig. 3.7)", t["error"],
-        f"Over all k(k-1)/2 pairs of each set; \"min e > 0\" is the smallest error among pairs that differ at"
+        "Relative error of eq. 3.10 between QR and Ericson (thesis Fig. 3.7)",
+        t["error"],
+        f'Over all k(k-1)/2 pairs of each set; "min e > 0" is the smallest error among pairs that differ at'
         f" all. Thesis, 5000 segments: max 1.059e-8, min 1.11e-16, mean 4.87e-10. Here, k = {big['k']}:"
         f" max {big['error']['max']:.3g}, min {big['error']['min_nonzero']:.3g}, mean {big['error']['mean']:.3g}."
         " Eq. 3.9 is a difference of squares, so nearly touching pairs would lose their digits; our QR kernel"
         " recomputes those (result below 1e-6 of the pair's squared size, ~0.1 % of the pairs) by the exhaustive"
         " closest-point route, which is why its maximum error stays small. The remaining differences are"
-        " mostly Ericson's: its normal equations lose ~eps/angle for nearly parallel pairs.")
+        " mostly Ericson's: its normal equations lose ~eps/angle for nearly parallel pairs.",
+    )
     lines += _block("Where the closest point lies (QR parallelogram)", t["where"])
     lines += _block(
-        "Robot vs human, 7 x 10 capsules, per call from Python", t["pairwise"],
+        "Robot vs human, 7 x 10 capsules, per call from Python",
+        t["pairwise"],
         "`pairwise` returns the (7, 10) signed-distance matrix, the closest pair, its closest points and the"
         " normal. coal: one `coal.distance` per pair on prepared `coal.Capsule` objects, in a Python loop;"
         " Pinocchio: `computeDistances(geometry_model, geometry_data)` over 70 collision pairs. Both need the"
         " capsules as poses (a rotation taking z to the axis, and the midpoint), prepared outside the timed"
         " call; `pairwise` takes the end points directly."
         f" Largest difference of our matrix from coal's: {pw['max_abs_diff_vs_coal']:.1e} m. Of our time,"
-        " about 1 µs is Numba's type check and unboxing of the seven array arguments.")
+        " about 1 µs is Numba's type check and unboxing of the seven array arguments.",
+    )
     lines += [f"![{name}](img/{name})" for name in figures]
     return "\n".join(lines)
 
@@ -336,9 +421,12 @@ def save_figures(sweep: list[dict], folders: list[Path]) -> list[str]:
     ax.legend()
     names.append(("bench-capsules-time.png", fig))
     fig, ax = plt.subplots(figsize=(6, 4))
-    for key, label in (("ericson_over_qr", "Ericson / QR"), ("modified_over_qr", "modified Ericson / QR"),
-                       ("ericson_over_modified", "Ericson / modified Ericson"),
-                       ("branchless_over_qr", "branch-free Ericson / QR")):
+    for key, label in (
+        ("ericson_over_qr", "Ericson / QR"),
+        ("modified_over_qr", "modified Ericson / QR"),
+        ("ericson_over_modified", "Ericson / modified Ericson"),
+        ("branchless_over_qr", "branch-free Ericson / QR"),
+    ):
         ax.semilogx(k, [r[key] for r in sweep], "o-", label=label)
     ax.axhline(1.0, color="k", lw=0.8)
     ax.set(xlabel="number of segments k", ylabel="time ratio", title="Time ratios (cf. Fig. 3.6)")
@@ -389,8 +477,11 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
     console = Console()
     if not console.is_terminal:
         console = Console(width=200)
-    res: dict = {"command": COMMAND + (" --quick" if quick else ""), "quick": bool(quick),
-                 "machine": machine_description()}
+    res: dict = {
+        "command": COMMAND + (" --quick" if quick else ""),
+        "quick": bool(quick),
+        "machine": machine_description(),
+    }
     console.print(f"[bold]{res['command']}[/bold] on {res['machine']}")
     res["sweep"] = all_pairs_sweep(QUICK_SIZES if quick else SIZES, quick, console)
     res["where_k"] = 500 if quick else 2000
@@ -401,9 +492,14 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
     res["figures"] = save_figures(res["sweep"], [Path(out), markdown.parent / "img"])
     res["wall_s"] = time.perf_counter() - t0
     t = tables(res)
-    for key, title in (("time", "All pairs: time (Fig. 3.5)"), ("ratio", "Ratios (Fig. 3.6)"),
-                       ("error", "Eq. 3.10 error (Fig. 3.7)"), ("where", "Closest-point regions"),
-                       ("pairwise", "7 x 10 robot-human call"), ("targets", "Targets")):
+    for key, title in (
+        ("time", "All pairs: time (Fig. 3.5)"),
+        ("ratio", "Ratios (Fig. 3.6)"),
+        ("error", "Eq. 3.10 error (Fig. 3.7)"),
+        ("where", "Closest-point regions"),
+        ("pairwise", "7 x 10 robot-human call"),
+        ("targets", "Targets"),
+    ):
         _print(console, title, *t[key])
     for tg in res["targets"]:
         if tg["met"] is False:

@@ -75,7 +75,7 @@ def composed_step(m, cfg: AvoidanceConfig, query: geometry.PairwiseQuery, q, qd,
     d0 = cfg.d1 - cfg.c_v * v_rel if v_rel < 0 else cfg.d1
     gap = res.distance - cfg.d_cr
     v_rep = 0.0 if gap >= d0 else (cfg.v_rep_max if gap <= 0 else min(cfg.k1 * (d0 / gap - 1), cfg.v_rep_max))
-    beta = 2.0 / (1.0 + np.exp(-(gap / d0) ** 2)) - 1.0 if gap > 0 else 0.0
+    beta = 2.0 / (1.0 + np.exp(-((gap / d0) ** 2))) - 1.0 if gap > 0 else 0.0
     v_att = beta * -cfg.kp * (T_e[:3, 3] - goal)
     qd_cmd = kinematics.dls(J_e[:3], cfg.damping) @ v_att + kinematics.dls(J_cp, cfg.damping) @ (v_rep * s)
     return apply_limits(qd_cmd, q, m.q_min, m.q_max, m.qd_max, cfg.limit_zone, J_e[:3], cfg.v_max)[0]
@@ -96,8 +96,13 @@ def per_call_times(fn, n: int, warmup: int) -> np.ndarray:
 
 def _percentiles(t: np.ndarray) -> dict:
     p50, p99, p999 = np.percentile(t, [50, 99, 99.9])
-    return {"p50_s": float(p50), "p99_s": float(p99), "p999_s": float(p999), "max_s": float(t.max()),
-            "calls": int(t.size)}
+    return {
+        "p50_s": float(p50),
+        "p99_s": float(p99),
+        "p999_s": float(p999),
+        "max_s": float(t.max()),
+        "calls": int(t.size),
+    }
 
 
 def measure(k: int, quick: bool) -> dict:
@@ -132,11 +137,25 @@ def measure(k: int, quick: bool) -> dict:
     fast_t = per_call_times(fast, n_fast, warmup=n_fast // 10)
     ref_t = per_call_times(numpy_ref, n_slow, warmup=20)
     comp_t = per_call_times(composed, n_slow * 5, warmup=100)
-    med = compare({"kernel step (out=)": fast, "kernel step (allocating)": fast_alloc, "composed": composed,
-                   "numpy reference": numpy_ref}, rounds=5 if quick else 15, target_s=2e-3 if quick else 1e-2)
-    return {"k": k, "step": _percentiles(fast_t), "numpy_reference": _percentiles(ref_t),
-            "composed": _percentiles(comp_t), "median_s": med, "max_abs_diff_vs_reference": agree,
-            "ratio_p50_to_target": float(np.percentile(fast_t, 50) / TARGET_P50_S)}
+    med = compare(
+        {
+            "kernel step (out=)": fast,
+            "kernel step (allocating)": fast_alloc,
+            "composed": composed,
+            "numpy reference": numpy_ref,
+        },
+        rounds=5 if quick else 15,
+        target_s=2e-3 if quick else 1e-2,
+    )
+    return {
+        "k": k,
+        "step": _percentiles(fast_t),
+        "numpy_reference": _percentiles(ref_t),
+        "composed": _percentiles(comp_t),
+        "median_s": med,
+        "max_abs_diff_vs_reference": agree,
+        "ratio_p50_to_target": float(np.percentile(fast_t, 50) / TARGET_P50_S),
+    }
 
 
 def run(quick: bool, markdown: Path, out: Path) -> dict:
@@ -148,56 +167,98 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
     for col in ("human capsules", "step p50", "step p99", "p50 / 50 µs", "numpy reference p50", "composed p50"):
         table.add_column(col)
     for r in rows:
-        table.add_row(str(r["k"]), fmt_time(r["step"]["p50_s"]), fmt_time(r["step"]["p99_s"]),
-                      f"{r['ratio_p50_to_target']:.3f}", fmt_time(r["numpy_reference"]["p50_s"]),
-                      fmt_time(r["composed"]["p50_s"]))
+        table.add_row(
+            str(r["k"]),
+            fmt_time(r["step"]["p50_s"]),
+            fmt_time(r["step"]["p99_s"]),
+            f"{r['ratio_p50_to_target']:.3f}",
+            fmt_time(r["numpy_reference"]["p50_s"]),
+            fmt_time(r["composed"]["p50_s"]),
+        )
     console.print(table)
     worst = max(r["step"]["p50_s"] for r in rows)
     met = worst < TARGET_P50_S
     console.print(f"worst p50 {fmt_time(worst)} (target < {fmt_time(TARGET_P50_S)}: {'met' if met else 'MISSED'})")
     body = markdown_body(rows, quick, wall)
     write_section(markdown, "control", body)
-    return {"quick": quick, "machine": machine_description(), "wall_s": wall, "rows": rows,
-            "target_p50_s": TARGET_P50_S, "target_met": met}
+    return {
+        "quick": quick,
+        "machine": machine_description(),
+        "wall_s": wall,
+        "rows": rows,
+        "target_p50_s": TARGET_P50_S,
+        "target_met": met,
+    }
 
 
 def markdown_body(rows: list[dict], quick: bool, wall: float) -> str:
     worst = max(r["step"]["p50_s"] for r in rows)
     met = worst < TARGET_P50_S
-    per_call = [[str(r["k"]), fmt_time(r["step"]["p50_s"]), fmt_time(r["step"]["p99_s"]),
-                 fmt_time(r["step"]["p999_s"]), f"{r['ratio_p50_to_target']:.3f}",
-                 fmt_time(r["numpy_reference"]["p50_s"]), fmt_time(r["numpy_reference"]["p99_s"]),
-                 f"{r['numpy_reference']['p50_s'] / r['step']['p50_s']:.0f}x",
-                 fmt_time(r["composed"]["p50_s"]), f"{r['composed']['p50_s'] / r['step']['p50_s']:.1f}x",
-                 f"{r['max_abs_diff_vs_reference']:.1e}"] for r in rows]
+    per_call = [
+        [
+            str(r["k"]),
+            fmt_time(r["step"]["p50_s"]),
+            fmt_time(r["step"]["p99_s"]),
+            fmt_time(r["step"]["p999_s"]),
+            f"{r['ratio_p50_to_target']:.3f}",
+            fmt_time(r["numpy_reference"]["p50_s"]),
+            fmt_time(r["numpy_reference"]["p99_s"]),
+            f"{r['numpy_reference']['p50_s'] / r['step']['p50_s']:.0f}x",
+            fmt_time(r["composed"]["p50_s"]),
+            f"{r['composed']['p50_s'] / r['step']['p50_s']:.1f}x",
+            f"{r['max_abs_diff_vs_reference']:.1e}",
+        ]
+        for r in rows
+    ]
     medians = [[str(r["k"])] + [fmt_time(v) for v in r["median_s"].values()] for r in rows]
-    return "\n".join([
-        "## Control (collision-avoidance step)",
-        "",
-        f"Command: `{COMMAND}{' --quick' if quick else ''}`. Machine: {machine_description()}. Total run time"
-        f" {wall:.0f} s.",
-        "",
-        "One `AvoidanceController.step` (thesis sec. 3.3.5) for the iiwa 14 (4 body capsules) against k human"
-        " capsules, called from Python with `out=`: forward kinematics, all 4 x k capsule distances, the partial"
-        " Jacobian at the closest point, the EEF Jacobian, both damped-least-squares solves (eqs. 3.33-3.35),"
-        " repulsion with reshaping, attraction with the anti-windup integral, joint position / velocity limits and the"
-        " EEF cap. The coworker stands inside the influence zone, so every term is live. Per-call percentiles come"
-        f" from {rows[0]['step']['calls']} individually timed calls after a warm-up (the timer adds about 0.1 µs)."
-        " *numpy reference*: `ReferenceAvoidanceController`, the same step in plain numpy (same result, last column)."
-        " *composed*: the same step from the public compiled pieces called one by one from Python"
-        " (`capsule_table` into a `PairwiseQuery`, `link_frames`, `jacobian`, `tcp_pose_and_jacobian`, two `dls`,"
-        " `apply_limits`).",
-        "",
-        markdown_table(["human capsules", "step p50", "step p99", "step p99.9", "p50 / 50 µs", "numpy ref p50",
-                        "numpy ref p99", "numpy ref / step", "composed p50", "composed / step",
-                        "max |step - numpy ref| [rad/s]"], per_call),
-        "",
-        "Medians of interleaved rounds (per call):",
-        "",
-        markdown_table(["human capsules"] + list(rows[0]["median_s"]), medians),
-        "",
-        markdown_table(["target (avoidance issue)", "measured", "verdict"],
-                       [[f"whole step < {TARGET_P50_S * 1e6:.0f} µs p50 from Python, iiwa 14 vs 5-7 human capsules",
-                         f"worst p50 {fmt_time(worst)} ({worst / TARGET_P50_S:.3f} of the budget)",
-                         "met" if met else "**MISSED**"]]),
-    ])
+    return "\n".join(
+        [
+            "## Control (collision-avoidance step)",
+            "",
+            f"Command: `{COMMAND}{' --quick' if quick else ''}`. Machine: {machine_description()}. Total run time"
+            f" {wall:.0f} s.",
+            "",
+            "One `AvoidanceController.step` (thesis sec. 3.3.5) for the iiwa 14 (4 body capsules) against k human"
+            " capsules, called from Python with `out=`: forward kinematics, all 4 x k capsule distances, the partial"
+            " Jacobian at the closest point, the EEF Jacobian, both damped-least-squares solves (eqs. 3.33-3.35),"
+            " repulsion with reshaping, attraction with the anti-windup integral, joint position / velocity limits and the"
+            " EEF cap. The coworker stands inside the influence zone, so every term is live. Per-call percentiles come"
+            f" from {rows[0]['step']['calls']} individually timed calls after a warm-up (the timer adds about 0.1 µs)."
+            " *numpy reference*: `ReferenceAvoidanceController`, the same step in plain numpy (same result, last column)."
+            " *composed*: the same step from the public compiled pieces called one by one from Python"
+            " (`capsule_table` into a `PairwiseQuery`, `link_frames`, `jacobian`, `tcp_pose_and_jacobian`, two `dls`,"
+            " `apply_limits`).",
+            "",
+            markdown_table(
+                [
+                    "human capsules",
+                    "step p50",
+                    "step p99",
+                    "step p99.9",
+                    "p50 / 50 µs",
+                    "numpy ref p50",
+                    "numpy ref p99",
+                    "numpy ref / step",
+                    "composed p50",
+                    "composed / step",
+                    "max |step - numpy ref| [rad/s]",
+                ],
+                per_call,
+            ),
+            "",
+            "Medians of interleaved rounds (per call):",
+            "",
+            markdown_table(["human capsules"] + list(rows[0]["median_s"]), medians),
+            "",
+            markdown_table(
+                ["target (avoidance issue)", "measured", "verdict"],
+                [
+                    [
+                        f"whole step < {TARGET_P50_S * 1e6:.0f} µs p50 from Python, iiwa 14 vs 5-7 human capsules",
+                        f"worst p50 {fmt_time(worst)} ({worst / TARGET_P50_S:.3f} of the budget)",
+                        "met" if met else "**MISSED**",
+                    ]
+                ],
+            ),
+        ]
+    )

@@ -85,15 +85,18 @@ def mass_matrix_sweep(sizes, rounds: int, console: Console) -> dict:
         q = _configs(n, 1, 0)[0]
         M = np.empty((n, n))
         pin_crba = _pin().crba
-        t = compare({
-            "gdahj_kernel": _kernel_time(gdahj_loop, m.packed, q, M),
-            "crba_kernel": _kernel_time(crba_loop, m.packed, q, M),
-            "gdahj_thesis": _kernel_time(gdahj_frames_loop, m.packed, q, M),
-            "crba_thesis": _kernel_time(crba_trig_loop, m.packed, q, M),
-            "gdahj_call": lambda: dyn.mass_matrix(m, q, method="gdahj"),
-            "crba_call": lambda: dyn.mass_matrix(m, q, method="crba"),
-            "pin_call": lambda: pin_crba(model, data, q),
-        }, rounds=rounds)
+        t = compare(
+            {
+                "gdahj_kernel": _kernel_time(gdahj_loop, m.packed, q, M),
+                "crba_kernel": _kernel_time(crba_loop, m.packed, q, M),
+                "gdahj_thesis": _kernel_time(gdahj_frames_loop, m.packed, q, M),
+                "crba_thesis": _kernel_time(crba_trig_loop, m.packed, q, M),
+                "gdahj_call": lambda: dyn.mass_matrix(m, q, method="gdahj"),
+                "crba_call": lambda: dyn.mass_matrix(m, q, method="crba"),
+                "pin_call": lambda: pin_crba(model, data, q),
+            },
+            rounds=rounds,
+        )
         e532 = err_gdahj = err_crba = 0.0
         for qe in _configs(n, ERROR_SAMPLES, 1):
             A_g, A_c = dyn.mass_matrix(m, qe, method="gdahj"), dyn.mass_matrix(m, qe, method="crba")
@@ -101,19 +104,21 @@ def mass_matrix_sweep(sizes, rounds: int, console: Console) -> dict:
             e532 = max(e532, mass_matrix_error(A_c, A_g))
             err_gdahj = max(err_gdahj, rel_err(A_g, A_p))
             err_crba = max(err_crba, rel_err(A_c, A_p))
-        rows.append({
-            "n": n,
-            "gdahj_kernel_s": t["gdahj_kernel"] / KERNEL_COUNT,
-            "crba_kernel_s": t["crba_kernel"] / KERNEL_COUNT,
-            "gdahj_thesis_s": t["gdahj_thesis"] / KERNEL_COUNT,
-            "crba_thesis_s": t["crba_thesis"] / KERNEL_COUNT,
-            "gdahj_call_s": t["gdahj_call"],
-            "crba_call_s": t["crba_call"],
-            "pin_crba_call_s": t["pin_call"],
-            "error_eq532": e532,
-            "rel_err_gdahj_vs_pin": err_gdahj,
-            "rel_err_crba_vs_pin": err_crba,
-        })
+        rows.append(
+            {
+                "n": n,
+                "gdahj_kernel_s": t["gdahj_kernel"] / KERNEL_COUNT,
+                "crba_kernel_s": t["crba_kernel"] / KERNEL_COUNT,
+                "gdahj_thesis_s": t["gdahj_thesis"] / KERNEL_COUNT,
+                "crba_thesis_s": t["crba_thesis"] / KERNEL_COUNT,
+                "gdahj_call_s": t["gdahj_call"],
+                "crba_call_s": t["crba_call"],
+                "pin_crba_call_s": t["pin_call"],
+                "error_eq532": e532,
+                "rel_err_gdahj_vs_pin": err_gdahj,
+                "rel_err_crba_vs_pin": err_crba,
+            }
+        )
     col = {k: [r[k] for r in rows] for k in rows[0]}
     return {
         "rows": rows,
@@ -134,22 +139,34 @@ def christoffel_vs_pinocchio(sizes, rounds: int, console: Console) -> list[dict]
         route = pinref.christoffel_route(model, data)
         q = _configs(n, 1, 2)[0]
         G = np.empty((n, n, n))
-        t = compare({
-            "kernel": _kernel_time(christoffel_loop, m.packed, q, G),
-            "call": lambda: dyn.christoffel(m, q),
-            "pin_route": lambda: route(q),
-        }, rounds=rounds)
+        t = compare(
+            {
+                "kernel": _kernel_time(christoffel_loop, m.packed, q, G),
+                "call": lambda: dyn.christoffel(m, q),
+                "pin_route": lambda: route(q),
+            },
+            rounds=rounds,
+        )
         err = max(rel_err(dyn.christoffel(m, qe), route(qe)) for qe in _configs(n, ERROR_SAMPLES, 3))
-        rows.append({"n": n, "kernel_s": t["kernel"] / KERNEL_COUNT, "call_s": t["call"],
-                     "pin_route_s": t["pin_route"], "speedup": t["pin_route"] / t["call"], "rel_err_vs_pin": err})
+        rows.append(
+            {
+                "n": n,
+                "kernel_s": t["kernel"] / KERNEL_COUNT,
+                "call_s": t["call"],
+                "pin_route_s": t["pin_route"],
+                "speedup": t["pin_route"] / t["call"],
+                "rel_err_vs_pin": err,
+            }
+        )
     return rows
 
 
 # --------------------------------------------------------------------------- 3. symbolic Lagrangian
 def _first_links(m: RobotModel, k: int) -> RobotModel:
     """The chain made of the first ``k`` links of ``m`` (a smaller symbolic robot for --quick)."""
-    return RobotModel.from_dh(m.alpha[:k], m.a[:k], m.d[:k], m.mass[:k], m.com[:k], m.inertia[:k],
-                              name=f"{m.name}-first{k}")
+    return RobotModel.from_dh(
+        m.alpha[:k], m.a[:k], m.d[:k], m.mass[:k], m.com[:k], m.inertia[:k], name=f"{m.name}-first{k}"
+    )
 
 
 def symbolic_comparison(quick: bool, rounds: int, console: Console) -> dict:
@@ -201,20 +218,36 @@ def _api_pairs(m: RobotModel):
     world = pin.LOCAL_WORLD_ALIGNED
     q, qd, qdd = _configs(m.n, 3, 6)
     pairs = {
-        "mass_matrix": (lambda: dyn.mass_matrix(m, q), lambda: pin.crba(model, data, q), "pin.crba",
-                        lambda: rel_err(dyn.mass_matrix(m, q), pinref.pin_mass_matrix(model, data, q))),
-        "christoffel": (lambda: dyn.christoffel(m, q), lambda: route(q), "pin route (n x computeCoriolisMatrix)",
-                        lambda: rel_err(dyn.christoffel(m, q), route(q))),
-        "coriolis_matrix": (lambda: dyn.coriolis_matrix(m, q, qd),
-                            lambda: pin.computeCoriolisMatrix(model, data, q, qd), "pin.computeCoriolisMatrix",
-                            lambda: rel_err(dyn.coriolis_matrix(m, q, qd),
-                                            pin.computeCoriolisMatrix(model, data, q, qd))),
-        "inverse_dynamics": (lambda: dyn.inverse_dynamics(m, q, qd, qdd),
-                             lambda: pin.rnea(model, data, q, qd, qdd), "pin.rnea",
-                             lambda: rel_err(dyn.inverse_dynamics(m, q, qd, qdd), pin.rnea(model, data, q, qd, qdd))),
-        "jacobian": (lambda: jacobian(m, q), lambda: pin.computeFrameJacobian(model, data, q, fid, world),
-                     "pin.computeFrameJacobian (LOCAL_WORLD_ALIGNED, incl. FK)",
-                     lambda: rel_err(jacobian(m, q), pin.computeFrameJacobian(model, data, q, fid, world))),
+        "mass_matrix": (
+            lambda: dyn.mass_matrix(m, q),
+            lambda: pin.crba(model, data, q),
+            "pin.crba",
+            lambda: rel_err(dyn.mass_matrix(m, q), pinref.pin_mass_matrix(model, data, q)),
+        ),
+        "christoffel": (
+            lambda: dyn.christoffel(m, q),
+            lambda: route(q),
+            "pin route (n x computeCoriolisMatrix)",
+            lambda: rel_err(dyn.christoffel(m, q), route(q)),
+        ),
+        "coriolis_matrix": (
+            lambda: dyn.coriolis_matrix(m, q, qd),
+            lambda: pin.computeCoriolisMatrix(model, data, q, qd),
+            "pin.computeCoriolisMatrix",
+            lambda: rel_err(dyn.coriolis_matrix(m, q, qd), pin.computeCoriolisMatrix(model, data, q, qd)),
+        ),
+        "inverse_dynamics": (
+            lambda: dyn.inverse_dynamics(m, q, qd, qdd),
+            lambda: pin.rnea(model, data, q, qd, qdd),
+            "pin.rnea",
+            lambda: rel_err(dyn.inverse_dynamics(m, q, qd, qdd), pin.rnea(model, data, q, qd, qdd)),
+        ),
+        "jacobian": (
+            lambda: jacobian(m, q),
+            lambda: pin.computeFrameJacobian(model, data, q, fid, world),
+            "pin.computeFrameJacobian (LOCAL_WORLD_ALIGNED, incl. FK)",
+            lambda: rel_err(jacobian(m, q), pin.computeFrameJacobian(model, data, q, fid, world)),
+        ),
     }
     return pairs
 
@@ -230,9 +263,18 @@ def api_per_call(robots, rounds: int, console: Console) -> list[dict]:
             cands["pin:" + name] = theirs
         t = compare(cands, rounds=rounds)
         for name, (_, _, label, check) in pairs.items():
-            rows.append({"robot": m.name, "n": m.n, "function": name, "pinocchio": label,
-                         "ours_s": t[name], "pin_s": t["pin:" + name],
-                         "time_ratio": t[name] / t["pin:" + name], "rel_err_vs_pin": check()})
+            rows.append(
+                {
+                    "robot": m.name,
+                    "n": m.n,
+                    "function": name,
+                    "pinocchio": label,
+                    "ours_s": t[name],
+                    "pin_s": t["pin:" + name],
+                    "time_ratio": t[name] / t["pin:" + name],
+                    "rel_err_vs_pin": check(),
+                }
+            )
     return rows
 
 
@@ -262,18 +304,36 @@ def evaluate_targets(res: dict) -> list[dict]:
     errs += [(f"{r['function']} {r['robot']}", r["rel_err_vs_pin"]) for r in res["api"]]
     worst_where, worst = max(errs, key=lambda e: e[1])
     return [
-        {"target": "mass_matrix(iiwa14) time / pin.crba time", "required": f"<= {MASS_IIWA_MAX_RATIO}",
-         "measured": f"{iiwa:.2f}", "pass": bool(iiwa <= MASS_IIWA_MAX_RATIO)},
-        {"target": "mass_matrix(30-DoF chain) time / pin.crba time", "required": f"<= {MASS_30_MAX_RATIO}",
-         "measured": f"{chain30:.2f}", "pass": bool(chain30 <= MASS_30_MAX_RATIO)},
-        {"target": "christoffel speed-up over the Pinocchio route, 7 DoF",
-         "required": f">= {CHRISTOFFEL_7_MIN_SPEEDUP:g}x", "measured": f"{chr7:.1f}x",
-         "pass": bool(chr7 >= CHRISTOFFEL_7_MIN_SPEEDUP)},
-        {"target": "GDAHJ faster than our CRBA from n DoF on (thesis set-up: kernel loops, kinematics excluded)",
-         "required": f"n <= {CROSSOVER_MAX_DOF}",
-         "measured": "never" if xo is None else f"n = {xo} (CRBA/GDAHJ time {margin:.3f} there)", "pass": bool(xo is not None and xo <= CROSSOVER_MAX_DOF)},
-        {"target": "max relative error vs Pinocchio (all comparisons)", "required": f"<= {AGREEMENT_MAX_REL:g}",
-         "measured": f"{worst:.1e} ({worst_where})", "pass": bool(worst <= AGREEMENT_MAX_REL)},
+        {
+            "target": "mass_matrix(iiwa14) time / pin.crba time",
+            "required": f"<= {MASS_IIWA_MAX_RATIO}",
+            "measured": f"{iiwa:.2f}",
+            "pass": bool(iiwa <= MASS_IIWA_MAX_RATIO),
+        },
+        {
+            "target": "mass_matrix(30-DoF chain) time / pin.crba time",
+            "required": f"<= {MASS_30_MAX_RATIO}",
+            "measured": f"{chain30:.2f}",
+            "pass": bool(chain30 <= MASS_30_MAX_RATIO),
+        },
+        {
+            "target": "christoffel speed-up over the Pinocchio route, 7 DoF",
+            "required": f">= {CHRISTOFFEL_7_MIN_SPEEDUP:g}x",
+            "measured": f"{chr7:.1f}x",
+            "pass": bool(chr7 >= CHRISTOFFEL_7_MIN_SPEEDUP),
+        },
+        {
+            "target": "GDAHJ faster than our CRBA from n DoF on (thesis set-up: kernel loops, kinematics excluded)",
+            "required": f"n <= {CROSSOVER_MAX_DOF}",
+            "measured": "never" if xo is None else f"n = {xo} (CRBA/GDAHJ time {margin:.3f} there)",
+            "pass": bool(xo is not None and xo <= CROSSOVER_MAX_DOF),
+        },
+        {
+            "target": "max relative error vs Pinocchio (all comparisons)",
+            "required": f"<= {AGREEMENT_MAX_REL:g}",
+            "measured": f"{worst:.1e} ({worst_where})",
+            "pass": bool(worst <= AGREEMENT_MAX_REL),
+        },
     ]
 
 
@@ -298,8 +358,11 @@ def save_figures(sweep: dict, dirs: list[Path]) -> list[str]:
     for key, ls in (("crossover_thesis", "-"), ("crossover_kernel", "--")):
         if sweep[key] is not None:
             ax.axvline(sweep[key], color="grey", lw=0.8, ls=ls)
-    ax.set(xlabel="DoF", ylabel="time per evaluation [µs]",
-           title="Compiled kernels (cf. thesis Fig. 5.4); lines: crossovers")
+    ax.set(
+        xlabel="DoF",
+        ylabel="time per evaluation [µs]",
+        title="Compiled kernels (cf. thesis Fig. 5.4); lines: crossovers",
+    )
     bx.plot(n, us("gdahj_call_s"), "o-", color="C0", label="GDAHJ mass_matrix()")
     bx.plot(n, us("crba_call_s"), "s-", color="C1", label="CRBA mass_matrix(method='crba')")
     bx.plot(n, us("pin_crba_call_s"), "^-", color="C2", label="pin.crba")
@@ -342,38 +405,108 @@ def _sci(x: float) -> str:
 def tables(res: dict) -> dict[str, tuple[list[str], list[list[str]]]]:
     """Every table of the report as (header, rows) of strings, shared by the console and markdown."""
     out = {}
-    out["targets"] = (["target", "required", "measured", "result"],
-                      [[t["target"], t["required"], t["measured"], "PASS" if t["pass"] else "**FAIL**"]
-                       for t in res["targets"]])
-    out["mass"] = (["DoF", "GDAHJ (thesis set-up)", "CRBA (thesis set-up)", "CRBA/GDAHJ", "GDAHJ kernel",
-                    "CRBA kernel", "CRBA/GDAHJ", "GDAHJ call", "CRBA call", "pin.crba call",
-                    "pin.crba/GDAHJ call", "e (5.32)", "rel. err GDAHJ vs pin", "rel. err CRBA vs pin"],
-                   [[str(r["n"]), fmt_time(r["gdahj_thesis_s"]), fmt_time(r["crba_thesis_s"]),
-                     f"{r['crba_thesis_s'] / r['gdahj_thesis_s']:.2f}",
-                     fmt_time(r["gdahj_kernel_s"]), fmt_time(r["crba_kernel_s"]),
-                     f"{r['crba_kernel_s'] / r['gdahj_kernel_s']:.2f}", fmt_time(r["gdahj_call_s"]),
-                     fmt_time(r["crba_call_s"]), fmt_time(r["pin_crba_call_s"]),
-                     f"{r['pin_crba_call_s'] / r['gdahj_call_s']:.2f}", _sci(r["error_eq532"]),
-                     _sci(r["rel_err_gdahj_vs_pin"]), _sci(r["rel_err_crba_vs_pin"])]
-                    for r in res["mass_sweep"]["rows"]])
-    out["christoffel"] = (["DoF", "christoffel kernel", "christoffel call", "Pinocchio route call",
-                           "speed-up (route/call)", "rel. err vs pin"],
-                          [[str(r["n"]), fmt_time(r["kernel_s"]), fmt_time(r["call_s"]), fmt_time(r["pin_route_s"]),
-                            f"{r['speedup']:.1f}x", _sci(r["rel_err_vs_pin"])] for r in res["christoffel"]])
+    out["targets"] = (
+        ["target", "required", "measured", "result"],
+        [[t["target"], t["required"], t["measured"], "PASS" if t["pass"] else "**FAIL**"] for t in res["targets"]],
+    )
+    out["mass"] = (
+        [
+            "DoF",
+            "GDAHJ (thesis set-up)",
+            "CRBA (thesis set-up)",
+            "CRBA/GDAHJ",
+            "GDAHJ kernel",
+            "CRBA kernel",
+            "CRBA/GDAHJ",
+            "GDAHJ call",
+            "CRBA call",
+            "pin.crba call",
+            "pin.crba/GDAHJ call",
+            "e (5.32)",
+            "rel. err GDAHJ vs pin",
+            "rel. err CRBA vs pin",
+        ],
+        [
+            [
+                str(r["n"]),
+                fmt_time(r["gdahj_thesis_s"]),
+                fmt_time(r["crba_thesis_s"]),
+                f"{r['crba_thesis_s'] / r['gdahj_thesis_s']:.2f}",
+                fmt_time(r["gdahj_kernel_s"]),
+                fmt_time(r["crba_kernel_s"]),
+                f"{r['crba_kernel_s'] / r['gdahj_kernel_s']:.2f}",
+                fmt_time(r["gdahj_call_s"]),
+                fmt_time(r["crba_call_s"]),
+                fmt_time(r["pin_crba_call_s"]),
+                f"{r['pin_crba_call_s'] / r['gdahj_call_s']:.2f}",
+                _sci(r["error_eq532"]),
+                _sci(r["rel_err_gdahj_vs_pin"]),
+                _sci(r["rel_err_crba_vs_pin"]),
+            ]
+            for r in res["mass_sweep"]["rows"]
+        ],
+    )
+    out["christoffel"] = (
+        [
+            "DoF",
+            "christoffel kernel",
+            "christoffel call",
+            "Pinocchio route call",
+            "speed-up (route/call)",
+            "rel. err vs pin",
+        ],
+        [
+            [
+                str(r["n"]),
+                fmt_time(r["kernel_s"]),
+                fmt_time(r["call_s"]),
+                fmt_time(r["pin_route_s"]),
+                f"{r['speedup']:.1f}x",
+                _sci(r["rel_err_vs_pin"]),
+            ]
+            for r in res["christoffel"]
+        ],
+    )
     s = res["symbolic"]
-    rows = [["symbolic Lagrangian (sympy lambdify, cse)", fmt_time(s["generation_s"]), f"{s['source_bytes']:,}",
-             fmt_time(s["symbolic_call_s"]), f"{s['speedup']:.1f}x"]]
+    rows = [
+        [
+            "symbolic Lagrangian (sympy lambdify, cse)",
+            fmt_time(s["generation_s"]),
+            f"{s['source_bytes']:,}",
+            fmt_time(s["symbolic_call_s"]),
+            f"{s['speedup']:.1f}x",
+        ]
+    ]
     if "symbolic_numba_call_s" in s:
-        rows.append(["same source and unpacking compiled with numba.njit (generation + compile)",
-                     fmt_time(s["generation_s"] + s["numba_compile_s"]), f"{s['source_bytes']:,}",
-                     fmt_time(s["symbolic_numba_call_s"]), f"{s['speedup_vs_numba']:.1f}x"])
+        rows.append(
+            [
+                "same source and unpacking compiled with numba.njit (generation + compile)",
+                fmt_time(s["generation_s"] + s["numba_compile_s"]),
+                f"{s['source_bytes']:,}",
+                fmt_time(s["symbolic_numba_call_s"]),
+                f"{s['speedup_vs_numba']:.1f}x",
+            ]
+        )
     rows.append(["recursive (safecobot christoffel)", "-", "-", fmt_time(s["ours_call_s"]), "1.0x"])
-    out["symbolic"] = (["method", "generation time", "generated source [bytes]", "time per call",
-                        "its time / recursive time"], rows)
-    out["api"] = (["robot", "function", "safecobot", "Pinocchio", "Pinocchio call", "time ratio (ours/pin)",
-                   "rel. err vs pin"],
-                  [[r["robot"], r["function"], fmt_time(r["ours_s"]), fmt_time(r["pin_s"]), r["pinocchio"],
-                    f"{r['time_ratio']:.2f}", _sci(r["rel_err_vs_pin"])] for r in res["api"]])
+    out["symbolic"] = (
+        ["method", "generation time", "generated source [bytes]", "time per call", "its time / recursive time"],
+        rows,
+    )
+    out["api"] = (
+        ["robot", "function", "safecobot", "Pinocchio", "Pinocchio call", "time ratio (ours/pin)", "rel. err vs pin"],
+        [
+            [
+                r["robot"],
+                r["function"],
+                fmt_time(r["ours_s"]),
+                fmt_time(r["pin_s"]),
+                r["pinocchio"],
+                f"{r['time_ratio']:.2f}",
+                _sci(r["rel_err_vs_pin"]),
+            ]
+            for r in res["api"]
+        ],
+    )
     return out
 
 
@@ -385,8 +518,12 @@ def markdown_body(res: dict, figures: list[str]) -> str:
     lines = [
         "## Dynamics",
         "",
-        f"Command: `{COMMAND}{quick}`" + (" (quick smoke run: fewer sizes and rounds, 3-DoF symbolic robot; not for"
-                                          " the record)" if res["quick"] else ""),
+        f"Command: `{COMMAND}{quick}`"
+        + (
+            " (quick smoke run: fewer sizes and rounds, 3-DoF symbolic robot; not for the record)"
+            if res["quick"]
+            else ""
+        ),
         "",
         f"Machine: {res['machine']}. Total run time {res['wall_s']:.0f} s.",
         "",
@@ -408,12 +545,14 @@ def markdown_body(res: dict, figures: list[str]) -> str:
         f" **{_from(sw['crossover_thesis'])}** on; the thesis' C++ benchmark found 13 DoF. With each method's"
         f" kinematics included it is faster from {_from(sw['crossover_kernel'])} (kernel loops) and from"
         f" {_from(sw['crossover_call'])} calling from Python, and faster than `pin.crba` from"
-        f" {_from(sw['crossover_vs_pin_call'])} (calls from Python); \"from\" means at that size and every larger"
+        f' {_from(sw["crossover_vs_pin_call"])} (calls from Python); "from" means at that size and every larger'
         " one measured."
-        + "".join(f" At the {label} crossover the margin is within run-to-run noise (CRBA/GDAHJ"
-                  f" {_crossover_margin(sw, setup):.3f}), so it can move by a DoF or two between runs."
-                  for setup, label in (("thesis", "thesis-set-up"), ("kernel", "kernel-loop"))
-                  if sw[f"crossover_{setup}"] is not None and _crossover_margin(sw, setup) < NOISE_MARGIN)
+        + "".join(
+            f" At the {label} crossover the margin is within run-to-run noise (CRBA/GDAHJ"
+            f" {_crossover_margin(sw, setup):.3f}), so it can move by a DoF or two between runs."
+            for setup, label in (("thesis", "thesis-set-up"), ("kernel", "kernel-loop"))
+            if sw[f"crossover_{setup}"] is not None and _crossover_margin(sw, setup) < NOISE_MARGIN
+        )
         + " `pin.crba` fills only the upper triangle; our calls return the full symmetric matrix."
         " e (5.32) is absolute [kg m²], the Pinocchio columns are norm-wise relative errors.",
         "",
@@ -453,9 +592,13 @@ def markdown_body(res: dict, figures: list[str]) -> str:
 
 def print_tables(res: dict, console: Console) -> None:
     """The report's tables on the console."""
-    titles = {"mass": "Mass matrix sweep", "christoffel": "Christoffel vs Pinocchio route",
-              "symbolic": "Christoffel vs symbolic Lagrangian", "api": "Per-call API vs Pinocchio",
-              "targets": "Targets"}  # targets last, where the eye lands after the run
+    titles = {
+        "mass": "Mass matrix sweep",
+        "christoffel": "Christoffel vs Pinocchio route",
+        "symbolic": "Christoffel vs symbolic Lagrangian",
+        "api": "Per-call API vs Pinocchio",
+        "targets": "Targets",
+    }  # targets last, where the eye lands after the run
     t = tables(res)
     for key, title in titles.items():
         _print(console, title, *t[key])
@@ -495,8 +638,11 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
         console = Console(width=200)
     rounds = 5 if quick else 40
     sizes = (2, 5, 10, 13, 16, 20, 30, 40) if quick else range(2, 41)
-    res: dict = {"command": COMMAND + (" --quick" if quick else ""), "quick": bool(quick),
-                 "machine": machine_description()}
+    res: dict = {
+        "command": COMMAND + (" --quick" if quick else ""),
+        "quick": bool(quick),
+        "machine": machine_description(),
+    }
     console.print(f"[bold]{res['command']}[/bold] on {res['machine']}")
     res["mass_sweep"] = mass_matrix_sweep(sizes, rounds, console)
     console.print(f"mass matrix sweep done ({len(res['mass_sweep']['rows'])} sizes)")

@@ -64,8 +64,17 @@ def _stream(c: KstClient, n: int, feedback: str, paced: bool) -> np.ndarray:
     return rtt
 
 
-def _chunk(host: str, port: int, n: int, warm: int, *, servo: bool, feedback: str = "joints", paced: bool = True,
-           nodelay: bool = True) -> tuple[np.ndarray, float, int]:
+def _chunk(
+    host: str,
+    port: int,
+    n: int,
+    warm: int,
+    *,
+    servo: bool,
+    feedback: str = "joints",
+    paced: bool = True,
+    nodelay: bool = True,
+) -> tuple[np.ndarray, float, int]:
     """One connection: warm up, then time n round trips; (round-trip times, wall time, timeouts)."""
     with KstClient(host, port, timeout=3.0, ack_delay=0.0, nodelay=nodelay) as c:
         if servo:
@@ -94,10 +103,12 @@ CASES = {
     "DirectServo jpJP_ (target + joint feedback), paced 1 kHz": dict(servo=True),
     "DirectServo jpJP_, paced 1 kHz, client TCP_NODELAY off": dict(servo=True, nodelay=False),
     "two writes per cycle (jf_, then getJointsPositions), paced 1 kHz": dict(servo=True, feedback="pair"),
-    "two writes per cycle, paced 1 kHz, client TCP_NODELAY off": dict(servo=True, feedback="pair", nodelay=False,
-                                                                       scale=0.02),  # ~44 ms a cycle: fewer
-    "Robot-protocol cycle (joint_positions, flange_wrench, command, step): cycle time, 1 kHz":
-        dict(servo=True, feedback="robot", paced=False),
+    "two writes per cycle, paced 1 kHz, client TCP_NODELAY off": dict(
+        servo=True, feedback="pair", nodelay=False, scale=0.02
+    ),  # ~44 ms a cycle: fewer
+    "Robot-protocol cycle (joint_positions, flange_wrench, command, step): cycle time, 1 kHz": dict(
+        servo=True, feedback="robot", paced=False
+    ),
     "DirectServo jpJP_, unpaced": dict(servo=True, paced=False),
     "DirectServo jp_ (acknowledge only), unpaced": dict(servo=True, feedback="ack", paced=False),
 }
@@ -106,8 +117,11 @@ CASES = {
 def run(quick: bool, markdown: Path, out: Path) -> dict:
     console = Console()
     n, warm = (1500, 200) if quick else (10000, 500)
-    res: dict = {"command": COMMAND + (" --quick" if quick else ""), "quick": bool(quick),
-                 "machine": machine_description()}
+    res: dict = {
+        "command": COMMAND + (" --quick" if quick else ""),
+        "quick": bool(quick),
+        "machine": machine_description(),
+    }
     console.print(f"[bold]{res['command']}[/bold] on {res['machine']}")
     load0 = os.getloadavg()[0]
     served = ServedDevice("kst", "--duration", "3600")
@@ -121,8 +135,9 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
             for name, kw in CASES.items():
                 kw = dict(kw)
                 scale = kw.pop("scale", 1.0)
-                rtt, wall, timeouts = _chunk(host, port, max(20, int(n * scale) // rounds),
-                                             max(10, int(warm * scale)), **kw)
+                rtt, wall, timeouts = _chunk(
+                    host, port, max(20, int(n * scale) // rounds), max(10, int(warm * scale)), **kw
+                )
                 samples[name].append(rtt)
                 walls[name] += wall
                 lost[name] += timeouts
@@ -131,47 +146,74 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
     cases = []
     for name in CASES:
         rtt = np.concatenate(samples[name])
-        cases.append({"case": name, "n": int(rtt.size), "p50_s": float(np.percentile(rtt, 50)),
-                      "p99_s": float(np.percentile(rtt, 99)), "max_s": float(rtt.max()),
-                      "rate_hz": rtt.size / walls[name], "lost": int(lost[name])})
+        cases.append(
+            {
+                "case": name,
+                "n": int(rtt.size),
+                "p50_s": float(np.percentile(rtt, 50)),
+                "p99_s": float(np.percentile(rtt, 99)),
+                "max_s": float(rtt.max()),
+                "rate_hz": rtt.size / walls[name],
+                "lost": int(lost[name]),
+            }
+        )
     res["cases"] = cases
     res["load_average"] = [load0, os.getloadavg()[0]]
     table = Table(title="KST round trip on loopback (server process: twin at 1 kHz)")
     for col in ("case", "requests", "p50", "p99", "max", "rate", "lost"):
         table.add_column(col)
     for c in cases:
-        table.add_row(c["case"], str(c["n"]), f"{c['p50_s'] * 1e6:.0f} µs", f"{c['p99_s'] * 1e6:.0f} µs",
-                      f"{c['max_s'] * 1e3:.2f} ms", f"{c['rate_hz']:.0f} Hz", str(c["lost"]))
+        table.add_row(
+            c["case"],
+            str(c["n"]),
+            f"{c['p50_s'] * 1e6:.0f} µs",
+            f"{c['p99_s'] * 1e6:.0f} µs",
+            f"{c['max_s'] * 1e3:.2f} ms",
+            f"{c['rate_hz']:.0f} Hz",
+            str(c["lost"]),
+        )
     console.print(table)
     write_section(markdown, "kst", markdown_body(res))
     return res
 
 
 def markdown_body(res: dict) -> str:
-    rows = [[c["case"], str(c["n"]), f"{c['p50_s'] * 1e6:.0f} µs", f"{c['p99_s'] * 1e6:.0f} µs",
-             f"{c['max_s'] * 1e3:.2f} ms", f"{c['rate_hz']:.0f} Hz", str(c["lost"])] for c in res["cases"]]
-    return "\n".join([
-        "## KST protocol (client <-> simulated Sunrise server)",
-        "",
-        f"Command: `{res['command']}`. Machine: {res['machine']}; 1-minute load average "
-        f"{res['load_average'][0]:.2f} before and {res['load_average'][1]:.2f} after the run.",
-        "",
-        "Round-trip time of one request -> reply on loopback, `KstClient` in the benchmark process, the"
-        " simulated server (`safecobot serve kst`: the twin stepped at 1 kHz in real time, its reader,"
-        " main and control threads) in another process. Interleaved rounds (a new connection and a"
-        " warm-up each), percentiles over all requests of a case; `lost` counts requests that"
-        " timed out (3 s). The paced rows are the soft real-time use case (one DirectServo target with"
-        " joint feedback per millisecond, what the Robot protocol's `step()` sends); the Robot-protocol row"
-        " times a controller's whole cycle instead (joint positions, from the previous reply; the flange"
-        " wrench, one round trip for the external torques; the target; `step()`, which waits for the"
-        " next millisecond), so 1 ms is keeping pace. A real cabinet adds"
-        " the Ethernet link and the Sunrise scheduling; the KST tutorials report about 260 Hz full duplex"
-        " on Windows. TCP_NODELAY makes no difference to strict request -> reply (Nagle's algorithm holds a"
-        " segment only while an earlier one is unacknowledged); with two writes per cycle it does. Both ends are Python: the tail (p99, max) is the time a thread waits for the"
-        " interpreter lock or the CPU, so it grows with the machine's load; the median is the protocol's cost.",
-        "",
-        markdown_table(["case", "requests", "p50", "p99", "max", "achieved rate", "lost"], rows),
-    ])
+    rows = [
+        [
+            c["case"],
+            str(c["n"]),
+            f"{c['p50_s'] * 1e6:.0f} µs",
+            f"{c['p99_s'] * 1e6:.0f} µs",
+            f"{c['max_s'] * 1e3:.2f} ms",
+            f"{c['rate_hz']:.0f} Hz",
+            str(c["lost"]),
+        ]
+        for c in res["cases"]
+    ]
+    return "\n".join(
+        [
+            "## KST protocol (client <-> simulated Sunrise server)",
+            "",
+            f"Command: `{res['command']}`. Machine: {res['machine']}; 1-minute load average "
+            f"{res['load_average'][0]:.2f} before and {res['load_average'][1]:.2f} after the run.",
+            "",
+            "Round-trip time of one request -> reply on loopback, `KstClient` in the benchmark process, the"
+            " simulated server (`safecobot serve kst`: the twin stepped at 1 kHz in real time, its reader,"
+            " main and control threads) in another process. Interleaved rounds (a new connection and a"
+            " warm-up each), percentiles over all requests of a case; `lost` counts requests that"
+            " timed out (3 s). The paced rows are the soft real-time use case (one DirectServo target with"
+            " joint feedback per millisecond, what the Robot protocol's `step()` sends); the Robot-protocol row"
+            " times a controller's whole cycle instead (joint positions, from the previous reply; the flange"
+            " wrench, one round trip for the external torques; the target; `step()`, which waits for the"
+            " next millisecond), so 1 ms is keeping pace. A real cabinet adds"
+            " the Ethernet link and the Sunrise scheduling; the KST tutorials report about 260 Hz full duplex"
+            " on Windows. TCP_NODELAY makes no difference to strict request -> reply (Nagle's algorithm holds a"
+            " segment only while an earlier one is unacknowledged); with two writes per cycle it does. Both ends are Python: the tail (p99, max) is the time a thread waits for the"
+            " interpreter lock or the CPU, so it grows with the machine's load; the median is the protocol's cost.",
+            "",
+            markdown_table(["case", "requests", "p50", "p99", "max", "achieved rate", "lost"], rows),
+        ]
+    )
 
 
 __all__ = ["run", "markdown_body"]

@@ -63,14 +63,29 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
     us_numpy = numpy_iteration_us(seeds[0])
     us = min(m["newton_iteration_us"] for m in scenes.values())
     penetration = any(m["penetration"] for m in scenes.values())
-    default = scenes[newton_planar.DEFAULT_SCENE]   # issue 7's keys at the top level: the scene `run newton-planar` runs
+    default = scenes[newton_planar.DEFAULT_SCENE]  # issue 7's keys at the top level: the scene `run newton-planar` runs
     metrics = {
-        "quick": quick, "machine": machine_description(), "seeds": list(seeds),
-        **{k: default[k] for k in ("iterations_newton", "iterations_gd", "iterations_momentum", "status",
-                                   "ratio_gd_over_newton", "ratio_momentum_over_newton", "min_clearance_newton_m",
-                                   "min_clearance_gd_m")},
-        "scenes": scenes, "stiff_attraction": {"k_att": STIFF_ATTRACTION.k_att, "scenes": sensitivity},
-        "newton_iteration_us": us, "numpy_iteration_us": us_numpy, "penetration": penetration,
+        "quick": quick,
+        "machine": machine_description(),
+        "seeds": list(seeds),
+        **{
+            k: default[k]
+            for k in (
+                "iterations_newton",
+                "iterations_gd",
+                "iterations_momentum",
+                "status",
+                "ratio_gd_over_newton",
+                "ratio_momentum_over_newton",
+                "min_clearance_newton_m",
+                "min_clearance_gd_m",
+            )
+        },
+        "scenes": scenes,
+        "stiff_attraction": {"k_att": STIFF_ATTRACTION.k_att, "scenes": sensitivity},
+        "newton_iteration_us": us,
+        "numpy_iteration_us": us_numpy,
+        "penetration": penetration,
         "targets": {f"ratio_100x_every_seed_{scene}": m["ratio_100x_every_seed"] for scene, m in scenes.items()}
         | {"iteration_under_50_us": bool(us < 50.0), "no_penetration": not penetration},
         "wall_s": time.perf_counter() - t0,
@@ -82,10 +97,15 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
             table.add_column(c)
         rows[scene] = []
         for i, s in enumerate(seeds):
-            row = [str(s), f"{m['iterations_newton'][i]} ({m['status'][i][0]})",
-                   f"{m['iterations_gd'][i]} ({m['status'][i][1]})", f"{m['iterations_momentum'][i]} ({m['status'][i][2]})",
-                   f"{m['ratio_gd_over_newton'][i]:.1f}x", f"{m['min_clearance_newton_m_each'][i] * 100:.1f} cm",
-                   f"{m['min_clearance_gd_m_each'][i] * 100:.1f} cm"]
+            row = [
+                str(s),
+                f"{m['iterations_newton'][i]} ({m['status'][i][0]})",
+                f"{m['iterations_gd'][i]} ({m['status'][i][1]})",
+                f"{m['iterations_momentum'][i]} ({m['status'][i][2]})",
+                f"{m['ratio_gd_over_newton'][i]:.1f}x",
+                f"{m['min_clearance_newton_m_each'][i] * 100:.1f} cm",
+                f"{m['min_clearance_gd_m_each'][i] * 100:.1f} cm",
+            ]
             rows[scene].append(row)
             table.add_row(*row)
         console.print(table)
@@ -95,8 +115,9 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
     axs = fig.subplots(1, len(scenes), sharey=True)
     x = np.arange(len(seeds))
     for ax, (scene, m) in zip(np.atleast_1d(axs), scenes.items()):
-        for k, (name, key) in enumerate((("Newton", "iterations_newton"), ("fixed-step GD", "iterations_gd"),
-                                         ("momentum", "iterations_momentum"))):
+        for k, (name, key) in enumerate(
+            (("Newton", "iterations_newton"), ("fixed-step GD", "iterations_gd"), ("momentum", "iterations_momentum"))
+        ):
             ax.bar(x + (k - 1) * 0.27, m[key], 0.27, label=name)
         ax.set_yscale("log")
         ax.set_xticks(x, [str(s) for s in seeds])
@@ -104,9 +125,18 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
         ax.set_title(f"scene {scene}")
     np.atleast_1d(axs)[0].set_ylabel("iterations to 2 cm")
     np.atleast_1d(axs)[0].legend()
-    write_report(out, "Newton-method benchmark: planar 15-DoF arm, 10 circles", metrics,
-                 [("Test 2 iterations per seed and method (log scale), each scene; per-seed reports with "
-                   "Figs. 3.23-3.28 in <scene>/seed<N>/report.html.", fig)])
+    write_report(
+        out,
+        "Newton-method benchmark: planar 15-DoF arm, 10 circles",
+        metrics,
+        [
+            (
+                "Test 2 iterations per seed and method (log scale), each scene; per-seed reports with "
+                "Figs. 3.23-3.28 in <scene>/seed<N>/report.html.",
+                fig,
+            )
+        ],
+    )
     return metrics
 
 
@@ -114,12 +144,12 @@ def _gain_sensitivity(seeds, start_obstacles: int) -> dict:
     """Test 2 iterations per method and seed with STIFF_ATTRACTION instead of the default gains."""
     its = {m: [] for m in ("newton", "gd", "momentum")}
     for s in seeds:
-        t2 = newton_planar.test2(planar_world(s, start_obstacles=start_obstacles), STIFF_ATTRACTION,
-                                 record=False)
+        t2 = newton_planar.test2(planar_world(s, start_obstacles=start_obstacles), STIFF_ATTRACTION, record=False)
         for m in its:
             its[m].append(t2[m]["run"].iterations)
     return {f"iterations_{m}": v for m, v in its.items()} | {
-        "ratio_gd_over_newton": [g / max(n, 1) for g, n in zip(its["gd"], its["newton"])]}
+        "ratio_gd_over_newton": [g / max(n, 1) for g, n in zip(its["gd"], its["newton"])]
+    }
 
 
 def _sensitivity_rows(scenes: dict, sensitivity: dict, seeds) -> list:
@@ -128,9 +158,15 @@ def _sensitivity_rows(scenes: dict, sensitivity: dict, seeds) -> list:
     for scene, m in scenes.items():
         st = sensitivity[scene]
         for i, s in enumerate(seeds):
-            rows.append([scene, str(s), f"{m['iterations_newton'][i]} / {st['iterations_newton'][i]}",
-                         f"{m['iterations_gd'][i]} / {st['iterations_gd'][i]}",
-                         f"{m['ratio_gd_over_newton'][i]:.0f}x / {st['ratio_gd_over_newton'][i]:.0f}x"])
+            rows.append(
+                [
+                    scene,
+                    str(s),
+                    f"{m['iterations_newton'][i]} / {st['iterations_newton'][i]}",
+                    f"{m['iterations_gd'][i]} / {st['iterations_gd'][i]}",
+                    f"{m['ratio_gd_over_newton'][i]:.0f}x / {st['ratio_gd_over_newton'][i]:.0f}x",
+                ]
+            )
     return rows
 
 
@@ -157,32 +193,62 @@ def _scene_metrics(per_seed: list) -> dict:
 def _body(m: dict, rows: dict, sensitivity_rows: list) -> str:
     t = m["targets"]
     lines = [
-        "## Newton-method collision avoidance (planar test)", "",
+        "## Newton-method collision avoidance (planar test)",
+        "",
         f"`{COMMAND}` on {m['machine']}; thesis sec. 3.4.3, 15-DoF planar arm, 10 circles, goal 2 cm; each method"
         " with its largest step that never passes into or through an obstacle (searched, not tuned by hand);"
         f" gradient runs capped at {newton_planar.GD_CAP} iterations. Thesis Table 3.3: Newton 55, fixed-step GD"
         " 18073, momentum 7928. Scenes (docs/newton.md): *cluttered-start* (the default), two of the ten circles"
         " stand 2.5-5 cm beside the straight start configuration; *open*, the arm starts at least 10 cm from every"
-        f" circle. Gains: k_att {PotentialParams().k_att:g}, k_rep {PotentialParams().k_rep:g}.", "",
+        f" circle. Gains: k_att {PotentialParams().k_att:g}, k_rep {PotentialParams().k_rep:g}.",
+        "",
     ]
     for scene, r in rows.items():
-        lines += [f"Scene *{scene}*:", "",
-                  markdown_table(["seed", "Newton", "fixed-step GD", "momentum", "GD / Newton", "min clearance Newton",
-                                  "min clearance GD"], r), ""]
-    lines += [f"The same Test 2 with an attraction {STIFF_ATTRACTION.k_att / PotentialParams().k_att:g}x stiffer"
-              f" (k_att {STIFF_ATTRACTION.k_att:g}, damping {STIFF_ATTRACTION.lambda_max:g}), default / stiff:", "",
-              markdown_table(["scene", "seed", "Newton", "fixed-step GD", "GD / Newton"], sensitivity_rows), ""]
+        lines += [
+            f"Scene *{scene}*:",
+            "",
+            markdown_table(
+                [
+                    "seed",
+                    "Newton",
+                    "fixed-step GD",
+                    "momentum",
+                    "GD / Newton",
+                    "min clearance Newton",
+                    "min clearance GD",
+                ],
+                r,
+            ),
+            "",
+        ]
+    lines += [
+        f"The same Test 2 with an attraction {STIFF_ATTRACTION.k_att / PotentialParams().k_att:g}x stiffer"
+        f" (k_att {STIFF_ATTRACTION.k_att:g}, damping {STIFF_ATTRACTION.lambda_max:g}), default / stiff:",
+        "",
+        markdown_table(["scene", "seed", "Newton", "fixed-step GD", "GD / Newton"], sensitivity_rows),
+        "",
+    ]
     verdict = []
     for scene, sm in m["scenes"].items():
         ok = t[f"ratio_100x_every_seed_{scene}"]
-        verdict.append([f"GD needs >= 100x the Newton iterations, every seed ({scene})",
-                        f"min {min(sm['ratio_gd_over_newton']):.1f}x, median {np.median(sm['ratio_gd_over_newton']):.0f}x",
-                        "met" if ok else "MISSED"])
+        verdict.append(
+            [
+                f"GD needs >= 100x the Newton iterations, every seed ({scene})",
+                f"min {min(sm['ratio_gd_over_newton']):.1f}x, median {np.median(sm['ratio_gd_over_newton']):.0f}x",
+                "met" if ok else "MISSED",
+            ]
+        )
     verdict += [
-        ["one Newton iteration < 50 µs from Python", f"{m['newton_iteration_us']:.1f} µs"
-         f" (numpy composition {m['numpy_iteration_us']:.1f} µs)", "met" if t["iteration_under_50_us"] else "MISSED"],
-        ["no obstacle penetration on any seed", "none" if t["no_penetration"] else "PENETRATION",
-         "met" if t["no_penetration"] else "MISSED"],
+        [
+            "one Newton iteration < 50 µs from Python",
+            f"{m['newton_iteration_us']:.1f} µs (numpy composition {m['numpy_iteration_us']:.1f} µs)",
+            "met" if t["iteration_under_50_us"] else "MISSED",
+        ],
+        [
+            "no obstacle penetration on any seed",
+            "none" if t["no_penetration"] else "PENETRATION",
+            "met" if t["no_penetration"] else "MISSED",
+        ],
     ]
     lines.append(markdown_table(["target (issue 7)", "measured", "verdict"], verdict))
     return "\n".join(lines)

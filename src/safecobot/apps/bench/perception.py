@@ -31,16 +31,22 @@ from ._timing import compare, fmt_time
 COMMAND = "safecobot bench perception"
 TARGET_S = 200e-6
 SCANNER = ScannerConfig()
+
+
 def four_legs(x0: float, x1: float, y0: float, y1: float, half: float, height: float, name: str) -> tuple:
     """Four square posts (half width ``half``, ``height`` tall) at the corners of [x0, x1] x [y0, y1]."""
-    return tuple(Box((x, y, 0.5 * height), (half, half, 0.5 * height), f"{name}_{i + 1}")
-                 for i, (x, y) in enumerate(((x0, y0), (x1, y0), (x0, y1), (x1, y1))))
+    return tuple(
+        Box((x, y, 0.5 * height), (half, half, 0.5 * height), f"{name}_{i + 1}")
+        for i, (x, y) in enumerate(((x0, y0), (x1, y0), (x0, y1), (x1, y1)))
+    )
 
 
 #: Furniture at leg height: a table with 7 cm legs, a chair with 4 cm legs, a 10 cm pipe.
-FURNITURE = (*four_legs(1.80, 2.40, 2.40, 2.90, 0.035, 0.72, "table_leg"),
-             *four_legs(2.60, 3.00, 1.45, 1.85, 0.02, 0.44, "chair_leg"),
-             Box((0.80, 2.80, 0.50), (0.05, 0.05, 0.50), "pipe"))
+FURNITURE = (
+    *four_legs(1.80, 2.40, 2.40, 2.90, 0.035, 0.72, "table_leg"),
+    *four_legs(2.60, 3.00, 1.45, 1.85, 0.02, 0.44, "chair_leg"),
+    Box((0.80, 2.80, 0.50), (0.05, 0.05, 0.50), "pipe"),
+)
 
 
 def at_range(distance: float, bearing_deg: float) -> tuple[float, float]:
@@ -67,7 +73,7 @@ class _SecondCoworker:
         import mujoco
 
         self._mujoco, self.cw, self.prefix = mujoco, cw, prefix
-        self.names = [prefix + n[len("human_"):] for n in BODY_NAMES]
+        self.names = [prefix + n[len("human_") :] for n in BODY_NAMES]
         self.ids = None
 
     def part(self):
@@ -94,8 +100,14 @@ def record(scripts, starts, duration: float, obstacles=(), seed: int = 1):
     layout = CellLayout(obstacles=tuple(obstacles))
     cws = [Coworker(script=s, seed=i, start=st) for i, (s, st) in enumerate(zip(scripts, starts))]
     extra = [_SecondCoworker(cw, f"human{i + 2}_") for i, cw in enumerate(cws[1:])]
-    twin = TwinRobot(robots.iiwa14(), layout, parts=(scanner_mjcf_part(SCANNER), *[e.part() for e in extra]),
-                     coworker=cws[0] if cws else None, hooks=tuple(e.apply for e in extra), q0=robots.HOME)
+    twin = TwinRobot(
+        robots.iiwa14(),
+        layout,
+        parts=(scanner_mjcf_part(SCANNER), *[e.part() for e in extra]),
+        coworker=cws[0] if cws else None,
+        hooks=tuple(e.apply for e in extra),
+        q0=robots.HOME,
+    )
     twin.command_joint_positions(robots.HOME)
     scanner = LaserScanner(twin.mj, SCANNER, seed=seed)
     base = layout.robot_base()[:2]
@@ -105,8 +117,9 @@ def record(scripts, starts, duration: float, obstacles=(), seed: int = 1):
         scan = scanner.scan(twin.data)
         ranges.append(scan.ranges)
         times.append(scan.time)
-        truth.append([0.5 * (c[0][0, :2] + c[1][0, :2]) - base
-                      for c in (cw.capsules(scan.time - twin.period) for cw in cws)])
+        truth.append(
+            [0.5 * (c[0][0, :2] + c[1][0, :2]) - base for c in (cw.capsules(scan.time - twin.period) for cw in cws)]
+        )
     return np.array(ranges), np.array(times), np.array(truth).reshape(len(times), len(cws), 2)
 
 
@@ -121,11 +134,14 @@ def scenes(quick: bool) -> dict:
     out = {
         "empty cell": (*record((), (), dur), None),
         "1 coworker walking among furniture, background learned": (*record((walk,), (start,), dur, FURNITURE), empty),
-        "1 coworker standing at 2 m":
-            (*record(((Stand(dur + 1.0),),), ((*at_range(2.0, 10.0), SCANNER.yaw + math.pi),), dur), None),
-        "2 coworkers (one standing, one walking round behind)":
-            (*record(((Stand(laps * lap2 + 1.0),), walk2), ((a[0], a[1], SCANNER.yaw + math.pi), start2), laps * lap2),
-             None),
+        "1 coworker standing at 2 m": (
+            *record(((Stand(dur + 1.0),),), ((*at_range(2.0, 10.0), SCANNER.yaw + math.pi),), dur),
+            None,
+        ),
+        "2 coworkers (one standing, one walking round behind)": (
+            *record(((Stand(laps * lap2 + 1.0),), walk2), ((a[0], a[1], SCANNER.yaw + math.pi), start2), laps * lap2),
+            None,
+        ),
         "furniture without background (2 false pairs) + 1 walking": (*record((walk,), (start,), dur, FURNITURE), None),
     }
     return out
@@ -154,8 +170,26 @@ def _stage_calls(pipe: LaserPipeline, ranges: np.ndarray, period: float):
     def kernel():
         r = rs[k[0]]
         k[0] = (k[0] + 1) % len(rs)
-        _pl._PROCESS(r, pipe.angles, pipe._cos, pipe._sin, pipe._bg, pipe._params, pipe._state, pipe._age, pipe._r_t,
-                     pipe._r_s, pipe._r_fg, i[0], i[1], i[2], i[3], i[4], i[5], pipe._cand)
+        _pl._PROCESS(
+            r,
+            pipe.angles,
+            pipe._cos,
+            pipe._sin,
+            pipe._bg,
+            pipe._params,
+            pipe._state,
+            pipe._age,
+            pipe._r_t,
+            pipe._r_s,
+            pipe._r_fg,
+            i[0],
+            i[1],
+            i[2],
+            i[3],
+            i[4],
+            i[5],
+            pipe._cand,
+        )
 
     tables = []
     pipe.reset()
@@ -189,19 +223,26 @@ def _accuracy(pipe: LaserPipeline, ranges, times, truth) -> tuple[float, float, 
                 found += 1
         false += sum(1 for p in det.people if tr.shape[0] == 0 or np.linalg.norm(tr - p.torso_xy, axis=1).min() > 0.3)
     n = len(times) * max(1, truth.shape[1])
-    return (float(np.sqrt(np.mean(np.square(errs)))) if errs else float("nan"),
-            found / n if truth.shape[1] else float("nan"), false / len(times))
+    return (
+        float(np.sqrt(np.mean(np.square(errs)))) if errs else float("nan"),
+        found / n if truth.shape[1] else float("nan"),
+        false / len(times),
+    )
 
 
 def run(quick: bool, markdown: Path, out: Path) -> dict:
     """Record the scenes, warm up, time ``process`` per scan, print and record the section."""
     t0 = time.perf_counter()
     console = Console()
-    res: dict = {"command": COMMAND + (" --quick" if quick else ""), "quick": bool(quick),
-                 "machine": machine_description(), "target_s": TARGET_S}
+    res: dict = {
+        "command": COMMAND + (" --quick" if quick else ""),
+        "quick": bool(quick),
+        "machine": machine_description(),
+        "target_s": TARGET_S,
+    }
     console.print(f"[bold]{res['command']}[/bold] on {res['machine']}")
     data = scenes(quick)
-    pose = (SCANNER.position[0], SCANNER.position[1], SCANNER.yaw)   # the robot base is at the world origin (xy)
+    pose = (SCANNER.position[0], SCANNER.position[1], SCANNER.yaw)  # the robot base is at the world origin (xy)
     angles = SCANNER.beam_angles()
     period = 1.0 / SCANNER.rate
     rows = []
@@ -211,15 +252,16 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
         pipe = LaserPipeline(angles, LaserConfig(), scanner_in_base=pose)
         if empty is not None:
             pipe.learn_background(empty)
-        rms, rate, false = _accuracy(pipe, ranges, times, truth)     # also the warm-up pass
+        rms, rate, false = _accuracy(pipe, ranges, times, truth)  # also the warm-up pass
         pipe.reset()
         replay = _Replay(pipe, ranges, period)
         for _ in range(len(ranges)):
             replay()
         calls[name] = replay
         pipes[name] = (pipe, ranges)
-        rows.append({"scene": name, "scans": len(times), "torso_rms_m": rms, "found_rate": rate,
-                     "false_people_per_scan": false})
+        rows.append(
+            {"scene": name, "scans": len(times), "torso_rms_m": rms, "found_rate": rate, "false_people_per_scan": false}
+        )
     timing = compare(calls, rounds=5 if quick else 21)
     for r in rows:
         r["process_s"] = timing[r["scene"]]
@@ -237,11 +279,20 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
         for _ in range(len(ranges)):
             rp()
         methods[f"process, leg_centre={m!r}"] = rp
-    stage_t = compare({"filters, background, segmentation, legs (one compiled call)": kernel,
-                       "tracking (one compiled call)": track, **methods}, rounds=5 if quick else 21)
+    stage_t = compare(
+        {
+            "filters, background, segmentation, legs (one compiled call)": kernel,
+            "tracking (one compiled call)": track,
+            **methods,
+        },
+        rounds=5 if quick else 21,
+    )
     stage_t["Python around them (process - the two calls)"] = max(
-        0.0, timing[typical] - stage_t["filters, background, segmentation, legs (one compiled call)"]
-        - stage_t["tracking (one compiled call)"])
+        0.0,
+        timing[typical]
+        - stage_t["filters, background, segmentation, legs (one compiled call)"]
+        - stage_t["tracking (one compiled call)"],
+    )
     res["scenes"] = rows
     res["stages_s"] = stage_t
     worst = max(r["process_s"] for r in rows)
@@ -253,9 +304,14 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
     for col in ("scene", "scans", "median per scan", "/ target", "torso RMS", "found"):
         table.add_column(col)
     for r in rows:
-        table.add_row(r["scene"], str(r["scans"]), fmt_time(r["process_s"]), f"{r['ratio_to_target']:.2f}",
-                      "-" if math.isnan(r["torso_rms_m"]) else f"{r['torso_rms_m'] * 100:.2f} cm",
-                      "-" if math.isnan(r["found_rate"]) else f"{r['found_rate']:.3f}")
+        table.add_row(
+            r["scene"],
+            str(r["scans"]),
+            fmt_time(r["process_s"]),
+            f"{r['ratio_to_target']:.2f}",
+            "-" if math.isnan(r["torso_rms_m"]) else f"{r['torso_rms_m'] * 100:.2f} cm",
+            "-" if math.isnan(r["found_rate"]) else f"{r['found_rate']:.3f}",
+        )
     console.print(table)
     st = Table(title=f"Stages, scene '{typical}'")
     st.add_column("part")
@@ -263,40 +319,60 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
     for k, v in stage_t.items():
         st.add_row(k, fmt_time(v))
     console.print(st)
-    console.print(f"worst scene {fmt_time(worst)} per scan = {worst / TARGET_S:.2f} x the {TARGET_S * 1e6:.0f} µs"
-                  f" target: {'met' if res['target_met'] else 'MISSED'}")
+    console.print(
+        f"worst scene {fmt_time(worst)} per scan = {worst / TARGET_S:.2f} x the {TARGET_S * 1e6:.0f} µs"
+        f" target: {'met' if res['target_met'] else 'MISSED'}"
+    )
     write_section(markdown, "perception", markdown_body(res))
     return res
 
 
 def markdown_body(res: dict) -> str:
-    rows = [[r["scene"], str(r["scans"]), fmt_time(r["process_s"]), f"{r['ratio_to_target']:.2f}",
-             "–" if math.isnan(r["torso_rms_m"]) else f"{r['torso_rms_m'] * 100:.2f} cm",
-             "–" if math.isnan(r["found_rate"]) else f"{r['found_rate']:.3f}",
-             f"{r['false_people_per_scan']:.2f}"] for r in res["scenes"]]
-    return "\n".join([
-        "## Perception (laser people detector)",
-        "",
-        f"Command: `{res['command']}`. Machine: {res['machine']}.",
-        "",
-        "`LaserPipeline.process` (thesis sec. 3.2.1: clipping, eq. 3.11, eq. 3.12, background, legs, eq. 3.13,"
-        " eq. 3.14, tracking, eq. 3.20) on 811-beam scans recorded on the twin (TiM-like scanner at the table"
-        " corner, 20 mm noise, 15 Hz), replayed after a warm-up; median time per scan over interleaved rounds."
-        " Torso RMS and found rate are against the coworkers' ground truth in the same scans (sanity check;"
-        " the accuracy tests are in `tests/perception/laser`).",
-        "",
-        markdown_table(["scene", "scans", "median per scan", "ratio to 200 µs", "torso RMS", "found",
-                        "false people / scan"], rows),
-        "",
-        "Stages on the scene with one coworker among furniture (background learned), and the leg-centre methods:",
-        "",
-        markdown_table(["part", "time per scan"], [[k, fmt_time(v)] for k, v in res["stages_s"].items()]),
-        "",
-        markdown_table(["target (issue 5)", "measured", "verdict"],
-                       [[f"`process` on one 811-beam scan < {res['target_s'] * 1e6:.0f} µs",
-                         f"worst scene {fmt_time(res['worst_s'])} ({res['worst_s'] / res['target_s']:.2f} x target)",
-                         "met" if res["target_met"] else "**MISSED**"]]),
-    ])
+    rows = [
+        [
+            r["scene"],
+            str(r["scans"]),
+            fmt_time(r["process_s"]),
+            f"{r['ratio_to_target']:.2f}",
+            "–" if math.isnan(r["torso_rms_m"]) else f"{r['torso_rms_m'] * 100:.2f} cm",
+            "–" if math.isnan(r["found_rate"]) else f"{r['found_rate']:.3f}",
+            f"{r['false_people_per_scan']:.2f}",
+        ]
+        for r in res["scenes"]
+    ]
+    return "\n".join(
+        [
+            "## Perception (laser people detector)",
+            "",
+            f"Command: `{res['command']}`. Machine: {res['machine']}.",
+            "",
+            "`LaserPipeline.process` (thesis sec. 3.2.1: clipping, eq. 3.11, eq. 3.12, background, legs, eq. 3.13,"
+            " eq. 3.14, tracking, eq. 3.20) on 811-beam scans recorded on the twin (TiM-like scanner at the table"
+            " corner, 20 mm noise, 15 Hz), replayed after a warm-up; median time per scan over interleaved rounds."
+            " Torso RMS and found rate are against the coworkers' ground truth in the same scans (sanity check;"
+            " the accuracy tests are in `tests/perception/laser`).",
+            "",
+            markdown_table(
+                ["scene", "scans", "median per scan", "ratio to 200 µs", "torso RMS", "found", "false people / scan"],
+                rows,
+            ),
+            "",
+            "Stages on the scene with one coworker among furniture (background learned), and the leg-centre methods:",
+            "",
+            markdown_table(["part", "time per scan"], [[k, fmt_time(v)] for k, v in res["stages_s"].items()]),
+            "",
+            markdown_table(
+                ["target (issue 5)", "measured", "verdict"],
+                [
+                    [
+                        f"`process` on one 811-beam scan < {res['target_s'] * 1e6:.0f} µs",
+                        f"worst scene {fmt_time(res['worst_s'])} ({res['worst_s'] / res['target_s']:.2f} x target)",
+                        "met" if res["target_met"] else "**MISSED**",
+                    ]
+                ],
+            ),
+        ]
+    )
 
 
 __all__ = ["run", "record", "scenes", "markdown_body", "TARGET_S"]

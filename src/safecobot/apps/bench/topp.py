@@ -52,23 +52,38 @@ def problems() -> list[dict]:
     """The benchmark problems: name, base model, payload, path, limits factors."""
     m14, m7 = robots.iiwa14(), robots.iiwa7()
     home = robots.HOME
-    joint = planning.JointPath(np.deg2rad([[0, 20, 0, -70, 0, 90, 0], [40, 40, 20, -60, 30, 60, 40],
-                                           [90, 10, -10, -90, -20, 80, 90]]))
+    joint = planning.JointPath(
+        np.deg2rad([[0, 20, 0, -70, 0, 90, 0], [40, 40, 20, -60, 30, 60, 40], [90, 10, -10, -90, -20, 80, 90]])
+    )
     from ...kinematics import inverse
 
     qa = inverse(m14, _pose([0.55, -0.35, 0.35]), home, restarts=5, nullspace_gain=0.5, q_nominal=home).q
     line = planning.line_path(m14, _pose([0.55, -0.35, 0.35]), _pose([0.5, 0.25, 0.55]), qa, samples=31)
     qb = inverse(m14, _pose([0.6, 0.0, 0.4]), home, restarts=5, nullspace_gain=0.5, q_nominal=home).q
     arc = planning.arc_path(m14, _pose([0.6, 0.0, 0.4]), [0.0, 0.0, 0.4], [0.0, 0.0, 1.0], 1.2, qb, samples=41)
-    joint7 = planning.JointPath(np.deg2rad([[-60, 30, 0, -80, 0, 70, 0], [0, 50, 10, -50, 20, 60, 30],
-                                            [70, 25, -20, -95, -10, 75, 60]]))
+    joint7 = planning.JointPath(
+        np.deg2rad([[-60, 30, 0, -80, 0, 70, 0], [0, 50, 10, -50, 20, 60, 30], [70, 25, -20, -95, -10, 75, 60]])
+    )
     payload = (8.0, [0.0, 0.0, 0.08], np.diag([0.04, 0.04, 0.03]))
     return [
         {"name": "iiwa14 joint spline, 8 kg", "model": m14, "payload": payload, "path": joint, "qdd": 20.0, "tf": 0.45},
-        {"name": "iiwa14 Cartesian line, 8 kg", "model": m14, "payload": payload, "path": line, "qdd": 20.0, "tf": 0.45},
+        {
+            "name": "iiwa14 Cartesian line, 8 kg",
+            "model": m14,
+            "payload": payload,
+            "path": line,
+            "qdd": 20.0,
+            "tf": 0.45,
+        },
         {"name": "iiwa14 Cartesian arc, 8 kg", "model": m14, "payload": payload, "path": arc, "qdd": 20.0, "tf": 0.45},
-        {"name": "iiwa7 joint spline, 6 kg", "model": m7, "payload": (6.0, [0.02, 0.0, 0.1], np.diag([0.03, 0.03, 0.02])),
-         "path": joint7, "qdd": 20.0, "tf": 0.8},
+        {
+            "name": "iiwa7 joint spline, 6 kg",
+            "model": m7,
+            "payload": (6.0, [0.02, 0.0, 0.1], np.diag([0.03, 0.03, 0.02])),
+            "path": joint7,
+            "qdd": 20.0,
+            "tf": 0.8,
+        },
     ]
 
 
@@ -83,10 +98,13 @@ def _toppra_plan(ta, model, path: planning.JointPath, lim: planning.Limits, grid
     def inv_dyn(q, qd, qdd):
         return dynamics.inverse_dynamics(model, q, qd, qdd)
 
-    cons = [tc.JointVelocityConstraint(np.c_[-lim.qd_max, lim.qd_max]),
-            tc.JointAccelerationConstraint(np.c_[-lim.qdd_max, lim.qdd_max], discretization_scheme=coll),
-            tc.JointTorqueConstraint(inv_dyn, np.c_[-lim.tau_max, lim.tau_max], np.zeros(model.n),
-                                     discretization_scheme=coll)]
+    cons = [
+        tc.JointVelocityConstraint(np.c_[-lim.qd_max, lim.qd_max]),
+        tc.JointAccelerationConstraint(np.c_[-lim.qdd_max, lim.qdd_max], discretization_scheme=coll),
+        tc.JointTorqueConstraint(
+            inv_dyn, np.c_[-lim.tau_max, lim.tau_max], np.zeros(model.n), discretization_scheme=coll
+        ),
+    ]
     inst = algo.TOPPRA(cons, tpath, gridpoints=grid, solver_wrapper="seidel")
     _, sd, _, _ = inst.compute_parameterization(0.0, 0.0, return_data=True)
     if sd is None:
@@ -130,35 +148,75 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
         def ours_same_model():
             return planning.time_optimal(loaded, grid, lim)
 
-        times = compare({"ours": ours_replan, "ours_full": ours_full, "ours_model_kept": ours_same_model,
-                         "toppra": toppra_replan},
-                        rounds=rounds, target_s=2e-2 if quick else 5e-2, warmup=2)
+        times = compare(
+            {"ours": ours_replan, "ours_full": ours_full, "ours_model_kept": ours_same_model, "toppra": toppra_replan},
+            rounds=rounds,
+            target_s=2e-2 if quick else 5e-2,
+            warmup=2,
+        )
         kinds = {}
         for name in ours.active_names():
             key = name.split()[0]
             kinds[key] = kinds.get(key, 0) + 1
-        res = {"problem": prob["name"], "dof": base.n, "grid": GRID, "duration_ours_s": ours.duration,
-               "duration_toppra_s": d_tp, "duration_rel_diff": rel, "sd_max_abs_diff": sd_err,
-               "replan_ours_s": times["ours"], "plan_from_path_ours_s": times["ours_full"],
-               "replan_toppra_s": times["toppra"], "plan_model_kept_ours_s": times["ours_model_kept"], "speedup": times["toppra"] / times["ours"],
-               "active_intervals": kinds}
+        res = {
+            "problem": prob["name"],
+            "dof": base.n,
+            "grid": GRID,
+            "duration_ours_s": ours.duration,
+            "duration_toppra_s": d_tp,
+            "duration_rel_diff": rel,
+            "sd_max_abs_diff": sd_err,
+            "replan_ours_s": times["ours"],
+            "plan_from_path_ours_s": times["ours_full"],
+            "replan_toppra_s": times["toppra"],
+            "plan_model_kept_ours_s": times["ours_model_kept"],
+            "speedup": times["toppra"] / times["ours"],
+            "active_intervals": kinds,
+        }
         results.append(res)
-        rows.append([prob["name"], f"{ours.duration:.4f} s", f"{d_tp:.4f} s", f"{100 * rel:+.1e} %",
-                     fmt_time(times["ours"]), fmt_time(times["ours_model_kept"]), fmt_time(times["ours_full"]),
-                     fmt_time(times["toppra"]),
-                     f"{res['speedup']:.0f}x", ", ".join(f"{k} {v}" for k, v in sorted(kinds.items()))])
+        rows.append(
+            [
+                prob["name"],
+                f"{ours.duration:.4f} s",
+                f"{d_tp:.4f} s",
+                f"{100 * rel:+.1e} %",
+                fmt_time(times["ours"]),
+                fmt_time(times["ours_model_kept"]),
+                fmt_time(times["ours_full"]),
+                fmt_time(times["toppra"]),
+                f"{res['speedup']:.0f}x",
+                ", ".join(f"{k} {v}" for k, v in sorted(kinds.items())),
+            ]
+        )
     worst_rel = max(abs(r["duration_rel_diff"]) for r in results)
     worst_replan = max(r["replan_ours_s"] for r in results if r["dof"] == 7)
     from importlib.metadata import version
 
-    metrics = {"quick": quick, "machine": machine_description(), "toppra": version("toppra"), "results": results,
-               "targets": {"durations_within_1pct": bool(worst_rel <= DURATION_MAX_REL),
-                           "replan_7dof_100pts_under_20ms": bool(worst_replan < REPLAN_MAX_S)},
-               "worst_duration_rel_diff": worst_rel, "worst_replan_s": worst_replan,
-               "wall_s": time.perf_counter() - t_start}
-    header = ["problem", "duration ours", "duration toppra", "difference", "re-plan ours", "ours, model kept",
-              "plan from path ours",
-              "re-plan toppra", "toppra / ours", "active limits (intervals)"]
+    metrics = {
+        "quick": quick,
+        "machine": machine_description(),
+        "toppra": version("toppra"),
+        "results": results,
+        "targets": {
+            "durations_within_1pct": bool(worst_rel <= DURATION_MAX_REL),
+            "replan_7dof_100pts_under_20ms": bool(worst_replan < REPLAN_MAX_S),
+        },
+        "worst_duration_rel_diff": worst_rel,
+        "worst_replan_s": worst_replan,
+        "wall_s": time.perf_counter() - t_start,
+    }
+    header = [
+        "problem",
+        "duration ours",
+        "duration toppra",
+        "difference",
+        "re-plan ours",
+        "ours, model kept",
+        "plan from path ours",
+        "re-plan toppra",
+        "toppra / ours",
+        "active limits (intervals)",
+    ]
     table = Table(title=COMMAND)
     for c in header:
         table.add_column(c)
@@ -167,26 +225,28 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
     console.print(table)
     for k, v in metrics["targets"].items():
         console.print(f"{k}: {'PASS' if v else 'FAIL'}")
-    body = "\n".join([
-        "## Time-optimal path parametrisation (TOPP-RA with payload) vs toppra",
-        "",
-        f"`{COMMAND}{' --quick' if quick else ''}` on {metrics['machine']}; toppra {metrics['toppra']}.",
-        "",
-        f"Same path (scipy cubic spline through the same waypoints), same {GRID}-point grid, same limits, same "
-        "dynamics (toppra's `JointTorqueConstraint` calls `safecobot.dynamics.inverse_dynamics` of the loaded "
-        "model), Collocation discretisation for every constraint, toppra's seidel LP solver. Durations are "
-        "`sum 2 ds / (sd_i + sd_i+1)` for both. *Re-plan*: a new payload on a kept path sampling: "
-        "`with_payload` + path-projected dynamics (ours: GDAHJ + Christoffel, eq. 5.50; toppra: 3 inverse-dynamics "
-        "calls per grid point) + both reachability passes. *Ours, model kept*: the same without `with_payload` "
-        "(the cost of the loaded `RobotModel`, whose last link alone is checked and repacked, is the difference). *Plan from path*: "
-        "ours with a new payload, sampling the spline included.",
-        "",
-        markdown_table(header, rows),
-        "",
-        f"Targets (issue 11): durations within 1 % of toppra: **{'PASS' if metrics['targets']['durations_within_1pct'] else 'FAIL'}** "
-        f"(worst {100 * worst_rel:.2g} %); re-plan of a 7-DoF, {GRID}-point path with a new payload under 20 ms: "
-        f"**{'PASS' if metrics['targets']['replan_7dof_100pts_under_20ms'] else 'FAIL'}** (worst {fmt_time(worst_replan)}).",
-    ])
+    body = "\n".join(
+        [
+            "## Time-optimal path parametrisation (TOPP-RA with payload) vs toppra",
+            "",
+            f"`{COMMAND}{' --quick' if quick else ''}` on {metrics['machine']}; toppra {metrics['toppra']}.",
+            "",
+            f"Same path (scipy cubic spline through the same waypoints), same {GRID}-point grid, same limits, same "
+            "dynamics (toppra's `JointTorqueConstraint` calls `safecobot.dynamics.inverse_dynamics` of the loaded "
+            "model), Collocation discretisation for every constraint, toppra's seidel LP solver. Durations are "
+            "`sum 2 ds / (sd_i + sd_i+1)` for both. *Re-plan*: a new payload on a kept path sampling: "
+            "`with_payload` + path-projected dynamics (ours: GDAHJ + Christoffel, eq. 5.50; toppra: 3 inverse-dynamics "
+            "calls per grid point) + both reachability passes. *Ours, model kept*: the same without `with_payload` "
+            "(the cost of the loaded `RobotModel`, whose last link alone is checked and repacked, is the difference). *Plan from path*: "
+            "ours with a new payload, sampling the spline included.",
+            "",
+            markdown_table(header, rows),
+            "",
+            f"Targets (issue 11): durations within 1 % of toppra: **{'PASS' if metrics['targets']['durations_within_1pct'] else 'FAIL'}** "
+            f"(worst {100 * worst_rel:.2g} %); re-plan of a 7-DoF, {GRID}-point path with a new payload under 20 ms: "
+            f"**{'PASS' if metrics['targets']['replan_7dof_100pts_under_20ms'] else 'FAIL'}** (worst {fmt_time(worst_replan)}).",
+        ]
+    )
     write_section(markdown, "topp", body)
     write_report(Path(out) / "topp", "TOPP-RA with payload vs toppra", metrics, [])
     return metrics

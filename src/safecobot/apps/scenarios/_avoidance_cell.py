@@ -30,14 +30,23 @@ from ...perception import body_dimensions
 from ...perception.fusion import FusionConfig, HumanPoseEstimator, laser_filter_delay
 from ...perception.imu_calibration import calibrate_imus, calibration_pose_orientations
 from ...perception.laser import LaserConfig, LaserPipeline
-from ...sim import (CellLayout, CellRenderer, Coworker, ImuSet, LaserScanner, ScannerConfig, TwinRobot,
-                   capsule_fixtures_part, scanner_mjcf_part)
+from ...sim import (
+    CellLayout,
+    CellRenderer,
+    Coworker,
+    ImuSet,
+    LaserScanner,
+    ScannerConfig,
+    TwinRobot,
+    capsule_fixtures_part,
+    scanner_mjcf_part,
+)
 from ..report import write_report
 from ._ssm import SsmParameters, protective_distance, violation_time
 
-TICK = 10          # cycles: 100 Hz perception of the IMUs, logging
+TICK = 10  # cycles: 100 Hz perception of the IMUs, logging
 CALIBRATION = 1.0  # s standing at the marked spot: IMU calibration, then the robot may move
-REACHED = 0.02     # m: the TCP has reached a segment end (the coworker's repulsion may hold it off a little)
+REACHED = 0.02  # m: the TCP has reached a segment end (the coworker's repulsion may hold it off a little)
 
 
 @dataclass
@@ -47,7 +56,7 @@ class AvoidanceTask:
     name: str
     title: str
     summary: str
-    path: TaskPath | None          # None: hold ``hold_point`` (test 2)
+    path: TaskPath | None  # None: hold ``hold_point`` (test 2)
     hold_point: np.ndarray | None
     coworker_script: tuple
     coworker_start: tuple
@@ -77,8 +86,14 @@ def start_configuration(model, point) -> np.ndarray:
     return kinematics.inverse(model, T, robots.HOME).q
 
 
-def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None = None,
-             config: AvoidanceConfig | None = None, observer=None) -> dict:
+def run_task(
+    task: AvoidanceTask,
+    out: Path,
+    seed: int,
+    console: Console | None = None,
+    config: AvoidanceConfig | None = None,
+    observer=None,
+) -> dict:
     """Run ``task`` on the twin; ``observer(obs)``, if given, is called at every logging tick (100 Hz)
     with a dict of plain arrays (robot base frame): ``t``, ``q``, ``human`` (k, 7) true coworker
     capsules, ``segment`` (2, 3) true minimum-distance points (robot, coworker), ``d_true`` [m],
@@ -97,8 +112,11 @@ def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None 
     twin = TwinRobot(model, layout, parts=parts, coworker=cw, q0=q0)
     scanner, imus = LaserScanner(twin.mj, scan_cfg, seed=seed), ImuSet(twin.mj, seed=seed)
     laser_cfg = LaserConfig()
-    laser = LaserPipeline(scanner.angles, laser_cfg,
-                          scanner_in_base=(scan_cfg.position[0] - base[0], scan_cfg.position[1] - base[1], scan_cfg.yaw))
+    laser = LaserPipeline(
+        scanner.angles,
+        laser_cfg,
+        scanner_in_base=(scan_cfg.position[0] - base[0], scan_cfg.position[1] - base[1], scan_cfg.yaw),
+    )
     laser.learn_background(_empty_cell_scans(model, layout, scan_cfg, seed))
     if task.make_controller is not None:
         ctrl = task.make_controller(model, twin.period, static)
@@ -116,8 +134,10 @@ def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None 
     calib, est, pose, pending = [], None, None, None
     table, hvel = np.zeros((0, 7)), np.zeros((0, 2, 3))
     qd_cmd = np.zeros(model.n)
-    log = {k: [] for k in ("t", "tcp", "goal", "d_true", "d_perceived", "r1", "r2", "fresh", "speed", "active",
-                           "d_fixture")}
+    log = {
+        k: []
+        for k in ("t", "tcp", "goal", "d_true", "d_perceived", "r1", "r2", "fresh", "speed", "active", "d_fixture")
+    }
     step_us = []
     held_stale = 0
     renderer = _renderer(twin, console)
@@ -139,11 +159,17 @@ def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None 
                     calib.append(q_imu)
                 else:
                     if est is None:
-                        cal = calibrate_imus(np.mean(calib, axis=0),
-                                             calibration_pose_orientations(dims, task.coworker_start[2]))
-                        est = HumanPoseEstimator(dims, cal, FusionConfig(
-                            floor_z=-layout.table_height,
-                            laser_filter_delay_s=laser_filter_delay(laser_cfg.alpha, scan_cfg.rate)))
+                        cal = calibrate_imus(
+                            np.mean(calib, axis=0), calibration_pose_orientations(dims, task.coworker_start[2])
+                        )
+                        est = HumanPoseEstimator(
+                            dims,
+                            cal,
+                            FusionConfig(
+                                floor_z=-layout.table_height,
+                                laser_filter_delay_s=laser_filter_delay(laser_cfg.alpha, scan_cfg.rate),
+                            ),
+                        )
                         if pending is not None:
                             est.update_laser(pending)
                     est.update_imus(t, q_imu)
@@ -180,19 +206,31 @@ def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None 
         renderer.close()
     metrics = _metrics(task, log, step_us, sm, held_stale, wall)
     write_report(Path(out), task.title, metrics, _figures(task, log, frames), task.summary)
-    console.print(f"{task.name}: min true distance {metrics['min_true_distance_m'] * 100:.1f} cm, contact "
-                  f"{metrics['contact']}, task completed {metrics['task_completed']}, control step p50 "
-                  f"{metrics['control_step_us_p50']:.0f} µs; report {Path(out) / 'report.html'}")
+    console.print(
+        f"{task.name}: min true distance {metrics['min_true_distance_m'] * 100:.1f} cm, contact "
+        f"{metrics['contact']}, task completed {metrics['task_completed']}, control step p50 "
+        f"{metrics['control_step_us_p50']:.0f} µs; report {Path(out) / 'report.html'}"
+    )
     return metrics
 
 
 def _observation(log, twin, truth, shift, task, ctrl, ready) -> dict:
-    nominal = (np.array([sg.start for sg in task.path.segments] + [task.path.end]) if task.path is not None
-               else np.asarray(task.hold_point, float).reshape(1, 3))
-    return {"t": log["t"][-1], "q": twin.joint_positions().copy(), "human": truth.b - shift,
-            "segment": np.array([log["r1"][-1], log["r2"][-1]]), "d_true": log["d_true"][-1],
-            "d0": float(ctrl.info.d0) if ready else math.nan, "goal": np.array(log["goal"][-1], float),
-            "speed": log["speed"][-1], "nominal": nominal}
+    nominal = (
+        np.array([sg.start for sg in task.path.segments] + [task.path.end])
+        if task.path is not None
+        else np.asarray(task.hold_point, float).reshape(1, 3)
+    )
+    return {
+        "t": log["t"][-1],
+        "q": twin.joint_positions().copy(),
+        "human": truth.b - shift,
+        "segment": np.array([log["r1"][-1], log["r2"][-1]]),
+        "d_true": log["d_true"][-1],
+        "d0": float(ctrl.info.d0) if ready else math.nan,
+        "goal": np.array(log["goal"][-1], float),
+        "speed": log["speed"][-1],
+        "nominal": nominal,
+    }
 
 
 def _empty_cell_scans(model, layout, scan_cfg, seed) -> np.ndarray:
@@ -224,7 +262,7 @@ def _log_truth(log, twin, model, cw, truth, shift, base, ctrl, sm, task, ready, 
         log["d_fixture"].append(fixtures.run().distance)
     kinematics.capsule_table(model, q, out=truth.a)
     truth.a += shift
-    cw.capsule_table(t - twin.period, out=truth.b)   # the pose the physics has
+    cw.capsule_table(t - twin.period, out=truth.b)  # the pose the physics has
     res = truth.run()
     tcp = kinematics.tcp_pose(model, q)[:3, 3]
     v = kinematics.jacobian(model, q)[:3] @ twin.joint_velocities()
@@ -259,8 +297,8 @@ def _metrics(task, log, step_us, sm, held_stale, wall) -> dict:
     n = r1 - r2
     n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
     v1, v2 = np.gradient(r1, t, axis=0), np.gradient(r2, t, axis=0)
-    v_r = -np.sum(v1 * n, axis=1)   # robot closest point towards the human
-    v_h = np.sum(v2 * n, axis=1)    # human closest point towards the robot
+    v_r = -np.sum(v1 * n, axis=1)  # robot closest point towards the human
+    v_h = np.sum(v2 * n, axis=1)  # human closest point towards the robot
     ssm = SsmParameters()
     s_p = protective_distance(v_h, v_r, ssm)
     tcp = np.array(log["tcp"])
@@ -281,8 +319,14 @@ def _metrics(task, log, step_us, sm, held_stale, wall) -> dict:
         "ssm_violation_s": violation_time(t, d, s_p),
         "ssm_parameters": ssm.as_dict(),
         "cycles_held_for_stale_perception": int(held_stale),
-        **({"min_fixture_distance_m": float(np.min(log["d_fixture"])),
-            "fixture_contact": bool(np.min(log["d_fixture"]) <= 0.0)} if log["d_fixture"] else {}),
+        **(
+            {
+                "min_fixture_distance_m": float(np.min(log["d_fixture"])),
+                "fixture_contact": bool(np.min(log["d_fixture"]) <= 0.0),
+            }
+            if log["d_fixture"]
+            else {}
+        ),
         "simulated_s": float(t[-1]),
         "wall_time_s": wall,
     }

@@ -18,23 +18,41 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ... import kinematics, robots
-from ...control.handguide import (ContactConfig, ContactHandGuiding, HandGuidingTool, JointAdmittanceConfig,
-                                  JointAdmittanceHandGuiding, PreciseHandGuiding, PreciseHandGuidingConfig)
+from ...control.handguide import (
+    ContactConfig,
+    ContactHandGuiding,
+    HandGuidingTool,
+    JointAdmittanceConfig,
+    JointAdmittanceHandGuiding,
+    PreciseHandGuiding,
+    PreciseHandGuidingConfig,
+)
 from ...errors import JointLimitError
 from ...perception.accelerometer import calibrate_mounting, compensate_gravity
 from ...sim import PRECISION_SERVO, CellLayout, EefAccelerometer, ToolLoad, TwinRobot
 from ...sim.operator import SimulatedOperator
 
-HANDLE = 0.12                       # handle (TCP) beyond the media flange along z [m]
-TOOL = ToolLoad(1.2, (0.0, 0.0, -0.05), np.diag([4e-3, 4e-3, 2e-3]))   # handle + tool, COM 5 cm above the handle
+HANDLE = 0.12  # handle (TCP) beyond the media flange along z [m]
+TOOL = ToolLoad(1.2, (0.0, 0.0, -0.05), np.diag([4e-3, 4e-3, 2e-3]))  # handle + tool, COM 5 cm above the handle
 #: The metrics every hand-guiding scenario reports for its main controller.
-SCENARIO_KEYS = ("offaxis_deviation_max_mm", "offaxis_deviation_push_max_mm", "orientation_drift_max_deg",
-                 "vibration_max_mps2", "vibration_rms_mps2", "joint_acc_max_radps2", "joint_jerk_rms_radps3",
-                 "contact_force_max_n", "joint_limit_violations", "cycle_us_p50", "cycle_us_p99", "limit_warning_s",
-                 "simulated_s")
-WARNING_OUTPUT = 0                  # digital output driven by limit_warning (the thesis' yellow light)
-WARMUP = 0.3                        # s of holding q0 before the trial (sensor transients of the start)
-SETTLE = 0.25                       # s after a stroke's release still counted in its deviation
+SCENARIO_KEYS = (
+    "offaxis_deviation_max_mm",
+    "offaxis_deviation_push_max_mm",
+    "orientation_drift_max_deg",
+    "vibration_max_mps2",
+    "vibration_rms_mps2",
+    "joint_acc_max_radps2",
+    "joint_jerk_rms_radps3",
+    "contact_force_max_n",
+    "joint_limit_violations",
+    "cycle_us_p50",
+    "cycle_us_p99",
+    "limit_warning_s",
+    "simulated_s",
+)
+WARNING_OUTPUT = 0  # digital output driven by limit_warning (the thesis' yellow light)
+WARMUP = 0.3  # s of holding q0 before the trial (sensor transients of the start)
+SETTLE = 0.25  # s after a stroke's release still counted in its deviation
 #: The twin's joint servos as an industrial position-controlled joint (:data:`safecobot.sim.PRECISION_SERVO`:
 #: PD + integral, velocity and model-based torque feed-forward, second-order set-point filter): every
 #: controller of the scenarios (precise, contact, joint-level baseline) runs on this servo.
@@ -64,7 +82,7 @@ def start_configuration(model, point, q_hint=None) -> np.ndarray:
 class Trial:
     """One run of one controller under one operator."""
 
-    kind: str                       # "precise", "joint" or "contact"
+    kind: str  # "precise", "joint" or "contact"
     strokes: tuple
     q0: np.ndarray
     seed: int
@@ -81,8 +99,11 @@ def calibrate_accelerometer(model, seed: int) -> np.ndarray:
         T = np.eye(4)
         T[:3, 3] = (0.3, 0.0, 0.8)
         # EEF axis `axis` along +z of the base, the EEF z axis pointing away from the robot (+x)
-        T[:3, :3] = (np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]]) if axis == 0 else
-                     np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]))
+        T[:3, :3] = (
+            np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
+            if axis == 0
+            else np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+        )
         q = kinematics.inverse(model, T, robots.HOME).q
         twin = TwinRobot(model, cell_layout(), tool=TOOL, q0=q)
         twin.command_joint_positions(q)
@@ -116,7 +137,7 @@ def run_trial(trial: Trial, progress=None, bar=None) -> dict:
     op = SimulatedOperator(trial.strokes, seed=trial.seed)
     twin = TwinRobot(model, trial.layout, tool=TOOL, q0=trial.q0)
     twin.command_joint_positions(trial.q0)
-    twin.step(int(round(WARMUP / twin.period)))     # the servos take the load before anyone reads a sensor
+    twin.step(int(round(WARMUP / twin.period)))  # the servos take the load before anyone reads a sensor
     twin.data.time = 0.0
     twin.hooks = (op.apply,)
     tool = HandGuidingTool.at_flange(model, TOOL.mass, TOOL.com)
@@ -124,16 +145,46 @@ def run_trial(trial: Trial, progress=None, bar=None) -> dict:
         ctrl = JointAdmittanceHandGuiding(model, JointAdmittanceConfig(dt=twin.period))
     else:
         guide = PreciseHandGuiding(model, tool, trial.precise_config)
-        ctrl = guide if trial.kind == "precise" else ContactHandGuiding(
-            guide, ContactConfig(**{**trial.contact_config.__dict__, "modeled_payload_mass": TOOL.mass,
-                                    "modeled_payload_com_tcp": TOOL.com}))
+        ctrl = (
+            guide
+            if trial.kind == "precise"
+            else ContactHandGuiding(
+                guide,
+                ContactConfig(
+                    **{
+                        **trial.contact_config.__dict__,
+                        "modeled_payload_mass": TOOL.mass,
+                        "modeled_payload_com_tcp": TOOL.com,
+                    }
+                ),
+            )
+        )
     ctrl.reset(trial.q0)
     acc = EefAccelerometer(twin.mj, seed=trial.seed + 101)
     robot_geoms = {i for i in range(twin.mj.ngeom) if (twin.mj.geom(i).name or "").startswith("robot_")}
     obstacle_geoms = {i for i in range(twin.mj.ngeom) if (twin.mj.geom(i).name or "").startswith("obstacle_")}
     cbuf = np.zeros(6)
-    keys = ("t", "q", "q_cmd", "tcp", "R", "acc", "stroke", "phase", "f_op", "f_meas", "group", "alpha", "warning",
-            "tau_ext", "tau_c", "qd_n", "contact_n", "step_us", "refused")
+    keys = (
+        "t",
+        "q",
+        "q_cmd",
+        "tcp",
+        "R",
+        "acc",
+        "stroke",
+        "phase",
+        "f_op",
+        "f_meas",
+        "group",
+        "alpha",
+        "warning",
+        "tau_ext",
+        "tau_c",
+        "qd_n",
+        "contact_n",
+        "step_us",
+        "refused",
+    )
     log = {k: [] for k in keys}
     steps = int(round(trial.max_time / twin.period))
     refused = 0
@@ -143,7 +194,7 @@ def run_trial(trial: Trial, progress=None, bar=None) -> dict:
         w = twin.flange_wrench()
         info_f, alpha, warning, tau_c, qd_n = np.zeros(3), 1.0, False, np.zeros(model.n), np.zeros(model.n)
         tau = None if trial.kind == "precise" else twin.external_torques()
-        c0 = time.perf_counter()   # the controller's cycle (the backend's sensor reads are not part of it)
+        c0 = time.perf_counter()  # the controller's cycle (the backend's sensor reads are not part of it)
         if trial.kind == "joint":
             q_cmd, _ = ctrl.step(q, tau, t=t, tau_time=t)
         elif trial.kind == "precise":
@@ -239,15 +290,21 @@ def stroke_metrics(log, calib_R) -> dict:
         dev = np.linalg.norm(perp, axis=1)
         R0 = R[i0 - 1] if i0 > 0 else R[i0]
         ang = np.array([np.linalg.norm(kinematics.rotation_vector(Ri @ R0.T)) for Ri in R[mask]])
-        push = (log["phase"][mask] == "push")
+        push = log["phase"][mask] == "push"
         push_dev = math.nan
-        if push.sum() > 10:   # the thesis' measure: deviation from the mean while the push is steady
+        if push.sum() > 10:  # the thesis' measure: deviation from the mean while the push is steady
             pp = perp[push]
             push_dev = float(np.linalg.norm(pp - pp.mean(axis=0), axis=1).max() * 1e3)
-        per.append({"axis": "xyz"[int(np.argmax(np.abs(d)))], "travel_mm": float(along.max() * 1e3),
-                    "offaxis_deviation_max_mm": float(dev.max() * 1e3), "offaxis_deviation_push_max_mm": push_dev,
-                    "orientation_drift_max_deg": float(np.degrees(ang.max())),
-                    "duration_s": float(t[mask][-1] - t[mask][0])})
+        per.append(
+            {
+                "axis": "xyz"[int(np.argmax(np.abs(d)))],
+                "travel_mm": float(along.max() * 1e3),
+                "offaxis_deviation_max_mm": float(dev.max() * 1e3),
+                "offaxis_deviation_push_max_mm": push_dev,
+                "orientation_drift_max_deg": float(np.degrees(ang.max())),
+                "duration_s": float(t[mask][-1] - t[mask][0]),
+            }
+        )
     moving = np.zeros(len(t), dtype=bool)
     for _, m in stroke_windows(log):
         moving |= m
@@ -255,8 +312,8 @@ def stroke_metrics(log, calib_R) -> dict:
     mag = np.linalg.norm(gam, axis=1)
     q = log["q"]
     dt = float(np.median(np.diff(t)))
-    jerk = np.diff(q, n=3, axis=0) / dt ** 3
-    qdd = np.diff(q, n=2, axis=0) / dt ** 2
+    jerk = np.diff(q, n=3, axis=0) / dt**3
+    qdd = np.diff(q, n=2, axis=0) / dt**2
     return {
         "strokes": per,
         "offaxis_deviation_max_mm": max(p["offaxis_deviation_max_mm"] for p in per) if per else math.nan,
@@ -265,9 +322,10 @@ def stroke_metrics(log, calib_R) -> dict:
         "vibration_max_mps2": float(mag[moving].max()) if moving.any() else math.nan,
         "vibration_rms_mps2": float(np.sqrt(np.mean(mag[moving] ** 2))) if moving.any() else math.nan,
         "joint_acc_max_radps2": float(np.abs(qdd).max()),
-        "joint_jerk_rms_radps3": float(np.sqrt(np.mean(jerk ** 2))),
-        "joint_limit_violations": int(np.sum(np.any((q < log["model"].q_min) | (q > log["model"].q_max), axis=1))
-                                      + log["refused"][-1]),
+        "joint_jerk_rms_radps3": float(np.sqrt(np.mean(jerk**2))),
+        "joint_limit_violations": int(
+            np.sum(np.any((q < log["model"].q_min) | (q > log["model"].q_max), axis=1)) + log["refused"][-1]
+        ),
         "contact_force_max_n": float(log["contact_n"].max()),
         "cycle_us_p50": float(np.median(log["step_us"])),
         "cycle_us_p99": float(np.percentile(log["step_us"], 99)),
@@ -316,8 +374,11 @@ def fig_paths(logs, labels, title) -> Figure:
                 rel = log["tcp"][mask] - p0
                 ax.plot(rel[:, k_main] * 1e3, rel[:, j] * 1e3, label=lab)
             ax.axhline(0.0, color="k", ls="--", lw=0.8, label="nominal path")
-            ax.set(xlabel=f"{'xyz'[k_main]} travel [mm]", ylabel=f"{'xyz'[j]} deviation [mm]",
-                   title=f"{title}: stroke {row + 1} along {'xyz'[k_main]}, plane {'xyz'[j]}{'xyz'[k_main]}")
+            ax.set(
+                xlabel=f"{'xyz'[k_main]} travel [mm]",
+                ylabel=f"{'xyz'[j]} deviation [mm]",
+                title=f"{title}: stroke {row + 1} along {'xyz'[k_main]}, plane {'xyz'[j]}{'xyz'[k_main]}",
+            )
             ax.legend(fontsize=7)
     return fig
 
@@ -356,7 +417,10 @@ def fig_vibration(logs, labels, calib_R) -> Figure:
     for log, lab in zip(logs, labels):
         mag = np.linalg.norm(compensate_gravity(log["acc"], calib_R, log["R"]), axis=1)
         ax.plot(log["t"], mag, lw=0.6, label=lab)
-    ax.set(xlabel="time [s]", ylabel="|acceleration| [m/s^2]",
-           title="EEF acceleration magnitude after gravity compensation (Appendix C)")
+    ax.set(
+        xlabel="time [s]",
+        ylabel="|acceleration| [m/s^2]",
+        title="EEF acceleration magnitude after gravity compensation (Appendix C)",
+    )
     ax.legend(fontsize=8)
     return fig

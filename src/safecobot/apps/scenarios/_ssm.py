@@ -51,8 +51,14 @@ def protective_distance(v_h: np.ndarray, v_r: np.ndarray, p: SsmParameters = Ssm
     v_h, v_r = np.maximum(np.asarray(v_h, float), 0.0), np.maximum(np.asarray(v_r, float), 0.0)
     t_s = v_r / p.stop_deceleration_mps2
     brake = v_r * v_r / (2.0 * p.stop_deceleration_mps2)
-    return (v_h * (p.reaction_time_s + t_s) + v_r * p.reaction_time_s + brake + p.intrusion_m
-            + p.human_uncertainty_m + p.robot_uncertainty_m)
+    return (
+        v_h * (p.reaction_time_s + t_s)
+        + v_r * p.reaction_time_s
+        + brake
+        + p.intrusion_m
+        + p.human_uncertainty_m
+        + p.robot_uncertainty_m
+    )
 
 
 def violation_time(t: np.ndarray, distance: np.ndarray, s_p: np.ndarray) -> float:

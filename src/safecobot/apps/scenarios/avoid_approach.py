@@ -16,7 +16,7 @@ from ... import kinematics, robots
 from ...sim import Stand, Walk
 from ._avoidance_cell import CALIBRATION, AvoidanceTask, run_task
 
-FAR, NEAR = (2.6, -1.5), (0.8, -0.3)   # world xy [m]: where the coworker starts and where he/she stops
+FAR, NEAR = (2.6, -1.5), (0.8, -0.3)  # world xy [m]: where the coworker starts and where he/she stops
 
 
 def task(duration: float | None = None, human_speed: float | None = None) -> AvoidanceTask:
@@ -26,13 +26,24 @@ def task(duration: float | None = None, human_speed: float | None = None) -> Avo
     home = kinematics.tcp_pose(model, robots.HOME)[:3, 3]
     walk = 2 * math.dist(FAR, NEAR) / speed
     return AvoidanceTask(
-        name="avoid-approach", title="Test 2: a person walks up to the robot at its home pose",
+        name="avoid-approach",
+        title="Test 2: a person walks up to the robot at its home pose",
         summary=f"The coworker walks at {speed:g} m/s up to the robot holding its home pose, stays 2.5 s and "
-                "leaves; the robot gives way and returns home. Perception: laser scanner and five IMUs.",
-        path=None, hold_point=home, coworker_script=script, coworker_start=(*FAR, math.pi * 0.8),
-        duration=(CALIBRATION + 0.2 + walk + 2.5 + 3.0) if duration is None else duration, model=model)
+        "leaves; the robot gives way and returns home. Perception: laser scanner and five IMUs.",
+        path=None,
+        hold_point=home,
+        coworker_script=script,
+        coworker_start=(*FAR, math.pi * 0.8),
+        duration=(CALIBRATION + 0.2 + walk + 2.5 + 3.0) if duration is None else duration,
+        model=model,
+    )
 
 
-def run(out: Path, seed: int = 0, duration: float | None = None, console: Console | None = None,
-        human_speed: float | None = None) -> dict:
+def run(
+    out: Path,
+    seed: int = 0,
+    duration: float | None = None,
+    console: Console | None = None,
+    human_speed: float | None = None,
+) -> dict:
     return run_task(task(duration, human_speed), out, seed, console)

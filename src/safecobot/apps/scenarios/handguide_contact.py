@@ -17,14 +17,25 @@ from rich.console import Console
 
 from ...sim import Box, CellLayout
 from ...sim.operator import Stroke
-from ._handguide_cell import (SCENARIO_KEYS, Trial, calibrate_accelerometer, cell_layout, fig_joints, fig_paths,
-                              fig_positions, hand_model, run_trials, start_configuration, stroke_metrics)
+from ._handguide_cell import (
+    SCENARIO_KEYS,
+    Trial,
+    calibrate_accelerometer,
+    cell_layout,
+    fig_joints,
+    fig_paths,
+    fig_positions,
+    hand_model,
+    run_trials,
+    start_configuration,
+    stroke_metrics,
+)
 from ..report import write_report
 
-START = (0.55, -0.20, 0.40)                                # base frame [m]
-Q_HINT = np.deg2rad([-30.0, 30.0, 60.0, -80.0, -30.0, 70.0, 0.0])   # elbow turned to the -y side
+START = (0.55, -0.20, 0.40)  # base frame [m]
+Q_HINT = np.deg2rad([-30.0, 30.0, 60.0, -80.0, -30.0, 70.0, 0.0])  # elbow turned to the -y side
 STROKE = 0.25
-BOX_CENTRE = (0.10, 0.15, 0.80)                            # base frame [m]
+BOX_CENTRE = (0.10, 0.15, 0.80)  # base frame [m]
 BOX_HALF = (0.10, 0.15, 0.20)
 
 
@@ -45,41 +56,51 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     contact, blind, joint = run_trials(trials, console, "handguide-contact")
     mc, mb, mj = (stroke_metrics(x, calib) for x in (contact, blind, joint))
     metrics = {k: mc[k] for k in SCENARIO_KEYS}
-    metrics.update({
-        "travel_mm": mc["strokes"][0]["travel_mm"] if mc["strokes"] else 0.0,
-        "contact_time_s": float(np.sum(contact["contact_n"] > 0.0) * 1e-3),
-        "baseline_offaxis_deviation_max_mm": mj["offaxis_deviation_max_mm"],
-        "baseline_vibration_max_mps2": mj["vibration_max_mps2"],
-        "baseline_contact_force_max_n": mj["contact_force_max_n"],
-        "baseline_joint_limit_violations": mj["joint_limit_violations"],
-        "without_nullspace_offaxis_deviation_max_mm": mb["offaxis_deviation_max_mm"],
-        "without_nullspace_contact_force_max_n": mb["contact_force_max_n"],
-        "without_nullspace_travel_mm": mb["strokes"][0]["travel_mm"] if mb["strokes"] else 0.0,
-        "without_nullspace_commands_refused": int(blind["refused"][-1]),
-        "seed": seed,
-    })
+    metrics.update(
+        {
+            "travel_mm": mc["strokes"][0]["travel_mm"] if mc["strokes"] else 0.0,
+            "contact_time_s": float(np.sum(contact["contact_n"] > 0.0) * 1e-3),
+            "baseline_offaxis_deviation_max_mm": mj["offaxis_deviation_max_mm"],
+            "baseline_vibration_max_mps2": mj["vibration_max_mps2"],
+            "baseline_contact_force_max_n": mj["contact_force_max_n"],
+            "baseline_joint_limit_violations": mj["joint_limit_violations"],
+            "without_nullspace_offaxis_deviation_max_mm": mb["offaxis_deviation_max_mm"],
+            "without_nullspace_contact_force_max_n": mb["contact_force_max_n"],
+            "without_nullspace_travel_mm": mb["strokes"][0]["travel_mm"] if mb["strokes"] else 0.0,
+            "without_nullspace_commands_refused": int(blind["refused"][-1]),
+            "seed": seed,
+        }
+    )
     labels = ("null-space contact (sec. 4.2)", "precise, no null-space", "joint-level baseline")
     figs = [
         ("Joint angles (Fig. 4.26)", fig_joints([contact], labels[:1])),
         ("External torques and contact torques (Fig. 4.27)", _fig_torques(contact)),
-        ("Hand-guiding force in the base frame and TCP position (Figs. 4.28-4.29)",
-         fig_positions(contact, "null-space contact navigation")),
+        (
+            "Hand-guiding force in the base frame and TCP position (Figs. 4.28-4.29)",
+            fig_positions(contact, "null-space contact navigation"),
+        ),
         ("Actual path in the xy and zy planes (Figs. 4.30-4.31)", fig_paths([contact], labels[:1], "contact")),
-        ("The same stroke with and without the null-space controller, and joint-level",
-         fig_paths([contact, blind, joint], labels, "comparison")),
+        (
+            "The same stroke with and without the null-space controller, and joint-level",
+            fig_paths([contact, blind, joint], labels, "comparison"),
+        ),
         ("Contact force with the box", _fig_contact([contact, blind, joint], labels)),
     ]
-    summary = ("A 250 mm stroke along base +y (thesis Fig. 4.24) by the simulated operator (seed %d); the upper arm meets "
-               "a fixed box. Contact torques are the twin's external joint torques minus the F/T wrench (eqs. 4.25-4.28); "
-               "the null-space velocity N K tau_c (eq. 4.29) enters Alg. 4.1 through its initial value (eq. 4.31)." % seed)
-    write_report(Path(out), "Precision hand-guiding with null-space contact navigation (thesis sec. 4.2)", metrics,
-                 figs, summary)
+    summary = (
+        "A 250 mm stroke along base +y (thesis Fig. 4.24) by the simulated operator (seed %d); the upper arm meets "
+        "a fixed box. Contact torques are the twin's external joint torques minus the F/T wrench (eqs. 4.25-4.28); "
+        "the null-space velocity N K tau_c (eq. 4.29) enters Alg. 4.1 through its initial value (eq. 4.31)." % seed
+    )
+    write_report(
+        Path(out), "Precision hand-guiding with null-space contact navigation (thesis sec. 4.2)", metrics, figs, summary
+    )
     console.print(
         f"handguide-contact: off-axis deviation {metrics['offaxis_deviation_max_mm']:.3f} mm over "
         f"{metrics['travel_mm']:.0f} mm, contact force max {metrics['contact_force_max_n']:.1f} N, joint-limit violations "
         f"{metrics['joint_limit_violations']}; without null space {metrics['without_nullspace_contact_force_max_n']:.0f} N "
         f"and {metrics['without_nullspace_travel_mm']:.0f} mm; cycle p50 {metrics['cycle_us_p50']:.0f} µs; "
-        f"report {Path(out) / 'report.html'}")
+        f"report {Path(out) / 'report.html'}"
+    )
     return metrics
 
 

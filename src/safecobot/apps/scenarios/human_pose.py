@@ -30,14 +30,28 @@ from ...perception import body_dimensions
 from ...perception.fusion import FusionConfig, HumanPoseEstimator, laser_filter_delay
 from ...perception.imu_calibration import calibrate_imus, calibration_pose_orientations
 from ...perception.laser import LaserConfig, LaserPipeline
-from ...sim import (Box, CellLayout, CellRenderer, Coworker, HoldForearmOut, ImuSet, LaserScanner, LowerArm, Reach,
-                    ScannerConfig, Stand, TwinRobot, Walk, scanner_mjcf_part)
+from ...sim import (
+    Box,
+    CellLayout,
+    CellRenderer,
+    Coworker,
+    HoldForearmOut,
+    ImuSet,
+    LaserScanner,
+    LowerArm,
+    Reach,
+    ScannerConfig,
+    Stand,
+    TwinRobot,
+    Walk,
+    scanner_mjcf_part,
+)
 from ...errors import ModelError
 from ..report import write_report
 
-START = (1.5, 1.0, math.pi)          # the marked calibration spot and heading (world frame)
-OUTAGE = (14.0, 14.5)                # scanner connection lost [s]
-TICK = 10                            # cycles: 100 Hz IMU and evaluation
+START = (1.5, 1.0, math.pi)  # the marked calibration spot and heading (world frame)
+OUTAGE = (14.0, 14.5)  # scanner connection lost [s]
+TICK = 10  # cycles: 100 Hz IMU and evaluation
 
 
 def furniture() -> tuple[Box, ...]:
@@ -52,12 +66,18 @@ def furniture() -> tuple[Box, ...]:
 
 def coworker_script() -> tuple:
     return (
-        Stand(1.5),                                      # calibration pose: upright, arms down, facing the robot
-        Reach("left", (1.05, 0.75, 1.3), 1.2), LowerArm("left", 0.8),
-        Walk(((2.05, 1.85),), speed=0.8), HoldForearmOut("right", 2.0), LowerArm("right", 0.8),   # ~2 m
-        Walk(((2.75, 2.55),), speed=0.8), Stand(2.0, yaw=-2.4),                                  # ~3 m
-        Walk(((1.35, 1.3),), speed=1.0), Stand(1.5),                                             # radially in
-        Walk(((1.1, 2.2), (2.4, 0.9)), speed=1.1), Stand(1.5, yaw=math.pi),                      # across
+        Stand(1.5),  # calibration pose: upright, arms down, facing the robot
+        Reach("left", (1.05, 0.75, 1.3), 1.2),
+        LowerArm("left", 0.8),
+        Walk(((2.05, 1.85),), speed=0.8),
+        HoldForearmOut("right", 2.0),
+        LowerArm("right", 0.8),  # ~2 m
+        Walk(((2.75, 2.55),), speed=0.8),
+        Stand(2.0, yaw=-2.4),  # ~3 m
+        Walk(((1.35, 1.3),), speed=1.0),
+        Stand(1.5),  # radially in
+        Walk(((1.1, 2.2), (2.4, 0.9)), speed=1.1),
+        Stand(1.5, yaw=math.pi),  # across
     )
 
 
@@ -95,8 +115,8 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     calib_until = 1.0  # s of readings averaged in the calibration pose
     calib = []
     estimator = None
-    rows = []        # per 10 ms: t, truth/estimate errors and flags
-    scans = []       # per scan: t, distance to scanner, torso error, detected, false positives, µs
+    rows = []  # per 10 ms: t, truth/estimate errors and flags
+    scans = []  # per scan: t, distance to scanner, torso error, detected, false positives, µs
     path_true, path_est = [], []
     try:
         renderer = CellRenderer(twin.mj, 480, 360, lookat=(1.5, 1.2, 0.6), distance=5.5, elevation=-40.0, azimuth=200.0)
@@ -104,7 +124,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         console.print(f"[yellow]no offscreen rendering ({exc}); the report will have no snapshot[/yellow]")
         renderer = None
     snapshot = None
-    pending = None   # a laser result that arrived before the IMUs were calibrated
+    pending = None  # a laser result that arrived before the IMUs were calibrated
     c = 0
     wall0 = time.perf_counter()
     with Progress(console=console, transient=True) as progress:
@@ -132,8 +152,14 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
                 else:
                     if estimator is None:
                         cal = calibrate_imus(np.mean(calib, axis=0), calibration_pose_orientations(dims, START[2]))
-                        estimator = HumanPoseEstimator(dims, cal, FusionConfig(
-                            floor_z=-layout.table_height, laser_filter_delay_s=laser_filter_delay(laser_cfg.alpha, scan_cfg.rate)))
+                        estimator = HumanPoseEstimator(
+                            dims,
+                            cal,
+                            FusionConfig(
+                                floor_z=-layout.table_height,
+                                laser_filter_delay_s=laser_filter_delay(laser_cfg.alpha, scan_cfg.rate),
+                            ),
+                        )
                         if pending is not None:
                             estimator.update_laser(pending)
                     estimator.update_imus(t, reading.quat_wxyz)
@@ -151,15 +177,22 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         renderer.close()
     metrics = _metrics(np.array(rows), scans, duration, wall, seed)
     figures = _figures(np.array(rows), scans, np.array(path_true), np.array(path_est), layout, scan_cfg, base, snapshot)
-    write_report(Path(out), "Human pose from the laser scanner and five IMUs", metrics, figures,
-                 "The coworker (ANSUR II P50 man) wears five IMUs and walks 1-3 m from the leg-height laser "
-                 "scanner among furniture, reaches and holds a forearm out; perception sees only scans and IMU "
-                 "readings, the metrics compare with the twin's ground truth. The scanner drops out for 0.5 s "
-                 f"at t = {OUTAGE[0]:g} s.")
-    console.print(f"human-pose: torso RMS {metrics['torso_rms_m']['all'] * 100:.1f} cm, limbs RMS "
-                  f"{metrics['limb_end_point_rms_m'] * 100:.1f} cm, detection {metrics['detection_rate'] * 100:.1f} %, "
-                  f"{metrics['false_positives_per_scan']:.3f} false positives/scan, scan p50 "
-                  f"{metrics['scan_processing_us_p50']:.0f} µs; report {Path(out) / 'report.html'}")
+    write_report(
+        Path(out),
+        "Human pose from the laser scanner and five IMUs",
+        metrics,
+        figures,
+        "The coworker (ANSUR II P50 man) wears five IMUs and walks 1-3 m from the leg-height laser "
+        "scanner among furniture, reaches and holds a forearm out; perception sees only scans and IMU "
+        "readings, the metrics compare with the twin's ground truth. The scanner drops out for 0.5 s "
+        f"at t = {OUTAGE[0]:g} s.",
+    )
+    console.print(
+        f"human-pose: torso RMS {metrics['torso_rms_m']['all'] * 100:.1f} cm, limbs RMS "
+        f"{metrics['limb_end_point_rms_m'] * 100:.1f} cm, detection {metrics['detection_rate'] * 100:.1f} %, "
+        f"{metrics['false_positives_per_scan']:.3f} false positives/scan, scan p50 "
+        f"{metrics['scan_processing_us_p50']:.0f} µs; report {Path(out) / 'report.html'}"
+    )
     return metrics
 
 
@@ -185,14 +218,14 @@ def _score_pose(pose, cw: Coworker, t_pose: float, base) -> tuple:
     torso_est, torso_true = pose.capsules.start[0, :2], s[0, :2] - base[:2]
     torso = float(np.linalg.norm(torso_est - torso_true))
     rel = est.copy()
-    rel[:, :2] += torso_true - torso_est   # the IMU chain alone: the same torso for both
+    rel[:, :2] += torso_true - torso_est  # the IMU chain alone: the same torso for both
     return (pose.time, pose.fresh, *limbs.tolist(), torso, *np.linalg.norm(rel - true, axis=1).tolist())
 
 
 def _rms(x) -> float:
     x = np.asarray(x, dtype=float)
     x = x[np.isfinite(x)]
-    return float(np.sqrt(np.mean(x ** 2))) if x.size else math.nan
+    return float(np.sqrt(np.mean(x**2))) if x.size else math.nan
 
 
 def _metrics(rows: np.ndarray, scans: list, duration: float, wall: float, seed: int) -> dict:
@@ -238,8 +271,14 @@ def _figures(rows, scans, path_true, path_est, layout, scan_cfg, base, snapshot)
     a.plot(path_true[:, 0], path_true[:, 1], "k-", lw=1, label="true torso axis")
     a.plot(path_est[:, 0], path_est[:, 1], ".", ms=2, color="tab:red", label="estimate (laser + IMUs)")
     for box in layout.obstacles:
-        a.add_patch(Rectangle((box.pos[0] - box.half[0] - base[0], box.pos[1] - box.half[1] - base[1]),
-                              2 * box.half[0], 2 * box.half[1], color="0.5"))
+        a.add_patch(
+            Rectangle(
+                (box.pos[0] - box.half[0] - base[0], box.pos[1] - box.half[1] - base[1]),
+                2 * box.half[0],
+                2 * box.half[1],
+                color="0.5",
+            )
+        )
     th = layout.table_half
     a.add_patch(Rectangle((-th[0], -th[1]), 2 * th[0], 2 * th[1], color="0.85", label="robot table"))
     a.plot(scan_cfg.position[0] - base[0], scan_cfg.position[1] - base[1], "k^", label="scanner")

@@ -71,7 +71,9 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         task = progress.add_task("idle cell: simulated seconds", total=duration)
         while c < steps:
             # run to the next cycle at which a sensor samples: the 100 Hz grid or the scanner
-            nxt = min(steps, (c // DISTANCE_EVERY + 1) * DISTANCE_EVERY, c + scanner.cycles_until_due(twin.data.time, dt))
+            nxt = min(
+                steps, (c // DISTANCE_EVERY + 1) * DISTANCE_EVERY, c + scanner.cycles_until_due(twin.data.time, dt)
+            )
             n = nxt - c
             c0 = time.perf_counter()
             twin.step(n, sensor_log=log[c:nxt])
@@ -146,12 +148,19 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         "seed": seed,
     }
     figures = _figures(rec, scanner, snapshot, coworker)
-    write_report(out, "Idle cell: coworker walking around the holding robot", metrics, figures,
-                 f"The iiwa 14 holds its home pose while the coworker walks laps around the table for {duration:g} s; "
-                 "the twin steps at 1 kHz with the laser scanner at 15 Hz, five IMUs at 100 Hz and the "
-                 "robot-human capsule distance at 100 Hz. Recording: recording.npz; animation: cell.gif.")
-    console.print(f"idle-cell: {metrics['real_time_factor']:.1f}x real time, {late_chunks} missed deadlines, "
-                  f"min distance {metrics['min_robot_human_distance_m']:.3f} m; report {out / 'report.html'}")
+    write_report(
+        out,
+        "Idle cell: coworker walking around the holding robot",
+        metrics,
+        figures,
+        f"The iiwa 14 holds its home pose while the coworker walks laps around the table for {duration:g} s; "
+        "the twin steps at 1 kHz with the laser scanner at 15 Hz, five IMUs at 100 Hz and the "
+        "robot-human capsule distance at 100 Hz. Recording: recording.npz; animation: cell.gif.",
+    )
+    console.print(
+        f"idle-cell: {metrics['real_time_factor']:.1f}x real time, {late_chunks} missed deadlines, "
+        f"min distance {metrics['min_robot_human_distance_m']:.3f} m; report {out / 'report.html'}"
+    )
     return metrics
 
 
@@ -197,8 +206,13 @@ def _figures(rec: Recorder, scanner: LaserScanner, snapshot: np.ndarray, coworke
     for idx in np.linspace(0, len(scans.t) - 1, 6).astype(int):  # echoes of six scans spread over the run
         r = scans.values[idx]
         ok = r > 0
-        b.plot(p[0] + r[ok] * np.cos(ang[ok]), p[1] + r[ok] * np.sin(ang[ok]), ".", ms=2,
-               label=f"scan echoes, t = {scans.t[idx]:.1f} s")
+        b.plot(
+            p[0] + r[ok] * np.cos(ang[ok]),
+            p[1] + r[ok] * np.sin(ang[ok]),
+            ".",
+            ms=2,
+            label=f"scan echoes, t = {scans.t[idx]:.1f} s",
+        )
     b.plot(*p[:2], "k^", label="scanner")
     b.set(xlabel="x [m]", ylabel="y [m]", title="Top view of the cell", aspect="equal", xlim=(-3, 3), ylim=(-3, 3))
     b.legend(fontsize=7, loc="lower left")

@@ -27,7 +27,14 @@ import numpy as np
 from matplotlib.figure import Figure
 from rich.console import Console
 
-from ...control.newton import NewtonStepper, PlanarPotential, PotentialParams, largest_safe_step, planar_world, run as run_method
+from ...control.newton import (
+    NewtonStepper,
+    PlanarPotential,
+    PotentialParams,
+    largest_safe_step,
+    planar_world,
+    run as run_method,
+)
 from ...errors import InputShapeError
 from ..report import write_report
 
@@ -64,7 +71,9 @@ def test2(world, params: PotentialParams, gd_cap: int = GD_CAP, record: bool = T
     res = {}
     for method, a0, cap in (("newton", 0.05, NEWTON_CAP), ("gd", 1e-4, gd_cap), ("momentum", 1e-5, gd_cap)):
         alpha, r, runs = largest_safe_step(world, method, params, alpha0=a0, alpha_max=1.0, tol=TOL, max_iter=cap)
-        rec = run_method(world, method, alpha, params, tol=TOL, max_iter=cap, record=True) if alpha > 0 and record else r
+        rec = (
+            run_method(world, method, alpha, params, tol=TOL, max_iter=cap, record=True) if alpha > 0 and record else r
+        )
         res[method] = dict(alpha=alpha, run=rec, search_runs=runs, cap=cap)
     return res
 
@@ -95,14 +104,23 @@ def test1(world, params: PotentialParams, iterations: int = TEST1_ITERATIONS) ->
         r = run_method(world, method, alpha, params, tol=TOL, max_iter=iterations, record=True)
         dq1 = np.diff(r.Q[:, 0])
         nz = dq1[np.abs(dq1) > 1e-12]
-        out[method] = dict(run=r, joint1_reversals=int(np.sum(np.sign(nz[1:]) != np.sign(nz[:-1]))),
-                           joint1_total_variation_rad=float(np.sum(np.abs(dq1))),
-                           min_last_link_distance_m=float(r.D.min()) if r.D.size else float("inf"))
+        out[method] = dict(
+            run=r,
+            joint1_reversals=int(np.sum(np.sign(nz[1:]) != np.sign(nz[:-1]))),
+            joint1_total_variation_rad=float(np.sum(np.abs(dq1))),
+            min_last_link_distance_m=float(r.D.min()) if r.D.size else float("inf"),
+        )
     return out
 
 
-def run(out: Path, seed: int = 0, duration: float | None = None, console: Console | None = None,
-        gd_cap: int = GD_CAP, scene: str = DEFAULT_SCENE) -> dict:
+def run(
+    out: Path,
+    seed: int = 0,
+    duration: float | None = None,
+    console: Console | None = None,
+    gd_cap: int = GD_CAP,
+    scene: str = DEFAULT_SCENE,
+) -> dict:
     if scene not in SCENES:
         raise InputShapeError(f"unknown scene {scene!r}; choose one of {', '.join(SCENES)}")
     console = console or Console()
@@ -116,11 +134,17 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     penetration = any(r.status in ("unsafe", "non-finite") or r.min_clearance <= 0.0 for r in runs)
     it = {m: t2[m]["run"].iterations for m in t2}
     metrics = {
-        "seed": seed, "scene": scene,
-        "iterations_newton": it["newton"], "iterations_gd": it["gd"], "iterations_momentum": it["momentum"],
-        "status_newton": t2["newton"]["run"].status, "status_gd": t2["gd"]["run"].status,
+        "seed": seed,
+        "scene": scene,
+        "iterations_newton": it["newton"],
+        "iterations_gd": it["gd"],
+        "iterations_momentum": it["momentum"],
+        "status_newton": t2["newton"]["run"].status,
+        "status_gd": t2["gd"]["run"].status,
         "status_momentum": t2["momentum"]["run"].status,
-        "alpha_newton": t2["newton"]["alpha"], "alpha_gd": t2["gd"]["alpha"], "alpha_momentum": t2["momentum"]["alpha"],
+        "alpha_newton": t2["newton"]["alpha"],
+        "alpha_gd": t2["gd"]["alpha"],
+        "alpha_momentum": t2["momentum"]["alpha"],
         "gd_iteration_cap": gd_cap,
         "ratio_gd_over_newton": it["gd"] / max(it["newton"], 1),
         "ratio_momentum_over_newton": it["momentum"] / max(it["newton"], 1),
@@ -130,9 +154,12 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         "newton_iteration_us": us,
         "penetration": bool(penetration),
         "test1": {
-            "alpha": t1["alpha"], "iterations": TEST1_ITERATIONS,
-            "status_newton": t1["newton_unit"]["run"].status, "status_gd": t1["gd_unit"]["run"].status,
-            "iterations_newton": t1["newton_unit"]["run"].iterations, "iterations_gd": t1["gd_unit"]["run"].iterations,
+            "alpha": t1["alpha"],
+            "iterations": TEST1_ITERATIONS,
+            "status_newton": t1["newton_unit"]["run"].status,
+            "status_gd": t1["gd_unit"]["run"].status,
+            "iterations_newton": t1["newton_unit"]["run"].iterations,
+            "iterations_gd": t1["gd_unit"]["run"].iterations,
             "newton_min_last_link_distance_m": t1["newton_unit"]["min_last_link_distance_m"],
             "gd_min_last_link_distance_m": t1["gd_unit"]["min_last_link_distance_m"],
             "newton_joint1_reversals": t1["newton_unit"]["joint1_reversals"],
@@ -140,21 +167,36 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
             "newton_joint1_total_variation_rad": t1["newton_unit"]["joint1_total_variation_rad"],
             "gd_joint1_total_variation_rad": t1["gd_unit"]["joint1_total_variation_rad"],
         },
-        "targets": {"gd_over_newton_min": 100.0, "newton_iteration_us_max": 50.0,
-                    "met_ratio": bool(it["gd"] >= 100 * it["newton"] and t2["newton"]["run"].status == "reached"),
-                    "met_time": bool(us < 50.0), "met_no_penetration": not penetration},
-        "thesis": {"iterations_newton": 55, "iterations_gd": 18073, "iterations_momentum": 7928,
-                   "min_distance_gd_m": 0.0102, "min_distance_newton_m": 0.0480},
+        "targets": {
+            "gd_over_newton_min": 100.0,
+            "newton_iteration_us_max": 50.0,
+            "met_ratio": bool(it["gd"] >= 100 * it["newton"] and t2["newton"]["run"].status == "reached"),
+            "met_time": bool(us < 50.0),
+            "met_no_penetration": not penetration,
+        },
+        "thesis": {
+            "iterations_newton": 55,
+            "iterations_gd": 18073,
+            "iterations_momentum": 7928,
+            "min_distance_gd_m": 0.0102,
+            "min_distance_newton_m": 0.0480,
+        },
         "wall_s": time.perf_counter() - t0,
     }
-    write_report(Path(out), f"Newton-method collision avoidance, 15-DoF planar arm (scene {scene}, seed {seed})", metrics,
-                 _figures(world, t1, t2),
-                 "Thesis sec. 3.4.3: Test 1 (normalised Newton vs gradient directions, same step) and Test 2 "
-                 "(iterations to 2 cm for damped Newton, fixed-step gradient descent and momentum), each method "
-                 "with the largest step that never passes into or through an obstacle, found by bisection.")
-    console.print(f"newton-planar {scene} seed {seed}: iterations newton {it['newton']} ({metrics['status_newton']}), "
-                  f"gd {it['gd']} ({metrics['status_gd']}), momentum {it['momentum']} ({metrics['status_momentum']}); "
-                  f"one Newton iteration {us:.1f} µs; penetration {penetration}; report {Path(out) / 'report.html'}")
+    write_report(
+        Path(out),
+        f"Newton-method collision avoidance, 15-DoF planar arm (scene {scene}, seed {seed})",
+        metrics,
+        _figures(world, t1, t2),
+        "Thesis sec. 3.4.3: Test 1 (normalised Newton vs gradient directions, same step) and Test 2 "
+        "(iterations to 2 cm for damped Newton, fixed-step gradient descent and momentum), each method "
+        "with the largest step that never passes into or through an obstacle, found by bisection.",
+    )
+    console.print(
+        f"newton-planar {scene} seed {seed}: iterations newton {it['newton']} ({metrics['status_newton']}), "
+        f"gd {it['gd']} ({metrics['status_gd']}), momentum {it['momentum']} ({metrics['status_momentum']}); "
+        f"one Newton iteration {us:.1f} µs; penetration {penetration}; report {Path(out) / 'report.html'}"
+    )
     return metrics
 
 
@@ -194,11 +236,18 @@ def _figures(world, t1, t2) -> list:
     _arm(ax, world, n1.Q[-1], color="tab:blue", label="Newton")
     _arm(ax, world, g1.Q[-1], color="tab:red", label="gradient")
     ax.legend()
-    figs.append((f"Fig. 3.24: Test 1, configurations after {len(n1.Q) - 1} iterations of step {t1['alpha']:.4g} "
-                 "(start dashed).", fig))
-    for title, fn in (("Fig. 3.25: Test 1, joint angles [rad]", lambda r: r.Q),
-                      ("Fig. 3.26: Test 1, first joint angle [rad]", lambda r: r.Q[:, 0]),
-                      ("Fig. 3.27: Test 1, distance rho - rho0 of the last link to each circle [m]", lambda r: r.D)):
+    figs.append(
+        (
+            f"Fig. 3.24: Test 1, configurations after {len(n1.Q) - 1} iterations of step {t1['alpha']:.4g} "
+            "(start dashed).",
+            fig,
+        )
+    )
+    for title, fn in (
+        ("Fig. 3.25: Test 1, joint angles [rad]", lambda r: r.Q),
+        ("Fig. 3.26: Test 1, first joint angle [rad]", lambda r: r.Q[:, 0]),
+        ("Fig. 3.27: Test 1, distance rho - rho0 of the last link to each circle [m]", lambda r: r.D),
+    ):
         fig = Figure(figsize=(10, 3.5))
         axs = fig.subplots(1, 2, sharey=True)
         for ax, r, name in zip(axs, (n1, g1), ("Newton", "gradient")):

@@ -65,8 +65,10 @@ class BoxLabel:
 
     def text(self) -> str:
         i = self.inertia
-        return (f"ID={self.name};M={self.mass:.3f};COM={','.join(f'{v:.4f}' for v in self.com)};"
-                f"I={i[0, 0]:.5f},{i[1, 1]:.5f},{i[2, 2]:.5f},{i[0, 1]:.5f},{i[0, 2]:.5f},{i[1, 2]:.5f}")
+        return (
+            f"ID={self.name};M={self.mass:.3f};COM={','.join(f'{v:.4f}' for v in self.com)};"
+            f"I={i[0, 0]:.5f},{i[1, 1]:.5f},{i[2, 2]:.5f},{i[0, 1]:.5f},{i[0, 2]:.5f},{i[1, 2]:.5f}"
+        )
 
 
 def parse_label(text: str) -> BoxLabel:
@@ -129,15 +131,16 @@ def _plan_leg(model, base_model, payload, q_from, p_from, p_to):
     for g in grids:
         t0 = time.perf_counter()
         loaded = base_model if payload is None else base_model.with_payload(payload.mass, payload.com, payload.inertia)
-        lim = planning.Limits.for_model(loaded, QDD_MAX, velocity_fraction=VELOCITY_FRACTION,
-                                        torque_fraction=TORQUE_FRACTION)
+        lim = planning.Limits.for_model(
+            loaded, QDD_MAX, velocity_fraction=VELOCITY_FRACTION, torque_fraction=TORQUE_FRACTION
+        )
         plans.append(planning.time_optimal(loaded, g, lim))
         replan.append(time.perf_counter() - t0)
         if payload is not None:  # what a plan made for the empty flange would demand with this box
             empty = planning.time_optimal(base_model, g, lim)
             m, c, d = planning.path_dynamics(loaded, g.q, g.qs, g.qss)
             u = np.concatenate([empty.sdd, empty.sdd[-1:]])
-            tau = m * u[:, None] + c * (empty.sd ** 2)[:, None] + d
+            tau = m * u[:, None] + c * (empty.sd**2)[:, None] + d
             blind = max(blind, float((np.abs(tau) / base_model.tau_max).max()))
     return plans, replan, lower.waypoints[-1], blind
 
@@ -193,8 +196,10 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         for k, text in enumerate(labels):
             box = parse_label(text)  # "scan" the label at the pick station
             slot = SLOTS[k % len(SLOTS)]
-            for name, payload, p_from, p_to in ((f"carry {box.name}", box, PICK, slot),
-                                                (f"return {box.name}", None, slot, PICK)):
+            for name, payload, p_from, p_to in (
+                (f"carry {box.name}", box, PICK, slot),
+                (f"return {box.name}", None, slot, PICK),
+            ):
                 plans, rs, q_end, blind = _plan_leg(model, model, payload, q, p_from, p_to)
                 blind_ratio = max(blind_ratio, blind)
                 replan_s += rs
@@ -202,10 +207,15 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
                 t_start = log["t"][-1][-1] + dt if log["t"] else 0.0
                 settle_err = max(settle_err, _execute(model, layout, payload, q, plans, dt, log))
                 q = q_end  # plan from the commanded end (the controller's reference)
-                legs.append({"leg": name, "payload_kg": 0.0 if payload is None else payload.mass,
-                             "planned_s": float(sum(p.duration for p in plans)),
-                             "executed_s": float(log["t"][-1][-1] + dt - t_start),
-                             "replan_ms": [1e3 * r for r in rs]})
+                legs.append(
+                    {
+                        "leg": name,
+                        "payload_kg": 0.0 if payload is None else payload.mass,
+                        "planned_s": float(sum(p.duration for p in plans)),
+                        "executed_s": float(log["t"][-1][-1] + dt - t_start),
+                        "replan_ms": [1e3 * r for r in rs],
+                    }
+                )
                 progress.advance(task)
     wall = time.perf_counter() - wall0
     t = np.concatenate(log["t"])
@@ -242,17 +252,24 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     }
     out = Path(out)
     figures = _figures(t, qdm, tau, model, all_plans)
-    write_report(out, "Palletising: minimum-time paths with the payload changing on the fly", metrics, figures,
-                 f"The iiwa 14 carries {n_boxes} boxes of different mass and inertia (read from their labels) from the "
-                 f"conveyor to the pallet. Every carry and return path is re-planned time-optimally (TOPP-RA, "
-                 f"{GRID_POINTS} grid points, path-projected dynamics from the mass matrix and the recursive "
-                 f"Christoffel symbols, eqs. 5.37/5.50) with the leg's payload merged into link 7, under "
-                 f"{VELOCITY_FRACTION:g} qd_max, the acceleration limits {QDD_MAX.tolist()} rad/s^2 and "
-                 f"{TORQUE_FRACTION:g} tau_max, and executed by the twin's 1 kHz joint position servos "
-                 "(one twin per leg: the tool load is compiled into the MuJoCo model).")
-    console.print(f"palletize: cycle {metrics['cycle_time_s']:.2f} s for {n_boxes} boxes, max torque ratio "
-                  f"{metrics['max_torque_ratio']:.3f}, re-plan p50 {metrics['replan_ms_p50']:.2f} ms; "
-                  f"report {out / 'report.html'}")
+    write_report(
+        out,
+        "Palletising: minimum-time paths with the payload changing on the fly",
+        metrics,
+        figures,
+        f"The iiwa 14 carries {n_boxes} boxes of different mass and inertia (read from their labels) from the "
+        f"conveyor to the pallet. Every carry and return path is re-planned time-optimally (TOPP-RA, "
+        f"{GRID_POINTS} grid points, path-projected dynamics from the mass matrix and the recursive "
+        f"Christoffel symbols, eqs. 5.37/5.50) with the leg's payload merged into link 7, under "
+        f"{VELOCITY_FRACTION:g} qd_max, the acceleration limits {QDD_MAX.tolist()} rad/s^2 and "
+        f"{TORQUE_FRACTION:g} tau_max, and executed by the twin's 1 kHz joint position servos "
+        "(one twin per leg: the tool load is compiled into the MuJoCo model).",
+    )
+    console.print(
+        f"palletize: cycle {metrics['cycle_time_s']:.2f} s for {n_boxes} boxes, max torque ratio "
+        f"{metrics['max_torque_ratio']:.3f}, re-plan p50 {metrics['replan_ms_p50']:.2f} ms; "
+        f"report {out / 'report.html'}"
+    )
     return metrics
 
 
@@ -299,7 +316,11 @@ def _figures(t, qd, tau, model, plans) -> list:
     b.set(xlabel="time in segment [s]", ylabel="planned |tau| / tau_max", title="Same segment: planned torque use")
     b.legend(fontsize=6)
     b.grid(alpha=0.3)
-    return [("Joint velocities and measured torques over the whole palletising cycle", fig1),
-            ("The segment with the most torque-limited grid intervals: time-optimal path speed coloured by the active "
-             "limit (left) and its planned torques (right, orange: the planner's torque limit)",
-             fig2)]
+    return [
+        ("Joint velocities and measured torques over the whole palletising cycle", fig1),
+        (
+            "The segment with the most torque-limited grid intervals: time-optimal path speed coloured by the active "
+            "limit (left) and its planned torques (right, orange: the planner's torque limit)",
+            fig2,
+        ),
+    ]

@@ -26,6 +26,23 @@ from .replay import Replay
 from .scene import CellFrame, SafetyZone, capsule_pose, cell_frame
 from .teach import JogConfig, TeachSession, kst_teach_session, teach_model, twin_teach_session
 
-__all__ = ["VirtualHand", "PlayerConfig", "ProgramPlayer", "GripperStep", "MoveStep", "Program", "load_program",
-           "save_program", "Replay", "CellFrame", "SafetyZone", "capsule_pose", "cell_frame", "JogConfig",
-           "TeachSession", "twin_teach_session", "kst_teach_session", "teach_model"]
+__all__ = [
+    "VirtualHand",
+    "PlayerConfig",
+    "ProgramPlayer",
+    "GripperStep",
+    "MoveStep",
+    "Program",
+    "load_program",
+    "save_program",
+    "Replay",
+    "CellFrame",
+    "SafetyZone",
+    "capsule_pose",
+    "cell_frame",
+    "JogConfig",
+    "TeachSession",
+    "twin_teach_session",
+    "kst_teach_session",
+    "teach_model",
+]

@@ -40,8 +40,14 @@ def observation_frame(model, obs: dict):
     zone: a sphere of radius ``d0`` (eq. 3.26) about the robot's closest point, shown once the
     perception is ready.
     """
-    frame = cell_frame(model, obs["q"], t=float(obs["t"]), human=obs["human"], nominal_path=obs["nominal"],
-                       metrics={"tcp_speed_mps": float(obs["speed"])})
+    frame = cell_frame(
+        model,
+        obs["q"],
+        t=float(obs["t"]),
+        human=obs["human"],
+        nominal_path=obs["nominal"],
+        metrics={"tcp_speed_mps": float(obs["speed"])},
+    )
     d0 = float(obs.get("d0", math.nan))
     if frame.distance_segment is not None and math.isfinite(d0) and d0 > 0:
         frame.metrics["influence_zone_d0_m"] = d0
@@ -52,8 +58,17 @@ def observation_frame(model, obs: dict):
 class LiveScenario:
     """Runs scenario ``name`` in a thread and shows it on ``server``."""
 
-    def __init__(self, server, name: str, *, out="out/view-live", seed: int = 0, duration: float | None = None,
-                 speed: float = 1.0, fps: float = 25.0) -> None:
+    def __init__(
+        self,
+        server,
+        name: str,
+        *,
+        out="out/view-live",
+        seed: int = 0,
+        duration: float | None = None,
+        speed: float = 1.0,
+        fps: float = 25.0,
+    ) -> None:
         if name not in LIVE_SCENARIOS:
             raise ModelError(f"no live view for scenario {name!r}; choose one of {', '.join(LIVE_SCENARIOS)}")
         if not (math.isfinite(speed) and speed >= 0):
@@ -116,8 +131,10 @@ class LiveScenario:
             self.status.content = f"scenario {self.name}: failed: {exc}"
             raise
         path = self.recorder.save(self.out / "recording.npz")
-        self.status.content = (f"scenario {self.name}: finished; min distance "
-                               f"{self.metrics.get('min_true_distance_m', float('nan')):.3f} m; recording {path}")
+        self.status.content = (
+            f"scenario {self.name}: finished; min distance "
+            f"{self.metrics.get('min_true_distance_m', float('nan')):.3f} m; recording {path}"
+        )
         return self.metrics
 
     def start(self) -> "LiveScenario":

@@ -67,15 +67,23 @@ def move_duration(q0: np.ndarray, q1: np.ndarray, qd_limit: np.ndarray, period: 
 def joint_target(model, step: MoveStep, config: PlayerConfig = PlayerConfig()) -> np.ndarray:
     """Joint positions (n,) [rad] that put the TCP at ``step``'s pose (IK seeded with the taught joints)."""
     try:
-        res = kinematics.inverse(model, step.pose(), np.array(step.q), position_tolerance=config.position_tolerance,
-                                 orientation_tolerance=config.orientation_tolerance)
+        res = kinematics.inverse(
+            model,
+            step.pose(),
+            np.array(step.q),
+            position_tolerance=config.position_tolerance,
+            orientation_tolerance=config.orientation_tolerance,
+        )
     except ConvergenceError as exc:
-        raise UnreachablePoseError(f"step {step.name or '(unnamed)'} at position {step.position} m: {exc}",
-                                   exc.result) from None
+        raise UnreachablePoseError(
+            f"step {step.name or '(unnamed)'} at position {step.position} m: {exc}", exc.result
+        ) from None
     if not res.success:
         raise UnreachablePoseError(
             f"step {step.name or '(unnamed)'}: no joint solution within the limits for position {step.position} m "
-            f"(residual {res.position_error:.3g} m, {res.orientation_error:.3g} rad)", res)
+            f"(residual {res.position_error:.3g} m, {res.orientation_error:.3g} rad)",
+            res,
+        )
     return res.q
 
 

@@ -43,13 +43,15 @@ VERSION = 1
 
 def _vector(value, size: int, where: str, path: str) -> tuple[float, ...]:
     if not isinstance(value, (list, tuple)) or len(value) != size:
-        raise ProgramFileError(f"{path or 'program'}: {where} must be a list of {size} numbers, got {value!r}",
-                               path, where)
+        raise ProgramFileError(
+            f"{path or 'program'}: {where} must be a list of {size} numbers, got {value!r}", path, where
+        )
     out = []
     for i, v in enumerate(value):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise ProgramFileError(f"{path or 'program'}: {where}[{i}] must be a finite number, got {v!r}", path,
-                                   f"{where}[{i}]")
+            raise ProgramFileError(
+                f"{path or 'program'}: {where}[{i}] must be a finite number, got {v!r}", path, f"{where}[{i}]"
+            )
         out.append(float(v))
     return tuple(out)
 
@@ -68,8 +70,9 @@ class MoveStep:
         quat = np.array(_vector(list(self.quaternion_wxyz), 4, "quaternion_wxyz", ""))
         norm = float(np.linalg.norm(quat))
         if abs(norm - 1.0) > 1e-3:
-            raise ProgramFileError(f"quaternion_wxyz must have unit norm (within 1e-3), got norm {norm:.6g}",
-                                   "", "quaternion_wxyz")
+            raise ProgramFileError(
+                f"quaternion_wxyz must have unit norm (within 1e-3), got norm {norm:.6g}", "", "quaternion_wxyz"
+            )
         object.__setattr__(self, "quaternion_wxyz", tuple(float(v) for v in quat / norm))
         object.__setattr__(self, "q", _vector(list(self.q), len(self.q), "q", ""))
         if not isinstance(self.name, str):
@@ -91,8 +94,13 @@ class MoveStep:
         return T
 
     def to_dict(self) -> dict:
-        return {"kind": "move", "name": self.name, "position": list(self.position),
-                "quaternion_wxyz": list(self.quaternion_wxyz), "q": list(self.q)}
+        return {
+            "kind": "move",
+            "name": self.name,
+            "position": list(self.position),
+            "quaternion_wxyz": list(self.quaternion_wxyz),
+            "q": list(self.q),
+        }
 
 
 @dataclass(frozen=True)
@@ -124,11 +132,13 @@ class Program:
         object.__setattr__(self, "steps", tuple(self.steps))
         for i, s in enumerate(self.steps):
             if not isinstance(s, (MoveStep, GripperStep)):
-                raise ProgramFileError(f"steps[{i}] must be a MoveStep or GripperStep, got {type(s).__name__}",
-                                       "", f"steps[{i}]")
+                raise ProgramFileError(
+                    f"steps[{i}] must be a MoveStep or GripperStep, got {type(s).__name__}", "", f"steps[{i}]"
+                )
             if isinstance(s, MoveStep) and len(s.q) != self.n:
-                raise ProgramFileError(f"steps[{i}].q has {len(s.q)} joints, the program's robot has {self.n}",
-                                       "", f"steps[{i}].q")
+                raise ProgramFileError(
+                    f"steps[{i}].q has {len(s.q)} joints, the program's robot has {self.n}", "", f"steps[{i}].q"
+                )
 
     def append(self, step) -> "Program":
         """A new program with ``step`` appended (programs are immutable)."""
@@ -139,8 +149,12 @@ class Program:
         return [s for s in self.steps if isinstance(s, MoveStep)]
 
     def to_dict(self) -> dict:
-        return {"format": FORMAT, "version": VERSION, "robot": {"name": self.robot, "n": self.n},
-                "steps": [s.to_dict() for s in self.steps]}
+        return {
+            "format": FORMAT,
+            "version": VERSION,
+            "robot": {"name": self.robot, "n": self.n},
+            "steps": [s.to_dict() for s in self.steps],
+        }
 
 
 def save_program(program: Program, path) -> Path:
@@ -160,8 +174,9 @@ def program_from_dict(data, path: str = "") -> Program:
         raise ProgramFileError(f"{where}: 'format' must be {FORMAT!r}, got {data.get('format')!r}", path, "format")
     version = data.get("version")
     if version != VERSION:
-        raise ProgramFileError(f"{where}: unsupported version {version!r}; this safecobot reads version {VERSION}",
-                               path, "version")
+        raise ProgramFileError(
+            f"{where}: unsupported version {version!r}; this safecobot reads version {VERSION}", path, "version"
+        )
     robot = data.get("robot", {})
     if not isinstance(robot, dict):
         raise ProgramFileError(f"{where}: 'robot' must be an object with 'name' and 'n'", path, "robot")
@@ -214,10 +229,19 @@ def load_program(path) -> Program:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ProgramFileError(f"{p}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})",
-                               str(p), "") from None
+        raise ProgramFileError(
+            f"{p}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})", str(p), ""
+        ) from None
     return program_from_dict(data, str(p))
 
 
-__all__ = ["FORMAT", "VERSION", "MoveStep", "GripperStep", "Program", "save_program", "load_program",
-           "program_from_dict"]
+__all__ = [
+    "FORMAT",
+    "VERSION",
+    "MoveStep",
+    "GripperStep",
+    "Program",
+    "save_program",
+    "load_program",
+    "program_from_dict",
+]

@@ -43,7 +43,9 @@ class Replay:
             raise ModelError(f"the recording has no 'joints' series (it has: {', '.join(recording.series) or 'none'})")
         joints = recording["joints"]
         if joints.values.ndim != 2 or joints.values.shape[1] != model.n:
-            raise InputShapeError(f"recorded joints have shape {joints.values.shape[1:]}, the robot has {model.n} joints")
+            raise InputShapeError(
+                f"recorded joints have shape {joints.values.shape[1:]}, the robot has {model.n} joints"
+            )
         if len(joints.t) == 0:
             raise ModelError("the recording's 'joints' series is empty")
         if not (np.isfinite(joints.t).all() and np.isfinite(joints.values).all()):
@@ -51,8 +53,9 @@ class Replay:
         self.model, self.recording = model, recording
         self.t = np.asarray(joints.t, dtype=float)
         self._series = recording.series
-        self.scalars = sorted(k for k, s in recording.series.items()
-                              if k not in STRUCTURED and s.values.ndim == 1 and len(s.t))
+        self.scalars = sorted(
+            k for k, s in recording.series.items() if k not in STRUCTURED and s.values.ndim == 1 and len(s.t)
+        )
         nominal = recording.series.get("path/nominal")
         self.nominal_path = None if nominal is None or len(nominal.t) == 0 else np.asarray(nominal.values[0])
 
@@ -89,10 +92,17 @@ class Replay:
             if v is not None and np.isfinite(v):
                 metrics[k] = float(v)
         zone = self._sample("zone", t)
-        return cell_frame(self.model, q, t=t, human=self._sample("human/capsules", t),
-                          nominal_path=self.nominal_path, taught_path=self._taught(t),
-                          distance_segment=self._sample("distance/segment", t),
-                          zone=None if zone is None else SafetyZone(tuple(zone[:3]), float(zone[3])), metrics=metrics)
+        return cell_frame(
+            self.model,
+            q,
+            t=t,
+            human=self._sample("human/capsules", t),
+            nominal_path=self.nominal_path,
+            taught_path=self._taught(t),
+            distance_segment=self._sample("distance/segment", t),
+            zone=None if zone is None else SafetyZone(tuple(zone[:3]), float(zone[3])),
+            metrics=metrics,
+        )
 
 
 __all__ = ["Replay", "STRUCTURED"]

@@ -20,10 +20,10 @@ class ReplayPage(PageLoop):
         span = max(replay.end - replay.start, 1e-3)
         step = max(round(span / 2000.0, 4), 1e-4)
         with gui.add_folder("Replay"):
-            gui.add_markdown(f"replay of {title}: {replay.start:.3f} s to {replay.end:.3f} s, "
-                             f"{len(replay.t)} samples")
-            self.slider = gui.add_slider("Time [s]", min=replay.start, max=replay.start + span, step=step,
-                                         initial_value=replay.start)
+            gui.add_markdown(f"replay of {title}: {replay.start:.3f} s to {replay.end:.3f} s, {len(replay.t)} samples")
+            self.slider = gui.add_slider(
+                "Time [s]", min=replay.start, max=replay.start + span, step=step, initial_value=replay.start
+            )
             self.playing = gui.add_checkbox("Play", initial_value=False)
             self.speed = gui.add_slider("Speed", min=0.1, max=4.0, step=0.1, initial_value=1.0)
         self.view = CellView(server)

@@ -91,8 +91,18 @@ def min_distance_segment(robot: np.ndarray, human: np.ndarray) -> tuple[float, n
     return best
 
 
-def cell_frame(model, q, *, t: float = 0.0, human=None, nominal_path=None, taught_path=None, distance_segment=None,
-               zone: SafetyZone | None = None, metrics: dict | None = None) -> CellFrame:
+def cell_frame(
+    model,
+    q,
+    *,
+    t: float = 0.0,
+    human=None,
+    nominal_path=None,
+    taught_path=None,
+    distance_segment=None,
+    zone: SafetyZone | None = None,
+    metrics: dict | None = None,
+) -> CellFrame:
     """A checked :class:`CellFrame` of ``model`` at joints ``q`` (n,) [rad].
 
     Without ``distance_segment`` and with coworker capsules, the minimum-distance segment and
@@ -120,8 +130,17 @@ def cell_frame(model, q, *, t: float = 0.0, human=None, nominal_path=None, taugh
         distance_segment = np.asarray(distance_segment, dtype=float)
         if distance_segment.shape != (2, 3) or not np.isfinite(distance_segment).all():
             raise InputShapeError(f"distance_segment must be a finite (2, 3) array, got {distance_segment.shape}")
-    return CellFrame(float(t), robot, kinematics.tcp_pose(model, q), human, _points(nominal_path, "nominal_path"),
-                     _points(taught_path, "taught_path"), distance_segment, zone, metrics)
+    return CellFrame(
+        float(t),
+        robot,
+        kinematics.tcp_pose(model, q),
+        human,
+        _points(nominal_path, "nominal_path"),
+        _points(taught_path, "taught_path"),
+        distance_segment,
+        zone,
+        metrics,
+    )
 
 
 def capsule_pose(start, end) -> tuple[np.ndarray, np.ndarray, float]:
@@ -149,8 +168,12 @@ def capsule_pose(start, end) -> tuple[np.ndarray, np.ndarray, float]:
 def metrics_markdown(frame: CellFrame, extra: dict | None = None) -> str:
     """The metrics panel's text: time, TCP position and every metric (SI units in the names)."""
     p = frame.tcp[:3, 3]
-    lines = ["| metric | value |", "|---|---|", f"| t [s] | {frame.t:.3f} |",
-             f"| TCP x, y, z [m] | {p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f} |"]
+    lines = [
+        "| metric | value |",
+        "|---|---|",
+        f"| t [s] | {frame.t:.3f} |",
+        f"| TCP x, y, z [m] | {p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f} |",
+    ]
     for k, v in {**frame.metrics, **(extra or {})}.items():
         val = f"{v:.4g}" if isinstance(v, float) else str(v)
         lines.append(f"| {k} | {val} |")

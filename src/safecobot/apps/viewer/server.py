@@ -83,10 +83,21 @@ def _robot(name: str):
     return getattr(robots, name)("media_flange_electric")
 
 
-def open_viewer(target: str | None = None, *, host: str = "127.0.0.1", port: int = 8080, robot: str = "iiwa14",
-                program: str | None = None, realtime: bool = True, out: str | None = None, seed: int = 0,
-                duration: float | None = None, speed: float = 1.0, kst: str | None = None,
-                kst_timeout: float = 3.0) -> ViewerHandle:
+def open_viewer(
+    target: str | None = None,
+    *,
+    host: str = "127.0.0.1",
+    port: int = 8080,
+    robot: str = "iiwa14",
+    program: str | None = None,
+    realtime: bool = True,
+    out: str | None = None,
+    seed: int = 0,
+    duration: float | None = None,
+    speed: float = 1.0,
+    kst: str | None = None,
+    kst_timeout: float = 3.0,
+) -> ViewerHandle:
     """Start the server and the page for ``target`` (see the module docstring); returns at once.
 
     ``kst`` (teach mode only): ``"HOST[:PORT]"`` of a KST server; the teach page then drives that
@@ -107,14 +118,17 @@ def open_viewer(target: str | None = None, *, host: str = "127.0.0.1", port: int
     check_endpoint(host, port)
     if kst is not None:
         if target not in (None, "teach"):
-            raise ModelError(f"--kst applies to teach mode only ('safecobot view teach --kst HOST[:PORT]'), "
-                             f"not to {target!r}")
+            raise ModelError(
+                f"--kst applies to teach mode only ('safecobot view teach --kst HOST[:PORT]'), not to {target!r}"
+            )
         if not realtime:
             raise ModelError("--fast applies to the twin only: a real robot runs in real time")
         kst_address = parse_kst_address(kst)
     if target not in (None, "teach") and target not in LIVE_SCENARIOS and not Path(target).is_file():
-        raise ModelError(f"{target!r} is neither 'teach', a live scenario ({', '.join(LIVE_SCENARIOS)}) nor an "
-                         "existing recording file (.npz)")
+        raise ModelError(
+            f"{target!r} is neither 'teach', a live scenario ({', '.join(LIVE_SCENARIOS)}) nor an "
+            "existing recording file (.npz)"
+        )
     # an existing program file is loaded (a bad one fails before the server starts); a new name is where Save writes
     prog = load_program(program) if program is not None and Path(program).exists() else None
     if target in (None, "teach"):
@@ -133,8 +147,13 @@ def open_viewer(target: str | None = None, *, host: str = "127.0.0.1", port: int
                 session.load(prog)
             server = viser.ViserServer(host=host, port=port, label=label, verbose=False)
             out_dir = Path(out or "out/teach")
-            page = TeachPage(server, session, program_path=program or str(out_dir / "program.json"),
-                             recording_path=out_dir / "recording.npz", **pacing).start()
+            page = TeachPage(
+                server,
+                session,
+                program_path=program or str(out_dir / "program.json"),
+                recording_path=out_dir / "recording.npz",
+                **pacing,
+            ).start()
         except BaseException:
             session.close()  # a no-op on the twin
             if server is not None:
@@ -142,8 +161,9 @@ def open_viewer(target: str | None = None, *, host: str = "127.0.0.1", port: int
             raise
     elif target in LIVE_SCENARIOS:
         server = viser.ViserServer(host=host, port=port, label=f"safecobot {target}", verbose=False)
-        page = LiveScenario(server, target, out=out or f"out/view-{target}", seed=seed, duration=duration,
-                            speed=speed).start()
+        page = LiveScenario(
+            server, target, out=out or f"out/view-{target}", seed=seed, duration=duration, speed=speed
+        ).start()
         mode = "live"
     else:
         try:

@@ -76,9 +76,19 @@ class TeachSession:
         send ``end``, close the socket). None when the session does not own its robot (the twin).
     """
 
-    def __init__(self, robot, tool: HandGuidingTool, hand: VirtualHand | None = None, *, robot_name: str = "",
-                 jog: JogConfig = JogConfig(), player: PlayerConfig = PlayerConfig(),
-                 settle_speed: float = 5e-4, settle_distance: float = 1e-5, release=None) -> None:
+    def __init__(
+        self,
+        robot,
+        tool: HandGuidingTool,
+        hand: VirtualHand | None = None,
+        *,
+        robot_name: str = "",
+        jog: JogConfig = JogConfig(),
+        player: PlayerConfig = PlayerConfig(),
+        settle_speed: float = 5e-4,
+        settle_distance: float = 1e-5,
+        release=None,
+    ) -> None:
         if not (math.isfinite(settle_speed) and settle_speed > 0):
             raise ModelError(f"settle_speed must be a finite speed > 0 rad/s, got {settle_speed}")
         if not (math.isfinite(settle_distance) and settle_distance > 0):
@@ -131,8 +141,10 @@ class TeachSession:
             return False
         if self._q_cmd is None:
             return True
-        lag = kinematics.tcp_pose(self.model, self.robot.joint_positions())[:3, 3] - \
-            kinematics.tcp_pose(self.model, self._q_cmd)[:3, 3]
+        lag = (
+            kinematics.tcp_pose(self.model, self.robot.joint_positions())[:3, 3]
+            - kinematics.tcp_pose(self.model, self._q_cmd)[:3, 3]
+        )
         return float(np.linalg.norm(lag)) <= self.settle_distance
 
     # ------------------------------------------------------------------ commands
@@ -254,16 +266,24 @@ def twin_teach_session(robot_name: str = "iiwa14", *, hooks=(), coworker=None, *
     model = teach_model(robot_name)
     load = ToolLoad(TOOL_MASS, TOOL_COM_TCP, np.eye(3) * 3e-3)
     hand = VirtualHand()
-    robot = TwinRobot(model, CellLayout(**PRECISION_SERVO), tool=load, q0=robots.HOME, hooks=(hand.apply, *hooks),
-                      coworker=coworker)
+    robot = TwinRobot(
+        model, CellLayout(**PRECISION_SERVO), tool=load, q0=robots.HOME, hooks=(hand.apply, *hooks), coworker=coworker
+    )
     robot.command_joint_positions(robots.HOME)
     robot.step(300)
     tool = HandGuidingTool.at_flange(model, load.mass, load.com)
     return TeachSession(robot, tool, hand, robot_name=robot_name, **kwargs)
 
 
-def kst_teach_session(host: str, port: int = DEFAULT_PORT, robot_name: str = "iiwa14", *,
-                      tool: HandGuidingTool | None = None, timeout: float = 3.0, **kwargs) -> TeachSession:
+def kst_teach_session(
+    host: str,
+    port: int = DEFAULT_PORT,
+    robot_name: str = "iiwa14",
+    *,
+    tool: HandGuidingTool | None = None,
+    timeout: float = 3.0,
+    **kwargs,
+) -> TeachSession:
     """A :class:`TeachSession` on a real iiwa through the KUKA Sunrise Toolbox server at ``host:port``.
 
     Connects a :class:`~safecobot.interfaces.kst.KstClient` with :func:`teach_model` (the twin's
@@ -324,5 +344,16 @@ def kst_teach_session(host: str, port: int = DEFAULT_PORT, robot_name: str = "ii
         raise
 
 
-__all__ = ["TeachSession", "JogConfig", "AXES", "TEACH", "PLAY", "HANDLE_OFFSET", "TOOL_MASS", "TOOL_COM_TCP",
-           "teach_model", "twin_teach_session", "kst_teach_session"]
+__all__ = [
+    "TeachSession",
+    "JogConfig",
+    "AXES",
+    "TEACH",
+    "PLAY",
+    "HANDLE_OFFSET",
+    "TOOL_MASS",
+    "TOOL_COM_TCP",
+    "teach_model",
+    "twin_teach_session",
+    "kst_teach_session",
+]

@@ -77,9 +77,18 @@ class TeachPage(PageLoop):
         Largest redraw rate of the 3-D view and the texts [1/s].
     """
 
-    def __init__(self, server, session: TeachSession, *, program_path="program.json",
-                 recording_path="out/teach/recording.npz", realtime: bool = True, robot_paced: bool = False,
-                 robot_label: str = "", fps: float = 25.0) -> None:
+    def __init__(
+        self,
+        server,
+        session: TeachSession,
+        *,
+        program_path="program.json",
+        recording_path="out/teach/recording.npz",
+        realtime: bool = True,
+        robot_paced: bool = False,
+        robot_label: str = "",
+        fps: float = 25.0,
+    ) -> None:
         self.server, self.session = server, session
         self.realtime, self.fps = bool(realtime), float(fps)
         self.robot_paced, self.robot_label = bool(robot_paced), str(robot_label)
@@ -181,9 +190,12 @@ class TeachPage(PageLoop):
         s = self.session
         state = "playing " + s.player.step_name if s.mode == PLAY else ("at rest" if s.at_rest else "moving")
         lines = [f"robot: {self.robot_label}"] if self.robot_label else []
-        lines += [f"mode: {s.mode} ({state})", f"gripper: {'open' if s.gripper_open else 'closed'}",
-                 f"program: {len(s.program.moves)} poses, {len(s.program.steps)} steps",
-                 f"commands done: {self.commands_done}"]
+        lines += [
+            f"mode: {s.mode} ({state})",
+            f"gripper: {'open' if s.gripper_open else 'closed'}",
+            f"program: {len(s.program.moves)} poses, {len(s.program.steps)} steps",
+            f"commands done: {self.commands_done}",
+        ]
         if self.played:
             lines.append(self.played)
         if self.message:

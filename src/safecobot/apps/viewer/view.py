@@ -30,7 +30,7 @@ class _Capsule:
         self.a = scene.add_icosphere(f"{name}/a", radius=max(radius, 1e-4), color=color, subdivisions=2)
         self.b = scene.add_icosphere(f"{name}/b", radius=max(radius, 1e-4), color=color, subdivisions=2)
         self.radius = radius
-        self.row: np.ndarray | None = None   # the (7,) row last drawn
+        self.row: np.ndarray | None = None  # the (7,) row last drawn
         self.visible = True
 
     def update(self, row: np.ndarray) -> None:
@@ -84,7 +84,7 @@ class CellView:
             if i >= len(store):
                 store.append(_Capsule(self.scene, f"{prefix}/c{i}", float(row[6]), color))
             store[i].update(row)
-        for c in store[len(rows):]:
+        for c in store[len(rows) :]:
             c.hide()
 
     def _path(self, name: str, points: np.ndarray, color, thickness: float) -> None:
@@ -102,13 +102,16 @@ class CellView:
     def _taught_points(self, points: np.ndarray) -> None:
         for i, p in enumerate(points):
             if i >= len(self._points):
-                self._points.append((
-                    self.scene.add_icosphere(f"/paths/points/{i}", radius=0.015, color=TAUGHT_COLOR),
-                    self.scene.add_label(f"/paths/labels/{i}", f"P{i + 1}", position=p)))
+                self._points.append(
+                    (
+                        self.scene.add_icosphere(f"/paths/points/{i}", radius=0.015, color=TAUGHT_COLOR),
+                        self.scene.add_label(f"/paths/labels/{i}", f"P{i + 1}", position=p),
+                    )
+                )
             for h in self._points[i]:
                 h.position = p
                 h.visible = True
-        for pair in self._points[len(points):]:
+        for pair in self._points[len(points) :]:
             for h in pair:
                 h.visible = False
 
@@ -130,9 +133,10 @@ class CellView:
             mid = seg[0].mean(axis=0)
             text = f"{1000 * float(np.linalg.norm(seg[0, 1] - seg[0, 0])):.0f} mm"
             if self._distance is None:
-                self._distance = (self.scene.add_line_segments("/distance/segment", seg, DISTANCE_COLOR,
-                                                               thickness=0.012),
-                                  self.scene.add_label("/distance/label", text, position=mid))
+                self._distance = (
+                    self.scene.add_line_segments("/distance/segment", seg, DISTANCE_COLOR, thickness=0.012),
+                    self.scene.add_label("/distance/label", text, position=mid),
+                )
             else:
                 self._distance[0].points = seg
                 self._distance[1].text, self._distance[1].position = text, mid

@@ -14,13 +14,30 @@
 Not a certified safety function: see docs/handguiding.md.
 """
 
-from .contact_nullspace import (ContactConfig, ContactHandGuiding, ContactInfo, ft_wrench_torques, null_space_velocity,
-                                sensor_weight_torques)
+from .contact_nullspace import (
+    ContactConfig,
+    ContactHandGuiding,
+    ContactInfo,
+    ft_wrench_torques,
+    null_space_velocity,
+    sensor_weight_torques,
+)
 from .joint_admittance import AdmittanceInfo, JointAdmittanceConfig, JointAdmittanceHandGuiding
 from .joint_limits import joint_limit_factors, joint_limit_scale, scale_joint_velocity
 from .mapping import coulomb_viscous, eef_velocity
-from .motion_groups import (LINEAR, REST, ROLL, TILT, MotionGroupSelector, axis_selection, dominant_axis, force_command,
-                            force_command_eef, moment_command, moment_commands)
+from .motion_groups import (
+    LINEAR,
+    REST,
+    ROLL,
+    TILT,
+    MotionGroupSelector,
+    axis_selection,
+    dominant_axis,
+    force_command,
+    force_command_eef,
+    moment_command,
+    moment_commands,
+)
 from .precise import HandGuidingInfo, PreciseHandGuiding, PreciseHandGuidingConfig
 from .wrench import GRAVITY, HandGuidingTool, hand_wrench, sensor_reading_from_flange_wrench
 
@@ -39,13 +56,37 @@ def pinv_svd(J, rcond: float = 1e-8):
 
 
 __all__ = [
-    "HandGuidingTool", "hand_wrench", "sensor_reading_from_flange_wrench", "GRAVITY",
-    "REST", "LINEAR", "TILT", "ROLL", "dominant_axis", "axis_selection", "force_command", "force_command_eef",
-    "moment_commands", "moment_command", "MotionGroupSelector",
-    "coulomb_viscous", "eef_velocity",
-    "joint_limit_factors", "joint_limit_scale", "scale_joint_velocity",
-    "PreciseHandGuiding", "PreciseHandGuidingConfig", "HandGuidingInfo", "pinv_svd",
-    "JointAdmittanceHandGuiding", "JointAdmittanceConfig", "AdmittanceInfo",
-    "ContactHandGuiding", "ContactConfig", "ContactInfo", "sensor_weight_torques", "ft_wrench_torques",
+    "HandGuidingTool",
+    "hand_wrench",
+    "sensor_reading_from_flange_wrench",
+    "GRAVITY",
+    "REST",
+    "LINEAR",
+    "TILT",
+    "ROLL",
+    "dominant_axis",
+    "axis_selection",
+    "force_command",
+    "force_command_eef",
+    "moment_commands",
+    "moment_command",
+    "MotionGroupSelector",
+    "coulomb_viscous",
+    "eef_velocity",
+    "joint_limit_factors",
+    "joint_limit_scale",
+    "scale_joint_velocity",
+    "PreciseHandGuiding",
+    "PreciseHandGuidingConfig",
+    "HandGuidingInfo",
+    "pinv_svd",
+    "JointAdmittanceHandGuiding",
+    "JointAdmittanceConfig",
+    "AdmittanceInfo",
+    "ContactHandGuiding",
+    "ContactConfig",
+    "ContactInfo",
+    "sensor_weight_torques",
+    "ft_wrench_torques",
     "null_space_velocity",
 ]

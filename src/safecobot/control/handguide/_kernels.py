@@ -127,19 +127,19 @@ def solve_step(P, tcp, q_seed, T_ref, xdot, scale, dt, eps_p, eps_o, max_iter, r
         q_out[i] = q_seed[i]
     it = 0
     while True:
-        frames_into(P, q_out, R, p)                      # line 09: forward kinematics
+        frames_into(P, q_out, R, p)  # line 09: forward kinematics
         tcp_from_frames(R, p, tcp, T)
-        pose_error_kernel(T_goal, T, e)                  # lines 05/10: error
+        pose_error_kernel(T_goal, T, e)  # lines 05/10: error
         ep = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
         eo = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
         res[0], res[1], res[2] = it, ep, eo
-        if ep <= eps_p and eo <= eps_o:                  # line 06
+        if ep <= eps_p and eo <= eps_o:  # line 06
             return OK
         if it >= max_iter:
             return NOT_CONVERGED
         jacobian_from_frames(R, p, n - 1, T[0, 3], T[1, 3], T[2, 3], J)
-        pinv_svd_kernel(J, rcond, Jp)                    # line 07: eq. 4.20
-        for i in range(n):                               # line 08
+        pinv_svd_kernel(J, rcond, Jp)  # line 07: eq. 4.20
+        for i in range(n):  # line 08
             s = 0.0
             for j in range(6):
                 s += Jp[i, j] * e[j]
@@ -172,8 +172,29 @@ def limit_factors_kernel(q, qd, lo, hi, zone, out):
 
 
 @njit(cache=True)
-def guide_kernel(P, tcp, seed, q_prev, T_ref, xdot, dt, eps_p, eps_o, max_iter, rcond, lo, hi, zone, step_max,
-                 q_min, q_max, q_out, T_goal, factors, res):
+def guide_kernel(
+    P,
+    tcp,
+    seed,
+    q_prev,
+    T_ref,
+    xdot,
+    dt,
+    eps_p,
+    eps_o,
+    max_iter,
+    rcond,
+    lo,
+    hi,
+    zone,
+    step_max,
+    q_min,
+    q_max,
+    q_out,
+    T_goal,
+    factors,
+    res,
+):
     """The position update of sec. 4.1.7-4.1.9 in one call.
 
     Alg. 4.1 for ``xdot`` (alpha = 1) -> q1; alpha_min (eqs. 4.22-4.23) at q1 for the motion
@@ -240,11 +261,11 @@ def hand_wrench_kernel(u, R_b_e, R_e_s, p_e_s, com_s, mg, out):
     d = np.empty(3)
     for i in range(3):
         d[i] = u[i] - ws[i]
-    for i in range(3):                                   # eq. 4.1
+    for i in range(3):  # eq. 4.1
         out[0, i] = R_e_s[i, 0] * d[0] + R_e_s[i, 1] * d[1] + R_e_s[i, 2] * d[2]
-    for i in range(3):                                   # eq. 4.3
+    for i in range(3):  # eq. 4.3
         out[1, i] = R_b_e[i, 0] * out[0, 0] + R_b_e[i, 1] * out[0, 1] + R_b_e[i, 2] * out[0, 2]
-    fs = np.empty(3)                                     # R_s_e f^e
+    fs = np.empty(3)  # R_s_e f^e
     for i in range(3):
         fs[i] = R_e_s[0, i] * out[0, 0] + R_e_s[1, i] * out[0, 1] + R_e_s[2, i] * out[0, 2]
     px, py, pz = p_e_s[0], p_e_s[1], p_e_s[2]
@@ -252,10 +273,10 @@ def hand_wrench_kernel(u, R_b_e, R_e_s, p_e_s, com_s, mg, out):
     t0 = u[3] - (py * fs[2] - pz * fs[1]) - (cy * ws[2] - cz * ws[1])
     t1 = u[4] - (pz * fs[0] - px * fs[2]) - (cz * ws[0] - cx * ws[2])
     t2 = u[5] - (px * fs[1] - py * fs[0]) - (cx * ws[1] - cy * ws[0])
-    for i in range(3):                                   # eq. 4.5
+    for i in range(3):  # eq. 4.5
         out[2, i] = R_e_s[i, 0] * t0 + R_e_s[i, 1] * t1 + R_e_s[i, 2] * t2
     mx, my, mz = out[2, 0], out[2, 1], out[2, 2]
-    for i in range(3):                                   # eqs. 4.6-4.9
+    for i in range(3):  # eqs. 4.6-4.9
         out[3, i] = R_b_e[i, 0] * mx + R_b_e[i, 1] * my
         out[4, i] = R_b_e[i, 2] * mz
 
@@ -268,8 +289,32 @@ def _point_of_frame_n(R, p, pt, out):
 
 
 @njit(cache=True)
-def contact_kernel(P, tcp, q, seed, reading, R_n_s, p_n_s, tau_ex, sensor_mg, sensor_com_n, payload_mg,
-                   payload_com_n, K, deadband, qd_n_max, lo, hi, zone, rcond, smoothing, tau_f, tau_c, tau_fs, qd_n):
+def contact_kernel(
+    P,
+    tcp,
+    q,
+    seed,
+    reading,
+    R_n_s,
+    p_n_s,
+    tau_ex,
+    sensor_mg,
+    sensor_com_n,
+    payload_mg,
+    payload_com_n,
+    K,
+    deadband,
+    qd_n_max,
+    lo,
+    hi,
+    zone,
+    rcond,
+    smoothing,
+    tau_f,
+    tau_c,
+    tau_fs,
+    qd_n,
+):
     """Eqs. 4.26-4.29 in one call; returns 1 when |tau_f| exceeds the dead zone (qd_n then set), else 0.
 
     tau_c = tau_ex - tau_fs - tau_ws + tau_payload at the measured q; tau_f (state) follows it through a
@@ -298,7 +343,9 @@ def contact_kernel(P, tcp, q, seed, reading, R_n_s, p_n_s, tau_ex, sensor_mg, se
         f[r] = a
         mo[r] = b
     for j in range(n):
-        tau_fs[j] = J[0, j] * f[0] + J[1, j] * f[1] + J[2, j] * f[2] + J[3, j] * mo[0] + J[4, j] * mo[1] + J[5, j] * mo[2]
+        tau_fs[j] = (
+            J[0, j] * f[0] + J[1, j] * f[1] + J[2, j] * f[2] + J[3, j] * mo[0] + J[4, j] * mo[1] + J[5, j] * mo[2]
+        )
         tau_c[j] = tau_ex[j] - tau_fs[j]
     # eq. 4.26 (sensor weight, subtracted) and the modelled payload's weight (added back)
     if sensor_mg != 0.0:

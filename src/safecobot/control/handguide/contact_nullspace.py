@@ -44,8 +44,34 @@ from .wrench import GRAVITY, sensor_reading_from_flange_wrench
 
 _Z = np.array([0.0, 0.0, 1.0])
 _F = types.float64
-_CONTACT = FastKernel(KER.contact_kernel, PACKED, PACKED, VEC, VEC, OUT1, OUT2, OUT1, OUT1, _F, OUT1, _F, OUT1, OUT1,
-                      _F, _F, OUT1, OUT1, _F, _F, _F, OUT1, OUT1, OUT1, OUT1, slot=(globals(), "_CONTACT"))
+_CONTACT = FastKernel(
+    KER.contact_kernel,
+    PACKED,
+    PACKED,
+    VEC,
+    VEC,
+    OUT1,
+    OUT2,
+    OUT1,
+    OUT1,
+    _F,
+    OUT1,
+    _F,
+    OUT1,
+    OUT1,
+    _F,
+    _F,
+    OUT1,
+    OUT1,
+    _F,
+    _F,
+    _F,
+    OUT1,
+    OUT1,
+    OUT1,
+    OUT1,
+    slot=(globals(), "_CONTACT"),
+)
 
 
 def _point_jacobian(model, q, point_n) -> np.ndarray:
@@ -136,10 +162,10 @@ class ContactInfo:
     """One :meth:`ContactHandGuiding.step` (joint vectors (n,))."""
 
     hand: HandGuidingInfo
-    tau_c: np.ndarray = field(default_factory=lambda: np.zeros(0))    #: eq. 4.28 [N m]
-    tau_fs: np.ndarray = field(default_factory=lambda: np.zeros(0))   #: eq. 4.27 [N m]
-    qd_n: np.ndarray = field(default_factory=lambda: np.zeros(0))     #: eq. 4.29 after dead zone, cap, limits [rad/s]
-    in_contact: bool = False                                          #: |tau_c| above the dead zone
+    tau_c: np.ndarray = field(default_factory=lambda: np.zeros(0))  #: eq. 4.28 [N m]
+    tau_fs: np.ndarray = field(default_factory=lambda: np.zeros(0))  #: eq. 4.27 [N m]
+    qd_n: np.ndarray = field(default_factory=lambda: np.zeros(0))  #: eq. 4.29 after dead zone, cap, limits [rad/s]
+    in_contact: bool = False  #: |tau_c| above the dead zone
     torques_stale: bool = False
 
 
@@ -162,11 +188,11 @@ class ContactHandGuiding:
         # sensor frame in frame n: the EEF (TCP) frame composed with the tool's sensor mounting
         T_n_e = np.asarray(m.tcp_offset, float)
         tool = guide.tool
-        self._R_n_s = T_n_e[:3, :3] @ tool.R_e_s   # R_n_s = R_n_e R_e_s
+        self._R_n_s = T_n_e[:3, :3] @ tool.R_e_s  # R_n_s = R_n_e R_e_s
         # p_n_s: origin of s in n = p_n_e - R_n_s p_e_s (p_e_s: the handle in the sensor frame)
         self._p_n_s = T_n_e[:3, 3] - self._R_n_s @ tool.p_e_s
         g = np.asarray(config.gain, float)
-        self._K = np.concatenate([g, np.full(max(0, m.n - g.size), g[-1])])[:m.n]
+        self._K = np.concatenate([g, np.full(max(0, m.n - g.size), g[-1])])[: m.n]
         self._payload_com_n = T_n_e[:3, :3] @ np.asarray(config.modeled_payload_com_tcp, float) + T_n_e[:3, 3]
         self._sensor_com = np.ascontiguousarray(config.sensor_com_n, dtype=float)
         self._R_n_s = np.ascontiguousarray(self._R_n_s)
@@ -192,8 +218,16 @@ class ContactHandGuiding:
         tau_p = sensor_weight_torques(m, q, cfg.modeled_payload_mass, self._payload_com_n, self.guide.tool.gravity)
         return np.asarray(tau_ex, float) - tau_fs - tau_ws + tau_p, tau_fs
 
-    def step(self, q, wrench, tau_ex, *, t: float | None = None, wrench_time: float | None = None,
-             tau_time: float | None = None) -> tuple[np.ndarray, ContactInfo]:
+    def step(
+        self,
+        q,
+        wrench,
+        tau_ex,
+        *,
+        t: float | None = None,
+        wrench_time: float | None = None,
+        tau_time: float | None = None,
+    ) -> tuple[np.ndarray, ContactInfo]:
         """One cycle: joint positions to stream (n,) [rad] and a :class:`ContactInfo`.
 
         Parameters
@@ -227,18 +261,51 @@ class ContactHandGuiding:
             seed = q
         np.negative(w, out=self._reading)
         gr = g.tool.gravity
-        hit = _CONTACT(m.packed, m.tcp_offset, q, seed, self._reading, self._R_n_s, self._p_n_s, tau_ex,
-                       cfg.sensor_mass * gr, self._sensor_com, cfg.modeled_payload_mass * gr, self._payload_com_n,
-                       self._K, cfg.deadband, cfg.qd_n_max, g._lo, g._hi, g.config.limit_zone, g.config.rcond,
-                       self._smoothing, self._tau_f, self._tau_c, self._tau_fs, self._qd_n)
+        hit = _CONTACT(
+            m.packed,
+            m.tcp_offset,
+            q,
+            seed,
+            self._reading,
+            self._R_n_s,
+            self._p_n_s,
+            tau_ex,
+            cfg.sensor_mass * gr,
+            self._sensor_com,
+            cfg.modeled_payload_mass * gr,
+            self._payload_com_n,
+            self._K,
+            cfg.deadband,
+            cfg.qd_n_max,
+            g._lo,
+            g._hi,
+            g.config.limit_zone,
+            g.config.rcond,
+            self._smoothing,
+            self._tau_f,
+            self._tau_c,
+            self._tau_fs,
+            self._qd_n,
+        )
         in_contact = bool(hit) and not stale
-        q_ini = seed + self._qd_n * g.config.dt if in_contact else None                     # eq. 4.31
-        q_goal, hand = g._step(q, w, t, wrench_time, q_ini)                                  # eq. 4.30 via Alg. 4.1
-        self.info = ContactInfo(hand=hand, tau_c=self._tau_c.copy(), tau_fs=self._tau_fs.copy(),
-                                qd_n=self._qd_n.copy() if in_contact else np.zeros(m.n), in_contact=in_contact,
-                                torques_stale=stale)
+        q_ini = seed + self._qd_n * g.config.dt if in_contact else None  # eq. 4.31
+        q_goal, hand = g._step(q, w, t, wrench_time, q_ini)  # eq. 4.30 via Alg. 4.1
+        self.info = ContactInfo(
+            hand=hand,
+            tau_c=self._tau_c.copy(),
+            tau_fs=self._tau_fs.copy(),
+            qd_n=self._qd_n.copy() if in_contact else np.zeros(m.n),
+            in_contact=in_contact,
+            torques_stale=stale,
+        )
         return q_goal, self.info
 
 
-__all__ = ["sensor_weight_torques", "ft_wrench_torques", "null_space_velocity", "ContactConfig", "ContactInfo",
-           "ContactHandGuiding"]
+__all__ = [
+    "sensor_weight_torques",
+    "ft_wrench_torques",
+    "null_space_velocity",
+    "ContactConfig",
+    "ContactInfo",
+    "ContactHandGuiding",
+]

@@ -68,10 +68,10 @@ class JointAdmittanceConfig:
 
 @dataclass
 class AdmittanceInfo:
-    qd: np.ndarray          #: joint velocity commanded [rad/s]
-    tau_in: np.ndarray      #: torque after the dead zone [N m]
-    limited: bool           #: a joint was slowed by a limit or the speed cap
-    stale: bool             #: the reading was too old: the robot holds
+    qd: np.ndarray  #: joint velocity commanded [rad/s]
+    tau_in: np.ndarray  #: torque after the dead zone [N m]
+    limited: bool  #: a joint was slowed by a limit or the speed cap
+    stale: bool  #: the reading was too old: the robot holds
 
 
 class JointAdmittanceHandGuiding:
@@ -91,8 +91,9 @@ class JointAdmittanceHandGuiding:
         self._q_cmd = finite_joint_vector(q, self.model.n, "q").copy()
         self._qd[:] = 0.0
 
-    def step(self, q, tau_ext, *, t: float | None = None, tau_time: float | None = None
-             ) -> tuple[np.ndarray, AdmittanceInfo]:
+    def step(
+        self, q, tau_ext, *, t: float | None = None, tau_time: float | None = None
+    ) -> tuple[np.ndarray, AdmittanceInfo]:
         """Joint positions to stream (n,) [rad] from the measured q and the external torques (n,) [N m]."""
         cfg, n = self.config, self.model.n
         q = finite_joint_vector(q, n, "q")
@@ -107,14 +108,19 @@ class JointAdmittanceHandGuiding:
             self._qd[:] = 0.0
             return self._q_cmd.copy(), AdmittanceInfo(np.zeros(n), np.zeros(n), False, True)
         tau_in = np.sign(tau) * np.maximum(np.abs(tau) - cfg.deadband, 0.0)
-        self._qd += self._a * (tau_in / self._D - self._qd)       # M_v qdd + D qd = tau (explicit Euler)
+        self._qd += self._a * (tau_in / self._D - self._qd)  # M_v qdd + D qd = tau (explicit Euler)
         qd = self._qd.copy()
         big = np.abs(qd) > self._qd_max
         limited = bool(big.any())
         if limited:
             qd *= float(np.min(self._qd_max[big] / np.abs(qd[big])))
-        lo, hi = joint_velocity_bounds(self._q_cmd, self.model.q_min, self.model.q_max, self._qd_max,
-                                       max(cfg.limit_zone, 2.0 * float(self._qd_max.max()) * cfg.dt))
+        lo, hi = joint_velocity_bounds(
+            self._q_cmd,
+            self.model.q_min,
+            self.model.q_max,
+            self._qd_max,
+            max(cfg.limit_zone, 2.0 * float(self._qd_max.max()) * cfg.dt),
+        )
         clipped = np.clip(qd, lo, hi)
         limited |= bool((clipped != qd).any())
         self._qd[:] = clipped

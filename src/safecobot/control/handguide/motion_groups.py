@@ -66,9 +66,9 @@ def moment_commands(m_e, R_b_e) -> tuple[np.ndarray, np.ndarray]:
     """``(m_xy, m_z)`` in the base frame (eqs. 4.6-4.9) from the hand-guiding moment m^e (EEF frame)."""
     m_e = np.asarray(m_e, dtype=float)
     R = np.asarray(R_b_e, dtype=float)
-    m_xy_e = _XY @ m_e                      # eq. 4.6
-    m_z_e = m_e - m_xy_e                    # eq. 4.8
-    return R @ m_xy_e, R @ m_z_e            # eqs. 4.7, 4.9
+    m_xy_e = _XY @ m_e  # eq. 4.6
+    m_z_e = m_e - m_xy_e  # eq. 4.8
+    return R @ m_xy_e, R @ m_z_e  # eqs. 4.7, 4.9
 
 
 def moment_command(m_xy, m_z) -> tuple[np.ndarray, int]:
@@ -131,5 +131,16 @@ class MotionGroupSelector:
         self.group, self.axis = REST, -1
 
 
-__all__ = ["REST", "LINEAR", "TILT", "ROLL", "dominant_axis", "axis_selection", "force_command", "force_command_eef",
-           "moment_commands", "moment_command", "MotionGroupSelector"]
+__all__ = [
+    "REST",
+    "LINEAR",
+    "TILT",
+    "ROLL",
+    "dominant_axis",
+    "axis_selection",
+    "force_command",
+    "force_command_eef",
+    "moment_commands",
+    "moment_command",
+    "MotionGroupSelector",
+]

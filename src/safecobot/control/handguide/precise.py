@@ -45,8 +45,31 @@ from .wrench import HandGuidingTool
 from numba import types
 
 _F = types.float64
-_GUIDE = FastKernel(K.guide_kernel, PACKED, PACKED, VEC, OUT1, OUT2, OUT1, _F, _F, _F, INT, _F, OUT1, OUT1, _F, OUT1,
-                    OUT1, OUT1, OUT1, OUT2, OUT1, OUT1, slot=(globals(), "_GUIDE"))
+_GUIDE = FastKernel(
+    K.guide_kernel,
+    PACKED,
+    PACKED,
+    VEC,
+    OUT1,
+    OUT2,
+    OUT1,
+    _F,
+    _F,
+    _F,
+    INT,
+    _F,
+    OUT1,
+    OUT1,
+    _F,
+    OUT1,
+    OUT1,
+    OUT1,
+    OUT1,
+    OUT2,
+    OUT1,
+    OUT1,
+    slot=(globals(), "_GUIDE"),
+)
 _C3 = types.Array(types.float64, 2, "C", readonly=True)
 _CV = types.Array(types.float64, 1, "C", readonly=True)
 _WRENCH = FastKernel(K.hand_wrench_kernel, OUT1, OUT2, _C3, _CV, _CV, _F, OUT2, slot=(globals(), "_WRENCH"))
@@ -118,8 +141,18 @@ class PreciseHandGuidingConfig:
     max_sensor_age: float = 0.02
 
     def __post_init__(self) -> None:
-        for name in ("dt", "b", "beta", "v_max", "w_max", "eps_p", "eps_o", "limit_zone", "track_tolerance",
-                     "max_sensor_age"):
+        for name in (
+            "dt",
+            "b",
+            "beta",
+            "v_max",
+            "w_max",
+            "eps_p",
+            "eps_o",
+            "limit_zone",
+            "track_tolerance",
+            "max_sensor_age",
+        ):
             v = finite_scalar(getattr(self, name), name) if not math.isinf(getattr(self, name)) else math.inf
             if not v > 0.0:
                 raise ModelError(f"{name} must be > 0, got {v}")
@@ -140,26 +173,26 @@ class PreciseHandGuidingConfig:
 class HandGuidingInfo:
     """What one :meth:`PreciseHandGuiding.step` did (base frame unless named otherwise)."""
 
-    group: int = REST                  #: 0 rest, 1 linear, 2 tilt, 3 roll
-    axis: int = -1                     #: locked linear axis 0/1/2 (-1 none)
-    frame: str = "base"                #: reference of the linear group
-    f_b: np.ndarray = field(default_factory=lambda: np.zeros(3))    #: hand-guiding force [N]
-    m_e: np.ndarray = field(default_factory=lambda: np.zeros(3))    #: hand-guiding moment, EEF frame [N m]
+    group: int = REST  #: 0 rest, 1 linear, 2 tilt, 3 roll
+    axis: int = -1  #: locked linear axis 0/1/2 (-1 none)
+    frame: str = "base"  #: reference of the linear group
+    f_b: np.ndarray = field(default_factory=lambda: np.zeros(3))  #: hand-guiding force [N]
+    m_e: np.ndarray = field(default_factory=lambda: np.zeros(3))  #: hand-guiding moment, EEF frame [N m]
     f_cmd: np.ndarray = field(default_factory=lambda: np.zeros(3))  #: eq. 4.4 / 4.21 [N]
     m_cmd: np.ndarray = field(default_factory=lambda: np.zeros(3))  #: eq. 4.10 [N m]
-    xdot: np.ndarray = field(default_factory=lambda: np.zeros(6))   #: eq. 4.17, before scaling [m/s, rad/s]
-    alpha: float = 1.0                 #: alpha_min applied (joint limits and speed)
-    alpha_limits: float = 1.0          #: alpha_min of eq. 4.23 at the first solution
+    xdot: np.ndarray = field(default_factory=lambda: np.zeros(6))  #: eq. 4.17, before scaling [m/s, rad/s]
+    alpha: float = 1.0  #: alpha_min applied (joint limits and speed)
+    alpha_limits: float = 1.0  #: alpha_min of eq. 4.23 at the first solution
     alpha_factors: np.ndarray = field(default_factory=lambda: np.ones(0))  #: alpha_i (eq. 4.22)
-    limit_warning: bool = False        #: alpha_min < 1: a joint is near the limit it is pushed towards
-    speed_limited: bool = False        #: a joint would have exceeded speed_margin * qd_max
-    iterations: int = 0                #: Alg. 4.1 iterations (all solves of this cycle)
-    residual: float = 0.0              #: final position error of Alg. 4.1 [m]
-    converged: bool = True             #: False: Alg. 4.1 failed and the robot holds
-    stale: bool = False                #: the reading was too old: the robot holds
-    resynced: bool = False             #: the command was re-synchronised to the measurement
-    held: bool = False                 #: the solution was refused (no convergence, speed, limits): the robot holds
-    moving: bool = False               #: a non-zero EEF velocity was commanded
+    limit_warning: bool = False  #: alpha_min < 1: a joint is near the limit it is pushed towards
+    speed_limited: bool = False  #: a joint would have exceeded speed_margin * qd_max
+    iterations: int = 0  #: Alg. 4.1 iterations (all solves of this cycle)
+    residual: float = 0.0  #: final position error of Alg. 4.1 [m]
+    converged: bool = True  #: False: Alg. 4.1 failed and the robot holds
+    stale: bool = False  #: the reading was too old: the robot holds
+    resynced: bool = False  #: the command was re-synchronised to the measurement
+    held: bool = False  #: the solution was refused (no convergence, speed, limits): the robot holds
+    moving: bool = False  #: a non-zero EEF velocity was commanded
 
 
 class PreciseHandGuiding:
@@ -238,7 +271,7 @@ class PreciseHandGuiding:
     def _velocity(self, q, wrench, R_b_e) -> np.ndarray:
         cfg, info = self.config, self.info
         tool, W = self.tool, self._wrench_rows
-        np.negative(wrench, out=self._reading)   # the reading: wrench on the sensor
+        np.negative(wrench, out=self._reading)  # the reading: wrench on the sensor
         _WRENCH(self._reading, R_b_e, tool.R_e_s, tool.p_e_s, tool.com_s, tool.mass * tool.gravity, W)
         Wc = W.copy()
         f_e, f_b, m_e, m_xy, m_z = Wc[0], Wc[1], Wc[2], Wc[3], Wc[4]
@@ -257,7 +290,7 @@ class PreciseHandGuiding:
             m_cmd = m_z
             cmd, thr, gain, cap, off = m_cmd, cfg.m_z_threshold, cfg.beta, cfg.w_max, 3
         moving = False
-        if cmd is not None:   # eqs. 4.15 / 4.16 (mapping.coulomb_viscous) on scalars
+        if cmd is not None:  # eqs. 4.15 / 4.16 (mapping.coulomb_viscous) on scalars
             x, y, z = float(cmd[0]), float(cmd[1]), float(cmd[2])
             norm = math.sqrt(x * x + y * y + z * z)
             if norm > thr and norm > 0.0:
@@ -271,8 +304,9 @@ class PreciseHandGuiding:
             self.frame, self._pending_frame = self._pending_frame, None
         return xdot
 
-    def step(self, q, wrench, *, t: float | None = None, wrench_time: float | None = None,
-             q_init=None) -> tuple[np.ndarray, HandGuidingInfo]:
+    def step(
+        self, q, wrench, *, t: float | None = None, wrench_time: float | None = None, q_init=None
+    ) -> tuple[np.ndarray, HandGuidingInfo]:
         """One control cycle.
 
         Parameters
@@ -325,15 +359,35 @@ class PreciseHandGuiding:
         if stale:
             info.stale = True
             self.selector.reset()
-            return self._q_cmd.copy(), info     # the last command: nothing new is known
+            return self._q_cmd.copy(), info  # the last command: nothing new is known
         xdot = self._velocity(q, w, R_b_e)
         seed = q_prev if q_init is None else q_init
         if not info.moving and q_init is None:
             return self._output(info)
         # Alg. 4.1 with alpha = 1, then the joint-limit scaling and re-solve (sec. 4.1.9), then the speed check
-        status = _GUIDE(self.model.packed, self.model.tcp_offset, seed, q_prev, self._T_ref, xdot, cfg.dt, cfg.eps_p,
-                        cfg.eps_o, cfg.max_iterations, cfg.rcond, self._lo, self._hi, cfg.limit_zone, self._step_max,
-                        self._q_min, self._q_max, self._q1, self._T_goal, info.alpha_factors, self._res)
+        status = _GUIDE(
+            self.model.packed,
+            self.model.tcp_offset,
+            seed,
+            q_prev,
+            self._T_ref,
+            xdot,
+            cfg.dt,
+            cfg.eps_p,
+            cfg.eps_o,
+            cfg.max_iterations,
+            cfg.rcond,
+            self._lo,
+            self._hi,
+            cfg.limit_zone,
+            self._step_max,
+            self._q_min,
+            self._q_max,
+            self._q1,
+            self._T_goal,
+            info.alpha_factors,
+            self._res,
+        )
         res = self._res
         info.iterations, info.residual, info.alpha_limits = int(res[0]), float(res[1]), float(res[2])
         info.limit_warning = res[2] < 1.0

@@ -87,7 +87,9 @@ class HandGuidingTool:
         return np.array([0.0, 0.0, -self.mass * self.gravity])
 
     @classmethod
-    def at_flange(cls, model, mass: float = 0.0, com_tcp=(0.0, 0.0, 0.0), gravity: float = GRAVITY) -> "HandGuidingTool":
+    def at_flange(
+        cls, model, mass: float = 0.0, com_tcp=(0.0, 0.0, 0.0), gravity: float = GRAVITY
+    ) -> "HandGuidingTool":
         """The usual mounting: sensor frame = the model's flange frame, handle = the model's TCP.
 
         Parameters
@@ -143,10 +145,10 @@ def _cross(a, b) -> np.ndarray:
 def _hand_wrench(u, R_b_e, tool: HandGuidingTool):
     """:func:`hand_wrench` on validated arrays (the controller's hot path)."""
     R_s_e = tool.R_e_s.T
-    R_s_b = R_s_e @ R_b_e.T                                                  # eq. 4.2
+    R_s_b = R_s_e @ R_b_e.T  # eq. 4.2
     w_s = R_s_b @ tool.weight_b
-    f_e = tool.R_e_s @ (u[:3] - w_s)                                         # eq. 4.1
-    f_b = R_b_e @ f_e                                                        # eq. 4.3
+    f_e = tool.R_e_s @ (u[:3] - w_s)  # eq. 4.1
+    f_b = R_b_e @ f_e  # eq. 4.3
     m_e = tool.R_e_s @ (u[3:] - _cross(tool.p_e_s, R_s_e @ f_e) - _cross(tool.com_s, w_s))  # eq. 4.5
     return f_e, f_b, m_e
 

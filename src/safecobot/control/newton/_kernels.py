@@ -197,8 +197,9 @@ def evaluate(q, w, p, o, jac, g, H, hess):
                 pay = o[i, 1] + s * (o[i + 1, 1] - o[i, 1])
                 pbx = o[k, 0] + t * (o[k + 1, 0] - o[k, 0])
                 pby = o[k, 1] + t * (o[k + 1, 1] - o[k, 1])
-                uk, gx, gy, hxx, hxy, hyy, rho = _rep_cart(pax - pbx, pay - pby, 2.0 * rl, k_self, rho0, s_rho1,
-                                                           0.0 < s < 1.0 or 0.0 < t < 1.0)
+                uk, gx, gy, hxx, hxy, hyy, rho = _rep_cart(
+                    pax - pbx, pay - pby, 2.0 * rl, k_self, rho0, s_rho1, 0.0 < s < 1.0 or 0.0 < t < 1.0
+                )
                 if uk == INSIDE:
                     inside = True
                 elif uk != 0.0 or gx != 0.0:

@@ -139,8 +139,17 @@ def evaluate(P, caps, tcp, q, q_min, q_max, goal, obs, planes, p, hess, R, pf, c
         for j in range(obs.shape[0]):
             for i in range(3):
                 Sj[i] = obs[j, 3 + i] - obs[j, i]
-            s, t = closest_params(capt[c, 0] - obs[j, 0], capt[c, 1] - obs[j, 1], capt[c, 2] - obs[j, 2],
-                                  Si[0], Si[1], Si[2], Sj[0], Sj[1], Sj[2])
+            s, t = closest_params(
+                capt[c, 0] - obs[j, 0],
+                capt[c, 1] - obs[j, 1],
+                capt[c, 2] - obs[j, 2],
+                Si[0],
+                Si[1],
+                Si[2],
+                Sj[0],
+                Sj[1],
+                Sj[2],
+            )
             ax, ay, az = capt[c, 0] + s * Si[0], capt[c, 1] + s * Si[1], capt[c, 2] + s * Si[2]
             bx, by, bz = obs[j, 0] + t * Sj[0], obs[j, 1] + t * Sj[1], obs[j, 2] + t * Sj[2]
             dx, dy, dz = ax - bx, ay - by, az - bz
@@ -228,8 +237,33 @@ def _inputs_status(q, goal, table, m, planes):
 
 
 @njit(cache=True)
-def newton_control_kernel(P, caps, tcp, q, q_min, q_max, qd_max, goal, table, m, planes, p, c,
-                          R, pf, capt, T, J, Jt, g, H, s, closest, out, info):
+def newton_control_kernel(
+    P,
+    caps,
+    tcp,
+    q,
+    q_min,
+    q_max,
+    qd_max,
+    goal,
+    table,
+    m,
+    planes,
+    p,
+    c,
+    R,
+    pf,
+    capt,
+    T,
+    J,
+    Jt,
+    g,
+    H,
+    s,
+    closest,
+    out,
+    info,
+):
     """One control cycle: evaluate at q, damped Newton direction s (3.37), out = -gain s, limits.
 
     ``table[:m]`` are the obstacle capsules, ``planes`` (kp, 4) the half-spaces; ``c`` the controller
@@ -242,8 +276,9 @@ def newton_control_kernel(P, caps, tcp, q, q_min, q_max, qd_max, goal, table, m,
         for a in range(n):
             out[a] = 0.0
         return status
-    u, clear, err, active = evaluate(P, caps, tcp, q, q_min, q_max, goal, table[:m], planes, p, True,
-                                     R, pf, capt, T, J, Jt, g, H, closest)
+    u, clear, err, active = evaluate(
+        P, caps, tcp, q, q_min, q_max, goal, table[:m], planes, p, True, R, pf, capt, T, J, Jt, g, H, closest
+    )
     lam, smin = newton_direction(H, g, c[C_EPS], c[C_LAMBDA_MAX], s)
     for a in range(n):
         out[a] = -c[C_GAIN] * s[a]

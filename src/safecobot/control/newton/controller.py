@@ -28,19 +28,19 @@ class NewtonInfo:
     The controller overwrites the same record every step; ``eef``, ``r1``, ``r2`` are its own arrays.
     """
 
-    eef: np.ndarray = field(default_factory=lambda: np.zeros(3))   #: TCP position [m]
-    d_min: float = np.inf        #: smallest robot-obstacle capsule distance [m] (inf without obstacles)
-    r1: np.ndarray = field(default_factory=lambda: np.zeros(3))    #: its point on the robot [m]
-    r2: np.ndarray = field(default_factory=lambda: np.zeros(3))    #: its point on the obstacle [m]
+    eef: np.ndarray = field(default_factory=lambda: np.zeros(3))  #: TCP position [m]
+    d_min: float = np.inf  #: smallest robot-obstacle capsule distance [m] (inf without obstacles)
+    r1: np.ndarray = field(default_factory=lambda: np.zeros(3))  #: its point on the robot [m]
+    r2: np.ndarray = field(default_factory=lambda: np.zeros(3))  #: its point on the obstacle [m]
     in_safety_zone: bool = False  #: d_min below the controller's safety distance (the task pauses)
-    d0: float = 0.0              #: influence distance: repulsion acts within rho1 [m] (as AvoidanceInfo.d0)
-    u: float = 0.0               #: total potential (3.36)
-    tcp_error: float = 0.0       #: |TCP - goal| [m]
-    damping: float = 0.0         #: lambda of (3.37)
-    sigma_min: float = 0.0       #: smallest singular value of H
-    active_pairs: int = 0        #: repulsion pairs within rho1
-    limit_flags: int = 0         #: ``control.limits`` bits that changed the command
-    scale: float = 1.0           #: uniform scale the speed limits applied (1 = none)
+    d0: float = 0.0  #: influence distance: repulsion acts within rho1 [m] (as AvoidanceInfo.d0)
+    u: float = 0.0  #: total potential (3.36)
+    tcp_error: float = 0.0  #: |TCP - goal| [m]
+    damping: float = 0.0  #: lambda of (3.37)
+    sigma_min: float = 0.0  #: smallest singular value of H
+    active_pairs: int = 0  #: repulsion pairs within rho1
+    limit_flags: int = 0  #: ``control.limits`` bits that changed the command
+    scale: float = 1.0  #: uniform scale the speed limits applied (1 = none)
 
 
 class NewtonAvoidanceController:
@@ -78,10 +78,22 @@ class NewtonAvoidanceController:
         Most moving obstacle capsules one step accepts (buffers are allocated once).
     """
 
-    def __init__(self, model: RobotModel, params: SpatialParams | None = None, *, dt: float = 0.001,
-                 gain: float = 4.0, static_obstacles=None, planes=((0.0, 0.0, 1.0, 0.0),), v_max: float = 0.25,
-                 speed_fraction: float = 0.8, limit_zone: float = 0.1, limit_margin: float = 0.05,
-                 safety_distance: float = 0.3, max_obstacles: int = 32) -> None:
+    def __init__(
+        self,
+        model: RobotModel,
+        params: SpatialParams | None = None,
+        *,
+        dt: float = 0.001,
+        gain: float = 4.0,
+        static_obstacles=None,
+        planes=((0.0, 0.0, 1.0, 0.0),),
+        v_max: float = 0.25,
+        speed_fraction: float = 0.8,
+        limit_zone: float = 0.1,
+        limit_margin: float = 0.05,
+        safety_distance: float = 0.3,
+        max_obstacles: int = 32,
+    ) -> None:
         self.potential = SpatialPotential(model, params)
         self.model = model
         self.params = self.potential.params
@@ -100,10 +112,14 @@ class NewtonAvoidanceController:
         self._lim_lo = np.ascontiguousarray(model.q_min + margin, dtype=float)
         self._lim_hi = np.ascontiguousarray(model.q_max - margin, dtype=float)
         if self.limit_zone < 2.0 * float(np.max(self._qd_max)) * self.dt:
-            raise ModelError(f"limit_zone {self.limit_zone} rad is below 2 qd_max dt: a joint could pass its limit "
-                             "within one cycle")
-        static = np.zeros((0, 7)) if static_obstacles is None else finite_array(static_obstacles, (None, 7),
-                                                                                 "static_obstacles")
+            raise ModelError(
+                f"limit_zone {self.limit_zone} rad is below 2 qd_max dt: a joint could pass its limit within one cycle"
+            )
+        static = (
+            np.zeros((0, 7))
+            if static_obstacles is None
+            else finite_array(static_obstacles, (None, 7), "static_obstacles")
+        )
         if np.any(static[:, 6] < 0):
             raise InputShapeError("static_obstacles: radii (column 6) must be >= 0")
         self.static_obstacles = static.copy()
@@ -113,7 +129,7 @@ class NewtonAvoidanceController:
         if int(max_obstacles) < 0:
             raise ModelError("max_obstacles must be >= 0")
         self._table = np.zeros((len(static) + int(max_obstacles), 7))
-        self._table[:len(static)] = static
+        self._table[: len(static)] = static
         self._ns = len(static)
         self._s = np.empty(model.n)
         self._cmd = np.empty(model.n)
@@ -124,8 +140,9 @@ class NewtonAvoidanceController:
         self._c[K.C_ZONE], self._c[K.C_VMAX] = self.limit_zone, self.v_max
         self.info = NewtonInfo()
 
-    def step(self, q, goal, obstacles=None, *, active: bool = True,
-             out: np.ndarray | None = None) -> tuple[np.ndarray, NewtonInfo]:
+    def step(
+        self, q, goal, obstacles=None, *, active: bool = True, out: np.ndarray | None = None
+    ) -> tuple[np.ndarray, NewtonInfo]:
         """Joint velocity command (n,) [rad/s] toward ``goal`` (3,) [m] at the measured q (n,) [rad].
 
         ``obstacles`` (m, 7): moving obstacle capsules this cycle (the coworker as perceived), base
@@ -138,22 +155,48 @@ class NewtonAvoidanceController:
         goal = vec(goal, "goal")
         m = self._ns
         if obstacles is not None and active:
-            obs = finite_array(obstacles, (None, 7), "obstacles") if not (
-                type(obstacles) is np.ndarray and obstacles.dtype == np.float64) else obstacles
+            obs = (
+                finite_array(obstacles, (None, 7), "obstacles")
+                if not (type(obstacles) is np.ndarray and obstacles.dtype == np.float64)
+                else obstacles
+            )
             if obs.ndim != 2 or obs.shape[1] != 7:
                 raise InputShapeError(f"obstacles must have shape (m, 7), got {obs.shape}")
             m += obs.shape[0]
             if m > self._table.shape[0]:
                 raise InputShapeError(f"at most {self._table.shape[0] - self._ns} moving obstacles, got {obs.shape[0]}")
-            self._table[self._ns:m] = obs
+            self._table[self._ns : m] = obs
         if q.shape != (n,) or goal.shape != (3,):
             raise InputShapeError(f"q must have shape ({n},) and goal (3,), got {q.shape} and {goal.shape}")
         cmd = self._cmd if out is None else check_out(out, (n,))
         pot = self.potential
         status = K.newton_control_kernel(
-            self.model.packed, self.model.capsule_pack, self.model.tcp_offset, q, self._lim_lo, self._lim_hi,
-            self._qd_max, goal, self._table, m, self.planes, pot.p, self._c, pot._R, pot._pf, pot._capt, pot._T, pot._J,
-            pot.tcp_jacobian, pot.g, pot.H, self._s, pot.closest, cmd, self._info)
+            self.model.packed,
+            self.model.capsule_pack,
+            self.model.tcp_offset,
+            q,
+            self._lim_lo,
+            self._lim_hi,
+            self._qd_max,
+            goal,
+            self._table,
+            m,
+            self.planes,
+            pot.p,
+            self._c,
+            pot._R,
+            pot._pf,
+            pot._capt,
+            pot._T,
+            pot._J,
+            pot.tcp_jacobian,
+            pot.g,
+            pot.H,
+            self._s,
+            pot.closest,
+            cmd,
+            self._info,
+        )
         if status == K.NONFINITE:
             raise NonFiniteError("NewtonAvoidanceController.step: q, goal and obstacles must be finite")
         if status == K.NEGATIVE_RADIUS:
@@ -162,8 +205,8 @@ class NewtonAvoidanceController:
         info = self.info
         info.eef[:] = pot._T[:3, 3]
         info.d_min = float(b[K.I_CLOSEST])
-        info.r1[:] = b[K.I_CLOSEST + 1:K.I_CLOSEST + 4]
-        info.r2[:] = b[K.I_CLOSEST + 4:K.I_CLOSEST + 7]
+        info.r1[:] = b[K.I_CLOSEST + 1 : K.I_CLOSEST + 4]
+        info.r2[:] = b[K.I_CLOSEST + 4 : K.I_CLOSEST + 7]
         info.in_safety_zone = bool(info.d_min < self.safety_distance)
         info.d0 = self.params.rho1
         info.u, info.tcp_error = float(b[K.I_U]), float(b[K.I_ERR])

@@ -55,8 +55,10 @@ class PlanarPotential:
         q = self._q(q)
         u, c = K.evaluate(q, self.world.packed, self.p, self._o, self._jac, self.g, self.H, hessian)
         if u == K.INSIDE:
-            raise NonFiniteError("the arm is inside the forbidden zone (rho <= rho0) of an obstacle, "
-                                 "of itself or of a joint limit: the potential is infinite there")
+            raise NonFiniteError(
+                "the arm is inside the forbidden zone (rho <= rho0) of an obstacle, "
+                "of itself or of a joint limit: the potential is infinite there"
+            )
         return PotentialEval(float(u), self.g.copy(), self.H.copy() if hessian else np.zeros((0, 0)), float(c))
 
     def clearance(self, q) -> float:

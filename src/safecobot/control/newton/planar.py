@@ -65,8 +65,14 @@ class PlanarWorld:
         return o
 
 
-def planar_world(seed: int = 0, n: int = 15, n_obstacles: int = 10, link_length: float = 0.1,
-                 link_radius: float = 0.005, start_obstacles: int = 0) -> PlanarWorld:
+def planar_world(
+    seed: int = 0,
+    n: int = 15,
+    n_obstacles: int = 10,
+    link_length: float = 0.1,
+    link_radius: float = 0.005,
+    start_obstacles: int = 0,
+) -> PlanarWorld:
     """The thesis' planar test (Fig. 3.23) drawn from ``numpy.random.default_rng(seed)``.
 
     The arm starts vertically straight. The goal lies 55-80 % of the reach away from the base,
@@ -116,8 +122,11 @@ def planar_world(seed: int = 0, n: int = 15, n_obstacles: int = 10, link_length:
         a = np.pi / 2 - side * rng.uniform(-np.deg2rad(10.0), np.deg2rad(100.0))
         rad = rng.uniform(0.2, 1.0) * reach
         c = rad * np.array([np.cos(a), np.sin(a)])
-        ok = (off <= path_gap(c, r) <= off + 0.05 and np.min(_seg_dist(start, c)) >= r + 0.10
-              and np.linalg.norm(c - goal) >= r + 0.10)
+        ok = (
+            off <= path_gap(c, r) <= off + 0.05
+            and np.min(_seg_dist(start, c)) >= r + 0.10
+            and np.linalg.norm(c - goal) >= r + 0.10
+        )
         return c, r, ok
 
     tries = 0
@@ -135,9 +144,20 @@ def planar_world(seed: int = 0, n: int = 15, n_obstacles: int = 10, link_length:
 
 #: The gains of the obstacle-free sweep a world is built around, spelled out so that a world
 #: depends on its seed alone, not on the solver's defaults (PotentialParams may change).
-_SWEEP_PARAMS = PotentialParams(k_att=1.0, k_rep=1.0e-2, rho0=0.01, rho1=0.06, k_lim=1.0e-3, lim_rho1=0.3,
-                                q_min=float(np.deg2rad(-170.0)), q_max=float(np.deg2rad(170.0)), k_self=2.0e-5,
-                                self_rho1=0.04, eps=2.0, lambda_max=2.0)
+_SWEEP_PARAMS = PotentialParams(
+    k_att=1.0,
+    k_rep=1.0e-2,
+    rho0=0.01,
+    rho1=0.06,
+    k_lim=1.0e-3,
+    lim_rho1=0.3,
+    q_min=float(np.deg2rad(-170.0)),
+    q_max=float(np.deg2rad(170.0)),
+    k_self=2.0e-5,
+    self_rho1=0.04,
+    eps=2.0,
+    lambda_max=2.0,
+)
 
 
 def _free_sweep(world: PlanarWorld) -> list[np.ndarray]:

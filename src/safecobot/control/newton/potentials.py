@@ -57,8 +57,22 @@ class PotentialParams:
 
     def packed(self) -> np.ndarray:
         """The kernel layout (see control.newton._kernels)."""
-        return np.array([self.k_att, self.k_rep, self.rho0, self.rho1, self.k_lim, self.lim_rho1,
-                         self.q_min, self.q_max, self.k_self, self.self_rho1, self.eps, self.lambda_max])
+        return np.array(
+            [
+                self.k_att,
+                self.k_rep,
+                self.rho0,
+                self.rho1,
+                self.k_lim,
+                self.lim_rho1,
+                self.q_min,
+                self.q_max,
+                self.k_self,
+                self.self_rho1,
+                self.eps,
+                self.lambda_max,
+            ]
+        )
 
 
 def _vec(x, name: str) -> np.ndarray:

@@ -39,8 +39,16 @@ class RunResult:
     D: np.ndarray
 
 
-def run(world: PlanarWorld, method: str, alpha: float, params: PotentialParams | None = None,
-        tol: float = 0.02, max_iter: int = 1000, beta: float = 0.9, record: bool = False) -> RunResult:
+def run(
+    world: PlanarWorld,
+    method: str,
+    alpha: float,
+    params: PotentialParams | None = None,
+    tol: float = 0.02,
+    max_iter: int = 1000,
+    beta: float = 0.9,
+    record: bool = False,
+) -> RunResult:
     """Iterate ``method`` (see METHODS) with step ``alpha`` from world.q0 until the tip is within ``tol``.
 
     Every step is checked along the straight joint-space motion (conservative advancement): a
@@ -55,17 +63,26 @@ def run(world: PlanarWorld, method: str, alpha: float, params: PotentialParams |
     Q = np.zeros((rec + 1, world.n))
     C = np.zeros(rec + 1)
     D = np.zeros((rec + 1, world.m))
-    it, status, cmin, err = K.run_method(world.q0, world.packed, p, METHODS[method], float(alpha), float(beta),
-                                         float(tol), int(max_iter), rec, Q, C, D)
+    it, status, cmin, err = K.run_method(
+        world.q0, world.packed, p, METHODS[method], float(alpha), float(beta), float(tol), int(max_iter), rec, Q, C, D
+    )
     k = it + 1 if record else 0
-    return RunResult(method, float(alpha), int(it), STATUS[int(status)], float(cmin), float(err),
-                     Q[:k], C[:k], D[:k])
+    return RunResult(method, float(alpha), int(it), STATUS[int(status)], float(cmin), float(err), Q[:k], C[:k], D[:k])
 
 
-def largest_safe_step(world: PlanarWorld, method: str, params: PotentialParams | None = None,
-                      alpha0: float = 1e-3, alpha_max: float = 1.0, tol: float = 0.02, max_iter: int = 1000,
-                      beta: float = 0.9, rel_tol: float = 0.02, max_runs: int = 40,
-                      tried: list | None = None) -> tuple[float, RunResult, int]:
+def largest_safe_step(
+    world: PlanarWorld,
+    method: str,
+    params: PotentialParams | None = None,
+    alpha0: float = 1e-3,
+    alpha_max: float = 1.0,
+    tol: float = 0.02,
+    max_iter: int = 1000,
+    beta: float = 0.9,
+    rel_tol: float = 0.02,
+    max_runs: int = 40,
+    tried: list | None = None,
+) -> tuple[float, RunResult, int]:
     """Largest step (up to ``alpha_max``) whose run reaches the goal and never passes into or through an obstacle.
 
     Grows alpha by 2x from ``alpha0`` while the runs are safe (reached, or capped at ``max_iter``),

@@ -57,8 +57,10 @@ class SpatialParams:
         if min(self.k_att, self.k_rep, self.k_lim) < 0 or self.e_min <= 0 or self.lim_rho1 <= 0:
             raise InputShapeError("SpatialParams: gains must be >= 0, e_min and lim_rho1 > 0")
         if self.eps <= 0 or self.lambda_max <= 0:
-            raise InputShapeError("SpatialParams: eps and lambda_max must be > 0 (H is rank-deficient "
-                                  "for a redundant arm; the damping keeps the step bounded)")
+            raise InputShapeError(
+                "SpatialParams: eps and lambda_max must be > 0 (H is rank-deficient "
+                "for a redundant arm; the damping keeps the step bounded)"
+            )
 
     def packed(self) -> np.ndarray:
         """The kernel layout (see control.newton._spatial_kernels)."""
@@ -130,9 +132,28 @@ class SpatialPotential:
 
         Returns (u, clearance, tcp_error, active_pairs).
         """
-        u, c, e, na = K.evaluate(self.model.packed, self.model.capsule_pack, self.model.tcp_offset, q,
-                                 self._q_min, self._q_max, goal, obstacles, planes, self.p, hessian, self._R, self._pf,
-                                 self._capt, self._T, self._J, self.tcp_jacobian, self.g, self.H, self.closest)
+        u, c, e, na = K.evaluate(
+            self.model.packed,
+            self.model.capsule_pack,
+            self.model.tcp_offset,
+            q,
+            self._q_min,
+            self._q_max,
+            goal,
+            obstacles,
+            planes,
+            self.p,
+            hessian,
+            self._R,
+            self._pf,
+            self._capt,
+            self._T,
+            self._J,
+            self.tcp_jacobian,
+            self.g,
+            self.H,
+            self.closest,
+        )
         return float(u), float(c), float(e), int(na)
 
     def evaluate(self, q, goal, obstacles, planes=None, hessian: bool = True) -> SpatialEval:
@@ -140,9 +161,18 @@ class SpatialPotential:
         u, c, e, na = self.evaluate_into(q, goal, obstacles, planes, hessian)
         if not np.isfinite(u):
             raise NonFiniteError("the potential is not finite at this configuration (a joint beyond its limit?)")
-        return SpatialEval(u, self.g.copy(), self.H.copy() if hessian else np.zeros((0, 0)), c, e,
-                           float(self.closest[0]), self.closest[1:4].copy(), self.closest[4:7].copy(),
-                           self.tcp_jacobian.copy(), na)
+        return SpatialEval(
+            u,
+            self.g.copy(),
+            self.H.copy() if hessian else np.zeros((0, 0)),
+            c,
+            e,
+            float(self.closest[0]),
+            self.closest[1:4].copy(),
+            self.closest[4:7].copy(),
+            self.tcp_jacobian.copy(),
+            na,
+        )
 
 
 def check_planes(planes) -> np.ndarray:

@@ -19,8 +19,22 @@ tells how old each sensor's latest sample is. IMUs are not safety sensors.
 from .receiver import ImuReceiver, ReceivedSample, SensorStats
 from .sender import Datagram, ImuSender
 from .sequence import Arrival, SequenceTracker, sequence_delta
-from .wire import (HEADER_SIZE, MAGIC, MAX_DATAGRAM_SIZE, NORM_TOL, RECORD_SIZE, THESIS_SENSOR_IDS, VERSION, Frame,
-                   ImuDatagram, ImuSample, canonical_quat_wxyz, decode_datagram, encode_datagram, encode_sample)
+from .wire import (
+    HEADER_SIZE,
+    MAGIC,
+    MAX_DATAGRAM_SIZE,
+    NORM_TOL,
+    RECORD_SIZE,
+    THESIS_SENSOR_IDS,
+    VERSION,
+    Frame,
+    ImuDatagram,
+    ImuSample,
+    canonical_quat_wxyz,
+    decode_datagram,
+    encode_datagram,
+    encode_sample,
+)
 
 __all__ = [
     "ImuSender",

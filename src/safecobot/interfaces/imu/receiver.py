@@ -103,8 +103,18 @@ class _Sensor:
 
     def stats(self) -> SensorStats:
         t = self.tracker
-        return SensorStats(self.name, self.sensor_id, self.latest, self.receive_time, self.latency, t.received,
-                           t.lost, t.reordered, t.duplicates, t.restarts)
+        return SensorStats(
+            self.name,
+            self.sensor_id,
+            self.latest,
+            self.receive_time,
+            self.latency,
+            t.received,
+            t.lost,
+            t.reordered,
+            t.duplicates,
+            t.restarts,
+        )
 
 
 class ImuReceiver:
@@ -142,9 +152,17 @@ class ImuReceiver:
     which drains the socket in a background thread; every method is safe to call from any thread.
     """
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 0, *, expected: Iterable[str] = (),
-                 norm_tol: float = NORM_TOL, window: int = WINDOW, max_pending: int = 8192,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(
+        self,
+        host: str = "127.0.0.1",
+        port: int = 0,
+        *,
+        expected: Iterable[str] = (),
+        norm_tol: float = NORM_TOL,
+        window: int = WINDOW,
+        max_pending: int = 8192,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
         expected = tuple(expected)
         if not all(isinstance(n, str) for n in expected):
             raise InputTypeError(f"expected must be sensor names (str), got {expected!r}")
@@ -200,8 +218,7 @@ class ImuReceiver:
         while True:
             with self._lock:
                 if self._thread is not None:
-                    self._arrived.wait_for(lambda: self._pending or self._closed,
-                                           max(0.0, deadline - time.monotonic()))
+                    self._arrived.wait_for(lambda: self._pending or self._closed, max(0.0, deadline - time.monotonic()))
                     return self.poll()
             out = self.poll()
             left = deadline - time.monotonic()
@@ -237,8 +254,13 @@ class ImuReceiver:
             sensors = [self._sensor_for(s) for s in datagram.samples]
         except ImuStreamError as exc:
             self.malformed += 1
-            self._warn.warning("IMU receiver on %s: dropped a malformed datagram of %d bytes (%d so far): %s",
-                               self.address, len(data), self.malformed, exc)
+            self._warn.warning(
+                "IMU receiver on %s: dropped a malformed datagram of %d bytes (%d so far): %s",
+                self.address,
+                len(data),
+                self.malformed,
+                exc,
+            )
             return
         latency = t_wall - datagram.send_time
         for sample, sensor in zip(datagram.samples, sensors):
@@ -261,9 +283,11 @@ class ImuReceiver:
             return None
         if sensor is not None and sensor.sensor_id == sid:
             return sensor
-        raise ImuStreamError(f"sensor {name!r} with id {sid} contradicts earlier samples ("
-                             + (f"{name!r} had id {sensor.sensor_id}" if sensor is not None else
-                                f"id {sid} belonged to {owner!r}") + ")")
+        raise ImuStreamError(
+            f"sensor {name!r} with id {sid} contradicts earlier samples ("
+            + (f"{name!r} had id {sensor.sensor_id}" if sensor is not None else f"id {sid} belonged to {owner!r}")
+            + ")"
+        )
 
     def _new_sensor(self, sample: ImuSample) -> _Sensor:
         sensor = self._sensors[sample.name] = _Sensor(sample.name, sample.sensor_id, self.window)
@@ -331,8 +355,10 @@ class ImuReceiver:
         if sample is None:
             raise StaleSampleError(f"no sample of IMU {sensor!r} has arrived")
         if age > max_age:
-            raise StaleSampleError(f"latest sample of IMU {sensor!r} (seq {sample.sequence}) arrived {age:.3f} s ago, "
-                                   f"more than the allowed {max_age:g} s")
+            raise StaleSampleError(
+                f"latest sample of IMU {sensor!r} (seq {sample.sequence}) arrived {age:.3f} s ago, "
+                f"more than the allowed {max_age:g} s"
+            )
         return sample
 
     # ------------------------------------------------------------------ background mode and lifetime
@@ -387,5 +413,7 @@ class ImuReceiver:
         self.close()
 
     def __repr__(self) -> str:
-        return (f"ImuReceiver(on={self.address}, sensors={list(self.sensors)}, datagrams={self.datagrams}, "
-                f"malformed={self.malformed}{', closed' if self._closed else ''})")
+        return (
+            f"ImuReceiver(on={self.address}, sensors={list(self.sensors)}, datagrams={self.datagrams}, "
+            f"malformed={self.malformed}{', closed' if self._closed else ''})"
+        )

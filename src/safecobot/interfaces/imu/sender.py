@@ -11,16 +11,28 @@ from typing import Callable, Mapping, NamedTuple, Sequence
 
 from ...errors import ImuSendError, ImuStreamError, InputTypeError
 from ._log import ThrottledLog
-from .wire import (SEQUENCE_MODULUS, THESIS_SENSOR_IDS, Frame, _frame, _int_in, encode_datagram,
-                   samples_of, sensor_name)
+from .wire import SEQUENCE_MODULUS, THESIS_SENSOR_IDS, Frame, _frame, _int_in, encode_datagram, samples_of, sensor_name
 
 log = logging.getLogger(__name__)
 
 #: errno values of a send that may succeed on the next try: no buffer space, no route for the
 #: moment, a port-unreachable report of an earlier datagram, an interrupted call.
-TRANSIENT_ERRNOS = frozenset(getattr(errno, name) for name in (
-    "EAGAIN", "EWOULDBLOCK", "ENOBUFS", "ENOMEM", "ECONNREFUSED", "EHOSTUNREACH", "ENETUNREACH", "ENETDOWN",
-    "EHOSTDOWN", "EINTR") if hasattr(errno, name))
+TRANSIENT_ERRNOS = frozenset(
+    getattr(errno, name)
+    for name in (
+        "EAGAIN",
+        "EWOULDBLOCK",
+        "ENOBUFS",
+        "ENOMEM",
+        "ECONNREFUSED",
+        "EHOSTUNREACH",
+        "ENETUNREACH",
+        "ENETDOWN",
+        "EHOSTDOWN",
+        "EINTR",
+    )
+    if hasattr(errno, name)
+)
 
 
 class Datagram(NamedTuple):
@@ -81,15 +93,25 @@ class ImuSender:
     datagram goes out, exactly as if the network had lost it.
     """
 
-    def __init__(self, host: str, port: int, *, sensor_ids: Mapping[str, int] | None = None,
-                 frame: Frame = Frame.SENSOR_REFERENCE, batch: bool = False, first_sequence: int = 0,
-                 session: int | None = None, clock: Callable[[], float] = time.time) -> None:
+    def __init__(
+        self,
+        host: str,
+        port: int,
+        *,
+        sensor_ids: Mapping[str, int] | None = None,
+        frame: Frame = Frame.SENSOR_REFERENCE,
+        batch: bool = False,
+        first_sequence: int = 0,
+        session: int | None = None,
+        clock: Callable[[], float] = time.time,
+    ) -> None:
         self.sensor_ids = _checked_ids(THESIS_SENSOR_IDS if sensor_ids is None else sensor_ids)
         self.frame = _frame(frame)
         self.batch = bool(batch)
         self.first_sequence = _int_in(first_sequence, 0, SEQUENCE_MODULUS - 1, "first_sequence")
-        self.session = int.from_bytes(os.urandom(4), "little") if session is None else \
-            _int_in(session, 0, 0xFFFFFFFF, "session")
+        self.session = (
+            int.from_bytes(os.urandom(4), "little") if session is None else _int_in(session, 0, 0xFFFFFFFF, "session")
+        )
         self.clock = clock
         family, self.address = resolve_udp(host, port)
         self._sock: socket.socket | None = socket.socket(family, socket.SOCK_DGRAM)
@@ -108,11 +130,14 @@ class ImuSender:
         try:
             return [self.sensor_ids[sensor_name(n)] for n in names]
         except KeyError as exc:
-            raise ImuStreamError(f"no sensor id for sensor {exc.args[0]!r}; pass sensor_ids= with one for each "
-                                 f"sensor (known: {dict(self.sensor_ids)})") from None
+            raise ImuStreamError(
+                f"no sensor id for sensor {exc.args[0]!r}; pass sensor_ids= with one for each "
+                f"sensor (known: {dict(self.sensor_ids)})"
+            ) from None
 
-    def pack(self, names: Sequence[str], quat_wxyz, sensor_time, *, acc=None, gyro=None,
-             frame: Frame | None = None) -> list[Datagram]:
+    def pack(
+        self, names: Sequence[str], quat_wxyz, sensor_time, *, acc=None, gyro=None, frame: Frame | None = None
+    ) -> list[Datagram]:
         """Number and encode one sample of each of k sensors, without sending.
 
         Parameters
@@ -138,14 +163,24 @@ class ImuSender:
             raise ImuStreamError(f"sensor names repeat in one call: {list(names)}")
         # Numbers are committed only once every sample is valid: a rejected call leaves no gap.
         seqs = [self.next_sequence(n) for n in names]
-        samples = samples_of(names, quat_wxyz, sensor_time, seqs, ids,
-                             frame=self.frame if frame is None else _frame(frame), acc=acc, gyro=gyro)
+        samples = samples_of(
+            names,
+            quat_wxyz,
+            sensor_time,
+            seqs,
+            ids,
+            frame=self.frame if frame is None else _frame(frame),
+            acc=acc,
+            gyro=gyro,
+        )
         for n, seq in zip(names, seqs):
             self._next[n] = (seq + 1) % SEQUENCE_MODULUS
         stamp = self.clock()
         groups = [samples] if self.batch else [[s] for s in samples]
-        return [Datagram(encode_datagram(g, session=self.session, send_time=stamp),
-                         tuple((s.name, s.sequence) for s in g)) for g in groups]
+        return [
+            Datagram(encode_datagram(g, session=self.session, send_time=stamp), tuple((s.name, s.sequence) for s in g))
+            for g in groups
+        ]
 
     def pack_reading(self, reading, *, acc=None, gyro=None) -> list[Datagram]:
         """:meth:`pack` of an ``ImuReading``-like object (``names``, ``quat_wxyz`` (k, 4), ``time`` [s])."""
@@ -169,18 +204,19 @@ class ImuSender:
         except OSError as exc:
             if exc.errno in TRANSIENT_ERRNOS:
                 self.send_errors += 1
-                self._warn.warning("IMU datagram to %s dropped: %s (%d send errors so far)",
-                                   self.address, exc, self.send_errors)
+                self._warn.warning(
+                    "IMU datagram to %s dropped: %s (%d send errors so far)", self.address, exc, self.send_errors
+                )
                 return False
             raise ImuSendError(f"sending an IMU datagram to {self.address} failed: {exc}") from exc
         self.datagrams_sent += 1
         return True
 
-    def send(self, names: Sequence[str], quat_wxyz, sensor_time, *, acc=None, gyro=None,
-             frame: Frame | None = None) -> int:
+    def send(
+        self, names: Sequence[str], quat_wxyz, sensor_time, *, acc=None, gyro=None, frame: Frame | None = None
+    ) -> int:
         """:meth:`pack` and :meth:`transmit`; returns how many datagrams went out."""
-        return sum(self.transmit(d) for d in self.pack(names, quat_wxyz, sensor_time, acc=acc, gyro=gyro,
-                                                       frame=frame))
+        return sum(self.transmit(d) for d in self.pack(names, quat_wxyz, sensor_time, acc=acc, gyro=gyro, frame=frame))
 
     def send_reading(self, reading, *, acc=None, gyro=None) -> int:
         """Send every sensor of an ``ImuReading``-like object; returns how many datagrams went out."""
@@ -188,8 +224,16 @@ class ImuSender:
 
     def send_sample(self, name: str, quat_wxyz, sensor_time: float, *, acc=None, gyro=None) -> bool:
         """Send one sample of one sensor: ``quat_wxyz`` (4,) (w, x, y, z), ``sensor_time`` [s]."""
-        return self.send((name,), [quat_wxyz], sensor_time, acc=None if acc is None else [acc],
-                         gyro=None if gyro is None else [gyro]) == 1
+        return (
+            self.send(
+                (name,),
+                [quat_wxyz],
+                sensor_time,
+                acc=None if acc is None else [acc],
+                gyro=None if gyro is None else [gyro],
+            )
+            == 1
+        )
 
     # ------------------------------------------------------------------ lifetime
     @property
@@ -210,8 +254,10 @@ class ImuSender:
 
     def __repr__(self) -> str:
         state = "closed" if self.closed else "open"
-        return (f"ImuSender(to={self.address}, session={self.session:#010x}, batch={self.batch}, {state}, "
-                f"sent={self.datagrams_sent}, send_errors={self.send_errors})")
+        return (
+            f"ImuSender(to={self.address}, session={self.session:#010x}, batch={self.batch}, {state}, "
+            f"sent={self.datagrams_sent}, send_errors={self.send_errors})"
+        )
 
 
 def _checked_ids(mapping: Mapping[str, int]) -> dict[str, int]:

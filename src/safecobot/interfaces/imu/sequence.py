@@ -69,8 +69,8 @@ class SequenceTracker:
         self.received = self.lost = self.reordered = self.duplicates = self.restarts = 0
         self.session: int | None = None
         self.newest: int | None = None
-        self._seen = 0        # bit i: newest - i arrived
-        self._covered = 0     # numbers from the session's first arrival to newest (capped at window)
+        self._seen = 0  # bit i: newest - i arrived
+        self._covered = 0  # numbers from the session's first arrival to newest (capped at window)
 
     def observe(self, session: int, sequence: int) -> Arrival:
         """Classify the arrival of ``sequence`` from sender ``session`` and update the counters."""

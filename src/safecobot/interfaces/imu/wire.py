@@ -46,8 +46,8 @@ VERSION = 1
 HEADER = struct.Struct("<4sBBHId")
 RECORD = struct.Struct("<HBBI16sd4d")
 VEC3 = struct.Struct("<3d")
-HEADER_SIZE = HEADER.size            # 20
-RECORD_SIZE = RECORD.size            # 64, without the optional channels
+HEADER_SIZE = HEADER.size  # 20
+RECORD_SIZE = RECORD.size  # 64, without the optional channels
 FLAG_ACC = 0x01
 FLAG_GYRO = 0x02
 _KNOWN_FLAGS = FLAG_ACC | FLAG_GYRO
@@ -97,8 +97,10 @@ def _frame(value, where: str = "") -> Frame:
     try:
         return _FRAMES[value]
     except (KeyError, TypeError):
-        raise ImuStreamError(f"{where + ': ' if where else ''}unknown frame tag {value!r}; known: "
-                             + ", ".join(f"{f.value} = {f.name}" for f in Frame)) from None
+        raise ImuStreamError(
+            f"{where + ': ' if where else ''}unknown frame tag {value!r}; known: "
+            + ", ".join(f"{f.value} = {f.name}" for f in Frame)
+        ) from None
 
 
 def _int_in(value, lo: int, hi: int, what: str) -> int:
@@ -177,8 +179,10 @@ def _canonical(q: list[float], norm_tol: float) -> list[float]:
     w, x, y, z = q
     n2 = w * w + x * x + y * y + z * z
     if abs(math.sqrt(n2) - 1.0) > norm_tol:
-        raise ImuStreamError(f"quaternion (w, x, y, z) = {q} has norm {math.sqrt(n2):.6g}; "
-                             f"a unit quaternion (norm 1 within {norm_tol:g}) is required")
+        raise ImuStreamError(
+            f"quaternion (w, x, y, z) = {q} has norm {math.sqrt(n2):.6g}; "
+            f"a unit quaternion (norm 1 within {norm_tol:g}) is required"
+        )
     if abs(n2 - 1.0) > _UNIT_EXACT:
         n = math.sqrt(n2)
         q = [w / n, x / n, y / n, z / n]
@@ -237,13 +241,29 @@ class ImuSample:
             put(self, "gyro", _vector(self.gyro, 3, "gyro (gx, gy, gz)"))
 
     @classmethod
-    def _trusted(cls, sensor_id: int, name: str, sequence: int, sensor_time: float, quat_wxyz: np.ndarray,
-                 frame: Frame, acc: np.ndarray | None, gyro: np.ndarray | None) -> ImuSample:
+    def _trusted(
+        cls,
+        sensor_id: int,
+        name: str,
+        sequence: int,
+        sensor_time: float,
+        quat_wxyz: np.ndarray,
+        frame: Frame,
+        acc: np.ndarray | None,
+        gyro: np.ndarray | None,
+    ) -> ImuSample:
         """A sample from fields the decoder has already checked (skips the second validation)."""
         self = object.__new__(cls)
-        for key, value in (("sensor_id", sensor_id), ("name", name), ("sequence", sequence),
-                           ("sensor_time", sensor_time), ("quat_wxyz", quat_wxyz), ("frame", frame),
-                           ("acc", acc), ("gyro", gyro)):
+        for key, value in (
+            ("sensor_id", sensor_id),
+            ("name", name),
+            ("sequence", sequence),
+            ("sensor_time", sensor_time),
+            ("quat_wxyz", quat_wxyz),
+            ("frame", frame),
+            ("acc", acc),
+            ("gyro", gyro),
+        ):
             object.__setattr__(self, key, value)
         return self
 
@@ -259,10 +279,13 @@ class ImuSample:
 
     def __repr__(self) -> str:
         q = ", ".join(f"{v:+.6f}" for v in self.quat_wxyz)
-        extra = "".join(f", {k}={getattr(self, k).round(4).tolist()}" for k in ("acc", "gyro")
-                        if getattr(self, k) is not None)
-        return (f"ImuSample({self.name!r}, id={self.sensor_id}, seq={self.sequence}, t={self.sensor_time:.6f} s, "
-                f"quat_wxyz=({q}), frame={self.frame.name}{extra})")
+        extra = "".join(
+            f", {k}={getattr(self, k).round(4).tolist()}" for k in ("acc", "gyro") if getattr(self, k) is not None
+        )
+        return (
+            f"ImuSample({self.name!r}, id={self.sensor_id}, seq={self.sequence}, t={self.sensor_time:.6f} s, "
+            f"quat_wxyz=({q}), frame={self.frame.name}{extra})"
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -315,16 +338,27 @@ def encode_datagram(samples: Iterable[ImuSample], *, session: int = 0, send_time
     _one_per_sensor(samples)
     size = HEADER_SIZE + sum(s.size for s in samples)
     if size > MAX_DATAGRAM_SIZE or len(samples) > 255:
-        raise ImuStreamError(f"{len(samples)} samples need {size} bytes, more than the {MAX_DATAGRAM_SIZE}-byte "
-                             "datagram limit (an unfragmented UDP payload); send them in several datagrams")
+        raise ImuStreamError(
+            f"{len(samples)} samples need {size} bytes, more than the {MAX_DATAGRAM_SIZE}-byte "
+            "datagram limit (an unfragmented UDP payload); send them in several datagrams"
+        )
     session = _int_in(session, 0, 0xFFFFFFFF, "session")
     stamp = finite_scalar(time.time() if send_time is None else send_time, "send time")
     out = bytearray(size)
     HEADER.pack_into(out, 0, MAGIC, VERSION, len(samples), 0, session, stamp)
     off = HEADER_SIZE
     for s in samples:
-        RECORD.pack_into(out, off, s.sensor_id, s.flags, int(s.frame), s.sequence, s.name.encode("ascii"),
-                         s.sensor_time, *s.quat_wxyz.tolist())
+        RECORD.pack_into(
+            out,
+            off,
+            s.sensor_id,
+            s.flags,
+            int(s.frame),
+            s.sequence,
+            s.name.encode("ascii"),
+            s.sensor_time,
+            *s.quat_wxyz.tolist(),
+        )
         off += RECORD_SIZE
         for v in (s.acc, s.gyro):
             if v is not None:
@@ -382,8 +416,9 @@ def decode_datagram(data, norm_tol: float = NORM_TOL) -> ImuDatagram:
         sample, off = _decode_record(data, off, i, count, norm_tol)
         samples.append(sample)
     if off != n:
-        raise ImuStreamError(f"datagram is {n} bytes but its {count} record(s) end at byte {off}: "
-                             f"{n - off} trailing bytes")
+        raise ImuStreamError(
+            f"datagram is {n} bytes but its {count} record(s) end at byte {off}: {n - off} trailing bytes"
+        )
     _one_per_sensor(samples)
     return ImuDatagram(session=session, send_time=send_time, samples=tuple(samples))
 
@@ -440,16 +475,28 @@ def _decode_name(raw: bytes, where: str) -> str:
     return text.decode("ascii")
 
 
-def samples_of(names: Sequence[str], quat_wxyz, sensor_time, sequences: Sequence[int], sensor_ids: Sequence[int], *,
-               frame: Frame = Frame.SENSOR_REFERENCE, acc=None, gyro=None) -> list[ImuSample]:
+def samples_of(
+    names: Sequence[str],
+    quat_wxyz,
+    sensor_time,
+    sequences: Sequence[int],
+    sensor_ids: Sequence[int],
+    *,
+    frame: Frame = Frame.SENSOR_REFERENCE,
+    acc=None,
+    gyro=None,
+) -> list[ImuSample]:
     """Samples of k sensors from arrays: ``quat_wxyz`` (k, 4) (w, x, y, z), ``sensor_time`` [s] scalar
     or (k,), optional ``acc`` / ``gyro`` (k, 3) [m/s^2] / [rad/s]."""
     k = len(names)
     q = np.asarray(quat_wxyz, dtype=np.float64)
     if q.shape != (k, 4):
         raise InputShapeError(f"quat_wxyz must have shape ({k}, 4) for {k} sensors, got {q.shape}")
-    t = np.broadcast_to(np.asarray(sensor_time, dtype=np.float64), (k,)) if np.ndim(sensor_time) == 0 else \
-        np.asarray(sensor_time, dtype=np.float64)
+    t = (
+        np.broadcast_to(np.asarray(sensor_time, dtype=np.float64), (k,))
+        if np.ndim(sensor_time) == 0
+        else np.asarray(sensor_time, dtype=np.float64)
+    )
     if t.shape != (k,):
         raise InputShapeError(f"sensor_time must be a number or have shape ({k},), got {t.shape}")
     extra = {}
@@ -459,5 +506,7 @@ def samples_of(names: Sequence[str], quat_wxyz, sensor_time, sequences: Sequence
             if v.shape != (k, 3):
                 raise InputShapeError(f"{key} must have shape ({k}, 3), got {v.shape}")
             extra[key] = v
-    return [ImuSample(sensor_ids[i], names[i], sequences[i], t[i], q[i], frame,
-                      **{key: v[i] for key, v in extra.items()}) for i in range(k)]
+    return [
+        ImuSample(sensor_ids[i], names[i], sequences[i], t[i], q[i], frame, **{key: v[i] for key, v in extra.items()})
+        for i in range(k)
+    ]

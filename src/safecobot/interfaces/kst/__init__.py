@@ -20,7 +20,20 @@ from .interaction import DoubleHitDetector
 from .server import KstServer
 
 __all__ = [
-    "KstClient", "KST_NAMES", "HOME_POSITION", "TRANSPORT_POSITION", "KstServer", "SunriseController", "Snapshot",
-    "Mode", "LineSplitter", "DoubleHitDetector", "DEFAULT_PORT", "DEFAULT_ROBOT_IP", "java_double",
-    "parse_java_double", "abc_from_matrix", "matrix_from_abc",
+    "KstClient",
+    "KST_NAMES",
+    "HOME_POSITION",
+    "TRANSPORT_POSITION",
+    "KstServer",
+    "SunriseController",
+    "Snapshot",
+    "Mode",
+    "LineSplitter",
+    "DoubleHitDetector",
+    "DEFAULT_PORT",
+    "DEFAULT_ROBOT_IP",
+    "java_double",
+    "parse_java_double",
+    "abc_from_matrix",
+    "matrix_from_abc",
 ]

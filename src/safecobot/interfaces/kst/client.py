@@ -38,8 +38,17 @@ import numpy as np
 from ..._checks import finite_joint_vector
 from ...control.limits import require_within_joint_limits
 from ...dynamics import christoffel, coriolis_matrix, forward_dynamics, gravity_torques, inverse_dynamics, mass_matrix
-from ...errors import (ConnectionClosedError, DeviceTimeoutError, FramingError, JointLimitError, KstNakError,
-                       KstReplyError, KstStateError, ModelError, StaleFeedbackError)
+from ...errors import (
+    ConnectionClosedError,
+    DeviceTimeoutError,
+    FramingError,
+    JointLimitError,
+    KstNakError,
+    KstReplyError,
+    KstStateError,
+    ModelError,
+    StaleFeedbackError,
+)
 from ...kinematics import inverse, jacobian, null_space_projector, tcp_pose, tcp_pose_and_jacobian
 from ...kinematics.rotations import quaternion_wxyz_from_matrix
 from ...robots import iiwa14
@@ -96,10 +105,20 @@ class KstClient:
     ``timeouts`` and ``resyncs`` the replies that did not come and the resynchronisations after them.
     """
 
-    def __init__(self, host: str = codec.DEFAULT_ROBOT_IP, port: int = codec.DEFAULT_PORT, *,
-                 model: RobotModel | None = None, timeout: float = 3.0, motion_timeout: float = 300.0,
-                 period: float = 1e-3, stale_after: float = 0.1, ack_delay: float = 0.005, nodelay: bool = True,
-                 connect: bool = True) -> None:
+    def __init__(
+        self,
+        host: str = codec.DEFAULT_ROBOT_IP,
+        port: int = codec.DEFAULT_PORT,
+        *,
+        model: RobotModel | None = None,
+        timeout: float = 3.0,
+        motion_timeout: float = 300.0,
+        period: float = 1e-3,
+        stale_after: float = 0.1,
+        ack_delay: float = 0.005,
+        nodelay: bool = True,
+        connect: bool = True,
+    ) -> None:
         if not isinstance(host, str) or not host.strip():
             raise ModelError(f"the KST host must be a non-empty host name or IP address, got {host!r}")
         if isinstance(port, bool) or not isinstance(port, (int, np.integer)) or not 1 <= port <= 65535:
@@ -107,8 +126,12 @@ class KstClient:
         self.model = iiwa14() if model is None else model
         if self.model.n != 7:
             raise ModelError(f"KST drives 7-joint robots; the model has {self.model.n} joints")
-        for name, v in (("timeout", timeout), ("motion_timeout", motion_timeout), ("period", period),
-                        ("stale_after", stale_after)):
+        for name, v in (
+            ("timeout", timeout),
+            ("motion_timeout", motion_timeout),
+            ("period", period),
+            ("stale_after", stale_after),
+        ):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ModelError(f"{name} must be a finite number > 0 s, got {v!r}")
         self.host, self.port = host, int(port)
@@ -157,8 +180,10 @@ class KstClient:
         try:
             sock = socket.create_connection((self.host, self.port), timeout=self.timeout)
         except (socket.timeout, TimeoutError):
-            raise DeviceTimeoutError(f"no KST server answered at {self.host}:{self.port} within {self.timeout} s "
-                                     "(is MatlabToolboxServer running on the pad? firewall?)") from None
+            raise DeviceTimeoutError(
+                f"no KST server answered at {self.host}:{self.port} within {self.timeout} s "
+                "(is MatlabToolboxServer running on the pad? firewall?)"
+            ) from None
         except OSError as exc:
             raise ConnectionClosedError(f"cannot connect to the KST server at {self.host}:{self.port}: {exc}") from None
         if self.nodelay:
@@ -256,8 +281,9 @@ class KstClient:
                 self._desynced = True
                 self._owed += 1  # its reply may still come: resync() discards it
                 self.timeouts += 1
-                raise DeviceTimeoutError(f"no reply to {what} within {timeout:g} s (the next request "
-                                         "resynchronises first)")
+                raise DeviceTimeoutError(
+                    f"no reply to {what} within {timeout:g} s (the next request resynchronises first)"
+                )
         return self._lines.popleft()
 
     def _completion(self, reply: str) -> bool:
@@ -278,8 +304,10 @@ class KstClient:
 
     def _ack(self, data: bytes, what: str, main_thread: bool = False) -> None:
         if self._motion is not None:
-            raise KstStateError(f"{what}: a non-blocking motion is running; its end would be indistinguishable "
-                                "from this request's 'done' (wait_motion() or is_goal_reached() first)")
+            raise KstStateError(
+                f"{what}: a non-blocking motion is running; its end would be indistinguishable "
+                "from this request's 'done' (wait_motion() or is_goal_reached() first)"
+            )
         reply = self._exchange(data, what)
         self._check_word(reply, codec.ACK, what)
         if main_thread and self.ack_delay:
@@ -343,8 +371,10 @@ class KstClient:
                 reply = self._readline(max(0.0, end - time.monotonic()) + self.timeout, "the resynchronisation probe")
             except DeviceTimeoutError:
                 self._owed = 0
-                raise DeviceTimeoutError("resynchronisation failed: the KST server does not answer "
-                                         "getJointsPositions (is it deaf? restart the app on the pad)") from None
+                raise DeviceTimeoutError(
+                    "resynchronisation failed: the KST server does not answer "
+                    "getJointsPositions (is it deaf? restart the app on the pad)"
+                ) from None
             if self._completion(reply):
                 continue
             try:
@@ -358,11 +388,15 @@ class KstClient:
     def _main_thread(self, what: str) -> None:
         """Refuse requests the server's main thread would not answer now."""
         if self._motion is not None:
-            raise KstStateError(f"{what}: the server answers it only after the running motion ends "
-                                "(use joint_positions() or streaming feedback)")
+            raise KstStateError(
+                f"{what}: the server answers it only after the running motion ends "
+                "(use joint_positions() or streaming feedback)"
+            )
         if self.mode != "idle":
-            raise KstStateError(f"{what}: the server answers it only after {self.mode} stops "
-                                "(use the send_* feedback variants or joint_positions())")
+            raise KstStateError(
+                f"{what}: the server answers it only after {self.mode} stops "
+                "(use the send_* feedback variants or joint_positions())"
+            )
 
     # ================================================================== checks
     def _joints(self, q, what: str) -> np.ndarray:
@@ -375,8 +409,10 @@ class KstClient:
         bad = np.flatnonzero(np.abs(qd) > self.model.qd_max)
         if bad.size:
             j = bad[0]
-            raise JointLimitError(f"{what}: joint {j + 1} at {qd[j]:.6g} rad/s exceeds its limit "
-                                  f"{self.model.qd_max[j]:.6g} rad/s; nothing was sent")
+            raise JointLimitError(
+                f"{what}: joint {j + 1} at {qd[j]:.6g} rad/s exceeds its limit "
+                f"{self.model.qd_max[j]:.6g} rad/s; nothing was sent"
+            )
         return qd
 
     def _reach(self) -> float:
@@ -387,15 +423,19 @@ class KstClient:
         T = _pose(T, what)
         r = float(np.linalg.norm(T[:3, 3]))
         if r > self._reach():
-            raise ModelError(f"{what}: TCP position {r:.4g} m from the base is beyond the robot's reach "
-                             f"({self._reach():.2f} m); this API takes metres, not millimetres")
+            raise ModelError(
+                f"{what}: TCP position {r:.4g} m from the base is beyond the robot's reach "
+                f"({self._reach():.2f} m); this API takes metres, not millimetres"
+            )
         return T
 
     def _speed(self, speed: float, what: str) -> float:
         speed = float(speed)
         if not (math.isfinite(speed) and 0 < speed <= MAX_CART_SPEED):
-            raise ModelError(f"{what}: Cartesian speed must lie in (0, {MAX_CART_SPEED}] m/s, got {speed} "
-                             "(this API takes m/s, not mm/s)")
+            raise ModelError(
+                f"{what}: Cartesian speed must lie in (0, {MAX_CART_SPEED}] m/s, got {speed} "
+                "(this API takes m/s, not mm/s)"
+            )
         return speed
 
     @staticmethod
@@ -419,8 +459,10 @@ class KstClient:
             bad = np.flatnonzero(step > limit)
             if bad.size:
                 j = bad[0]
-                raise JointLimitError(f"{what}: joint {j + 1} would jump {step[j]:.4g} rad in {elapsed * 1e3:.1f} ms, "
-                                      f"above its speed limit {self.model.qd_max[j]:.4g} rad/s; nothing was sent")
+                raise JointLimitError(
+                    f"{what}: joint {j + 1} would jump {step[j]:.4g} rad in {elapsed * 1e3:.1f} ms, "
+                    f"above its speed limit {self.model.qd_max[j]:.4g} rad/s; nothing was sent"
+                )
         self._last_target, self._last_target_t = q, now
 
     # ================================================================== getters
@@ -580,8 +622,11 @@ class KstClient:
         """Joint PTP to ``q`` (7,) [rad] at ``rel_vel`` (0, 1] of the joint speeds (``movePTPJointSpace``)."""
         q = self._joints(q, "PTP target")
         rel = self._rel(rel_vel, "movePTPJointSpace")
-        return self._ptp([(codec.encode_rel_vel(rel), "jRelVel", True), (codec.encode_joint_target(q), "jp", False)],
-                         codec.DO_PTP_JOINTS, wait)
+        return self._ptp(
+            [(codec.encode_rel_vel(rel), "jRelVel", True), (codec.encode_joint_target(q), "jp", False)],
+            codec.DO_PTP_JOINTS,
+            wait,
+        )
 
     def move_home(self, rel_vel: float = 0.1, wait: bool = True):
         """Joint PTP to all zeros (``movePTPHomeJointSpace``)."""
@@ -595,8 +640,11 @@ class KstClient:
         """Straight line of the TCP to pose ``T`` (4, 4) [m] at ``speed`` [m/s] (``movePTPLineEEF``)."""
         T = self._target_pose(T, "line target")
         speed = self._speed(speed, "movePTPLineEEF")
-        return self._ptp([(codec.encode_cart_speed(speed), "jRelVel", True),
-                          (codec.encode_ptp_frame(T), "cArtixanPosition", False)], codec.DO_PTP_LINE, wait)
+        return self._ptp(
+            [(codec.encode_cart_speed(speed), "jRelVel", True), (codec.encode_ptp_frame(T), "cArtixanPosition", False)],
+            codec.DO_PTP_LINE,
+            wait,
+        )
 
     def move_line_relative(self, offset, frame: str = "base", speed: float = 0.05, wait: bool = True):
         """Straight line by ``offset`` (3,) [m] in the base frame or the TCP frame ("tool"), orientation
@@ -608,18 +656,26 @@ class KstClient:
             raise ModelError(f"frame must be 'base' or 'tool', got {frame!r}")
         speed = self._speed(speed, "movePTPLineEefRel")
         trigger = codec.DO_PTP_REL_BASE if frame == "base" else codec.DO_PTP_REL_TOOL
-        return self._ptp([(codec.encode_cart_speed(speed), "jRelVel", True),
-                          (codec.encode_offset(d), "cArtixanPosition", False)], trigger, wait)
+        return self._ptp(
+            [(codec.encode_cart_speed(speed), "jRelVel", True), (codec.encode_offset(d), "cArtixanPosition", False)],
+            trigger,
+            wait,
+        )
 
     def move_circle(self, T_via, T_end, speed: float = 0.05, wait: bool = True):
         """Circular arc through ``T_via`` to ``T_end`` (positions; orientation start -> end)
         (``movePTPCirc1OrintationInter``)."""
         T_via, T_end = self._target_pose(T_via, "circle via frame"), self._target_pose(T_end, "circle end frame")
         speed = self._speed(speed, "movePTPCirc1OrintationInter")
-        return self._ptp([(codec.encode_cart_speed(speed), "jRelVel", True),
-                          (codec.encode_ptp_frame(T_via, "Circ1"), "cArtixanPositionCirc1", False),
-                          (codec.encode_ptp_frame(T_end, "Circ2"), "cArtixanPositionCirc2", False)],
-                         codec.DO_PTP_CIRCLE, wait)
+        return self._ptp(
+            [
+                (codec.encode_cart_speed(speed), "jRelVel", True),
+                (codec.encode_ptp_frame(T_via, "Circ1"), "cArtixanPositionCirc1", False),
+                (codec.encode_ptp_frame(T_end, "Circ2"), "cArtixanPositionCirc2", False),
+            ],
+            codec.DO_PTP_CIRCLE,
+            wait,
+        )
 
     def _arc(self, theta: float, centre, axis) -> tuple[np.ndarray, np.ndarray]:
         return arc_frames(self.tcp_pose(), theta, centre, axis)
@@ -691,15 +747,27 @@ class KstClient:
         False if interrupted (``movePTP_ConditionalTorque_JointSpace``)."""
         q = self._joints(q, "PTP target")
         data = codec.encode_torque_conditions("inJS", self._conditions(conditions))
-        return self._ptp([(codec.encode_rel_vel(self._rel(rel_vel, "conditional PTP")), "jRelVel", True),
-                          (codec.encode_joint_target(q), "jp", False)], data, wait)
+        return self._ptp(
+            [
+                (codec.encode_rel_vel(self._rel(rel_vel, "conditional PTP")), "jRelVel", True),
+                (codec.encode_joint_target(q), "jp", False),
+            ],
+            data,
+            wait,
+        )
 
     def move_line_conditional(self, T, speed: float, conditions, wait: bool = True):
         """Straight line that stops when a torque condition fires (``movePTP_ConditionalTorque_LineEEF``)."""
         T = self._target_pose(T, "line target")
         data = codec.encode_torque_conditions("inCS", self._conditions(conditions))
-        return self._ptp([(codec.encode_cart_speed(self._speed(speed, "conditional line")), "jRelVel", True),
-                          (codec.encode_ptp_frame(T), "cArtixanPosition", False)], data, wait)
+        return self._ptp(
+            [
+                (codec.encode_cart_speed(self._speed(speed, "conditional line")), "jRelVel", True),
+                (codec.encode_ptp_frame(T), "cArtixanPosition", False),
+            ],
+            data,
+            wait,
+        )
 
     def move_line_relative_conditional(self, offset, speed: float, conditions, wait: bool = True):
         """Relative line in the base frame that stops when a torque condition fires
@@ -719,18 +787,25 @@ class KstClient:
         T_via, T_end = self._target_pose(T_via, "circle via frame"), self._target_pose(T_end, "circle end frame")
         data = codec.encode_torque_conditions("CSCircle1", self._conditions(conditions))
         q_now = self.joint_positions()
-        return self._ptp([(codec.encode_cart_speed(self._speed(speed, "conditional circle")), "jRelVel", True),
-                          (codec.encode_joint_target(q_now), "jp", False),
-                          (codec.encode_ptp_frame(T_via, "Circ1"), "cArtixanPositionCirc1", False),
-                          (codec.encode_ptp_frame(T_end, "Circ2"), "cArtixanPositionCirc2", False)], data, wait)
+        return self._ptp(
+            [
+                (codec.encode_cart_speed(self._speed(speed, "conditional circle")), "jRelVel", True),
+                (codec.encode_joint_target(q_now), "jp", False),
+                (codec.encode_ptp_frame(T_via, "Circ1"), "cArtixanPositionCirc1", False),
+                (codec.encode_ptp_frame(T_end, "Circ2"), "cArtixanPositionCirc2", False),
+            ],
+            data,
+            wait,
+        )
 
     def move_arc_conditional(self, theta: float, centre, axis, speed: float, conditions, wait: bool = True):
         """Arc (as :meth:`move_arc`) that stops when a torque condition fires."""
         via, end = self._arc(theta, centre, axis)
         return self.move_circle_conditional(via, end, speed, conditions, wait)
 
-    def move_arc_in_plane_conditional(self, plane: str, theta: float, centre, speed: float, conditions,
-                                      wait: bool = True):
+    def move_arc_in_plane_conditional(
+        self, plane: str, theta: float, centre, speed: float, conditions, wait: bool = True
+    ):
         """Arc in a base plane (as :meth:`move_arc_in_plane`) that stops when a torque condition fires."""
         via, end = self._plane_arc(plane, theta, centre)
         return self.move_circle_conditional(via, end, speed, conditions, wait)
@@ -759,8 +834,9 @@ class KstClient:
         """Enter joint-velocity mode (``realTime_startVelControlJoints``)."""
         self._start(codec.START_VELOCITY, "velocity", "stVelDcJoint_")
 
-    def start_impedance(self, tool_mass: float, tool_com, c_trans: float = 900.0, c_rot: float = 80.0,
-                        c_null: float = 50.0) -> None:
+    def start_impedance(
+        self, tool_mass: float, tool_com, c_trans: float = 900.0, c_rot: float = 80.0, c_null: float = 50.0
+    ) -> None:
         """Enter SmartServo Cartesian impedance mode (``realTime_startImpedanceJoints``): tool mass [kg], its
         centre of mass (3,) [m, flange frame], translational [N/m], rotational [N m/rad] and null-space
         stiffness. Sent with the server's spelling ``startSmartImpedneceJoints``."""
@@ -768,10 +844,13 @@ class KstClient:
         if not (math.isfinite(mass) and 0 <= mass < 10.0):
             raise ModelError(f"tool mass must lie in [0, 10) kg (Sunrise's load validation), got {tool_mass}")
         if not (0 <= c_trans <= 5000 and 0 <= c_rot <= 300 and c_null >= 0):
-            raise ModelError(f"stiffness out of range: translation 0..5000 N/m, rotation 0..300 N m/rad, null space "
-                             f">= 0; got {c_trans}, {c_rot}, {c_null}")
-        self._start(codec.encode_impedance(mass, tool_com, c_trans, c_rot, c_null), "impedance",
-                    "startSmartImpedneceJoints")
+            raise ModelError(
+                f"stiffness out of range: translation 0..5000 N/m, rotation 0..300 N m/rad, null space "
+                f">= 0; got {c_trans}, {c_rot}, {c_null}"
+            )
+        self._start(
+            codec.encode_impedance(mass, tool_com, c_trans, c_rot, c_null), "impedance", "startSmartImpedneceJoints"
+        )
 
     def stop_servo(self) -> None:
         """Leave any servo mode (``stopDirectServoJoints``); in impedance mode both ``done`` are read."""
@@ -871,8 +950,10 @@ class KstClient:
             raise StaleFeedbackError("no joint feedback received yet")
         age = time.monotonic() - self._feedback_t
         if age > self.stale_after:
-            raise StaleFeedbackError(f"the newest joint feedback is {age * 1e3:.0f} ms old (limit "
-                                     f"{self.stale_after * 1e3:.0f} ms): the stream stalled")
+            raise StaleFeedbackError(
+                f"the newest joint feedback is {age * 1e3:.0f} ms old (limit "
+                f"{self.stale_after * 1e3:.0f} ms): the stream stalled"
+            )
         return self._q_hist[-1][1].copy()
 
     def joint_velocities(self) -> np.ndarray:
@@ -1003,8 +1084,14 @@ class KstClient:
         """Default event of :meth:`wait_double_hit` (KST ``eventFunctionAtDoubleHit``): logs it."""
         log.info("double hit detected at the end-effector")
 
-    def wait_double_hit(self, callback=None, axis: int = 2, timeout: float | None = None,
-                        detector: DoubleHitDetector | None = None, poll: float = 0.005) -> bool:
+    def wait_double_hit(
+        self,
+        callback=None,
+        axis: int = 2,
+        timeout: float | None = None,
+        detector: DoubleHitDetector | None = None,
+        poll: float = 0.005,
+    ) -> bool:
         """Poll the TCP force until the operator taps the tool twice along ``axis`` (0, 1, 2 = TCP x, y, z),
         then call ``callback`` (default :meth:`event_at_double_hit`). Returns False on ``timeout`` [s]
         (``performEventFunctionAtDoubleHit``)."""
@@ -1020,8 +1107,16 @@ class KstClient:
             time.sleep(poll)
         return False
 
-    def move_line_wait_double_hit(self, T, speed: float = 0.05, torque_limit: float = 10.0, conditions=None,
-                                  axis: int = 2, max_interruptions: int = 10, timeout: float | None = None) -> bool:
+    def move_line_wait_double_hit(
+        self,
+        T,
+        speed: float = 0.05,
+        torque_limit: float = 10.0,
+        conditions=None,
+        axis: int = 2,
+        max_interruptions: int = 10,
+        timeout: float | None = None,
+    ) -> bool:
         """Line that stops on contact (external torque beyond ``torque_limit`` N m on any joint, or
         ``conditions``), waits until the contact is released and the operator taps the tool twice along
         ``axis``, and goes on once the second tap is released too (a motion resumed under the hand
@@ -1037,10 +1132,13 @@ class KstClient:
                 return True
             det = DoubleHitDetector(baseline=baseline)
             deadline = None if timeout is None else time.monotonic() + timeout
-            if not (self._released(axis, baseline, 0.5 * det.threshold, deadline)
-                    and self.wait_double_hit(axis=axis, detector=det,
-                                             timeout=None if deadline is None else max(0.0, deadline - time.monotonic()))
-                    and self._released(axis, baseline, 0.5 * det.threshold, deadline)):
+            if not (
+                self._released(axis, baseline, 0.5 * det.threshold, deadline)
+                and self.wait_double_hit(
+                    axis=axis, detector=det, timeout=None if deadline is None else max(0.0, deadline - time.monotonic())
+                )
+                and self._released(axis, baseline, 0.5 * det.threshold, deadline)
+            ):
                 return False
         return False
 
@@ -1091,92 +1189,141 @@ def _fb(name: str, feedback: str):
 def _setter(output, on: bool):
     def f(self):
         self.set_output(output, on)
+
     return f
 
 
 def _pin(n: int):
     def f(self):
         return self.input_pin(n)
+
     return f
 
 
 _ALIASES = {
     # networking
-    "net_establishConnection": "connect", "netEstablishConnection": "connect",
-    "net_turnOffServer": "close", "netTurnOffServer": "close",
-    "net_pingIIWA": "ping", "net_updateDelay": "update_delay",
+    "net_establishConnection": "connect",
+    "netEstablishConnection": "connect",
+    "net_turnOffServer": "close",
+    "netTurnOffServer": "close",
+    "net_pingIIWA": "ping",
+    "net_updateDelay": "update_delay",
     # soft real-time
-    "realTime_startDirectServoJoints": "start_joint_servo", "realTime_stopDirectServoJoints": "stop_servo",
-    "realTime_startDirectServoCartesian": "start_cartesian_servo", "realTime_stopDirectServoCartesian": "stop_servo",
-    "realTime_startVelControlJoints": "start_velocity_control", "realTime_stopVelControlJoints": "stop_servo",
-    "realTime_startImpedanceJoints": "start_impedance", "realTime_stopImpedanceJoints": "stop_servo",
+    "realTime_startDirectServoJoints": "start_joint_servo",
+    "realTime_stopDirectServoJoints": "stop_servo",
+    "realTime_startDirectServoCartesian": "start_cartesian_servo",
+    "realTime_stopDirectServoCartesian": "stop_servo",
+    "realTime_startVelControlJoints": "start_velocity_control",
+    "realTime_stopVelControlJoints": "stop_servo",
+    "realTime_startImpedanceJoints": "start_impedance",
+    "realTime_stopImpedanceJoints": "stop_servo",
     "realTime_moveOnPathInJointSpace": "stream_joint_path",
-    "sendJointsPositions": "send_joint_positions", "sendEEfPosition": "send_pose",
+    "sendJointsPositions": "send_joint_positions",
+    "sendEEfPosition": "send_pose",
     "sendJointsVelocities": "send_joint_velocities",
     # PTP
-    "movePTPJointSpace": "move_joints", "movePTPHomeJointSpace": "move_home",
-    "movePTPTransportPositionJointSpace": "move_transport", "movePTPLineEEF": "move_line",
-    "movePTPCirc1OrintationInter": "move_circle", "movePTPCirc1OrientationInterpolation": "move_circle",
-    "movePTPArc_AC": "move_arc", "nonBlocking_isGoalReached": "is_goal_reached",
+    "movePTPJointSpace": "move_joints",
+    "movePTPHomeJointSpace": "move_home",
+    "movePTPTransportPositionJointSpace": "move_transport",
+    "movePTPLineEEF": "move_line",
+    "movePTPCirc1OrintationInter": "move_circle",
+    "movePTPCirc1OrientationInterpolation": "move_circle",
+    "movePTPArc_AC": "move_arc",
+    "nonBlocking_isGoalReached": "is_goal_reached",
     "movePTP_ConditionalTorque_JointSpace": "move_joints_conditional",
     "movePTP_ConditionalTorque_LineEEF": "move_line_conditional",
     "movePTP_ConditionalTorque_LineEefRelBase": "move_line_relative_conditional",
     "movePTP_ConditionalTorque_Circ1OrientationInterpolation": "move_circle_conditional",
     "movePTP_ConditionalTorque_Arc_AC": "move_arc_conditional",
     # getters
-    "getJointsPos": "joint_positions", "getEEFPos": "tcp_pose", "getEEF_Force": "tcp_force",
-    "getEEF_Moment": "tcp_moment", "getEEFCartesianPosition": "tcp_position",
-    "getEEFCartizianPosition": "tcp_position", "getEEFCartesianOrientation": "tcp_rotation",
-    "getEEFCartizianOrientation": "tcp_rotation", "getEEFOrientationR": "tcp_rotation",
-    "getEEFOrientationQuat": "tcp_quaternion_wxyz", "getJointsExternalTorques": "external_torques",
-    "getJointsMeasuredTorques": "measured_torques", "getMeasuredTorqueAtJoint": "measured_torque_at_joint",
+    "getJointsPos": "joint_positions",
+    "getEEFPos": "tcp_pose",
+    "getEEF_Force": "tcp_force",
+    "getEEF_Moment": "tcp_moment",
+    "getEEFCartesianPosition": "tcp_position",
+    "getEEFCartizianPosition": "tcp_position",
+    "getEEFCartesianOrientation": "tcp_rotation",
+    "getEEFCartizianOrientation": "tcp_rotation",
+    "getEEFOrientationR": "tcp_rotation",
+    "getEEFOrientationQuat": "tcp_quaternion_wxyz",
+    "getJointsExternalTorques": "external_torques",
+    "getJointsMeasuredTorques": "measured_torques",
+    "getMeasuredTorqueAtJoint": "measured_torque_at_joint",
     "getExternalTorqueAtJoint": "external_torque_at_joint",
     # general purpose (thesis / MATLAB spellings)
-    "directKinematics": "gen_DirectKinematics", "gen_partialJacobeian": "gen_partialJacobian",
+    "directKinematics": "gen_DirectKinematics",
+    "gen_partialJacobeian": "gen_partialJacobian",
     "gen_partialJacobean": "gen_partialJacobian",
     # physical interaction
-    "startHandGuiding": "start_hand_guiding", "startPreciseHandGuiding": "start_precise_hand_guiding",
+    "startHandGuiding": "start_hand_guiding",
+    "startPreciseHandGuiding": "start_precise_hand_guiding",
     "preciseHandGuiding": "start_precise_hand_guiding",
-    "performEventFunctionAtDoubleHit": "wait_double_hit", "eventFunctionAtDoubleHit": "event_at_double_hit",
+    "performEventFunctionAtDoubleHit": "wait_double_hit",
+    "eventFunctionAtDoubleHit": "event_at_double_hit",
     "moveWaitForDTWhenInterrupted": "move_line_wait_double_hit",
 }
 for _alias, _target in _ALIASES.items():
     setattr(KstClient, _alias, getattr(KstClient, _target))
 
-for _alias, _target in {"nonBlocking_movePTPJointSpace": "move_joints", "nonBlocking_movePTPHomeJointSpace": "move_home",
-                        "nonBlocking_movePTPTransportPositionJointSpace": "move_transport",
-                        "nonBlocking_movePTPLineEEF": "move_line", "nonBlocking_movePTPArc_AC": "move_arc",
-                        "nonBlocking_movePTPCirc1OrientationInterpolation": "move_circle"}.items():
+for _alias, _target in {
+    "nonBlocking_movePTPJointSpace": "move_joints",
+    "nonBlocking_movePTPHomeJointSpace": "move_home",
+    "nonBlocking_movePTPTransportPositionJointSpace": "move_transport",
+    "nonBlocking_movePTPLineEEF": "move_line",
+    "nonBlocking_movePTPArc_AC": "move_arc",
+    "nonBlocking_movePTPCirc1OrientationInterpolation": "move_circle",
+}.items():
     setattr(KstClient, _alias, _nb(_target))
 
 for _p in ("XY", "XZ", "YZ"):
     setattr(KstClient, f"movePTPArc{_p}_AC", _plane("move_arc_in_plane", _p.lower()))
     setattr(KstClient, f"nonBlocking_movePTPArc{_p}_AC", _plane("move_arc_in_plane", _p.lower(), True))
     setattr(KstClient, f"movePTP_ConditionalTorque_Arc{_p}_AC", _plane("move_arc_in_plane_conditional", _p.lower()))
-    setattr(KstClient, f"movePTPEllipse{_p}",
-            (lambda plane: lambda self, semi_axes, speed=0.05: self.move_ellipse(semi_axes, plane, speed))(_p.lower()))
+    setattr(
+        KstClient,
+        f"movePTPEllipse{_p}",
+        (lambda plane: lambda self, semi_axes, speed=0.05: self.move_ellipse(semi_axes, plane, speed))(_p.lower()),
+    )
 
 KstClient.movePTPLineEefRelBase = lambda self, offset, speed=0.05, wait=True: self.move_line_relative(
-    offset, "base", speed, wait)
+    offset, "base", speed, wait
+)
 KstClient.movePTPLineEefRelEef = lambda self, offset, speed=0.05, wait=True: self.move_line_relative(
-    offset, "tool", speed, wait)
-KstClient.movePTP_ConditionalTorque_HomeJointSpace = lambda self, rel_vel, conditions: \
-    self.move_joints_conditional(HOME_POSITION, rel_vel, conditions)
-KstClient.movePTP_ConditionalTorque_TransportPositionJointSpace = lambda self, rel_vel, conditions: \
+    offset, "tool", speed, wait
+)
+KstClient.movePTP_ConditionalTorque_HomeJointSpace = lambda self, rel_vel, conditions: self.move_joints_conditional(
+    HOME_POSITION, rel_vel, conditions
+)
+KstClient.movePTP_ConditionalTorque_TransportPositionJointSpace = lambda self, rel_vel, conditions: (
     self.move_joints_conditional(TRANSPORT_POSITION, rel_vel, conditions)
+)
 
-for _alias, _fbk in {"sendJointsPositionsGetMTorque": "measured_torques", "sendJointsPositionsMTorque": "measured_torques",
-                     "sendJointsPositionsGetExTorque": "external_torques", "sendJointsPositionsExTorque": "external_torques",
-                     "sendJointsPositionsGetActualJpos": "joints", "sendJointsPositionsGetActualEEFpos": "pose",
-                     "sendJointsPositionsGetEEF_Force_rel_EEF": "force"}.items():
+for _alias, _fbk in {
+    "sendJointsPositionsGetMTorque": "measured_torques",
+    "sendJointsPositionsMTorque": "measured_torques",
+    "sendJointsPositionsGetExTorque": "external_torques",
+    "sendJointsPositionsExTorque": "external_torques",
+    "sendJointsPositionsGetActualJpos": "joints",
+    "sendJointsPositionsGetActualEEFpos": "pose",
+    "sendJointsPositionsGetEEF_Force_rel_EEF": "force",
+}.items():
     setattr(KstClient, _alias, _fb("send_joint_positions", _fbk))
-for _alias, _fbk in {"sendEEfPositionGetMTorque": "measured_torques", "sendEEfPositionMTorque": "measured_torques",
-                     "sendEEfPositionGetExTorque": "external_torques", "sendEEfPositionExTorque": "external_torques",
-                     "sendEEfPositionGetActualJpos": "joints", "sendEEfPositionGetActualEEFpos": "pose",
-                     "sendEEfPositionGetEEF_Force_rel_EEF": "force"}.items():
+for _alias, _fbk in {
+    "sendEEfPositionGetMTorque": "measured_torques",
+    "sendEEfPositionMTorque": "measured_torques",
+    "sendEEfPositionGetExTorque": "external_torques",
+    "sendEEfPositionExTorque": "external_torques",
+    "sendEEfPositionGetActualJpos": "joints",
+    "sendEEfPositionGetActualEEFpos": "pose",
+    "sendEEfPositionGetEEF_Force_rel_EEF": "force",
+}.items():
     setattr(KstClient, _alias, _fb("send_pose", _fbk))
-for _alias, _fbk in {"sendJointsVelocitiesExTorques": "external_torques", "sendJointsVelocitiesMTorques": "measured_torques",
-                     "sendJointsVelocitiesGetActualJpos": "joints", "sendJointsVelocitiesGetActualEEfPos": "pose"}.items():
+for _alias, _fbk in {
+    "sendJointsVelocitiesExTorques": "external_torques",
+    "sendJointsVelocitiesMTorques": "measured_torques",
+    "sendJointsVelocitiesGetActualJpos": "joints",
+    "sendJointsVelocitiesGetActualEEfPos": "pose",
+}.items():
     setattr(KstClient, _alias, _fb("send_joint_velocities", _fbk))
 for _o in ("blue", 1, 2, 11, 12):
     _n = "Blue" if _o == "blue" else f"Pin{_o}"

@@ -77,8 +77,10 @@ def parse_java_double(token: str) -> float:
     t = token.strip(" \t\r\n\x0b\x0c\x00")
     if not _JAVA_DOUBLE.fullmatch(t):
         shown = t if len(t) <= 40 else t[:40] + "..."
-        raise ProtocolError(f"{shown!r} is not a number in Java's Double.parseDouble syntax "
-                            "(e.g. 0.5, -1.5E-3, 1e-05; not nan, inf or 1,5)")
+        raise ProtocolError(
+            f"{shown!r} is not a number in Java's Double.parseDouble syntax "
+            "(e.g. 0.5, -1.5E-3, 1e-05; not nan, inf or 1,5)"
+        )
     if t[-1] in "fFdD" and not t.endswith("Infinity"):
         t = t[:-1]
     return float(t.replace("Infinity", "inf"))
@@ -128,10 +130,11 @@ def _pose(T, what: str) -> np.ndarray:
     if not np.isfinite(T).all():
         raise NonFiniteError(f"{what} holds NaN or infinity")
     R = T[:3, :3]
-    if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0 or not np.allclose(
-            T[3], (0, 0, 0, 1)):
-        raise InputShapeError(f"{what} must be a homogeneous transform with a proper rotation (orthonormal, "
-                              "det +1) and last row (0, 0, 0, 1)")
+    if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0 or not np.allclose(T[3], (0, 0, 0, 1)):
+        raise InputShapeError(
+            f"{what} must be a homogeneous transform with a proper rotation (orthonormal, "
+            "det +1) and last row (0, 0, 0, 1)"
+        )
     return T
 
 
@@ -177,18 +180,44 @@ def encode(name: str, values=(), trailing: bool = True) -> bytes:
 
 
 #: Joint-target prefixes by feedback (spec §3.6): the reply each one gets.
-JOINT_PREFIX = {"ack": "jp", "external_torques": "jpExT", "measured_torques": "jpMT", "pose": "jpEEfP",
-                "joints": "jpJP", "force": "jpEEfFrelEEF", "none": "jf"}
+JOINT_PREFIX = {
+    "ack": "jp",
+    "external_torques": "jpExT",
+    "measured_torques": "jpMT",
+    "pose": "jpEEfP",
+    "joints": "jpJP",
+    "force": "jpEEfFrelEEF",
+    "none": "jf",
+}
 #: Cartesian-target prefixes by feedback; "ack" uses ``DcSeCarJP`` (the server has no acknowledged plain
 #: variant: ``DcSeCarW_`` is unhandled and ``DcSeCar_`` is never answered) and drops the joints.
-CARTESIAN_PREFIX = {"ack": "DcSeCarJP", "external_torques": "DcSeCarExT", "measured_torques": "DcSeCarMT",
-                    "pose": "DcSeCarEEfP", "joints": "DcSeCarJP", "force": "DcSeCarEEfFrelEEF", "none": "DcSeCar"}
+CARTESIAN_PREFIX = {
+    "ack": "DcSeCarJP",
+    "external_torques": "DcSeCarExT",
+    "measured_torques": "DcSeCarMT",
+    "pose": "DcSeCarEEfP",
+    "joints": "DcSeCarJP",
+    "force": "DcSeCarEEfFrelEEF",
+    "none": "DcSeCar",
+}
 #: Joint-velocity prefixes by feedback (the server has no force variant in velocity mode).
-VELOCITY_PREFIX = {"ack": "velJDC", "external_torques": "velJDCExT", "measured_torques": "velJDCMT",
-                   "pose": "velJDCEEfP", "joints": "velJDCJP"}
+VELOCITY_PREFIX = {
+    "ack": "velJDC",
+    "external_torques": "velJDCExT",
+    "measured_torques": "velJDCMT",
+    "pose": "velJDCEEfP",
+    "joints": "velJDCJP",
+}
 #: Values in the reply of each feedback kind (None: ``done``; 0: no reply at all).
-FEEDBACK_SIZE = {"ack": None, "external_torques": 7, "measured_torques": 7, "pose": 6, "joints": 7, "force": 3,
-                 "none": 0}
+FEEDBACK_SIZE = {
+    "ack": None,
+    "external_torques": 7,
+    "measured_torques": 7,
+    "pose": 6,
+    "joints": 7,
+    "force": 3,
+    "none": 0,
+}
 
 
 def encode_joint_target(q, feedback: str = "ack") -> bytes:
@@ -384,19 +413,36 @@ COMMANDS: dict[str, tuple[str, int | None]] = {
     **{p: ("B", 7) for p in ("jp", "jpExT", "jpMT", "jpEEfP", "jpJP", "jpEEfFrelEEF", "jf")},
     **{p: ("B", 7) for p in ("velJDC", "velJDCExT", "velJDCMT", "velJDCEEfP", "velJDCJP")},
     **{p: ("B", 6) for p in ("cArtixanPosition", "cArtixanPositionCirc1", "cArtixanPositionCirc2")},
-    **{p: ("B", 6) for p in ("DcSeCar", "DcSeCarExT", "DcSeCarMT", "DcSeCarEEfP", "DcSeCarJP",
-                             "DcSeCarEEfFrelEEF", "DcSeCarW")},
-    "stopDirectServoJoints": ("B", 0), "getJointsPositions": ("B", 0), "end": ("B", None),
-    "blueOn": ("B", 0), "blueOff": ("B", 0),
+    **{
+        p: ("B", 6)
+        for p in ("DcSeCar", "DcSeCarExT", "DcSeCarMT", "DcSeCarEEfP", "DcSeCarJP", "DcSeCarEEfFrelEEF", "DcSeCarW")
+    },
+    "stopDirectServoJoints": ("B", 0),
+    "getJointsPositions": ("B", 0),
+    "end": ("B", None),
+    "blueOn": ("B", 0),
+    "blueOff": ("B", 0),
     **{f"pin{p}{s}": ("B", 0) for p in OUTPUT_PINS for s in ("on", "off")},
     **{f"getPin{p}": ("B", 0) for p in INPUT_PINS},
-    "TFtrans": ("M", None), "startDirectServoJoints": ("M", 0), "stDcEEf": ("M", 0), "stVelDcJoint": ("M", 0),
-    "startSmartImpedneceJoints": ("M", None), "startSmartImpedanceJoints": ("M", None),
-    "handGuiding": ("M", 0), "preciseHandGuiding1": ("M", 4), "preciseHandGuiding2": ("M", 4),
-    "doPTPinJS": ("M", 0), "doPTPinCS": ("M", 0), "doPTPinCSRelBase": ("M", 0), "doPTPinCSRelEEF": ("M", 0),
+    "TFtrans": ("M", None),
+    "startDirectServoJoints": ("M", 0),
+    "stDcEEf": ("M", 0),
+    "stVelDcJoint": ("M", 0),
+    "startSmartImpedneceJoints": ("M", None),
+    "startSmartImpedanceJoints": ("M", None),
+    "handGuiding": ("M", 0),
+    "preciseHandGuiding1": ("M", 4),
+    "preciseHandGuiding2": ("M", 4),
+    "doPTPinJS": ("M", 0),
+    "doPTPinCS": ("M", 0),
+    "doPTPinCSRelBase": ("M", 0),
+    "doPTPinCSRelEEF": ("M", 0),
     "doPTPinCSCircle1": ("M", 0),
-    "doPTP!inJS": ("M", None), "doPTP!inCS": ("M", None), "doPTP!inCSRelBase": ("M", None),
-    "doPTP!CSCircle1": ("M", None), "doPTP!inCSCircle1": ("M", None),
+    "doPTP!inJS": ("M", None),
+    "doPTP!inCS": ("M", None),
+    "doPTP!inCSRelBase": ("M", None),
+    "doPTP!CSCircle1": ("M", None),
+    "doPTP!inCSCircle1": ("M", None),
     "jRelVel": ("M", 1),
     **{w: ("M", 0) for w in WHOLE_LINE},
 }
@@ -464,12 +510,48 @@ def parse_command(text: str) -> Command:
 
 
 __all__ = [
-    "DEFAULT_PORT", "DEFAULT_ROBOT_IP", "ACK", "NAK", "INTERRUPTED", "MM_PER_M",
-    "java_double", "parse_java_double", "matrix_from_abc", "abc_from_matrix", "wire_from_pose", "pose_from_wire",
-    "encode", "encode_joint_target", "encode_cartesian_target", "encode_joint_velocities", "encode_ptp_frame",
-    "encode_offset", "encode_rel_vel", "encode_cart_speed", "encode_tool", "encode_torque_conditions",
-    "encode_impedance", "encode_precise_hand_guiding", "encode_get_pin", "encode_set_output", "line",
-    "JOINT_PREFIX", "CARTESIAN_PREFIX", "VELOCITY_PREFIX", "FEEDBACK_SIZE", "INPUT_PINS", "OUTPUT_PINS",
-    "reply_kind", "parse_values", "parse_joint_reply", "parse_pose_reply", "parse_pin_reply",
-    "format_values", "format_pose", "Command", "parse_command", "COMMANDS", "WHOLE_LINE",
+    "DEFAULT_PORT",
+    "DEFAULT_ROBOT_IP",
+    "ACK",
+    "NAK",
+    "INTERRUPTED",
+    "MM_PER_M",
+    "java_double",
+    "parse_java_double",
+    "matrix_from_abc",
+    "abc_from_matrix",
+    "wire_from_pose",
+    "pose_from_wire",
+    "encode",
+    "encode_joint_target",
+    "encode_cartesian_target",
+    "encode_joint_velocities",
+    "encode_ptp_frame",
+    "encode_offset",
+    "encode_rel_vel",
+    "encode_cart_speed",
+    "encode_tool",
+    "encode_torque_conditions",
+    "encode_impedance",
+    "encode_precise_hand_guiding",
+    "encode_get_pin",
+    "encode_set_output",
+    "line",
+    "JOINT_PREFIX",
+    "CARTESIAN_PREFIX",
+    "VELOCITY_PREFIX",
+    "FEEDBACK_SIZE",
+    "INPUT_PINS",
+    "OUTPUT_PINS",
+    "reply_kind",
+    "parse_values",
+    "parse_joint_reply",
+    "parse_pose_reply",
+    "parse_pin_reply",
+    "format_values",
+    "format_pose",
+    "Command",
+    "parse_command",
+    "COMMANDS",
+    "WHOLE_LINE",
 ]

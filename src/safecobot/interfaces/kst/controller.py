@@ -205,8 +205,9 @@ class SunriseController:
         bad = np.flatnonzero(np.abs(qd) > self.model.qd_max)
         if bad.size:
             j = bad[0]
-            raise JointLimitError(f"joint velocity: joint {j + 1} at {qd[j]:.6g} rad/s exceeds its limit "
-                                  f"{self.model.qd_max[j]:.6g} rad/s")
+            raise JointLimitError(
+                f"joint velocity: joint {j + 1} at {qd[j]:.6g} rad/s exceeds its limit {self.model.qd_max[j]:.6g} rad/s"
+            )
         with self._lock:
             self.joint_velocity = qd.copy()
 
@@ -264,8 +265,9 @@ class SunriseController:
             if stop.is_set():
                 return
 
-    def run(self, traj: Trajectory, conditions=(), check_reached: bool = False,
-            stop: threading.Event | None = None) -> tuple[MotionResult, str]:
+    def run(
+        self, traj: Trajectory, conditions=(), check_reached: bool = False, stop: threading.Event | None = None
+    ) -> tuple[MotionResult, str]:
         """Play ``traj`` (blocking) and return (result, message).
 
         ``conditions`` are (joint index 0-based, min, max) ranges of the external joint torque [N m];
@@ -360,7 +362,7 @@ class SunriseController:
             t = (self._cycle + 1) * dt - m.t0
             if m.conditions and not m.stopping and self._condition_fired(m):
                 qd = (self._cmd - self._cmd_prev) / dt
-                qdd = (self._cmd - 2 * self._cmd_prev + self._cmd_prev2) / dt ** 2
+                qdd = (self._cmd - 2 * self._cmd_prev + self._cmd_prev2) / dt**2
                 m.traj = plan_stop(self.model, self._cmd, qd, qdd)
                 m.t0 = self._cycle * dt
                 m.stopping = True
@@ -369,7 +371,7 @@ class SunriseController:
         if mode is Mode.SERVO_JOINTS:
             dj = self.joint_target - self._cmd
             if self.limiter == "lts":
-                dj = np.sign(dj) * LIMITER_CAP * (1.0 - np.exp(-(dj / LIMITER_WIDTH) ** 2))
+                dj = np.sign(dj) * LIMITER_CAP * (1.0 - np.exp(-((dj / LIMITER_WIDTH) ** 2)))
             return self._cmd + dj
         if mode is Mode.IMPEDANCE:
             if self._cycle % max(1, round(IMPEDANCE_PERIOD / dt)) == 0:
@@ -407,8 +409,9 @@ class SunriseController:
         tau = self._snapshot.tau_external
         for j, lo, hi in m.conditions:
             if not lo <= tau[j] <= hi:
-                log.info("torque condition fired: joint %d external torque %.3f N m outside [%g, %g]",
-                         j + 1, tau[j], lo, hi)
+                log.info(
+                    "torque condition fired: joint %d external torque %.3f N m outside [%g, %g]", j + 1, tau[j], lo, hi
+                )
                 return True
         return False
 
@@ -425,8 +428,7 @@ class SunriseController:
             err = float(np.max(np.abs(self._snapshot.q - m.traj.target)))
             if err > JOINT_REACHED_TOL and t < m.traj.duration + SETTLE_TIME:
                 return  # let the servo settle
-            result = (MotionResult.INTERRUPTED if m.check_reached and err > JOINT_REACHED_TOL
-                      else MotionResult.DONE)
+            result = MotionResult.INTERRUPTED if m.check_reached and err > JOINT_REACHED_TOL else MotionResult.DONE
         m.result = result
         self._motion = None
         self.mode = Mode.IDLE
@@ -436,9 +438,15 @@ class SunriseController:
         r = self.robot
         q = np.asarray(r.joint_positions(), dtype=float)
         T, J = tcp_pose_and_jacobian(self.kin_model, q)
-        return Snapshot(float(r.time()), q, np.asarray(r.joint_velocities(), dtype=float),
-                        np.asarray(r.measured_torques(), dtype=float), np.asarray(r.external_torques(), dtype=float),
-                        T, J)
+        return Snapshot(
+            float(r.time()),
+            q,
+            np.asarray(r.joint_velocities(), dtype=float),
+            np.asarray(r.measured_torques(), dtype=float),
+            np.asarray(r.external_torques(), dtype=float),
+            T,
+            J,
+        )
 
 
 __all__ = ["SunriseController", "Snapshot", "Mode", "MotionResult", "LIMITER_CAP", "LIMITER_WIDTH"]

@@ -70,16 +70,23 @@ class LineSplitter:
             if self._skipping:
                 self._skipping = False
             elif end - start > self.max_line:
-                out.append(FramingError(f"line of {end - start} bytes is longer than the limit of {self.max_line}; "
-                                        "dropped", "oversized"))
+                out.append(
+                    FramingError(
+                        f"line of {end - start} bytes is longer than the limit of {self.max_line}; dropped", "oversized"
+                    )
+                )
             else:
                 out.append(bytes(buf[start:end]).decode("ascii", errors="replace"))
             start = end + width
         del buf[:start]
         if len(buf) > self.max_line and not (len(buf) == self.max_line + 1 and buf[-1] == 0x0D):
             if not self._skipping:
-                out.append(FramingError(f"more than {self.max_line} bytes without a line end; dropped up to "
-                                        "the next line end", "oversized"))
+                out.append(
+                    FramingError(
+                        f"more than {self.max_line} bytes without a line end; dropped up to the next line end",
+                        "oversized",
+                    )
+                )
             self._skipping = True
             keep_cr = buf[-1] == 0x0D
             buf.clear()

@@ -55,9 +55,11 @@ class DoubleHitDetector:
 
     def __post_init__(self) -> None:
         if not (self.threshold > 0 and self.window > self.min_gap >= 0 and self.tau >= 0 and self.calibration >= 1):
-            raise ModelError("DoubleHitDetector needs threshold > 0 N, window > min_gap >= 0 s, tau >= 0 s and "
-                             f"calibration >= 1 sample; got {self.threshold}, {self.window}, {self.min_gap}, "
-                             f"{self.tau}, {self.calibration}")
+            raise ModelError(
+                "DoubleHitDetector needs threshold > 0 N, window > min_gap >= 0 s, tau >= 0 s and "
+                f"calibration >= 1 sample; got {self.threshold}, {self.window}, {self.min_gap}, "
+                f"{self.tau}, {self.calibration}"
+            )
         if self.baseline is not None:
             if not math.isfinite(self.baseline):
                 raise NonFiniteError(f"baseline must be finite, got {self.baseline}")
@@ -83,7 +85,7 @@ class DoubleHitDetector:
         if self._offset is None:
             w = self._window
             w.append(self._filtered)
-            del w[:-self.calibration]
+            del w[: -self.calibration]
             if len(w) == self.calibration and max(w) - min(w) < 0.5 * self.threshold:
                 self._offset = sum(w) / len(w)
             return False

@@ -96,8 +96,9 @@ def _check_within_limits(model: RobotModel, q: np.ndarray, what: str) -> None:
     bad = np.flatnonzero((q < model.q_min) | (q > model.q_max))
     if bad.size:
         j = bad[0]
-        raise JointLimitError(f"{what}: joint {j + 1} at {q[j]:.6g} rad is outside "
-                              f"[{model.q_min[j]:.6g}, {model.q_max[j]:.6g}]")
+        raise JointLimitError(
+            f"{what}: joint {j + 1} at {q[j]:.6g} rad is outside [{model.q_min[j]:.6g}, {model.q_max[j]:.6g}]"
+        )
 
 
 def plan_joint_ptp(model: RobotModel, q0, q1, rel_vel: float) -> RuckigTrajectory:
@@ -207,13 +208,17 @@ def _track(model: RobotModel, q0: np.ndarray, poses, dt: float, what: str) -> np
                 break
             q = q + J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(6), e)
         else:
-            raise UnreachablePoseError(f"{what}: the path point at t = {(k + 1) * dt:.3f} s cannot be reached "
-                                       f"(position error {np.linalg.norm(e[:3]):.3g} m; a singularity or out of "
-                                       "the workspace)")
+            raise UnreachablePoseError(
+                f"{what}: the path point at t = {(k + 1) * dt:.3f} s cannot be reached "
+                f"(position error {np.linalg.norm(e[:3]):.3g} m; a singularity or out of "
+                "the workspace)"
+            )
         if ((q < model.q_min) | (q > model.q_max)).any():
             j = int(np.flatnonzero((q < model.q_min) | (q > model.q_max))[0])
-            raise JointLimitError(f"{what}: the path needs joint {j + 1} at {q[j]:.4g} rad at t = {(k + 1) * dt:.3f} s, "
-                                  f"outside [{model.q_min[j]:.4g}, {model.q_max[j]:.4g}]")
+            raise JointLimitError(
+                f"{what}: the path needs joint {j + 1} at {q[j]:.4g} rad at t = {(k + 1) * dt:.3f} s, "
+                f"outside [{model.q_min[j]:.4g}, {model.q_max[j]:.4g}]"
+            )
         qs.append(q.copy())
     return np.array(qs)
 
@@ -233,15 +238,18 @@ def check_reach(model: RobotModel, p, what: str) -> None:
     reach = float(np.abs(model.d[1:]).sum() + np.abs(model.a).sum() + np.linalg.norm(model.tcp_offset[:3, 3]))
     dist = float(np.linalg.norm(np.asarray(p, dtype=float) - shoulder))
     if dist > reach:
-        raise UnreachablePoseError(f"{what}: the target is {dist:.3f} m from the shoulder, beyond the arm's reach "
-                                   f"of {reach:.3f} m")
+        raise UnreachablePoseError(
+            f"{what}: the target is {dist:.3f} m from the shoulder, beyond the arm's reach of {reach:.3f} m"
+        )
 
 
 def _plan_path(model: RobotModel, q0, path: _Path, speed: float, dt: float, what: str) -> SampledTrajectory:
     speed = float(speed)
     if not 0.0 < speed <= MAX_CART_SPEED:
-        raise ModelError(f"{what}: Cartesian speed must lie in (0, {MAX_CART_SPEED}] m/s, got {speed} "
-                         "(the KST wire takes mm/s; this API takes m/s)")
+        raise ModelError(
+            f"{what}: Cartesian speed must lie in (0, {MAX_CART_SPEED}] m/s, got {speed} "
+            "(the KST wire takes mm/s; this API takes m/s)"
+        )
     q0 = np.asarray(q0, dtype=float)
     if path.length < 1e-9 and path.angle < 1e-9:
         return SampledTrajectory(np.array([q0, q0]), dt)
@@ -260,8 +268,10 @@ def _plan_path(model: RobotModel, q0, path: _Path, speed: float, dt: float, what
         if ratio <= 0.98:
             return SampledTrajectory(qs, dt)
         scale *= 0.95 / ratio
-    raise JointLimitError(f"{what}: the path needs joint speeds above the limits even when slowed down "
-                          f"{1 / scale:.1f} times (it passes too close to a singularity)")
+    raise JointLimitError(
+        f"{what}: the path needs joint speeds above the limits even when slowed down "
+        f"{1 / scale:.1f} times (it passes too close to a singularity)"
+    )
 
 
 def _interp_rotation(R0: np.ndarray, R1: np.ndarray):
@@ -301,8 +311,9 @@ def circle_through(p0, p1, p2) -> tuple[np.ndarray, float, np.ndarray, float]:
     n = np.cross(a, b)
     nn = float(np.linalg.norm(n))
     if nn < 1e-9 * max(1e-6, float(np.linalg.norm(a) * np.linalg.norm(b))) or nn < 1e-12:
-        raise InputShapeError("circle: the start, via and end points are collinear or coincide; no circle passes "
-                              "through them")
+        raise InputShapeError(
+            "circle: the start, via and end points are collinear or coincide; no circle passes through them"
+        )
     n /= nn
     # centre = p0 + x a + y b with |c - p0| = |c - p1| = |c - p2|
     A = np.array([[a @ a, a @ b], [a @ b, b @ b]])
@@ -396,13 +407,30 @@ def track_poses(model: RobotModel, q0, poses, dt: float, what: str = "path") -> 
         ratio = np.abs(np.diff(qs, axis=0)) / (model.qd_max * dt)
         if ratio.max() > 1.0:
             k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
-            raise JointLimitError(f"{what}: joint {j + 1} would need {ratio[k, j]:.2f} x its speed limit at "
-                                  f"t = {(k + 1) * dt:.3f} s; slow the path down")
+            raise JointLimitError(
+                f"{what}: joint {j + 1} would need {ratio[k, j]:.2f} x its speed limit at "
+                f"t = {(k + 1) * dt:.3f} s; slow the path down"
+            )
     return qs
 
 
 __all__ = [
-    "Trajectory", "RuckigTrajectory", "SampledTrajectory", "plan_joint_ptp", "plan_stop", "plan_line",
-    "plan_circle", "circle_through", "arc_frames", "ellipse_poses", "track_poses", "axis_rotation", "path_profile",
-    "PLANE_AXES", "MAX_CART_SPEED", "check_reach", "JOINT_ACC_PER_SPEED", "JOINT_JERK_PER_ACC",
+    "Trajectory",
+    "RuckigTrajectory",
+    "SampledTrajectory",
+    "plan_joint_ptp",
+    "plan_stop",
+    "plan_line",
+    "plan_circle",
+    "circle_through",
+    "arc_frames",
+    "ellipse_poses",
+    "track_poses",
+    "axis_rotation",
+    "path_profile",
+    "PLANE_AXES",
+    "MAX_CART_SPEED",
+    "check_reach",
+    "JOINT_ACC_PER_SPEED",
+    "JOINT_JERK_PER_ACC",
 ]

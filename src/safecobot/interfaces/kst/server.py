@@ -103,9 +103,17 @@ class KstServer(ServerLifecycle):
         Longest accepted request line [bytes]; longer ones are answered ``nak``.
     """
 
-    def __init__(self, robot: Robot, host: str = "127.0.0.1", port: int = codec.DEFAULT_PORT, *,
-                 impedance_stop: str = "auto", min_reply_gap: float = MIN_REPLY_GAP, limiter: str = "lts",
-                 max_line: int = DEFAULT_MAX_LINE) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        host: str = "127.0.0.1",
+        port: int = codec.DEFAULT_PORT,
+        *,
+        impedance_stop: str = "auto",
+        min_reply_gap: float = MIN_REPLY_GAP,
+        limiter: str = "lts",
+        max_line: int = DEFAULT_MAX_LINE,
+    ) -> None:
         if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
             raise ModelError(f"port must be an int in 0..65535, got {port!r}")
         if impedance_stop not in ("auto", "faithful", "lenient"):
@@ -154,8 +162,10 @@ class KstServer(ServerLifecycle):
         self._listener = listener
         self._stop.clear()
         self.controller.start()
-        self._threads = [threading.Thread(target=self._accept_loop, name="kst-accept", daemon=True),
-                         threading.Thread(target=self._main_loop, name="kst-main", daemon=True)]
+        self._threads = [
+            threading.Thread(target=self._accept_loop, name="kst-accept", daemon=True),
+            threading.Thread(target=self._main_loop, name="kst-main", daemon=True),
+        ]
         for t in self._threads:
             t.start()
         log.info("KST simulator listening on %s:%d", *self.address)
@@ -358,20 +368,29 @@ class KstServer(ServerLifecycle):
             s.send("done\n")
         elif name == "TFtrans":
             if len(v) != 6:
-                raise ModelError(f"TFtrans takes 6 values (x, y, z mm, a, b, c rad), got {len(v)} "
-                                 "(the real server terminates here; this one keeps the old tool)")
+                raise ModelError(
+                    f"TFtrans takes 6 values (x, y, z mm, a, b, c rad), got {len(v)} "
+                    "(the real server terminates here; this one keeps the old tool)"
+                )
             ctl.set_tool(pose_from_wire(v))
             s.send("done\n")
-        elif name in ("startDirectServoJoints", "stDcEEf", "stVelDcJoint", "startSmartImpedneceJoints",
-                      "startSmartImpedanceJoints"):
+        elif name in (
+            "startDirectServoJoints",
+            "stDcEEf",
+            "stVelDcJoint",
+            "startSmartImpedneceJoints",
+            "startSmartImpedanceJoints",
+        ):
             self._servo(s, name, v)
         elif name == "handGuiding":
             s.send("done\n")  # LTS/noFlange: no hand-guiding button, an immediate done
         elif name.startswith("preciseHandGuiding"):
             w, com = v[0], np.array(v[1:])
             if w > 0 or np.linalg.norm(com) > MAX_COM_NORM:
-                raise ModelError(f"precise hand-guiding needs weight <= 0 N (sent negated) and a COM within "
-                                 f"{MAX_COM_NORM} m of the flange; got {w} N, |COM| {np.linalg.norm(com):.3g} m")
+                raise ModelError(
+                    f"precise hand-guiding needs weight <= 0 N (sent negated) and a COM within "
+                    f"{MAX_COM_NORM} m of the flange; got {w} N, |COM| {np.linalg.norm(com):.3g} m"
+                )
             s.send("done\n")  # LTS: no green button, an immediate done
         elif name.startswith("doPTP"):
             self._ptp(s, name, v)
@@ -380,20 +399,31 @@ class KstServer(ServerLifecycle):
 
     def _servo(self, s: _Session, name: str, v) -> None:
         ctl = self.controller
-        mode = {"startDirectServoJoints": Mode.SERVO_JOINTS, "stDcEEf": Mode.SERVO_CARTESIAN,
-                "stVelDcJoint": Mode.VELOCITY}.get(name, Mode.IMPEDANCE)
+        mode = {
+            "startDirectServoJoints": Mode.SERVO_JOINTS,
+            "stDcEEf": Mode.SERVO_CARTESIAN,
+            "stVelDcJoint": Mode.VELOCITY,
+        }.get(name, Mode.IMPEDANCE)
         if mode is Mode.IMPEDANCE:
             vals = list(v) + [0.0] * (7 - len(v))
             if len(v) != 7:
-                log.warning("impedance start with %d values instead of 7: the missing ones are 0 (as the real "
-                            "server does)", len(v))
+                log.warning(
+                    "impedance start with %d values instead of 7: the missing ones are 0 (as the real server does)",
+                    len(v),
+                )
             mass, c_trans, c_rot, c_null = vals[0], vals[4], vals[5], vals[6]
             com_m = np.array(vals[1:4]) / codec.MM_PER_M
-            if len(v) > 7 or not 0 <= mass < MAX_TOOL_MASS or np.linalg.norm(com_m) > MAX_COM_NORM or min(
-                    c_trans, c_rot, c_null) < 0:
-                raise ModelError(f"impedance start refused: tool mass must lie in [0, {MAX_TOOL_MASS}) kg "
-                                 f"(Load Mass Validation), |COM| <= {MAX_COM_NORM} m, stiffnesses >= 0 and at most 7 "
-                                 f"values; got {list(v)}")
+            if (
+                len(v) > 7
+                or not 0 <= mass < MAX_TOOL_MASS
+                or np.linalg.norm(com_m) > MAX_COM_NORM
+                or min(c_trans, c_rot, c_null) < 0
+            ):
+                raise ModelError(
+                    f"impedance start refused: tool mass must lie in [0, {MAX_TOOL_MASS}) kg "
+                    f"(Load Mass Validation), |COM| <= {MAX_COM_NORM} m, stiffnesses >= 0 and at most 7 "
+                    f"values; got {list(v)}"
+                )
             s.impedance_spelling = name
         ctl.enter(mode)  # before the reply: a client may stream at once, and one that leaves ends the mode
         s.send("done\n")
@@ -405,7 +435,8 @@ class KstServer(ServerLifecycle):
         log.info("client %s: %s ended", s.peer, mode.value)
         if mode is Mode.IMPEDANCE:
             faithful = {"faithful": True, "lenient": False}.get(
-                self.impedance_stop, s.impedance_spelling == "startSmartImpedneceJoints")
+                self.impedance_stop, s.impedance_spelling == "startSmartImpedneceJoints"
+            )
             if faithful:
                 time.sleep(0.01)
                 s.send("done\n")  # the real server's main thread acknowledges the loop's end again
@@ -471,8 +502,11 @@ class KstServer(ServerLifecycle):
         if kind == "inCSCircle1":
             if self.circ1 is None or self.circ2 is None:
                 raise ModelError(f"{name}: the circle's via and end frames (cArtixanPositionCirc1/2) were not sent")
-            return (plan_circle(model, q0, pose_from_wire(self.circ1), pose_from_wire(self.circ2), speed,
-                                ctl.period), conditions, False)
+            return (
+                plan_circle(model, q0, pose_from_wire(self.circ1), pose_from_wire(self.circ2), speed, ctl.period),
+                conditions,
+                False,
+            )
         raise ProtocolError(f"no motion handler for {name}")  # pragma: no cover
 
 

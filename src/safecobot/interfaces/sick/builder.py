@@ -32,15 +32,36 @@ def measurement_frequency_field(frequency_hz: float, step: int) -> int:
     return int(round(frequency_hz * 360.0 / (step * 1e-4) / 100.0))
 
 
-def build_lmdscandata(ranges_m, *, dialect: Dialect = Dialect.COLA_A, command: str = "sSN", framed: bool = True,
-                      rssi=None, rssi_bits: int = 8, telegram_counter: int = 0, scan_counter: int = 0,
-                      time_since_startup_us: int = 0, time_of_transmission_us: int = 0, version: int = 1,
-                      device_number: int = 1, serial_number: int = 0, device_status=(0, 0), input_status=(0, 0),
-                      output_status=(0, 0), layer_angle: int = 0, frequency_hz: float = 15.0,
-                      measurement_frequency: int | None = None, start_angle: int = TIM5XX_START,
-                      angular_step: int | None = None, scale_factor: float = 1.0, scale_offset: float = 0.0,
-                      encoders=(), name: str | None = None, comment: str | None = None,
-                      time: ScanTime | _dt.datetime | None = None) -> bytes:
+def build_lmdscandata(
+    ranges_m,
+    *,
+    dialect: Dialect = Dialect.COLA_A,
+    command: str = "sSN",
+    framed: bool = True,
+    rssi=None,
+    rssi_bits: int = 8,
+    telegram_counter: int = 0,
+    scan_counter: int = 0,
+    time_since_startup_us: int = 0,
+    time_of_transmission_us: int = 0,
+    version: int = 1,
+    device_number: int = 1,
+    serial_number: int = 0,
+    device_status=(0, 0),
+    input_status=(0, 0),
+    output_status=(0, 0),
+    layer_angle: int = 0,
+    frequency_hz: float = 15.0,
+    measurement_frequency: int | None = None,
+    start_angle: int = TIM5XX_START,
+    angular_step: int | None = None,
+    scale_factor: float = 1.0,
+    scale_offset: float = 0.0,
+    encoders=(),
+    name: str | None = None,
+    comment: str | None = None,
+    time: ScanTime | _dt.datetime | None = None,
+) -> bytes:
     """Encode one scan as an ``LMDscandata`` telegram.
 
     Parameters
@@ -134,17 +155,20 @@ def _raw_distances(ranges_m, scale: float, offset: float) -> np.ndarray:
     if not np.isfinite(r).all():
         raise NonFiniteError("ranges_m holds NaN or infinity; use 0 for 'no echo'")
     if (r < 0.0).any():
-        raise TelegramError(f"ranges_m holds negative values (min {r.min():.6g} m); ranges are >= 0, 0 = no echo",
-                            "DIST1 data")
+        raise TelegramError(
+            f"ranges_m holds negative values (min {r.min():.6g} m); ranges are >= 0, 0 = no echo", "DIST1 data"
+        )
     if not (math.isfinite(scale) and scale > 0.0 and math.isfinite(offset)):
-        raise TelegramError(f"scale factor must be finite and > 0 and the offset finite, got {scale}, {offset}",
-                            "DIST1 scale factor")
+        raise TelegramError(
+            f"scale factor must be finite and > 0 and the offset finite, got {scale}, {offset}", "DIST1 scale factor"
+        )
     counts = np.rint((r * 1000.0 - offset) / scale)
     hit = r > 0.0
     if (counts[hit] < 1).any():
         bad = r[hit][counts[hit] < 1].min()
-        raise TelegramError(f"range {bad:.6g} m is positive but rounds to no echo at {scale} mm per count",
-                            "DIST1 data")
+        raise TelegramError(
+            f"range {bad:.6g} m is positive but rounds to no echo at {scale} mm per count", "DIST1 data"
+        )
     if (counts > 0xFFFF).any():
         top = (0xFFFF * scale + offset) / 1000.0
         raise TelegramError(f"range {r.max():.6g} m exceeds the uint16 field ({top:.6g} m at this scale)", "DIST1 data")
@@ -158,8 +182,9 @@ def _step(n: int, angular_step: int | None) -> int:
         return TIM5XX_STEPS[n]
     is_int = isinstance(angular_step, (int, np.integer)) and not isinstance(angular_step, bool)
     if not is_int or not 0 < angular_step <= 0xFFFF:
-        raise TelegramError(f"angular_step must be an int in 1..65535 [1/10000 deg], got {angular_step!r}",
-                            "DIST1 angular step")
+        raise TelegramError(
+            f"angular_step must be an int in 1..65535 [1/10000 deg], got {angular_step!r}", "DIST1 angular step"
+        )
     return int(angular_step)
 
 
@@ -196,8 +221,10 @@ def _rssi(rssi, n: int, bits: int) -> np.ndarray:
             raise TelegramError("rssi must hold integers", "RSSI1 data")
     a = a.astype(np.int64)
     if a.size and (a.min() < 0 or a.max() > (1 << bits) - 1):
-        raise TelegramError(f"rssi values must lie in 0..{(1 << bits) - 1} for a {bits}-bit channel "
-                            f"(min {a.min()}, max {a.max()})", "RSSI1 data")
+        raise TelegramError(
+            f"rssi values must lie in 0..{(1 << bits) - 1} for a {bits}-bit channel (min {a.min()}, max {a.max()})",
+            "RSSI1 data",
+        )
     return a
 
 

@@ -91,8 +91,16 @@ class TimClient:
         Largest frame accepted from the device [bytes].
     """
 
-    def __init__(self, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, *, dialect: Dialect = Dialect.COLA_A,
-                 timeout: float = 2.0, connect_timeout: float = 3.0, max_frame: int = DEFAULT_MAX_FRAME) -> None:
+    def __init__(
+        self,
+        host: str = DEFAULT_HOST,
+        port: int = DEFAULT_PORT,
+        *,
+        dialect: Dialect = Dialect.COLA_A,
+        timeout: float = 2.0,
+        connect_timeout: float = 3.0,
+        max_frame: int = DEFAULT_MAX_FRAME,
+    ) -> None:
         if not isinstance(dialect, Dialect):
             raise InputTypeError(f"dialect must be a Dialect, got {dialect!r}")
         for name, v in (("timeout", timeout), ("connect_timeout", connect_timeout)):
@@ -105,7 +113,7 @@ class TimClient:
         self._splitter = FrameSplitter(max_frame)
         self._sock: socket.socket | None = None
         self._pending: collections.deque[Message] = collections.deque()  # replies/events read but not used yet
-        self._scans: collections.deque[Message] = collections.deque()    # sSN LMDscandata, oldest first
+        self._scans: collections.deque[Message] = collections.deque()  # sSN LMDscandata, oldest first
         self.streaming = False
 
     # ------------------------------------------------------------------ connection
@@ -124,8 +132,9 @@ class TimClient:
         try:
             sock = socket.create_connection((self.host, self.port), timeout=self.connect_timeout)
         except socket.timeout:
-            raise DeviceTimeoutError(f"no TCP connection to {self.host}:{self.port} within "
-                                     f"{self.connect_timeout:g} s") from None
+            raise DeviceTimeoutError(
+                f"no TCP connection to {self.host}:{self.port} within {self.connect_timeout:g} s"
+            ) from None
         except OSError as exc:
             raise ConnectionClosedError(f"cannot connect to {self.host}:{self.port}: {exc}") from None
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
@@ -331,8 +340,7 @@ class TimClient:
 
     def set_output_range(self, step: int, start: int, stop: int) -> None:
         """``sWN LMPoutputRange 1 step start stop`` (1/10000 deg, SICK angles; needs :meth:`login`)."""
-        self.request("sWN", "LMPoutputRange",
-                     lambda w: w.uint(1, 16).uint(step, 32).int(start, 32).int(stop, 32))
+        self.request("sWN", "LMPoutputRange", lambda w: w.uint(1, 16).uint(step, 32).int(start, 32).int(stop, 32))
 
     def scan_config(self) -> ScanDataConfig:
         """``sRN LMDscandatacfg``."""
@@ -403,8 +411,9 @@ class TimClient:
                 self._receive(deadline, "scan telegram")
             except DeviceTimeoutError:
                 hint = "" if self.streaming else " (no stream started: call start_stream())"
-                raise StaleScanError(f"{self.host}:{self.port}: no scan within "
-                                     f"{self.timeout if timeout is None else timeout:g} s{hint}") from None
+                raise StaleScanError(
+                    f"{self.host}:{self.port}: no scan within {self.timeout if timeout is None else timeout:g} s{hint}"
+                ) from None
         return decode_scan_message(self._scans.popleft())
 
     def scans(self, count: int | None = None, timeout: float | None = None):

@@ -62,8 +62,9 @@ class TokenReader:
         self.context = context
 
     def _fail(self, field: str, what: str, reason: str) -> TelegramError:
-        return TelegramError(f"{self.context}: field '{field}' {what} (CoLa A, at character {self._pos})",
-                             field, reason)
+        return TelegramError(
+            f"{self.context}: field '{field}' {what} (CoLa A, at character {self._pos})", field, reason
+        )
 
     def at_end(self) -> bool:
         """True when every parameter has been read."""
@@ -76,9 +77,13 @@ class TokenReader:
     def expect_end(self) -> None:
         """Raise if parameters are left over (a wrong count earlier in the telegram)."""
         if not self.at_end():
-            rest = self._s[self._pos:self._pos + 24]
-            raise TelegramError(f"{self.context}: {self.remaining()} unexpected characters after the last field "
-                                f"(starting {rest!r}); a count earlier in the telegram is wrong", "end", "trailing")
+            rest = self._s[self._pos : self._pos + 24]
+            raise TelegramError(
+                f"{self.context}: {self.remaining()} unexpected characters after the last field "
+                f"(starting {rest!r}); a count earlier in the telegram is wrong",
+                "end",
+                "trailing",
+            )
 
     def token(self, field: str) -> bytes:
         """The next space-separated token."""
@@ -104,8 +109,9 @@ class TokenReader:
             if signed and value > hi:  # hex of a signed field is its two's complement
                 value -= 1 << bits
         else:
-            raise self._fail(field, f"= {tok[:24]!r} is not a number (hex digits, or decimal with a +/- sign)",
-                             "syntax")
+            raise self._fail(
+                field, f"= {tok[:24]!r} is not a number (hex digits, or decimal with a +/- sign)", "syntax"
+            )
         if not lo <= value <= hi:
             kind = "int" if signed else "uint"
             raise self._fail(field, f"= {value} is outside the {kind}{bits} range {lo}..{hi}", "range")
@@ -129,8 +135,9 @@ class TokenReader:
         elif _FLOAT_DEC.match(tok):
             value = float(tok)
         else:
-            raise self._fail(field, f"= {tok[:24]!r} is not a float32 (8 hex digits of its bits, or signed decimal)",
-                             "syntax")
+            raise self._fail(
+                field, f"= {tok[:24]!r} is not a float32 (8 hex digits of its bits, or signed decimal)", "syntax"
+            )
         if not math.isfinite(value):
             raise self._fail(field, f"= {tok.decode()} is not a finite number", "range")
         return float(value)
@@ -142,9 +149,9 @@ class TokenReader:
             return b""
         if pos + n > len(s):
             raise self._fail(field, f"needs {n} characters, only {max(0, len(s) - pos)} are left", "truncated")
-        out = s[pos:pos + n]
+        out = s[pos : pos + n]
         nxt = pos + n
-        if nxt < len(s) and s[nxt:nxt + 1] != b" ":
+        if nxt < len(s) and s[nxt : nxt + 1] != b" ":
             raise self._fail(field, f"is longer than its length field says ({n} characters)", "syntax")
         self._pos = nxt + 1
         return out
@@ -169,7 +176,7 @@ class TokenReader:
         if n == 0:
             return np.zeros(0, dtype=np.int64)
         # Fast path: n plain hex tokens of at most bits/4 digits, checked with one regular expression.
-        parts = self._s[self._pos:].split(b" ", n)
+        parts = self._s[self._pos :].split(b" ", n)
         chunk = b" ".join(parts[:n])
         if len(parts) >= n and _HEX_RUN[bits].fullmatch(chunk):
             self._pos += len(chunk) + 1
@@ -203,8 +210,9 @@ class BinaryReader:
         self.offset = offset
 
     def _fail(self, field: str, what: str, reason: str) -> TelegramError:
-        return TelegramError(f"{self.context}: field '{field}' {what} (CoLa B, at byte {self.offset + self._pos})",
-                             field, reason)
+        return TelegramError(
+            f"{self.context}: field '{field}' {what} (CoLa B, at byte {self.offset + self._pos})", field, reason
+        )
 
     def at_end(self) -> bool:
         return self._pos >= len(self._b)
@@ -214,15 +222,19 @@ class BinaryReader:
 
     def expect_end(self) -> None:
         if not self.at_end():
-            raise TelegramError(f"{self.context}: {self.remaining()} unexpected bytes after the last field "
-                                f"(at byte {self.offset + self._pos}); a count earlier in the telegram is wrong", "end",
-                                "trailing")
+            raise TelegramError(
+                f"{self.context}: {self.remaining()} unexpected bytes after the last field "
+                f"(at byte {self.offset + self._pos}); a count earlier in the telegram is wrong",
+                "end",
+                "trailing",
+            )
 
     def _take(self, n: int, field: str) -> bytes:
         if self._pos + n > len(self._b):
-            raise self._fail(field, f"needs {n} bytes, only {self.remaining()} are left (telegram cut short)",
-                             "truncated")
-        out = self._b[self._pos:self._pos + n]
+            raise self._fail(
+                field, f"needs {n} bytes, only {self.remaining()} are left (telegram cut short)", "truncated"
+            )
+        out = self._b[self._pos : self._pos + n]
         self._pos += n
         return out
 
@@ -404,8 +416,11 @@ def _check_array(values, bits: int, field: str) -> np.ndarray:
         raise InputTypeError(f"{field} must hold integers, got dtype {arr.dtype}")
     arr = arr.astype(np.int64, copy=False)
     if arr.size and (arr.min() < 0 or arr.max() > (1 << bits) - 1):
-        raise TelegramError(f"{field} holds values outside the uint{bits} range 0..{(1 << bits) - 1} "
-                            f"(min {arr.min()}, max {arr.max()})", field)
+        raise TelegramError(
+            f"{field} holds values outside the uint{bits} range 0..{(1 << bits) - 1} "
+            f"(min {arr.min()}, max {arr.max()})",
+            field,
+        )
     return arr
 
 

@@ -152,7 +152,7 @@ class Session:
     streaming: bool = False
     stream_dialect: Dialect = Dialect.COLA_A
     telegram_counter: int = 0  # of LMDscandata telegrams sent on this connection (uint16, wraps)
-    scans_seen: int = 0        # since the subscription, for the output rate
+    scans_seen: int = 0  # since the subscription, for the output rate
 
     def next_telegram_number(self) -> int:
         self.telegram_counter = (self.telegram_counter + 1) & 0xFFFF
@@ -190,8 +190,13 @@ class TimDevice:
         Monotonic time [s]; µs counters run from its value at construction (power-on).
     """
 
-    def __init__(self, n_beams: int = 811, scan_rate_hz: float = 15.0, identity: TimIdentity = TimIdentity(),
-                 clock=time.monotonic) -> None:
+    def __init__(
+        self,
+        n_beams: int = 811,
+        scan_rate_hz: float = 15.0,
+        identity: TimIdentity = TimIdentity(),
+        clock=time.monotonic,
+    ) -> None:
         if n_beams not in TIM5XX_STEPS:
             raise ModelError(f"n_beams must be one of {sorted(TIM5XX_STEPS)} (TiM551 / TiM561), got {n_beams!r}")
         if not (isinstance(scan_rate_hz, (int, float)) and 0.0 < scan_rate_hz <= 1000.0):
@@ -247,13 +252,15 @@ class TimDevice:
         src = _as_source_scan(scan)
         ranges = np.array(src.ranges_m, dtype=np.float64)
         if ranges.shape != (self.n_beams,):
-            raise InputShapeError(f"scan source returned ranges of shape {ranges.shape}; this device has "
-                                  f"{self.n_beams} beams")
+            raise InputShapeError(
+                f"scan source returned ranges of shape {ranges.shape}; this device has {self.n_beams} beams"
+            )
         if not np.isfinite(ranges).all():
             raise NonFiniteError("scan source returned NaN or infinite ranges; use 0 for 'no echo'")
         if (ranges < 0).any() or (ranges > 65.535).any():
-            raise ModelError(f"scan source ranges must lie in [0, 65.535] m, got "
-                             f"{ranges.min():.6g} .. {ranges.max():.6g}")
+            raise ModelError(
+                f"scan source ranges must lie in [0, 65.535] m, got {ranges.min():.6g} .. {ranges.max():.6g}"
+            )
         rssi = None
         if src.rssi is not None:
             rssi = np.asarray(src.rssi)
@@ -265,8 +272,14 @@ class TimDevice:
                 return None
             self.scan_counter = (self.scan_counter + 1) & 0xFFFF
             ranges.setflags(write=False)
-            m = MeasuredScan(ranges, rssi, self.scan_counter, self.time_us(measured_at),
-                             _dt.datetime.now(_dt.timezone.utc), src.index)
+            m = MeasuredScan(
+                ranges,
+                rssi,
+                self.scan_counter,
+                self.time_us(measured_at),
+                _dt.datetime.now(_dt.timezone.utc),
+                src.index,
+            )
             self.latest = m
             self.source_failed = False
             return m
@@ -277,8 +290,8 @@ class TimDevice:
             cfg = copy.deepcopy(self.config)
             number = session.next_telegram_number()
         step, start, stop = cfg.output_range
-        first = -(-(start - TIM5XX_START) // step)     # first beam at or after start
-        last = (stop - TIM5XX_START) // step           # last beam at or before stop
+        first = -(-(start - TIM5XX_START) // step)  # first beam at or after start
+        last = (stop - TIM5XX_START) // step  # last beam at or before stop
         sl = slice(first, last + 1)
         rssi = None
         if cfg.scan.remission:
@@ -287,14 +300,26 @@ class TimDevice:
             rssi = rssi[sl]
         ident = self.identity
         return build_lmdscandata(
-            scan.ranges_m[sl], dialect=dialect, command=command, framed=False, rssi=rssi,
-            rssi_bits=16 if cfg.scan.resolution else 8, telegram_counter=number, scan_counter=scan.scan_counter,
-            time_since_startup_us=scan.time_us, time_of_transmission_us=self.time_us(),
-            device_number=ident.device_number, serial_number=int(ident.serial),
-            device_status=(0, 1 if self.source_failed else 0), frequency_hz=self.scan_rate_hz,
-            start_angle=TIM5XX_START + first * step, angular_step=step,
-            name=cfg.location_name if cfg.scan.device_name else None, comment="" if cfg.scan.comment else None,
-            time=ScanTime.from_datetime(scan.wall_time) if cfg.scan.time else None)
+            scan.ranges_m[sl],
+            dialect=dialect,
+            command=command,
+            framed=False,
+            rssi=rssi,
+            rssi_bits=16 if cfg.scan.resolution else 8,
+            telegram_counter=number,
+            scan_counter=scan.scan_counter,
+            time_since_startup_us=scan.time_us,
+            time_of_transmission_us=self.time_us(),
+            device_number=ident.device_number,
+            serial_number=int(ident.serial),
+            device_status=(0, 1 if self.source_failed else 0),
+            frequency_hz=self.scan_rate_hz,
+            start_angle=TIM5XX_START + first * step,
+            angular_step=step,
+            name=cfg.location_name if cfg.scan.device_name else None,
+            comment="" if cfg.scan.comment else None,
+            time=ScanTime.from_datetime(scan.wall_time) if cfg.scan.time else None,
+        )
 
     def stream_due(self, session: Session) -> bool:
         """Whether a new scan goes out on ``session``'s stream (the output rate sends every n-th)."""
@@ -378,8 +403,9 @@ class TimDevice:
             "ODoprh": lambda w: w.uint(ident.operating_hours, 32),
             "ODpwrc": lambda w: w.uint(ident.power_on_count, 32),
             "LocationName": lambda w: w.string(c.location_name),
-            "LMPoutputRange": lambda w: w.uint(1, 16).uint(c.output_range[0], 32).int(c.output_range[1], 32)
-                                         .int(c.output_range[2], 32),
+            "LMPoutputRange": lambda w: (
+                w.uint(1, 16).uint(c.output_range[0], 32).int(c.output_range[1], 32).int(c.output_range[2], 32)
+            ),
             "LMDscandatacfg": c.scan.write,
             "EIHstCola": lambda w: w.uint(c.cola_dialect, 8),
             "LFPparticle": lambda w: w.uint(c.particle_filter[0], 8).uint(c.particle_filter[1], 16),
@@ -391,9 +417,14 @@ class TimDevice:
         w.string(self.identity.device_type).string(self.identity.firmware)
 
     def _writers(self) -> dict:
-        return {"LMPoutputRange": self._write_output_range, "LMDscandatacfg": self._write_scandatacfg,
-                "EIHstCola": self._write_cola, "LocationName": self._write_location,
-                "LFPparticle": self._write_particle, "LFPmeanfilter": self._write_mean}
+        return {
+            "LMPoutputRange": self._write_output_range,
+            "LMDscandatacfg": self._write_scandatacfg,
+            "EIHstCola": self._write_cola,
+            "LocationName": self._write_location,
+            "LFPparticle": self._write_particle,
+            "LFPmeanfilter": self._write_mean,
+        }
 
     def _write_output_range(self, r) -> None:
         sectors = r.uint(16, "number of sectors")
@@ -404,8 +435,10 @@ class TimDevice:
         if step != self.step:
             raise _Refused(sopas.LOCALCONDITIONFAILED, f"angular step must stay {self.step} (1/10000 deg), got {step}")
         if not TIM5XX_START <= start <= stop <= TIM5XX_STOP:
-            raise _Refused(sopas.LOCALCONDITIONFAILED, f"need {TIM5XX_START} <= start <= stop <= {TIM5XX_STOP}, "
-                           f"got {start}, {stop}")
+            raise _Refused(
+                sopas.LOCALCONDITIONFAILED,
+                f"need {TIM5XX_START} <= start <= stop <= {TIM5XX_STOP}, got {start}, {stop}",
+            )
         if (stop - TIM5XX_START) // step < -(-(start - TIM5XX_START) // step):
             raise _Refused(sopas.LOCALCONDITIONFAILED, "the output range holds no beam")
         self.config.output_range = (step, start, stop)
@@ -428,8 +461,10 @@ class TimDevice:
         name = r.string("location name")
         r.expect_end()
         if len(name) > MAX_LOCATION_NAME:
-            raise _Refused(sopas.LOCALCONDITIONFAILED, f"LocationName holds at most {MAX_LOCATION_NAME} characters, "
-                           f"got {len(name)}")
+            raise _Refused(
+                sopas.LOCALCONDITIONFAILED,
+                f"LocationName holds at most {MAX_LOCATION_NAME} characters, got {len(name)}",
+            )
         self.config.location_name = name
 
     def _write_particle(self, r) -> None:
@@ -491,7 +526,9 @@ class TimDevice:
 
 def _refusal(code: int, dialect: Dialect, why: str) -> Reply:
     params = writer_for(dialect).uint(code, 16).payload()
-    return Reply((build_payload("sFA", "", params, dialect),), note=f"sFA {code} ({sopas.sopas_error_name(code)}): {why}")
+    return Reply(
+        (build_payload("sFA", "", params, dialect),), note=f"sFA {code} ({sopas.sopas_error_name(code)}): {why}"
+    )
 
 
 def _code_for(exc: TelegramError, dialect: Dialect) -> int:
@@ -519,5 +556,15 @@ def _as_source_scan(scan) -> SourceScan:
     raise InputTypeError(f"scan source must return a SourceScan, a tuple or an array, got {type(scan).__name__}")
 
 
-__all__ = ["TimDevice", "TimIdentity", "DeviceConfig", "Session", "SourceScan", "MeasuredScan",
-           "Reply", "PASSWORDS", "TIM5XX_STOP", "DEFAULT_REMISSION"]
+__all__ = [
+    "TimDevice",
+    "TimIdentity",
+    "DeviceConfig",
+    "Session",
+    "SourceScan",
+    "MeasuredScan",
+    "Reply",
+    "PASSWORDS",
+    "TIM5XX_STOP",
+    "DEFAULT_REMISSION",
+]

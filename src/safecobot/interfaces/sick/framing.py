@@ -80,8 +80,10 @@ def frame_cola_a(payload) -> bytes:
     data = _as_bytes(payload, "CoLa A payload")
     bad = next((i for i, b in enumerate(data) if not 0x20 <= b <= 0x7E), None)
     if bad is not None:
-        raise FramingError(f"CoLa A payload byte {bad} is 0x{data[bad]:02X}; only printable ASCII "
-                           "0x20..0x7E is allowed (binary data needs CoLa B)")
+        raise FramingError(
+            f"CoLa A payload byte {bad} is 0x{data[bad]:02X}; only printable ASCII "
+            "0x20..0x7E is allowed (binary data needs CoLa B)"
+        )
     return bytes((STX,)) + data + bytes((ETX,))
 
 
@@ -113,29 +115,41 @@ def decode_frame(frame) -> Frame:
     data = _as_bytes(frame, "frame")
     if data.startswith(COLA_B_MAGIC):
         if len(data) < COLA_B_OVERHEAD:
-            raise FramingError(f"CoLa B frame cut short: {len(data)} bytes, the framing alone needs {COLA_B_OVERHEAD}",
-                               "cut", "B")
+            raise FramingError(
+                f"CoLa B frame cut short: {len(data)} bytes, the framing alone needs {COLA_B_OVERHEAD}", "cut", "B"
+            )
         (length,) = struct.unpack_from(">I", data, 4)
         if len(data) != length + COLA_B_OVERHEAD:
-            raise FramingError(f"CoLa B length field says {length} payload bytes, so the frame must be "
-                               f"{length + COLA_B_OVERHEAD} bytes; got {len(data)}", "length", "B")
+            raise FramingError(
+                f"CoLa B length field says {length} payload bytes, so the frame must be "
+                f"{length + COLA_B_OVERHEAD} bytes; got {len(data)}",
+                "length",
+                "B",
+            )
         payload = data[8:-1]
         if checksum(payload) != data[-1]:
-            raise FramingError(f"CoLa B checksum mismatch: frame says 0x{data[-1]:02X}, "
-                               f"XOR of the payload is 0x{checksum(payload):02X}", "checksum", "B")
+            raise FramingError(
+                f"CoLa B checksum mismatch: frame says 0x{data[-1]:02X}, "
+                f"XOR of the payload is 0x{checksum(payload):02X}",
+                "checksum",
+                "B",
+            )
         return Frame(Dialect.COLA_B, payload)
     if data[:1] == bytes((STX,)):
         if len(data) < 2 or data[-1] != ETX:
-            raise FramingError("CoLa A frame must end with ETX (0x03); it is cut short or has trailing bytes",
-                               "cut", "A")
+            raise FramingError(
+                "CoLa A frame must end with ETX (0x03); it is cut short or has trailing bytes", "cut", "A"
+            )
         payload = data[1:-1]
         for i, b in enumerate(payload):
             if b in (STX, ETX):
-                raise FramingError(f"CoLa A frame holds 0x{b:02X} at payload byte {i}: one frame only, please",
-                                   "length", "A")
+                raise FramingError(
+                    f"CoLa A frame holds 0x{b:02X} at payload byte {i}: one frame only, please", "length", "A"
+                )
         return Frame(Dialect.COLA_A, payload)
-    raise FramingError(f"a frame starts with 0x02 (CoLa A) or 02 02 02 02 (CoLa B); got {data[:8].hex(' ')!r}",
-                       "garbage")
+    raise FramingError(
+        f"a frame starts with 0x02 (CoLa A) or 02 02 02 02 (CoLa B); got {data[:8].hex(' ')!r}", "garbage"
+    )
 
 
 class FrameSplitter:
@@ -204,13 +218,23 @@ class FrameSplitter:
             return self._skip_oversized_tail()
         start = buf.find(STX)
         if start < 0:
-            out.append(FramingError(f"{len(buf)} bytes of garbage outside any frame were dropped "
-                                    f"(starting {bytes(buf[:8]).hex(' ')!r})", "garbage"))
+            out.append(
+                FramingError(
+                    f"{len(buf)} bytes of garbage outside any frame were dropped "
+                    f"(starting {bytes(buf[:8]).hex(' ')!r})",
+                    "garbage",
+                )
+            )
             buf.clear()
             return False
         if start > 0:
-            out.append(FramingError(f"{start} bytes of garbage before a frame start were dropped "
-                                    f"(starting {bytes(buf[:8]).hex(' ')!r})", "garbage"))
+            out.append(
+                FramingError(
+                    f"{start} bytes of garbage before a frame start were dropped "
+                    f"(starting {bytes(buf[:8]).hex(' ')!r})",
+                    "garbage",
+                )
+            )
             del buf[:start]
         # buf[0] is STX: CoLa B if four of them, else CoLa A; wait while it could still be either.
         head = bytes(buf[:4])
@@ -227,20 +251,30 @@ class FrameSplitter:
         (length,) = struct.unpack_from(">I", buf, 4)
         total = length + COLA_B_OVERHEAD
         if total > self.max_frame:
-            out.append(FramingError(f"CoLa B frame announces {length} payload bytes ({total} with framing), "
-                                    f"above the limit of {self.max_frame} bytes; header dropped, resynchronising",
-                                    "oversized", "B"))
+            out.append(
+                FramingError(
+                    f"CoLa B frame announces {length} payload bytes ({total} with framing), "
+                    f"above the limit of {self.max_frame} bytes; header dropped, resynchronising",
+                    "oversized",
+                    "B",
+                )
+            )
             del buf[:8]
             return True
         if len(buf) < total:
             return False
-        payload = bytes(buf[8:total - 1])
+        payload = bytes(buf[8 : total - 1])
         crc = buf[total - 1]
         del buf[:total]
         if checksum(payload) != crc:
-            out.append(FramingError(f"CoLa B checksum mismatch: frame says 0x{crc:02X}, XOR of its "
-                                    f"{length} payload bytes is 0x{checksum(payload):02X}; frame dropped",
-                                    "checksum", "B"))
+            out.append(
+                FramingError(
+                    f"CoLa B checksum mismatch: frame says 0x{crc:02X}, XOR of its "
+                    f"{length} payload bytes is 0x{checksum(payload):02X}; frame dropped",
+                    "checksum",
+                    "B",
+                )
+            )
         else:
             out.append(Frame(Dialect.COLA_B, payload))
         return True
@@ -251,19 +285,29 @@ class FrameSplitter:
         etx = buf.find(ETX, 1, limit)
         stx = buf.find(STX, 1, etx if etx >= 0 else limit)
         if stx > 0:  # a new frame starts before this one ended: this one was cut short
-            out.append(FramingError(f"CoLa A frame cut short: a new STX came after {stx - 1} payload bytes "
-                                    "without ETX; dropped", "cut", "A"))
+            out.append(
+                FramingError(
+                    f"CoLa A frame cut short: a new STX came after {stx - 1} payload bytes without ETX; dropped",
+                    "cut",
+                    "A",
+                )
+            )
             del buf[:stx]
             return True
         if etx > 0:
             payload = bytes(buf[1:etx])
-            del buf[:etx + 1]
+            del buf[: etx + 1]
             out.append(Frame(Dialect.COLA_A, payload))
             return True
         if len(buf) >= self.max_frame:
-            out.append(FramingError(f"CoLa A frame longer than the limit of {self.max_frame} bytes without ETX; "
-                                    "dropped up to its ETX", "oversized", "A"))
-            del buf[:self.max_frame]  # later bytes may already hold its ETX and further frames
+            out.append(
+                FramingError(
+                    f"CoLa A frame longer than the limit of {self.max_frame} bytes without ETX; dropped up to its ETX",
+                    "oversized",
+                    "A",
+                )
+            )
+            del buf[: self.max_frame]  # later bytes may already hold its ETX and further frames
             self._skipping_oversized = True
             return True
         return False
@@ -276,7 +320,7 @@ class FrameSplitter:
             buf.clear()
             return False
         end = min(ends)
-        del buf[:end + 1 if end == etx else end]  # ETX belongs to the dropped frame; STX starts the next
+        del buf[: end + 1 if end == etx else end]  # ETX belongs to the dropped frame; STX starts the next
         self._skipping_oversized = False
         return True
 

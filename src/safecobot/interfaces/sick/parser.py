@@ -102,11 +102,21 @@ def decode_scan_message(msg: Message) -> TimScan:
         rssi_values = rssi["data"]
         rssi_values.setflags(write=False)
     return TimScan(
-        ranges_m=ranges, angles_rad=angles, rssi=rssi_values, rssi_bits=None if rssi is None else rssi["bits"],
-        command=msg.kind, dialect=msg.dialect, encoders=encoders,
-        scale_factor=dist["scale"], scale_offset=dist["offset"],
-        start_angle_sick_deg=start_deg, angular_step_deg=step_deg, extra_channels=extra,
-        **head, **trailer)
+        ranges_m=ranges,
+        angles_rad=angles,
+        rssi=rssi_values,
+        rssi_bits=None if rssi is None else rssi["bits"],
+        command=msg.kind,
+        dialect=msg.dialect,
+        encoders=encoders,
+        scale_factor=dist["scale"],
+        scale_offset=dist["offset"],
+        start_angle_sick_deg=start_deg,
+        angular_step_deg=step_deg,
+        extra_channels=extra,
+        **head,
+        **trailer,
+    )
 
 
 def _header(r) -> dict:
@@ -131,8 +141,11 @@ def _header(r) -> dict:
 def _encoders(r) -> tuple[Encoder, ...]:
     n = r.uint(16, "number of encoders")
     if n > MAX_ENCODERS:
-        raise TelegramError(f"LMDscandata: field 'number of encoders' = {n}; at most {MAX_ENCODERS} are allowed",
-                            "number of encoders", "range")
+        raise TelegramError(
+            f"LMDscandata: field 'number of encoders' = {n}; at most {MAX_ENCODERS} are allowed",
+            "number of encoders",
+            "range",
+        )
     return tuple(Encoder(r.uint(32, f"encoder {i} position"), r.uint(16, f"encoder {i} speed")) for i in range(n))
 
 
@@ -146,15 +159,26 @@ def _channels(r, bits: int) -> list[dict]:
         label = f"{bits}-bit channel {i}"
         name = r.fixed(5, f"{label} content")
         if not _CHANNEL.match(name):
-            raise TelegramError(f"LMDscandata: field '{label} content' = {name!r}; expected DIST1..5, RSSI1..5 "
-                                "or ANGL1..5", f"{label} content", "syntax")
-        ch = {"name": name, "bits": bits,
-              "scale": r.float32(f"{name} scale factor"), "offset": r.float32(f"{name} scale offset"),
-              "start": r.int(32, f"{name} start angle"), "step": r.uint(16, f"{name} angular step")}
+            raise TelegramError(
+                f"LMDscandata: field '{label} content' = {name!r}; expected DIST1..5, RSSI1..5 or ANGL1..5",
+                f"{label} content",
+                "syntax",
+            )
+        ch = {
+            "name": name,
+            "bits": bits,
+            "scale": r.float32(f"{name} scale factor"),
+            "offset": r.float32(f"{name} scale offset"),
+            "start": r.int(32, f"{name} start angle"),
+            "step": r.uint(16, f"{name} angular step"),
+        }
         count = r.uint(16, f"{name} number of data")
         if count == 0:
-            raise TelegramError(f"LMDscandata: field '{name} number of data' = 0; a channel holds at least 1 value",
-                                f"{name} number of data", "range")
+            raise TelegramError(
+                f"LMDscandata: field '{name} number of data' = 0; a channel holds at least 1 value",
+                f"{name} number of data",
+                "range",
+            )
         ch["data"] = r.uint_array(count, bits, f"{name} data")
         out.append(ch)
     return out
@@ -165,19 +189,25 @@ def _pick_channels(channels: list[dict]) -> tuple[dict, dict | None, tuple[str, 
     by_name: dict[str, dict] = {}
     for ch in channels:
         if ch["name"] in by_name:
-            raise TelegramError(f"LMDscandata: channel {ch['name']} appears twice", f"{ch['name']} content",
-                                "inconsistent")
+            raise TelegramError(
+                f"LMDscandata: channel {ch['name']} appears twice", f"{ch['name']} content", "inconsistent"
+            )
         by_name[ch["name"]] = ch
     dist = by_name.get("DIST1")
     if dist is None:
-        raise TelegramError(f"LMDscandata: no DIST1 channel (got {sorted(by_name) or 'none'}); "
-                            "DIST1 carries the ranges", "16-bit channel 0 content", "inconsistent")
+        raise TelegramError(
+            f"LMDscandata: no DIST1 channel (got {sorted(by_name) or 'none'}); DIST1 carries the ranges",
+            "16-bit channel 0 content",
+            "inconsistent",
+        )
     if dist["bits"] != 16:
-        raise TelegramError("LMDscandata: DIST1 must be a 16-bit channel, it came as an 8-bit one", "DIST1 content",
-                            "inconsistent")
+        raise TelegramError(
+            "LMDscandata: DIST1 must be a 16-bit channel, it came as an 8-bit one", "DIST1 content", "inconsistent"
+        )
     if dist["step"] == 0:
-        raise TelegramError("LMDscandata: field 'DIST1 angular step' = 0; beams must be apart", "DIST1 angular step",
-                            "range")
+        raise TelegramError(
+            "LMDscandata: field 'DIST1 angular step' = 0; beams must be apart", "DIST1 angular step", "range"
+        )
     rssi = by_name.get("RSSI1")
     if rssi is not None:
         for key, label in (("data", "number of data"), ("start", "start angle"), ("step", "angular step")):
@@ -185,9 +215,12 @@ def _pick_channels(channels: list[dict]) -> tuple[dict, dict | None, tuple[str, 
             same = a.size == b.size if key == "data" else a == b
             if not same:
                 shown = (a.size, b.size) if key == "data" else (a, b)
-                raise TelegramError(f"LMDscandata: field 'RSSI1 {label}' = {shown[0]} differs from DIST1's {shown[1]}; "
-                                    "the remission channel must describe the same beams", f"RSSI1 {label}",
-                                    "inconsistent")
+                raise TelegramError(
+                    f"LMDscandata: field 'RSSI1 {label}' = {shown[0]} differs from DIST1's {shown[1]}; "
+                    "the remission channel must describe the same beams",
+                    f"RSSI1 {label}",
+                    "inconsistent",
+                )
     extra = tuple(name for name in by_name if name not in ("DIST1", "RSSI1"))
     return dist, rssi, extra
 
@@ -195,36 +228,54 @@ def _pick_channels(channels: list[dict]) -> tuple[dict, dict | None, tuple[str, 
 def _ranges_m(dist: dict) -> np.ndarray:
     scale, offset = dist["scale"], dist["offset"]
     if not scale > 0.0:
-        raise TelegramError(f"LMDscandata: field 'DIST1 scale factor' = {scale}; it must be > 0", "DIST1 scale factor",
-                            "range")
+        raise TelegramError(
+            f"LMDscandata: field 'DIST1 scale factor' = {scale}; it must be > 0", "DIST1 scale factor", "range"
+        )
     raw = dist["data"]
     mm = raw * scale + offset
     ranges = np.where(raw > 0, mm / 1000.0, 0.0)  # 0 = no echo, whatever the offset
     if (ranges < 0.0).any() or not np.isfinite(ranges).all():
-        raise TelegramError(f"LMDscandata: DIST1 with scale {scale} and offset {offset} mm gives negative or "
-                            "non-finite ranges", "DIST1 scale offset", "range")
+        raise TelegramError(
+            f"LMDscandata: DIST1 with scale {scale} and offset {offset} mm gives negative or non-finite ranges",
+            "DIST1 scale offset",
+            "range",
+        )
     return ranges.astype(np.float64, copy=False)
 
 
 def _trailer(r) -> dict:
     position = r.uint(16, "position flag")
     if position != 0:
-        raise TelegramError(f"LMDscandata: field 'position flag' = {position}; only 0 is supported "
-                            "(the TiM5xx never sends a position block)", "position flag", "range")
+        raise TelegramError(
+            f"LMDscandata: field 'position flag' = {position}; only 0 is supported "
+            "(the TiM5xx never sends a position block)",
+            "position flag",
+            "range",
+        )
     name = _optional_string(r, "name")
     comment = _optional_string(r, "comment")
     time = None
     flag = r.uint(16, "time flag")
     if flag == 1:
-        time = ScanTime(r.uint(16, "year"), r.uint(8, "month"), r.uint(8, "day"), r.uint(8, "hour"),
-                        r.uint(8, "minute"), r.uint(8, "second"), r.uint(32, "microsecond"))
+        time = ScanTime(
+            r.uint(16, "year"),
+            r.uint(8, "month"),
+            r.uint(8, "day"),
+            r.uint(8, "hour"),
+            r.uint(8, "minute"),
+            r.uint(8, "second"),
+            r.uint(32, "microsecond"),
+        )
         _check_time(time)
     elif flag != 0:
         raise TelegramError(f"LMDscandata: field 'time flag' = {flag}; must be 0 or 1", "time flag", "range")
     event = r.uint(16, "event flag")
     if event != 0:
-        raise TelegramError(f"LMDscandata: field 'event flag' = {event}; only 0 is supported "
-                            "(the TiM5xx sends no event block)", "event flag", "range")
+        raise TelegramError(
+            f"LMDscandata: field 'event flag' = {event}; only 0 is supported (the TiM5xx sends no event block)",
+            "event flag",
+            "range",
+        )
     return {"position_flag": position, "name": name, "comment": comment, "time": time, "event_flag": event}
 
 
@@ -238,8 +289,14 @@ def _optional_string(r, what: str) -> str | None:
 
 
 def _check_time(t: ScanTime) -> None:
-    limits = (("month", 1, 12), ("day", 1, 31), ("hour", 0, 23), ("minute", 0, 59), ("second", 0, 60),
-              ("microsecond", 0, 999_999))
+    limits = (
+        ("month", 1, 12),
+        ("day", 1, 31),
+        ("hour", 0, 23),
+        ("minute", 0, 59),
+        ("second", 0, 60),
+        ("microsecond", 0, 999_999),
+    )
     for key, lo, hi in limits:
         v = getattr(t, key)
         if not lo <= v <= hi:

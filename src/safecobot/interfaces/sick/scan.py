@@ -182,9 +182,11 @@ class TimScan:
         return np.column_stack((r * np.cos(a), r * np.sin(a)))
 
     def __repr__(self) -> str:
-        return (f"TimScan({self.command}, {self.n_beams} beams, {int(self.valid.sum())} echoes, "
-                f"telegram {self.telegram_counter}, scan {self.scan_counter}, {self.frequency_hz:g} Hz, "
-                f"t={self.time_since_startup_us} us, CoLa {self.dialect.value})")
+        return (
+            f"TimScan({self.command}, {self.n_beams} beams, {int(self.valid.sum())} echoes, "
+            f"telegram {self.telegram_counter}, scan {self.scan_counter}, {self.frequency_hz:g} Hz, "
+            f"t={self.time_since_startup_us} us, CoLa {self.dialect.value})"
+        )
 
 
 __all__ = ["TimScan", "ScanTime", "Encoder", "SICK_TO_ROS_DEG", "ANGLE_UNIT_DEG"]

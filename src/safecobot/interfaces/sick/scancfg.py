@@ -31,13 +31,33 @@ class ScanDataConfig:
 
     #: (name, bits) of the parameters in wire order.
     FIELDS: ClassVar[tuple] = (
-        ("channel [0]", 8), ("channel [1]", 8), ("remission", 8), ("remission resolution", 8), ("unit", 8),
-        ("encoder [0]", 8), ("encoder [1]", 8), ("position", 8), ("device name", 8), ("comment", 8),
-        ("time", 8), ("output rate", 16))
+        ("channel [0]", 8),
+        ("channel [1]", 8),
+        ("remission", 8),
+        ("remission resolution", 8),
+        ("unit", 8),
+        ("encoder [0]", 8),
+        ("encoder [1]", 8),
+        ("position", 8),
+        ("device name", 8),
+        ("comment", 8),
+        ("time", 8),
+        ("output rate", 16),
+    )
 
     def values(self) -> list[int]:
-        return [*self.channel, self.remission, self.resolution, self.unit, *self.encoder, self.position,
-                self.device_name, self.comment, self.time, self.output_rate]
+        return [
+            *self.channel,
+            self.remission,
+            self.resolution,
+            self.unit,
+            *self.encoder,
+            self.position,
+            self.device_name,
+            self.comment,
+            self.time,
+            self.output_rate,
+        ]
 
     @classmethod
     def from_values(cls, v: list[int]) -> ScanDataConfig:

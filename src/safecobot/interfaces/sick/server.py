@@ -90,10 +90,20 @@ class TimServer(ServerLifecycle):
     ...     host, port = server.address
     """
 
-    def __init__(self, scan_source, host: str = "127.0.0.1", port: int = 2112, *, n_beams: int = 811,
-                 scan_rate_hz: float = 15.0, identity: TimIdentity = TimIdentity(),
-                 max_request: int = DEFAULT_MAX_REQUEST, max_backlog: int = 1 << 20, max_clients: int = 16,
-                 send_buffer: int | None = None) -> None:
+    def __init__(
+        self,
+        scan_source,
+        host: str = "127.0.0.1",
+        port: int = 2112,
+        *,
+        n_beams: int = 811,
+        scan_rate_hz: float = 15.0,
+        identity: TimIdentity = TimIdentity(),
+        max_request: int = DEFAULT_MAX_REQUEST,
+        max_backlog: int = 1 << 20,
+        max_clients: int = 16,
+        send_buffer: int | None = None,
+    ) -> None:
         if not callable(scan_source):
             raise InputTypeError(f"scan_source must be callable, got {type(scan_source).__name__}")
         if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
@@ -156,13 +166,17 @@ class TimServer(ServerLifecycle):
         self._sel.register(listener, selectors.EVENT_READ, "listener")
         self._sel.register(self._wake_r, selectors.EVENT_READ, "wake")
         self._stop.clear()
-        self._threads = [threading.Thread(target=self._io_loop, name="tim-io", daemon=True),
-                         threading.Thread(target=self._measure_loop, name="tim-measure", daemon=True)]
+        self._threads = [
+            threading.Thread(target=self._io_loop, name="tim-io", daemon=True),
+            threading.Thread(target=self._measure_loop, name="tim-measure", daemon=True),
+        ]
         for t in self._threads:
             t.start()
         if not self._first_scan.wait(first_scan_timeout):
-            log.warning("no scan from the scan source within %.1f s of start; polls are refused until one comes",
-                        first_scan_timeout)
+            log.warning(
+                "no scan from the scan source within %.1f s of start; polls are refused until one comes",
+                first_scan_timeout,
+            )
         log.info("TiM5xx simulator listening on %s:%d", *self.address)
         return self
 
@@ -321,8 +335,11 @@ class TimServer(ServerLifecycle):
             conn.errors_in_a_row += 1
             log.warning("client %s sent a frame that is not a SOPAS request: %s", conn.peer, exc)
             printable = all(0x20 <= b <= 0x7E for b in frame.payload)
-            code = (sopas.COLA_A_INVALID_CHARACTER if frame.dialect is Dialect.COLA_A and not printable
-                    else sopas.UNKNOWN_COLA_COMMAND)
+            code = (
+                sopas.COLA_A_INVALID_CHARACTER
+                if frame.dialect is Dialect.COLA_A and not printable
+                else sopas.UNKNOWN_COLA_COMMAND
+            )
             self._send_error(conn, code, frame.dialect)
             return
         conn.errors_in_a_row = 0

@@ -142,8 +142,10 @@ def parse_message(frame: Frame) -> Message:
     base = 8 if dialect is Dialect.COLA_B else 1  # frame offset of payload[0]
     kind_raw = p[:3]
     if not _KIND.match(kind_raw):
-        raise ProtocolError(f"not a SOPAS telegram: payload starts {p[:12]!r}, a command type is 's' plus two "
-                            "capitals (sRN, sWN, sMN, sEN, sRA, sSN, sFA, ...)")
+        raise ProtocolError(
+            f"not a SOPAS telegram: payload starts {p[:12]!r}, a command type is 's' plus two "
+            "capitals (sRN, sWN, sMN, sEN, sRA, sSN, sFA, ...)"
+        )
     kind = kind_raw.decode()
     if kind == "sFA":
         body = p[3:]
@@ -159,7 +161,7 @@ def parse_message(frame: Frame) -> Message:
     name = p[4:end]
     if not _NAME.match(name):
         raise ProtocolError(f"{kind}: {name[:24]!r} is not a SOPAS name (letters, digits, underscore; 1-64 characters)")
-    body = p[end + 1:]
+    body = p[end + 1 :]
     return Message(kind, name.decode(), body, dialect, base + end + 1 if end < len(p) else base + len(p))
 
 
@@ -171,7 +173,7 @@ def _by_index(kind: str, p: bytes, dialect: Dialect, base: int) -> Message:
     if dialect is Dialect.COLA_A:
         end = rest.find(b" ")
         end = len(rest) if end < 0 else end
-        tok, body = rest[:end], rest[end + 1:]
+        tok, body = rest[:end], rest[end + 1 :]
         if not re.fullmatch(rb"[0-9A-Fa-f]{1,4}", tok):
             raise ProtocolError(f"{kind}: index {tok[:12]!r} is not a hex number")
         index = int(tok, 16)
@@ -183,8 +185,9 @@ def _by_index(kind: str, p: bytes, dialect: Dialect, base: int) -> Message:
     return Message(kind, str(index), body, dialect, base + len(p) - len(body))
 
 
-def build_payload(kind: str, name: str, params: bytes = b"", dialect: Dialect = Dialect.COLA_A,
-                  trailing_space: bool = False) -> bytes:
+def build_payload(
+    kind: str, name: str, params: bytes = b"", dialect: Dialect = Dialect.COLA_A, trailing_space: bool = False
+) -> bytes:
     """Payload ``kind name params`` in ``dialect`` (to be framed with :func:`~.framing.encode_frame`).
 
     Parameters

@@ -22,8 +22,24 @@ from numba import njit
 OK, NONFINITE, NEGATIVE = 0, 1, 2
 
 #: Layout of the packed parameter vector (see :meth:`LaserConfig.packed`).
-(P_CLIP, P_ALPHA, P_RESET, P_HOLD, P_NAVG, P_GAP, P_HOLES, P_MARGIN, P_RADIUS, P_WMIN, P_WMAX, P_WMERGED,
- P_MINPTS, P_SPLIT, P_METHOD, P_DTHETA) = range(16)
+(
+    P_CLIP,
+    P_ALPHA,
+    P_RESET,
+    P_HOLD,
+    P_NAVG,
+    P_GAP,
+    P_HOLES,
+    P_MARGIN,
+    P_RADIUS,
+    P_WMIN,
+    P_WMAX,
+    P_WMERGED,
+    P_MINPTS,
+    P_SPLIT,
+    P_METHOD,
+    P_DTHETA,
+) = range(16)
 N_PARAMS = 16
 
 #: Columns of the leg-candidate table: centre x, y in the scanner frame [m], kind, number of
@@ -414,7 +430,7 @@ def leg_centre(r_t, r_s, angles, cosa, sina, labels, lab, i0, i1, radius, dtheta
             rm = r_s[j]
             m = j
     th = angles[m]
-    cx = (rm + radius) * cosa[m]   # eq. 3.13
+    cx = (rm + radius) * cosa[m]  # eq. 3.13
     cy = (rm + radius) * sina[m]
     if method == METHOD_SILHOUETTE:
         beta, dist, ok = silhouette_centre(r_t, r_s, angles, labels, lab, i0, i1, radius, dtheta, holes, cut_l, cut_r)
@@ -520,10 +536,12 @@ def leg_candidates(r_t, r_s, angles, cosa, sina, labels, first, last, nclusters,
                     k1 += 1
                 n1, w1, a1, b1 = _piece_width(r_s, cosa, sina, labels, lab, i0, km)
                 n2, w2, a2, b2 = _piece_width(r_s, cosa, sina, labels, lab, k1, i1)
-                x1, y1, rm1, th1 = leg_centre(r_t, r_s, angles, cosa, sina, labels, lab, a1, b1, radius, dtheta,
-                                              holes, cut_l, True, method)
-                x2, y2, rm2, th2 = leg_centre(r_t, r_s, angles, cosa, sina, labels, lab, a2, b2, radius, dtheta,
-                                              holes, True, cut_r, method)
+                x1, y1, rm1, th1 = leg_centre(
+                    r_t, r_s, angles, cosa, sina, labels, lab, a1, b1, radius, dtheta, holes, cut_l, True, method
+                )
+                x2, y2, rm2, th2 = leg_centre(
+                    r_t, r_s, angles, cosa, sina, labels, lab, a2, b2, radius, dtheta, holes, True, cut_r, method
+                )
                 nc = _emit(cand, nc, KIND_MERGED, x1, y1, n1, w1, a1, b1, rm1, th1)
                 nc = _emit(cand, nc, KIND_MERGED, x2, y2, n2, w2, a2, b2, rm2, th2)
                 cand[nc - 2, C_PARTNER] = nc - 1
@@ -535,15 +553,17 @@ def leg_candidates(r_t, r_s, angles, cosa, sina, labels, first, last, nclusters,
                 hi = cut_r or side_occluded(r_s, i1, 1, holes)
                 if lo == hi or width < 0.5 * wmin:
                     continue
-            cx, cy, rm, th = leg_centre(r_t, r_s, angles, cosa, sina, labels, lab, i0, i1, radius, dtheta, holes,
-                                        cut_l, cut_r, method)
+            cx, cy, rm, th = leg_centre(
+                r_t, r_s, angles, cosa, sina, labels, lab, i0, i1, radius, dtheta, holes, cut_l, cut_r, method
+            )
             nc = _emit(cand, nc, KIND_LEG, cx, cy, npts, width, i0, i1, rm, th)
     return nc
 
 
 @njit(cache=True)
-def process_scan(meas, angles, cosa, sina, bg, params, state, age, r_t, r_s, r_fg, labels, first, last,
-                 labels2, first2, last2, cand):
+def process_scan(
+    meas, angles, cosa, sina, bg, params, state, age, r_t, r_s, r_fg, labels, first, last, labels2, first2, last2, cand
+):
     """One scan through every kernel stage; returns (status, count, n_valid, n_foreground).
 
     Stages: range check, clipping and eq. 3.11 (:func:`temporal_lpf`), surface segmentation
@@ -599,7 +619,7 @@ def pair_legs(xy, max_pair, partner):
                 partner[j] = i
                 npairs += 1
         return npairs
-    bonus = m * max_pair + max_pair     # > any sum of (max_pair - d): more pairs always win
+    bonus = m * max_pair + max_pair  # > any sum of (max_pair - d): more pairs always win
     full = (1 << m) - 1
     best = np.zeros(full + 1)
     choice = np.full(full + 1, -1, np.int64)

@@ -18,8 +18,32 @@ from ._kernels import C_PARTNER, C_X, C_Y, pair_legs
 
 #: Track table columns: torso state and isotropic covariance (scanner frame), bookkeeping, the two
 #: leg slots (a, b), the legs' last separation, what this scan saw (count and up to two centres).
-(T_X, T_Y, T_VX, T_VY, T_P11, T_P12, T_P22, T_HITS, T_MISSES, T_TSEEN, T_BORN, T_ID, T_CONF,
- T_LAX, T_LAY, T_LBX, T_LBY, T_SEP, T_SEEN, T_NL, T_L1X, T_L1Y, T_L2X, T_L2Y) = range(24)
+(
+    T_X,
+    T_Y,
+    T_VX,
+    T_VY,
+    T_P11,
+    T_P12,
+    T_P22,
+    T_HITS,
+    T_MISSES,
+    T_TSEEN,
+    T_BORN,
+    T_ID,
+    T_CONF,
+    T_LAX,
+    T_LAY,
+    T_LBX,
+    T_LBY,
+    T_SEP,
+    T_SEEN,
+    T_NL,
+    T_L1X,
+    T_L1Y,
+    T_L2X,
+    T_L2Y,
+) = range(24)
 N_TCOLS = 24
 #: Tracks kept at most (further new people are not started).
 MAX_TRACKS = 32
@@ -28,8 +52,21 @@ MAX_TRACKS = 32
 S_N, S_NEXT_ID, S_SERIAL, S_T, S_HAS_T = range(5)
 N_SCALARS = 5
 #: Tracker parameters (see :meth:`LaserConfig.tracker_packed`).
-(Q_GATE, Q_HALF_PAIR, Q_RADIUS, Q_ACCEL, Q_SIG_PAIR, Q_SIG_SINGLE, Q_SIG_MERGED, Q_SIG_WEAK, Q_WALK,
- Q_NEW_MIN, Q_CONFIRM, Q_COAST, Q_MAX_PAIR) = range(13)
+(
+    Q_GATE,
+    Q_HALF_PAIR,
+    Q_RADIUS,
+    Q_ACCEL,
+    Q_SIG_PAIR,
+    Q_SIG_SINGLE,
+    Q_SIG_MERGED,
+    Q_SIG_WEAK,
+    Q_WALK,
+    Q_NEW_MIN,
+    Q_CONFIRM,
+    Q_COAST,
+    Q_MAX_PAIR,
+) = range(13)
 N_QPARAMS = 13
 #: Support of a scan for the confidence average, and the average's weight.
 SUPPORT_PAIR, SUPPORT_MERGED, SUPPORT_SINGLE, SUPPORT_WEAK = 1.0, 0.8, 0.6, 0.3
@@ -98,7 +135,7 @@ def hungarian(cost, col_of_row):
     total = 0.0
     for j in range(1, m + 1):
         if p[j] != 0:
-            if tr:      # rows of the transposed problem are the original columns
+            if tr:  # rows of the transposed problem are the original columns
                 col_of_row[j - 1] = p[j] - 1
                 total += cost[j - 1, p[j] - 1]
             else:
@@ -123,7 +160,7 @@ def kf_predict(row, dt, q):
     p11 = row[T_P11]
     p12 = row[T_P12]
     p22 = row[T_P22]
-    row[T_P11] = p11 + 2.0 * dt * p12 + dt * dt * p22 + q * dt ** 3 / 3.0
+    row[T_P11] = p11 + 2.0 * dt * p12 + dt * dt * p22 + q * dt**3 / 3.0
     row[T_P12] = p12 + dt * p22 + q * dt * dt / 2.0
     row[T_P22] = p22 + q * dt
 
@@ -179,7 +216,7 @@ def single_leg_torso(row, cx, cy, hx, hy, q):
     ex = row[T_X] - cx
     ey = row[T_Y] - cy
     e = math.hypot(ex, ey)
-    reach = min(max(0.5 * row[T_SEP] + 0.1, rho + 0.05), half)   # farthest plausible torso from a leg
+    reach = min(max(0.5 * row[T_SEP] + 0.1, rho + 0.05), half)  # farthest plausible torso from a leg
     if e > reach:
         return cx + ex * reach / e, cy + ey * reach / e, _WEAK
     return row[T_X], row[T_Y], _COAST
@@ -191,7 +228,7 @@ def _new_track(row, zx, zy, sigma, t, serial, lax, lay, lbx, lby):
     row[T_X] = zx
     row[T_Y] = zy
     row[T_P11] = sigma * sigma
-    row[T_P22] = 1.0                       # velocity prior: 1 m/s 1-sigma
+    row[T_P22] = 1.0  # velocity prior: 1 m/s 1-sigma
     row[T_HITS] = 1.0
     row[T_TSEEN] = t
     row[T_BORN] = serial
@@ -296,7 +333,7 @@ def track_update(cand, t, q, tracks, state):
             ay = cand[a, C_Y]
             bx = cand[b, C_X]
             by = cand[b, C_Y]
-            zx = 0.5 * (ax + bx)    # eq. 3.14
+            zx = 0.5 * (ax + bx)  # eq. 3.14
             zy = 0.5 * (ay + by)
             if int(cand[a, C_PARTNER]) == b:
                 kf_correct(row, zx, zy, q[Q_SIG_MERGED])
@@ -338,7 +375,7 @@ def track_update(cand, t, q, tracks, state):
                 support = SUPPORT_WEAK
             else:
                 support = SUPPORT_WEAK
-            mx = 2.0 * row[T_X] - cx   # the unseen leg, mirrored about the torso
+            mx = 2.0 * row[T_X] - cx  # the unseen leg, mirrored about the torso
             my = 2.0 * row[T_Y] - cy
             if a >= 0:
                 row[T_LAX] = cx
@@ -392,8 +429,18 @@ def track_update(cand, t, q, tracks, state):
             merged = int(cand[free[fa], C_PARTNER]) == free[fb]
             state[S_SERIAL] += 1.0
             row = tracks[n]
-            _new_track(row, zx, zy, q[Q_SIG_MERGED] if merged else q[Q_SIG_PAIR], t, state[S_SERIAL],
-                       xy[fa, 0], xy[fa, 1], xy[fb, 0], xy[fb, 1])
+            _new_track(
+                row,
+                zx,
+                zy,
+                q[Q_SIG_MERGED] if merged else q[Q_SIG_PAIR],
+                t,
+                state[S_SERIAL],
+                xy[fa, 0],
+                xy[fa, 1],
+                xy[fb, 0],
+                xy[fb, 1],
+            )
             if merged:
                 row[T_NL] = 1.0
                 row[T_L1X] = zx

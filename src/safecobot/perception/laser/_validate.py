@@ -44,8 +44,10 @@ def beam_angles(angles) -> np.ndarray:
     step = np.diff(a)
     if not (step > 0.0).all():
         i = int(np.flatnonzero(step <= 0.0)[0])
-        raise ScanValueError(f"angles_rad must increase strictly (counter-clockwise, scanner frame); "
-                             f"beam {i + 1} ({a[i + 1]:.6g} rad) does not exceed beam {i} ({a[i]:.6g} rad)")
+        raise ScanValueError(
+            f"angles_rad must increase strictly (counter-clockwise, scanner frame); "
+            f"beam {i + 1} ({a[i + 1]:.6g} rad) does not exceed beam {i} ({a[i]:.6g} rad)"
+        )
     if a[-1] - a[0] >= 2.0 * math.pi:
         raise ScanValueError(f"angles_rad spans {a[-1] - a[0]:.6g} rad, more than a full turn")
     a.setflags(write=False)
@@ -71,8 +73,9 @@ def raise_for_ranges(status: int, index: int, arr: np.ndarray, name: str = "rang
         raise NonFiniteError(f"{name} holds a NaN or infinite value at {where}; use 0 for a beam without echo")
     if status == K.NEGATIVE:
         where = f"beam {index}" if n is None else f"scan {index // n}, beam {index % n}"
-        raise ScanValueError(f"{name} holds a negative range ({arr.flat[index]!r} m) at {where}; ranges are "
-                             ">= 0 m and 0 means no echo")
+        raise ScanValueError(
+            f"{name} holds a negative range ({arr.flat[index]!r} m) at {where}; ranges are >= 0 m and 0 means no echo"
+        )
     raise AssertionError(f"unknown kernel status {status}")  # pragma: no cover
 
 
@@ -88,6 +91,7 @@ def scan_time(t, previous: float | None) -> float:
     if not math.isfinite(t):
         raise NonFiniteError(f"t must be finite, got {t}")
     if previous is not None and not t > previous:
-        raise ScanValueError(f"scan time t = {t!r} s must be later than the previous scan's {previous!r} s "
-                             "(call reset() to start over)")
+        raise ScanValueError(
+            f"scan time t = {t!r} s must be later than the previous scan's {previous!r} s (call reset() to start over)"
+        )
     return t

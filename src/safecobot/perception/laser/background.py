@@ -42,8 +42,9 @@ class BackgroundModel:
         if b.ndim != 1:
             raise InputShapeError(f"background ranges_m must have shape (n,), got {b.shape}")
         if np.isnan(b).any() or (b <= 0.0).any():
-            raise ModelError("background ranges_m must be > 0 m (+inf where a beam has no static surface), "
-                             "not NaN, 0 or negative")
+            raise ModelError(
+                "background ranges_m must be > 0 m (+inf where a beam has no static surface), not NaN, 0 or negative"
+            )
         if int(dilate_beams) < 0:
             raise ModelError(f"dilate_beams must be >= 0, got {dilate_beams}")
         self.dilate_beams = int(dilate_beams)
@@ -59,8 +60,9 @@ class BackgroundModel:
         return cls(np.full(int(n), np.inf), 0)
 
     @classmethod
-    def learn(cls, scans, min_echo_fraction: float = 0.1, dilate_beams: int = 1,
-              n_beams: int | None = None) -> "BackgroundModel":
+    def learn(
+        cls, scans, min_echo_fraction: float = 0.1, dilate_beams: int = 1, n_beams: int | None = None
+    ) -> "BackgroundModel":
         """Learn from k scans (k, n) [m] of the empty cell (0 = no echo).
 
         Raises

@@ -193,8 +193,14 @@ class LaserConfig:
     report_coasting: bool = True
 
     def __post_init__(self) -> None:
-        ints = ("lpf_hold_scans", "n_average", "background_dilate_beams", "max_hole_beams", "min_points",
-                "confirm_scans")
+        ints = (
+            "lpf_hold_scans",
+            "n_average",
+            "background_dilate_beams",
+            "max_hole_beams",
+            "min_points",
+            "confirm_scans",
+        )
         for f in fields(self):
             v = getattr(self, f.name)
             if f.name == "leg_centre":
@@ -223,19 +229,38 @@ class LaserConfig:
                 raise ModelError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.min_points < 2 and self.leg_centre == "circle_fit":
             raise ModelError("the circle fit needs min_points >= 2")
-        for name in ("lpf_reset_m", "lpf_reset_gap_s", "clip_m", "range_noise_m", "background_margin_sigmas",
-                     "segment_gap_m", "split_depth_m", "max_pair_m", "gate_m", "max_coast_s", "accel_noise",
-                     "pair_sigma_m", "single_sigma_m", "merged_sigma_m", "weak_sigma_m", "walking_speed_mps"):
+        for name in (
+            "lpf_reset_m",
+            "lpf_reset_gap_s",
+            "clip_m",
+            "range_noise_m",
+            "background_margin_sigmas",
+            "segment_gap_m",
+            "split_depth_m",
+            "max_pair_m",
+            "gate_m",
+            "max_coast_s",
+            "accel_noise",
+            "pair_sigma_m",
+            "single_sigma_m",
+            "merged_sigma_m",
+            "weak_sigma_m",
+            "walking_speed_mps",
+        ):
             if not getattr(self, name) > 0.0:
                 raise ModelError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.new_track_min_dist_m < 0.0:
             raise ModelError(f"new_track_min_dist_m must be >= 0 m, got {self.new_track_min_dist_m}")
         if not 0.0 <= self.background_min_echo_fraction <= 1.0:
-            raise ModelError("background_min_echo_fraction must lie in [0, 1], "
-                             f"got {self.background_min_echo_fraction}")
+            raise ModelError(
+                f"background_min_echo_fraction must lie in [0, 1], got {self.background_min_echo_fraction}"
+            )
         small, typical, large = leg_radius_range(self.mounting_height_m)
-        derived = {"leg_radius_m": typical, "leg_width_min_m": 1.2 * small,
-                   "leg_width_max_m": 2.0 * large * 1.15 + 0.04}
+        derived = {
+            "leg_radius_m": typical,
+            "leg_width_min_m": 1.2 * small,
+            "leg_width_max_m": 2.0 * large * 1.15 + 0.04,
+        }
         for name, value in derived.items():
             if getattr(self, name) is None:
                 object.__setattr__(self, name, float(value))
@@ -244,11 +269,14 @@ class LaserConfig:
         if not self.leg_radius_m > 0.0:
             raise ModelError(f"leg_radius_m must be > 0 m, got {self.leg_radius_m}")
         if not 0.0 < self.leg_width_min_m < self.leg_width_max_m <= self.merged_width_max_m:
-            raise ModelError("need 0 < leg_width_min_m < leg_width_max_m <= merged_width_max_m, got "
-                             f"{self.leg_width_min_m}, {self.leg_width_max_m}, {self.merged_width_max_m} m")
+            raise ModelError(
+                "need 0 < leg_width_min_m < leg_width_max_m <= merged_width_max_m, got "
+                f"{self.leg_width_min_m}, {self.leg_width_max_m}, {self.merged_width_max_m} m"
+            )
         if self.max_pair_m <= 2.0 * self.leg_radius_m:
-            raise ModelError(f"max_pair_m must exceed two leg radii ({2 * self.leg_radius_m:.3f} m), "
-                             f"got {self.max_pair_m}")
+            raise ModelError(
+                f"max_pair_m must exceed two leg radii ({2 * self.leg_radius_m:.3f} m), got {self.max_pair_m}"
+            )
 
     @property
     def background_margin_m(self) -> float:

@@ -51,8 +51,9 @@ class TemporalFilter:
         [m] Readings beyond are clipped first.
     """
 
-    def __init__(self, n_beams: int, alpha: float = 0.7, reset_m: float = 0.10, hold_scans: int = 3,
-                 clip_m: float = np.inf) -> None:
+    def __init__(
+        self, n_beams: int, alpha: float = 0.7, reset_m: float = 0.10, hold_scans: int = 3, clip_m: float = np.inf
+    ) -> None:
         self.n = int(n_beams)
         self.alpha, self.reset_m = float(alpha), float(reset_m)
         self.hold_scans, self.clip_m = int(hold_scans), float(clip_m)
@@ -93,8 +94,9 @@ def segments(ranges_m, angles_rad, gap_m: float = 0.10, max_hole_beams: int = 2)
     return _segmented(ranges_m, angles_rad, gap_m, max_hole_beams)[1]
 
 
-def moving_average(ranges_m, angles_rad, n_average: int = 5, gap_m: float = 0.10,
-                   max_hole_beams: int = 2) -> np.ndarray:
+def moving_average(
+    ranges_m, angles_rad, n_average: int = 5, gap_m: float = 0.10, max_hole_beams: int = 2
+) -> np.ndarray:
     """Eq. 3.12 inside segments, centred window of ``n_average`` (odd) beams; 0 stays 0."""
     r, labels, first, last = _segmented(ranges_m, angles_rad, gap_m, max_hole_beams)
     out = np.empty(r.shape[0])

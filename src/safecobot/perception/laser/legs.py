@@ -80,18 +80,25 @@ class LegCandidates:
     def from_table(cls, table: np.ndarray) -> "LegCandidates":
         """From rows of the kernel's candidate table (``_kernels.C_*`` columns)."""
         t = np.asarray(table)
-        return cls(xy=t[:, [K.C_X, K.C_Y]].copy(), kind=t[:, K.C_KIND].astype(np.int64),
-                   n_points=t[:, K.C_NPTS].astype(np.int64), width=t[:, K.C_WIDTH].copy(),
-                   first_beam=t[:, K.C_FIRST].astype(np.int64), last_beam=t[:, K.C_LAST].astype(np.int64),
-                   range_min=t[:, K.C_RMIN].copy(), angle_min=t[:, K.C_THETA].copy(),
-                   partner=t[:, K.C_PARTNER].astype(np.int64))
+        return cls(
+            xy=t[:, [K.C_X, K.C_Y]].copy(),
+            kind=t[:, K.C_KIND].astype(np.int64),
+            n_points=t[:, K.C_NPTS].astype(np.int64),
+            width=t[:, K.C_WIDTH].copy(),
+            first_beam=t[:, K.C_FIRST].astype(np.int64),
+            last_beam=t[:, K.C_LAST].astype(np.int64),
+            range_min=t[:, K.C_RMIN].copy(),
+            angle_min=t[:, K.C_THETA].copy(),
+            partner=t[:, K.C_PARTNER].astype(np.int64),
+        )
 
     def __len__(self) -> int:
         return self.xy.shape[0]
 
 
-def find_legs(ranges_m, angles_rad, config: LaserConfig = LaserConfig(),
-              background: BackgroundModel | None = None) -> LegCandidates:
+def find_legs(
+    ranges_m, angles_rad, config: LaserConfig = LaserConfig(), background: BackgroundModel | None = None
+) -> LegCandidates:
     """Leg candidates of a single scan (no temporal filter: one scan has no past).
 
     Parameters

@@ -66,8 +66,13 @@ from . import _kernels as K
 from . import _track_kernels as T
 from .config import LaserConfig
 
-_PAIR_LEGS = FastKernel(K.pair_legs, types.Array(types.float64, 2, "C"), types.float64,
-                        types.Array(types.int64, 1, "C"), slot=(globals(), "_PAIR_LEGS"))
+_PAIR_LEGS = FastKernel(
+    K.pair_legs,
+    types.Array(types.float64, 2, "C"),
+    types.float64,
+    types.Array(types.int64, 1, "C"),
+    slot=(globals(), "_PAIR_LEGS"),
+)
 _F1 = types.Array(types.float64, 1, "C")
 _F2 = types.Array(types.float64, 2, "C")
 _TRACK = FastKernel(T.track_update, _F2, types.float64, _F1, _F2, _F1, slot=(globals(), "_TRACK"))
@@ -152,7 +157,7 @@ class PeopleTracker:
     def tracks(self) -> np.ndarray:
         """The live rows of the track table (n, N_TCOLS) (scanner frame; ``_track_kernels.T_*``),
         tentative ones (``T_ID`` 0) included. A copy."""
-        return self.table[:self.n].copy()
+        return self.table[: self.n].copy()
 
     def update(self, cand: np.ndarray, t: float) -> list[int]:
         """Advance to time t [s] with the candidate table (m, N_COLS) (scanner frame, C-contiguous

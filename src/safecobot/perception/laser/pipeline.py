@@ -41,8 +41,28 @@ _F1 = types.Array(types.float64, 1, "C")
 _FA = types.Array(types.float64, 1, "A")
 _I1 = types.Array(types.int64, 1, "C")
 _F2 = types.Array(types.float64, 2, "C")
-_PROCESS = FastKernel(K.process_scan, _FA, _F1, _F1, _F1, _F1, _F1, _F1, _F1, _F1, _F1, _F1,
-                      _I1, _I1, _I1, _I1, _I1, _I1, _F2, slot=(globals(), "_PROCESS"))
+_PROCESS = FastKernel(
+    K.process_scan,
+    _FA,
+    _F1,
+    _F1,
+    _F1,
+    _F1,
+    _F1,
+    _F1,
+    _F1,
+    _F1,
+    _F1,
+    _F1,
+    _I1,
+    _I1,
+    _I1,
+    _I1,
+    _I1,
+    _I1,
+    _F2,
+    slot=(globals(), "_PROCESS"),
+)
 _TRACK = FastKernel(T.track_update, _F2, types.float64, _F1, _F2, _F1, slot=(globals(), "_TRACK"))
 _REPORT = FastKernel(T.report_people, _F2, types.int64, types.boolean, _F1, _F2, slot=(globals(), "_REPORT"))
 _TO_BASE = FastKernel(T.points_to_base, _F2, _F1, _F2, slot=(globals(), "_TO_BASE"))
@@ -124,8 +144,9 @@ class LaserPipeline:
         NonFiniteError or ScanValueError for bad scans.
         """
         c = self.config
-        self.background = BackgroundModel.learn(scans, c.background_min_echo_fraction, c.background_dilate_beams,
-                                                n_beams=self.n_beams)
+        self.background = BackgroundModel.learn(
+            scans, c.background_min_echo_fraction, c.background_dilate_beams, n_beams=self.n_beams
+        )
         return self._background
 
     @property
@@ -172,12 +193,12 @@ class LaserPipeline:
     @property
     def candidates(self) -> LegCandidates:
         """Leg candidates of the last scan (scanner frame)."""
-        return LegCandidates.from_table(self._cand[:self._ncand])
+        return LegCandidates.from_table(self._cand[: self._ncand])
 
     @property
     def candidate_table(self) -> np.ndarray:
         """The last scan's raw candidate table (m, ``_kernels.N_COLS``), scanner frame; a copy."""
-        return self._cand[:self._ncand].copy()
+        return self._cand[: self._ncand].copy()
 
     # ------------------------------------------------------------------ per scan
     def process(self, ranges_m, t) -> LaserDetections:
@@ -198,9 +219,26 @@ class LaserPipeline:
             self._state[:] = 0.0
             self._age[:] = 0.0
         i = self._ints
-        st, count, n_valid, n_fg = _PROCESS(r, self.angles, self._cos, self._sin, self._bg, self._params,
-                                            self._state, self._age, self._r_t, self._r_s, self._r_fg,
-                                            i[0], i[1], i[2], i[3], i[4], i[5], self._cand)
+        st, count, n_valid, n_fg = _PROCESS(
+            r,
+            self.angles,
+            self._cos,
+            self._sin,
+            self._bg,
+            self._params,
+            self._state,
+            self._age,
+            self._r_t,
+            self._r_s,
+            self._r_fg,
+            i[0],
+            i[1],
+            i[2],
+            i[3],
+            i[4],
+            i[5],
+            self._cand,
+        )
         if st:
             raise_for_ranges(st, count, r)
         self._t = t
@@ -218,12 +256,22 @@ class LaserPipeline:
         if n:
             out = np.empty((n, T.N_RCOLS))
             k = _REPORT(tracker.table, n, self.config.report_coasting, self._pose, out)
-            out.setflags(write=False)   # the people's arrays are views of it
+            out.setflags(write=False)  # the people's arrays are views of it
             if k:
-                people = tuple([PersonDetection(int(o[T.R_ID]), o[T.R_TBX:T.R_TBY + 1], o[T.R_TSX:T.R_TSY + 1],
-                                                o[T.R_L1X:T.R_L1X + 2 * int(o[T.R_NL])].reshape(-1, 2),
-                                                int(o[T.R_SEEN]), float(o[T.R_CONF]), o[T.R_VX:T.R_VY + 1])
-                                for o in out[:k]])
+                people = tuple(
+                    [
+                        PersonDetection(
+                            int(o[T.R_ID]),
+                            o[T.R_TBX : T.R_TBY + 1],
+                            o[T.R_TSX : T.R_TSY + 1],
+                            o[T.R_L1X : T.R_L1X + 2 * int(o[T.R_NL])].reshape(-1, 2),
+                            int(o[T.R_SEEN]),
+                            float(o[T.R_CONF]),
+                            o[T.R_VX : T.R_VY + 1],
+                        )
+                        for o in out[:k]
+                    ]
+                )
         return LaserDetections(t, people, n_valid, n_fg, legs)
 
 
