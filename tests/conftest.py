@@ -5,12 +5,12 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from safecobot._gl import prefer_headless_gl  # noqa: E402
+from safecobot._gl import prefer_headless_gl
 
 prefer_headless_gl()  # offscreen rendering; must precede the first `import mujoco`
 
-import numpy as np
-import pytest
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
 

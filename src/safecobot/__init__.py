@@ -9,12 +9,36 @@ Subpackages (layers point downwards only, see DESIGN.md):
 - :mod:`safecobot.perception`: anthropometry, the coworker's capsules, laser and IMU processing, fusion
 - :mod:`safecobot.planning`: time-optimal path parametrisation with path-projected dynamics (payload on the fly)
 - :mod:`safecobot.control`: on-line collision avoidance and the task state machine
-- :mod:`safecobot.interfaces` (import explicitly): the Robot protocol, SICK TiM driver, IMU stream
+- :mod:`safecobot.errors`: the exception taxonomy (docs/errors.md)
+- :mod:`safecobot.interfaces` (import explicitly): the SICK TiM driver, IMU stream, KST client
 - :mod:`safecobot.sim` (import explicitly; needs MuJoCo): the digital twin of the cell
+
+The subpackages load on first use (``sc.robots`` imports :mod:`safecobot.robots`), so that
+``import safecobot`` and the command line start in a fraction of a second.
 """
 
-from . import control, dynamics, errors, geometry, kinematics, perception, planning, robots
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
-__all__ = ["robots", "kinematics", "dynamics", "geometry", "perception", "planning", "control", "errors", "__version__"]
+_LAZY = ("robots", "kinematics", "dynamics", "geometry", "perception", "planning", "control", "errors")
+
+__all__ = [*_LAZY, "__version__"]
+
+if TYPE_CHECKING:
+    from . import control, dynamics, errors, geometry, kinematics, perception, planning, robots
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        module = importlib.import_module(f".{name}", __name__)
+        globals()[name] = module
+        return module
+    raise AttributeError(f"module 'safecobot' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

@@ -34,7 +34,7 @@ class FastKernel:
     own Python-level ``__call__`` as well (about 0.27 µs per call on the benchmark machine).
     """
 
-    __slots__ = ("dispatcher", "signature", "_entry", "_slot")
+    __slots__ = ("_entry", "_slot", "dispatcher", "signature")
 
     def __init__(self, dispatcher, *signature, slot: tuple[dict, str] | None = None) -> None:
         self.dispatcher = dispatcher

@@ -1,8 +1,30 @@
-"""Exception hierarchy of safecobot.
+"""The exceptions safecobot raises on purpose: one taxonomy, each class also a built-in.
 
-Every error raised for bad input derives from :class:`SafecobotError` and from the
-matching built-in (``ValueError`` or ``TypeError``), so callers can catch either.
-Messages say what was wrong and what is allowed.
+Every class derives from :class:`SafecobotError` and from the built-in exception that matches its
+meaning (``ValueError``, ``TypeError``, ``TimeoutError``, ``ConnectionError``, ``RuntimeError``,
+``OSError``), so callers can catch either. Messages say what was wrong and what is allowed.
+docs/errors.md lists the whole tree with examples; in short:
+
+============================  ==================  =====================================================
+class                         built-in            raised when
+============================  ==================  =====================================================
+``InputShapeError``           ``ValueError``      an array argument has the wrong shape or ndim
+``InputTypeError``            ``TypeError``       an argument has a type that cannot be interpreted
+``InputValueError``           ``ValueError``      an argument's value is outside what is allowed
+``NonFiniteError``            ``ValueError``      an input holds NaN/inf, or a result would
+``JointLimitError``           ``ValueError``      a joint position, velocity or torque exceeds a limit
+``ModelError``                ``ValueError``      robot model data are invalid
+``ConfigurationError``        ``ValueError``      a setting (of a controller, device, server, scenario,
+                                                  CLI option or file) is invalid
+``FileFormatError``           ``ValueError``      a file's content cannot be read as what it claims
+``SingularityError`` ...      ``ValueError`` ...  a numerical method cannot proceed
+``ProtocolError``             ``ValueError``      bytes on a wire break the protocol
+``DeviceError``               ``RuntimeError``    a device refused a request
+``DeviceConnectionError``     ``ConnectionError`` a connection cannot be made or broke
+``DeviceTimeoutError``        ``TimeoutError``    a device or data stream did not answer in time
+============================  ==================  =====================================================
+
+The kernels' status codes map onto these classes in one place, :mod:`safecobot._kernel_call`.
 """
 
 from __future__ import annotations
@@ -12,30 +34,76 @@ class SafecobotError(Exception):
     """Base class of every error safecobot raises on purpose."""
 
 
-class InputShapeError(SafecobotError, ValueError):
+# ---------------------------------------------------------------------- bad arguments of a call
+class InputError(SafecobotError):
+    """Base class of the errors about the arguments of a call (shape, type, value)."""
+
+
+class InputShapeError(InputError, ValueError):
     """An array argument has the wrong shape or number of dimensions."""
 
 
-class InputTypeError(SafecobotError, TypeError):
+class InputTypeError(InputError, TypeError):
     """An argument has a type that cannot be interpreted (e.g. a string where numbers are needed)."""
 
 
-class NonFiniteError(SafecobotError, ValueError):
+class InputValueError(InputError, ValueError):
+    """An argument's value lies outside what is allowed: a negative radius, an unknown method name,
+    a link number that does not exist, an index out of range."""
+
+
+class NonFiniteError(InputValueError):
     """An input holds NaN or infinity, or a computation would produce them."""
 
 
+class JointLimitError(InputValueError):
+    """A joint position, velocity or torque lies outside the model's limits."""
+
+
+class ScanValueError(InputValueError):
+    """A laser scan holds numbers that cannot be what they claim: a negative range, beam angles that
+    are not strictly increasing, or a scan time that does not advance."""
+
+
+# ---------------------------------------------------------------------- data and settings
 class ModelError(SafecobotError, ValueError):
-    """Robot model data are invalid (non-positive mass, bad limits, bad link number, ...)."""
+    """Robot model data are invalid (non-positive mass, bad limits, inconsistent DH table, ...)."""
 
 
 class InertiaError(ModelError):
     """An inertia tensor is not symmetric, not positive definite or violates the triangle inequality."""
 
 
-class JointLimitError(SafecobotError, ValueError):
-    """A joint position, velocity or torque lies outside the model's limits."""
+class ConfigurationError(SafecobotError, ValueError):
+    """A setting is invalid: a controller gain, a device's host, port or timeout, a scenario option,
+    a command-line option or a value in a configuration file (out of range, unknown name, wrong type)."""
 
 
+class FileFormatError(SafecobotError, ValueError):
+    """A file cannot be read as what it claims to be: not the expected format, corrupt, truncated, an
+    unknown version, or a missing or bad field. A file that does not exist raises the built-in
+    ``FileNotFoundError`` instead.
+
+    Attributes
+    ----------
+    path : str
+        The file, where known.
+    where : str
+        The field or entry that was wrong (e.g. ``"steps[2].position"``), or "".
+    """
+
+    def __init__(self, message: str, path: str = "", where: str = "") -> None:
+        super().__init__(message)
+        self.path = path
+        self.where = where
+
+
+class ProgramFileError(FileFormatError):
+    """A taught-program file (``safecobot.apps.viewer.program``) cannot be read: not JSON, wrong
+    format or version, or a step with a missing or bad field."""
+
+
+# ---------------------------------------------------------------------- numerical methods
 class SingularityError(SafecobotError, ValueError):
     """A matrix that must be inverted is (numerically) singular."""
 
@@ -58,6 +126,22 @@ class UnreachablePoseError(ConvergenceError):
     """Inverse kinematics found no joint configuration within limits that reaches the target pose."""
 
 
+class InfeasiblePathError(SafecobotError, ValueError):
+    """No time parametrisation of a path satisfies the limits (e.g. gravity alone exceeds a torque
+    limit somewhere on the path, or the path cannot start or stop at rest).
+
+    Attributes
+    ----------
+    index : int
+        Grid point at which the controllable set became empty, or -1 when not one point.
+    """
+
+    def __init__(self, message: str, index: int = -1) -> None:
+        super().__init__(message)
+        self.index = index
+
+
+# ---------------------------------------------------------------------- wires and devices
 class ProtocolError(SafecobotError, ValueError):
     """Bytes on a wire do not follow the protocol (framing, field layout, values)."""
 
@@ -98,6 +182,11 @@ class TelegramError(ProtocolError):
         self.reason = reason
 
 
+class ImuStreamError(ProtocolError):
+    """An IMU stream sample or datagram is invalid: bad magic, version or size, a non-finite value,
+    a quaternion that is not unit, or a bad sensor name, id or sequence number."""
+
+
 class DeviceError(SafecobotError, RuntimeError):
     """A device refused a request with an error reply."""
 
@@ -120,6 +209,14 @@ class SopasError(DeviceError):
         self.code, self.name, self.request = code, name, request
 
 
+class DeviceConnectionError(SafecobotError, ConnectionError):
+    """A connection to a device or server could not be made (refused, unreachable) or broke."""
+
+
+class ConnectionClosedError(DeviceConnectionError):
+    """The peer closed the connection (or it broke) while a reply or data were expected."""
+
+
 class DeviceTimeoutError(SafecobotError, TimeoutError):
     """A device did not answer, or delivered no data, within the allowed time."""
 
@@ -128,47 +225,17 @@ class StaleScanError(DeviceTimeoutError):
     """No new scan arrived within the allowed time (the stream stalled or was never started)."""
 
 
-class ConnectionClosedError(SafecobotError, ConnectionError):
-    """The peer closed the connection (or it broke) while a reply or data were expected."""
+class StaleSampleError(DeviceTimeoutError):
+    """A sensor's newest sample is older than the consumer allows, or none has arrived."""
 
 
-class ImuStreamError(ProtocolError):
-    """An IMU stream sample or datagram is invalid: bad magic, version or size, a non-finite value,
-    a quaternion that is not unit, or a bad sensor name, id or sequence number."""
+class StaleFeedbackError(DeviceTimeoutError):
+    """The robot's newest feedback is older than the client allows (the stream stalled)."""
 
 
 class ImuSendError(SafecobotError, OSError):
     """An IMU sample could not be sent for a lasting reason (closed sender, unusable address);
     transient network failures are counted instead of raised."""
-
-
-class StaleSampleError(DeviceTimeoutError):
-    """A sensor's newest sample is older than the consumer allows, or none has arrived."""
-
-
-__all__ = [
-    "SafecobotError",
-    "InputShapeError",
-    "InputTypeError",
-    "NonFiniteError",
-    "ModelError",
-    "InertiaError",
-    "JointLimitError",
-    "SingularityError",
-    "ConvergenceError",
-    "UnreachablePoseError",
-    "ProtocolError",
-    "FramingError",
-    "TelegramError",
-    "DeviceError",
-    "SopasError",
-    "DeviceTimeoutError",
-    "StaleScanError",
-    "ConnectionClosedError",
-    "ImuStreamError",
-    "ImuSendError",
-    "StaleSampleError",
-]
 
 
 class KstError(SafecobotError):
@@ -198,37 +265,39 @@ class KstReplyError(KstError, ProtocolError):
     """A KST reply does not have the expected form (word, number of values, a non-number or NaN)."""
 
 
-class StaleFeedbackError(DeviceTimeoutError):
-    """The robot's newest feedback is older than the client allows (the stream stalled)."""
-
-
-__all__ += ["KstError", "KstNakError", "KstStateError", "KstReplyError", "StaleFeedbackError"]
-
-
-class InfeasiblePathError(SafecobotError, ValueError):
-    """No time parametrisation of a path satisfies the limits (e.g. gravity alone exceeds a torque
-    limit somewhere on the path, or the path cannot start or stop at rest).
-
-    Attributes
-    ----------
-    index : int
-        Grid point at which the controllable set became empty, or -1 when not one point.
-    """
-
-    def __init__(self, message: str, index: int = -1) -> None:
-        super().__init__(message)
-        self.index = index
-
-
-__all__ += ["InfeasiblePathError"]
-
-
-class ProgramFileError(SafecobotError, ValueError):
-    """A taught-program file (``safecobot.apps.viewer.program``) cannot be read: not JSON, wrong
-    format or version, or a step with a missing or bad field. ``path`` and ``where`` (e.g.
-    ``"steps[2].position"``) say which file and which field."""
-
-    def __init__(self, message: str, path: str = "", where: str = "") -> None:
-        super().__init__(message)
-        self.path = path
-        self.where = where
+__all__ = [
+    "SafecobotError",
+    "InputError",
+    "InputShapeError",
+    "InputTypeError",
+    "InputValueError",
+    "NonFiniteError",
+    "JointLimitError",
+    "ScanValueError",
+    "ModelError",
+    "InertiaError",
+    "ConfigurationError",
+    "FileFormatError",
+    "ProgramFileError",
+    "SingularityError",
+    "ConvergenceError",
+    "UnreachablePoseError",
+    "InfeasiblePathError",
+    "ProtocolError",
+    "FramingError",
+    "TelegramError",
+    "ImuStreamError",
+    "DeviceError",
+    "SopasError",
+    "DeviceConnectionError",
+    "ConnectionClosedError",
+    "DeviceTimeoutError",
+    "StaleScanError",
+    "StaleSampleError",
+    "StaleFeedbackError",
+    "ImuSendError",
+    "KstError",
+    "KstNakError",
+    "KstStateError",
+    "KstReplyError",
+]

@@ -4,13 +4,11 @@ import json
 import math
 
 import numpy as np
-import pytest
 
 import safecobot as sc
 from safecobot import kinematics
 from safecobot.apps.scenarios import SCENARIOS, handguide_contact, handguide_line
 from safecobot.sim import CellLayout, TwinRobot
-from safecobot.sim.operator import Stroke
 
 KEYS = (
     "offaxis_deviation_max_mm",

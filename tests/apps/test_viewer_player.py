@@ -110,7 +110,7 @@ def test_quintic_and_duration():
     np.testing.assert_allclose(quintic(q0, q1, 2.0, 1.0), 0.5 * q1)
     limit = np.array([1.0, 1.0, 1.0])
     T = move_duration(q0, q1, limit, 0.001, 0.0)
-    assert T == pytest.approx(QUINTIC_PEAK * 2.0, abs=1e-3)
+    assert pytest.approx(QUINTIC_PEAK * 2.0, abs=1e-3) == T
     ts = np.linspace(0, T, 20001)
     v = np.abs(np.diff([quintic(q0, q1, T, t) for t in ts], axis=0)) / (ts[1] - ts[0])
     assert (v.max(axis=0) <= limit + 1e-6).all()

@@ -14,12 +14,10 @@ import socket
 import subprocess
 import sys
 import threading
-import time
 
 import numpy as np
 import pytest
 from typer.testing import CliRunner
-from waiting import settle
 
 from safecobot import kinematics
 from safecobot.apps.cli import app
@@ -29,6 +27,7 @@ from safecobot.apps.viewer.teach_page import NO_JOG_NOTE, program_markdown
 from safecobot.errors import ConnectionClosedError, ModelError
 from safecobot.interfaces.kst import KstClient, KstServer
 from safecobot.interfaces.kst.controller import Mode
+from waiting import settle
 
 #: Bound on every wait: no timing requirement, only "never gets there" turned into a failure.
 WAIT = 120.0

@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 
-from safecobot.control import AvoidanceInfo, LIMIT_EEF, LIMIT_POSITION, LIMIT_VELOCITY
+from safecobot.control import LIMIT_EEF, LIMIT_POSITION, LIMIT_VELOCITY, AvoidanceInfo
 from safecobot.control import _kernels as K
 
 

@@ -8,10 +8,9 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.control import AvoidanceConfig, AvoidanceController, ReferenceAvoidanceController
-from safecobot.control import _kernels as K
-from safecobot.control import attraction, repulsion
 from models import MODELS
+from safecobot.control import AvoidanceConfig, AvoidanceController, ReferenceAvoidanceController, attraction, repulsion
+from safecobot.control import _kernels as K
 
 CFG = AvoidanceConfig()
 

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from oracles import expected_counters
 
+from oracles import expected_counters
 from safecobot.errors import (
     ImuSendError,
     ImuStreamError,

@@ -72,3 +72,28 @@ def test_quaternion_product_conjugate_and_rotation_match_matrices(rng):
         np.einsum("kij,kj->ki", np.array([matrix_from_quaternion_wxyz(x) for x in q]), v),
         atol=1e-12,
     )  # broadcast over rows
+
+
+def test_canonical_quaternion_normalises_and_puts_w_first_non_negative():
+    from safecobot.kinematics.rotations import canonical_quaternion_wxyz
+
+    q = canonical_quaternion_wxyz([-2.0, 0.0, 0.0, 2.0])
+    np.testing.assert_allclose(q, [np.sqrt(0.5), 0.0, 0.0, -np.sqrt(0.5)], atol=1e-15)
+    many = canonical_quaternion_wxyz(np.array([[0.0, 0.0, 0.0, -3.0], [-1.0, 0.0, 0.0, 0.0]]))
+    np.testing.assert_allclose(np.linalg.norm(many, axis=1), 1.0, atol=1e-15)
+    assert (many[:, 0] >= 0.0).all()
+
+
+def test_unit_quaternion_checks_shape_finiteness_and_norm():
+    from safecobot.errors import InputShapeError, InputValueError, NonFiniteError
+    from safecobot.kinematics.rotations import unit_quaternion_wxyz
+
+    np.testing.assert_allclose(unit_quaternion_wxyz([-0.1, 0.0, -1.1, 0.0]), np.array([0.1, 0.0, 1.1, 0.0]) / np.hypot(0.1, 1.1))
+    with pytest.raises(InputShapeError, match=r"quaternion must have shape \(4,\)"):
+        unit_quaternion_wxyz([1.0, 0.0, 0.0])
+    with pytest.raises(NonFiniteError):
+        unit_quaternion_wxyz([np.nan, 0.0, 0.0, 1.0])
+    with pytest.raises(InputValueError, match="norm above"):
+        unit_quaternion_wxyz(np.zeros((2, 4)), "q", (2, 4))
+    with pytest.raises(InputValueError, match=r"norm in \(0.5, 2\), got norm 3"):
+        unit_quaternion_wxyz([3.0, 0.0, 0.0, 0.0], norm_range=(0.5, 2.0))

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import InputShapeError, NonFiniteError
+from safecobot.errors import InputShapeError, InputValueError, NonFiniteError
 from safecobot.kinematics.rotations import quaternion_wxyz_multiply
 from safecobot.perception import body_dimensions
 from safecobot.perception.imu_calibration import IMU_NAMES, calibrate_imus, calibration_pose_orientations
@@ -72,7 +72,7 @@ def test_calibration_with_noise_and_drift_stays_within_a_degree():
 def test_bad_inputs_raise_typed_errors():
     with pytest.raises(InputShapeError):
         calibrate_imus(np.zeros((5, 3)), np.zeros((5, 4)))
-    with pytest.raises(NonFiniteError):
+    with pytest.raises(InputValueError, match="norm above"):  # a zero quaternion
         calibrate_imus(np.zeros((5, 4)), np.ones((5, 4)))
     cal = calibrate_imus(np.tile([1.0, 0, 0, 0], (5, 1)), np.tile([1.0, 0, 0, 0], (5, 1)))
     with pytest.raises(InputShapeError):

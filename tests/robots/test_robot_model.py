@@ -139,6 +139,10 @@ def test_check_limits():
         m.check_limits(tau=np.full(7, 1000.0))
     with pytest.raises(NonFiniteError):
         m.check_limits(q=np.full(7, np.nan))
+    with pytest.raises(
+        JointLimitError, match=r"^move_joints: joint 4 position 2.11\d* rad is outside .*; nothing was sent$"
+    ):
+        m.check_limits(q=q, what="move_joints", consequence="nothing was sent")
 
 
 def test_capsule_validation():

@@ -4,9 +4,9 @@ from collections import defaultdict
 
 import numpy as np
 import pytest
-from oracles import expected_counters
 
 import safecobot as sc
+from oracles import expected_counters
 from safecobot.errors import InputTypeError, ModelError
 from safecobot.interfaces.imu import THESIS_SENSOR_IDS, Frame, ImuReceiver, ImuSender
 from safecobot.sim import ImuSet, TwinRobot
@@ -99,6 +99,5 @@ def test_feed_checks_its_parts():
     for bad in (dict(drop=1.5), dict(reorder_by=0), dict(latency=-1.0), dict(duplicate=float("nan"))):
         with pytest.raises(ModelError):
             LinkFaults(**bad)
-    with pytest.raises(ModelError):
-        with ImuSender("127.0.0.1", 9) as tx:
-            stream_cell(tx, 0.0)
+    with pytest.raises(ModelError), ImuSender("127.0.0.1", 9) as tx:
+        stream_cell(tx, 0.0)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
+from safecobot.errors import ConfigurationError, InputShapeError, InputTypeError, ModelError, NonFiniteError
 from safecobot.kinematics.rotations import matrix_from_quaternion_wxyz, quaternion_wxyz_from_matrix
 from safecobot.sim._sensor_math import imu_orientations
 from safecobot.sim.imus import CHEST_MOUNTING_WXYZ, THESIS_IMUS, EefAccelerometer, ImuConfig, ImuSet, ImuSpec
@@ -255,7 +255,7 @@ def test_imu_schedule_and_bad_inputs(cell):
     d.time = 0.0
     with pytest.raises(ModelError):
         ImuSet(mj, ImuConfig(sensors=(ImuSpec("x", "imu_nowhere"),)))
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="norm in"):
         ImuConfig(sensors=(ImuSpec("x", "imu_chest", mounting_wxyz=(3.0, 0, 0, 0)),))
     with pytest.raises(InputShapeError):
         ImuConfig(sensors=(ImuSpec("x", "imu_chest", mounting_wxyz=(1.0, 0, 0)),))
@@ -275,7 +275,7 @@ def test_imu_schedule_and_bad_inputs(cell):
         imus.read(mujoco.MjData(mujoco.MjModel.from_xml_string("<mujoco/>")))
     with pytest.raises(ModelError):
         imus.read(d)["elbow"]
-    assert CHEST_MOUNTING_WXYZ == THESIS_IMUS[0].mounting_wxyz
+    assert THESIS_IMUS[0].mounting_wxyz == CHEST_MOUNTING_WXYZ
 
 
 def test_eef_accelerometer_reads_mujoco_with_noise():

@@ -11,20 +11,20 @@ import pytest
 import safecobot as sc
 from safecobot.errors import InputShapeError, ModelError, NonFiniteError
 from safecobot.sim import Coworker, LaserScanner, ScannerConfig, scanner_mjcf_part
-from safecobot.sim.coworker import table_laps
 from safecobot.sim._ray_fan import (
     STATUS_OK,
     STATUS_SHAPE,
+    RayFan,
     _fan_interval,
     _half_extents,
     _inflate,
-    RayFan,
     cast_fan,
     fan_castable,
     fan_layout,
     unsupported_geoms,
     visible_geoms,
 )
+from safecobot.sim.coworker import table_laps
 from safecobot.sim.mjcf import CellLayout, load_cell
 
 CUTOFF = 8.0

@@ -9,7 +9,6 @@ as they would drive a real robot (default port 30001, loopback only unless ``--h
 
 from __future__ import annotations
 
-
 from rich.console import Console
 
 from .. import robots

@@ -23,6 +23,7 @@ joint velocities, so they run unchanged on the twin and on the real robot.
 Not a certified safety function (no SSM or PFL certification): see docs/avoidance.md.
 """
 
+from . import handguide, newton  # subpackages: safecobot.control.handguide, .newton
 from .avoidance import DEFAULT_MAX_HUMAN_CAPSULES, AvoidanceController
 from .config import AvoidanceConfig
 from .info import AvoidanceInfo
@@ -31,7 +32,6 @@ from .path import Segment, TaskPath
 from .reference import ReferenceAvoidanceController
 from .reshaping import Reshaping, max_step_change, reshaping_gamma
 from .state_machine import TaskStateMachine, TaskStatus
-from . import handguide, newton  # noqa: E402  (subpackages: safecobot.control.handguide, .newton)
 
 __all__ = [
     "newton",

@@ -24,7 +24,6 @@ Not a certified safety function: see docs/avoidance.md.
 from __future__ import annotations
 
 import numpy as np
-
 from numba import types
 
 from .._checks import as_float_array, check_out, vec

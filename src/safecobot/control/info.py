@@ -134,7 +134,7 @@ class AvoidanceInfo:
         """The EEF speed cap scaled the command."""
         return bool(self.limited & LIMIT_EEF)
 
-    def copy(self) -> "AvoidanceInfo":
+    def copy(self) -> AvoidanceInfo:
         """A detached record (later steps do not change it)."""
         return AvoidanceInfo(self._buf.copy())
 

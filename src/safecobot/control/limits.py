@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import JointLimitError
-
 #: Bits of :attr:`AvoidanceInfo.limited`.
 LIMIT_VELOCITY, LIMIT_POSITION, LIMIT_EEF = 1, 2, 4
 
@@ -82,25 +80,10 @@ def apply_limits(
     return qd, flags, scale
 
 
-def require_within_joint_limits(q: np.ndarray, q_min, q_max, what: str, consequence: str = "") -> None:
-    """Raise JointLimitError naming the first joint (1-based) of ``q`` [rad] outside ``[q_min, q_max]``.
-
-    ``what`` names the command in the message, ``consequence`` (e.g. "nothing was sent") ends it.
-    """
-    bad = np.flatnonzero((q < q_min) | (q > q_max))
-    if bad.size:
-        j = bad[0]
-        tail = f"; {consequence}" if consequence else ""
-        raise JointLimitError(
-            f"{what}: joint {j + 1} target {q[j]:.6g} rad is outside [{q_min[j]:.6g}, {q_max[j]:.6g}]{tail}"
-        )
-
-
 __all__ = [
     "LIMIT_VELOCITY",
     "LIMIT_POSITION",
     "LIMIT_EEF",
     "joint_velocity_bounds",
     "apply_limits",
-    "require_within_joint_limits",
 ]

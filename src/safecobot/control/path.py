@@ -110,7 +110,7 @@ class TaskPath:
         self.speed = float(speed)
 
     @classmethod
-    def from_points(cls, points, *, speeds=None, avoidance=None, speed: float = 0.1) -> "TaskPath":
+    def from_points(cls, points, *, speeds=None, avoidance=None, speed: float = 0.1) -> TaskPath:
         """The path through ``points`` (m+1, 3) [m], with per-segment ``speeds`` (m,) and ``avoidance`` flags (m,).
 
         ``speeds`` entries may be None (path speed); ``avoidance`` defaults to all True.

@@ -17,12 +17,6 @@ from ..robots._layout import (
     CZ,
     LMIN,
     MASS,
-    Q00,
-    Q01,
-    Q10,
-    Q11,
-    Q20,
-    Q21,
     MCX,
     MCY,
     MCZ,
@@ -32,11 +26,17 @@ from ..robots._layout import (
     OYY,
     OYZ,
     OZZ,
+    Q00,
+    Q01,
+    Q10,
+    Q11,
+    Q20,
+    Q21,
     SA,
     SIGMA,
-    A as DH_A,
-    D as DH_D,
 )
+from ..robots._layout import A as DH_A
+from ..robots._layout import D as DH_D
 
 
 @njit(cache=True, inline="always")

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from .._checks import check_out, raise_for_status, vec
+from .._fastcall import CONST_VEC, OUT1, PACKED, VEC, FastKernel
 from ..robots.model import RobotModel
-from .._fastcall import FastKernel, CONST_VEC, OUT1, PACKED, VEC
 from . import _rnea_kernels as K
 
 _FORWARD = FastKernel(K.forward_dynamics_kernel, PACKED, VEC, VEC, VEC, CONST_VEC, OUT1, slot=(globals(), "_FORWARD"))

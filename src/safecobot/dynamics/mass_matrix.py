@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from .._checks import check_out, raise_for_status, vec
+from .._fastcall import OUT2, PACKED, VEC, FastKernel
 from ..errors import InputShapeError
 from ..robots.model import RobotModel
-from .._fastcall import FastKernel, OUT2, PACKED, VEC
 from . import _mass_kernels as K
 
 _METHODS: dict = {}

@@ -19,7 +19,7 @@ class Frozen:
     lists, integer or read-only arrays through their converting slow path.
     """
 
-    __slots__ = ("dispatcher", "signature", "ready")
+    __slots__ = ("dispatcher", "ready", "signature")
 
     def __init__(self, dispatcher, signature) -> None:
         self.dispatcher = dispatcher

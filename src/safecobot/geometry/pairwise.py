@@ -15,7 +15,6 @@ from .._fastcall import FastKernel
 from ..errors import InputShapeError, InputTypeError
 from . import _capsule_kernels as K
 from ._calls import Frozen, points, radii, raise_for_status
-from ._segment_kernels import TABLE_ROWS
 
 _MAT = types.Array(types.float64, 2, "A")
 _VEC = types.Array(types.float64, 1, "A")
@@ -50,7 +49,7 @@ class PairwiseResult:
         Its signed distance [m], equal to ``distances[index]``.
     """
 
-    __slots__ = ("shape", "distances", "point_a", "point_b", "normal", "_buf", "_m")
+    __slots__ = ("_buf", "_m", "distances", "normal", "point_a", "point_b", "shape")
 
     def __init__(self, ka: int, kb: int, _buffer: np.ndarray | None = None) -> None:
         ka, kb = int(ka), int(kb)
@@ -210,7 +209,7 @@ class PairwiseQuery:
     layout straight to the compiled kernel: a 7 x 10 query costs under 2 µs from Python.
     """
 
-    __slots__ = ("a", "b", "result", "_block")
+    __slots__ = ("_block", "a", "b", "result")
 
     def __init__(self, ka: int, kb: int) -> None:
         ka, kb = int(ka), int(kb)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..robots._layout import A, CA, D, SA
+from ..robots._layout import CA, SA, A, D
 
 OK = 0
 NONFINITE = 1

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from .._checks import check_out, raise_for_status, vec
+from .._fastcall import OUT2, OUT3, PACKED, VEC, FastKernel
 from ..robots.model import RobotModel
-from .._fastcall import FastKernel, OUT2, OUT3, PACKED, VEC
 from . import _kernels as K
 
 _FRAMES = FastKernel(K.link_frames_kernel, PACKED, VEC, OUT3, slot=(globals(), "_FRAMES"))

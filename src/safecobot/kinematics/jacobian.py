@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from .._checks import check_out, raise_for_status, vec
+from .._fastcall import INT, OUT2, PACKED, VEC, FastKernel
 from ..errors import ModelError
 from ..robots.model import RobotModel
-from .._fastcall import FastKernel, INT, OUT2, PACKED, VEC
 from . import _kernels as K
 
 _JACOBIAN = FastKernel(K.jacobian_kernel, PACKED, VEC, INT, VEC, OUT2, slot=(globals(), "_JACOBIAN"))

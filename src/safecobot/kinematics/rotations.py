@@ -2,7 +2,47 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from .._checks import finite_array
+from ..errors import InputValueError
+
+
+def canonical_quaternion_wxyz(q) -> np.ndarray:
+    """``q / |q|`` in the w >= 0 hemisphere, for one (4,) or many (..., 4) quaternions (w, x, y, z).
+
+    The one normalise-and-sign operation of the package; no validation (see
+    :func:`unit_quaternion_wxyz` for checked input). A zero quaternion gives NaN.
+    """
+    q = np.asarray(q, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return q * np.where(q[..., :1] < 0.0, -1.0, 1.0)
+
+
+def unit_quaternion_wxyz(
+    q, name: str = "quaternion", shape: tuple[int, ...] = (4,), norm_range: tuple[float, float] = (1e-9, math.inf)
+) -> np.ndarray:
+    """Validated unit quaternions (w, x, y, z) of ``shape`` (..., 4): normalised, w >= 0.
+
+    Raises
+    ------
+    InputShapeError, InputTypeError, NonFiniteError
+        Wrong shape, not numeric, NaN or infinite.
+    InputValueError
+        A norm outside ``norm_range`` (a zero quaternion, or one too far from unit to be one).
+    """
+    arr = finite_array(q, shape, name)
+    n = np.linalg.norm(arr, axis=-1)
+    lo, hi = norm_range
+    if np.any(n <= lo) or np.any(n >= hi):
+        bad = float(np.ravel(n)[np.flatnonzero((np.ravel(n) <= lo) | (np.ravel(n) >= hi))[0]])
+        want = f"a norm above {lo:g}" if math.isinf(hi) else f"a norm in ({lo:g}, {hi:g})"
+        raise InputValueError(
+            f"{name} must be (close to) a unit quaternion (w, x, y, z) with {want}, got norm {bad:.6g}"
+        )
+    return canonical_quaternion_wxyz(arr)
 
 
 def quaternion_wxyz_from_matrix(R: np.ndarray) -> np.ndarray:
@@ -22,9 +62,7 @@ def quaternion_wxyz_from_matrix(R: np.ndarray) -> np.ndarray:
     else:
         z = 0.5 * np.sqrt(max(1.0 + 2 * R[2, 2] - t, 0.0))
         w, x, y = (R[1, 0] - R[0, 1]) / (4 * z), (R[0, 2] + R[2, 0]) / (4 * z), (R[1, 2] + R[2, 1]) / (4 * z)
-    qv = np.array([w, x, y, z])
-    qv /= np.linalg.norm(qv)
-    return qv if qv[0] >= 0.0 else -qv
+    return canonical_quaternion_wxyz(np.array([w, x, y, z]))
 
 
 def matrix_from_quaternion_wxyz(qwxyz) -> np.ndarray:

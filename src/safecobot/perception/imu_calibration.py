@@ -26,9 +26,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import finite_array
-from ..errors import InputShapeError, NonFiniteError
-from ..kinematics.rotations import quaternion_wxyz_conjugate, quaternion_wxyz_from_matrix, quaternion_wxyz_multiply
+from ..errors import InputShapeError
+from ..kinematics.rotations import (
+    canonical_quaternion_wxyz,
+    quaternion_wxyz_conjugate,
+    quaternion_wxyz_from_matrix,
+    quaternion_wxyz_multiply,
+    unit_quaternion_wxyz,
+)
 from .anthropometry import BodyDimensions
 from .human_capsules import human_capsules_from_angles
 
@@ -41,21 +46,6 @@ LIMB_MOUNTING_WXYZ = np.array([_S, 0.0, -_S, 0.0])
 #: The five IMUs in thesis order, with the capsule index (``CAPSULE_NAMES``) of their segment.
 IMU_NAMES = ("chest", "upper_arm_left", "forearm_left", "upper_arm_right", "forearm_right")
 IMU_SEGMENTS = (0, 1, 2, 3, 4)
-
-
-def unit_quaternions_wxyz(q, shape: tuple[int, ...], name: str) -> np.ndarray:
-    """Validated unit quaternions (w, x, y, z) of ``shape`` (..., 4), normalised, w >= 0."""
-    q = np.array(finite_array(q, shape, name), dtype=float)
-    n = np.linalg.norm(q, axis=-1, keepdims=True)
-    if np.any(n < 1e-9):
-        raise NonFiniteError(f"{name} holds a zero quaternion")
-    q /= n
-    return q * np.where(q[..., :1] < 0.0, -1.0, 1.0)
-
-
-def _hemisphere(q: np.ndarray) -> np.ndarray:
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    return q * np.where(q[..., :1] < 0.0, -1.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -76,8 +66,8 @@ class ImuCalibration:
         ``sensors``: indices (k,) of the calibrated IMUs the rows belong to (default: all, in order).
         """
         ref = self.q_base_ref if sensors is None else self.q_base_ref[np.asarray(sensors, dtype=int)]
-        q = unit_quaternions_wxyz(q_ref_imu, ref.shape, "q_ref_imu")
-        return _hemisphere(quaternion_wxyz_multiply(ref, q))
+        q = unit_quaternion_wxyz(q_ref_imu, "q_ref_imu", ref.shape)
+        return canonical_quaternion_wxyz(quaternion_wxyz_multiply(ref, q))
 
 
 def calibrate_imus(q_ref_imu_init, q_base_imu_init) -> ImuCalibration:
@@ -89,10 +79,10 @@ def calibrate_imus(q_ref_imu_init, q_base_imu_init) -> ImuCalibration:
     shape = np.shape(q_ref_imu_init)
     if len(shape) != 2 or shape[1] != 4:
         raise InputShapeError(f"q_ref_imu_init must have shape (k, 4), got {shape}")
-    meas = unit_quaternions_wxyz(q_ref_imu_init, shape, "q_ref_imu_init")
-    known = unit_quaternions_wxyz(q_base_imu_init, meas.shape, "q_base_imu_init")
+    meas = unit_quaternion_wxyz(q_ref_imu_init, "q_ref_imu_init", shape)
+    known = unit_quaternion_wxyz(q_base_imu_init, "q_base_imu_init", meas.shape)
     q_ref_base = quaternion_wxyz_multiply(meas, quaternion_wxyz_conjugate(known))
-    q = _hemisphere(quaternion_wxyz_conjugate(q_ref_base))
+    q = canonical_quaternion_wxyz(quaternion_wxyz_conjugate(q_ref_base))
     q.setflags(write=False)
     return ImuCalibration(q)
 
@@ -106,17 +96,16 @@ def calibration_pose_orientations(dims: BodyDimensions, yaw: float, mountings=No
     """
     if mountings is None:
         mountings = np.array([CHEST_MOUNTING_WXYZ] + [LIMB_MOUNTING_WXYZ] * 4)
-    mount = unit_quaternions_wxyz(mountings, (5, 4), "mountings")
+    mount = unit_quaternion_wxyz(mountings, "mountings", (5, 4))
     pose = human_capsules_from_angles(dims, (0.0, 0.0), yaw, np.zeros((2, 4)))
     seg = np.array([quaternion_wxyz_from_matrix(pose.frames[c]) for c in IMU_SEGMENTS])
-    return _hemisphere(quaternion_wxyz_multiply(seg, mount))
+    return canonical_quaternion_wxyz(quaternion_wxyz_multiply(seg, mount))
 
 
 __all__ = [
     "ImuCalibration",
     "calibrate_imus",
     "calibration_pose_orientations",
-    "unit_quaternions_wxyz",
     "CHEST_MOUNTING_WXYZ",
     "LIMB_MOUNTING_WXYZ",
     "IMU_NAMES",

@@ -23,10 +23,9 @@ import numpy as np
 
 from .._checks import finite_array, finite_scalar
 from ..errors import InputShapeError
-from ..kinematics.rotations import rotate_by_quaternion_wxyz
+from ..kinematics.rotations import rotate_by_quaternion_wxyz, unit_quaternion_wxyz
 from .anthropometry import BodyDimensions
 from .human_capsules import CAPSULE_NAMES, HumanCapsules, capsule_radii
-from .imu_calibration import unit_quaternions_wxyz
 
 #: Names of the five upper-body capsules, in output order.
 UPPER_BODY = CAPSULE_NAMES[:5]
@@ -53,7 +52,7 @@ def limb_points(dims: BodyDimensions, chest_point, q_base_imu) -> np.ndarray:
     if not isinstance(dims, BodyDimensions):
         raise InputShapeError(f"dims must be a BodyDimensions, got {type(dims).__name__}")
     p0 = finite_array(chest_point, (3,), "chest_point")
-    q = unit_quaternions_wxyz(q_base_imu, (5, 4), "q_base_imu")
+    q = unit_quaternion_wxyz(q_base_imu, "q_base_imu", (5, 4))
     out = np.empty((2, 4, 3))
     for side, s in ((0, 1.0), (1, -1.0)):
         upper, fore = q[1 + 2 * side], q[2 + 2 * side]
@@ -99,7 +98,7 @@ def upper_body_capsules(dims: BodyDimensions, torso_xy, floor_z: float, q_base_i
 def heading_from_chest(q_base_chest) -> float:
     """Heading [rad] of the coworker in the base frame: the chest IMU's z axis (out of the chest)
     projected on the floor."""
-    z = rotate_by_quaternion_wxyz(unit_quaternions_wxyz(q_base_chest, (4,), "q_base_chest"), (0.0, 0.0, 1.0))
+    z = rotate_by_quaternion_wxyz(unit_quaternion_wxyz(q_base_chest, "q_base_chest"), (0.0, 0.0, 1.0))
     return float(np.arctan2(z[1], z[0]))
 
 

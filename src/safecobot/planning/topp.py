@@ -73,7 +73,7 @@ class Limits:
     @classmethod
     def for_model(
         cls, model: RobotModel, qdd_max, *, velocity_fraction: float = 1.0, torque_fraction: float | None = 1.0
-    ) -> "Limits":
+    ) -> Limits:
         """``model.qd_max * velocity_fraction``, ``qdd_max`` (scalar or (n,)), ``model.tau_max * torque_fraction``
         (None: no torque constraint)."""
         vf = finite_scalar(velocity_fraction, "velocity_fraction")

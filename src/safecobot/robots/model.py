@@ -8,8 +8,8 @@ about the COM ``inertia[i-1]`` are expressed in frame i. Public link numbers run
 from __future__ import annotations
 
 import copy
+from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
-from typing import Iterable
 
 import numpy as np
 
@@ -187,7 +187,7 @@ class RobotModel:
         gravity=_GRAVITY,
         name: str = "custom",
         capsule_radius: float = 0.05,
-    ) -> "RobotModel":
+    ) -> RobotModel:
         """Build a model from modified DH parameters and link inertial data.
 
         Parameters
@@ -244,7 +244,7 @@ class RobotModel:
         return f"RobotModel(name={self.name!r}, n={self.n}, capsules={len(self.capsules)})"
 
     # ------------------------------------------------------------------ derived models
-    def with_tool(self, tool, capsules: Iterable[Capsule] | None = None) -> "RobotModel":
+    def with_tool(self, tool, capsules: Iterable[Capsule] | None = None) -> RobotModel:
         """A copy with another flange -> TCP transform (4, 4).
 
         Without ``capsules``, capsules on link n that ended at the old TCP are stretched to end at
@@ -264,7 +264,7 @@ class RobotModel:
         out._set_tool(tool, capsules)
         return out
 
-    def with_payload(self, mass: float, com, inertia) -> "RobotModel":
+    def with_payload(self, mass: float, com, inertia) -> RobotModel:
         """A copy whose last link carries a rigid payload.
 
         Parameters
@@ -313,26 +313,38 @@ class RobotModel:
         return out
 
     # ------------------------------------------------------------------ limits
-    def check_limits(self, q=None, qd=None, tau=None) -> None:
-        """Raise :class:`JointLimitError` if any given vector lies outside the model's limits."""
+    def check_limits(self, q=None, qd=None, tau=None, *, what: str = "", consequence: str = "") -> None:
+        """Raise :class:`JointLimitError` if any given vector lies outside the model's limits.
+
+        The one joint-limit check of the package: the twin, the KST client and controller and
+        the scenarios all call it. ``q`` must lie in ``[q_min, q_max]`` [rad], ``|qd|`` within
+        ``qd_max`` [rad/s] and ``|tau|`` within ``tau_max`` [N m]; the first joint (1-based) that
+        does not is named. ``what`` (e.g. ``"move_joints"``) starts the message and
+        ``consequence`` (e.g. ``"nothing was sent"``) ends it.
+        """
         from .._checks import finite_joint_vector
 
+        head = f"{what}: " if what else ""
+        tail = f"; {consequence}" if consequence else ""
         if q is not None:
             q = finite_joint_vector(q, self.n, "q")
             bad = np.flatnonzero((q < self.q_min) | (q > self.q_max))
             if bad.size:
                 j = bad[0]
                 raise JointLimitError(
-                    f"joint {j + 1} position {q[j]:.6g} rad is outside [{self.q_min[j]:.6g}, {self.q_max[j]:.6g}]"
+                    f"{head}joint {j + 1} position {q[j]:.6g} rad is outside "
+                    f"[{self.q_min[j]:.6g}, {self.q_max[j]:.6g}]{tail}"
                 )
-        for vec, lim, what, unit in ((qd, self.qd_max, "velocity", "rad/s"), (tau, self.tau_max, "torque", "N m")):
+        for vec, lim, name, unit in ((qd, self.qd_max, "velocity", "rad/s"), (tau, self.tau_max, "torque", "N m")):
             if vec is None:
                 continue
-            vec = finite_joint_vector(vec, self.n, what)
+            vec = finite_joint_vector(vec, self.n, name)
             bad = np.flatnonzero(np.abs(vec) > lim)
             if bad.size:
                 j = bad[0]
-                raise JointLimitError(f"joint {j + 1} {what} {vec[j]:.6g} {unit} exceeds the limit +-{lim[j]:.6g}")
+                raise JointLimitError(
+                    f"{head}joint {j + 1} {name} {vec[j]:.6g} {unit} exceeds the limit +-{lim[j]:.6g}{tail}"
+                )
 
 
 # ---------------------------------------------------------------------- helpers

@@ -8,16 +8,6 @@ from .._gl import prefer_headless_gl
 
 prefer_headless_gl()  # offscreen rendering without a screen; must precede the first `import mujoco`
 
-from .mjcf import (  # noqa: E402
-    PRECISION_SERVO,
-    Box,
-    CellLayout,
-    MjcfPart,
-    ToolLoad,
-    capsule_fixtures_part,
-    cell_mjcf,
-    load_cell,
-)
 from .coworker import (  # noqa: E402
     BODY_NAMES,
     IMU_SITES,
@@ -39,6 +29,16 @@ from .imus import (  # noqa: E402
     ImuReading,
     ImuSet,
     ImuSpec,
+)
+from .mjcf import (  # noqa: E402
+    PRECISION_SERVO,
+    Box,
+    CellLayout,
+    MjcfPart,
+    ToolLoad,
+    capsule_fixtures_part,
+    cell_mjcf,
+    load_cell,
 )
 from .operator import SimulatedOperator, Stroke  # noqa: E402
 from .recorder import Recorder, Recording, Series, load_recording  # noqa: E402

@@ -157,23 +157,6 @@ def quat_wxyz_about_z(angle: float) -> np.ndarray:
     return np.array([math.cos(0.5 * angle), 0.0, 0.0, math.sin(0.5 * angle)])
 
 
-def unit_quat_wxyz(q, name: str) -> np.ndarray:
-    """Validate a quaternion (w, x, y, z) of shape (4,), normalise it and put it in the w >= 0 hemisphere."""
-    from .._checks import as_float_array
-    from ..errors import InputShapeError
-
-    arr = as_float_array(q, name)
-    if arr.shape != (4,):
-        raise InputShapeError(f"{name} must be a quaternion (w, x, y, z) of shape (4,), got {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise NonFiniteError(f"{name} must be finite, got {arr.tolist()}")
-    n = float(np.linalg.norm(arr))
-    if not 0.5 < n < 2.0:
-        raise ModelError(f"{name} must be (close to) a unit quaternion, got norm {n:.6g}")
-    arr = arr / n
-    return arr if arr[0] >= 0.0 else -arr
-
-
 @njit(cache=True)
 def measured_ranges(true_r, gid, unit_noise, sigma, bias, range_min, range_max, dropped, out):
     """Scanner ranges out (n,) [m]: ``clip(true + bias + sigma * noise, range_min, range_max)``, 0 = no echo.

@@ -34,10 +34,14 @@ from typing import NamedTuple
 import numpy as np
 from numba import types
 
-from ..errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
 from .._fastcall import CONST_VEC, OUT1, OUT2, PACKED, VEC, FastKernel
+from ..errors import ConfigurationError, InputShapeError, InputTypeError, InputValueError, ModelError, NonFiniteError
+from ..kinematics.rotations import unit_quaternion_wxyz
 from ..perception import imu_calibration as _perception_imus
-from ._sensor_math import NormalBlocks, SampleClock, Scheduled, imu_orientations, unit_quat_wxyz
+from ._sensor_math import NormalBlocks, SampleClock, Scheduled, imu_orientations
+
+#: A mounting quaternion may be written to a few digits, but no further from unit than this.
+_MOUNT_NORMS = (0.5, 2.0)
 
 _IMU_ORIENTATIONS = FastKernel(
     imu_orientations,
@@ -169,7 +173,10 @@ class ImuConfig:
             if v < 0.0:
                 raise ModelError(f"{label} must be >= 0, got {v}")
         for s in self.sensors:
-            unit_quat_wxyz(s.mounting_wxyz, f"mounting_wxyz of IMU {s.name!r}")
+            try:
+                unit_quaternion_wxyz(s.mounting_wxyz, f"mounting_wxyz of IMU {s.name!r}", norm_range=_MOUNT_NORMS)
+            except InputValueError as exc:  # a bad mounting is a bad setting of the IMU set
+                raise ConfigurationError(str(exc)) from None
 
 
 @dataclass(slots=True)
@@ -249,7 +256,9 @@ class ImuSet(Scheduled):
         self._sites = np.array(ids, dtype=np.intp)
         self._base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, config.base_body)
         self.rng = np.random.default_rng(seed)
-        mount = np.array([unit_quat_wxyz(s.mounting_wxyz, s.name) for s in config.sensors])
+        mount = np.array(
+            [unit_quaternion_wxyz(s.mounting_wxyz, s.name, norm_range=_MOUNT_NORMS) for s in config.sensors]
+        )
         if config.mount_misalignment_std > 0.0:
             from ..kinematics.rotations import quaternion_wxyz_multiply as quat_wxyz_multiply
 

@@ -10,16 +10,14 @@ controller that decides every millisecond calls ``step()`` once per cycle.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
-
 from numba import types
 
 from .._checks import check_out, finite_joint_vector
 from .._fastcall import CONST_VEC, INT, OUT1, OUT2, PACKED, FastKernel
-from ..control.limits import require_within_joint_limits
 from ..dynamics import inverse_dynamics
 from ..errors import InputTypeError, JointLimitError, ModelError
 from ..robots.model import RobotModel
@@ -282,7 +280,7 @@ class TwinRobot:
 
     # ----------------------------------------------------------------- commands
     def _check_position(self, q: np.ndarray, what: str) -> None:
-        require_within_joint_limits(q, self.model.q_min, self.model.q_max, what, "the command was not applied")
+        self.model.check_limits(q=q, what=what, consequence="the command was not applied")
 
     def command_joint_positions(self, q) -> None:
         """Stream a joint target (n,) [rad]; refused if outside the limits or faster than ``qd_max``."""

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
-
 from newton_reference import total
+
 from safecobot.control.newton import PlanarPotential, PlanarWorld, PotentialParams, planar_world
 from safecobot.errors import InputShapeError, NonFiniteError
 

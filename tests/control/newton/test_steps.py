@@ -10,7 +10,6 @@ from safecobot.control.newton import (
     momentum_step,
     newton_direction,
     planar_world,
-    run,
 )
 from safecobot.errors import InputShapeError
 

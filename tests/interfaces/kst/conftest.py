@@ -10,9 +10,9 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from kst_helpers import make_twin  # noqa: E402
+from kst_helpers import make_twin
 
-from safecobot.interfaces.kst import KstClient, KstServer  # noqa: E402
+from safecobot.interfaces.kst import KstClient, KstServer
 
 
 @pytest.fixture

@@ -7,10 +7,9 @@ import time
 
 import numpy as np
 
-from waiting import settle  # noqa: F401 - re-exported for the KST tests
-
 from safecobot import robots
 from safecobot.sim import TwinRobot
+from waiting import settle  # re-exported for the KST tests
 
 
 def make_twin(q0=None, hooks=()) -> TwinRobot:
@@ -40,7 +39,7 @@ class Raw:
             self.sock.settimeout(left)
             try:
                 data = self.sock.recv(65536)
-            except socket.timeout:
+            except TimeoutError:
                 continue
             if not data:
                 raise ConnectionError(f"closed by the server (have {self.buf!r})")
@@ -59,7 +58,7 @@ class Raw:
         self.sock.settimeout(wait)
         try:
             data = self.sock.recv(65536)
-        except socket.timeout:
+        except TimeoutError:
             return True
         self.buf += data
         return not data

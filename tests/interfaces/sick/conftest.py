@@ -9,9 +9,9 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from tim_helpers import FAST_RATE, MovingObject  # noqa: E402
+from tim_helpers import FAST_RATE, MovingObject
 
-from safecobot.interfaces.sick import TimServer  # noqa: E402
+from safecobot.interfaces.sick import TimServer
 
 
 @pytest.fixture

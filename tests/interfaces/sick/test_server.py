@@ -9,13 +9,13 @@ import time
 import numpy as np
 import pytest
 from tim_helpers import FAST_RATE, MovingObject, RawReader, raw_connect
-from waiting import settle
 
 from safecobot.errors import InputTypeError, ModelError
 from safecobot.interfaces.sick import TimServer
 from safecobot.interfaces.sick.framing import Dialect, frame_cola_a
 from safecobot.interfaces.sick.parser import decode_scan_message
 from safecobot.interfaces.sick.sopas import read_sopas_error
+from waiting import settle
 
 # sick_scan_xd against a TiM5xx (doc/tim5xx_startup_sequence.txt): each request as it went on the
 # wire, and the payload of the real device's reply (SCdevicestate: the log's device said 0 = busy;
@@ -217,12 +217,11 @@ class _StallingSource(MovingObject):
 
 
 def test_device_time_stamps_keep_the_scan_schedule_when_the_source_is_late():
-    with TimServer(_StallingSource(), port=0, scan_rate_hz=FAST_RATE) as srv:
-        with raw_connect(srv) as sock:
-            rd = RawReader(sock)
-            sock.sendall(frame_cola_a("sEN LMDscandata 1"))
-            rd.reply()
-            got = [decode_scan_message(_next_scan(rd)) for _ in range(12)]
+    with TimServer(_StallingSource(), port=0, scan_rate_hz=FAST_RATE) as srv, raw_connect(srv) as sock:
+        rd = RawReader(sock)
+        sock.sendall(frame_cola_a("sEN LMDscandata 1"))
+        rd.reply()
+        got = [decode_scan_message(_next_scan(rd)) for _ in range(12)]
     periods = np.diff([s.time_since_startup_us for s in got]) / (1e6 / FAST_RATE)
     # stamped at their slot on the schedule (as a spinning mirror's), never at the moment a late thread ran
     assert np.allclose(periods, np.rint(periods), atol=2e-4) and periods.min() >= 1
@@ -246,13 +245,12 @@ def test_scan_source_failure_is_an_error_state_not_a_crash(server, source):
 
 
 def test_too_many_clients_are_refused_politely():
-    with TimServer(MovingObject(), port=0, scan_rate_hz=FAST_RATE, max_clients=1) as srv:
-        with raw_connect(srv) as first:
-            time.sleep(0.05)
-            with raw_connect(srv) as second:
-                assert second.recv(10) == b""  # closed at once
-            first.sendall(b"\x02sRN SCdevicestate\x03")
-            assert RawReader(first).reply()[0].payload == b"sRA SCdevicestate 1"
+    with TimServer(MovingObject(), port=0, scan_rate_hz=FAST_RATE, max_clients=1) as srv, raw_connect(srv) as first:
+        time.sleep(0.05)
+        with raw_connect(srv) as second:
+            assert second.recv(10) == b""  # closed at once
+        first.sendall(b"\x02sRN SCdevicestate\x03")
+        assert RawReader(first).reply()[0].payload == b"sRA SCdevicestate 1"
 
 
 def test_stop_closes_clients_and_returns_quickly(source):
@@ -275,6 +273,5 @@ def test_construction_and_binding_errors(source):
         TimServer("not callable")
     with pytest.raises(ModelError):
         TimServer(source, port=70000)
-    with TimServer(source, port=0, scan_rate_hz=FAST_RATE) as srv:
-        with pytest.raises(OSError):
-            TimServer(source, port=srv.address[1]).start()
+    with TimServer(source, port=0, scan_rate_hz=FAST_RATE) as srv, pytest.raises(OSError):
+        TimServer(source, port=srv.address[1]).start()

@@ -12,9 +12,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-import laser_scenes as S  # noqa: E402
-from safecobot.perception.laser import LaserConfig, LaserPipeline  # noqa: E402
-from safecobot.sim import ScannerConfig  # noqa: E402
+import laser_scenes as S
+
+from safecobot.perception.laser import LaserConfig, LaserPipeline
+from safecobot.sim import ScannerConfig
 
 
 def _pipe(scene, cfg=LaserConfig()):

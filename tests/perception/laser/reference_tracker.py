@@ -8,7 +8,7 @@ The same algorithm as the compiled tracker, written with Python objects, ``math`
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -33,7 +33,7 @@ def pair_reference(xy, max_pair: float) -> np.ndarray:
     m = xy.shape[0]
     d = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
 
-    @lru_cache(maxsize=None)
+    @cache
     def best(mask: int):
         if mask == 0:
             return 0.0, ()
@@ -59,24 +59,24 @@ class Track:
     covariance) and the two legs' last positions (slots a and b)."""
 
     __slots__ = (
-        "x",
-        "y",
-        "vx",
-        "vy",
+        "born",
+        "confidence",
+        "hits",
+        "id",
+        "la",
+        "lb",
+        "legs",
+        "legs_seen",
+        "misses",
         "p11",
         "p12",
         "p22",
-        "hits",
-        "misses",
-        "t_seen",
-        "born",
-        "id",
-        "confidence",
-        "legs",
-        "legs_seen",
         "sep",
-        "la",
-        "lb",
+        "t_seen",
+        "vx",
+        "vy",
+        "x",
+        "y",
     )
 
     def __init__(self, x: float, y: float, sigma: float, t: float, serial: int, la, lb) -> None:

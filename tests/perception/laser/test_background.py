@@ -1,9 +1,9 @@
 """The static background: learning (median) and dilation against numpy, foreground test, storage, errors."""
 
+import laser_reference as R
 import numpy as np
 import pytest
 
-import laser_reference as R
 from safecobot.errors import InputShapeError, ModelError, NonFiniteError
 from safecobot.perception.laser import BackgroundModel, ScanValueError
 from safecobot.perception.laser import _kernels as K

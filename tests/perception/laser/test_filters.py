@@ -2,10 +2,10 @@
 
 import math
 
+import laser_reference as R
 import numpy as np
 import pytest
 
-import laser_reference as R
 from safecobot.errors import InputShapeError, NonFiniteError
 from safecobot.perception.laser import ScanValueError, TemporalFilter, clip_ranges, moving_average, segments
 from safecobot.perception.laser import _kernels as K

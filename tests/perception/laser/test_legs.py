@@ -3,11 +3,11 @@ size limits, and the whole kernel chain against the numpy reference on twin scan
 
 import math
 
+import laser_reference as R
+import laser_scenes as S
 import numpy as np
 import pytest
 
-import laser_reference as R
-import laser_scenes as S
 from safecobot.perception.laser import KIND_LEG, KIND_MERGED, LaserConfig, LaserPipeline, find_legs
 
 ANGLES = np.linspace(-0.75 * math.pi, 0.75 * math.pi, 811)

@@ -1,12 +1,12 @@
 """Pairing and tracking: the compiled Hungarian method and leg pairing against scipy / brute force,
 the compiled tracker against its plain-Python reference on twin scenes, the tracker wrapper."""
 
+import laser_scenes as S
 import numpy as np
 import pytest
+from reference_tracker import ReferenceTracker, pair_reference
 from scipy.optimize import linear_sum_assignment
 
-import laser_scenes as S
-from reference_tracker import ReferenceTracker, pair_reference
 from safecobot.errors import InputShapeError, NonFiniteError
 from safecobot.perception.laser import LaserConfig, LaserPipeline, PeopleTracker, pair_legs
 from safecobot.perception.laser import _kernels as K

@@ -9,10 +9,10 @@ by up to 1 cm relative to the legs, which the laser cannot see.
 
 import math
 
+import laser_scenes as S
 import numpy as np
 import pytest
 
-import laser_scenes as S
 from safecobot.errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
 from safecobot.perception.laser import (
     BackgroundModel,

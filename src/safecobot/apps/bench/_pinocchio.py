@@ -6,7 +6,8 @@ importing this module never requires it, and library code outside ``apps.bench``
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Callable
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,7 +20,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 TCP_FRAME = "tcp"
 
 
-def pinocchio_model(m: RobotModel) -> tuple["pin.Model", "pin.Data"]:
+def pinocchio_model(m: RobotModel) -> tuple[pin.Model, pin.Data]:
     """Pinocchio model and data of ``m``, built from the same modified DH and inertial data.
 
     Joint i is a RevoluteZ placed at ``RotX(alpha_i) TransX(a_i) TransZ(d_i)`` in its parent.
@@ -55,7 +56,7 @@ def pinocchio_model(m: RobotModel) -> tuple["pin.Model", "pin.Data"]:
     return model, model.createData()
 
 
-def pin_mass_matrix(model: "pin.Model", data: "pin.Data", q: np.ndarray) -> np.ndarray:
+def pin_mass_matrix(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
     """Full symmetric M(q) from ``pin.crba`` (which fills only the upper triangle)."""
     import pinocchio as pin
 
@@ -63,7 +64,7 @@ def pin_mass_matrix(model: "pin.Model", data: "pin.Data", q: np.ndarray) -> np.n
     return np.triu(M) + np.triu(M, 1).T
 
 
-def christoffel_route(model: "pin.Model", data: "pin.Data") -> Callable[[np.ndarray], np.ndarray]:
+def christoffel_route(model: pin.Model, data: pin.Data) -> Callable[[np.ndarray], np.ndarray]:
     """The "Pinocchio route" to Christoffel symbols, as a function of q returning G (n, n, n).
 
     n calls of ``computeCoriolisMatrix`` with the unit velocities e_i give
@@ -87,6 +88,6 @@ def christoffel_route(model: "pin.Model", data: "pin.Data") -> Callable[[np.ndar
     return route
 
 
-def pin_christoffel(model: "pin.Model", data: "pin.Data", q: np.ndarray) -> np.ndarray:
+def pin_christoffel(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
     """G[k, i, j] = c_ij^k by the Pinocchio route (see :func:`christoffel_route`)."""
     return christoffel_route(model, data)(q)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import platform
 import re
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 _HEADER = """# Benchmarks
@@ -44,7 +44,7 @@ def write_section(markdown: Path, suite: str, body: str) -> None:
     """Replace (or append) the section of ``suite`` in ``markdown``, keeping the others."""
     markdown = Path(markdown)
     start, end = f"<!-- bench:{suite}:start -->", f"<!-- bench:{suite}:end -->"
-    stamp = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     block = f"{start}\n{body.rstrip()}\n\n_Recorded {stamp}._\n{end}"
     text = markdown.read_text() if markdown.exists() else _HEADER
     pattern = re.compile(re.escape(start) + r".*?" + re.escape(end), re.S)

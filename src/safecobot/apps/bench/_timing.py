@@ -8,7 +8,7 @@ alike and ratios stay meaningful.
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

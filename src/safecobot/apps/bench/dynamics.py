@@ -18,8 +18,8 @@ The run ends with the issue's targets, each PASS or FAIL as measured.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 from rich.console import Console
@@ -347,7 +347,7 @@ def save_figures(sweep: dict, dirs: list[Path]) -> list[str]:
 
     rows = sweep["rows"]
     n = [r["n"] for r in rows]
-    us = lambda k: [r[k] * 1e6 for r in rows]  # noqa: E731 - tiny local helper
+    us = lambda k: [r[k] * 1e6 for r in rows]  # tiny local helper  # noqa: E731
     names = []
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.4))

@@ -176,7 +176,7 @@ def run_task(
                     pose = est.estimate(t)
                     table, hvel = _human_table(pose)
             q, qd = twin.joint_positions(), twin.joint_velocities()
-            ready = pose is not None and pose.fresh or (pose is not None and not pose.present and not pose.stale)
+            ready = (pose is not None and pose.fresh) or (pose is not None and not pose.present and not pose.stale)
             if ready:
                 goal = sm.goal if sm is not None else task.hold_point
                 active = sm.avoidance_active if sm is not None else True

@@ -17,6 +17,7 @@ from rich.console import Console
 
 from ...sim import Box, CellLayout
 from ...sim.operator import Stroke
+from ..report import write_report
 from ._handguide_cell import (
     SCENARIO_KEYS,
     Trial,
@@ -30,7 +31,6 @@ from ._handguide_cell import (
     start_configuration,
     stroke_metrics,
 )
-from ..report import write_report
 
 START = (0.55, -0.20, 0.40)  # base frame [m]
 Q_HINT = np.deg2rad([-30.0, 30.0, 60.0, -80.0, -30.0, 70.0, 0.0])  # elbow turned to the -y side

@@ -16,6 +16,7 @@ import numpy as np
 from rich.console import Console
 
 from ...sim.operator import Stroke
+from ..report import write_report
 from ._handguide_cell import (
     SCENARIO_KEYS,
     Trial,
@@ -30,7 +31,6 @@ from ._handguide_cell import (
     start_configuration,
     stroke_metrics,
 )
-from ..report import write_report
 
 START = (0.40, -0.10, 0.45)  # base frame [m]; strokes +x, +y, -z of 200 mm from here
 STROKE = 0.2

@@ -26,6 +26,7 @@ from rich.console import Console
 from rich.progress import Progress
 
 from ... import robots
+from ...errors import ModelError
 from ...perception import body_dimensions
 from ...perception.fusion import FusionConfig, HumanPoseEstimator, laser_filter_delay
 from ...perception.imu_calibration import calibrate_imus, calibration_pose_orientations
@@ -46,7 +47,6 @@ from ...sim import (
     Walk,
     scanner_mjcf_part,
 )
-from ...errors import ModelError
 from ..report import write_report
 
 START = (1.5, 1.0, math.pi)  # the marked calibration spot and heading (world frame)
@@ -249,7 +249,7 @@ def _metrics(rows: np.ndarray, scans: list, duration: float, wall: float, seed: 
         "detection_rate": float(det.mean()),
         "false_positives_per_scan": float(fp.mean()),
         "scans_with_false_positive": int((fp > 0).sum()),
-        "scans": int(len(sc)),
+        "scans": len(sc),
         "scan_processing_us_p50": float(np.median(us)),
         "scan_processing_us_p99": float(np.percentile(us, 99)),
         "stale_flagged_in_outage": bool(in_outage.any() and not rows[in_outage, 1].astype(bool).any()),

@@ -21,11 +21,11 @@ from rich.console import Console
 from rich.progress import Progress
 
 from ... import geometry, kinematics, robots
+from ...errors import ModelError
 from ...sim import CellRenderer, Recorder, TwinRobot
 from ...sim.coworker import Coworker, table_laps
 from ...sim.imus import EefAccelerometer, ImuSet
 from ...sim.scanner import LaserScanner, ScannerConfig, scanner_mjcf_part
-from ...errors import ModelError
 from ..report import write_report
 
 DEFAULT_DURATION = 30.0

@@ -33,8 +33,8 @@ from ...control.newton import (
     PotentialParams,
     largest_safe_step,
     planar_world,
-    run as run_method,
 )
+from ...control.newton import run as run_method
 from ...errors import InputShapeError
 from ..report import write_report
 

@@ -16,8 +16,6 @@ import threading
 import time
 from pathlib import Path
 
-import numpy as np
-
 from ...errors import ModelError
 from ...sim.recorder import Recorder
 from .scene import SafetyZone, cell_frame
@@ -137,11 +135,11 @@ class LiveScenario:
         )
         return self.metrics
 
-    def start(self) -> "LiveScenario":
+    def start(self) -> LiveScenario:
         def _target():
             try:
                 self.run()
-            except Exception:  # noqa: BLE001 - already on the page
+            except Exception:  # already on the page
                 pass
 
         self._thread = threading.Thread(target=_target, name="safecobot-live", daemon=True)

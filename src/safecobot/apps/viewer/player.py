@@ -20,7 +20,7 @@ import numpy as np
 
 from ... import kinematics
 from ...errors import ConvergenceError, ModelError, UnreachablePoseError
-from .program import GripperStep, MoveStep, Program
+from .program import MoveStep, Program
 
 #: Peak speed of the quintic s(u) = 10u^3 - 15u^4 + 6u^5 relative to the mean speed.
 QUINTIC_PEAK = 1.875

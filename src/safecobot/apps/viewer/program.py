@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -79,7 +79,7 @@ class MoveStep:
             raise ProgramFileError(f"name must be a string, got {self.name!r}", "", "name")
 
     @classmethod
-    def from_pose(cls, T, q, name: str = "") -> "MoveStep":
+    def from_pose(cls, T, q, name: str = "") -> MoveStep:
         """From a base -> TCP transform (4, 4) and the joint positions q (n,) [rad]."""
         T = np.asarray(T, dtype=float)
         if T.shape != (4, 4) or not np.isfinite(T).all():
@@ -140,7 +140,7 @@ class Program:
                     f"steps[{i}].q has {len(s.q)} joints, the program's robot has {self.n}", "", f"steps[{i}].q"
                 )
 
-    def append(self, step) -> "Program":
+    def append(self, step) -> Program:
         """A new program with ``step`` appended (programs are immutable)."""
         return Program(self.steps + (step,), self.robot, self.n)
 

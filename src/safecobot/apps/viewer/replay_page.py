@@ -48,7 +48,7 @@ class ReplayPage(PageLoop):
                 self.slider.value = t  # on_update redraws
             last = now
 
-    def start(self) -> "ReplayPage":
+    def start(self) -> ReplayPage:
         self._start_loop(self._run, "safecobot-replay")
         return self
 

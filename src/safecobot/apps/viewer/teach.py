@@ -339,7 +339,7 @@ def kst_teach_session(
     except BaseException:
         try:
             release()
-        except Exception:  # noqa: BLE001 - the first error is the one to report
+        except Exception:  # the first error is the one to report
             client.disconnect()
         raise
 

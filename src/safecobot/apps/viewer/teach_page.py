@@ -244,7 +244,7 @@ class TeachPage(PageLoop):
                     self.error = f"the robot loop stopped: {exc}; then {again}"
                     self._redraw_texts()
                     return
-            except Exception as exc:  # noqa: BLE001 - shown on the page; the loop ends, the robot holds
+            except Exception as exc:  # shown on the page; the loop ends, the robot holds
                 self.error = f"the robot loop stopped: {type(exc).__name__}: {exc}"
                 self._redraw_texts()
                 raise
@@ -297,7 +297,7 @@ class TeachPage(PageLoop):
         else:
             time.sleep(0.01)
 
-    def start(self) -> "TeachPage":
+    def start(self) -> TeachPage:
         self.redraw()
         self._start_loop(self.run, "safecobot-teach")
         return self

@@ -31,13 +31,12 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from ..._checks import finite_array, finite_joint_vector, finite_scalar
-from ...errors import ModelError, NonFiniteError
-from ...kinematics import jacobian, link_frames, null_space_projector
 from numba import types
 
+from ..._checks import finite_array, finite_joint_vector, finite_scalar
 from ..._fastcall import OUT1, OUT2, PACKED, VEC, FastKernel
+from ...errors import ModelError, NonFiniteError
+from ...kinematics import jacobian, link_frames, null_space_projector
 from . import _kernels as KER
 from .precise import HandGuidingInfo, PreciseHandGuiding
 from .wrench import GRAVITY, sensor_reading_from_flange_wrench

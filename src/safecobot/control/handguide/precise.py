@@ -33,6 +33,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import types
 
 from ..._checks import finite_joint_vector, finite_scalar
 from ..._fastcall import INT, OUT1, OUT2, PACKED, VEC, FastKernel
@@ -41,8 +42,6 @@ from ...kinematics import tcp_pose
 from . import _kernels as K
 from .motion_groups import LINEAR, REST, ROLL, TILT, MotionGroupSelector, force_command, force_command_eef
 from .wrench import HandGuidingTool
-
-from numba import types
 
 _F = types.float64
 _GUIDE = FastKernel(

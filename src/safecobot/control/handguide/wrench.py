@@ -87,9 +87,7 @@ class HandGuidingTool:
         return np.array([0.0, 0.0, -self.mass * self.gravity])
 
     @classmethod
-    def at_flange(
-        cls, model, mass: float = 0.0, com_tcp=(0.0, 0.0, 0.0), gravity: float = GRAVITY
-    ) -> "HandGuidingTool":
+    def at_flange(cls, model, mass: float = 0.0, com_tcp=(0.0, 0.0, 0.0), gravity: float = GRAVITY) -> HandGuidingTool:
         """The usual mounting: sensor frame = the model's flange frame, handle = the model's TCP.
 
         Parameters

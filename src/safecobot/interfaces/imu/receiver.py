@@ -15,8 +15,8 @@ import select
 import socket
 import threading
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Callable, Iterable
 
 from ...errors import ImuStreamError, InputTypeError, ModelError, StaleSampleError
 from ._log import ThrottledLog
@@ -92,7 +92,7 @@ class SensorStats:
 class _Sensor:
     """Mutable per-sensor state behind :class:`SensorStats`."""
 
-    __slots__ = ("name", "sensor_id", "tracker", "latest", "receive_time", "latency")
+    __slots__ = ("latency", "latest", "name", "receive_time", "sensor_id", "tracker")
 
     def __init__(self, name: str, sensor_id: int, window: int) -> None:
         self.name, self.sensor_id = name, sensor_id

@@ -7,7 +7,8 @@ import logging
 import os
 import socket
 import time
-from typing import Callable, Mapping, NamedTuple, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import NamedTuple
 
 from ...errors import ImuSendError, ImuStreamError, InputTypeError
 from ._log import ThrottledLog

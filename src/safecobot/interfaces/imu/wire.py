@@ -33,13 +33,13 @@ import math
 import re
 import struct
 import time
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Iterable, Sequence
 
 import numpy as np
 
 from ..._checks import finite_scalar
-from ...errors import InputShapeError, InputTypeError, ImuStreamError, NonFiniteError
+from ...errors import ImuStreamError, InputShapeError, InputTypeError, NonFiniteError
 
 MAGIC = b"SCIM"
 VERSION = 1

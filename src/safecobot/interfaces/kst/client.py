@@ -36,7 +36,6 @@ from collections import deque
 import numpy as np
 
 from ..._checks import finite_joint_vector
-from ...control.limits import require_within_joint_limits
 from ...dynamics import christoffel, coriolis_matrix, forward_dynamics, gravity_torques, inverse_dynamics, mass_matrix
 from ...errors import (
     ConnectionClosedError,
@@ -179,7 +178,7 @@ class KstClient:
             return self
         try:
             sock = socket.create_connection((self.host, self.port), timeout=self.timeout)
-        except (socket.timeout, TimeoutError):
+        except TimeoutError:
             raise DeviceTimeoutError(
                 f"no KST server answered at {self.host}:{self.port} within {self.timeout} s "
                 "(is MatlabToolboxServer running on the pad? firewall?)"
@@ -401,7 +400,7 @@ class KstClient:
     # ================================================================== checks
     def _joints(self, q, what: str) -> np.ndarray:
         q = finite_joint_vector(q, 7, what).copy()
-        require_within_joint_limits(q, self.model.q_min, self.model.q_max, what, "nothing was sent")
+        self.model.check_limits(q=q, what=what, consequence="nothing was sent")
         return q
 
     def _velocities(self, qd, what: str) -> np.ndarray:

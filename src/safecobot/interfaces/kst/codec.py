@@ -410,13 +410,12 @@ def format_pose(T) -> str:
 WHOLE_LINE = {"Eef_pos", "Eef_force", "Eef_moment", "Torques_ext_J", "Torques_m_J"}
 #: name -> (thread "B"/"M", number of values or None for "any").
 COMMANDS: dict[str, tuple[str, int | None]] = {
-    **{p: ("B", 7) for p in ("jp", "jpExT", "jpMT", "jpEEfP", "jpJP", "jpEEfFrelEEF", "jf")},
-    **{p: ("B", 7) for p in ("velJDC", "velJDCExT", "velJDCMT", "velJDCEEfP", "velJDCJP")},
-    **{p: ("B", 6) for p in ("cArtixanPosition", "cArtixanPositionCirc1", "cArtixanPositionCirc2")},
-    **{
-        p: ("B", 6)
-        for p in ("DcSeCar", "DcSeCarExT", "DcSeCarMT", "DcSeCarEEfP", "DcSeCarJP", "DcSeCarEEfFrelEEF", "DcSeCarW")
-    },
+    **dict.fromkeys(("jp", "jpExT", "jpMT", "jpEEfP", "jpJP", "jpEEfFrelEEF", "jf"), ("B", 7)),
+    **dict.fromkeys(("velJDC", "velJDCExT", "velJDCMT", "velJDCEEfP", "velJDCJP"), ("B", 7)),
+    **dict.fromkeys(("cArtixanPosition", "cArtixanPositionCirc1", "cArtixanPositionCirc2"), ("B", 6)),
+    **dict.fromkeys(
+        ("DcSeCar", "DcSeCarExT", "DcSeCarMT", "DcSeCarEEfP", "DcSeCarJP", "DcSeCarEEfFrelEEF", "DcSeCarW"), ("B", 6)
+    ),
     "stopDirectServoJoints": ("B", 0),
     "getJointsPositions": ("B", 0),
     "end": ("B", None),
@@ -444,7 +443,7 @@ COMMANDS: dict[str, tuple[str, int | None]] = {
     "doPTP!CSCircle1": ("M", None),
     "doPTP!inCSCircle1": ("M", None),
     "jRelVel": ("M", 1),
-    **{w: ("M", 0) for w in WHOLE_LINE},
+    **dict.fromkeys(WHOLE_LINE, ("M", 0)),
 }
 
 

@@ -34,7 +34,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...control.limits import require_within_joint_limits
 from ...errors import DeviceTimeoutError, JointLimitError, ModelError, SafecobotError
 from ...kinematics import tcp_pose_and_jacobian
 from ...kinematics.rotations import rotation_vector
@@ -185,7 +184,7 @@ class SunriseController:
             self._snapshot = Snapshot(snap.time, snap.q, snap.qd, snap.tau_measured, snap.tau_external, T, J)
 
     def _check_joint_target(self, q: np.ndarray, what: str) -> None:
-        require_within_joint_limits(q, self.model.q_min, self.model.q_max, what)
+        self.model.check_limits(q=q, what=what)
 
     def set_joint_target(self, q) -> None:
         """KST ``jpos``: PTP target and servo destination (refused outside the joint limits)."""
@@ -297,7 +296,7 @@ class SunriseController:
         while not self._stop.is_set():
             try:
                 self._cycle_once()
-            except Exception:  # noqa: BLE001 - a bug must not stop the cabinet's clock
+            except Exception:  # a bug must not stop the cabinet's clock
                 log.exception("internal error in the control cycle; holding")
                 with self._lock:
                     self.mode = Mode.IDLE

@@ -193,7 +193,7 @@ class KstServer(ServerLifecycle):
         while not self._stop.is_set():
             try:
                 sock, peer = self._listener.accept()
-            except (socket.timeout, TimeoutError):
+            except TimeoutError:
                 continue
             except OSError:
                 break
@@ -232,7 +232,7 @@ class KstServer(ServerLifecycle):
         while not self._stop.is_set() and not s.closed.is_set():
             try:
                 data = s.sock.recv(65536)
-            except (socket.timeout, TimeoutError):
+            except TimeoutError:
                 continue
             except OSError as exc:
                 self._end_session(s, f"receive failed: {exc}")
@@ -246,7 +246,7 @@ class KstServer(ServerLifecycle):
                 elif item.strip():
                     try:
                         self._dispatch(s, item)
-                    except Exception:  # noqa: BLE001 - a bug triggered by one line must not make us deaf
+                    except Exception:  # a bug triggered by one line must not make us deaf
                         log.exception("internal error handling %r", item[:80])
                         self._nak(s, "internal error", item)
                 if s.closed.is_set():
@@ -344,7 +344,7 @@ class KstServer(ServerLifecycle):
                 self._main(s, cmd)
             except SafecobotError as exc:
                 self._nak(s, str(exc), cmd.text)
-            except Exception:  # noqa: BLE001
+            except Exception:
                 log.exception("internal error in the main thread handling %r", cmd.text[:80])
                 self._nak(s, "internal error", cmd.text)
 

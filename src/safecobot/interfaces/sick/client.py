@@ -131,7 +131,7 @@ class TimClient:
             return self
         try:
             sock = socket.create_connection((self.host, self.port), timeout=self.connect_timeout)
-        except socket.timeout:
+        except TimeoutError:
             raise DeviceTimeoutError(
                 f"no TCP connection to {self.host}:{self.port} within {self.connect_timeout:g} s"
             ) from None
@@ -223,7 +223,7 @@ class TimClient:
         try:
             sock.settimeout(self.timeout)
             sock.sendall(data)
-        except socket.timeout:
+        except TimeoutError:
             raise DeviceTimeoutError(f"sending to {self.host}:{self.port} took more than {self.timeout:g} s") from None
         except OSError as exc:
             self._drop()
@@ -255,7 +255,7 @@ class TimClient:
         sock.settimeout(remaining)
         try:
             data = sock.recv(65536)
-        except socket.timeout:
+        except TimeoutError:
             raise DeviceTimeoutError(f"{self.host}:{self.port}: no {what} within the timeout") from None
         except OSError as exc:
             self._drop()

@@ -277,7 +277,7 @@ class TimDevice:
                 rssi,
                 self.scan_counter,
                 self.time_us(measured_at),
-                _dt.datetime.now(_dt.timezone.utc),
+                _dt.datetime.now(_dt.UTC),
                 src.index,
             )
             self.latest = m

@@ -221,7 +221,7 @@ class TimServer(ServerLifecycle):
         try:
             raw = self.scan_source()
             scan = self.device.accept_scan(raw, measured_at=due)
-        except Exception as exc:  # noqa: BLE001 - a faulty source must not kill the device
+        except Exception as exc:  # a faulty source must not kill the device
             self._source_errors += 1
             if self._source_errors in (1, 10) or self._source_errors % 1000 == 0:  # not 15 tracebacks a second
                 if isinstance(exc, SafecobotError):
@@ -265,12 +265,12 @@ class TimServer(ServerLifecycle):
                             self._read(conn)
                         if mask & selectors.EVENT_WRITE and conn.sock in self._conns:
                             self._flush(conn)
-                    except Exception:  # noqa: BLE001 - a bug triggered by one client must not stop the others
+                    except Exception:  # a bug triggered by one client must not stop the others
                         log.exception("internal error serving %s", conn.peer)
                         self._close(conn, "internal error")
             try:
                 self._publish_scans()
-            except Exception:  # noqa: BLE001
+            except Exception:
                 log.exception("internal error while streaming a scan")
             if self._reboot:
                 self._do_reboot()
@@ -345,7 +345,7 @@ class TimServer(ServerLifecycle):
         conn.errors_in_a_row = 0
         try:
             reply = self.device.handle(msg, conn.session)
-        except Exception:  # noqa: BLE001 - answer as a device with an internal fault would, and go on
+        except Exception:  # answer as a device with an internal fault would, and go on
             log.exception("client %s: internal error answering %s", conn.peer, msg)
             self._send_error(conn, sopas.INTERNAL, msg.dialect)
             return

@@ -15,7 +15,7 @@ Not a certified safety function: the TiM5xx is a measuring scanner, not a safety
 and this detector is tested on the twin only. See docs/laser-perception.md.
 """
 
-from ._validate import ScanValueError
+from ...errors import ScanValueError
 from .background import BackgroundModel
 from .config import LEG_CENTRE_METHODS, MOUNTING_RANGE, LaserConfig, leg_radius_range
 from .filters import TemporalFilter, clip_ranges, moving_average, segments

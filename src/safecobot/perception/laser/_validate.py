@@ -1,10 +1,10 @@
-"""Input checks of the laser pipeline and its one error type of its own.
+"""Input checks of the laser pipeline.
 
 Shapes, types and NaN are reported with the package's :mod:`safecobot.errors`; values that are
 numbers but cannot be a scan (a negative range, beam angles that do not increase, a scan older
-than the previous one) raise :class:`ScanValueError`, a :class:`~safecobot.errors.SafecobotError`
-and a ``ValueError``. The per-scan range check runs inside the kernel (a status code), so the hot
-path here is only a type and shape test.
+than the previous one) raise :class:`~safecobot.errors.ScanValueError`, an
+:class:`~safecobot.errors.InputValueError`. The per-scan range check runs inside the kernel (a
+status code), so the hot path here is only a type and shape test.
 """
 
 from __future__ import annotations
@@ -14,15 +14,10 @@ import math
 import numpy as np
 
 from ..._checks import as_float_array
-from ...errors import InputShapeError, InputTypeError, NonFiniteError, SafecobotError
+from ...errors import InputShapeError, InputTypeError, NonFiniteError, ScanValueError
 from . import _kernels as K
 
 _F64 = np.dtype(np.float64)
-
-
-class ScanValueError(SafecobotError, ValueError):
-    """A scan holds numbers that cannot be what they claim: a negative range, beam angles that are
-    not strictly increasing, or a scan time that does not advance."""
 
 
 def beam_angles(angles) -> np.ndarray:
@@ -82,7 +77,7 @@ def raise_for_ranges(status: int, index: int, arr: np.ndarray, name: str = "rang
 def scan_time(t, previous: float | None) -> float:
     """``t`` [s] as a float, finite and later than ``previous``."""
     if type(t) is not float:
-        if isinstance(t, (str, bytes, bool)) or not np.isscalar(t) and np.ndim(t) != 0:
+        if isinstance(t, (str, bytes, bool)) or (not np.isscalar(t) and np.ndim(t) != 0):
             raise InputTypeError(f"t must be a number [s], got {type(t).__name__}")
         try:
             t = float(t)

@@ -55,14 +55,14 @@ class BackgroundModel:
         self.dilated.setflags(write=False)
 
     @classmethod
-    def empty(cls, n: int) -> "BackgroundModel":
+    def empty(cls, n: int) -> BackgroundModel:
         """No background at all (every echo within the clip range is foreground)."""
         return cls(np.full(int(n), np.inf), 0)
 
     @classmethod
     def learn(
         cls, scans, min_echo_fraction: float = 0.1, dilate_beams: int = 1, n_beams: int | None = None
-    ) -> "BackgroundModel":
+    ) -> BackgroundModel:
         """Learn from k scans (k, n) [m] of the empty cell (0 = no echo).
 
         Raises
@@ -95,7 +95,7 @@ class BackgroundModel:
         return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
 
     @classmethod
-    def load(cls, path) -> "BackgroundModel":
+    def load(cls, path) -> BackgroundModel:
         """Read a model written by :meth:`save`."""
         with np.load(Path(path)) as f:
             return cls(f["ranges_m"], int(f["dilate_beams"]))

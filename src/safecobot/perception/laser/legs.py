@@ -77,7 +77,7 @@ class LegCandidates:
     partner: np.ndarray
 
     @classmethod
-    def from_table(cls, table: np.ndarray) -> "LegCandidates":
+    def from_table(cls, table: np.ndarray) -> LegCandidates:
         """From rows of the kernel's candidate table (``_kernels.C_*`` columns)."""
         t = np.asarray(table)
         return cls(

@@ -27,7 +27,7 @@ class ScannerMount:
     yaw: float
 
     @classmethod
-    def from_pose(cls, pose) -> "ScannerMount":
+    def from_pose(cls, pose) -> ScannerMount:
         """From ``(x, y, yaw)``; raises InputShapeError / NonFiniteError for anything else."""
         if isinstance(pose, ScannerMount):
             return pose
