@@ -86,7 +86,7 @@ def finite_array(x, shape: tuple[int | None, ...], name: str) -> np.ndarray:
     """Return a contiguous finite float64 array whose shape matches ``shape`` (None = any size)."""
     arr = np.ascontiguousarray(as_float_array(x, name))
     if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
-        want = "(" + ", ".join("any" if s is None else str(s) for s in shape) + ")"
+        want = "(" + ", ".join("any" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
         raise InputShapeError(f"{name} must have shape {want}, got {arr.shape}")
     if not np.isfinite(arr).all():
         raise NonFiniteError(f"{name} holds NaN or infinite values")

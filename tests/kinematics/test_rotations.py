@@ -88,7 +88,9 @@ def test_unit_quaternion_checks_shape_finiteness_and_norm():
     from safecobot.errors import InputShapeError, InputValueError, NonFiniteError
     from safecobot.kinematics.rotations import unit_quaternion_wxyz
 
-    np.testing.assert_allclose(unit_quaternion_wxyz([-0.1, 0.0, -1.1, 0.0]), np.array([0.1, 0.0, 1.1, 0.0]) / np.hypot(0.1, 1.1))
+    np.testing.assert_allclose(
+        unit_quaternion_wxyz([-0.1, 0.0, -1.1, 0.0]), np.array([0.1, 0.0, 1.1, 0.0]) / np.hypot(0.1, 1.1)
+    )
     with pytest.raises(InputShapeError, match=r"quaternion must have shape \(4,\)"):
         unit_quaternion_wxyz([1.0, 0.0, 0.0])
     with pytest.raises(NonFiniteError):
