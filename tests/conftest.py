@@ -25,3 +25,13 @@ def model(request):
 @pytest.fixture
 def rng():
     return np.random.default_rng(1234)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """A run that collected tests but passed none of them (all skipped or deselected) fails."""
+    reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+    if reporter is None or exitstatus != 0 or getattr(session.config, "workerinput", None) is not None:
+        return
+    if not reporter.stats.get("passed"):
+        reporter.write_line("no test passed: a run that tests nothing must not succeed", red=True)
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
