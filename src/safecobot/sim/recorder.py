@@ -3,18 +3,31 @@
 Each series is a sequence of ``(t, value)`` samples with values of one fixed shape; series may
 have different rates (joints at 1 kHz, scans at 15 Hz). Events are timestamped dictionaries of
 JSON-able values (mode switches, warnings, missed deadlines).
+
+File layout: a deflated ``.npz`` zip archive of ``.npy`` arrays, never pickles. Per series
+``<name>/t`` (k,) float64 [s] and ``<name>/values`` (k, ...) float64; ``__events__``, a 0-d string
+holding the events as a JSON list; ``__version__``, a 0-d integer, :data:`RECORDING_VERSION`. A
+file without ``__version__`` is read as version 1.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from ..errors import InputShapeError, NonFiniteError
+from ..errors import FileFormatError, InputShapeError, NonFiniteError
+
+#: Format version written by :meth:`Recorder.save` and the newest :func:`load_recording` reads.
+RECORDING_VERSION = 1
+_EVENTS, _VERSION = "__events__", "__version__"
+_ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")  # a zip archive's first local header, or an empty archive
 
 
 @dataclass(frozen=True)
@@ -79,12 +92,13 @@ class Recorder:
         """Write every series and the events to ``path`` (``.npz``); returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        arrays = {}
+        arrays: dict[str, Any] = {}
         for name in self._t:
             s = self.series(name)
             arrays[f"{name}/t"] = s.t
             arrays[f"{name}/values"] = s.values
-        arrays["__events__"] = np.array(json.dumps(self.events))
+        arrays[_EVENTS] = np.array(json.dumps(self.events))
+        arrays[_VERSION] = np.array(RECORDING_VERSION)
         np.savez_compressed(path, **arrays)
         return path
 
@@ -101,9 +115,82 @@ class Recording:
 
 
 def load_recording(path) -> Recording:
-    """Read a file written by :meth:`Recorder.save`."""
-    with np.load(Path(path), allow_pickle=False) as f:
-        names = sorted({k.rsplit("/", 1)[0] for k in f.files if k != "__events__"})
-        series = {n: Series(f[f"{n}/t"], f[f"{n}/values"]) for n in names}
-        events = json.loads(str(f["__events__"])) if "__events__" in f.files else []
+    """Read a file written by :meth:`Recorder.save`.
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no such file.
+    FileFormatError
+        If the file is not such a recording: not an ``.npz`` (zip) archive, truncated or corrupt,
+        an entry that holds Python objects (pickles are never loaded), a series without its
+        ``t`` or ``values`` array or with arrays of the wrong shapes, unreadable events, or a
+        newer format version. ``err.path`` is the file, ``err.where`` the entry.
+    """
+    path = Path(path)
+    with open(path, "rb") as fh:  # FileNotFoundError, IsADirectoryError, PermissionError as they are
+        head = fh.read(4)
+    if not head.startswith(_ZIP_MAGIC):
+        raise _bad(path, "", f"not an .npz archive (it starts with {head!r}, not a zip header)")
+    try:
+        archive = np.load(path, allow_pickle=False)
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
+        raise _bad(path, "", f"not a readable .npz archive (truncated or corrupt: {exc})") from None
+    with archive as f:
+        entries = set(f.files)
+        version = 1
+        if _VERSION in entries:
+            v = _entry(f, path, _VERSION)
+            if v.shape != () or v.dtype.kind not in "iu":
+                raise _bad(path, _VERSION, f"the format version must be one integer, got {v.dtype} {v.shape}")
+            version = int(v)
+        if version > RECORDING_VERSION or version < 1:
+            raise _bad(
+                path, _VERSION, f"format version {version}; this safecobot reads versions 1 to {RECORDING_VERSION} only"
+            )
+        names = sorted({k.rsplit("/", 1)[0] for k in entries - {_EVENTS, _VERSION}})
+        series = {}
+        for n in names:
+            for part in ("t", "values"):
+                if f"{n}/{part}" not in entries:
+                    have = sorted(e for e in entries if e.startswith(n + "/")) or [n]
+                    raise _bad(path, f"{n}/{part}", f"series {n!r} has no {part!r} array (found {have})")
+            t, values = _entry(f, path, f"{n}/t"), _entry(f, path, f"{n}/values")
+            if t.ndim != 1 or t.dtype.kind != "f":
+                raise _bad(path, f"{n}/t", f"series {n!r}: times must be a 1-D float array, got {t.dtype} {t.shape}")
+            if values.ndim < 1 or values.shape[0] != t.shape[0] or values.dtype.kind not in "fiub":
+                raise _bad(
+                    path,
+                    f"{n}/values",
+                    f"series {n!r}: values must be numbers of shape ({t.shape[0]}, ...) like its {t.shape[0]} "
+                    f"times, got {values.dtype} {values.shape}",
+                )
+            series[n] = Series(t, values)
+        events: list[dict] = []
+        if _EVENTS in entries:
+            raw = _entry(f, path, _EVENTS)
+            if raw.shape != () or raw.dtype.kind != "U":
+                raise _bad(path, _EVENTS, f"events must be one JSON string, got {raw.dtype} {raw.shape}")
+            try:
+                events = json.loads(str(raw))
+            except ValueError as exc:
+                raise _bad(path, _EVENTS, f"events are not valid JSON ({exc})") from None
+            if not (isinstance(events, list) and all(isinstance(e, dict) for e in events)):
+                raise _bad(path, _EVENTS, "events must be a JSON list of objects")
     return Recording(series, events)
+
+
+def _entry(f, path: Path, name: str) -> np.ndarray:
+    """Array ``name`` of the open archive ``f``; FileFormatError where it cannot be read without pickles."""
+    try:
+        return f[name]
+    except ValueError as exc:
+        if "pickle" in str(exc) or "Object arrays" in str(exc):
+            raise _bad(path, name, f"entry {name!r} holds Python objects; a recording holds numbers only") from None
+        raise _bad(path, name, f"entry {name!r} is not a readable array ({exc})") from None
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, KeyError) as exc:
+        raise _bad(path, name, f"entry {name!r} is corrupt or truncated ({exc})") from None
+
+
+def _bad(path: Path, where: str, what: str) -> FileFormatError:
+    return FileFormatError(f"{path}: not a safecobot recording: {what}", path=str(path), where=where)
