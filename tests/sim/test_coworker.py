@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import InputShapeError, ModelError, NonFiniteError, UnreachablePoseError
+from safecobot.errors import ConfigurationError, InputValueError, NonFiniteError, UnreachablePoseError
 from safecobot.perception import body_dimensions
 from safecobot.sim.coworker import (
     BODY_NAMES,
@@ -139,27 +139,35 @@ def test_mujoco_geoms_equal_capsules_and_imu_sites():
 
 
 def test_bad_scripts_raise_typed_errors():
-    with pytest.raises(ModelError, match="at least one"):
+    with pytest.raises(ConfigurationError, match="at least one"):
         Coworker(D, [])
-    with pytest.raises(ModelError, match="speed"):
+    with pytest.raises(ConfigurationError, match=r"script\[0\] \(Walk\).speed must be > 0"):
         Coworker(D, [Walk([(0.0, 1.0)], speed=0.0)])
-    with pytest.raises(ModelError, match="zero length"):
+    with pytest.raises(ConfigurationError, match="zero length"):
         Coworker(D, [Walk([(1.5, 0.0)])], start=(1.5, 0.0, 0.0))
-    with pytest.raises(ModelError, match="duration"):
+    with pytest.raises(ConfigurationError, match="duration"):
         Coworker(D, [Stand(-1.0)])
-    with pytest.raises(ModelError, match="side"):
+    with pytest.raises(ConfigurationError, match="side"):
         Coworker(D, [HoldForearmOut("middle", 1.0)])
-    with pytest.raises(NonFiniteError):
+    with pytest.raises(ConfigurationError, match="azimuth must lie within"):
+        Coworker(D, [HoldForearmOut("left", 1.0, azimuth=2.0)])
+    with pytest.raises(ConfigurationError, match="waypoints holds NaN"):
         Coworker(D, [Walk([(np.nan, 1.0)])])
-    with pytest.raises(InputShapeError):
+    with pytest.raises(ConfigurationError, match="waypoints must have shape"):
         Coworker(D, [Walk([(1.0, 1.0, 1.0)])])
-    with pytest.raises(ModelError, match="unknown segment"):
+    with pytest.raises(ConfigurationError, match="target must have shape"):
+        Coworker(D, [Reach("left", (1.0, 0.0), 1.0)])
+    with pytest.raises(ConfigurationError, match="unknown segment type str"):
         Coworker(D, ["walk"])
+    with pytest.raises(ConfigurationError, match="start"):
+        Coworker(D, [Stand(1.0)], start=(0.0, 0.0))
+    with pytest.raises(ConfigurationError, match="sway must be >= 0"):
+        Coworker(D, [Stand(1.0)], sway=-0.01)
     cw = Coworker(D, [Stand(1.0)])
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="t must be >= 0 s"):
         cw.capsules(-0.1)
     with pytest.raises(NonFiniteError):
         cw.capsules(np.nan)
     mj, d = load_cell(sc.robots.iiwa14())
-    with pytest.raises(ModelError, match="mocap body"):
+    with pytest.raises(InputValueError, match="mocap body"):
         cw.apply(d, 0.0)

@@ -7,7 +7,7 @@ import pytest
 
 import safecobot as sc
 from oracles import expected_counters
-from safecobot.errors import InputTypeError, ModelError
+from safecobot.errors import ConfigurationError, InputTypeError, InputValueError
 from safecobot.interfaces.imu import THESIS_SENSOR_IDS, Frame, ImuReceiver, ImuSender
 from safecobot.sim import ImuSet, TwinRobot
 from safecobot.sim.imu_feed import ImuFeed, LinkFaults, stream_cell, walking_coworker
@@ -92,12 +92,18 @@ def test_feed_checks_its_parts():
     twin = TwinRobot(sc.robots.iiwa14(), coworker=walking_coworker(5.0))
     imus = ImuSet(twin.mj)
     with ImuSender("127.0.0.1", 9, sensor_ids={"chest": 1}) as tx:
-        with pytest.raises(ModelError, match="upper_arm_left"):
+        with pytest.raises(ConfigurationError, match="no sensor id for IMU.*upper_arm_left"):
             ImuFeed(imus, tx)
         with pytest.raises(InputTypeError):
             ImuFeed(imus, "tx")
-    for bad in (dict(drop=1.5), dict(reorder_by=0), dict(latency=-1.0), dict(duplicate=float("nan"))):
-        with pytest.raises(ModelError):
+    for bad, what in (
+        (dict(drop=1.5), "drop must be a probability"),
+        (dict(reorder_by=0), "reorder_by must be an int >= 1"),
+        (dict(latency=-1.0), "latency must be a finite number >= 0 s"),
+        (dict(duplicate=float("nan")), "duplicate must be a probability"),
+        (dict(reorder=True), "reorder must be a probability"),
+    ):
+        with pytest.raises(ConfigurationError, match=what):
             LinkFaults(**bad)
-    with pytest.raises(ModelError), ImuSender("127.0.0.1", 9) as tx:
+    with pytest.raises(InputValueError, match="duration must be > 0 s"), ImuSender("127.0.0.1", 9) as tx:
         stream_cell(tx, 0.0)

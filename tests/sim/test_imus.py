@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import ConfigurationError, InputShapeError, InputTypeError, ModelError, NonFiniteError
+from safecobot._kernel_call import NONFINITE, OK
+from safecobot.errors import ConfigurationError, InputShapeError, InputTypeError, InputValueError, NonFiniteError
 from safecobot.kinematics.rotations import matrix_from_quaternion_wxyz, quaternion_wxyz_from_matrix
 from safecobot.sim._sensor_math import imu_orientations
 from safecobot.sim.imus import CHEST_MOUNTING_WXYZ, THESIS_IMUS, EefAccelerometer, ImuConfig, ImuSet, ImuSpec
@@ -231,12 +232,13 @@ def test_kernel_matches_numpy_reference(rng):
     sites = rng.permutation(k)  # the IMUs' rows of site_xmat, in any order
     walk = rng.standard_normal(k)
     d0 = drift.copy()
-    assert imu_orientations(xmat, sites, q_wb, mount, ref_yaw, drift, 0.01, 0.05, walk, 0.3, noise / 0.3, *out)
+    assert imu_orientations(xmat, sites, q_wb, mount, ref_yaw, drift, 0.01, 0.05, walk, 0.3, noise / 0.3, *out) == OK
     np.testing.assert_allclose(drift, d0 + 0.01 + 0.05 * walk, atol=1e-15)  # the drift advanced first
     for got, want in zip(out, _reference_kernel(xmat[sites], q_wb, mount, ref_yaw, drift, noise)):
         np.testing.assert_allclose(got, want, atol=1e-12)
     xmat[sites[2], 4] = np.nan
-    assert not imu_orientations(xmat, sites, q_wb, mount, ref_yaw, drift, 0.0, 0.0, walk, 0.3, noise / 0.3, *out)
+    status = imu_orientations(xmat, sites, q_wb, mount, ref_yaw, drift, 0.0, 0.0, walk, 0.3, noise / 0.3, *out)
+    assert status == NONFINITE
 
 
 def test_imu_schedule_and_bad_inputs(cell):
@@ -249,32 +251,37 @@ def test_imu_schedule_and_bad_inputs(cell):
             assert imus.read(d).index == n
             n += 1
     assert n == 100
-    with pytest.raises(ModelError):  # time going backwards
+    with pytest.raises(InputValueError, match="time went backwards"):
         d.time = 0.5
         imus.read(d)
     d.time = 0.0
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="needs site 'imu_nowhere'"):
         ImuSet(mj, ImuConfig(sensors=(ImuSpec("x", "imu_nowhere"),)))
     with pytest.raises(ConfigurationError, match="norm in"):
         ImuConfig(sensors=(ImuSpec("x", "imu_chest", mounting_wxyz=(3.0, 0, 0, 0)),))
-    with pytest.raises(InputShapeError):
+    with pytest.raises(ConfigurationError, match="mounting_wxyz of IMU 'x'"):
         ImuConfig(sensors=(ImuSpec("x", "imu_chest", mounting_wxyz=(1.0, 0, 0)),))
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="IMU names must be unique"):
         ImuConfig(sensors=(ImuSpec("x", "imu_chest"), ImuSpec("x", "imu_chest")))
-    with pytest.raises(InputTypeError):
+    with pytest.raises(ConfigurationError, match="non-empty tuple of ImuSpec"):
         ImuConfig(sensors=())
-    with pytest.raises(NonFiniteError):
+    with pytest.raises(ConfigurationError, match="must be finite"):
         ImuConfig(reference_yaw=float("inf"))
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="noise_std must be >= 0"):
         ImuConfig(noise_std=-1.0)
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="IMU rate must be > 0 Hz"):
         ImuConfig(rate=-5.0)
+    with pytest.raises(ConfigurationError, match="must be numbers"):
+        ImuConfig(rate="fast")
     with pytest.raises(InputTypeError):
         ImuSet(mj, config="default")
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="pass the MjData of the model the IMUs were built for"):
         imus.read(mujoco.MjData(mujoco.MjModel.from_xml_string("<mujoco/>")))
-    with pytest.raises(ModelError):
-        imus.read(d)["elbow"]
+    imus.reset()
+    reading = imus.read(d)
+    assert reading["chest"].shape == (4,)
+    with pytest.raises(InputValueError, match="no IMU named 'elbow'"):
+        reading["elbow"]
     assert THESIS_IMUS[0].mounting_wxyz == CHEST_MOUNTING_WXYZ
 
 
@@ -299,12 +306,14 @@ def test_eef_accelerometer_reads_mujoco_with_noise():
     np.testing.assert_allclose(err.mean(axis=0), (0.1, 0.0, -0.1), atol=4 * 0.05 / math.sqrt(3000))
     np.testing.assert_allclose(err.std(axis=0), 0.05, rtol=0.06)
     assert not acc.is_due(0.0) and acc.is_due(1e-3)  # 1 kHz schedule after samples at t = 0
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="no accelerometer sensor named 'flange_force'"):
         EefAccelerometer(mj, sensor="flange_force")
-    with pytest.raises(InputShapeError):
+    with pytest.raises(ConfigurationError, match=r"bias must have shape \(3,\)"):
         EefAccelerometer(mj, bias=(0.0, 0.0))
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="noise_std must be >= 0"):
         EefAccelerometer(mj, noise_std=-0.1)
+    with pytest.raises(ConfigurationError, match="must be finite"):
+        EefAccelerometer(mj, noise_std=float("nan"))
 
 
 def test_eef_accelerometer_reads_a_twin_sensor_log_like_single_reads():

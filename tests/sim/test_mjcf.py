@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import ModelError
-from safecobot.sim import Box, CellLayout, ToolLoad, cell_mjcf, load_cell
+from safecobot.errors import ConfigurationError, InputShapeError, InputTypeError, InputValueError
+from safecobot.sim import Box, CellLayout, ToolLoad, capsule_fixtures_part, cell_mjcf, load_cell
 
 ROBOTS = {
     "iiwa14": sc.robots.iiwa14("media_flange_electric"),
@@ -98,8 +98,33 @@ def test_servos_hold_a_pose_and_the_flange_sensor_weighs_the_tool():
 
 
 def test_bad_layout_is_refused():
-    with pytest.raises(ModelError):
-        cell_mjcf(ROBOTS["iiwa14"], CellLayout(timestep=0.0))
+    with pytest.raises(ConfigurationError, match="timestep and servo_kp must be > 0"):
+        CellLayout(timestep=0.0)
+    with pytest.raises(ConfigurationError, match="table_half must be 3 finite numbers > 0"):
+        CellLayout(table_half=(0.6, 0.6))
+    with pytest.raises(ConfigurationError, match="base_pos"):
+        CellLayout(base_pos=(0.0, 0.0, float("nan")))
+    with pytest.raises(ConfigurationError, match="servo_kp must be a number"):
+        CellLayout(servo_kp="stiff")
+    with pytest.raises(ConfigurationError, match="obstacles must be a tuple of Box"):
+        CellLayout(obstacles=((0, 0, 0),))
+    with pytest.raises(ConfigurationError, match="Box.half"):
+        Box((0.0, 0.0, 0.0), (0.1, -0.1, 0.1))
+    with pytest.raises(InputTypeError, match="layout must be a CellLayout"):
+        cell_mjcf(ROBOTS["iiwa14"], layout={"timestep": 0.001})
+    with pytest.raises(ConfigurationError, match="tool mass must be a finite number >= 0 kg"):
+        ToolLoad(-1.0)
+    with pytest.raises(ConfigurationError, match=r"tool inertia must be a finite \(3, 3\) matrix"):
+        ToolLoad(1.0, inertia=np.eye(2))
+
+
+def test_bad_fixtures_are_refused():
+    with pytest.raises(InputShapeError, match=r"capsules must have shape \(k, 7\)"):
+        capsule_fixtures_part(np.zeros((2, 6)), (0.0, 0.0, 1.0))
+    with pytest.raises(InputValueError, match="radii must be > 0 m"):
+        capsule_fixtures_part(np.zeros((1, 7)), (0.0, 0.0, 1.0))
+    part = capsule_fixtures_part([[0.0, 0.0, 0.0, 0.1, 0.0, 0.0, 0.05]], (0.0, 0.0, 1.0))
+    assert 'fromto="0 0 1 0.10000000000000001 0 1"' in part.worldbody and 'size="0.05"' in part.worldbody
 
 
 def test_parts_are_inserted_into_the_cell():

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from safecobot.errors import InputShapeError
+from safecobot.errors import ConfigurationError
 from safecobot.sim.operator import SimulatedOperator, Stroke
 
 
@@ -41,5 +41,17 @@ def test_stroke_ends_after_its_length_and_bad_strokes_are_refused():
     op = SimulatedOperator((Stroke((0, 0, 1), length=0.1),), seed=0)
     _drive(op, T=5.0)
     assert op.done
-    with pytest.raises(InputShapeError):
+    with pytest.raises(ConfigurationError, match="non-zero finite 3-vector"):
         Stroke((0, 0, 0))
+    with pytest.raises(ConfigurationError, match="must be finite and > 0"):
+        Stroke((0, 0, 1), length=-0.1)
+    with pytest.raises(ConfigurationError, match="must be finite and > 0"):
+        Stroke((0, 0, 1), ramp=float("nan"))
+    with pytest.raises(ConfigurationError, match="must be 3 numbers"):
+        Stroke((0, 0, 1), force="hard")
+    with pytest.raises(ConfigurationError, match="non-empty tuple of Stroke"):
+        SimulatedOperator(())
+    with pytest.raises(ConfigurationError, match="reaction_delay must be a finite number >= 0"):
+        SimulatedOperator((Stroke((0, 0, 1)),), reaction_delay=-0.1)
+    with pytest.raises(ConfigurationError, match="wander_tau must be > 0 s"):
+        SimulatedOperator((Stroke((0, 0, 1)),), wander_tau=0.0)

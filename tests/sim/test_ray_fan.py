@@ -9,11 +9,10 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import InputShapeError, ModelError, NonFiniteError
+from safecobot._kernel_call import GEOM_TYPE, OK, SHAPE
+from safecobot.errors import InputShapeError, InputValueError, NonFiniteError
 from safecobot.sim import Coworker, LaserScanner, ScannerConfig, scanner_mjcf_part
 from safecobot.sim._ray_fan import (
-    STATUS_OK,
-    STATUS_SHAPE,
     RayFan,
     _fan_interval,
     _half_extents,
@@ -459,7 +458,7 @@ def test_a_visible_mesh_makes_the_scanner_use_mj_multiray():
     got = s.cast(d)
     _assert_same(got, _multiray(mj, d, cfg.position, s._vec.reshape(-1, 3), miss=0.0))
     assert mj.geom("mesh").id in got[1] and mj.geom("box").id in got[1]
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match=rf"primitive geoms only: visible geoms \[{mj.geom('mesh').id}\]"):
         RayFan(mj, s._vec.reshape(-1, 3))
 
 
@@ -484,7 +483,9 @@ def test_a_mesh_made_visible_later_switches_the_scanner_to_mj_multiray():
     assert s._fan is None
     _assert_same(got, _multiray(mj, d, cfg.position, s._vec.reshape(-1, 3), miss=0.0))
     assert mj.geom("mesh").id in got[1]
-    with pytest.raises(ModelError):
+    status, g, *_ = fan.cast_status(d, s.position, 8.0)
+    assert (status, g) == (GEOM_TYPE, mj.geom("mesh").id)
+    with pytest.raises(InputValueError, match=f"geom {g} of type {int(mujoco.mjtGeom.mjGEOM_MESH)} is visible"):
         fan.cast(d, s.position, 8.0)
 
 
@@ -503,15 +504,15 @@ def test_non_finite_poses_and_origins_raise(scene):
     fan = RayFan(mj, FANS["tim571"])
     g = next(iter(ids["random"]))
     d2.geom_xpos[g, 1] = np.nan
-    with pytest.raises(NonFiniteError, match=f"geom {g}"):
+    with pytest.raises(NonFiniteError, match=f"geom {g} has a non-finite pose or size .* run mj_kinematics"):
         fan.cast(d2, PNT, CUTOFF)
     d2.geom_xpos[g, 1] = d.geom_xpos[g, 1]
     d2.geom_xmat[g, 4] = np.inf
-    with pytest.raises(NonFiniteError):
+    with pytest.raises(NonFiniteError, match=f"geom {g} "):
         fan.cast(d2, PNT, CUTOFF)
     d2.geom_xmat[g, 4] = d.geom_xmat[g, 4]
     fan.cast(d2, PNT, CUTOFF)
-    with pytest.raises(NonFiniteError):
+    with pytest.raises(NonFiniteError, match=r"pnt holds NaN or infinity at flat indices \[1\]"):
         fan.cast(d2, np.array([0.0, np.nan, 0.3]), CUTOFF)
     # an invisible geom's pose is not looked at
     a = next(iter(ids["alpha0"]))
@@ -523,25 +524,25 @@ def test_scanner_raises_for_non_finite_geom_poses(cell):
     mj, d, *_ = cell
     d2 = copy.copy(d)
     d2.geom_xpos[mj.geom("human_leg_left").id] = np.nan
-    with pytest.raises(NonFiniteError):
+    with pytest.raises(NonFiniteError, match=f"geom {mj.geom('human_leg_left').id} has a non-finite pose"):
         LaserScanner(mj).cast(d2)
 
 
 def test_bad_fans_and_data_raise_typed_errors(scene):
     mj, d, _ = scene
     vec = FANS["tim571"]
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputShapeError, match=r"vec must have shape \(n, 3\)"):
         RayFan(mj, vec[:, :2])
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="unit vectors"):
         RayFan(mj, 2.0 * vec)
     with pytest.raises(NonFiniteError):
         RayFan(mj, np.where(vec == vec[0, 0], np.nan, vec))
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputShapeError, match="geomgroup must hold 6 flags"):
         RayFan(mj, vec, geomgroup=(1, 1))
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputShapeError, match="allowed must have shape"):
         RayFan(mj, vec, allowed=np.ones(3, bool))
     other = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='1'/></worldbody></mujoco>")
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="pass the MjData of the model"):
         RayFan(mj, vec).cast(mujoco.MjData(other), PNT, CUTOFF)
 
 
@@ -565,11 +566,12 @@ def test_kernel_rejects_inconsistent_shapes_and_layouts(scene):
     def run(args, dist=np.empty(n), gid=np.empty(n, np.int32)):
         return cast_fan(PNT, *args, CUTOFF, -1.0, dist, gid)[0]
 
-    assert run(args) == STATUS_OK
-    assert run(args, dist=np.empty(n - 1)) == STATUS_SHAPE
+    assert run(args) == OK
+    assert run(args, dist=np.empty(n - 1)) == SHAPE
     bad = list(args)
     bad[3] = np.asfortranarray(args[3])  # geom_xpos not C-contiguous: read through a pointer
-    assert run(bad) == STATUS_SHAPE
+    assert run(bad) == SHAPE
     bad = list(args)
     bad[4] = args[4][:-1]  # one geom short
-    assert run(bad) == STATUS_SHAPE
+    assert run(bad) == SHAPE
+    assert "inconsistent shapes" in fan.status_detail(SHAPE, -1)

@@ -5,7 +5,7 @@ import pytest
 from PIL import Image
 
 import safecobot as sc
-from safecobot.errors import ModelError
+from safecobot.errors import ConfigurationError, InputValueError
 from safecobot.sim import CellRenderer, TwinRobot, save_png
 
 
@@ -32,9 +32,12 @@ def test_snapshot_and_animation(tmp_path):
 
 def test_bad_sizes_and_empty_animation():
     twin = TwinRobot(sc.robots.iiwa7())
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="image size must be 16..640 x 16..480 px, got 4000 x 100"):
         CellRenderer(twin.mj, 4000, 100)
     r = CellRenderer(twin.mj, 64, 48)
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="no frames collected"):
         r.save_gif("/tmp/never.gif")
+    r.add_frame(twin.data)
+    with pytest.raises(InputValueError, match="fps"):
+        r.save_gif("/tmp/never.gif", fps=0.0)
     r.close()

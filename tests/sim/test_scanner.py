@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
+from safecobot.errors import ConfigurationError, InputTypeError, InputValueError, NonFiniteError
 from safecobot.sim.mjcf import Box, CellLayout, MjcfPart, load_cell
 from safecobot.sim.scanner import LaserScanner, ScannerConfig, scanner_mjcf_part
 
@@ -78,6 +78,8 @@ def test_leg_capsule_gives_the_analytic_ranges_and_angles(cell, n_beams):
     # the world-frame points of the echoes lie on the leg's surface
     pts = scan.points("world")
     np.testing.assert_allclose(np.linalg.norm(pts - centre[:2], axis=1), LEG_R, atol=1e-9)
+    with pytest.raises(InputValueError, match="frame must be 'scanner' or 'world'"):
+        scan.points("base")
 
 
 def test_two_legs_noisy_within_noise_and_nothing_else_seen(cell):
@@ -231,29 +233,31 @@ def test_default_pose_is_at_the_table_corner_and_the_visual_site_changes_nothing
 
 
 BAD_CONFIGS = [
-    (ModelError, dict(n_beams=300)),
-    (ModelError, dict(n_beams=271.0)),
-    (InputShapeError, dict(position=(0.0, 0.0))),
-    (NonFiniteError, dict(yaw=float("nan"))),
-    (InputTypeError, dict(range_max="far")),
-    (ModelError, dict(range_min=9.0, range_max=8.0)),
-    (ModelError, dict(range_noise_std=-0.01)),
-    (ModelError, dict(dropout=1.0)),
-    (ModelError, dict(rate=0.0)),
-    (InputShapeError, dict(geomgroup=(1, 1))),
+    ("n_beams must be one of", dict(n_beams=300)),
+    ("n_beams must be one of", dict(n_beams=271.0)),
+    (r"position must have shape \(3,\)", dict(position=(0.0, 0.0))),
+    ("must be finite", dict(yaw=float("nan"))),
+    ("must be numbers", dict(range_max="far")),
+    ("range_min < range_max", dict(range_min=9.0, range_max=8.0)),
+    ("range_noise_std must be >= 0 m", dict(range_noise_std=-0.01)),
+    (r"dropout must be a probability in \[0, 1\)", dict(dropout=1.0)),
+    ("scan rate must be > 0 Hz", dict(rate=0.0)),
+    ("geomgroup must hold 6 flags", dict(geomgroup=(1, 1))),
 ]
 
 
-@pytest.mark.parametrize("error,kwargs", BAD_CONFIGS)
-def test_bad_configs_raise_typed_errors(error, kwargs):
-    with pytest.raises(error):
+@pytest.mark.parametrize("what,kwargs", BAD_CONFIGS)
+def test_bad_configs_raise_configuration_errors(what, kwargs):
+    with pytest.raises(ConfigurationError, match=what):
         ScannerConfig(**kwargs)
 
 
 def test_bad_inputs_raise_typed_errors(cell):
     mj, d = cell
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="corner must be a pair of signs"):
         ScannerConfig.at_table_corner(corner=(2, 1))
+    with pytest.raises(ConfigurationError, match="clearance must be > 0 m"):
+        ScannerConfig.at_table_corner(clearance=0.0)
     with pytest.raises(InputTypeError):
         LaserScanner("not a model")
     with pytest.raises(InputTypeError):
@@ -262,5 +266,5 @@ def test_bad_inputs_raise_typed_errors(cell):
     with pytest.raises(NonFiniteError):
         s.is_due(float("nan"))
     other = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='1'/></worldbody></mujoco>")
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="pass the MjData of the model the scanner was built for"):
         s.scan(mujoco.MjData(other))

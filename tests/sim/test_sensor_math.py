@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from safecobot.errors import ModelError, NonFiniteError
+from safecobot.errors import ConfigurationError, InputShapeError, InputValueError, NonFiniteError
 from safecobot.sim._sensor_math import SampleClock
 
 
@@ -25,8 +25,14 @@ def test_advance_rows_refuses_bad_times():
     clock = SampleClock(100.0)
     with pytest.raises(NonFiniteError):
         clock.advance_rows([0.0, np.nan])
-    with pytest.raises(ModelError, match="decrease"):
+    with pytest.raises(InputValueError, match="decrease"):
         clock.advance_rows([0.02, 0.01])
+    with pytest.raises(InputShapeError, match="1-D"):
+        clock.advance_rows(np.zeros((2, 2)))
+    with pytest.raises(ConfigurationError, match="sample rate must be a finite number > 0 Hz"):
+        SampleClock(0.0)
+    with pytest.raises(NonFiniteError, match="t0"):
+        clock.reset(float("inf"))
     assert clock.count == 0
     assert clock.advance_rows(np.zeros(0)).size == 0
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import InputTypeError, ModelError
+from safecobot.errors import ConfigurationError
 from safecobot.sim import PRECISION_SERVO, CellLayout, Coworker, ToolLoad, TwinRobot, Walk, cell_mjcf, load_cell
 
 PID = dict(servo_kv=250.0, servo_ki=60000.0)  # a PID on the default kp 4000 (T_i = kp / ki = 67 ms)
@@ -128,32 +128,29 @@ def test_defaults_are_the_plain_pd_and_bad_options_are_refused():
         dict(servo_setpoint_filter=-1.0),
         dict(servo_kv=float("nan")),
     ):
-        with pytest.raises(ModelError):
+        with pytest.raises(ConfigurationError, match=next(iter(bad))):
             cell_mjcf(m, CellLayout(**bad))
-    with pytest.raises(InputTypeError):
+    with pytest.raises(ConfigurationError, match="servo_velocity_feedforward must be a bool"):
         TwinRobot(m, CellLayout(servo_velocity_feedforward="yes"))
     assert not d.servo_dynamics_feedforward and d.servo_setpoint_filter2 == 0.0 and d.servo_acceleration_filter == 0.0
 
 
 @pytest.mark.parametrize(
-    "bad, error",
+    "bad, what",
     [
-        (dict(servo_dynamics_feedforward="yes", servo_velocity_feedforward=True), InputTypeError),
-        (dict(servo_dynamics_feedforward=1, servo_velocity_feedforward=True), InputTypeError),
-        (dict(servo_dynamics_feedforward=True), ModelError),  # needs the velocity feed-forward
-        (dict(servo_setpoint_filter2=0.01), ModelError),  # a second stage without a first
-        (dict(servo_setpoint_filter=0.01, servo_setpoint_filter2=-0.01), ModelError),
-        (dict(servo_setpoint_filter=0.01, servo_setpoint_filter2=float("inf")), ModelError),
-        (dict(servo_acceleration_filter=float("nan")), ModelError),
-        (dict(servo_acceleration_filter="0.01"), InputTypeError),
+        (dict(servo_dynamics_feedforward="yes", servo_velocity_feedforward=True), "must be a bool"),
+        (dict(servo_dynamics_feedforward=1, servo_velocity_feedforward=True), "must be a bool"),
+        (dict(servo_dynamics_feedforward=True), "needs servo_velocity_feedforward=True"),
+        (dict(servo_setpoint_filter2=0.01), "needs servo_setpoint_filter > 0 s"),  # a second stage without a first
+        (dict(servo_setpoint_filter=0.01, servo_setpoint_filter2=-0.01), "time constant >= 0 s"),
+        (dict(servo_setpoint_filter=0.01, servo_setpoint_filter2=float("inf")), "must be finite"),
+        (dict(servo_acceleration_filter=float("nan")), "must be finite"),
+        (dict(servo_acceleration_filter="0.01"), "must be a number"),
     ],
 )
-def test_bad_dynamics_feedforward_options_are_refused(bad, error):
-    m = sc.robots.iiwa14()
-    with pytest.raises(error):
-        cell_mjcf(m, CellLayout(**bad))
-    with pytest.raises(error):
-        TwinRobot(m, CellLayout(**bad))
+def test_bad_dynamics_feedforward_options_are_refused(bad, what):
+    with pytest.raises(ConfigurationError, match=what):
+        CellLayout(**bad)
 
 
 def _reference_cycles(model, layout, tool, q0, targets, force):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import JointLimitError, ModelError, NonFiniteError
+from safecobot.errors import ConfigurationError, InputValueError, JointLimitError, NonFiniteError
 from safecobot.interfaces import Robot
 from safecobot.sim import ToolLoad
 from safecobot.sim.twin import RealTimePacer, TwinRobot
@@ -90,7 +90,7 @@ def test_commands_are_validated_and_never_applied_when_bad():
     np.testing.assert_array_equal(twin.target, np.zeros(7))
     with pytest.raises(JointLimitError, match="velocity"):
         twin.command_joint_velocities(np.full(7, 5.0))
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="digital output index must be 0..7"):
         twin.set_digital_output(9, True)
     twin.set_digital_output(2, True)
     assert twin.digital_outputs[2]
@@ -117,8 +117,10 @@ def test_pacer_keeps_the_period_and_counts_missed_deadlines():
     time.sleep(0.02)  # a stall of 10 periods
     pacer.wait()
     assert pacer.report.missed_deadlines >= 1
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="period must be a finite number > 0 s"):
         RealTimePacer(0.0)
+    with pytest.raises(ConfigurationError, match="spin"):
+        RealTimePacer(0.001, spin=-1.0)
 
 
 def _walking_cell(compiled: bool):
@@ -167,7 +169,7 @@ def test_sensor_log_holds_every_cycle():
         a.step(3, sensor_log=np.empty((2, a.mj.nsensordata)))
     with pytest.raises(sc.errors.InputShapeError, match="sensor_log"):
         a.step(2, sensor_log=np.empty((2, a.mj.nsensordata), dtype=np.float32))
-    with pytest.raises(sc.errors.InputTypeError):
+    with pytest.raises(sc.errors.InputValueError, match="cycles"):
         a.step(-1)
     with pytest.raises(sc.errors.InputTypeError):
         a.step(2.0)

@@ -30,13 +30,14 @@ cast either.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit, types
 from numba.extending import intrinsic
 
-from .._fastcall import FastKernel
-from ..errors import InputShapeError, ModelError, NonFiniteError
+from .._kernel_call import GEOM_TYPE, NONFINITE, OK, SHAPE, Kernel, raise_for_status
+from ..errors import InputShapeError, InputTypeError, InputValueError, NonFiniteError
 from . import _mjlib as L
 
 #: MuJoCo geom types (``mjtGeom``) that ``mju_rayGeom`` handles.
@@ -44,9 +45,6 @@ PLANE, SPHERE, CAPSULE, ELLIPSOID, CYLINDER, BOX = 0, 2, 3, 4, 5, 6
 PRIMITIVE_TYPES = (PLANE, SPHERE, CAPSULE, ELLIPSOID, CYLINDER, BOX)
 #: Number of geom groups ray casts distinguish (``mjNGROUP``).
 N_GROUPS = 6
-
-#: Kernel status codes (0 = ok).
-STATUS_OK, STATUS_NONFINITE, STATUS_GEOM_TYPE, STATUS_SHAPE = 0, 1, 2, 3
 
 # Culling margins: the bounds are inflated by these so that rounding in the bounds (and in the
 # geom poses' orthonormality) can never cull a beam that mju_rayGeom would report as a hit.
@@ -69,9 +67,8 @@ _ROW3 = 3 * 8  # bytes per row of an (n, 3) float64 array
 _ROW9 = 9 * 8
 
 
-@intrinsic
-def _f64_ptr(typingctx, addr):
-    """The integer byte address ``addr`` (``arr.ctypes.data`` + offset) as a ``double*``."""
+def _f64_ptr_typer(typingctx, addr):
+    """Typing and code of :data:`_f64_ptr`: an integer to a ``double*``."""
     if not isinstance(addr, types.Integer):
         return None
 
@@ -79,6 +76,11 @@ def _f64_ptr(typingctx, addr):
         return builder.inttoptr(args[0], context.get_value_type(_F64P))
 
     return _F64P(addr), codegen
+
+
+#: ``_f64_ptr(addr)`` in a kernel: the integer byte address ``addr`` (``arr.ctypes.data`` + offset)
+#: as a ``double*``. Typed Any: Numba's intrinsic wrapper declares the typer's signature, not the call's.
+_f64_ptr: Any = intrinsic(_f64_ptr_typer)
 
 
 @njit(cache=True, inline="always")
@@ -300,20 +302,20 @@ def cast_fan(
     Returns
     -------
     (status, geom)
-        ``STATUS_OK``; ``STATUS_NONFINITE`` (pose or size of ``geom`` not finite, or ``pnt`` if
-        geom is -1); ``STATUS_GEOM_TYPE`` (``geom`` is visible but no primitive);
-        ``STATUS_SHAPE`` (inconsistent shapes, or an array mju_rayGeom reads that is not
+        A :class:`~safecobot._kernel_call.Status`: ``OK``; ``NONFINITE`` (pose or size of ``geom``
+        not finite, or ``pnt`` if geom is -1); ``GEOM_TYPE`` (``geom`` is visible but no
+        primitive); ``SHAPE`` (inconsistent shapes, or an array mju_rayGeom reads that is not
         C-contiguous float64). Outputs are undefined unless the status is ok.
     """
     if not _layout_ok(pnt, vec, by_angle, fan, xpos, xmat, size, gtype, rgba, matid, group, flags, dist, gid):
-        return STATUS_SHAPE, -1
+        return SHAPE, -1
     n = vec.shape[0]
     for i in range(n):
         dist[i] = miss_distance
         gid[i] = -1
     px, py, pz = pnt[0], pnt[1], pnt[2]
     if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(pz)):
-        return STATUS_NONFINITE, -1
+        return NONFINITE, -1
     planar = fan[3] != 0.0
     nrm = np.empty(3)
     p_pnt, p_nrm, vec_addr = _f64_ptr(pnt.ctypes.data), _f64_ptr(nrm.ctypes.data), vec.ctypes.data
@@ -329,8 +331,8 @@ def cast_fan(
         if flags[min(N_GROUPS - 1, max(0, group[g]))] == 0:
             continue
         t = gtype[g]
-        if not (t == PLANE or t == SPHERE or t == CAPSULE or t == ELLIPSOID or t == CYLINDER or t == BOX):
-            return STATUS_GEOM_TYPE, g
+        if t not in PRIMITIVE_TYPES:
+            return GEOM_TYPE, g
         m0, m1, m2, m3, m4, m5, m6, m7, m8 = (
             xmat[g, 0],
             xmat[g, 1],
@@ -345,8 +347,8 @@ def cast_fan(
         s0, s1, s2 = size[g, 0], size[g, 1], size[g, 2]
         dx, dy, dz = xpos[g, 0] - px, xpos[g, 1] - py, xpos[g, 2] - pz
         # NaN or inf anywhere makes this NaN
-        if not (dx + dy + dz + s0 + s1 + s2 + m0 + m1 + m2 + m3 + m4 + m5 + m6 + m7 + m8) * 0.0 == 0.0:
-            return STATUS_NONFINITE, g
+        if (dx + dy + dz + s0 + s1 + s2 + m0 + m1 + m2 + m3 + m4 + m5 + m6 + m7 + m8) * 0.0 != 0.0:
+            return NONFINITE, g
         p_pos = _f64_ptr(pos_addr + _ROW3 * g)
         p_mat = _f64_ptr(mat_addr + _ROW9 * g)
         p_size = _f64_ptr(size_addr + _ROW3 * g)
@@ -370,16 +372,16 @@ def cast_fan(
             )
         elif code == 2:
             _cast_beams(0, n, order, False, g, tt, p_pos, p_mat, p_size, p_pnt, vec_addr, p_nrm, cutoff, dist, gid)
-    return STATUS_OK, -1
+    return OK, -1
 
 
 # ---------------------------------------------------------------------------------------------- Python side
 _F1, _F2 = types.Array(types.float64, 1, "C"), types.Array(types.float64, 2, "C")
 _I1, _U1 = types.Array(types.int32, 1, "C"), types.Array(types.uint8, 1, "C")
 _RGBA = types.Array(types.float32, 2, "C")
-#: cast_fan called through the entry point of its one signature (see safecobot._fastcall): a
+#: cast_fan called through the entry point of its one signature (safecobot._kernel_call): a
 #: dispatcher would spend ~2 µs resolving the types of its 16 arrays, a third of a culled cast.
-_CAST_FAN = FastKernel(
+_CAST_FAN = Kernel(
     cast_fan,
     _F1,
     _F2,
@@ -468,7 +470,10 @@ class RayFan:
 
     Raises
     ------
-    ModelError
+    InputShapeError, NonFiniteError, InputValueError
+        If ``vec`` is not a set of finite unit vectors (n, 3), or ``geomgroup`` / ``allowed`` have
+        the wrong length.
+    InputValueError
         If geoms of a type the kernel cannot cast are visible, or the model has flexes: use
         ``mj_multiRay`` (see :func:`unsupported_geoms`).
     """
@@ -481,7 +486,7 @@ class RayFan:
             raise NonFiniteError("ray directions hold NaN or infinity")
         norms = np.linalg.norm(v, axis=1)
         if np.max(np.abs(norms - 1.0)) > 1e-9:  # the culling measures cutoff in metres along vec
-            raise InputShapeError(f"ray directions must be unit vectors, got norms in [{norms.min()}, {norms.max()}]")
+            raise InputValueError(f"ray directions must be unit vectors, got norms in [{norms.min()}, {norms.max()}]")
         ngeom = model.ngeom
         allow = np.ones(ngeom, dtype=bool) if allowed is None else np.asarray(allowed, dtype=bool)
         if allow.shape != (ngeom,):
@@ -491,7 +496,7 @@ class RayFan:
             raise InputShapeError(f"geomgroup must hold {N_GROUPS} flags, got shape {groups.shape}")
         if not fan_castable(model, groups, allow):
             bad = unsupported_geoms(model, groups, allow)
-            raise ModelError(
+            raise InputValueError(
                 f"the fan kernel casts primitive geoms only: visible geoms {bad.tolist()} (types "
                 f"{model.geom_type[bad].tolist()}) and {model.nflex} flexes need mj_multiRay"
             )
@@ -511,13 +516,13 @@ class RayFan:
             self.flags,
         )
         self._data = None
-        self._args = ()
-        self._kernel = _CAST_FAN.entry  # compiled (or loaded from Numba's cache) now, not at the first cast
+        self._args: tuple = ()
+        self._kernel = _CAST_FAN.compile()  # compiled (or loaded from Numba's cache) now, not at the first cast
 
     def _bind(self, data) -> None:
         """Cache the kernel's arguments for ``data`` (fetching MjData views costs ~0.2 µs each)."""
         if data.geom_xpos.shape[0] != self.model.ngeom:
-            raise ModelError(
+            raise InputValueError(
                 f"data has {data.geom_xpos.shape[0]} geoms but the model has {self.model.ngeom}: "
                 "pass the MjData of the model the rays were built for"
             )
@@ -525,7 +530,7 @@ class RayFan:
         # the entry point trusts these to be laid out as its signature says (they always are)
         for a, want in zip(args, _CAST_FAN.signature[1:14]):
             if a.dtype != np.dtype(str(want.dtype)) or a.ndim != want.ndim or not a.flags.c_contiguous:
-                raise ModelError(f"unexpected MuJoCo array layout {a.dtype} {a.shape} {a.strides} (want {want})")
+                raise InputTypeError(f"unexpected MuJoCo array layout {a.dtype} {a.shape} {a.strides} (want {want})")
         self._args, self._data = args, data
 
     def cast(self, data, pnt: np.ndarray, cutoff: float, miss_distance: float = -1.0) -> tuple[np.ndarray, np.ndarray]:
@@ -546,7 +551,7 @@ class RayFan:
         ------
         NonFiniteError
             If ``pnt`` or a visible geom's pose or size is not finite.
-        ModelError
+        InputValueError
             If ``data`` belongs to another model, or a geom the kernel cannot cast (mesh ...) became
             visible after construction (edited rgba or group).
         """
@@ -555,13 +560,14 @@ class RayFan:
             if pnt.shape != (3,):
                 raise InputShapeError(f"pnt must be a point of shape (3,) [m], got shape {pnt.shape}")
         status, g, dist, gid = self.cast_status(data, pnt, cutoff, miss_distance)
-        if status != STATUS_OK:
-            self.raise_for_status(status, g, pnt)
+        if status:
+            raise_for_status(status, {"pnt": pnt}, detail=self.status_detail(status, g))
         return dist, gid
 
     def cast_status(self, data, pnt: np.ndarray, cutoff: float, miss_distance: float = -1.0):
         """Like :meth:`cast` but returns ``(status, geom, dist, gid)`` (:func:`cast_fan`'s status)
-        instead of raising, for callers that handle ``STATUS_GEOM_TYPE`` by falling back.
+        instead of raising, for callers that handle ``GEOM_TYPE`` by falling back; pass a non-zero
+        status to ``_kernel_call.raise_for_status`` with :meth:`status_detail`.
 
         ``pnt`` must be a C-contiguous float64 array of shape (3,): unlike :meth:`cast`, this
         does not check (a scanner's fixed origin is checked once).
@@ -573,19 +579,20 @@ class RayFan:
         status, g = self._kernel(pnt, *self._args, float(cutoff), float(miss_distance), dist, gid)
         return status, g, dist, gid
 
-    def raise_for_status(self, status: int, g: int, pnt) -> None:
-        """Raise the typed error for a non-zero status of :func:`cast_fan` (geom ``g``, origin ``pnt``)."""
+    def status_detail(self, status: int, g: int) -> str:
+        """What a non-zero status of :func:`cast_fan` (about geom ``g``) means for this model: the
+        ``detail=`` of ``_kernel_call.raise_for_status`` ("" where the ray origin explains it)."""
         m = self.model
-        if status == STATUS_SHAPE:  # pragma: no cover - RayFan passes consistent arrays
-            raise InputShapeError("cast_fan got inconsistent shapes or non-contiguous arrays")
-        if status == STATUS_GEOM_TYPE:
-            raise ModelError(
+        if status == GEOM_TYPE:
+            return (
                 f"geom {g} of type {int(m.geom_type[g])} is visible to the rays, but the fan kernel "
                 "casts primitive geoms only: use mj_multiRay"
             )
-        if g < 0:
-            raise NonFiniteError(f"the ray origin must be finite, got {np.asarray(pnt).tolist()}")
-        raise NonFiniteError(
-            f"geom {g} has a non-finite pose or size (geom_xpos {self._data.geom_xpos[g].tolist()}, "
-            f"geom_size {m.geom_size[g].tolist()}): run mj_kinematics or mj_forward first"
-        )
+        if status == NONFINITE and g >= 0 and self._data is not None:
+            return (
+                f"geom {g} has a non-finite pose or size (geom_xpos {self._data.geom_xpos[g].tolist()}, "
+                f"geom_size {m.geom_size[g].tolist()}): run mj_kinematics or mj_forward first"
+            )
+        if status == SHAPE:  # RayFan passes consistent arrays: a changed MuJoCo model
+            return "cast_fan got inconsistent shapes or non-contiguous arrays"
+        return ""

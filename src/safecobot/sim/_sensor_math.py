@@ -15,7 +15,8 @@ import math
 import numpy as np
 from numba import njit
 
-from ..errors import ModelError, NonFiniteError
+from .._kernel_call import NONFINITE, OK
+from ..errors import ConfigurationError, InputShapeError, InputValueError, NonFiniteError
 
 
 @njit(cache=True, inline="always")
@@ -119,11 +120,12 @@ def imu_orientations(
 
     Returns
     -------
-    bool
-        False when an input was not finite (outputs are then not to be used).
+    int
+        ``OK``, or ``NONFINITE`` when an input was not finite (outputs are then not to be used);
+        see :class:`safecobot._kernel_call.Status`.
     """
     bw, bx, by, bz = q_world_base[0], -q_world_base[1], -q_world_base[2], -q_world_base[3]
-    ok = True
+    status = OK
     for k in range(sites.shape[0]):
         drift_yaw[k] += drift_step + walk_scale * walk_unit[k]
         sw, sx, sy, sz = _mat2quat(site_xmat, sites[k])
@@ -148,8 +150,8 @@ def imu_orientations(
         _store(q_meas, k, mw, mx, my, mz)
         for j in range(4):
             if not (math.isfinite(q_meas[k, j]) and math.isfinite(q_true[k, j]) and math.isfinite(q_base_seg[k, j])):
-                ok = False
-    return ok
+                status = NONFINITE
+    return status
 
 
 def quat_wxyz_about_z(angle: float) -> np.ndarray:
@@ -224,7 +226,7 @@ class SampleClock:
     def __init__(self, rate: float, t0: float = 0.0) -> None:
         rate, t0 = float(rate), float(t0)
         if not (math.isfinite(rate) and rate > 0.0):
-            raise ModelError(f"sample rate must be a finite number > 0 Hz, got {rate}")
+            raise ConfigurationError(f"sample rate must be a finite number > 0 Hz, got {rate}")
         if not math.isfinite(t0):
             raise NonFiniteError(f"t0 must be finite, got {t0}")
         self.rate, self.period, self.t0 = rate, 1.0 / rate, t0
@@ -263,10 +265,12 @@ class SampleClock:
         first row at or after each nominal time, exactly as calling ``is_due``/``advance`` row by row.
         """
         t = np.asarray(times, dtype=float)
-        if t.ndim != 1 or not np.isfinite(t).all():
-            raise NonFiniteError("times must be a finite 1-D array")
+        if t.ndim != 1:
+            raise InputShapeError(f"times must be a 1-D array (m,) [s], got shape {t.shape}")
+        if not np.isfinite(t).all():
+            raise NonFiniteError("times must be finite")
         if t.size and np.any(np.diff(t) < 0.0):
-            raise ModelError("times must not decrease")
+            raise InputValueError("times must not decrease")
         passed = np.floor((t - self.t0) / self.period + self.EPS).astype(np.int64)
         prev = np.concatenate(([self.next_index - 1], passed[:-1]))
         rows = np.flatnonzero((passed >= self.next_index) & (passed > prev))
@@ -277,7 +281,12 @@ class SampleClock:
 
     def reset(self, t0: float = 0.0) -> None:
         """Restart the schedule with sample 0 at ``t0`` [s]."""
-        self.__init__(self.rate, t0)
+        t0 = float(t0)
+        if not math.isfinite(t0):
+            raise NonFiniteError(f"t0 must be finite, got {t0}")
+        self.t0 = t0
+        self.next_index = 0
+        self.count = 0
 
 
 class Scheduled:

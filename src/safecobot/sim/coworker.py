@@ -22,14 +22,25 @@ Capsule geometry: :mod:`safecobot.perception.human_capsules` (the same functions
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
+from numba import types
 
 from .._checks import check_out
-from ..errors import InputShapeError, InputTypeError, JointLimitError, ModelError, NonFiniteError, UnreachablePoseError
+from .._kernel_call import FLOAT, OUT1, OUT2, Kernel
+from ..errors import (
+    ConfigurationError,
+    InputError,
+    InputShapeError,
+    InputTypeError,
+    InputValueError,
+    NonFiniteError,
+    UnreachablePoseError,
+)
 from ..perception.anthropometry import BodyDimensions, body_dimensions
 from ..perception.human_capsules import (
     ARM_ANGLE_RANGES,
@@ -54,6 +65,14 @@ IMU_SITES = (
     ("imu_forearm_right", 4),
 )
 SIDES = ("left", "right")
+
+# The script's kernels through the entry points of their one signature each (a dispatcher would resolve
+# 5 to 8 arguments per call, more than the evaluation itself costs).
+_EVALUATE = Kernel(_k.evaluate, FLOAT, OUT2, OUT1, OUT1, OUT1)  # t, table, t0s, params, work
+_CAPSULE_ROWS = Kernel(_k.capsule_rows, FLOAT, OUT2, OUT1, OUT1, OUT1, OUT1, OUT2)  # ..., radius, out
+_APPLY_MOCAP = Kernel(
+    _k.apply_mocap, FLOAT, OUT2, OUT1, OUT1, types.Array(types.int64, 1, "C"), OUT1, OUT2, OUT2
+)  # t, table, t0s, params, mocap ids, work, mocap_pos, mocap_quat
 
 
 # ------------------------------------------------------------------ script segments
@@ -158,7 +177,7 @@ def reach_arm_angles(dims: BodyDimensions, torso_xy, yaw: float, side: str, targ
         Target farther than ``d3 + d4`` or nearer than the elbow-flexion limit allows, or no swivel
         within the joint ranges.
     """
-    k = _side_index(side)
+    k = _side_index(side, InputValueError)
     t = _finite(target, (3,), "target")
     zero = np.zeros((2, 4))
     caps = human_capsules_from_angles(dims, torso_xy, yaw, zero)
@@ -203,9 +222,9 @@ def reach_arm_angles(dims: BodyDimensions, torso_xy, yaw: float, side: str, targ
 
 
 # ------------------------------------------------------------------ helpers
-def _side_index(side) -> int:
+def _side_index(side, error: type[Exception] = ConfigurationError) -> int:
     if side not in SIDES:
-        raise ModelError(f"side must be 'left' or 'right', got {side!r}")
+        raise error(f"side must be 'left' or 'right', got {side!r}")
     return SIDES.index(side)
 
 
@@ -221,10 +240,18 @@ def _finite(x, shape, name) -> np.ndarray:
     return a
 
 
+def _setting(x, shape, name) -> np.ndarray:
+    """:func:`_finite` for a setting of the coworker or its script: ConfigurationError for any bad value."""
+    try:
+        return _finite(x, shape, name)
+    except InputError as exc:
+        raise ConfigurationError(str(exc)) from None
+
+
 def _positive(x, name, allow_zero=False) -> float:
-    v = float(_finite(x, (), name))
+    v = float(_setting(x, (), name))
     if v < 0.0 or (v == 0.0 and not allow_zero):
-        raise ModelError(f"{name} must be {'>= 0' if allow_zero else '> 0'}, got {v}")
+        raise ConfigurationError(f"{name} must be {'>= 0' if allow_zero else '> 0'}, got {v}")
     return v
 
 
@@ -252,11 +279,14 @@ class Coworker:
 
     Raises
     ------
-    ModelError
-        Empty or malformed script (non-positive durations or speeds, unknown side, zero-length walk).
+    ConfigurationError
+        Empty or malformed script (non-positive durations or speeds, unknown side, zero-length walk,
+        waypoints that are not finite (m, 2) points, an azimuth beyond +-pi/2), or a bad ``start``,
+        ``sway`` or ``seed``.
     UnreachablePoseError
         A reach target out of the arm's reach.
-    InputShapeError, NonFiniteError, JointLimitError
+    InputTypeError
+        ``dimensions`` is not a :class:`~safecobot.perception.BodyDimensions`.
     """
 
     body_names = BODY_NAMES
@@ -274,13 +304,13 @@ class Coworker:
         if not isinstance(self.dimensions, BodyDimensions):
             raise InputTypeError(f"dimensions must be a BodyDimensions, got {type(self.dimensions).__name__}")
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-            raise InputTypeError(f"seed must be an int, got {type(seed).__name__}")
+            raise ConfigurationError(f"seed must be an int, got {type(seed).__name__}")
         self.seed = int(seed)
         self.script = tuple(script)
         if not self.script:
-            raise ModelError("script must hold at least one segment")
+            raise ConfigurationError("script must hold at least one segment")
         self.sway = _positive(sway, "sway", allow_zero=True)
-        s0 = _finite(start, (3,), "start")
+        s0 = _setting(start, (3,), "start (x [m], y [m], yaw [rad])")
         self._geom = pack_geometry(self.dimensions)
         self.radius = capsule_radii(self.dimensions)
         self._half = 0.5 * self._initial_lengths()
@@ -328,7 +358,7 @@ class Coworker:
         for i, seg in enumerate(self.script):
             where = f"script[{i}] ({type(seg).__name__})"
             if isinstance(seg, Walk):
-                wp = _finite(seg.waypoints, (None, 2), f"{where}.waypoints")
+                wp = _setting(seg.waypoints, (None, 2), f"{where}.waypoints")
                 speed = _positive(seg.speed, f"{where}.speed")
                 step = _positive(seg.step_length, f"{where}.step_length")
                 turn = _positive(seg.turn_time, f"{where}.turn_time", allow_zero=True)
@@ -336,9 +366,12 @@ class Coworker:
                 legs = np.linalg.norm(np.diff(pts, axis=0), axis=1)
                 total = float(legs.sum())
                 if total <= 1e-9:
-                    raise ModelError(f"{where}: the path has zero length")
+                    raise ConfigurationError(f"{where}: the path has zero length")
                 if step >= 2.0 * self.dimensions.leg_length:
-                    raise ModelError(f"{where}.step_length must be < 2 leg lengths, got {step}")
+                    raise ConfigurationError(
+                        f"{where}.step_length must be < 2 leg lengths ({2.0 * self.dimensions.leg_length:.3f} m), "
+                        f"got {step} m"
+                    )
                 n_steps = max(1, round(total / step))
                 step_eff = total / n_steps
                 amp = math.asin(min(step_eff / (2.0 * self.dimensions.leg_length), math.sin(np.deg2rad(45.0))))
@@ -354,7 +387,7 @@ class Coworker:
             elif isinstance(seg, Stand):
                 dur = _positive(seg.duration, f"{where}.duration")
                 turn = _positive(seg.turn_time, f"{where}.turn_time", allow_zero=True)
-                dyaw = 0.0 if seg.yaw is None else _wrap(float(_finite(seg.yaw, (), f"{where}.yaw")) - yaw)
+                dyaw = 0.0 if seg.yaw is None else _wrap(float(_setting(seg.yaw, (), f"{where}.yaw")) - yaw)
                 row(dur, x, y, dyaw, turn)
                 t, yaw = t + dur, yaw + dyaw
             elif isinstance(seg, (Reach, HoldForearmOut, LowerArm)):
@@ -363,11 +396,12 @@ class Coworker:
                 move = _positive(seg.move_time, f"{where}.move_time")
                 a1 = arms.copy()
                 if isinstance(seg, Reach):
-                    a1[k] = reach_arm_angles(self.dimensions, (x, y), yaw, seg.side, seg.target)
+                    target = _setting(seg.target, (3,), f"{where}.target")
+                    a1[k] = reach_arm_angles(self.dimensions, (x, y), yaw, seg.side, target)
                 elif isinstance(seg, HoldForearmOut):
-                    az = float(_finite(seg.azimuth, (), f"{where}.azimuth"))
+                    az = float(_setting(seg.azimuth, (), f"{where}.azimuth"))
                     if abs(az) > math.pi / 2 + 1e-12:
-                        raise JointLimitError(f"{where}.azimuth must lie within +-pi/2 rad, got {az}")
+                        raise ConfigurationError(f"{where}.azimuth must lie within +-pi/2 rad, got {az}")
                     a1[k] = (0.0, 0.0, math.pi / 2, -az)  # humeral rotation -az turns the forearm by +az
                 else:
                     a1[k] = 0.0
@@ -375,7 +409,10 @@ class Coworker:
                 row(dur, x, y, 0.0, 0.0, move=move, a1=a1)
                 t, arms = t + dur, a1
             else:
-                raise ModelError(f"{where}: unknown segment type; use Walk, Stand, Reach, HoldForearmOut, LowerArm")
+                raise ConfigurationError(
+                    f"{where}: unknown segment type {type(seg).__name__}; "
+                    "use Walk, Stand, Reach, HoldForearmOut, LowerArm"
+                )
         return np.ascontiguousarray(np.vstack(rows))
 
     # -------------------------------------------------------------- evaluation
@@ -385,11 +422,11 @@ class Coworker:
         if not math.isfinite(tf):
             raise NonFiniteError(f"t must be finite, got {t}")
         if tf < 0.0:
-            raise InputShapeError(f"t must be >= 0 s, got {tf}")
+            raise InputValueError(f"t must be >= 0 s, got {tf}")
         return tf
 
     def _eval(self, t) -> None:
-        _k.evaluate(self._time(t), self._table, self._t0s, self._params, self._work)
+        _EVALUATE.entry(self._time(t), self._table, self._t0s, self._params, self._work)
 
     def capsule_table(self, t: float, out: np.ndarray | None = None) -> np.ndarray:
         """Capsules at time t [s] as a table (7, 7): world-frame start (3), end (3), radius [m].
@@ -398,7 +435,7 @@ class Coworker:
         (a few microseconds; rows in :data:`BODY_NAMES` order).
         """
         out = np.empty((N_CAPSULES, 7)) if out is None else check_out(out, (N_CAPSULES, 7))
-        _k.capsule_rows(self._time(t), self._table, self._t0s, self._params, self._work, self.radius, out)
+        _CAPSULE_ROWS.entry(self._time(t), self._table, self._t0s, self._params, self._work, self.radius, out)
         return out
 
     def capsules(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -465,7 +502,9 @@ class Coworker:
         for c, name in enumerate(BODY_NAMES):
             b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
             if b < 0 or model.body_mocapid[b] < 0:
-                raise ModelError(f"the MuJoCo model has no mocap body {name!r}: add Coworker.mjcf_part()")
+                raise InputValueError(
+                    f"the MuJoCo model of data has no mocap body {name!r}: build the cell with Coworker.mjcf_part()"
+                )
             ids[c] = model.body_mocapid[b]
         self._bound = (data, ids, data.mocap_pos, data.mocap_quat)
         return self._bound
@@ -491,7 +530,7 @@ class Coworker:
         b = self._bound
         if b is None or b[0] is not data:
             b = self._bind(data)
-        _k.apply_mocap(self._time(t), self._table, self._t0s, self._params, b[1], self._work, b[2], b[3])
+        _APPLY_MOCAP.entry(self._time(t), self._table, self._t0s, self._params, b[1], self._work, b[2], b[3])
 
 
 #: Laps around the cell's robot table, 1.2 m from its centre (the table is 1.2 m x 1.2 m), from
@@ -502,7 +541,7 @@ TABLE_LAP = ((1.2, 1.2), (-1.2, 1.2), (-1.2, -1.2), (1.2, -1.2), (1.5, 0.0))
 def table_laps(duration: float, speed: float = 1.0) -> tuple:
     """A script of enough laps of :data:`TABLE_LAP` at ``speed`` [m/s], each followed by 1 s facing
     the robot, to fill ``duration`` [s] (start the coworker at the default start)."""
-    lap_length = math.dist((1.5, 0.0), TABLE_LAP[0]) + sum(math.dist(a, b) for a, b in zip(TABLE_LAP, TABLE_LAP[1:]))
+    lap_length = math.dist((1.5, 0.0), TABLE_LAP[0]) + sum(math.dist(a, b) for a, b in itertools.pairwise(TABLE_LAP))
     laps = max(1, math.ceil(float(duration) / (lap_length / _positive(speed, "speed") + 1.0)))
     return (Walk(TABLE_LAP, speed=speed), Stand(1.0, yaw=math.pi)) * laps
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import robots
-from ..errors import InputTypeError, ModelError, NonFiniteError
+from ..errors import ConfigurationError, InputTypeError, InputValueError, NonFiniteError
 from ..interfaces.imu import ImuSender, sequence_delta
 from ..interfaces.imu.sender import Datagram
 from ._sensor_math import SampleClock
@@ -30,7 +30,6 @@ from .imus import ImuConfig, ImuReading, ImuSet
 from .twin import PacingReport, RealTimePacer, TwinRobot
 
 
-#: Laps around the robot table, 1.2 m from its centre (table 1.2 m x 1.2 m), as in ``idle-cell``.
 @dataclass(frozen=True)
 class LinkFaults:
     """Seeded faults of a simulated network link, drawn per datagram.
@@ -64,12 +63,14 @@ class LinkFaults:
     def __post_init__(self) -> None:
         for name in ("drop", "duplicate", "reorder"):
             p = getattr(self, name)
-            if not (isinstance(p, (int, float)) and 0.0 <= p <= 1.0):
-                raise ModelError(f"{name} must be a probability in [0, 1], got {p!r}")
+            if isinstance(p, bool) or not (isinstance(p, (int, float)) and 0.0 <= p <= 1.0):
+                raise ConfigurationError(f"{name} must be a probability in [0, 1], got {p!r}")
         if isinstance(self.reorder_by, bool) or not isinstance(self.reorder_by, int) or self.reorder_by < 1:
-            raise ModelError(f"reorder_by must be an int >= 1 (publishes), got {self.reorder_by!r}")
-        if not (isinstance(self.latency, (int, float)) and math.isfinite(self.latency) and self.latency >= 0.0):
-            raise ModelError(f"latency must be a finite number >= 0 s, got {self.latency!r}")
+            raise ConfigurationError(f"reorder_by must be an int >= 1 (publishes), got {self.reorder_by!r}")
+        if isinstance(self.latency, bool) or not (
+            isinstance(self.latency, (int, float)) and math.isfinite(self.latency) and self.latency >= 0.0
+        ):
+            raise ConfigurationError(f"latency must be a finite number >= 0 s, got {self.latency!r}")
 
 
 @dataclass
@@ -145,7 +146,7 @@ class ImuFeed:
             raise InputTypeError(f"faults must be a LinkFaults or None, got {type(faults).__name__}")
         missing = [n for n in imus.names if n not in sender.sensor_ids]
         if missing:
-            raise ModelError(
+            raise ConfigurationError(
                 f"the sender has no sensor id for IMU(s) {missing}; give it sensor_ids= covering {list(imus.names)}"
             )
         self.imus, self.sender, self.clock = imus, sender, clock
@@ -316,7 +317,7 @@ def stream_cell(
     if not math.isfinite(duration):
         raise NonFiniteError(f"duration must be finite, got {duration}")
     if duration <= 0.0:
-        raise ModelError(f"duration must be > 0 s, got {duration}")
+        raise InputValueError(f"duration must be > 0 s, got {duration}")
     twin = TwinRobot(robots.iiwa14("media_flange_electric"), coworker=walking_coworker(duration, seed), q0=robots.HOME)
     imus = ImuSet(twin.mj, imu_config, seed=seed)
     feed = ImuFeed(imus, sender, faults=faults)

@@ -29,13 +29,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import types
 
-from .._fastcall import CONST_VEC, OUT1, OUT2, PACKED, VEC, FastKernel
-from ..errors import ConfigurationError, InputShapeError, InputTypeError, InputValueError, ModelError, NonFiniteError
+from .._kernel_call import CONST_VEC, FLOAT, OUT1, OUT2, PACKED, VEC, Kernel, raise_for_status
+from ..errors import ConfigurationError, InputError, InputShapeError, InputTypeError, InputValueError, NonFiniteError
 from ..kinematics.rotations import unit_quaternion_wxyz
 from ..perception import imu_calibration as _perception_imus
 from ._sensor_math import NormalBlocks, SampleClock, Scheduled, imu_orientations
@@ -43,23 +43,23 @@ from ._sensor_math import NormalBlocks, SampleClock, Scheduled, imu_orientations
 #: A mounting quaternion may be written to a few digits, but no further from unit than this.
 _MOUNT_NORMS = (0.5, 2.0)
 
-_IMU_ORIENTATIONS = FastKernel(
+#: imu_orientations through the entry point of its one signature (a dispatcher resolves 14 arguments per read).
+_IMU_ORIENTATIONS = Kernel(
     imu_orientations,
+    OUT2,  # site_xmat
+    types.Array(types.intp, 1, "C"),  # sites
+    VEC,  # q_world_base
+    PACKED,  # mountings (read-only)
+    CONST_VEC,  # reference yaw (read-only)
+    OUT1,  # drift_yaw, advanced in place
+    FLOAT,
+    FLOAT,  # drift step, random-walk scale
+    CONST_VEC,  # random-walk draws (a read-only NormalBlocks row)
+    FLOAT,  # noise_std
+    PACKED,  # unit noise (a read-only NormalBlocks draw)
     OUT2,
-    types.Array(types.intp, 1, "C"),
-    VEC,
-    PACKED,
-    CONST_VEC,
-    OUT1,
-    types.float64,
-    types.float64,
-    CONST_VEC,
-    types.float64,
-    PACKED,
     OUT2,
-    OUT2,
-    OUT2,
-    slot=(globals(), "_IMU_ORIENTATIONS"),
+    OUT2,  # q_meas, q_true, q_base_seg
 )
 
 #: Chest IMU in the torso frame: x_imu = -z_seg (down), y_imu = y_seg, z_imu = x_seg (out of the chest) = RotY(+90 deg).
@@ -137,15 +137,16 @@ class ImuConfig:
     base_body: str = "base"
 
     def __post_init__(self) -> None:
+        """Raise :class:`~safecobot.errors.ConfigurationError` for a setting the IMU set cannot have."""
         if (
             not isinstance(self.sensors, tuple)
             or not self.sensors
             or not all(isinstance(s, ImuSpec) for s in self.sensors)
         ):
-            raise InputTypeError("sensors must be a non-empty tuple of ImuSpec")
+            raise ConfigurationError(f"sensors must be a non-empty tuple of ImuSpec, got {self.sensors!r}")
         names = [s.name for s in self.sensors]
         if len(set(names)) != len(names):
-            raise ModelError(f"IMU names must be unique, got {names}")
+            raise ConfigurationError(f"IMU names must be unique, got {names}")
         try:
             nums = [
                 float(v)
@@ -160,22 +161,25 @@ class ImuConfig:
             ]
             nums += [float(s.heading_offset) for s in self.sensors]
         except (TypeError, ValueError) as exc:
-            raise InputTypeError(f"IMU parameters must be numbers: {exc}") from None
+            raise ConfigurationError(f"IMU parameters must be numbers: {exc}") from None
         if not all(math.isfinite(v) for v in nums):
-            raise NonFiniteError(f"IMU parameters must be finite, got {nums}")
+            raise ConfigurationError(
+                f"IMU parameters must be finite, got rate, reference_yaw, noise_std, yaw_random_walk, "
+                f"yaw_drift_rate, mount_misalignment_std, heading offsets = {nums}"
+            )
         if self.rate <= 0.0:
-            raise ModelError(f"IMU rate must be > 0 Hz, got {self.rate}")
+            raise ConfigurationError(f"IMU rate must be > 0 Hz, got {self.rate}")
         for label, v in (
             ("noise_std", self.noise_std),
             ("yaw_random_walk", self.yaw_random_walk),
             ("mount_misalignment_std", self.mount_misalignment_std),
         ):
             if v < 0.0:
-                raise ModelError(f"{label} must be >= 0, got {v}")
+                raise ConfigurationError(f"{label} must be >= 0, got {v}")
         for s in self.sensors:
             try:
                 unit_quaternion_wxyz(s.mounting_wxyz, f"mounting_wxyz of IMU {s.name!r}", norm_range=_MOUNT_NORMS)
-            except InputValueError as exc:  # a bad mounting is a bad setting of the IMU set
+            except InputError as exc:  # a bad mounting is a bad setting of the IMU set
                 raise ConfigurationError(str(exc)) from None
 
 
@@ -214,7 +218,7 @@ class ImuReading:
         try:
             return self.quat_wxyz[self.names.index(name)]
         except ValueError:
-            raise ModelError(f"no IMU named {name!r}; IMUs are {list(self.names)}") from None
+            raise InputValueError(f"no IMU named {name!r}; IMUs are {list(self.names)}") from None
 
 
 def _rotvec_quat(v: np.ndarray) -> np.ndarray:
@@ -251,7 +255,7 @@ class ImuSet(Scheduled):
             i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, s.site)
             if i < 0:
                 have = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, j) for j in range(model.nsite)]
-                raise ModelError(f"IMU {s.name!r} needs site {s.site!r}, which the model lacks; sites: {have}")
+                raise ConfigurationError(f"IMU {s.name!r} needs site {s.site!r}, which the model lacks; sites: {have}")
             ids.append(i)
         self._sites = np.array(ids, dtype=np.intp)
         self._base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, config.base_body)
@@ -301,7 +305,7 @@ class ImuSet(Scheduled):
         dt = t - last
         if dt < 0.0:
             self._t_last = last
-            raise ModelError(
+            raise InputValueError(
                 f"IMU read at t = {t} s after a read at {last} s: time went backwards; "
                 "call reset() when restarting a simulation"
             )
@@ -313,7 +317,10 @@ class ImuSet(Scheduled):
     def _views(self, data) -> tuple:
         """(data, site_xmat, base orientation) views, fetched once per ``data`` (MjData attributes cost ~0.3 µs)."""
         if data.site_xmat.shape[0] != self.model.nsite:
-            raise ModelError("data does not belong to the model the IMUs were built for")
+            raise InputValueError(
+                f"data has {data.site_xmat.shape[0]} sites but the IMUs' model has {self.model.nsite}: "
+                "pass the MjData of the model the IMUs were built for"
+            )
         q_wb = data.xquat[self._base] if self._base >= 0 else self._identity
         self._bound = (data, data.site_xmat, q_wb)
         return self._bound
@@ -323,6 +330,13 @@ class ImuSet(Scheduled):
 
         The heading drift advances by the time since the previous read; the first read after
         construction or :meth:`reset` has zero drift.
+
+        Raises
+        ------
+        NonFiniteError
+            If ``data.time`` or a site pose is not finite.
+        InputValueError
+            If ``data`` belongs to another model, or its time is earlier than the previous read's.
         """
         t = float(data.time)
         if not math.isfinite(t):
@@ -332,7 +346,7 @@ class ImuSet(Scheduled):
             b = self._views(data)
         step, walk, unit = self._drift_terms(t)
         meas, true, seg = np.empty((3, len(self.names), 4))
-        if not _IMU_ORIENTATIONS(
+        status = _IMU_ORIENTATIONS.entry(
             b[1],
             self._sites,
             b[2],
@@ -347,8 +361,13 @@ class ImuSet(Scheduled):
             meas,
             true,
             seg,
-        ):
-            raise NonFiniteError("IMU site poses are not finite: run mj_forward on a finite state first")
+        )
+        if status:
+            raise_for_status(
+                status,
+                {"site_xmat of the IMU sites": b[1][self._sites], "base orientation": b[2]},
+                detail="IMU orientations are not finite: run mj_forward on a finite state first",
+            )
         index = self.clock.advance(t)
         return ImuReading(
             time=t,
@@ -399,7 +418,7 @@ class EefAccelerometer(Scheduled):
     seed : int
     """
 
-    model: object
+    model: Any  # mujoco.MjModel
     sensor: str = "tcp_acc"
     noise_std: float = 0.05
     bias: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -414,15 +433,19 @@ class EefAccelerometer(Scheduled):
             raise InputTypeError(f"model must be a mujoco.MjModel, got {type(self.model).__name__}")
         i = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, self.sensor)
         if i < 0 or self.model.sensor_type[i] != mujoco.mjtSensor.mjSENS_ACCELEROMETER:
-            raise ModelError(f"the model has no accelerometer sensor named {self.sensor!r}")
+            raise ConfigurationError(f"the model has no accelerometer sensor named {self.sensor!r}")
         self._adr = int(self.model.sensor_adr[i])
-        b = np.asarray(self.bias, dtype=float)
+        try:
+            b = np.asarray(self.bias, dtype=float)
+            noise = float(self.noise_std)
+        except (TypeError, ValueError) as exc:
+            raise ConfigurationError(f"accelerometer bias and noise_std must be numbers: {exc}") from None
         if b.shape != (3,):
-            raise InputShapeError(f"bias must have shape (3,), got {b.shape}")
-        if not (np.isfinite(b).all() and math.isfinite(float(self.noise_std))):
-            raise NonFiniteError("accelerometer bias and noise_std must be finite")
-        if self.noise_std < 0.0:
-            raise ModelError(f"noise_std must be >= 0 m/s^2, got {self.noise_std}")
+            raise ConfigurationError(f"bias must have shape (3,) [m/s^2], got {b.shape}")
+        if not (np.isfinite(b).all() and math.isfinite(noise)):
+            raise ConfigurationError(f"accelerometer bias and noise_std must be finite, got {b.tolist()}, {noise}")
+        if noise < 0.0:
+            raise ConfigurationError(f"noise_std must be >= 0 m/s^2, got {noise}")
         self._bias = b
         self._noisy = self.noise_std > 0.0 or bool(b.any())
         self.clock = SampleClock(self.rate)

@@ -16,8 +16,19 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ..errors import InputTypeError, ModelError
+from ..errors import ConfigurationError, InputShapeError, InputTypeError, InputValueError, NonFiniteError
 from ..robots.model import RobotModel
+
+
+def _vector_setting(value, name: str, positive: bool = False) -> np.ndarray:
+    """A setting of three finite numbers [m] (> 0 with ``positive``), or ConfigurationError."""
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"{name} must be 3 numbers [m], got {value!r}") from None
+    if v.shape != (3,) or not np.isfinite(v).all() or (positive and not (v > 0.0).all()):
+        raise ConfigurationError(f"{name} must be 3 finite numbers{' > 0' if positive else ''} [m], got {value!r}")
+    return v
 
 
 @dataclass(frozen=True)
@@ -27,6 +38,10 @@ class Box:
     pos: tuple[float, float, float]
     half: tuple[float, float, float]
     name: str = "box"
+
+    def __post_init__(self) -> None:
+        _vector_setting(self.pos, "Box.pos")
+        _vector_setting(self.half, "Box.half", positive=True)
 
 
 @dataclass(frozen=True)
@@ -107,6 +122,66 @@ class CellLayout:
     servo_setpoint_filter2: float = 0.0
     servo_dynamics_feedforward: bool = False
     servo_acceleration_filter: float = 0.0
+
+    def __post_init__(self) -> None:
+        """Raise :class:`~safecobot.errors.ConfigurationError` for a setting the cell cannot have."""
+        for name in ("servo_velocity_feedforward", "servo_dynamics_feedforward"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ConfigurationError(f"{name} must be a bool, got {getattr(self, name)!r}")
+        numbers = {
+            name: getattr(self, name)
+            for name in (
+                "timestep",
+                "table_height",
+                "servo_kp",
+                "servo_kv",
+                "servo_ki",
+                "servo_integral_limit",
+                "servo_feedforward_filter",
+                "servo_setpoint_filter",
+                "servo_setpoint_filter2",
+                "servo_acceleration_filter",
+            )
+        }
+        for name, v in numbers.items():
+            if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise ConfigurationError(f"{name} must be a number, got {v!r}")
+            if not np.isfinite(v):
+                raise ConfigurationError(f"{name} must be finite, got {v}")
+        if not (self.timestep > 0.0 and self.servo_kp > 0.0):
+            raise ConfigurationError(
+                f"timestep and servo_kp must be > 0, got timestep={self.timestep} s, servo_kp={self.servo_kp} N m/rad"
+            )
+        for name in ("servo_kv", "servo_ki", "table_height"):
+            if numbers[name] < 0.0:
+                raise ConfigurationError(f"{name} must be >= 0, got {numbers[name]}")
+        if not 0.0 <= self.servo_integral_limit <= 1.0:
+            raise ConfigurationError(
+                f"servo_integral_limit is a fraction of tau_max in [0, 1], got {self.servo_integral_limit}"
+            )
+        for name in (
+            "servo_feedforward_filter",
+            "servo_setpoint_filter",
+            "servo_setpoint_filter2",
+            "servo_acceleration_filter",
+        ):
+            if numbers[name] < 0.0:
+                raise ConfigurationError(f"{name} must be a time constant >= 0 s, got {numbers[name]}")
+        if self.servo_setpoint_filter2 > 0.0 and not self.servo_setpoint_filter > 0.0:
+            raise ConfigurationError(
+                f"servo_setpoint_filter2 ({self.servo_setpoint_filter2} s) is the second stage of the "
+                "set-point filter: it needs servo_setpoint_filter > 0 s"
+            )
+        if self.servo_dynamics_feedforward and not self.servo_velocity_feedforward:
+            raise ConfigurationError(
+                "servo_dynamics_feedforward feeds the inverse dynamics of the set point forward with the "
+                "velocity of the velocity feed-forward: it needs servo_velocity_feedforward=True"
+            )
+        _vector_setting(self.table_half, "table_half", positive=True)
+        if self.base_pos is not None:
+            _vector_setting(self.base_pos, "base_pos")
+        if not (isinstance(self.obstacles, tuple) and all(isinstance(b, Box) for b in self.obstacles)):
+            raise ConfigurationError(f"obstacles must be a tuple of Box, got {self.obstacles!r}")
 
     def robot_base(self) -> np.ndarray:
         """Robot base origin in the world frame (3,) [m]."""
@@ -213,9 +288,15 @@ def capsule_fixtures_part(capsules, base) -> MjcfPart:
     of the static class: the robot collides with them.
     """
     caps = np.asarray(capsules, dtype=float)
-    if caps.ndim != 2 or caps.shape[1] != 7 or not np.all(np.isfinite(caps)) or np.any(caps[:, 6] <= 0):
-        raise ModelError("capsule_fixtures_part: need finite (k, 7) rows with radius > 0")
+    if caps.ndim != 2 or caps.shape[1] != 7:
+        raise InputShapeError(f"capsules must have shape (k, 7) (start, end, radius), got {caps.shape}")
+    if not np.all(np.isfinite(caps)):
+        raise NonFiniteError("capsules hold NaN or infinity")
+    if np.any(caps[:, 6] <= 0):
+        raise InputValueError(f"capsule radii must be > 0 m, got {caps[:, 6].tolist()}")
     base = np.asarray(base, dtype=float)
+    if base.shape != (3,) or not np.isfinite(base).all():
+        raise InputShapeError(f"base must be a finite point of shape (3,) [m], got {base.tolist()}")
     geoms = []
     for i, (a, b, r) in enumerate(zip(caps[:, :3] + base, caps[:, 3:6] + base, caps[:, 6])):
         geoms.append(
@@ -245,6 +326,19 @@ class ToolLoad:
     mass: float
     com: tuple[float, float, float] = (0.0, 0.0, 0.0)
     inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+
+    def __post_init__(self) -> None:
+        if isinstance(self.mass, (bool, np.bool_)) or not isinstance(self.mass, (int, float, np.integer, np.floating)):
+            raise ConfigurationError(f"tool mass must be a number [kg], got {self.mass!r}")
+        if not (np.isfinite(self.mass) and self.mass >= 0.0):
+            raise ConfigurationError(f"tool mass must be a finite number >= 0 kg, got {self.mass}")
+        _vector_setting(self.com, "tool com")
+        try:
+            inertia = np.asarray(self.inertia, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigurationError(f"tool inertia must be a (3, 3) matrix [kg m^2], got {self.inertia!r}") from None
+        if inertia.shape != (3, 3) or not np.isfinite(inertia).all():
+            raise ConfigurationError(f"tool inertia must be a finite (3, 3) matrix [kg m^2], got {self.inertia!r}")
 
 
 def cell_mjcf(
@@ -280,46 +374,11 @@ def cell_mjcf(
     str
         The XML; load it with ``mujoco.MjModel.from_xml_string``.
     """
-    if not (layout.timestep > 0.0 and layout.servo_kp > 0.0 and layout.servo_kv >= 0.0):
-        raise ModelError("timestep and servo_kp must be > 0 and servo_kv >= 0")
-    if not (
-        np.isfinite(layout.servo_kp)
-        and np.isfinite(layout.servo_kv)
-        and np.isfinite(layout.servo_ki)
-        and layout.servo_ki >= 0.0
-        and 0.0 <= layout.servo_integral_limit <= 1.0
-        and 0.0 <= layout.servo_feedforward_filter < np.inf
-        and 0.0 <= layout.servo_setpoint_filter < np.inf
-    ):
-        raise ModelError(
-            f"servo gains must be finite, servo_ki >= 0, servo_integral_limit in [0, 1] and "
-            f"servo_feedforward_filter >= 0 s; got "
-            f"kp={layout.servo_kp}, kv={layout.servo_kv}, ki={layout.servo_ki}, "
-            f"limit={layout.servo_integral_limit}, feed-forward filter={layout.servo_feedforward_filter}"
-        )
-    for name in ("servo_velocity_feedforward", "servo_dynamics_feedforward"):
-        if not isinstance(getattr(layout, name), (bool, np.bool_)):
-            raise InputTypeError(f"{name} must be a bool, got {getattr(layout, name)!r}")
-    for name in ("servo_setpoint_filter2", "servo_acceleration_filter"):
-        v = getattr(layout, name)
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
-            raise InputTypeError(f"{name} must be a number of seconds, got {v!r}")
-        if not 0.0 <= v < np.inf:
-            raise ModelError(f"{name} must be a finite time constant >= 0 s, got {v}")
-    if layout.servo_setpoint_filter2 > 0.0 and not layout.servo_setpoint_filter > 0.0:
-        raise ModelError(
-            f"servo_setpoint_filter2 ({layout.servo_setpoint_filter2} s) is the second stage of the "
-            "set-point filter: it needs servo_setpoint_filter > 0 s"
-        )
-    if layout.servo_dynamics_feedforward and not layout.servo_velocity_feedforward:
-        raise ModelError(
-            "servo_dynamics_feedforward feeds the inverse dynamics of the set point forward with the "
-            "velocity of the velocity feed-forward: it needs servo_velocity_feedforward=True"
-        )
+    if not isinstance(layout, CellLayout):
+        raise InputTypeError(f"layout must be a CellLayout, got {type(layout).__name__}")
     base = layout.robot_base()
     tx, ty, tz = layout.table_half
-    extra = parts
-    parts = [
+    lines = [
         f"<mujoco model={quoteattr('cell-' + model.name)}>",
         '  <compiler angle="radian" autolimits="true"/>',
         f'  <option timestep="{layout.timestep:.17g}" gravity="{_v(model.gravity)}" integrator="implicitfast"/>',
@@ -328,7 +387,7 @@ def cell_mjcf(
         '    <default class="static"><geom contype="2" conaffinity="1" rgba="0.6 0.6 0.6 1"/></default>',
         "  </default>",
         '  <visual><headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/></visual>',
-        "  <asset>" + "".join(p.assets for p in extra) + "</asset>",
+        "  <asset>" + "".join(p.assets for p in parts) + "</asset>",
         "  <worldbody>",
         '    <light name="ceiling" pos="0 0 4" dir="0 0 -1" diffuse="0.6 0.6 0.6"/>',
         '    <geom name="floor" class="static" type="plane" size="5 5 0.1" rgba="0.9 0.9 0.9 1"/>',
@@ -336,15 +395,15 @@ def cell_mjcf(
         f' pos="{_v((base[0], base[1], layout.table_height - tz))}" size="{_v((tx, ty, tz))}"/>',
     ]
     for b in layout.obstacles:
-        parts.append(
+        lines.append(
             f'    <geom name={quoteattr("obstacle_" + b.name)} class="static" type="box"'
             f' pos="{_v(b.pos)}" size="{_v(b.half)}"/>'
         )
-    parts.append(f'    <body name="base" pos="{_v(base)}">')
-    parts.append('      <site name="base" size="0.01"/>')
+    lines.append(f'    <body name="base" pos="{_v(base)}">')
+    lines.append('      <site name="base" size="0.01"/>')
     for c in model.capsules:
         if c.link == 0:
-            parts.append(
+            lines.append(
                 f'      <geom name={quoteattr("robot_" + c.name)} class="robot" type="capsule"'
                 f' fromto="{_v(c.start)} {_v(c.end)}" size="{c.radius:.17g}"/>'
             )
@@ -352,49 +411,49 @@ def cell_mjcf(
     for i in range(model.n):
         opening, close = _link_xml(model, i, actuators and mujoco_gravcomp)
         indent = "      " + "  " * i
-        parts.extend(indent + line for line in opening.split("\n"))
+        lines.extend(indent + line for line in opening.split("\n"))
         closes.append(indent + close)
     # The tool: a body welded at the flange; the flange F/T sensor measures what it transmits.
     T_f, T_t = model.flange, model.tool
     indent = "      " + "  " * model.n
-    parts.append(
+    lines.append(
         f'{indent}<body name="tool" pos="{_v(T_f[:3, 3])}" quat="{_v(_quat(T_f[:3, :3]))}"'
         f"{_GRAVCOMP if actuators and mujoco_gravcomp else ''}>"
     )
     if tool is not None and tool.mass > 0.0:
         R, p = T_t[:3, :3], T_t[:3, 3]
-        parts.append(
+        lines.append(
             f"{indent}  "
             + _inertial(tool.mass, R @ np.asarray(tool.com, float) + p, R @ np.asarray(tool.inertia, float) @ R.T)
         )
-    parts.append(f'{indent}  <site name="flange" size="0.01"/>')
-    parts.append(f'{indent}  <site name="tcp" pos="{_v(T_t[:3, 3])}" quat="{_v(_quat(T_t[:3, :3]))}" size="0.01"/>')
-    parts.append(f"{indent}</body>")
-    parts.extend(reversed(closes))
-    parts.append("    </body>")
-    parts.extend(p.worldbody for p in extra if p.worldbody)
-    parts.append("  </worldbody>")
+    lines.append(f'{indent}  <site name="flange" size="0.01"/>')
+    lines.append(f'{indent}  <site name="tcp" pos="{_v(T_t[:3, 3])}" quat="{_v(_quat(T_t[:3, :3]))}" size="0.01"/>')
+    lines.append(f"{indent}</body>")
+    lines.extend(reversed(closes))
+    lines.append("    </body>")
+    lines.extend(p.worldbody for p in parts if p.worldbody)
+    lines.append("  </worldbody>")
     # The robot stands on the table: its base and first link must not collide with the world's geoms.
     first = "link1" if model.n >= 1 else "base"
-    parts.append(f'  <contact><exclude body1="world" body2="base"/><exclude body1="world" body2="{first}"/></contact>')
+    lines.append(f'  <contact><exclude body1="world" body2="base"/><exclude body1="world" body2="{first}"/></contact>')
     if actuators:
-        parts.append("  <actuator>")
+        lines.append("  <actuator>")
         for i in range(model.n):
-            parts.append(
+            lines.append(
                 f'    <position name="servo{i + 1}" joint="joint{i + 1}" kp="{layout.servo_kp:.17g}"'
                 f' kv="{layout.servo_kv:.17g}" forcerange="{-model.tau_max[i]:.17g} {model.tau_max[i]:.17g}"/>'
             )
-        parts.append("  </actuator>")
-    parts.append("  <sensor>")
+        lines.append("  </actuator>")
+    lines.append("  <sensor>")
     for i in range(model.n):
-        parts.append(f'    <jointactuatorfrc name="tau{i + 1}" joint="joint{i + 1}"/>')
-    parts.append('    <force name="flange_force" site="flange"/>')
-    parts.append('    <torque name="flange_torque" site="flange"/>')
-    parts.append('    <accelerometer name="tcp_acc" site="tcp"/>')
-    parts.extend(p.sensors for p in extra if p.sensors)
-    parts.append("  </sensor>")
-    parts.append("</mujoco>")
-    return "\n".join(parts)
+        lines.append(f'    <jointactuatorfrc name="tau{i + 1}" joint="joint{i + 1}"/>')
+    lines.append('    <force name="flange_force" site="flange"/>')
+    lines.append('    <torque name="flange_torque" site="flange"/>')
+    lines.append('    <accelerometer name="tcp_acc" site="tcp"/>')
+    lines.extend(p.sensors for p in parts if p.sensors)
+    lines.append("  </sensor>")
+    lines.append("</mujoco>")
+    return "\n".join(lines)
 
 
 def _inertial(mass: float, com, inertia) -> str:

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputShapeError, ModelError
+from ..errors import ConfigurationError
 
 REST, RAMP_UP, PUSH, RAMP_DOWN, DONE = "rest", "ramp_up", "push", "ramp_down", "done"
 
@@ -50,11 +50,22 @@ class Stroke:
     ramp: float = 0.3
 
     def __post_init__(self) -> None:
-        d = np.asarray(self.direction, dtype=float)
+        try:
+            d = np.asarray(self.direction, dtype=float)
+            nums = [float(v) for v in (self.length, self.force, self.rest_before, self.ramp)]
+        except (TypeError, ValueError):
+            raise ConfigurationError(
+                "a stroke's direction must be 3 numbers and its length, force, rest_before and ramp numbers, "
+                f"got {self}"
+            ) from None
         if d.shape != (3,) or not np.isfinite(d).all() or np.linalg.norm(d) < 1e-9:
-            raise InputShapeError(f"direction must be a non-zero finite 3-vector, got {self.direction}")
-        if not (self.length > 0 and self.force > 0 and self.rest_before >= 0 and self.ramp > 0):
-            raise ModelError("length, force and ramp must be > 0 and rest_before >= 0")
+            raise ConfigurationError(f"direction must be a non-zero finite 3-vector, got {self.direction}")
+        length, force, rest, ramp = nums
+        if not (all(math.isfinite(v) for v in nums) and length > 0 and force > 0 and rest >= 0 and ramp > 0):
+            raise ConfigurationError(
+                "a stroke's length [m], force [N] and ramp [s] must be finite and > 0 and rest_before [s] >= 0, "
+                f"got {length}, {force}, {ramp}, {rest}"
+            )
 
 
 @dataclass
@@ -94,7 +105,25 @@ class SimulatedOperator:
 
     def __post_init__(self) -> None:
         if not self.strokes or not all(isinstance(s, Stroke) for s in self.strokes):
-            raise ModelError("strokes must be a non-empty tuple of Stroke")
+            raise ConfigurationError(f"strokes must be a non-empty tuple of Stroke, got {self.strokes!r}")
+        for name in (
+            "misalign_deg",
+            "wander_n",
+            "wander_tau",
+            "tremor_n",
+            "moment_n_m",
+            "moment_tremor_n_m",
+            "correction_gain",
+            "correction_max",
+            "reaction_delay",
+            "visual_deadband",
+            "hold_after",
+        ):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0.0):
+                raise ConfigurationError(f"{name} must be a finite number >= 0, got {v!r}")
+        if not self.wander_tau > 0.0:
+            raise ConfigurationError(f"wander_tau must be > 0 s, got {self.wander_tau}")
         rng = np.random.default_rng(self.seed)
         self._dirs = []
         for s in self.strokes:
@@ -109,15 +138,16 @@ class SimulatedOperator:
         self._phase = rng.uniform(0.0, 2 * math.pi, size=(2, 3, 3))
         self._rng = rng
         self._wander = np.zeros(6)
-        self._t_last = None
-        self._history = deque()
+        self._t_last: float | None = None
+        self._history: deque[tuple[float, np.ndarray]] = deque()
         self._k = 0
         self._phase_name = REST
         self._t_phase = 0.0
-        self._start = None
+        self._start: np.ndarray | None = None
         self._level = 0.0
-        self._body = None
-        self._site = None
+        self._level0 = 0.0
+        self._body: int | None = None
+        self._site: int | None = None
         self.done = False
         self.force = np.zeros(3)
         self.moment = np.zeros(3)

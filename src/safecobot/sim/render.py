@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ModelError
+from ..errors import ConfigurationError, InputValueError
 
 
 def _camera(lookat=(0.0, 0.0, 1.2), distance=3.2, azimuth=135.0, elevation=-25.0):
@@ -32,20 +32,26 @@ class CellRenderer:
         Image size [px] (at most the model's offscreen buffer, 640 x 480 by default).
     lookat, distance, azimuth, elevation :
         Free-camera placement (world frame, m and degrees).
+
+    Raises
+    ------
+    ConfigurationError
+        If the image size does not fit the model's offscreen buffer, or no OpenGL backend is
+        available for offscreen rendering (``MUJOCO_GL``).
     """
 
     def __init__(self, mj, width: int = 640, height: int = 480, **camera) -> None:
         import mujoco
 
         if width < 16 or height < 16 or width > mj.vis.global_.offwidth or height > mj.vis.global_.offheight:
-            raise ModelError(
+            raise ConfigurationError(
                 f"image size must be 16..{mj.vis.global_.offwidth} x 16..{mj.vis.global_.offheight} px,"
                 f" got {width} x {height}"
             )
         try:
             self._renderer = mujoco.Renderer(mj, height, width)
         except Exception as exc:  # no OpenGL context: say how to get one
-            raise ModelError(
+            raise ConfigurationError(
                 f"offscreen rendering is unavailable ({exc}); set MUJOCO_GL=egl (or osmesa) before "
                 "mujoco is first imported"
             ) from exc
@@ -66,7 +72,9 @@ class CellRenderer:
         from PIL import Image
 
         if not self.frames:
-            raise ModelError("no frames collected: call add_frame() first")
+            raise InputValueError("no frames collected: call add_frame() first")
+        if not (isinstance(fps, (int, float)) and 0.0 < fps <= 100.0):
+            raise InputValueError(f"fps must be a number in (0, 100] frames per second, got {fps!r}")
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         images = [Image.fromarray(f) for f in self.frames]

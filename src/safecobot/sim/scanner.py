@@ -27,11 +27,28 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import types
 
-from ..errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
-from ._ray_fan import STATUS_GEOM_TYPE, STATUS_OK, RayFan, fan_castable
+from .._kernel_call import FLOAT, GEOM_TYPE, OK, OUT1, Kernel, raise_for_status
+from ..errors import ConfigurationError, InputTypeError, InputValueError
+from ._ray_fan import RayFan, fan_castable
 from ._sensor_math import NormalBlocks, SampleClock, Scheduled, measured_ranges
 from .mjcf import CellLayout, MjcfPart
+
+_RO_VEC = types.Array(types.float64, 1, "A", readonly=True)
+#: measured_ranges through the entry point of its one signature (a dispatcher resolves 9 arguments per scan).
+_MEASURED_RANGES = Kernel(
+    measured_ranges,
+    OUT1,  # true ranges
+    types.Array(types.int32, 1, "C"),  # geom ids
+    _RO_VEC,  # unit noise (a row of a NormalBlocks block, or zeros)
+    FLOAT,
+    FLOAT,
+    FLOAT,
+    FLOAT,  # sigma, bias, range_min, range_max
+    types.Array(types.boolean, 1, "C"),  # dropouts
+    OUT1,
+)
 
 #: Beam counts of the TiM5xx family over 270 deg: TiM551 (1 deg), TiM561/571 (0.3333 deg).
 BEAM_COUNTS = (271, 811)
@@ -92,6 +109,7 @@ class ScannerConfig:
     name: str = "scanner"
 
     def __post_init__(self) -> None:
+        """Raise :class:`~safecobot.errors.ConfigurationError` for a setting the device cannot have."""
         try:
             pos = np.asarray(self.position, dtype=float)
             nums = [
@@ -107,11 +125,11 @@ class ScannerConfig:
                 )
             ]
         except (TypeError, ValueError) as exc:
-            raise InputTypeError(f"scanner position and parameters must be numbers: {exc}") from None
+            raise ConfigurationError(f"scanner position and parameters must be numbers: {exc}") from None
         if pos.shape != (3,):
-            raise InputShapeError(f"scanner position must have shape (3,), got {pos.shape}")
+            raise ConfigurationError(f"scanner position must have shape (3,) [m], got {pos.shape}")
         if not (np.isfinite(pos).all() and all(math.isfinite(v) for v in nums)):
-            raise NonFiniteError(
+            raise ConfigurationError(
                 f"scanner pose and parameters must be finite, got position {pos.tolist()}, "
                 f"yaw/rate/ranges/noise/bias/dropout {nums}"
             )
@@ -120,19 +138,19 @@ class ScannerConfig:
             or not isinstance(self.n_beams, (int, np.integer))
             or int(self.n_beams) not in BEAM_COUNTS
         ):
-            raise ModelError(
+            raise ConfigurationError(
                 f"n_beams must be one of {BEAM_COUNTS} (1 deg or 0.3333 deg over 270 deg), got {self.n_beams!r}"
             )
         if self.rate <= 0.0:
-            raise ModelError(f"scan rate must be > 0 Hz, got {self.rate}")
+            raise ConfigurationError(f"scan rate must be > 0 Hz, got {self.rate}")
         if not 0.0 <= self.range_min < self.range_max:
-            raise ModelError(f"need 0 <= range_min < range_max, got {self.range_min}, {self.range_max} m")
+            raise ConfigurationError(f"need 0 <= range_min < range_max, got {self.range_min}, {self.range_max} m")
         if self.range_noise_std < 0.0:
-            raise ModelError(f"range_noise_std must be >= 0 m, got {self.range_noise_std}")
+            raise ConfigurationError(f"range_noise_std must be >= 0 m, got {self.range_noise_std}")
         if not 0.0 <= self.dropout < 1.0:
-            raise ModelError(f"dropout must be a probability in [0, 1), got {self.dropout}")
+            raise ConfigurationError(f"dropout must be a probability in [0, 1), got {self.dropout}")
         if self.geomgroup is not None and len(self.geomgroup) != 6:
-            raise InputShapeError(f"geomgroup must hold 6 flags (MuJoCo groups 0..5), got {len(self.geomgroup)}")
+            raise ConfigurationError(f"geomgroup must hold 6 flags (MuJoCo groups 0..5), got {len(self.geomgroup)}")
 
     @classmethod
     def at_table_corner(
@@ -160,9 +178,11 @@ class ScannerConfig:
         """
         sx, sy = corner
         if sx not in (-1, 1) or sy not in (-1, 1):
-            raise ModelError(f"corner must be a pair of signs in {{-1, +1}}, got {corner!r}")
+            raise ConfigurationError(f"corner must be a pair of signs in {{-1, +1}}, got {corner!r}")
         if not clearance > 0.0:
-            raise ModelError(f"clearance must be > 0 m (a ray cast from inside the table hits it), got {clearance}")
+            raise ConfigurationError(
+                f"clearance must be > 0 m (a ray cast from inside the table hits it), got {clearance}"
+            )
         base = layout.robot_base()
         hx, hy = layout.table_half[0], layout.table_half[1]
         pos = (float(base[0] + sx * (hx + clearance)), float(base[1] + sy * (hy + clearance)), float(height))
@@ -231,11 +251,11 @@ class LaserScan:
         truth : bool
             Use ``true_ranges`` (and their mask) instead of the measured ranges.
         """
+        if frame not in ("scanner", "world"):
+            raise InputValueError(f"frame must be 'scanner' or 'world', got {frame!r}")
         r = self.true_ranges if truth else self.ranges
         keep = r > 0.0
         a = self.angles[keep] + (self.yaw if frame == "world" else 0.0)
-        if frame not in ("scanner", "world"):
-            raise ModelError(f"frame must be 'scanner' or 'world', got {frame!r}")
         pts = np.column_stack((r[keep] * np.cos(a), r[keep] * np.sin(a)))
         if frame == "world":
             pts += self.position[:2]
@@ -282,6 +302,7 @@ class LaserScanner(Scheduled):
         self.rng = np.random.default_rng(seed)
         self._normal = NormalBlocks(self.rng, (int(config.n_beams),), 16)  # 16 scans' noise per generator call
         self._no_noise = np.zeros(int(config.n_beams))
+        self._no_noise.setflags(write=False)  # the layout of a NormalBlocks draw
         self._no_dropout = np.zeros(0, dtype=bool)
         self.clock = SampleClock(config.rate)
         n = int(config.n_beams)
@@ -301,8 +322,8 @@ class LaserScanner(Scheduled):
         self.geom_names = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, i) or "" for i in range(model.ngeom))
         # invisible[g] for geom ids 0..ngeom-1; the extra last slot is index -1 (no hit).
         self._invisible = np.zeros(model.ngeom + 1, dtype=bool)
-        roots = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in config.exclude_bodies]
-        roots = {r for r in roots if r > 0}
+        ids = (mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in config.exclude_bodies)
+        roots = {r for r in ids if r > 0}
         for g in range(model.ngeom):
             b = int(model.geom_bodyid[g])
             while b > 0 and b not in roots:
@@ -338,7 +359,7 @@ class LaserScanner(Scheduled):
 
         Raises
         ------
-        ModelError
+        InputValueError
             If ``data`` is not an MjData of the scanner's model.
         NonFiniteError
             If a visible geom's pose is not finite (fan kernel only; ``mj_multiRay`` does not check).
@@ -348,18 +369,18 @@ class LaserScanner(Scheduled):
         fan = self._fan
         if fan is not None:
             status, g, dist, gid = fan.cast_status(data, self.position, self.config.range_max, 0.0)
-            if status == STATUS_OK:
+            if status == OK:
                 return dist, gid
-            if status != STATUS_GEOM_TYPE:
-                fan.raise_for_status(status, g, self.position)
+            if status != GEOM_TYPE:
+                raise_for_status(status, {"scanner position": self.position}, detail=fan.status_detail(status, g))
             self._fan = None  # a mesh (or the like) became visible: MuJoCo's cast from now on
         return self._cast_multiray(data)
 
     def _check_data(self, data) -> None:
-        """Raise ModelError unless ``data`` belongs to the scanner's model (remembered once it does)."""
+        """Raise InputValueError unless ``data`` belongs to the scanner's model (remembered once it does)."""
         m = self.model
         if data.geom_xpos.shape[0] != m.ngeom:
-            raise ModelError(
+            raise InputValueError(
                 f"data has {data.geom_xpos.shape[0]} geoms but the scanner's model has {m.ngeom}: "
                 "pass the MjData of the model the scanner was built for"
             )
@@ -416,7 +437,9 @@ class LaserScanner(Scheduled):
         unit = self._normal.next() if c.range_noise_std > 0.0 else self._no_noise
         dropped = self.rng.random(self.n_beams) < c.dropout if c.dropout > 0.0 else self._no_dropout
         ranges = np.empty(self.n_beams)
-        measured_ranges(true_r, gid, unit, c.range_noise_std, c.range_bias, c.range_min, c.range_max, dropped, ranges)
+        _MEASURED_RANGES.entry(
+            true_r, gid, unit, c.range_noise_std, c.range_bias, c.range_min, c.range_max, dropped, ranges
+        )
         index = self.clock.advance(t)
         return LaserScan(
             time=t,

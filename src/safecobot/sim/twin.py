@@ -17,9 +17,9 @@ import numpy as np
 from numba import types
 
 from .._checks import check_out, finite_joint_vector
-from .._fastcall import CONST_VEC, INT, OUT1, OUT2, PACKED, FastKernel
+from .._kernel_call import BOOL, CONST_VEC, FLOAT, INT, OUT1, OUT2, PACKED, Kernel
 from ..dynamics import inverse_dynamics
-from ..errors import InputTypeError, JointLimitError, ModelError
+from ..errors import ConfigurationError, InputTypeError, InputValueError, JointLimitError, ModelError
 from ..robots.model import RobotModel
 from . import _coworker_kernels as _ck
 from ._cycle_kernel import run_cycles
@@ -27,44 +27,45 @@ from .coworker import Coworker
 from .mjcf import CellLayout, MjcfPart, ToolLoad, load_cell
 
 _INT_VEC = types.Array(types.int64, 1, "C")
-_RUN_CYCLES = FastKernel(
+#: run_cycles through the entry point of its one signature: a dispatcher would resolve 45 arguments per call.
+_RUN_CYCLES = Kernel(
     run_cycles,
     INT,
     INT,
     INT,
-    types.float64,
-    types.float64,  # m, d, n, dt, t0
+    FLOAT,
+    FLOAT,  # m, d, n, dt, t0
     OUT1,
     OUT1,
     OUT1,
-    types.boolean,
+    BOOL,
     CONST_VEC,
     CONST_VEC,  # ctrl, target, qd_cmd, mode, limits
     PACKED,
     CONST_VEC,
     OUT1,
-    types.float64,
+    FLOAT,
     OUT1,  # gravity compensation
     OUT1,
-    types.float64,
-    types.float64,
+    FLOAT,
+    FLOAT,
     OUT1,
     CONST_VEC,
     CONST_VEC,  # qvel, kv, ki, integral, its clamp, tau_max
-    types.boolean,
+    BOOL,
     OUT1,
-    types.float64,
+    FLOAT,
     OUT1,  # velocity feed-forward, its filter
-    types.float64,
+    FLOAT,
     OUT1,  # set-point filter
-    types.boolean,
+    BOOL,
     OUT1,
-    types.float64,
+    FLOAT,
     OUT1,
-    types.float64,
+    FLOAT,
     OUT1,
     OUT1,  # dynamics feed-forward, 2nd stage
-    types.boolean,
+    BOOL,
     OUT2,
     OUT1,
     OUT1,
@@ -74,7 +75,6 @@ _RUN_CYCLES = FastKernel(
     OUT2,  # coworker
     OUT1,
     OUT2,  # sensordata, sensor_log
-    slot=(globals(), "_RUN_CYCLES"),
 )
 
 #: Tolerance on the per-cycle speed check (rounding of streamed targets).
@@ -225,6 +225,7 @@ class TwinRobot:
             *self._cw_args,
             self._sensordata,
         )
+        self._run_cycles = _RUN_CYCLES.compile()  # the bare entry point (loaded from Numba's cache now)
         self.digital_outputs = np.zeros(N_DIGITAL_OUTPUTS, dtype=bool)
         self.led = "off"
         mujoco.mj_forward(self.mj, self.data)
@@ -307,7 +308,7 @@ class TwinRobot:
 
     def set_digital_output(self, index: int, value: bool) -> None:
         if not 0 <= int(index) < N_DIGITAL_OUTPUTS:
-            raise ModelError(f"digital output index must be 0..{N_DIGITAL_OUTPUTS - 1}, got {index}")
+            raise InputValueError(f"digital output index must be 0..{N_DIGITAL_OUTPUTS - 1}, got {index}")
         self.digital_outputs[int(index)] = bool(value)
 
     # ----------------------------------------------------------------- stepping
@@ -334,11 +335,13 @@ class TwinRobot:
         replaced by the inverse dynamics of that set point, ``M(q) qdd_ref + C(q, qd_ref) qd_ref + g(q)``
         (RNEA with the tool payload; the model-based feed-forward of an industrial joint).
         Without hooks the n cycles run in one compiled call; sensors (``measured_torques``,
-        ``flange_wrench``, scans) then see the state after the last one, as after n single steps (MuJoCo evaluates them on the last
-        cycle only, unless ``sensor_log`` asks for every cycle).
+        ``flange_wrench``, scans) then see the state after the last one, as after n single steps
+        (MuJoCo evaluates them on the last cycle only, unless ``sensor_log`` asks for every cycle).
         """
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
             raise InputTypeError(f"n must be an int >= 0, got {n!r}")
+        if n < 0:
+            raise InputValueError(f"n must be an int >= 0 (cycles), got {n}")
         n = int(n)
         log = self._no_log
         if sensor_log is not None:
@@ -366,7 +369,7 @@ class TwinRobot:
     def _run(self, n: int, log: np.ndarray, before: int, total: int) -> None:
         """n cycles of a ``step(total)`` call of which ``before`` are done."""
         a = self._kernel_args
-        done, joint = _RUN_CYCLES(
+        done, joint = self._run_cycles(
             a[0], a[1], n, self.period, self.data.time, a[2], a[3], a[4], self._velocity_mode, *a[5:], log
         )
         if joint >= 0:
@@ -405,8 +408,10 @@ class RealTimePacer:
     """
 
     def __init__(self, period: float, spin: float = 2e-4) -> None:
-        if not period > 0.0:
-            raise ModelError(f"period must be > 0 s, got {period}")
+        if not (isinstance(period, (int, float)) and 0.0 < period < float("inf")):
+            raise ConfigurationError(f"period must be a finite number > 0 s, got {period!r}")
+        if not (isinstance(spin, (int, float)) and 0.0 <= spin < float("inf")):
+            raise ConfigurationError(f"spin must be a finite number >= 0 s, got {spin!r}")
         self.period = float(period)
         self.spin = float(spin)
         self.report = PacingReport()
