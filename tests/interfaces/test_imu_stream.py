@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 
 from oracles import expected_counters
 from safecobot.errors import (
+    ConfigurationError,
     ImuSendError,
     ImuStreamError,
     InputShapeError,
@@ -340,6 +341,7 @@ def test_tracker_outcomes_and_restart():
 
 
 # ====================================================================== sender and receiver on loopback
+@pytest.mark.sockets
 def test_reading_over_loopback(link):
     tx, rx = link
     assert rx.port > 0 and rx.address[0] == "127.0.0.1"
@@ -359,6 +361,7 @@ def test_reading_over_loopback(link):
     assert tx.send_reading(reading) == 5 and tx.next_sequence("chest") == 2
 
 
+@pytest.mark.sockets
 def test_batched_datagram(link):
     _, rx = link
     with ImuSender("127.0.0.1", rx.port, batch=True) as tx:
@@ -374,6 +377,7 @@ def _send(tx, datagrams, order):
         assert tx.transmit(datagrams[i])
 
 
+@pytest.mark.sockets
 def test_loss_reordering_duplicates_exact(link):
     """Faults injected by hand between the real sender and receiver: the counters match exactly."""
     tx, rx = link
@@ -393,6 +397,7 @@ def test_loss_reordering_duplicates_exact(link):
     assert len(got) == 36 and s.latest.sequence == 39
 
 
+@pytest.mark.sockets
 def test_latest_is_by_sequence_not_arrival(link):
     tx, rx = link
     d = [tx.pack(("chest",), [unit([1, 0, 0.1 * i, 0])], float(i))[0] for i in range(3)]
@@ -404,6 +409,7 @@ def test_latest_is_by_sequence_not_arrival(link):
     assert rx.stats("chest").receive_time == got[1].receive_time  # the late one did not refresh it
 
 
+@pytest.mark.sockets
 def test_sequence_wrap_over_loopback(link):
     _, rx = link
     with ImuSender("127.0.0.1", rx.port, first_sequence=M - 3) as tx:
@@ -416,6 +422,7 @@ def test_sequence_wrap_over_loopback(link):
     assert (s.received, s.lost, s.reordered, s.duplicates) == (6, 2, 1, 0) and s.latest.sequence == 4
 
 
+@pytest.mark.sockets
 def test_sender_restart_is_a_new_session(link):
     tx, rx = link
     for i in range(50):
@@ -429,8 +436,9 @@ def test_sender_restart_is_a_new_session(link):
     assert (s.restarts, s.latest.sequence, s.latest.sensor_time, s.lost, s.duplicates) == (1, 0, 100.0, 0, 0)
 
 
+@pytest.mark.sockets
 def test_malformed_datagrams_are_counted_and_logged(link, caplog):
-    tx, rx = link
+    _tx, rx = link
     raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     good = encode_sample(sample("chest", 0))
     conflict = encode_sample(ImuSample(2, "chest", 1, 0.0, (1, 0, 0, 0)))  # chest again, with another id
@@ -445,6 +453,7 @@ def test_malformed_datagrams_are_counted_and_logged(link, caplog):
     assert warnings and "malformed" in warnings[0].getMessage() and "bytes is shorter" in warnings[0].getMessage()
 
 
+@pytest.mark.sockets
 def test_staleness(link):
     tx, rx = link
     tx.send_sample("chest", (1, 0, 0, 0), 0.0)
@@ -455,13 +464,14 @@ def test_staleness(link):
     assert rx.stale(0.1, now=t0 + 0.05) == NAMES[1:]  # the four never heard from
     assert rx.stale(0.1, now=t0 + 0.5) == NAMES
     assert rx.fresh("chest", 0.1, now=t0 + 0.05).sequence == 0
-    with pytest.raises(StaleSampleError, match="0.5"):
+    with pytest.raises(StaleSampleError, match=r"0\.5"):
         rx.fresh("chest", 0.1, now=t0 + 0.5)
     with pytest.raises(StaleSampleError, match="no sample"):
         rx.fresh("forearm_left", 10.0)
     assert rx.stale(10.0) == NAMES[1:] and rx.latest("forearm_left") is None and rx.stats("nope") is None
 
 
+@pytest.mark.sockets
 def test_wait_times_out_and_wakes(link):
     tx, rx = link
     t = time.monotonic()
@@ -472,6 +482,7 @@ def test_wait_times_out_and_wakes(link):
     assert len(got) == 1 and time.monotonic() - t < 1.0
 
 
+@pytest.mark.sockets
 def test_background_thread(link):
     tx, rx = link
     rx.start()
@@ -486,18 +497,19 @@ def test_background_thread(link):
     rx.close()  # idempotent
 
 
+@pytest.mark.sockets
 def test_sender_errors(link, caplog):
     tx, rx = link
     with pytest.raises(ImuStreamError, match="sensor_ids"):
         tx.send_sample("left_foot", (1, 0, 0, 0), 0.0)
-    with pytest.raises(ImuStreamError, match="unique"):
+    with pytest.raises(ConfigurationError, match="sensor ids must be unique"):
         ImuSender("127.0.0.1", rx.port, sensor_ids={"a": 1, "b": 1})
     with pytest.raises(InputShapeError):
         tx.send(NAMES, np.ones((4, 4)) / 2, 0.0)
     with pytest.raises(ImuStreamError, match="norm"):  # a rejected call takes no sequence numbers
         tx.send(("chest", "forearm_left"), [(1, 0, 0, 0), (3, 0, 0, 0)], 0.0)
     assert tx.next_sequence("chest") == 0
-    with pytest.raises(ImuSendError, match="resolve"):
+    with pytest.raises(ConfigurationError, match=r"cannot resolve host 'no-such-host\.invalid'"):
         ImuSender("no-such-host.invalid", 9)
     with pytest.raises(ImuSendError, match="failed"):  # EMSGSIZE: not transient
         tx.transmit(bytes(70000))
@@ -520,3 +532,49 @@ def test_sender_errors(link, caplog):
     with pytest.raises(ImuSendError, match="closed"):
         tx.send_sample("chest", (1, 0, 0, 0), 0.0)
     assert isinstance(ImuSendError("x"), OSError)
+
+
+@pytest.mark.parametrize(
+    "kwargs, what",
+    [
+        (dict(port=70000), r"UDP port must be an int in 0\.\.65535"),
+        (dict(host=None), "host must be an address or host name"),
+        (dict(sensor_ids={"chest": 1, "bad name!": 2}), "sensor name 'bad name!'"),
+        (dict(sensor_ids=[("chest", 1)]), "sensor_ids must be a mapping"),
+        (dict(first_sequence=-1), "first_sequence must be in"),
+        (dict(frame=99), "unknown frame tag 99"),
+        (dict(clock=0.0), "clock must be callable"),
+    ],
+)
+def test_bad_sender_settings_are_configuration_errors(kwargs, what):
+    args = dict(host="127.0.0.1", port=9) | kwargs
+    with pytest.raises(ConfigurationError, match=what):
+        ImuSender(**args)
+
+
+def test_bad_receiver_settings_are_configuration_errors():
+    with pytest.raises(ConfigurationError, match="max_pending must be an int >= 1"):
+        ImuReceiver(max_pending=0)
+    with pytest.raises(ConfigurationError, match=r"norm_tol must be a number in \[0, 1\)"):
+        ImuReceiver(norm_tol=-0.1)
+    with pytest.raises(ConfigurationError, match="window must be an int >= 1"):
+        ImuReceiver(window=0)
+    with pytest.raises(ConfigurationError, match="expected must be sensor names"):
+        ImuReceiver(expected=(1, 2))
+    with pytest.raises(ConfigurationError, match=r"UDP port must be an int in 0\.\.65535"):
+        ImuReceiver(port=-1)
+
+
+@pytest.mark.sockets
+def test_receiver_port_0_binds_a_free_port_and_a_busy_port_is_refused():
+    with ImuReceiver("127.0.0.1", 0) as rx:
+        assert rx.port > 0 and rx.address == ("127.0.0.1", rx.port)
+        with ImuSender("127.0.0.1", rx.port) as tx:
+            assert tx.send_sample("chest", (1.0, 0.0, 0.0, 0.0), 0.0)
+        assert [r.sample.name for r in rx.wait(2.0)] == ["chest"]  # it receives on the port it reports
+        busy = rf"cannot listen on UDP 127\.0\.0\.1:{rx.port}: the port is in use"
+        with pytest.raises(ConfigurationError, match=busy) as err:
+            ImuReceiver("127.0.0.1", rx.port)
+        assert err.value.__cause__.errno == errno.EADDRINUSE
+    with pytest.raises(ConfigurationError, match="does not belong to this machine"):
+        ImuReceiver("192.0.2.1", 0)  # TEST-NET-1: never a local address

@@ -16,7 +16,7 @@ import math
 from rich.console import Console
 
 from .. import robots
-from ..errors import ModelError
+from ..errors import ConfigurationError
 from ..interfaces.sick import SourceScan, TimServer
 from ..sim import TwinRobot
 from ..sim.coworker import Coworker, table_laps
@@ -42,7 +42,7 @@ class TwinScanSource:
 
     def __init__(self, n_beams: int = 811, seed: int = 0, script_length: float = SCRIPT_LENGTH) -> None:
         if not script_length > 0:
-            raise ModelError(f"script_length must be > 0 s, got {script_length}")
+            raise ConfigurationError(f"script_length must be > 0 s, got {script_length}")
         self.config = ScannerConfig(n_beams=n_beams)  # 15 Hz, the default corner mount
         self.seed = int(seed)
         self.script_length = float(script_length)
@@ -83,9 +83,9 @@ def serve(
     """
     console = console or Console()
     if beams not in (811, 271):
-        raise ModelError(f"--beams must be 811 (TiM561/571, 0.333 deg) or 271 (TiM551, 1 deg), got {beams}")
+        raise ConfigurationError(f"--beams must be 811 (TiM561/571, 0.333 deg) or 271 (TiM551, 1 deg), got {beams}")
     if duration is not None and not duration > 0:
-        raise ModelError(f"--duration must be > 0 s, got {duration}")
+        raise ConfigurationError(f"--duration must be > 0 s, got {duration}")
     source = TwinScanSource(beams, seed, SCRIPT_LENGTH if duration is None else max(duration, 60.0))
     server = TimServer(source, host, port, n_beams=beams, scan_rate_hz=source.config.rate)
     banner = (

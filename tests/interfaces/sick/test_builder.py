@@ -119,7 +119,7 @@ def test_bad_rssi_and_fields_are_refused():
     r = np.ones(271)
     with pytest.raises(InputShapeError):
         build_lmdscandata(r, rssi=np.ones(5, dtype=int))
-    with pytest.raises(TelegramError, match="0..255"):
+    with pytest.raises(TelegramError, match=r"0\.\.255"):
         build_lmdscandata(r, rssi=np.full(271, 300))
     with pytest.raises(TelegramError):
         build_lmdscandata(r, rssi=np.full(271, 0.5))

@@ -12,14 +12,18 @@ import pytest
 from tim_helpers import MovingObject
 
 from safecobot.errors import (
+    ConfigurationError,
     ConnectionClosedError,
+    DeviceConnectionError,
     DeviceError,
     DeviceTimeoutError,
-    ModelError,
+    InputValueError,
     SopasError,
     StaleScanError,
 )
 from safecobot.interfaces.sick import Dialect, ScanDataConfig, TimClient, TimServer
+
+pytestmark = pytest.mark.sockets
 
 DIALECTS = [Dialect.COLA_A, Dialect.COLA_B]
 
@@ -69,16 +73,18 @@ def test_sopas_errors_carry_the_sopas_name(server, dialect):
 
 @pytest.mark.parametrize("dialect", DIALECTS)
 def test_stream_at_15_hz_with_counters(dialect):
-    with TimServer(MovingObject(), port=0, scan_rate_hz=15.0) as srv:
-        with TimClient(*srv.address, dialect=dialect, timeout=1.0) as tim:
-            tim.start_stream()
-            t0 = time.monotonic()
-            scans = list(tim.scans(count=7, timeout=1.0))
-            elapsed = time.monotonic() - t0
-            tim.stop_stream()
-            assert not tim.streaming
-            with pytest.raises(StaleScanError, match="no stream started"):
-                tim.read_scan(timeout=0.2)
+    with (
+        TimServer(MovingObject(), port=0, scan_rate_hz=15.0) as srv,
+        TimClient(*srv.address, dialect=dialect, timeout=1.0) as tim,
+    ):
+        tim.start_stream()
+        t0 = time.monotonic()
+        scans = list(tim.scans(count=7, timeout=1.0))
+        elapsed = time.monotonic() - t0
+        tim.stop_stream()
+        assert not tim.streaming
+        with pytest.raises(StaleScanError, match="no stream started"):
+            tim.read_scan(timeout=0.2)
     assert elapsed > 5 / 15  # paced at 15 Hz, never faster (the first scan comes at once or soon)
     assert [s.telegram_counter for s in scans] == list(range(1, 8))
     assert np.all(np.diff([s.scan_counter for s in scans]) == 1)
@@ -134,8 +140,10 @@ def test_connection_errors_and_timeouts():
     free.bind(("127.0.0.1", 0))
     port = free.getsockname()[1]
     free.close()
-    with pytest.raises(ConnectionClosedError, match="cannot connect"):
+    with pytest.raises(DeviceConnectionError, match=rf"cannot connect to 127\.0\.0\.1:{port}") as refused:
         TimClient("127.0.0.1", port, connect_timeout=0.5).connect()
+    assert not isinstance(refused.value, ConnectionClosedError)  # nothing was open to be closed
+    assert isinstance(refused.value.__cause__, ConnectionRefusedError)
     # a peer that accepts but never answers
     mute = socket.socket()
     mute.bind(("127.0.0.1", 0))
@@ -156,10 +164,29 @@ def test_connection_errors_and_timeouts():
             tim.device_state()
         assert not tim.connected
     closer.close()
-    with pytest.raises(ConnectionClosedError, match="not connected"):
+    with pytest.raises(DeviceConnectionError, match="not connected"):
         TimClient("127.0.0.1", port).poll()
-    with pytest.raises(ModelError):
-        TimClient(timeout=0)
+
+
+@pytest.mark.parametrize(
+    "kwargs, what",
+    [
+        (dict(timeout=0), "timeout must be a finite number > 0 s"),
+        (dict(connect_timeout=float("inf")), "connect_timeout must be a finite number > 0 s"),
+        (dict(port=70000), r"port must be an int in 0\.\.65535"),
+        (dict(port=0), "a client needs the device's port"),
+        (dict(host=None), "host must be an address or host name"),
+        (dict(dialect="A"), "dialect must be a Dialect"),
+    ],
+)
+def test_bad_settings_are_configuration_errors(kwargs, what):
+    with pytest.raises(ConfigurationError, match=what):
+        TimClient(**kwargs)
+
+
+def test_a_level_without_a_default_password_is_refused(server):
+    with TimClient(*server.address, timeout=1.0) as tim, pytest.raises(InputValueError, match="access level 7"):
+        tim.login(level=7)
 
 
 def test_reboot_closes_the_connection(server):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from safecobot.errors import InputShapeError, ModelError, NonFiniteError
+from safecobot.errors import ConfigurationError, InputShapeError, InputTypeError, NonFiniteError, ScanValueError
 from safecobot.interfaces.sick.device import Session, SourceScan, TimDevice, TimIdentity
 from safecobot.interfaces.sick.framing import Dialect, Frame
 from safecobot.interfaces.sick.parser import parse_lmdscandata
@@ -204,14 +204,20 @@ def test_stream_output_rate_sends_every_nth_scan(dev):
     [
         (SourceScan(np.ones(10)), InputShapeError),
         (SourceScan(np.full(811, np.nan)), NonFiniteError),
-        (SourceScan(-np.ones(811)), ModelError),
-        (SourceScan(np.ones(811), np.full(811, 300)), ModelError),
-        ("not a scan", Exception),
+        (SourceScan(-np.ones(811)), ScanValueError),
+        (SourceScan(np.full(811, 70.0)), ScanValueError),
+        (SourceScan(np.ones(811), np.full(811, 300)), ScanValueError),
+        (SourceScan(np.ones(811), np.ones(10)), InputShapeError),
+        (SourceScan(np.ones(811), np.full(811, np.inf)), NonFiniteError),
+        (SourceScan(["far"] * 811), InputTypeError),
+        ("not a scan", InputTypeError),
     ],
 )
 def test_bad_scans_from_the_source_are_refused(scan, exc):
-    with pytest.raises(exc):
-        TimDevice(811).accept_scan(scan)
+    dev = TimDevice(811)
+    with pytest.raises(exc, match="scan source"):
+        dev.accept_scan(scan)
+    assert dev.latest is None and dev.scan_counter == 0
 
 
 def test_source_failure_is_reported_as_error_state(dev):
@@ -226,9 +232,9 @@ def test_poll_before_the_first_scan_is_busy():
 
 
 def test_bad_construction():
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match=r"n_beams must be one of \[271, 811\]"):
         TimDevice(100)
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match=r"scan_rate_hz must be in \(0, 1000\] Hz"):
         TimDevice(811, scan_rate_hz=0)
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="serial must be up to 9 digits"):
         TimDevice(811, identity=TimIdentity(serial="ABC"))

@@ -3,6 +3,7 @@ several clients, slow clients, and bad input that must not break the server."""
 
 from __future__ import annotations
 
+import errno
 import socket
 import time
 
@@ -10,12 +11,14 @@ import numpy as np
 import pytest
 from tim_helpers import FAST_RATE, MovingObject, RawReader, raw_connect
 
-from safecobot.errors import InputTypeError, ModelError
+from safecobot.errors import ConfigurationError, InputTypeError
 from safecobot.interfaces.sick import TimServer
 from safecobot.interfaces.sick.framing import Dialect, frame_cola_a
 from safecobot.interfaces.sick.parser import decode_scan_message
 from safecobot.interfaces.sick.sopas import read_sopas_error
 from waiting import settle
+
+pytestmark = pytest.mark.sockets
 
 # sick_scan_xd against a TiM5xx (doc/tim5xx_startup_sequence.txt): each request as it went on the
 # wire, and the payload of the real device's reply (SCdevicestate: the log's device said 0 = busy;
@@ -33,7 +36,8 @@ SICK_SCAN_XD = [
         b"sRA LMPoutputRange \x00\x01\x00\x00\x0d\x05\xff\xf9\x22\x30\x00\x22\x55\x10",
     ),
     (
-        b"\x02\x02\x02\x02\x00\x00\x00\x21sWN LMPoutputRange \x00\x01\x00\x00\x0d\x05\xff\xf9\x22\x30\x00\x22\x55\x10\x01",
+        b"\x02\x02\x02\x02\x00\x00\x00\x21sWN LMPoutputRange "
+        b"\x00\x01\x00\x00\x0d\x05\xff\xf9\x22\x30\x00\x22\x55\x10\x01",
         b"sWA LMPoutputRange ",
     ),
     (
@@ -154,7 +158,7 @@ def test_two_clients_stream_at_once_in_different_dialects(server):
     for scans in (sa, sb):
         assert [s.telegram_counter for s in scans] == list(range(1, 7))  # per connection
         assert np.all(np.diff([s.scan_counter for s in scans]) == 1)
-    assert set(s.scan_counter for s in sa) & set(s.scan_counter for s in sb)  # the same scans went to both
+    assert {s.scan_counter for s in sa} & {s.scan_counter for s in sb}  # the same scans went to both
 
 
 def test_garbage_oversized_and_truncated_input_do_not_break_the_server(server):
@@ -268,10 +272,46 @@ def test_stop_closes_clients_and_returns_quickly(source):
     srv.stop()  # idempotent
 
 
-def test_construction_and_binding_errors(source):
-    with pytest.raises(InputTypeError):
+@pytest.mark.parametrize(
+    "kwargs, what",
+    [
+        (dict(port=70000), r"port must be an int in 0\.\.65535"),
+        (dict(port="2112"), r"port must be an int in 0\.\.65535"),
+        (dict(host=2112), "host must be an address or host name"),
+        (dict(max_clients=0), "max_clients must be an int >= 1"),
+        (dict(max_backlog=10), "max_backlog must be an int >= 1024"),
+        (dict(send_buffer=-1), "send_buffer must be None or an int >= 1"),
+        (dict(n_beams=100), r"n_beams must be one of \[271, 811\]"),
+        (dict(scan_rate_hz=0.0), "scan_rate_hz must be in"),
+    ],
+)
+def test_bad_settings_are_configuration_errors(source, kwargs, what):
+    with pytest.raises(ConfigurationError, match=what):
+        TimServer(source, **kwargs)
+    with pytest.raises(InputTypeError, match="scan_source must be callable"):
         TimServer("not callable")
-    with pytest.raises(ModelError):
-        TimServer(source, port=70000)
-    with TimServer(source, port=0, scan_rate_hz=FAST_RATE) as srv, pytest.raises(OSError):
-        TimServer(source, port=srv.address[1]).start()
+
+
+def test_port_0_binds_a_free_port_and_a_busy_port_is_refused(source):
+    with TimServer(source, port=0, scan_rate_hz=FAST_RATE) as srv:
+        port = srv.port
+        assert port > 0 and srv.address == ("127.0.0.1", port)
+        with socket.create_connection(srv.address, timeout=2.0):
+            pass  # it listens there
+        second = TimServer(source, port=port, scan_rate_hz=FAST_RATE)
+        busy = rf"cannot listen on TCP 127\.0\.0\.1:{port}: the port is in use"
+        with pytest.raises(ConfigurationError, match=busy) as err:
+            second.start()
+        assert err.value.__cause__.errno == errno.EADDRINUSE
+        assert not second.running and second.port == port  # nothing half started
+        assert srv.running  # the first server is unaffected
+    other = socket.socket()  # any listener, not only a TimServer, makes the port busy
+    other.bind(("127.0.0.1", 0))
+    other.listen(1)
+    try:
+        with pytest.raises(ConfigurationError, match="the port is in use"):
+            TimServer(source, port=other.getsockname()[1]).start()
+    finally:
+        other.close()
+    with pytest.raises(ConfigurationError, match="does not belong to this machine"):
+        TimServer(source, host="192.0.2.1", port=0).start()  # TEST-NET-1: never a local address

@@ -18,7 +18,8 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
-from ...errors import ImuStreamError, InputTypeError, ModelError, StaleSampleError
+from ...errors import ConfigurationError, ImuStreamError, InputTypeError, StaleSampleError
+from .._lifecycle import bind_error
 from ._log import ThrottledLog
 from .sender import resolve_udp
 from .sequence import WINDOW, Arrival, SequenceTracker
@@ -102,7 +103,9 @@ class _Sensor:
         self.latency = math.nan
 
     def stats(self) -> SensorStats:
+        """A snapshot; only called for sensors that have sent (a sensor is created by its first sample)."""
         t = self.tracker
+        assert self.latest is not None
         return SensorStats(
             self.name,
             self.sensor_id,
@@ -138,8 +141,16 @@ class ImuReceiver:
     clock : callable
         Host monotonic clock [s] for receive times (default ``time.monotonic``).
 
+    Raises
+    ------
+    ConfigurationError
+        A bad setting, or an address that cannot be bound (the port is in use, the host is not an
+        address of this machine).
+
     Attributes
     ----------
+    address : tuple
+        The bound socket address (host, port); with ``port=0`` the free port the system chose.
     datagrams : int
         Datagrams read, good or bad.
     malformed : int
@@ -165,9 +176,11 @@ class ImuReceiver:
     ) -> None:
         expected = tuple(expected)
         if not all(isinstance(n, str) for n in expected):
-            raise InputTypeError(f"expected must be sensor names (str), got {expected!r}")
-        if not (isinstance(max_pending, int) and max_pending >= 1):
-            raise ModelError(f"max_pending must be an int >= 1, got {max_pending!r}")
+            raise ConfigurationError(f"expected must be sensor names (str), got {expected!r}")
+        if isinstance(max_pending, bool) or not (isinstance(max_pending, int) and max_pending >= 1):
+            raise ConfigurationError(f"max_pending must be an int >= 1, got {max_pending!r}")
+        if isinstance(norm_tol, bool) or not (isinstance(norm_tol, (int, float)) and 0.0 <= norm_tol < 1.0):
+            raise ConfigurationError(f"norm_tol must be a number in [0, 1), got {norm_tol!r}")
         SequenceTracker(window)  # validates window
         self.expected, self.norm_tol, self.window, self.clock = expected, float(norm_tol), window, clock
         family, address = resolve_udp(host, port)
@@ -175,9 +188,9 @@ class ImuReceiver:
         try:
             self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RCVBUF)
             self._sock.bind(address)
-        except OSError:
+        except OSError as exc:
             self._sock.close()
-            raise
+            raise bind_error(address[:2], exc, "UDP") from exc
         self._sock.setblocking(False)
         self.address = self._sock.getsockname()
         self._sensors: dict[str, _Sensor] = {}

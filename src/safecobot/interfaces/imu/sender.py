@@ -10,7 +10,8 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import NamedTuple
 
-from ...errors import ImuSendError, ImuStreamError, InputTypeError
+from ...errors import ConfigurationError, ImuSendError, ImuStreamError, InputTypeError
+from .._lifecycle import check_port
 from ._log import ThrottledLog
 from .wire import SEQUENCE_MODULUS, THESIS_SENSOR_IDS, Frame, _frame, _int_in, encode_datagram, samples_of, sensor_name
 
@@ -44,14 +45,20 @@ class Datagram(NamedTuple):
 
 
 def resolve_udp(host: str, port: int) -> tuple[int, tuple]:
-    """(address family, socket address) of ``host``:``port`` for UDP; typed errors when unusable."""
+    """(address family, socket address) of ``host``:``port`` for UDP.
+
+    Raises
+    ------
+    ConfigurationError
+        If ``host`` is not a str or cannot be resolved, or ``port`` is not an int in 0..65535.
+    """
     if not isinstance(host, str):
-        raise InputTypeError(f"host must be a str, got {type(host).__name__}")
-    port = _int_in(port, 0, 0xFFFF, "UDP port")
+        raise ConfigurationError(f"host must be an address or host name (str), got {type(host).__name__}")
+    port = check_port(port, "UDP port")
     try:
         family, _, _, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_DGRAM)[0]
     except socket.gaierror as exc:
-        raise ImuSendError(f"cannot resolve host {host!r}: {exc}") from None
+        raise ConfigurationError(f"cannot resolve host {host!r}: {exc}") from exc
     return family, address
 
 
@@ -87,6 +94,12 @@ class ImuSender:
     send_errors : int
         Datagrams dropped by a transient send failure (logged, not raised; the receiver sees a gap).
 
+    Raises
+    ------
+    ConfigurationError
+        A host that cannot be resolved, a port outside 0..65535, sensor ids that repeat or names
+        the wire cannot carry, an unknown frame, or a first sequence number or session out of range.
+
     Notes
     -----
     The socket is non-blocking: a full send buffer drops the datagram (counted in ``send_errors``)
@@ -106,13 +119,20 @@ class ImuSender:
         session: int | None = None,
         clock: Callable[[], float] = time.time,
     ) -> None:
-        self.sensor_ids = _checked_ids(THESIS_SENSOR_IDS if sensor_ids is None else sensor_ids)
-        self.frame = _frame(frame)
+        try:  # the wire's own checks, applied to settings
+            self.sensor_ids = _checked_ids(THESIS_SENSOR_IDS if sensor_ids is None else sensor_ids)
+            self.frame = _frame(frame)
+            self.first_sequence = _int_in(first_sequence, 0, SEQUENCE_MODULUS - 1, "first_sequence")
+            self.session = (
+                int.from_bytes(os.urandom(4), "little")
+                if session is None
+                else _int_in(session, 0, 0xFFFFFFFF, "session")
+            )
+        except (ImuStreamError, InputTypeError) as exc:
+            raise ConfigurationError(str(exc)) from None
+        if not callable(clock):
+            raise ConfigurationError(f"clock must be callable, got {type(clock).__name__}")
         self.batch = bool(batch)
-        self.first_sequence = _int_in(first_sequence, 0, SEQUENCE_MODULUS - 1, "first_sequence")
-        self.session = (
-            int.from_bytes(os.urandom(4), "little") if session is None else _int_in(session, 0, 0xFFFFFFFF, "session")
-        )
         self.clock = clock
         family, self.address = resolve_udp(host, port)
         self._sock: socket.socket | None = socket.socket(family, socket.SOCK_DGRAM)

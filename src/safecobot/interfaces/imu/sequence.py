@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import enum
 
-from ...errors import ModelError
+from ...errors import ConfigurationError
 from .wire import SEQUENCE_MODULUS
 
 _HALF = SEQUENCE_MODULUS // 2
@@ -64,7 +64,7 @@ class SequenceTracker:
 
     def __init__(self, window: int = WINDOW) -> None:
         if isinstance(window, bool) or not isinstance(window, int) or window < 1:
-            raise ModelError(f"window must be an int >= 1, got {window!r}")
+            raise ConfigurationError(f"window must be an int >= 1, got {window!r}")
         self.window = window
         self.received = self.lost = self.reordered = self.duplicates = self.restarts = 0
         self.session: int | None = None
@@ -74,13 +74,14 @@ class SequenceTracker:
 
     def observe(self, session: int, sequence: int) -> Arrival:
         """Classify the arrival of ``sequence`` from sender ``session`` and update the counters."""
-        if session != self.session:
+        newest = self.newest
+        if session != self.session or newest is None:  # newest is None only before the first arrival
             if self.session is not None:
                 self.restarts += 1
             self.session = session
             self._start(sequence)
             return Arrival.FIRST
-        d = sequence_delta(sequence, self.newest)
+        d = sequence_delta(sequence, newest)
         if d > 0:
             self.lost += d - 1
             self._seen = ((self._seen << d) | 1) & ((1 << self.window) - 1) if d < self.window else 1

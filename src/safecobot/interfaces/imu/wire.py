@@ -443,7 +443,7 @@ def _decode_record(data: bytes, off: int, i: int, count: int, norm_tol: float) -
         raise ImuStreamError(f"{where} is cut short: {len(data) - off} of {size} bytes (flags {flags:#04x})")
     name = _decode_name(raw_name, where)
     pos = off + RECORD_SIZE
-    channels = []
+    channels: list[np.ndarray | None] = []
     for flag, label in ((FLAG_ACC, "accelerometer (ax, ay, az)"), (FLAG_GYRO, "gyro (gx, gy, gz)")):
         if flags & flag:
             v = VEC3.unpack_from(data, pos)

@@ -216,9 +216,8 @@ def _rssi(rssi, n: int, bits: int) -> np.ndarray:
     a = np.asarray(rssi)
     if a.shape != (n,):
         raise InputShapeError(f"rssi must have the shape of ranges_m ({n},), got {a.shape}")
-    if not np.issubdtype(a.dtype, np.integer):
-        if not np.isfinite(a).all() or (a != np.rint(a)).any():
-            raise TelegramError("rssi must hold integers", "RSSI1 data")
+    if not np.issubdtype(a.dtype, np.integer) and (not np.isfinite(a).all() or (a != np.rint(a)).any()):
+        raise TelegramError("rssi must hold integers", "RSSI1 data")
     a = a.astype(np.int64)
     if a.size and (a.min() < 0 or a.max() > (1 << bits) - 1):
         raise TelegramError(

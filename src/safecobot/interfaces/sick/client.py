@@ -21,21 +21,25 @@ are set to; the client reads either.
 from __future__ import annotations
 
 import collections
+import contextlib
 import logging
 import socket
 import time
 from dataclasses import dataclass
 
 from ...errors import (
+    ConfigurationError,
     ConnectionClosedError,
+    DeviceConnectionError,
     DeviceError,
     DeviceTimeoutError,
     InputTypeError,
-    ModelError,
+    InputValueError,
     ProtocolError,
     SopasError,
     StaleScanError,
 )
+from .._lifecycle import check_port
 from . import sopas
 from .codec import writer_for
 from .device import PASSWORDS
@@ -89,6 +93,12 @@ class TimClient:
         Time to wait for the TCP connection [s].
     max_frame : int
         Largest frame accepted from the device [bytes].
+
+    Raises
+    ------
+    ConfigurationError
+        A host that is not a str, a port outside 1..65535, or a timeout that is not a finite
+        number > 0 s.
     """
 
     def __init__(
@@ -102,10 +112,14 @@ class TimClient:
         max_frame: int = DEFAULT_MAX_FRAME,
     ) -> None:
         if not isinstance(dialect, Dialect):
-            raise InputTypeError(f"dialect must be a Dialect, got {dialect!r}")
+            raise ConfigurationError(f"dialect must be a Dialect (Dialect.COLA_A or COLA_B), got {dialect!r}")
+        if not isinstance(host, str) or not host:
+            raise ConfigurationError(f"host must be an address or host name (str), got {host!r}")
+        if check_port(port) == 0:
+            raise ConfigurationError("port 0 means 'any free port' to a server; a client needs the device's port")
         for name, v in (("timeout", timeout), ("connect_timeout", connect_timeout)):
-            if not (isinstance(v, (int, float)) and v > 0):
-                raise ModelError(f"{name} must be > 0 s, got {v!r}")
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and 0 < v < float("inf")):
+                raise ConfigurationError(f"{name} must be a finite number > 0 s, got {v!r}")
         self.host, self.port = host, int(port)
         self.dialect = dialect
         self.timeout = float(timeout)
@@ -124,8 +138,8 @@ class TimClient:
         ------
         DeviceTimeoutError
             If the device does not accept within ``connect_timeout``.
-        ConnectionClosedError
-            If the connection is refused.
+        DeviceConnectionError
+            If the connection is refused, the host is unreachable or cannot be resolved.
         """
         if self._sock is not None:
             return self
@@ -136,7 +150,7 @@ class TimClient:
                 f"no TCP connection to {self.host}:{self.port} within {self.connect_timeout:g} s"
             ) from None
         except OSError as exc:
-            raise ConnectionClosedError(f"cannot connect to {self.host}:{self.port}: {exc}") from None
+            raise DeviceConnectionError(f"cannot connect to {self.host}:{self.port}: {exc}") from exc
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self._sock = sock
         self._splitter.clear()
@@ -149,10 +163,8 @@ class TimClient:
         if self._sock is None:
             return
         if self.streaming:
-            try:
+            with contextlib.suppress(DeviceError, DeviceTimeoutError, ConnectionError, ProtocolError):
                 self.stop_stream(timeout=min(self.timeout, 0.5))
-            except (DeviceError, DeviceTimeoutError, ConnectionError, ProtocolError):
-                pass
         try:
             self._sock.close()
         finally:
@@ -231,7 +243,9 @@ class TimClient:
 
     def _require(self) -> socket.socket:
         if self._sock is None:
-            raise ConnectionClosedError("not connected; call connect() or use 'with TimClient(...)'")
+            raise DeviceConnectionError(
+                f"not connected to {self.host}:{self.port}; call connect() or use 'with TimClient(...)'"
+            )
         return self._sock
 
     def _drop(self) -> None:
@@ -288,7 +302,9 @@ class TimClient:
         """
         if password is None:
             if level not in PASSWORDS:
-                raise ModelError(f"no default password for access level {level}; known levels: {sorted(PASSWORDS)}")
+                raise InputValueError(
+                    f"no default password for access level {level}; known levels: {sorted(PASSWORDS)}"
+                )
             password = PASSWORDS[level]
         reply = self.request("sMN", "SetAccessMode", lambda w: w.uint(level, 8).uint(password, 32))
         if reply.reader().uint(8, "result") != 1:

@@ -17,6 +17,7 @@ truncated, malformed or out of range; no ``IndexError`` or ``struct.error`` esca
 
 from __future__ import annotations
 
+import builtins  # annotations write builtins.int where a class has a method named int
 import math
 import re
 import struct
@@ -142,7 +143,7 @@ class TokenReader:
             raise self._fail(field, f"= {tok.decode()} is not a finite number", "range")
         return float(value)
 
-    def chars(self, n: int, field: str) -> bytes:
+    def chars(self, n: builtins.int, field: str) -> bytes:
         """Exactly ``n`` raw characters (spaces included), then a separator or the end."""
         s, pos = self._s, self._pos
         if n == 0:
@@ -156,21 +157,21 @@ class TokenReader:
         self._pos = nxt + 1
         return out
 
-    def string(self, field: str, max_len: int = 0xFFFF) -> str:
+    def string(self, field: str, max_len: builtins.int = 0xFFFF) -> str:
         """A length-prefixed string (uint16 length token, then the characters)."""
         n = self.uint(16, f"{field} length")
         if n > max_len:
             raise self._fail(field, f"length {n} exceeds the allowed {max_len}", "range")
         return _ascii(self.chars(n, field), self, field)
 
-    def fixed(self, n: int, field: str) -> str:
+    def fixed(self, n: builtins.int, field: str) -> str:
         """A fixed-length string such as ``DIST1`` (one token of exactly ``n`` characters)."""
         tok = self.token(field)
         if len(tok) != n:
             raise self._fail(field, f"= {tok[:24]!r} must be {n} characters", "syntax")
         return _ascii(tok, self, field)
 
-    def uint_array(self, n: int, bits: int, field: str) -> np.ndarray:
+    def uint_array(self, n: builtins.int, bits: builtins.int, field: str) -> np.ndarray:
         """``n`` unsigned integers as an int64 array (n,)."""
         _check_bits(bits)
         if n == 0:
@@ -253,19 +254,19 @@ class BinaryReader:
             raise self._fail(field, f"= {value} is not a finite number", "range")
         return float(value)
 
-    def chars(self, n: int, field: str) -> bytes:
+    def chars(self, n: builtins.int, field: str) -> bytes:
         return self._take(n, field)
 
-    def string(self, field: str, max_len: int = 0xFFFF) -> str:
+    def string(self, field: str, max_len: builtins.int = 0xFFFF) -> str:
         n = self.uint(16, f"{field} length")
         if n > max_len:
             raise self._fail(field, f"length {n} exceeds the allowed {max_len}", "range")
         return _ascii(self._take(n, field), self, field)
 
-    def fixed(self, n: int, field: str) -> str:
+    def fixed(self, n: builtins.int, field: str) -> str:
         return _ascii(self._take(n, field), self, field)
 
-    def uint_array(self, n: int, bits: int, field: str) -> np.ndarray:
+    def uint_array(self, n: builtins.int, bits: builtins.int, field: str) -> np.ndarray:
         _check_bits(bits)
         raw = self._take(n * bits // 8, f"{field} ({n} values)")
         return np.frombuffer(raw, dtype=f">u{bits // 8}").astype(np.int64)
@@ -309,13 +310,13 @@ class TokenWriter:
         self.uint(len(raw), 16, f"{field} length")
         return self.chars(raw, field)
 
-    def fixed(self, text: str, n: int, field: str = "value") -> TokenWriter:
+    def fixed(self, text: str, n: builtins.int, field: str = "value") -> TokenWriter:
         raw = _encode_text(text, field)
         if len(raw) != n or b" " in raw:
             raise TelegramError(f"{field} = {text!r} must be {n} characters without spaces", field)
         return self.chars(raw, field)
 
-    def uint_array(self, values, bits: int, field: str = "values") -> TokenWriter:
+    def uint_array(self, values, bits: builtins.int, field: str = "values") -> TokenWriter:
         arr = _check_array(values, bits, field)
         if arr.size:
             self._parts.append(" ".join(map("{:X}".format, arr.tolist())).encode("ascii"))
@@ -357,13 +358,13 @@ class BinaryWriter:
         self.uint(len(raw), 16, f"{field} length")
         return self.chars(raw, field)
 
-    def fixed(self, text: str, n: int, field: str = "value") -> BinaryWriter:
+    def fixed(self, text: str, n: builtins.int, field: str = "value") -> BinaryWriter:
         raw = _encode_text(text, field)
         if len(raw) != n:
             raise TelegramError(f"{field} = {text!r} must be {n} characters", field)
         return self.chars(raw, field)
 
-    def uint_array(self, values, bits: int, field: str = "values") -> BinaryWriter:
+    def uint_array(self, values, bits: builtins.int, field: str = "values") -> BinaryWriter:
         arr = _check_array(values, bits, field)
         self._buf += arr.astype(f">u{bits // 8}").tobytes()
         return self

@@ -40,7 +40,14 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ...errors import InputShapeError, InputTypeError, ModelError, NonFiniteError, TelegramError
+from ...errors import (
+    ConfigurationError,
+    InputShapeError,
+    InputTypeError,
+    NonFiniteError,
+    ScanValueError,
+    TelegramError,
+)
 from . import sopas
 from .builder import TIM5XX_START, TIM5XX_STEPS, build_lmdscandata
 from .codec import writer_for
@@ -197,12 +204,18 @@ class TimDevice:
         identity: TimIdentity = TimIdentity(),
         clock=time.monotonic,
     ) -> None:
-        if n_beams not in TIM5XX_STEPS:
-            raise ModelError(f"n_beams must be one of {sorted(TIM5XX_STEPS)} (TiM551 / TiM561), got {n_beams!r}")
-        if not (isinstance(scan_rate_hz, (int, float)) and 0.0 < scan_rate_hz <= 1000.0):
-            raise ModelError(f"scan_rate_hz must be in (0, 1000] Hz, got {scan_rate_hz!r}")
+        if isinstance(n_beams, bool) or n_beams not in TIM5XX_STEPS:
+            raise ConfigurationError(
+                f"n_beams must be one of {sorted(TIM5XX_STEPS)} (TiM551 / TiM561), got {n_beams!r}"
+            )
+        if isinstance(scan_rate_hz, bool) or not (
+            isinstance(scan_rate_hz, (int, float)) and 0.0 < scan_rate_hz <= 1000.0
+        ):
+            raise ConfigurationError(f"scan_rate_hz must be in (0, 1000] Hz, got {scan_rate_hz!r}")
+        if not isinstance(identity, TimIdentity):
+            raise ConfigurationError(f"identity must be a TimIdentity, got {type(identity).__name__}")
         if not (identity.serial.isdigit() and len(identity.serial) <= 9):
-            raise ModelError(f"serial must be up to 9 digits (it is sent as a uint32), got {identity.serial!r}")
+            raise ConfigurationError(f"serial must be up to 9 digits (it is sent as a uint32), got {identity.serial!r}")
         self.n_beams = int(n_beams)
         self.step = TIM5XX_STEPS[self.n_beams]
         self.scan_rate_hz = float(scan_rate_hz)
@@ -246,11 +259,17 @@ class TimDevice:
 
         Raises
         ------
-        InputShapeError, NonFiniteError, InputTypeError, ModelError
-            If the ranges or RSSI are not what the device can send.
+        InputShapeError, NonFiniteError, InputTypeError
+            If the ranges or RSSI do not have the device's shape, or are not finite numbers.
+        ScanValueError
+            If a range lies outside [0, 65.535] m or an RSSI value outside 0..255 (what the
+            telegram can carry).
         """
         src = _as_source_scan(scan)
-        ranges = np.array(src.ranges_m, dtype=np.float64)
+        try:
+            ranges = np.array(src.ranges_m, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InputTypeError(f"scan source ranges must be numbers [m], got {type(src.ranges_m).__name__}") from None
         if ranges.shape != (self.n_beams,):
             raise InputShapeError(
                 f"scan source returned ranges of shape {ranges.shape}; this device has {self.n_beams} beams"
@@ -258,14 +277,23 @@ class TimDevice:
         if not np.isfinite(ranges).all():
             raise NonFiniteError("scan source returned NaN or infinite ranges; use 0 for 'no echo'")
         if (ranges < 0).any() or (ranges > 65.535).any():
-            raise ModelError(
+            raise ScanValueError(
                 f"scan source ranges must lie in [0, 65.535] m, got {ranges.min():.6g} .. {ranges.max():.6g}"
             )
         rssi = None
         if src.rssi is not None:
-            rssi = np.asarray(src.rssi)
-            if rssi.shape != (self.n_beams,) or not np.isfinite(rssi).all() or rssi.min() < 0 or rssi.max() > 255:
-                raise ModelError(f"scan source RSSI must be (n_beams,) = ({self.n_beams},) values in 0..255")
+            try:
+                rssi = np.asarray(src.rssi, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise InputTypeError(f"scan source RSSI must be numbers, got {type(src.rssi).__name__}") from None
+            if rssi.shape != (self.n_beams,):
+                raise InputShapeError(
+                    f"scan source RSSI must have shape ({self.n_beams},) like the ranges, got {rssi.shape}"
+                )
+            if not np.isfinite(rssi).all():
+                raise NonFiniteError("scan source RSSI holds NaN or infinity")
+            if rssi.min() < 0 or rssi.max() > 255:
+                raise ScanValueError(f"scan source RSSI must lie in 0..255, got {rssi.min():g} .. {rssi.max():g}")
             rssi = np.rint(rssi).astype(np.int64)
         with self._lock:
             if src.index is not None and self.latest is not None and src.index == self.latest.source_index:

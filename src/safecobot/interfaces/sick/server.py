@@ -20,14 +20,15 @@ logged and reported by the device as an error state (``SCdevicestate`` 2).
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import queue
 import selectors
 import socket
 import threading
 
-from ...errors import InputTypeError, ModelError, ProtocolError, SafecobotError
-from .._lifecycle import ServerLifecycle, bind_listener
+from ...errors import ConfigurationError, InputTypeError, ProtocolError, SafecobotError
+from .._lifecycle import ServerLifecycle, bind_listener, check_port
 from . import sopas
 from .codec import writer_for
 from .device import Session, TimDevice, TimIdentity
@@ -67,7 +68,8 @@ class TimServer(ServerLifecycle):
     host : str
         Address to listen on (default loopback).
     port : int
-        TCP port (2112 on the device; 0 picks a free one, see :attr:`address`).
+        TCP port (2112 on the device; 0 binds any free one: read it from :attr:`port` after
+        :meth:`start`).
     n_beams : {811, 271}
         TiM561/571 or TiM551 beam grid.
     scan_rate_hz : float
@@ -83,6 +85,12 @@ class TimServer(ServerLifecycle):
     send_buffer : int, optional
         Kernel send buffer per connection [bytes] (``SO_SNDBUF``); None keeps the system default.
         Small values make a stalled client hit ``max_backlog`` sooner.
+
+    Raises
+    ------
+    ConfigurationError
+        A port outside 0..65535, a backlog or client limit that is too small, or a bad device
+        setting (beams, scan rate, serial number).
 
     Examples
     --------
@@ -106,10 +114,17 @@ class TimServer(ServerLifecycle):
     ) -> None:
         if not callable(scan_source):
             raise InputTypeError(f"scan_source must be callable, got {type(scan_source).__name__}")
-        if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
-            raise ModelError(f"port must be an int in 0..65535, got {port!r}")
-        if max_backlog < 1024 or max_clients < 1:
-            raise ModelError(f"need max_backlog >= 1024 bytes and max_clients >= 1, got {max_backlog}, {max_clients}")
+        port = check_port(port)
+        if not isinstance(host, str):
+            raise ConfigurationError(f"host must be an address or host name (str), got {host!r}")
+        limits = (("max_backlog", max_backlog, 1024), ("max_clients", max_clients, 1), ("max_request", max_request, 16))
+        for name, v, least in limits:
+            if isinstance(v, bool) or not isinstance(v, int) or v < least:
+                raise ConfigurationError(f"{name} must be an int >= {least}, got {v!r}")
+        if send_buffer is not None and (
+            isinstance(send_buffer, bool) or not isinstance(send_buffer, int) or send_buffer < 1
+        ):
+            raise ConfigurationError(f"send_buffer must be None or an int >= 1 [bytes], got {send_buffer!r}")
         self.device = TimDevice(n_beams, scan_rate_hz, identity)
         self.scan_source = scan_source
         self._bind = (host, port)
@@ -119,7 +134,8 @@ class TimServer(ServerLifecycle):
         self.send_buffer = send_buffer
         self._listener: socket.socket | None = None
         self._sel: selectors.BaseSelector | None = None
-        self._wake_r = self._wake_w = None
+        self._wake_r: socket.socket | None = None
+        self._wake_w: socket.socket | None = None
         self._conns: dict[socket.socket, _Connection] = {}
         self._scans: queue.SimpleQueue = queue.SimpleQueue()
         self._stop = threading.Event()
@@ -139,6 +155,11 @@ class TimServer(ServerLifecycle):
         return self._listener.getsockname()[:2]
 
     @property
+    def port(self) -> int:
+        """TCP port the server listens on (the bound one when constructed with port 0 and started)."""
+        return self.address[1]
+
+    @property
     def running(self) -> bool:
         return bool(self._threads) and not self._stop.is_set()
 
@@ -151,20 +172,23 @@ class TimServer(ServerLifecycle):
 
         Raises
         ------
-        OSError
-            If the address cannot be bound (e.g. the port is in use).
+        ConfigurationError
+            If the address cannot be bound: the port is in use (choose another, or 0 for any free
+            one), or the host is not an address of this machine.
         """
         if self._threads:
             return self
         listener = bind_listener(self._bind, 16)
         listener.setblocking(False)
         self._listener = listener
-        self._wake_r, self._wake_w = socket.socketpair()
-        self._wake_r.setblocking(False)
-        self._wake_w.setblocking(False)
-        self._sel = selectors.DefaultSelector()
-        self._sel.register(listener, selectors.EVENT_READ, "listener")
-        self._sel.register(self._wake_r, selectors.EVENT_READ, "wake")
+        wake_r, wake_w = socket.socketpair()
+        wake_r.setblocking(False)
+        wake_w.setblocking(False)
+        self._wake_r, self._wake_w = wake_r, wake_w
+        sel = selectors.DefaultSelector()
+        sel.register(listener, selectors.EVENT_READ, "listener")
+        sel.register(wake_r, selectors.EVENT_READ, "wake")
+        self._sel = sel
         self._stop.clear()
         self._threads = [
             threading.Thread(target=self._io_loop, name="tim-io", daemon=True),
@@ -248,6 +272,8 @@ class TimServer(ServerLifecycle):
     # ------------------------------------------------------------------ I/O thread
     def _io_loop(self) -> None:
         sel = self._sel
+        if sel is None:
+            return
         while not self._stop.is_set():
             try:
                 events = sel.select(timeout=0.5)
@@ -276,6 +302,8 @@ class TimServer(ServerLifecycle):
                 self._do_reboot()
 
     def _accept(self) -> None:
+        if self._listener is None or self._sel is None:
+            return
         try:
             sock, peer = self._listener.accept()
         except (BlockingIOError, OSError):
@@ -294,6 +322,8 @@ class TimServer(ServerLifecycle):
         log.info("client %s connected (%d now)", conn.peer, len(self._conns))
 
     def _drain_wake(self) -> None:
+        if self._wake_r is None:
+            return
         try:
             while self._wake_r.recv(4096):
                 pass
@@ -380,6 +410,8 @@ class TimServer(ServerLifecycle):
             return
         del conn.out[:sent]
         events = selectors.EVENT_READ | (selectors.EVENT_WRITE if conn.out else 0)
+        if self._sel is None:
+            return
         try:
             self._sel.modify(conn.sock, events, conn)
         except (KeyError, ValueError, OSError):
@@ -424,13 +456,12 @@ class TimServer(ServerLifecycle):
         if self._conns.pop(conn.sock, None) is None:
             return
         try:
-            self._sel.unregister(conn.sock)
+            if self._sel is not None:
+                self._sel.unregister(conn.sock)
         except (KeyError, ValueError, AttributeError):
             pass
-        try:
+        with contextlib.suppress(OSError):
             conn.sock.close()
-        except OSError:
-            pass
         log.info("client %s disconnected: %s", conn.peer, why)
 
 

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import socket
+
 import numpy as np
 import pytest
 
 from safecobot.apps.served_device import ServedDevice
+from safecobot.errors import ConfigurationError
 from safecobot.interfaces.sick import Dialect, TimClient
 
 
@@ -15,6 +18,8 @@ def served():
         yield device
 
 
+@pytest.mark.slow
+@pytest.mark.sockets
 def test_serve_tim_streams_the_coworkers_legs_and_stops_on_ctrl_c(served):
     with TimClient(*served.address, dialect=Dialect.COLA_B, timeout=2.0) as tim:
         info = tim.device_info()
@@ -34,13 +39,29 @@ def test_serve_tim_streams_the_coworkers_legs_and_stops_on_ctrl_c(served):
     assert np.allclose(dt, 1 / 15, atol=0.03)  # paced in real time by the device clock
     assert served.stop() == 0, served.errors  # Ctrl-C
     assert "stopping (Ctrl-C)" in served.output and "served" in served.output
+    assert f"listening on {served.host}:{served.port} " in served.output  # --port 0: the bound port is printed
 
 
 def test_serve_refuses_bad_options_before_building_anything():
     from safecobot.apps.tim_device import serve
-    from safecobot.errors import ModelError
 
-    with pytest.raises(ModelError, match="--beams must be 811"):
+    with pytest.raises(ConfigurationError, match="--beams must be 811"):
         serve(beams=100)
-    with pytest.raises(ModelError, match="--duration must be > 0"):
+    with pytest.raises(ConfigurationError, match="--duration must be > 0"):
         serve(duration=-1.0)
+
+
+@pytest.mark.slow
+@pytest.mark.sockets
+def test_serve_refuses_a_busy_port():
+    from safecobot.apps.tim_device import serve
+
+    busy = socket.socket()
+    busy.bind(("127.0.0.1", 0))
+    busy.listen(1)
+    try:
+        port = busy.getsockname()[1]
+        with pytest.raises(ConfigurationError, match=rf"cannot listen on TCP 127\.0\.0\.1:{port}: the port is in use"):
+            serve(port=port, duration=1.0)
+    finally:
+        busy.close()
