@@ -71,7 +71,8 @@ def main() -> None:
         m = np.array([n == name for n in scan.hit_names]) & hit
         k = np.flatnonzero(m)[np.argmin(scan.ranges[m])]
         print(
-            f"  {name:16s} {m.sum():3d} echoes, nearest {scan.ranges[k]:.3f} m at {math.degrees(scan.angles[k]):+.1f} deg"
+            f"  {name:16s} {m.sum():3d} echoes, nearest {scan.ranges[k]:.3f} m"
+            f" at {math.degrees(scan.angles[k]):+.1f} deg"
             f" (true {scan.true_ranges[k]:.3f} m)"
         )
     err = scan.ranges[hit] - scan.true_ranges[hit]

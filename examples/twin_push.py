@@ -6,7 +6,7 @@ Run: python examples/twin_push.py   (writes out/examples/twin_push.png when offs
 import numpy as np
 
 import safecobot as sc
-from safecobot.errors import ModelError
+from safecobot.errors import ConfigurationError
 from safecobot.sim import CellRenderer, ToolLoad, TwinRobot, save_png
 
 model = sc.robots.iiwa14("media_flange_electric")
@@ -28,5 +28,5 @@ try:
     r = CellRenderer(twin.mj, 480, 360)
     print("snapshot:", save_png(r.snapshot(twin.data), "out/examples/twin_push.png"))
     r.close()
-except ModelError as err:
+except ConfigurationError as err:  # no OpenGL backend for offscreen rendering
     print("no snapshot:", err)

@@ -33,7 +33,7 @@ def _broadphase_pairs():
 
 
 def test_the_pairs_are_the_ones_the_filter_admits():
-    _, (mf, df), (me, _) = _cells()
+    _, (mf, _df), (me, _) = _cells()
     want = _broadphase_pairs()
     got = {tuple(sorted(p)) for p in filtered_geom_pairs(mf)}
     assert got == want
@@ -49,7 +49,7 @@ def test_the_pairs_are_the_ones_the_filter_admits():
 def test_contacts_and_motion_equal_with_and_without_the_filter():
     """Drive the arm into the bar and the held forearm: same contacts, same motion."""
     cw, (mf, df), (me, de) = _cells()
-    for mj, d in ((mf, df), (me, de)):
+    for _mj, d in ((mf, df), (me, de)):
         cw.apply(d, 0.0)
         d.ctrl[:] = [0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # from upright, fold onto the bar, the table and the coworker
     seen = set()

@@ -168,6 +168,6 @@ def test_bad_scripts_raise_typed_errors():
         cw.capsules(-0.1)
     with pytest.raises(NonFiniteError):
         cw.capsules(np.nan)
-    mj, d = load_cell(sc.robots.iiwa14())
+    _mj, d = load_cell(sc.robots.iiwa14())
     with pytest.raises(InputValueError, match="mocap body"):
         cw.apply(d, 0.0)

@@ -15,6 +15,8 @@ from safecobot.sim.imu_feed import ImuFeed, LinkFaults, stream_cell, walking_cow
 NAMES = tuple(THESIS_SENSOR_IDS)
 
 
+@pytest.mark.slow
+@pytest.mark.sockets
 def test_twin_stream_end_to_end():
     """One second of the walking-coworker cell in real time: 5 x 100 samples, bit for bit."""
     with ImuReceiver(expected=NAMES) as rx, ImuSender("127.0.0.1", rx.port) as tx:
@@ -45,6 +47,7 @@ def test_twin_stream_end_to_end():
     assert np.degrees(2 * np.arccos(min(1.0, abs(q[0] @ q[-1])))) > 1.0
 
 
+@pytest.mark.sockets
 def test_injected_faults_are_detected_exactly():
     """Seeded drops, duplicates and hold-backs on the link; the receiver's counters equal the feed's log."""
     faults = LinkFaults(drop=0.1, duplicate=0.05, reorder=0.1, reorder_by=2, seed=11)
@@ -73,6 +76,7 @@ def test_injected_faults_are_detected_exactly():
     assert late == set(log.reordered)
 
 
+@pytest.mark.sockets
 def test_latency_injection():
     faults = LinkFaults(latency=0.03)
     with ImuReceiver() as rx, ImuSender("127.0.0.1", rx.port, batch=True) as tx:
@@ -88,11 +92,12 @@ def test_latency_injection():
     assert all(s.received == 30 and s.lost == 0 for s in rx.all_stats().values())
 
 
+@pytest.mark.sockets
 def test_feed_checks_its_parts():
     twin = TwinRobot(sc.robots.iiwa14(), coworker=walking_coworker(5.0))
     imus = ImuSet(twin.mj)
     with ImuSender("127.0.0.1", 9, sensor_ids={"chest": 1}) as tx:
-        with pytest.raises(ConfigurationError, match="no sensor id for IMU.*upper_arm_left"):
+        with pytest.raises(ConfigurationError, match=r"no sensor id for IMU.*upper_arm_left"):
             ImuFeed(imus, tx)
         with pytest.raises(InputTypeError):
             ImuFeed(imus, "tx")

@@ -108,7 +108,7 @@ def test_bad_layout_is_refused():
         CellLayout(servo_kp="stiff")
     with pytest.raises(ConfigurationError, match="obstacles must be a tuple of Box"):
         CellLayout(obstacles=((0, 0, 0),))
-    with pytest.raises(ConfigurationError, match="Box.half"):
+    with pytest.raises(ConfigurationError, match=r"Box\.half"):
         Box((0.0, 0.0, 0.0), (0.1, -0.1, 0.1))
     with pytest.raises(InputTypeError, match="layout must be a CellLayout"):
         cell_mjcf(ROBOTS["iiwa14"], layout={"timestep": 0.001})

@@ -11,7 +11,7 @@ def _drive(op, speed=0.1, T=4.0, dt=1e-3):
     p = np.zeros(3)
     out = []
     for k in range(int(T / dt)):
-        f, m = op.force_at(k * dt, p)
+        f, _m = op.force_at(k * dt, p)
         out.append(f)
         if op.phase in ("push", "ramp_up", "ramp_down"):
             p = p + speed * dt * np.asarray(op.strokes[min(op.stroke_index, len(op.strokes) - 1)].direction, float)

@@ -406,7 +406,7 @@ def test_cutoff_hits_beyond_are_misses_and_hits_at_it_are_kept(scene):
 
 
 def test_moving_geoms_and_edited_visibility_are_seen_at_the_next_cast(scene):
-    mj, d, ids = scene
+    mj, _d, ids = scene
     mj2, d2 = copy.deepcopy(mj), None
     d2 = mujoco.MjData(mj2)
     vec = FANS["tim571"]
@@ -529,7 +529,7 @@ def test_scanner_raises_for_non_finite_geom_poses(cell):
 
 
 def test_bad_fans_and_data_raise_typed_errors(scene):
-    mj, d, _ = scene
+    mj, _d, _ = scene
     vec = FANS["tim571"]
     with pytest.raises(InputShapeError, match=r"vec must have shape \(n, 3\)"):
         RayFan(mj, vec[:, :2])
@@ -563,8 +563,9 @@ def test_kernel_rejects_inconsistent_shapes_and_layouts(scene):
     args = list(fan._args)
     n = fan.n
 
-    def run(args, dist=np.empty(n), gid=np.empty(n, np.int32)):
-        return cast_fan(PNT, *args, CUTOFF, -1.0, dist, gid)[0]
+    def run(args, dist=None):
+        dist = np.empty(n) if dist is None else dist
+        return cast_fan(PNT, *args, CUTOFF, -1.0, dist, np.empty(n, np.int32))[0]
 
     assert run(args) == OK
     assert run(args, dist=np.empty(n - 1)) == SHAPE

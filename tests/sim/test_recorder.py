@@ -106,11 +106,11 @@ def test_wrong_shapes_versions_and_events_are_named(tmp_path):
     _refused(bad, r"values must be numbers of shape \(3, \.\.\.\) like its 3 times, got float64 \(2, 7\)", "q/values")
     np.savez(bad, **{"q/t": np.zeros((3, 1)), "q/values": np.zeros((3, 7))})
     _refused(bad, "times must be a 1-D float array", "q/t")
-    np.savez(bad, **{"__version__": np.array(RECORDING_VERSION + 1)})
+    np.savez(bad, __version__=np.array(RECORDING_VERSION + 1))
     _refused(bad, f"format version {RECORDING_VERSION + 1}", "__version__")
-    np.savez(bad, **{"__events__": np.array("{not json")})
+    np.savez(bad, __events__=np.array("{not json"))
     _refused(bad, "events are not valid JSON", "__events__")
-    np.savez(bad, **{"__events__": np.array('{"t": 1}')})
+    np.savez(bad, __events__=np.array('{"t": 1}'))
     _refused(bad, "events must be a JSON list of objects", "__events__")
 
 

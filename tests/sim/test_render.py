@@ -32,7 +32,7 @@ def test_snapshot_and_animation(tmp_path):
 
 def test_bad_sizes_and_empty_animation():
     twin = TwinRobot(sc.robots.iiwa7())
-    with pytest.raises(ConfigurationError, match="image size must be 16..640 x 16..480 px, got 4000 x 100"):
+    with pytest.raises(ConfigurationError, match=r"image size must be 16\.\.640 x 16\.\.480 px, got 4000 x 100"):
         CellRenderer(twin.mj, 4000, 100)
     r = CellRenderer(twin.mj, 64, 48)
     with pytest.raises(InputValueError, match="no frames collected"):

@@ -253,7 +253,7 @@ def test_bad_configs_raise_configuration_errors(what, kwargs):
 
 
 def test_bad_inputs_raise_typed_errors(cell):
-    mj, d = cell
+    mj, _d = cell
     with pytest.raises(ConfigurationError, match="corner must be a pair of signs"):
         ScannerConfig.at_table_corner(corner=(2, 1))
     with pytest.raises(ConfigurationError, match="clearance must be > 0 m"):

@@ -90,7 +90,7 @@ def test_commands_are_validated_and_never_applied_when_bad():
     np.testing.assert_array_equal(twin.target, np.zeros(7))
     with pytest.raises(JointLimitError, match="velocity"):
         twin.command_joint_velocities(np.full(7, 5.0))
-    with pytest.raises(InputValueError, match="digital output index must be 0..7"):
+    with pytest.raises(InputValueError, match=r"digital output index must be 0\.\.7"):
         twin.set_digital_output(9, True)
     twin.set_digital_output(2, True)
     assert twin.digital_outputs[2]
@@ -106,6 +106,7 @@ def test_velocity_commands_stop_at_the_joint_limit():
     assert twin.target[0] <= m.q_max[0]
 
 
+@pytest.mark.sockets
 def test_pacer_keeps_the_period_and_counts_missed_deadlines():
     pacer = RealTimePacer(0.002)
     t0 = time.perf_counter()
@@ -117,6 +118,9 @@ def test_pacer_keeps_the_period_and_counts_missed_deadlines():
     time.sleep(0.02)  # a stall of 10 periods
     pacer.wait()
     assert pacer.report.missed_deadlines >= 1
+
+
+def test_pacer_settings_are_checked():
     with pytest.raises(ConfigurationError, match="period must be a finite number > 0 s"):
         RealTimePacer(0.0)
     with pytest.raises(ConfigurationError, match="spin"):
