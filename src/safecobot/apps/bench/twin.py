@@ -1,7 +1,7 @@
 """``safecobot bench twin``: the cost of each part of the simulated cell and its real-time factor.
 
-Issue 4's target: the cell with coworker and all sensors runs at least 50x faster than real time
-at 1 kHz control. Measured here: per-call times of the pieces and of what they replaced, side by
+Target: the cell with coworker and all sensors runs at least 50x faster than real time at 1 kHz
+control. Measured here: per-call times of the pieces and of what they replaced, side by
 side, and the real-time factor of the idle-cell scenario (median of three runs; rendering and
 the ground-truth metrics computed after the run are excluded).
 """
@@ -90,7 +90,8 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
         [
             "## Twin (digital twin of the cell)",
             "",
-            f"Command: `{COMMAND}{' --quick' if quick else ''}`. Machine: {machine_description()}, MuJoCo {mujoco.__version__}.",
+            f"Command: `{COMMAND}{' --quick' if quick else ''}`. Machine: {machine_description()},"
+            f" MuJoCo {mujoco.__version__}.",
             "",
             "Cell: iiwa 14 with electric media flange on its table, the coworker (7 capsules on mocap bodies) walking"
             " laps, the laser scanner (811 beams, 15 Hz), five IMUs (100 Hz), the TCP accelerometer (1 kHz)."
@@ -100,16 +101,18 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
             "",
             f"Ratios: the twin's cell steps {parts[STEP_DEFAULT] / parts[STEP_TWIN]:.2f}x"
             " faster than the default MuJoCo build of the same cell; the ray fan casts 811 beams"
-            f" {parts['mj_multiRay, 811 beams (MuJoCo)'] / parts['LaserScanner.cast, 811 beams (ray fan)']:.0f}x faster than"
+            f" {parts['mj_multiRay, 811 beams (MuJoCo)'] / parts['LaserScanner.cast, 811 beams (ray fan)']:.0f}x"
+            " faster than"
             f" mj_multiRay with identical ranges; a compiled cycle costs {per_cycle * 1e6:.1f} µs against"
             f" {parts['TwinRobot.step(): one cycle from Python'] * 1e6:.1f} µs for a cycle called from Python.",
             "",
             markdown_table(
-                ["target (issue 4)", "measured", "verdict"],
+                ["target", "measured", "verdict"],
                 [
                     [
                         f"idle cell with coworker and all sensors >= {TARGET_RTF:g}x real time at 1 kHz",
-                        f"{rtf:.1f}x, median of {REPEATS} runs of {duration:g} s ({', '.join(f'{r:.1f}x' for r in rtfs)};"
+                        f"{rtf:.1f}x, median of {REPEATS} runs of {duration:g} s"
+                        f" ({', '.join(f'{r:.1f}x' for r in rtfs)};"
                         f" {scenario['missed_deadlines']} stretches over their real time)",
                         "met" if met else "**MISSED**",
                     ]
