@@ -9,7 +9,7 @@ import pytest
 
 import safecobot as sc
 from safecobot import robots
-from safecobot.errors import InputShapeError, JointLimitError, ModelError, UnreachablePoseError
+from safecobot.errors import InputShapeError, InputValueError, JointLimitError, UnreachablePoseError
 from safecobot.interfaces.kst import motion
 
 M = robots.iiwa14()
@@ -25,7 +25,7 @@ def _derivatives(traj, dt=1e-3):
 def test_joint_ptp_respects_speed_and_is_synchronized():
     q1 = Q + np.array([0.8, -0.3, 0.5, 0.6, -0.4, 0.2, 1.0])
     traj = motion.plan_joint_ptp(M, Q, q1, 0.5)
-    t, q, qd = _derivatives(traj)
+    _t, q, qd = _derivatives(traj)
     np.testing.assert_allclose(q[0], Q, atol=1e-12)
     np.testing.assert_allclose(q[-1], q1, atol=1e-9)
     assert np.all(np.abs(qd) <= 0.5 * M.qd_max * (1 + 1e-3))
@@ -40,14 +40,14 @@ def test_slower_ptp_takes_longer_and_limits_are_checked():
     assert motion.plan_joint_ptp(M, Q, q1, 0.2).duration > motion.plan_joint_ptp(M, Q, q1, 0.8).duration
     with pytest.raises(JointLimitError):
         motion.plan_joint_ptp(M, Q, np.full(7, 3.0), 0.5)
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="relative joint speed"):
         motion.plan_joint_ptp(M, Q, q1, 0.0)
 
 
 def test_stop_profile_brings_the_velocity_to_zero():
     qd = 0.5 * M.qd_max
     traj = motion.plan_stop(M, Q, qd)
-    t, q, v = _derivatives(traj)
+    _t, _q, v = _derivatives(traj)
     np.testing.assert_allclose(v[0], qd, rtol=0.05)
     assert np.abs(v[-1]).max() < 1e-2
     assert traj.duration < 1.0
@@ -58,7 +58,7 @@ def test_line_is_straight_and_within_the_speed_limits():
     T1 = T0.copy()
     T1[:3, 3] += (0.1, 0.05, -0.1)
     traj = motion.plan_line(M, Q, T1, 0.2)
-    t, q, qd = _derivatives(traj)
+    _t, q, qd = _derivatives(traj)
     p = np.array([sc.kinematics.tcp_pose(M, x)[:3, 3] for x in q[::20]])
     d = (T1[:3, 3] - T0[:3, 3]) / np.linalg.norm(T1[:3, 3] - T0[:3, 3])
     off = (p - T0[:3, 3]) - np.outer((p - T0[:3, 3]) @ d, d)
@@ -84,8 +84,10 @@ def test_unreachable_lines_are_refused():
     far[:3, 3] = (3.0, 0.0, 0.5)
     with pytest.raises(UnreachablePoseError):
         motion.plan_line(M, Q, far, 0.1)
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="m/s"):
         motion.plan_line(M, Q, T, 30.0)  # mm/s by mistake
+    with pytest.raises(UnreachablePoseError):
+        motion.line_duration(M, Q, far, 0.1)
 
 
 def test_circle_through_three_points():
@@ -117,15 +119,17 @@ def test_arc_frames_and_ellipse_geometry():
     via, end = motion.arc_frames(T0, math.pi / 2, [0.4, 0.0, 0.4], [0, 0, 1])
     np.testing.assert_allclose(end[:3, 3], (0.4, 0.1, 0.4), atol=1e-12)
     np.testing.assert_allclose(via[:3, :3], np.eye(3))
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="arc angle"):
         motion.arc_frames(T0, 0.0, [0, 0, 0], [0, 0, 1])
     poses = motion.ellipse_poses(T0, (0.05, 0.02), "xz", 0.1, 0.004)
     p = np.array([T[:3, 3] for T in poses])
     u, w = (p[:, 0] - 0.45) / 0.05, (p[:, 2] - 0.4) / 0.02
     np.testing.assert_allclose(u**2 + w**2, 1.0, atol=1e-9)
     np.testing.assert_allclose(p[-1], T0[:3, 3], atol=1e-9)
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="semi-axes"):
         motion.ellipse_poses(T0, (0.05, -1), "xy", 0.1, 0.004)
+    with pytest.raises(InputValueError, match="plane must be one of"):
+        motion.ellipse_poses(T0, (0.05, 0.02), "xw", 0.1, 0.004)
 
 
 def test_track_poses_refuses_too_fast_paths():
@@ -137,3 +141,57 @@ def test_track_poses_refuses_too_fast_paths():
         poses.append(T)
     with pytest.raises(JointLimitError):
         motion.track_poses(M, Q, poses, 1e-3)
+
+
+def test_nominal_durations_are_the_planners_durations_without_inverse_kinematics():
+    """line_duration / circle_duration: the profile plan_line / plan_circle play where no joint needs
+    slowing down (the planned trajectory is that profile sampled every dt)."""
+    T0 = sc.kinematics.tcp_pose(M, Q)
+    T1 = T0.copy()
+    T1[:3, 3] += (0.03, -0.02, -0.04)
+    for speed in (0.05, 0.2):
+        assert motion.line_duration(M, Q, T1, speed) == pytest.approx(
+            motion.plan_line(M, Q, T1, speed).duration, abs=1e-3
+        )
+    via, end = T0.copy(), T0.copy()
+    via[:3, 3] += (0.05, 0.05, 0)
+    end[:3, 3] += (0.1, 0, 0)
+    assert motion.circle_duration(M, Q, via, end, 0.1) == pytest.approx(
+        motion.plan_circle(M, Q, via, end, 0.1).duration, abs=1e-3
+    )
+    # a quarter circle of radius 5 cm at 0.1 m/s: at least its length over the speed, at most a second more
+    assert 0.05 * math.pi / 0.1 < motion.circle_duration(M, Q, via, end, 0.1) < 0.05 * math.pi / 0.1 + 1.0
+    assert motion.line_duration(M, Q, T0, 0.1) == 0.0  # nowhere to go
+    with pytest.raises(InputShapeError):
+        motion.circle_duration(M, Q, T1, T1, 0.1)  # start, via and end do not make a circle
+
+
+def test_a_profile_ruckig_fails_on_numerically_is_planned_slightly_slower():
+    """Ruckig 0.x raises on this 1-D input (a 2 cm line at 0.2 m/s: v = 10, a = 50, j = 500 /s^n, as
+    computed); the retry with limits 1e-9 smaller plans it, 1e-9 relative slower."""
+    duration, s_of = motion.path_profile((9.999999999999995, 49.99999999999997, 499.9999999999997))
+    assert duration == pytest.approx(0.4, rel=1e-6)
+    assert s_of(0.0) == 0.0 and s_of(duration) == 1.0 and 0.0 < s_of(0.2) < 1.0
+    T0 = sc.kinematics.tcp_pose(M, Q)
+    T1 = T0.copy()
+    T1[:3, 3] += T0[:3, 2] * 0.02
+    assert motion.line_duration(M, Q, T1, 0.2) == pytest.approx(0.4, abs=0.01)
+
+
+def test_relative_targets_in_the_base_and_the_tool_frame():
+    T0 = sc.kinematics.tcp_pose(M, Q)
+    d = np.array([0.01, -0.02, 0.03])
+    np.testing.assert_allclose(motion.relative_target(T0, d, "base")[:3, 3], T0[:3, 3] + d)
+    np.testing.assert_allclose(motion.relative_target(T0, d, "tool")[:3, 3], T0[:3, 3] + T0[:3, :3] @ d)
+    np.testing.assert_array_equal(motion.relative_target(T0, d, "tool")[:3, :3], T0[:3, :3])
+    with pytest.raises(InputValueError, match="frame must be"):
+        motion.relative_target(T0, d, "world")
+
+
+def test_a_sampled_trajectory_just_before_its_end_is_its_last_sample():
+    qs = np.arange(10.0).reshape(10, 1)
+    traj = motion.SampledTrajectory(qs, 1e-3)  # duration 9 x 1e-3 = 0.009000000000000001 s
+    t = np.nextafter(traj.duration, 0.0)  # 0.009: t < duration, but t / dt = 9.0, the last index
+    assert t < traj.duration and int(t / 1e-3) == 9
+    np.testing.assert_allclose(traj.sample(t), [9.0])
+    np.testing.assert_allclose(traj.sample(0.0045), [4.5])

@@ -10,7 +10,9 @@ for the moves KST runs on the PC side (arcs, ellipses).
   kinematics at the control period. Paths that would exceed a joint speed are slowed down to fit;
   paths that leave the joint limits or the workspace are refused.
 * :func:`plan_stop` - a jerk-limited stop from the current joint state (a break condition fired).
-* :func:`circle_through`, :func:`arc_frames`, :func:`ellipse_poses` - geometry.
+* :func:`line_duration` / :func:`circle_duration` - the nominal duration of a ``lin`` / ``circ``
+  (its path profile before any slow-down), for the client's motion-wait bound.
+* :func:`relative_target`, :func:`circle_through`, :func:`arc_frames`, :func:`ellipse_poses` - geometry.
 
 Acceleration and jerk limits are not in KUKA's data sheet; :data:`JOINT_ACC_PER_SPEED` and
 :data:`JOINT_JERK_PER_ACC` (and the Cartesian ones) are conservative choices made here.
@@ -19,11 +21,12 @@ Acceleration and jerk limits are not in KUKA's data sheet; :data:`JOINT_ACC_PER_
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import InputShapeError, JointLimitError, ModelError, UnreachablePoseError
+from ...errors import InfeasiblePathError, InputShapeError, InputValueError, JointLimitError, UnreachablePoseError
 from ...kinematics import tcp_pose, tcp_pose_and_jacobian
 from ...kinematics.rotations import rotation_vector
 from ...robots.model import RobotModel
@@ -80,15 +83,34 @@ class SampledTrajectory(Trajectory):
         if t >= self.duration:
             return self.target.copy()
         x = max(0.0, t) / self.dt
-        i = int(x)
+        i = min(int(x), len(self.qs) - 2)  # t / dt may round up to the last sample just before the end
         f = x - i
         return (1.0 - f) * self.qs[i] + f * self.qs[i + 1]
 
 
+def _calculate(inp, n: int, what: str):
+    """Ruckig's ``calculate`` -> (result, trajectory). Ruckig fails numerically on a few boundary cases
+    (e.g. a 1-D profile with v = 10, a = 50, j = 500 computed as 9.999999999999995, ...); those are
+    retried with every limit 1e-9, then 1e-6, then 1e-3 smaller (a profile as much slower)."""
+    from ruckig import Ruckig, RuckigError
+    from ruckig import Trajectory as RTrajectory
+
+    limits = (list(inp.max_velocity), list(inp.max_acceleration), list(inp.max_jerk))
+    for shrink in (0.0, 1e-9, 1e-6, 1e-3):
+        if shrink:
+            inp.max_velocity, inp.max_acceleration, inp.max_jerk = ([x * (1.0 - shrink) for x in lim] for lim in limits)
+        traj = RTrajectory(n)
+        try:
+            return Ruckig(n).calculate(inp, traj), traj
+        except RuckigError:
+            continue
+    raise InfeasiblePathError(f"ruckig could not plan the {what}")
+
+
 def _check_rel(rel: float) -> float:
     rel = float(rel)
-    if not 0.0 < rel <= 1.0:
-        raise ModelError(f"relative joint speed must lie in (0, 1], got {rel}")
+    if not 0.0 < rel <= 1.0:  # NaN fails too
+        raise InputValueError(f"relative joint speed must lie in (0, 1], got {rel}")
     return rel
 
 
@@ -112,8 +134,7 @@ def plan_joint_ptp(model: RobotModel, q0, q1, rel_vel: float) -> RuckigTrajector
     JointLimitError
         If ``q1`` lies outside the joint limits.
     """
-    from ruckig import InputParameter, Result, Ruckig, Synchronization
-    from ruckig import Trajectory as RTrajectory
+    from ruckig import InputParameter, Result, Synchronization
 
     rel = _check_rel(rel_vel)
     q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
@@ -128,17 +149,15 @@ def plan_joint_ptp(model: RobotModel, q0, q1, rel_vel: float) -> RuckigTrajector
     inp.max_acceleration = amax.tolist()
     inp.max_jerk = (JOINT_JERK_PER_ACC * amax).tolist()
     inp.synchronization = Synchronization.Phase  # a straight line in joint space, as Sunrise's ptp
-    traj = RTrajectory(n)
-    result = Ruckig(n).calculate(inp, traj)
+    result, traj = _calculate(inp, n, "joint PTP")
     if result not in (Result.Working, Result.Finished):
-        raise ModelError(f"ruckig could not plan the joint PTP ({result})")
+        raise InfeasiblePathError(f"ruckig could not plan the joint PTP ({result})")
     return RuckigTrajectory(traj, n, q1)
 
 
 def plan_stop(model: RobotModel, q, qd, qdd=None, rel: float = 1.0) -> RuckigTrajectory:
     """Jerk-limited stop (to zero velocity and acceleration) from joint state (q, qd, qdd)."""
-    from ruckig import ControlInterface, InputParameter, Ruckig
-    from ruckig import Trajectory as RTrajectory
+    from ruckig import ControlInterface, InputParameter
 
     n = model.n
     q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
@@ -152,23 +171,20 @@ def plan_stop(model: RobotModel, q, qd, qdd=None, rel: float = 1.0) -> RuckigTra
     inp.target_velocity, inp.target_acceleration = [0.0] * n, [0.0] * n
     inp.max_velocity, inp.max_acceleration = vmax.tolist(), amax.tolist()
     inp.max_jerk = (JOINT_JERK_PER_ACC * amax).tolist()
-    traj = RTrajectory(n)
-    Ruckig(n).calculate(inp, traj)
+    _, traj = _calculate(inp, n, "stop")
     end, _, _ = traj.at_time(traj.duration)
     return RuckigTrajectory(traj, n, np.asarray(end, dtype=float))
 
 
 def path_profile(duration_hint_limits: tuple[float, float, float]):
     """1-D jerk-limited profile of a path parameter s from 0 to 1 at rest: returns (duration, s(t))."""
-    from ruckig import InputParameter, Ruckig
-    from ruckig import Trajectory as RTrajectory
+    from ruckig import InputParameter
 
     v, a, j = duration_hint_limits
     inp = InputParameter(1)
     inp.current_position, inp.target_position = [0.0], [1.0]
     inp.max_velocity, inp.max_acceleration, inp.max_jerk = [v], [a], [j]
-    traj = RTrajectory(1)
-    Ruckig(1).calculate(inp, traj)
+    _, traj = _calculate(inp, 1, "path profile")
 
     def s_of(t: float) -> float:
         if t >= traj.duration:
@@ -227,7 +243,7 @@ def _track(model: RobotModel, q0: np.ndarray, poses, dt: float, what: str) -> np
 class _Path:
     """A Cartesian path: pose(s) for s in [0, 1], its length [m] and rotation angle [rad]."""
 
-    pose_at: object
+    pose_at: Callable[[float], np.ndarray]
     length: float
     angle: float
 
@@ -243,24 +259,40 @@ def check_reach(model: RobotModel, p, what: str) -> None:
         )
 
 
-def _plan_path(model: RobotModel, q0, path: _Path, speed: float, dt: float, what: str) -> SampledTrajectory:
+def _check_speed(speed: float, what: str) -> float:
     speed = float(speed)
-    if not 0.0 < speed <= MAX_CART_SPEED:
-        raise ModelError(
+    if not 0.0 < speed <= MAX_CART_SPEED:  # NaN fails too
+        raise InputValueError(
             f"{what}: Cartesian speed must lie in (0, {MAX_CART_SPEED}] m/s, got {speed} "
             "(the KST wire takes mm/s; this API takes m/s)"
         )
+    return speed
+
+
+def _profile_limits(path: _Path, speed: float, scale: float) -> tuple[float, float, float]:
+    """Speed, acceleration and jerk limits of the path parameter s (0 -> 1) [1/s, 1/s^2, 1/s^3]: the
+    tighter of the translation's (``speed``, :data:`CART_ACC`, :data:`CART_JERK`) and the rotation's
+    (:data:`ROT_SPEED`, :data:`ROT_ACC`, :data:`ROT_JERK`), all scaled by ``scale``."""
+    lims = []
+    for extent, v, a, j in ((path.length, speed, CART_ACC, CART_JERK), (path.angle, ROT_SPEED, ROT_ACC, ROT_JERK)):
+        if extent > 1e-9:
+            lims.append((v * scale / extent, a * scale / extent, j * scale / extent))
+    v, a, j = (min(x[i] for x in lims) for i in range(3))
+    return v, a, j
+
+
+def _is_empty(path: _Path) -> bool:
+    return path.length < 1e-9 and path.angle < 1e-9
+
+
+def _plan_path(model: RobotModel, q0, path: _Path, speed: float, dt: float, what: str) -> SampledTrajectory:
+    speed = _check_speed(speed, what)
     q0 = np.asarray(q0, dtype=float)
-    if path.length < 1e-9 and path.angle < 1e-9:
+    if _is_empty(path):
         return SampledTrajectory(np.array([q0, q0]), dt)
     scale = 1.0
     for _ in range(4):  # slow down until every joint speed fits
-        lims = []
-        for extent, v, a, j in ((path.length, speed, CART_ACC, CART_JERK), (path.angle, ROT_SPEED, ROT_ACC, ROT_JERK)):
-            if extent > 1e-9:
-                lims.append((v * scale / extent, a * scale / extent, j * scale / extent))
-        v, a, j = (min(x[i] for x in lims) for i in range(3))
-        duration, s_of = path_profile((v, a, j))
+        duration, s_of = path_profile(_profile_limits(path, speed, scale))
         k = max(1, math.ceil(duration / dt))
         poses = [path.pose_at(s_of(i * dt)) for i in range(1, k + 1)]
         qs = _track(model, q0, poses, dt, what)
@@ -274,13 +306,21 @@ def _plan_path(model: RobotModel, q0, path: _Path, speed: float, dt: float, what
     )
 
 
+def _path_duration(path: _Path, speed: float, what: str) -> float:
+    """Duration [s] of the path's profile before any slow-down (what :func:`_plan_path` tries first)."""
+    speed = _check_speed(speed, what)
+    if _is_empty(path):
+        return 0.0
+    duration, _ = path_profile(_profile_limits(path, speed, 1.0))
+    return duration
+
+
 def _interp_rotation(R0: np.ndarray, R1: np.ndarray):
     w = rotation_vector(R1 @ R0.T)
     return (lambda s: _exp_so3(s * w) @ R0), float(np.linalg.norm(w))
 
 
-def plan_line(model: RobotModel, q0, T_end, speed: float, dt: float = 1e-3) -> SampledTrajectory:
-    """``lin``: straight line of the TCP from its pose at ``q0`` to ``T_end`` (4, 4) [m] at ``speed`` [m/s]."""
+def _line_path(model: RobotModel, q0, T_end) -> _Path:
     q0 = np.asarray(q0, dtype=float)
     T0 = tcp_pose(model, q0)
     T_end = np.asarray(T_end, dtype=float)
@@ -294,7 +334,29 @@ def plan_line(model: RobotModel, q0, T_end, speed: float, dt: float = 1e-3) -> S
         T[:3, 3] = p0 + s * (p1 - p0)
         return T
 
-    return _plan_path(model, q0, _Path(pose_at, float(np.linalg.norm(p1 - p0)), angle), speed, dt, "lin")
+    return _Path(pose_at, float(np.linalg.norm(p1 - p0)), angle)
+
+
+def plan_line(model: RobotModel, q0, T_end, speed: float, dt: float = 1e-3) -> SampledTrajectory:
+    """``lin``: straight line of the TCP from its pose at ``q0`` to ``T_end`` (4, 4) [m] at ``speed`` [m/s]."""
+    return _plan_path(model, q0, _line_path(model, q0, T_end), speed, dt, "lin")
+
+
+def line_duration(model: RobotModel, q0, T_end, speed: float) -> float:
+    """Nominal duration [s] of :func:`plan_line` (the same path and profile, before the slow-down that
+    a joint above its speed limit would need: that only lengthens it), without inverse kinematics."""
+    return _path_duration(_line_path(model, q0, T_end), speed, "lin")
+
+
+def relative_target(T0, offset, frame: str) -> np.ndarray:
+    """Target pose (4, 4) of a relative line from ``T0`` by ``offset`` (3,) [m] in the base frame
+    (``frame="base"``, KST ``...RelBase``) or the TCP frame (``"tool"``, ``...RelEEF``), orientation kept."""
+    if frame not in ("base", "tool"):
+        raise InputValueError(f"frame must be 'base' or 'tool', got {frame!r}")
+    T = np.array(T0, dtype=float)
+    d = np.asarray(offset, dtype=float).reshape(3)
+    T[:3, 3] += d if frame == "base" else T[:3, :3] @ d
+    return T
 
 
 def circle_through(p0, p1, p2) -> tuple[np.ndarray, float, np.ndarray, float]:
@@ -325,9 +387,7 @@ def circle_through(p0, p1, p2) -> tuple[np.ndarray, float, np.ndarray, float]:
     return c, r, n, phi
 
 
-def plan_circle(model: RobotModel, q0, T_via, T_end, speed: float, dt: float = 1e-3) -> SampledTrajectory:
-    """``circ``: circular arc of the TCP from its pose at ``q0`` through ``T_via`` to ``T_end``
-    (positions; the orientation goes from the start's to the end's, as Sunrise's default)."""
+def _circle_path(model: RobotModel, q0, T_via, T_end) -> _Path:
     q0 = np.asarray(q0, dtype=float)
     T0 = tcp_pose(model, q0)
     T_via, T_end = np.asarray(T_via, dtype=float), np.asarray(T_end, dtype=float)
@@ -343,7 +403,18 @@ def plan_circle(model: RobotModel, q0, T_via, T_end, speed: float, dt: float = 1
         T[:3, 3] = c + axis_rotation(n, s * phi) @ d0
         return T
 
-    return _plan_path(model, q0, _Path(pose_at, r * phi, angle), speed, dt, "circ")
+    return _Path(pose_at, r * phi, angle)
+
+
+def plan_circle(model: RobotModel, q0, T_via, T_end, speed: float, dt: float = 1e-3) -> SampledTrajectory:
+    """``circ``: circular arc of the TCP from its pose at ``q0`` through ``T_via`` to ``T_end``
+    (positions; the orientation goes from the start's to the end's, as Sunrise's default)."""
+    return _plan_path(model, q0, _circle_path(model, q0, T_via, T_end), speed, dt, "circ")
+
+
+def circle_duration(model: RobotModel, q0, T_via, T_end, speed: float) -> float:
+    """Nominal duration [s] of :func:`plan_circle` (as :func:`line_duration` for :func:`plan_line`)."""
+    return _path_duration(_circle_path(model, q0, T_via, T_end), speed, "circ")
 
 
 def arc_frames(T0, theta: float, centre, axis) -> tuple[np.ndarray, np.ndarray]:
@@ -352,7 +423,7 @@ def arc_frames(T0, theta: float, centre, axis) -> tuple[np.ndarray, np.ndarray]:
     T0 = np.asarray(T0, dtype=float)
     theta = float(theta)
     if not 1e-6 < abs(theta) < 2 * math.pi:
-        raise ModelError(f"arc angle must satisfy 0 < |theta| < 2 pi rad, got {theta}")
+        raise InputValueError(f"arc angle must satisfy 0 < |theta| < 2 pi rad, got {theta}")
     c = np.asarray(centre, dtype=float)
     k = np.asarray(axis, dtype=float)
     if k.shape != (3,) or c.shape != (3,) or np.linalg.norm(k) < 1e-9:
@@ -373,13 +444,13 @@ def ellipse_poses(T0, semi_axes, plane: str, speed: float, dt: float) -> list[np
     and ends at T0: semi-axes (a, b) [m] along the plane's first and second axis, centre at T0 - a e1,
     orientation kept, a jerk-limited profile with peak path speed ``speed`` [m/s]."""
     if plane not in PLANE_AXES:
-        raise ModelError(f"plane must be one of {sorted(PLANE_AXES)}, got {plane!r}")
+        raise InputValueError(f"plane must be one of {sorted(PLANE_AXES)}, got {plane!r}")
     a, b = (float(x) for x in semi_axes)
     if not (a > 0 and b > 0):
-        raise ModelError(f"ellipse semi-axes must be > 0 m, got ({a}, {b})")
+        raise InputValueError(f"ellipse semi-axes must be > 0 m, got ({a}, {b})")
     speed = float(speed)
     if not 0 < speed <= MAX_CART_SPEED:
-        raise ModelError(f"ellipse speed must lie in (0, {MAX_CART_SPEED}] m/s, got {speed}")
+        raise InputValueError(f"ellipse speed must lie in (0, {MAX_CART_SPEED}] m/s, got {speed}")
     T0 = np.asarray(T0, dtype=float)
     i, j = PLANE_AXES[plane]
     c = T0[:3, 3].copy()
@@ -422,6 +493,9 @@ __all__ = [
     "plan_stop",
     "plan_line",
     "plan_circle",
+    "line_duration",
+    "circle_duration",
+    "relative_target",
     "circle_through",
     "arc_frames",
     "ellipse_poses",
