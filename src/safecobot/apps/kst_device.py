@@ -12,7 +12,7 @@ from __future__ import annotations
 from rich.console import Console
 
 from .. import robots
-from ..errors import ModelError
+from ..errors import ConfigurationError
 from ..interfaces.kst import KstServer
 from ..sim import TwinRobot
 from ._serving import serve_until_stopped
@@ -21,9 +21,15 @@ ROBOTS = {"iiwa14": robots.iiwa14, "iiwa7": robots.iiwa7}
 
 
 def make_twin(robot: str = "iiwa14", flange: str = "none", q0=None) -> TwinRobot:
-    """The twin behind the simulated server, holding ``q0`` (default the KST home pose)."""
+    """The twin behind the simulated server, holding ``q0`` (default the KST home pose).
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown ``robot``.
+    """
     if robot not in ROBOTS:
-        raise ModelError(f"--robot must be one of {sorted(ROBOTS)}, got {robot!r}")
+        raise ConfigurationError(f"--robot must be one of {sorted(ROBOTS)}, got {robot!r}")
     model = ROBOTS[robot](flange)
     q0 = robots.HOME if q0 is None else q0
     twin = TwinRobot(model, q0=q0)
@@ -43,10 +49,15 @@ def serve(
     """Run the simulated KST server until ``duration`` [s] of wall time has passed, or Ctrl-C.
 
     Returns the number of client sessions served.
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown ``robot``, ``duration`` <= 0, or a bad server setting (``port``, ``impedance_stop``).
     """
     console = console or Console()
     if duration is not None and not duration > 0:
-        raise ModelError(f"--duration must be > 0 s, got {duration}")
+        raise ConfigurationError(f"--duration must be > 0 s, got {duration}")
     twin = make_twin(robot, flange)
     server = KstServer(twin, host, port, impedance_stop=impedance_stop)
     banner = (

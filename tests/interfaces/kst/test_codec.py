@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from safecobot.errors import InputShapeError, KstReplyError, NonFiniteError, ProtocolError
+from safecobot.errors import InputShapeError, InputValueError, KstReplyError, NonFiniteError, ProtocolError
 from safecobot.interfaces.kst import codec
 from safecobot.kinematics.rotations import matrix_from_quaternion_wxyz
 
@@ -120,7 +120,7 @@ def test_pose_wire_round_trip_in_mm():
         codec.wire_from_pose(np.eye(3))
     bad = np.eye(4)
     bad[0, 0] = 2.0
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="proper rotation"):
         codec.wire_from_pose(bad)
 
 
@@ -161,13 +161,19 @@ def test_encoders_refuse_bad_values():
     with pytest.raises(InputShapeError):
         codec.encode_joint_target([0] * 6)
     with pytest.raises(InputShapeError):
+        codec.encode_torque_conditions("inJS", [(1, -1)])
+    with pytest.raises(InputValueError, match=r"joint must be 1\.\.7"):
         codec.encode_torque_conditions("inJS", [(0, -1, 1)])
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="needs min < max"):
         codec.encode_torque_conditions("inJS", [(1, 1, -1)])
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="flange inputs"):
         codec.encode_get_pin(5)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="sets outputs"):
         codec.encode_set_output(3, True)
+    with pytest.raises(InputValueError, match="feedback must be one of"):
+        codec.encode_joint_target([0] * 7, "torques")
+    with pytest.raises(InputValueError, match="variant is 1"):
+        codec.encode_precise_hand_guiding(3, 1.0, [0, 0, 0])
 
 
 def test_reply_parsing():

@@ -9,10 +9,12 @@ import pytest
 from kst_helpers import make_twin
 
 from safecobot import robots
-from safecobot.errors import JointLimitError, ModelError
+from safecobot.errors import ConfigurationError, InputTypeError, JointLimitError
 from safecobot.interfaces.kst import Mode, SunriseController
 from safecobot.interfaces.kst.controller import LIMITER_CAP, LIMITER_WIDTH, MotionResult
 from safecobot.interfaces.kst.motion import plan_joint_ptp
+
+pytestmark = pytest.mark.sockets  # a controller thread in one test; the others step it by hand
 
 Q = robots.HOME
 
@@ -75,7 +77,7 @@ def test_leave_mode_and_bad_arguments():
     threading.Thread(target=lambda: (ctl.wait_mode_end(threading.Event()), ended.set()), daemon=True).start()
     assert ctl.leave_mode() is True
     assert ended.wait(1.0)
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="limiter must be 'lts' or 'none'"):
         SunriseController(twin, limiter="soft")
-    with pytest.raises(ModelError):
+    with pytest.raises(InputTypeError, match="must implement the Robot protocol"):
         SunriseController(object())

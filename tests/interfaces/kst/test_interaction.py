@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from safecobot.errors import ModelError, NonFiniteError
+from safecobot.errors import ConfigurationError, NonFiniteError
 from safecobot.interfaces.kst import DoubleHitDetector
 
 
@@ -53,9 +53,9 @@ def test_a_held_contact_during_calibration_does_not_become_the_offset_with_a_bas
 
 
 def test_bad_parameters_and_samples():
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="threshold > 0 N"):
         DoubleHitDetector(threshold=0)
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="window > min_gap"):
         DoubleHitDetector(window=0.05, min_gap=0.1)
     with pytest.raises(NonFiniteError):
         DoubleHitDetector().feed(float("nan"), 0.0)

@@ -11,14 +11,16 @@ import pytest
 from kst_helpers import IiwaPy3Socket, Raw, executed_velocity, iiwapy3_joints, settle
 
 from safecobot import robots
-from safecobot.errors import ModelError
+from safecobot.errors import ConfigurationError
 from safecobot.interfaces.kst import KstServer, codec
+
+pytestmark = pytest.mark.sockets
 
 Q = robots.HOME
 
 
 def jp(prefix: str, q) -> bytes:
-    return ("%s_%s\n" % (prefix, "_".join(f"{v:.5f}" for v in q) + "_")).encode()  # MATLAB's %0.5f
+    return ("{}_{}\n".format(prefix, "_".join(f"{v:.5f}" for v in q) + "_")).encode()  # MATLAB's %0.5f
 
 
 def test_getters_reply_in_java_format(server, twin):
@@ -148,7 +150,7 @@ def test_zero_length_ptp_dones_never_coalesce(server):
         q = codec.parse_values(r.ask(b"getJointsPositions\n"), 7)
         r.ask(codec.encode_joint_target(q))
         gap = server.min_reply_gap
-        for attempt in range(10):
+        for _attempt in range(10):
             t0 = time.monotonic()  # before the request, so before the server's first done
             r.send(b"doPTPinJS\n")
             data = r.sock.recv(1024)
@@ -261,8 +263,10 @@ def test_impedance_stop_mode_option(twin):
         r.ask(b"startSmartImpedneceJoints_1.0_0.0_0.0_0.0_900_80_50_\n")
         assert r.ask(b"stopDirectServoJoints\n") == "done"
         assert r.silent(0.1)
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="impedance_stop must be"):
         KstServer(twin, port=0, impedance_stop="sometimes")
+    with pytest.raises(ConfigurationError, match="port must be an int"):
+        KstServer(twin, port=70000)
 
 
 def test_end_closes_without_reply_and_a_new_client_is_served(server):

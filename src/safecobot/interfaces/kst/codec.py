@@ -24,7 +24,7 @@ from decimal import Decimal
 
 import numpy as np
 
-from ...errors import InputShapeError, InputTypeError, KstReplyError, NonFiniteError, ProtocolError
+from ...errors import InputShapeError, InputTypeError, InputValueError, KstReplyError, NonFiniteError, ProtocolError
 
 #: TCP port of the KST server (hard-coded in every server and client).
 DEFAULT_PORT = 30001
@@ -54,7 +54,8 @@ def java_double(x: float) -> str:
     if 1e-3 <= a < 1e7 or a == 0.0:
         return repr(x)  # Python's shortest repr is fixed-point here, with ".0" for integers: Java's text
     sign = "-" if x < 0 else ""
-    _, digits, exp = Decimal(repr(a)).as_tuple()
+    _, digits, exponent = Decimal(repr(a)).as_tuple()
+    exp = int(exponent)  # a finite number: never the "n"/"N"/"F" of NaN or infinity
     ds = "".join(map(str, digits)).rstrip("0") or "0"
     e10 = len(digits) + exp - 1  # exponent of the leading digit
     return f"{sign}{ds[0]}.{ds[1:] or '0'}E{e10}"
@@ -131,7 +132,7 @@ def _pose(T, what: str) -> np.ndarray:
         raise NonFiniteError(f"{what} holds NaN or infinity")
     R = T[:3, :3]
     if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0 or not np.allclose(T[3], (0, 0, 0, 1)):
-        raise InputShapeError(
+        raise InputValueError(
             f"{what} must be a homogeneous transform with a proper rotation (orthonormal, "
             "det +1) and last row (0, 0, 0, 1)"
         )
@@ -223,28 +224,28 @@ FEEDBACK_SIZE = {
 def encode_joint_target(q, feedback: str = "ack") -> bytes:
     """``jp_``/``jpExT_``/``jpMT_``/``jpEEfP_``/``jpJP_``/``jpEEfFrelEEF_``/``jf_`` + 7 joint values [rad]."""
     if feedback not in JOINT_PREFIX:
-        raise InputTypeError(f"feedback must be one of {sorted(JOINT_PREFIX)}, got {feedback!r}")
+        raise InputValueError(f"feedback must be one of {sorted(JOINT_PREFIX)}, got {feedback!r}")
     return encode(JOINT_PREFIX[feedback], _finite(q, "joint target", 7))
 
 
 def encode_cartesian_target(T, feedback: str = "ack") -> bytes:
     """``DcSeCar*_`` + x, y, z [mm], A, B, C [rad] of a pose (4, 4) [m] (DirectServo Cartesian)."""
     if feedback not in CARTESIAN_PREFIX:
-        raise InputTypeError(f"feedback must be one of {sorted(CARTESIAN_PREFIX)}, got {feedback!r}")
+        raise InputValueError(f"feedback must be one of {sorted(CARTESIAN_PREFIX)}, got {feedback!r}")
     return encode(CARTESIAN_PREFIX[feedback], wire_from_pose(T))
 
 
 def encode_joint_velocities(qd, feedback: str = "ack") -> bytes:
     """``velJDC*_`` + 7 joint velocities [rad/s]."""
     if feedback not in VELOCITY_PREFIX:
-        raise InputTypeError(f"feedback must be one of {sorted(VELOCITY_PREFIX)} in velocity mode, got {feedback!r}")
+        raise InputValueError(f"feedback must be one of {sorted(VELOCITY_PREFIX)} in velocity mode, got {feedback!r}")
     return encode(VELOCITY_PREFIX[feedback], _finite(qd, "joint velocities", 7))
 
 
 def encode_ptp_frame(T, which: str = "") -> bytes:
     """``cArtixanPosition{,Circ1,Circ2}_`` + pose (mm, rad): a lin target, a circle's via or end frame."""
     if which not in ("", "Circ1", "Circ2"):
-        raise InputTypeError(f"which must be '', 'Circ1' or 'Circ2', got {which!r}")
+        raise InputValueError(f"which must be '', 'Circ1' or 'Circ2', got {which!r}")
     return encode("cArtixanPosition" + which, wire_from_pose(T))
 
 
@@ -277,10 +278,10 @@ def encode_torque_conditions(trigger: str, conditions) -> bytes:
             raise InputShapeError(f"a torque condition is (joint 1..7, min N m, max N m), got {c!r}")
         j, lo, hi = c
         if isinstance(j, bool) or int(j) != j or not 1 <= int(j) <= 7:
-            raise InputShapeError(f"torque condition joint must be 1..7, got {j!r}")
+            raise InputValueError(f"torque condition joint must be 1..7, got {j!r}")
         lo, hi = _finite([lo, hi], "torque condition")
         if not lo < hi:
-            raise InputShapeError(f"torque condition of joint {int(j)} needs min < max, got [{lo}, {hi}] N m")
+            raise InputValueError(f"torque condition of joint {int(j)} needs min < max, got [{lo}, {hi}] N m")
         vals += [int(j) - 1, lo, hi]
     return encode("doPTP!" + trigger, vals)
 
@@ -295,7 +296,7 @@ def encode_impedance(mass: float, com, c_trans: float, c_rot: float, c_null: flo
 def encode_precise_hand_guiding(variant: int, weight_n: float, com) -> bytes:
     """``preciseHandGuiding{1,2}_<-weight N>_<cx>_<cy>_<cz>`` (COM in m; 1 = 7 R800, 2 = 14 R820)."""
     if variant not in (1, 2):
-        raise InputShapeError(f"precise hand-guiding variant is 1 (7 R800) or 2 (14 R820), got {variant!r}")
+        raise InputValueError(f"precise hand-guiding variant is 1 (7 R800) or 2 (14 R820), got {variant!r}")
     com = _finite(com, "tool centre of mass", 3)
     return encode(f"preciseHandGuiding{variant}", [-float(weight_n), *com], trailing=False)
 
@@ -325,7 +326,7 @@ OUTPUT_PINS = (1, 2, 11, 12)
 def encode_get_pin(pin: int) -> bytes:
     """``getPin<n>`` for an input of :data:`INPUT_PINS`."""
     if pin not in INPUT_PINS:
-        raise InputShapeError(f"the KST server reads flange inputs {INPUT_PINS}, got {pin!r}")
+        raise InputValueError(f"the KST server reads flange inputs {INPUT_PINS}, got {pin!r}")
     return line(f"getPin{pin}")
 
 
@@ -334,7 +335,7 @@ def encode_set_output(output, on: bool) -> bytes:
     if output == "blue":
         return line("blueOn" if on else "blueOff")
     if output not in OUTPUT_PINS:
-        raise InputShapeError(f"the KST server sets outputs 'blue' and pins {OUTPUT_PINS}, got {output!r}")
+        raise InputValueError(f"the KST server sets outputs 'blue' and pins {OUTPUT_PINS}, got {output!r}")
     return line(f"pin{output}{'on' if on else 'off'}")
 
 

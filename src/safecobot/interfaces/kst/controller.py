@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import DeviceTimeoutError, JointLimitError, ModelError, SafecobotError
+from ...errors import ConfigurationError, DeviceTimeoutError, InputTypeError, JointLimitError, SafecobotError
 from ...kinematics import tcp_pose_and_jacobian
 from ...kinematics.rotations import rotation_vector
 from ..robot import Robot
@@ -120,9 +120,9 @@ class SunriseController:
 
     def __init__(self, robot: Robot, *, limiter: str = "lts", realtime: bool = True) -> None:
         if not isinstance(robot, Robot):
-            raise ModelError(f"robot must implement the Robot protocol, got {type(robot).__name__}")
+            raise InputTypeError(f"robot must implement the Robot protocol, got {type(robot).__name__}")
         if limiter not in ("lts", "none"):
-            raise ModelError(f"limiter must be 'lts' or 'none', got {limiter!r}")
+            raise ConfigurationError(f"limiter must be 'lts' or 'none', got {limiter!r}")
         self.robot = robot
         self.model = robot.model
         self.period = float(robot.period)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ...errors import ModelError, NonFiniteError
+from ...errors import ConfigurationError, NonFiniteError
 
 
 @dataclass
@@ -55,7 +55,7 @@ class DoubleHitDetector:
 
     def __post_init__(self) -> None:
         if not (self.threshold > 0 and self.window > self.min_gap >= 0 and self.tau >= 0 and self.calibration >= 1):
-            raise ModelError(
+            raise ConfigurationError(
                 "DoubleHitDetector needs threshold > 0 N, window > min_gap >= 0 s, tau >= 0 s and "
                 f"calibration >= 1 sample; got {self.threshold}, {self.window}, {self.min_gap}, "
                 f"{self.tau}, {self.calibration}"
@@ -75,7 +75,7 @@ class DoubleHitDetector:
         force, t = float(force), float(t)
         if not (math.isfinite(force) and math.isfinite(t)):
             raise NonFiniteError(f"force sample {force} N at t = {t} s is not finite")
-        if self._filtered is None or self.tau == 0.0:
+        if self._filtered is None or self._t_last is None or self.tau == 0.0:
             self._filtered = force
         else:
             dt = max(0.0, t - self._t_last)

@@ -27,6 +27,7 @@ by the real server) is treated like ``DcSeCar_`` and acknowledged with ``done``.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import queue
@@ -36,14 +37,14 @@ import time
 
 import numpy as np
 
-from ...errors import FramingError, ModelError, ProtocolError, SafecobotError
+from ...errors import ConfigurationError, FramingError, ProtocolError, SafecobotError
 from .._lifecycle import ServerLifecycle, bind_listener
 from ..robot import Robot
 from . import codec
 from .codec import Command, format_pose, format_values, parse_command, pose_from_wire
 from .controller import Mode, MotionResult, SunriseController
 from .framing import DEFAULT_MAX_LINE, LineSplitter
-from .motion import plan_circle, plan_joint_ptp, plan_line
+from .motion import plan_circle, plan_joint_ptp, plan_line, relative_target
 
 log = logging.getLogger(__name__)
 
@@ -115,11 +116,11 @@ class KstServer(ServerLifecycle):
         max_line: int = DEFAULT_MAX_LINE,
     ) -> None:
         if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
-            raise ModelError(f"port must be an int in 0..65535, got {port!r}")
+            raise ConfigurationError(f"port must be an int in 0..65535, got {port!r}")
         if impedance_stop not in ("auto", "faithful", "lenient"):
-            raise ModelError(f"impedance_stop must be 'auto', 'faithful' or 'lenient', got {impedance_stop!r}")
+            raise ConfigurationError(f"impedance_stop must be 'auto', 'faithful' or 'lenient', got {impedance_stop!r}")
         if robot.model.n != 7:
-            raise ModelError(f"the KST protocol carries 7 joints; this robot has {robot.model.n}")
+            raise ConfigurationError(f"the KST protocol carries 7 joints; this robot has {robot.model.n}")
         self.controller = SunriseController(robot, limiter=limiter)
         self.model = robot.model
         self._bind = (host, port)
@@ -191,8 +192,11 @@ class KstServer(ServerLifecycle):
     # ------------------------------------------------------------------ accepting
     def _accept_loop(self) -> None:
         while not self._stop.is_set():
+            listener = self._listener
+            if listener is None:  # stopped
+                break
             try:
-                sock, peer = self._listener.accept()
+                sock, peer = listener.accept()
             except TimeoutError:
                 continue
             except OSError:
@@ -216,10 +220,8 @@ class KstServer(ServerLifecycle):
         if s.closed.is_set() and self._session is not s:
             return
         s.closed.set()
-        try:
+        with contextlib.suppress(OSError):
             s.sock.close()
-        except OSError:
-            pass
         if self.controller.leave_mode():
             log.info("servo mode ended because the client left")
         if self._session is s:
@@ -363,12 +365,12 @@ class KstServer(ServerLifecycle):
             s.send(format_values(snap.tau_measured) + "\n")
         elif name == "jRelVel":
             if not (math.isfinite(v[0]) and v[0] > 0):
-                raise ModelError(f"jRelVel must be > 0, got {v[0]}")
+                raise ProtocolError(f"jRelVel must be > 0, got {v[0]}")
             self.rel_vel = v[0]
             s.send("done\n")
         elif name == "TFtrans":
             if len(v) != 6:
-                raise ModelError(
+                raise ProtocolError(
                     f"TFtrans takes 6 values (x, y, z mm, a, b, c rad), got {len(v)} "
                     "(the real server terminates here; this one keeps the old tool)"
                 )
@@ -387,7 +389,7 @@ class KstServer(ServerLifecycle):
         elif name.startswith("preciseHandGuiding"):
             w, com = v[0], np.array(v[1:])
             if w > 0 or np.linalg.norm(com) > MAX_COM_NORM:
-                raise ModelError(
+                raise ProtocolError(
                     f"precise hand-guiding needs weight <= 0 N (sent negated) and a COM within "
                     f"{MAX_COM_NORM} m of the flange; got {w} N, |COM| {np.linalg.norm(com):.3g} m"
                 )
@@ -419,7 +421,7 @@ class KstServer(ServerLifecycle):
                 or np.linalg.norm(com_m) > MAX_COM_NORM
                 or min(c_trans, c_rot, c_null) < 0
             ):
-                raise ModelError(
+                raise ProtocolError(
                     f"impedance start refused: tool mass must lie in [0, {MAX_TOOL_MASS}) kg "
                     f"(Load Mass Validation), |COM| <= {MAX_COM_NORM} m, stiffnesses >= 0 and at most 7 "
                     f"values; got {list(v)}"
@@ -472,16 +474,16 @@ class KstServer(ServerLifecycle):
         conditions: list = []
         if name.startswith("doPTP!"):
             if len(v) % 3:
-                raise ModelError(f"{name}: torque conditions come in (index, min, max) triples, got {len(v)} values")
+                raise ProtocolError(f"{name}: torque conditions come in (index, min, max) triples, got {len(v)} values")
             for i in range(0, len(v), 3):
                 j = v[i]
                 if j != int(j) or not 0 <= j <= 6 or not v[i + 1] < v[i + 2]:
-                    raise ModelError(f"{name}: bad torque condition (joint index {j} must be 0..6, min < max)")
+                    raise ProtocolError(f"{name}: bad torque condition (joint index {j} must be 0..6, min < max)")
                 conditions.append((int(j), v[i + 1], v[i + 2]))
             if not conditions:
                 return _Hold(q0), [], False  # no triple: ACK, then an immediate done, no motion
         if self.rel_vel is None:
-            raise ModelError("no jRelVel was sent before the motion")
+            raise ProtocolError("no jRelVel was sent before the motion")
         kind = name.replace("doPTP!", "").replace("doPTP", "")
         if kind in ("inJS", "CSCircle1") and name.startswith("doPTP!") and kind == "CSCircle1":
             kind = "inCSCircle1"  # the real server runs a joint PTP here; this one runs the circle it names
@@ -491,17 +493,16 @@ class KstServer(ServerLifecycle):
         model = ctl.kin_model
         if kind in ("inCS", "inCSRelBase", "inCSRelEEF"):
             if self.ptp_frame is None:
-                raise ModelError(f"{name}: no cArtixanPosition target was sent")
+                raise ProtocolError(f"{name}: no cArtixanPosition target was sent")
             if kind == "inCS":
                 target = pose_from_wire(self.ptp_frame)
             else:
                 d = np.asarray(self.ptp_frame[:3]) / codec.MM_PER_M
-                target = T0.copy()
-                target[:3, 3] += d if kind == "inCSRelBase" else T0[:3, :3] @ d
+                target = relative_target(T0, d, "base" if kind == "inCSRelBase" else "tool")
             return plan_line(model, q0, target, speed, ctl.period), conditions, False
         if kind == "inCSCircle1":
             if self.circ1 is None or self.circ2 is None:
-                raise ModelError(f"{name}: the circle's via and end frames (cArtixanPositionCirc1/2) were not sent")
+                raise ProtocolError(f"{name}: the circle's via and end frames (cArtixanPositionCirc1/2) were not sent")
             return (
                 plan_circle(model, q0, pose_from_wire(self.circ1), pose_from_wire(self.circ2), speed, ctl.period),
                 conditions,
