@@ -3,20 +3,25 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from safecobot.apps.bench import SUITES
 from safecobot.apps.bench import kst as bench
+from safecobot.apps.kst_device import make_twin
+from safecobot.interfaces.kst import KstServer
 
 
-def test_registered_and_a_chunk_measures_round_trips(server):
+@pytest.mark.sockets
+def test_registered_and_a_chunk_measures_round_trips():
     assert SUITES["kst"] == "safecobot.apps.bench.kst"
-    host, port = server.address
-    rtt, wall, lost = bench._chunk(host, port, 50, 10, servo=True)
-    assert rtt.shape == (50,) and lost == 0 and np.all(rtt > 0) and wall > 0.04  # paced at 1 kHz
-    rtt, _, _ = bench._chunk(host, port, 20, 5, servo=True, feedback="pair")
-    assert np.median(rtt) < 0.02  # TCP_NODELAY on: no Nagle / delayed-ACK stall
-    rtt, _, _ = bench._chunk(host, port, 20, 5, servo=False)
-    assert rtt.shape == (20,)
+    with KstServer(make_twin(), port=0) as server:
+        host, port = server.address
+        rtt, wall, lost = bench._chunk(host, port, 50, 10, servo=True)
+        assert rtt.shape == (50,) and lost == 0 and np.all(rtt > 0) and wall > 0.04  # paced at 1 kHz
+        rtt, _, _ = bench._chunk(host, port, 20, 5, servo=True, feedback="pair")
+        assert np.median(rtt) < 0.02  # TCP_NODELAY on: no Nagle / delayed-ACK stall
+        rtt, _, _ = bench._chunk(host, port, 20, 5, servo=False)
+        assert rtt.shape == (20,)
 
 
 def test_markdown_section():

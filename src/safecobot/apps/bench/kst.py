@@ -23,6 +23,7 @@ from __future__ import annotations
 import os
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from rich.console import Console
@@ -37,6 +38,8 @@ COMMAND = "safecobot bench kst"
 
 def _stream(c: KstClient, n: int, feedback: str, paced: bool) -> np.ndarray:
     q0 = c.last_target  # go on from the last target (the client refuses a jump)
+    if q0 is None:  # not streaming (yet): from where the robot is
+        q0 = c.joint_positions()
     rtt = np.empty(n)
     nxt = start = time.perf_counter()
     for k in range(n):
@@ -98,7 +101,7 @@ def _chunk(
 
 
 #: The cases: name -> keyword arguments of :func:`_chunk`.
-CASES = {
+CASES: dict[str, dict[str, Any]] = {
     "getJointsPositions, idle, back to back": dict(servo=False),
     "DirectServo jpJP_ (target + joint feedback), paced 1 kHz": dict(servo=True),
     "DirectServo jpJP_, paced 1 kHz, client TCP_NODELAY off": dict(servo=True, nodelay=False),
@@ -127,7 +130,7 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
     served = ServedDevice("kst", "--duration", "3600")
     host, port = served.address
     rounds = 3 if quick else 5
-    samples = {name: [] for name in CASES}
+    samples: dict[str, list[np.ndarray]] = {name: [] for name in CASES}
     walls = dict.fromkeys(CASES, 0.0)
     lost = dict.fromkeys(CASES, 0)
     try:
@@ -143,7 +146,7 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
                 lost[name] += timeouts
     finally:
         served.stop()
-    cases = []
+    cases: list[dict[str, Any]] = []
     for name in CASES:
         rtt = np.concatenate(samples[name])
         cases.append(
@@ -208,7 +211,8 @@ def markdown_body(res: dict) -> str:
             " next millisecond), so 1 ms is keeping pace. A real cabinet adds"
             " the Ethernet link and the Sunrise scheduling; the KST tutorials report about 260 Hz full duplex"
             " on Windows. TCP_NODELAY makes no difference to strict request -> reply (Nagle's algorithm holds a"
-            " segment only while an earlier one is unacknowledged); with two writes per cycle it does. Both ends are Python: the tail (p99, max) is the time a thread waits for the"
+            " segment only while an earlier one is unacknowledged); with two writes per cycle it does. Both ends are"
+            " Python: the tail (p99, max) is the time a thread waits for the"
             " interpreter lock or the CPU, so it grows with the machine's load; the median is the protocol's cost.",
             "",
             markdown_table(["case", "requests", "p50", "p99", "max", "achieved rate", "lost"], rows),
