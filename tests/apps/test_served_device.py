@@ -8,7 +8,9 @@ import socket
 import pytest
 
 from safecobot.apps.served_device import LISTENING, ServedDevice
-from safecobot.errors import DeviceTimeoutError, ModelError
+from safecobot.errors import ConfigurationError, DeviceTimeoutError
+
+pytestmark = pytest.mark.sockets  # child processes serving on loopback ports
 
 
 def test_banner_pattern():
@@ -17,7 +19,7 @@ def test_banner_pattern():
 
 
 def test_unknown_kind_is_refused_before_starting_anything():
-    with pytest.raises(ModelError, match="kind must be 'kst' or 'tim'"):
+    with pytest.raises(ConfigurationError, match="kind must be 'kst' or 'tim'"):
         ServedDevice("ur5")
 
 

@@ -1,214 +1,569 @@
-"""``safecobot`` command-line interface."""
+"""The ``safecobot`` command line: ``run``, ``bench``, ``demo``, ``serve tim|kst``, ``view`` (docs/cli.md).
+
+Exit codes: 0 done, 2 bad input (an option, a file, a port in use, a device that does not answer:
+one line on stderr naming what was wrong, no traceback), 1 a bug (its traceback), 130 interrupted.
+
+Start-up is kept short: this module imports the standard library, :mod:`safecobot.errors` and the
+static tables of scenarios and suites only; parsing (argparse) and checking every value happen before
+anything heavy (rich, numpy, Numba, MuJoCo, viser) is imported, so ``--help`` and argument errors
+answer at once. (typer, the first choice, costs 0.6 s here before the first line: it imports
+pydantic for every typed option and rich's markdown for the help.)
+"""
 
 from __future__ import annotations
 
+import argparse
 import importlib
-import inspect
-import json
+import re
 import signal
+import sys
 import threading
+import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, NoReturn
 
-import typer
-from rich.console import Console
-
-from .._gl import prefer_headless_gl
+from ..errors import (
+    ConfigurationError,
+    DeviceConnectionError,
+    DeviceTimeoutError,
+    FileFormatError,
+    InputError,
+    ModelError,
+)
+from . import _cli_values as v
 from .bench import SUITES
+from .bench import SUMMARIES as SUITE_SUMMARIES
+from .scenarios import LIVE, OPTIONS, SCENARIOS, SCENES
+from .scenarios import SUMMARIES as SCENARIO_SUMMARIES
 
-prefer_headless_gl()  # offscreen rendering of the twin, before mujoco is imported
+if TYPE_CHECKING:
+    from rich.console import Console
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help="safecobot: safe human-robot collaboration toolkit")
-console = Console()
+#: Errors that mean bad input, not a bug: reported in one line with exit code 2. ``OSError`` covers
+#: files (missing, unreadable) and sockets (a port in use), and with it ``DeviceConnectionError``
+#: and ``DeviceTimeoutError`` (a device that refuses or does not answer).
+BAD_INPUT = (
+    ConfigurationError,
+    FileFormatError,
+    InputError,
+    ModelError,
+    DeviceConnectionError,
+    DeviceTimeoutError,
+    OSError,
+)
+EXIT_OK, EXIT_BUG, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
-
-@app.command()
-def bench(
-    suite: str = typer.Argument(..., help=f"benchmark suite: {', '.join(SUITES)}"),
-    quick: bool = typer.Option(False, "--quick", help="fewer sizes and rounds (a smoke run, not for the record)"),
-    markdown: Path = typer.Option(Path("docs/benchmarks.md"), "--markdown", help="markdown file to update"),
-    out: Path = typer.Option(Path("out/bench"), "--out", help="folder for figures and JSON results"),
-) -> None:
-    """Run a benchmark suite side by side against the baselines and record it."""
-    if suite not in SUITES:
-        console.print(f"[red]unknown suite {suite!r}; choose one of {', '.join(SUITES)}[/red]")
-        raise typer.Exit(2)
-    module = importlib.import_module(SUITES[suite])
-    out.mkdir(parents=True, exist_ok=True)
-    results = module.run(quick=quick, markdown=markdown, out=out)
-    (out / f"{suite}.json").write_text(json.dumps(results, indent=2))
-    console.print(f"wrote {markdown} and {out / (suite + '.json')}")
-
-
-@app.command()
-def run(
-    scenario: str = typer.Argument(..., help="scenario name (see `safecobot run --help`)"),
-    out: Path = typer.Option(None, "--out", help="output folder (default out/<scenario>)"),
-    seed: int = typer.Option(0, "--seed", help="seed of every random choice (reproducible runs)"),
-    duration: float = typer.Option(None, "--duration", help="simulated duration [s] (scenario default if omitted)"),
-    human_speed: float = typer.Option(None, "--human-speed", help="coworker walking speed [m/s] (avoidance scenarios)"),
-    scene: str = typer.Option(
-        None, "--scene", help="scene variant (newton-planar: cluttered-start, the default, or open)"
-    ),
-) -> None:
-    """Run a thesis experiment on the twin; writes metrics.json and report.html into --out."""
-    from .scenarios import SCENARIOS
-
-    if scenario not in SCENARIOS:
-        console.print(f"[red]unknown scenario {scenario!r}; choose one of {', '.join(SCENARIOS)}[/red]")
-        raise typer.Exit(2)
-    if duration is not None and not duration > 0:
-        console.print(f"[red]--duration must be > 0 s, got {duration}[/red]")
-        raise typer.Exit(2)
-    module = importlib.import_module(SCENARIOS[scenario])
-    out = Path("out") / scenario if out is None else out
-    extra = {}
-    if human_speed is not None:
-        if "human_speed" not in inspect.signature(module.run).parameters:
-            console.print(f"[red]--human-speed does not apply to {scenario!r}[/red]")
-            raise typer.Exit(2)
-        if not 0.05 <= human_speed <= 2.0:
-            console.print(f"[red]--human-speed must lie in [0.05, 2.0] m/s, got {human_speed}[/red]")
-            raise typer.Exit(2)
-        extra["human_speed"] = human_speed
-    if scene is not None:
-        scenes = getattr(module, "SCENES", None)
-        if scenes is None or "scene" not in inspect.signature(module.run).parameters:
-            console.print(f"[red]--scene does not apply to {scenario!r}[/red]")
-            raise typer.Exit(2)
-        if scene not in scenes:
-            console.print(f"[red]unknown scene {scene!r} for {scenario!r}; choose one of {', '.join(scenes)}[/red]")
-            raise typer.Exit(2)
-        extra["scene"] = scene
-    metrics = module.run(out=out, seed=seed, duration=duration, console=console, **extra)
-    console.print(json.dumps(metrics, indent=2, default=str))
+#: The robots of ``--robot`` and the media flanges of ``serve kst --flange`` (``robots.iiwa``'s names).
+ROBOTS = ("iiwa14", "iiwa7")
+FLANGES = (
+    "none",
+    "media_flange_electric",
+    "media_flange_pneumatic",
+    "media_flange_io_pneumatic",
+    "media_flange_touch_pneumatic",
+    "medien_flansch_elektrisch",
+    "medien_flansch_pneumatisch",
+    "medien_flansch_io_pneumatisch",
+    "medien_flansch_touch_pneumatisch",
+)
+IMPEDANCE_STOP = ("auto", "faithful", "lenient")
+#: Speed of the coworker in the avoidance scenarios [m/s] (a slow stroll to a brisk walk).
+HUMAN_SPEED = (0.05, 2.0)
+#: ``view --speed``: multiple of real time (0 = as fast as possible).
+VIEW_SPEED = (0.0, 100.0)
+#: ``view --kst-timeout`` [s].
+KST_TIMEOUT = (0.0, 600.0)
+ALL_SCENES = tuple(dict.fromkeys(s for scenes in SCENES.values() for s in scenes))
 
 
-@app.command()
-def demo(out: Path = typer.Option(Path("out/demo"), "--out", help="folder for the figure and metrics")) -> None:
-    """Short showcase of what exists: iiwa14 kinematics and dynamics along a motion, with a figure."""
-    from .demo import run_demo
+# ------------------------------------------------------------------------------------------- parser
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    """Keeps the tables of the descriptions as written; wider help column."""
 
-    run_demo(out, console)
-
-
-serve_app = typer.Typer(no_args_is_help=True, help="run a simulated device on TCP, fed by the twin")
-app.add_typer(serve_app, name="serve")
+    def __init__(self, prog: str) -> None:
+        super().__init__(prog, max_help_position=30, width=100)
 
 
-@serve_app.command("tim")
-def serve_tim(
-    host: str = typer.Option("127.0.0.1", "--host", help="address to listen on"),
-    port: int = typer.Option(2112, "--port", help="TCP port (2112 on the real TiM5xx)"),
-    beams: int = typer.Option(811, "--beams", help="811 (TiM561/571, 0.333 deg) or 271 (TiM551, 1 deg)"),
-    seed: int = typer.Option(0, "--seed", help="seed of the coworker's sway and the range noise"),
-    duration: float = typer.Option(None, "--duration", help="stop after this many seconds (default: until Ctrl-C)"),
-) -> None:
-    """Serve the twin cell's laser scanner as a simulated SICK TiM5xx (CoLa A/B, 15 Hz, real time)."""
-    from ..errors import ModelError
-    from .tim_device import serve
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line: ``safecobot run: --seed must be ..., got '-1'``."""
 
-    try:
-        serve(host=host, port=port, beams=beams, seed=seed, duration=duration, console=console)
-    except (ModelError, OSError) as exc:
-        console.print(f"[red]{exc}[/red]")
-        raise typer.Exit(2)
+    def error(self, message: str) -> NoReturn:
+        m = re.match(r"argument (\S+?)(?:/\S+)?: (.*)$", message)
+        if m:  # "--seed must be ..." reads as a sentence; other messages follow a colon
+            name, text = m.groups()
+            verb = text.split(" ", 1)[0]
+            message = f"{name} {text}" if verb in ("must", "is", "has", "cannot", "expected") else f"{name}: {text}"
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: {message} (see '{self.prog} --help')\n")
 
 
-@serve_app.command("kst")
-def serve_kst(
-    host: str = typer.Option("127.0.0.1", "--host", help="address to listen on (loopback unless told otherwise)"),
-    port: int = typer.Option(30001, "--port", help="TCP port (30001 on the real KST server)"),
-    robot: str = typer.Option("iiwa14", "--robot", help="iiwa14 or iiwa7"),
-    flange: str = typer.Option("none", "--flange", help="media flange (none, media_flange_electric, ...)"),
-    impedance_stop: str = typer.Option(
-        "auto", "--impedance-stop", help="replies to an impedance stop: auto, faithful (2 done) or lenient (1)"
-    ),
-    duration: float = typer.Option(None, "--duration", help="stop after this many seconds (default: until Ctrl-C)"),
-) -> None:
-    """Serve the twin's iiwa as a simulated KUKA Sunrise Toolbox server (KST protocol, real time)."""
-    from ..errors import ModelError
-    from .kst_device import serve
+def _table(rows: dict[str, str], indent: int = 2) -> str:
+    width = max(len(k) for k in rows)
+    return "\n".join(f"{' ' * indent}{k:<{width}}  {s}" for k, s in rows.items())
 
-    try:
-        serve(
-            host=host,
-            port=port,
-            robot=robot,
-            flange=flange,
-            impedance_stop=impedance_stop,
-            duration=duration,
-            console=console,
+
+def _add_run(sub) -> None:
+    p = sub.add_parser(
+        "run",
+        help="run a thesis experiment on the twin (metrics.json, report.html, figures)",
+        description="Run a scenario on the twin; writes metrics.json, report.html (every metric explained),\n"
+        "its figures and recordings into --out, and prints their paths.\n\nscenarios:\n" + _table(SCENARIO_SUMMARIES),
+        epilog="The scenario decides its simulated duration and the coworker's speed unless told.\n"
+        "--human-speed applies to avoid-arm, avoid-approach, assembly and newton-iiwa; --scene to newton-planar;\n"
+        "--duration to all but newton-planar. Exit codes: 0 done, 2 bad input, 1 a bug.",
+        formatter_class=_Formatter,
+    )
+    p.add_argument("scenario", metavar="SCENARIO", type=v.choice(*SCENARIOS), help="the scenario (see the list above)")
+    p.add_argument(
+        "--out", metavar="DIR", type=v.output_folder, help="output folder [default: out/SCENARIO]", default=None
+    )
+    p.add_argument(
+        "--seed", metavar="N", type=v.seed, default=0, help=f"seed of every random choice, 0..{v.SEED_MAX} [default: 0]"
+    )
+    p.add_argument(
+        "--duration", metavar="S", type=v.duration, help="simulated duration [s], > 0 [default: the scenario's]"
+    )
+    p.add_argument(
+        "--human-speed",
+        metavar="M/S",
+        type=v.in_range(*HUMAN_SPEED, "m/s", what="a speed"),
+        help=f"coworker's walking speed [m/s], {HUMAN_SPEED[0]:g}..{HUMAN_SPEED[1]:g} (avoidance scenarios)",
+    )
+    p.add_argument(
+        "--scene",
+        metavar="NAME",
+        type=v.choice(*ALL_SCENES),
+        help="scene variant (newton-planar: cluttered-start, the default, or open)",
+    )
+    p.set_defaults(handler=_run)
+
+
+def _add_bench(sub) -> None:
+    p = sub.add_parser(
+        "bench",
+        help="time a benchmark suite side by side against its baselines",
+        description="Run a benchmark suite side by side against its baselines in one process.\n\n"
+        "Results go to --out (default out/bench): benchmarks.md (the suite's section), SUITE.json\n"
+        "and the figures. Only --record updates the record, docs/benchmarks.md and docs/img/\n"
+        "(full runs only: never with --quick).\n\nsuites:\n" + _table(SUITE_SUMMARIES),
+        formatter_class=_Formatter,
+    )
+    p.add_argument("suite", metavar="SUITE", type=v.choice(*SUITES), help="the suite (see the list above)")
+    p.add_argument("--quick", action="store_true", help="fewer sizes and rounds: a smoke run, never for the record")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        type=v.output_folder,
+        default=Path("out/bench"),
+        help="folder of benchmarks.md, SUITE.json and the figures [default: out/bench]",
+    )
+    p.add_argument(
+        "--record",
+        action="store_true",
+        help="also write the suite's section of docs/benchmarks.md and its figures into docs/img/ "
+        "(run from the repository root)",
+    )
+    p.set_defaults(handler=_bench)
+
+
+def _add_demo(sub) -> None:
+    p = sub.add_parser(
+        "demo",
+        help="iiwa 14 kinematics and dynamics along a motion, with figures",
+        description="A short showcase: RNEA torques, gravity share, kinetic energy and IK accuracy of an\n"
+        "iiwa 14 along a joint motion; writes metrics.json, report.html and figures into --out.",
+        formatter_class=_Formatter,
+    )
+    p.add_argument(
+        "--out", metavar="DIR", type=v.output_folder, default=Path("out/demo"), help="output folder [default: out/demo]"
+    )
+    p.set_defaults(handler=_demo)
+
+
+def _server_options(p, default_port: int, what: str) -> None:
+    p.add_argument(
+        "--host",
+        metavar="ADDRESS",
+        type=v.host,
+        default="127.0.0.1",
+        help="IP address to listen on (loopback unless told otherwise) [default: 127.0.0.1]",
+    )
+    p.add_argument(
+        "--port",
+        metavar="PORT",
+        type=v.port,
+        default=default_port,
+        help=f"TCP port, 0..65535; 0 = any free port (printed) [default: {default_port}, {what}]",
+    )
+
+
+def _add_serve(sub) -> None:
+    p = sub.add_parser(
+        "serve",
+        help="run a simulated device on TCP, fed by the twin",
+        description="Run a simulated device on TCP, fed by the twin, until --duration or Ctrl-C.\n\n"
+        "devices:\n"
+        + _table(
+            {
+                "tim": "the twin cell's laser scanner as a SICK TiM5xx (CoLa A/B, 15 Hz)",
+                "kst": "the twin's iiwa as a KUKA Sunrise Toolbox server (KST protocol, 1 kHz)",
+            }
         )
-    except (ModelError, OSError) as exc:
-        console.print(f"[red]{exc}[/red]")
-        raise typer.Exit(2)
+        + "\n\nA port in use is refused (exit code 2); --port 0 picks a free one and the banner prints it.",
+        formatter_class=_Formatter,
+    )
+    devices = p.add_subparsers(dest="device", metavar="DEVICE", parser_class=_Parser)
+    devices.required = True
+    tim = devices.add_parser(
+        "tim",
+        help="the twin cell's laser scanner as a simulated SICK TiM5xx",
+        description="Serve the twin cell's laser scanner as a simulated SICK TiM5xx (CoLa A and B, 15 Hz,\n"
+        "real time): the cell of 'safecobot run idle-cell'. Any TiM5xx client can connect.",
+        formatter_class=_Formatter,
+    )
+    _server_options(tim, 2112, "as the real TiM5xx")
+    tim.add_argument(
+        "--beams",
+        metavar="N",
+        type=v.int_choice(811, 271),
+        default=811,
+        help="beams per scan: 811 (TiM561/571, 0.333 deg) or 271 (TiM551, 1 deg) [default: 811]",
+    )
+    tim.add_argument(
+        "--seed",
+        metavar="N",
+        type=v.seed,
+        default=0,
+        help=f"seed of the coworker's sway and the range noise, 0..{v.SEED_MAX} [default: 0]",
+    )
+    tim.add_argument(
+        "--duration", metavar="S", type=v.duration, help="stop after this many wall seconds [s] [default: Ctrl-C]"
+    )
+    tim.set_defaults(handler=_serve_tim)
+    kst = devices.add_parser(
+        "kst",
+        help="the twin's iiwa as a simulated KUKA Sunrise Toolbox server",
+        description="Serve the twin's iiwa as a simulated KUKA Sunrise Toolbox (KST) server, real time,\n"
+        "for KstClient, iiwaPy3 or the MATLAB KST class.",
+        formatter_class=_Formatter,
+    )
+    _server_options(kst, 30001, "as the real KST server")
+    kst.add_argument(
+        "--robot", metavar="NAME", type=v.choice(*ROBOTS), default="iiwa14", help="iiwa14 or iiwa7 [default: iiwa14]"
+    )
+    kst.add_argument(
+        "--flange",
+        metavar="NAME",
+        type=v.choice(*FLANGES),
+        default="none",
+        help="media flange: " + ", ".join(FLANGES[:5]) + " [default: none]",
+    )
+    kst.add_argument(
+        "--impedance-stop",
+        metavar="MODE",
+        type=v.choice(*IMPEDANCE_STOP),
+        default="auto",
+        help="replies to an impedance stop: auto, faithful (2 'done') or lenient (1) [default: auto]",
+    )
+    kst.add_argument(
+        "--duration", metavar="S", type=v.duration, help="stop after this many wall seconds [s] [default: Ctrl-C]"
+    )
+    kst.set_defaults(handler=_serve_kst)
 
 
-@app.command()
-def view(
-    target: str = typer.Argument(
-        "teach",
-        help="'teach' (teach mode on the twin, or with --kst on a real iiwa), "
-        "a recording (.npz) to replay, "
-        "or a live scenario: avoid-arm, avoid-approach, assembly, newton-iiwa",
-    ),
-    host: str = typer.Option("127.0.0.1", "--host", help="address to listen on (loopback unless told otherwise)"),
-    port: int = typer.Option(8080, "--port", help="TCP port of the page"),
-    robot: str = typer.Option(
-        "iiwa14", "--robot", help="iiwa14 or iiwa7 (teach mode and replays; with --kst: the robot behind the server)"
-    ),
-    kst: str = typer.Option(
-        None,
+def _add_view(sub) -> None:
+    p = sub.add_parser(
+        "view",
+        help="the web HMI: teach mode, a replay, or a live scenario in the browser",
+        description="Serve the web HMI: a 3-D view of the cell in the browser.\n\ntargets:\n"
+        + _table(
+            {
+                "teach": "teach mode on the twin (default), or with --kst on a real iiwa",
+                "FILE.npz": "replay of a recording (e.g. out/idle-cell/recording.npz) with a time slider",
+                **{name: f"live view of 'safecobot run {name}' while it runs" for name in LIVE},
+            }
+        )
+        + "\n\nThe page is no enabling device and no emergency stop: on a real robot keep the robot's\n"
+        "own (docs/hmi.md). A port in use is refused (exit code 2); --port 0 picks a free one (printed).",
+        formatter_class=_Formatter,
+    )
+    p.add_argument("target", metavar="TARGET", nargs="?", default="teach", help="teach, FILE.npz or a live scenario")
+    p.add_argument(
+        "--host",
+        metavar="ADDRESS",
+        type=v.host,
+        default="127.0.0.1",
+        help="IP address to listen on (the page can move the robot: keep loopback) [default: 127.0.0.1]",
+    )
+    p.add_argument(
+        "--port",
+        metavar="PORT",
+        type=v.port,
+        default=8080,
+        help="TCP port of the page, 0..65535; 0 = any free port (printed) [default: 8080]",
+    )
+    p.add_argument(
+        "--robot",
+        metavar="NAME",
+        type=v.choice(*ROBOTS),
+        default="iiwa14",
+        help="iiwa14 or iiwa7: teach mode and replays; with --kst the robot behind the server [default: iiwa14]",
+    )
+    p.add_argument(
         "--kst",
         metavar="HOST[:PORT]",
-        help="teach mode on a real iiwa: its KUKA Sunrise Toolbox server (MatlabToolboxServer; "
-        "port 30001 if none given), e.g. 172.31.1.147. Jog is off: push the handle",
-    ),
-    kst_timeout: float = typer.Option(
-        3.0, "--kst-timeout", help="with --kst: timeout of the connect and of every request [s]"
-    ),
-    program: Path = typer.Option(
-        None, "--program", help="teach mode: program file (JSON): loaded if it exists, Save program writes it"
-    ),
-    out: Path = typer.Option(None, "--out", help="folder for recordings, reports and programs"),
-    seed: int = typer.Option(0, "--seed", help="live scenario: seed"),
-    duration: float = typer.Option(None, "--duration", help="live scenario: simulated duration [s]"),
-    speed: float = typer.Option(1.0, "--speed", help="live scenario: x real time (0 = as fast as possible)"),
-    fast: bool = typer.Option(False, "--fast", help="teach mode: run the twin as fast as the CPU allows"),
-    serve_for: float = typer.Option(None, "--serve-for", help="stop after this many wall seconds (default: Ctrl-C)"),
-) -> None:
-    """Serve the web HMI: 3-D view of the cell, replay with a time slider, or teach mode on the twin or a real iiwa.
+        type=v.kst_address,
+        help="teach mode on a real iiwa: its KST server (MatlabToolboxServer; port 30001 unless given), "
+        "e.g. 172.31.1.147; jog is off there: push the handle",
+    )
+    p.add_argument(
+        "--kst-timeout",
+        metavar="S",
+        type=v.in_range(KST_TIMEOUT[0], KST_TIMEOUT[1], "s", low_open=True, what="a timeout"),
+        help="with --kst: timeout of the connect and of every request [s], (0, 600] [default: 3]",
+    )
+    p.add_argument(
+        "--program",
+        metavar="FILE",
+        type=v.file_to_load_or_write,
+        help="teach mode: program file (JSON), loaded if it exists; Save program writes it [default: OUT/program.json]",
+    )
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        type=v.output_folder,
+        help="folder for recordings, reports and programs [default: out/teach, out/view-SCENARIO]",
+    )
+    p.add_argument("--seed", metavar="N", type=v.seed, help=f"live scenario: seed, 0..{v.SEED_MAX} [default: 0]")
+    p.add_argument(
+        "--duration",
+        metavar="S",
+        type=v.duration,
+        help="live scenario: simulated duration [s] [default: the scenario's]",
+    )
+    p.add_argument(
+        "--speed",
+        metavar="X",
+        type=v.in_range(*VIEW_SPEED, "x real time", what="a multiple of real time"),
+        help=f"live scenario: x real time, {VIEW_SPEED[0]:g}..{VIEW_SPEED[1]:g}; 0 = as fast as possible [default: 1]",
+    )
+    p.add_argument("--fast", action="store_true", help="teach mode on the twin: run it as fast as the CPU allows")
+    p.add_argument(
+        "--serve-for", metavar="S", type=v.duration, help="stop after this many wall seconds [s] [default: Ctrl-C]"
+    )
+    p.set_defaults(handler=_view)
 
-    The page is no enabling device and no emergency stop: on a real robot keep the robot's own (see docs/hmi.md).
-    """
-    import time
 
-    from ..errors import SafecobotError
-    from .viewer.server import open_viewer
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of every command (cheap: no module beyond the standard library is imported)."""
+    parser = _Parser(
+        prog="safecobot",
+        description="safecobot: safe human-robot collaboration toolkit (KUKA iiwa, digital twin, thesis "
+        "experiments).\nSee 'safecobot COMMAND --help' and docs/cli.md.",
+        epilog="Exit codes: 0 done, 2 bad input (one line on stderr), 1 a bug (with its traceback).",
+        formatter_class=_Formatter,
+    )
+    from .. import __version__
 
+    parser.add_argument("--version", action="version", version=f"safecobot {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for add in (_add_run, _add_bench, _add_demo, _add_serve, _add_view):
+        add(sub)
+    return parser
+
+
+# ------------------------------------------------------------------------------------------- commands
+def _console() -> Console:
+    from rich.console import Console
+
+    return Console()
+
+
+def _refuse(option: str, message: str) -> NoReturn:
+    raise ConfigurationError(f"{option} {message}")
+
+
+def _run(args: argparse.Namespace) -> int:
+    name = args.scenario
+    takes = OPTIONS[name]
+    extra: dict[str, Any] = {}
+    for option, key in (("--duration", "duration"), ("--human-speed", "human_speed"), ("--scene", "scene")):
+        value = getattr(args, key)
+        if value is None:
+            continue
+        if key not in takes:
+            _refuse(option, f"does not apply to {name!r}")
+        if key == "scene" and value not in SCENES[name]:
+            _refuse(option, f"must be one of {', '.join(SCENES[name])} for {name!r}; got {value!r}")
+        extra[key] = value
+    if "duration" in takes:
+        extra.setdefault("duration", None)
+    out = Path("out") / name if args.out is None else args.out
+    console = _console()
+    from ._progress import phase, report_outputs, written_since
+
+    start = time.time()
+    with phase(console, f"loading {name} (imports numpy, Numba, MuJoCo)"):
+        module = importlib.import_module(SCENARIOS[name])
+    module.run(out=out, seed=args.seed, console=console, **extra)
+    report_outputs(console, written_since(out, start), f"{name}: outputs")
+    return EXIT_OK
+
+
+def _bench(args: argparse.Namespace) -> int:
+    if args.record and args.quick:
+        _refuse("--record", "cannot be combined with --quick: smoke figures never go into the record")
+    out: Path = args.out
+    if args.record:  # the record: docs/benchmarks.md and its figures in docs/img/
+        markdown = Path("docs") / "benchmarks.md"
+        if not markdown.is_file():
+            _refuse(
+                "--record", f"updates docs/benchmarks.md: run it from the repository's root (no {markdown.resolve()})"
+            )
+    else:
+        markdown = out / "benchmarks.md"
+    console = _console()
+    import json
+
+    from ._progress import phase, report_outputs, warm_up_text, written_since
+
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.time()
+    with phase(console, f"loading the {args.suite} suite"):
+        module = importlib.import_module(SUITES[args.suite])
+    kind = "a quick smoke run, not for the record" if args.quick else "the full run"
+    console.print(f"bench {args.suite} ({kind}): {warm_up_text()}, then the suite's tables", highlight=False)
+    # the suite writes its section into `markdown` and its figures into `out` and `img/` beside `markdown`
+    results = module.run(quick=args.quick, markdown=markdown, out=out)
+    (out / f"{args.suite}.json").write_text(json.dumps(results, indent=2, default=str))
+    files = [
+        p
+        for folder in {out, out / "img", markdown.parent, markdown.parent / "img"}
+        for p in written_since(folder, start)
+    ]
+    report_outputs(console, sorted(set(files)), f"bench {args.suite}: outputs")
+    return EXIT_OK
+
+
+def _demo(args: argparse.Namespace) -> int:
+    console = _console()
+    from ._progress import phase, report_outputs, written_since
+
+    start = time.time()
+    with phase(console, "loading safecobot (imports numpy, Numba)"):
+        from .demo import run_demo
+    run_demo(args.out, console)
+    report_outputs(console, written_since(args.out, start), "demo: outputs")
+    return EXIT_OK
+
+
+def _check_port(host: str, port: int) -> None:
+    from ._serving import check_port_free
+
+    check_port_free(host, port)
+
+
+def _serve_tim(args: argparse.Namespace) -> int:
+    _check_port(args.host, args.port)
+    console = _console()
+    console.print(
+        "starting the simulated TiM5xx: builds the twin cell (compiles Numba kernels on the first run) ...",
+        highlight=False,
+    )
+    from .tim_device import serve
+
+    serve(host=args.host, port=args.port, beams=args.beams, seed=args.seed, duration=args.duration, console=console)
+    return EXIT_OK
+
+
+def _serve_kst(args: argparse.Namespace) -> int:
+    _check_port(args.host, args.port)
+    console = _console()
+    console.print(
+        "starting the simulated KST server: builds the twin (compiles Numba kernels on the first run) ...",
+        highlight=False,
+    )
+    from .kst_device import serve
+
+    serve(
+        host=args.host,
+        port=args.port,
+        robot=args.robot,
+        flange=args.flange,
+        impedance_stop=args.impedance_stop,
+        duration=args.duration,
+        console=console,
+    )
+    return EXIT_OK
+
+
+def _view_target(target: str) -> str:
+    """``teach``, a live scenario, or a readable file (the recording); anything else is refused here."""
+    if target in ("teach", *LIVE):
+        return target
     try:
+        v.readable_file(target)
+    except argparse.ArgumentTypeError as exc:
+        _refuse(
+            "TARGET",
+            f"must be 'teach', a live scenario ({', '.join(LIVE)}) or a recording file (.npz): {exc}",
+        )
+    return target
+
+
+def _view(args: argparse.Namespace) -> int:
+    target = _view_target(args.target)
+    live, teach = target in LIVE, target == "teach"
+    given = {k for k in ("kst", "kst_timeout", "program", "seed", "duration", "speed") if getattr(args, k) is not None}
+    if args.fast:
+        given.add("fast")
+    only = {
+        "kst": (teach, "teach mode only ('safecobot view teach --kst HOST[:PORT]')"),
+        "kst_timeout": (args.kst is not None, "--kst only"),
+        "program": (teach, "teach mode only"),
+        "fast": (teach and args.kst is None, "the twin's teach mode only: a real robot runs in real time"),
+        "seed": (live, "live scenarios only"),
+        "duration": (live, "live scenarios only"),
+        "speed": (live, "live scenarios only"),
+    }
+    for key in given:
+        ok, where = only[key]
+        if not ok:
+            _refuse(f"--{key.replace('_', '-')}", f"applies to {where}, not to {target!r}")
+    _check_port(args.host, args.port)
+    console = _console()
+    from ._progress import phase, report_outputs, written_since
+
+    start = time.time()
+    if teach:
+        what = "the teach page: builds the twin" if args.kst is None else f"the teach page: connects to {args.kst}"
+    else:
+        what = f"the live view of {target}" if live else f"the replay of {target}"
+    with phase(console, f"starting {what} (compiles Numba kernels on the first run)"):
+        from .viewer.server import open_viewer
+
         handle = open_viewer(
             target,
-            host=host,
-            port=port,
-            robot=robot,
-            program=None if program is None else str(program),
-            realtime=not fast,
-            out=None if out is None else str(out),
-            seed=seed,
-            duration=duration,
-            speed=speed,
-            kst=kst,
-            kst_timeout=kst_timeout,
+            host=args.host,
+            port=args.port,
+            robot=args.robot,
+            program=None if args.program is None else str(args.program),
+            realtime=not args.fast,
+            out=None if args.out is None else str(args.out),
+            seed=0 if args.seed is None else args.seed,
+            duration=args.duration,
+            speed=1.0 if args.speed is None else args.speed,
+            kst=args.kst,
+            kst_timeout=3.0 if args.kst_timeout is None else args.kst_timeout,
         )
-    except (SafecobotError, OSError) as exc:
-        console.print(f"[red]{exc}[/red]")
-        raise typer.Exit(2)
     previous = None
     try:
         previous = _sigterm_as_ctrl_c()  # `kill PID` also closes the page cleanly (a real robot is handed back)
-        console.print(f"safecobot view ({handle.mode}): open {handle.url} (Ctrl-C to stop)")
-        t_end = None if serve_for is None else time.monotonic() + serve_for
+        console.print(f"safecobot view ({handle.mode}): open {handle.url} (Ctrl-C to stop)", highlight=False)
+        for line in handle.saves:
+            console.print(line, highlight=False, soft_wrap=True)
+        t_end = None if args.serve_for is None else time.monotonic() + args.serve_for
         while t_end is None or time.monotonic() < t_end:
             time.sleep(0.2)
     except KeyboardInterrupt:
@@ -217,9 +572,15 @@ def view(
         handle.close()
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+    if handle.out is not None:  # teach and live pages write; a replay does not
+        files = written_since(handle.out, start)
+        if handle.program is not None and handle.program.parent.resolve() != handle.out.resolve():
+            files += [p for p in written_since(handle.program.parent, start) if p.name == handle.program.name]
+        report_outputs(console, files, "view: files written")
+    return EXIT_OK
 
 
-def _sigterm_as_ctrl_c():
+def _sigterm_as_ctrl_c() -> Callable | None:
     """Make SIGTERM raise KeyboardInterrupt (main thread only); returns the previous handler or None."""
     if threading.current_thread() is not threading.main_thread():
         return None
@@ -227,12 +588,49 @@ def _sigterm_as_ctrl_c():
     def handler(signum, frame):
         raise KeyboardInterrupt
 
-    return signal.signal(signal.SIGTERM, handler)
+    previous = signal.signal(signal.SIGTERM, handler)
+    return previous if callable(previous) else None
 
 
-def main() -> None:  # console-script entry point
-    app()
+# ------------------------------------------------------------------------------------------- entry
+def one_line(exc: BaseException) -> str:
+    """An error as one line: its message with line breaks folded (an OSError with its file name)."""
+    if isinstance(exc, OSError) and not isinstance(exc, (DeviceConnectionError, DeviceTimeoutError)):
+        if exc.filename is not None and exc.strerror:
+            return f"{exc.filename}: {exc.strerror}"
+        text = exc.strerror or str(exc)
+    else:
+        text = str(exc) or type(exc).__name__
+    return " ".join(text.split())
+
+
+def run_command(prog: str, handler: Callable[[argparse.Namespace], int], args: argparse.Namespace) -> int:
+    """Run one command at the CLI boundary: bad input becomes one line on stderr and exit code 2, Ctrl-C
+    exit code 130; any other exception is a bug and propagates with its traceback (exit code 1)."""
+    try:
+        return handler(args)
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BAD_INPUT as exc:
+        print(f"{prog}: {one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Parse ``argv`` (default ``sys.argv[1:]``), run the command, return its exit code."""
+    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv:
+        parser.print_help()
+        return EXIT_OK
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version (0) or a bad option (2, message already printed)
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    prog = " ".join(x for x in ("safecobot", args.command, getattr(args, "device", None)) if x)
+    return run_command(prog, args.handler, args)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -18,7 +18,7 @@ import sys
 import threading
 import time
 
-from ..errors import DeviceTimeoutError, ModelError
+from ..errors import ConfigurationError, DeviceTimeoutError
 
 #: The banner's address, as ``serve_until_stopped`` prints it.
 LISTENING = re.compile(r"listening on ([\d.]+):(\d+)")
@@ -38,7 +38,7 @@ class ServedDevice:
 
     Raises
     ------
-    ModelError
+    ConfigurationError
         An unknown ``kind``.
     DeviceTimeoutError
         The child printed no banner within ``start_timeout``, or exited first (its output is in the
@@ -47,7 +47,7 @@ class ServedDevice:
 
     def __init__(self, kind: str, *args: str, start_timeout: float = 120.0) -> None:
         if kind not in ("kst", "tim"):
-            raise ModelError(f"kind must be 'kst' or 'tim', got {kind!r}")
+            raise ConfigurationError(f"kind must be 'kst' or 'tim', got {kind!r}")
         env = dict(os.environ, PYTHONUNBUFFERED="1")
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "safecobot.apps.cli", "serve", kind, "--port", "0", *map(str, args)],

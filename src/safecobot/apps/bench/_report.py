@@ -1,4 +1,4 @@
-"""Writing benchmark results into docs/benchmarks.md, one section per suite."""
+"""Benchmark results as markdown, one section per suite (out/bench/benchmarks.md; the record: docs/benchmarks.md)."""
 
 from __future__ import annotations
 
