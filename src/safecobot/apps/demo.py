@@ -1,8 +1,9 @@
-"""``make demo`` / ``safecobot demo``: what the core computes, on a simulated iiwa 14 motion.
+"""``make demo`` / ``safecobot demo``: what the core computes, on an iiwa 14 motion.
 
-Until the digital twin exists this is a kinematics/dynamics showcase: a joint-space motion from
-the home pose with its torques (RNEA), gravity share, kinetic energy and limit margins, plus an
-inverse-kinematics tracking of a TCP circle. It writes metrics.json, report.html and figures.
+A kinematics and dynamics showcase (``make demo`` then runs the assembly cell on the twin): a
+joint-space motion from the home pose with its torques (RNEA), gravity share, kinetic energy and
+limit margins, plus an inverse-kinematics tracking of a TCP circle. It writes metrics.json,
+report.html and figures.
 """
 
 from __future__ import annotations
@@ -13,10 +14,10 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 from rich.console import Console
-from rich.progress import track
 
 import safecobot as sc
 
+from ._progress import bar, warm_up
 from .report import write_report
 
 
@@ -32,6 +33,7 @@ def joint_motion(m, duration: float = 4.0, rate: float = 100.0):
 
 
 def run_demo(out: Path, console: Console | None = None) -> dict:
+    """Run the showcase; writes metrics.json, report.html and figures into ``out``; returns the metrics."""
     console = console or Console()
     m = sc.robots.iiwa14("media_flange_electric")
     t, q, qd, qdd = joint_motion(m)
@@ -39,28 +41,37 @@ def run_demo(out: Path, console: Console | None = None) -> dict:
     grav = np.empty_like(q)
     kinetic = np.empty(t.size)
     tcp = np.empty((t.size, 3))
-    for k in track(range(t.size), description="dynamics along the motion", console=console):
-        m.check_limits(q=q[k], qd=qd[k])
-        tau[k] = sc.dynamics.inverse_dynamics(m, q[k], qd[k], qdd[k])
-        grav[k] = sc.dynamics.gravity_torques(m, q[k])
-        kinetic[k] = 0.5 * qd[k] @ sc.dynamics.mass_matrix(m, q[k]) @ qd[k]
-        tcp[k] = sc.kinematics.tcp_pose(m, q[k])[:3, 3]
+    T_home = sc.kinematics.tcp_pose(m, sc.robots.HOME)
+    with warm_up(console):  # every kernel below once, so the bars measure the work
+        sc.dynamics.inverse_dynamics(m, q[0], qd[0], qdd[0])
+        sc.dynamics.gravity_torques(m, q[0])
+        sc.dynamics.mass_matrix(m, q[0])
+        sc.kinematics.inverse(m, T_home, sc.robots.HOME)
+    with bar(console, "dynamics along the motion", t.size, "samples") as progress:
+        for k in range(t.size):
+            m.check_limits(q=q[k], qd=qd[k])
+            tau[k] = sc.dynamics.inverse_dynamics(m, q[k], qd[k], qdd[k])
+            grav[k] = sc.dynamics.gravity_torques(m, q[k])
+            kinetic[k] = 0.5 * qd[k] @ sc.dynamics.mass_matrix(m, q[k]) @ qd[k]
+            tcp[k] = sc.kinematics.tcp_pose(m, q[k])[:3, 3]
+            progress.advance()
     torque_ratio = np.abs(tau).max(axis=0) / m.tau_max
 
     # IK: follow a 10 cm circle in the y-z plane around the home TCP position, warm-started.
-    T_home = sc.kinematics.tcp_pose(m, sc.robots.HOME)
     angles = np.linspace(0, 2 * np.pi, 73)
     qk = sc.robots.HOME.copy()
     ik_pos_err, ik_iters, ik_q = [], [], []
     t0 = time.perf_counter()
-    for a in track(angles, description="inverse kinematics on a circle", console=console):
-        target = T_home.copy()
-        target[:3, 3] += 0.1 * np.array([0.0, np.cos(a) - 1.0, np.sin(a)])
-        res = sc.kinematics.inverse(m, target, qk)
-        qk = res.q
-        ik_pos_err.append(res.position_error)
-        ik_iters.append(res.iterations)
-        ik_q.append(res.q)
+    with bar(console, "inverse kinematics on a circle", angles.size, "points") as progress:
+        for a in angles:
+            target = T_home.copy()
+            target[:3, 3] += 0.1 * np.array([0.0, np.cos(a) - 1.0, np.sin(a)])
+            res = sc.kinematics.inverse(m, target, qk)
+            qk = res.q
+            ik_pos_err.append(res.position_error)
+            ik_iters.append(res.iterations)
+            ik_q.append(res.q)
+            progress.advance()
     ik_time = (time.perf_counter() - t0) / angles.size
 
     fig1 = Figure(figsize=(11, 4), layout="constrained")
@@ -110,9 +121,11 @@ def run_demo(out: Path, console: Console | None = None) -> dict:
         "A sinusoidal joint motion (60 % of each speed limit) from the home pose of an iiwa 14 with an electric "
         "media flange, evaluated with the GDAHJ mass matrix, RNEA and gravity torques; then damped "
         "least-squares IK tracks a 10 cm TCP circle.",
+        console=console,
     )
     console.print(
-        f"peak torque {100 * metrics['peak_torque_ratio']:.1f} % of the limit, "
-        f"IK max error {metrics['ik_max_position_error_m']:.2e} m; report: {path}"
+        f"demo: peak torque {100 * metrics['peak_torque_ratio']:.1f} % of the limit, "
+        f"IK max error {metrics['ik_max_position_error_m']:.2e} m; report {path.resolve()}",
+        highlight=False,
     )
     return metrics

@@ -15,24 +15,24 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 from rich.console import Console
-from rich.progress import Progress
 
 from ... import geometry, kinematics, robots
 from ...control import AvoidanceConfig, AvoidanceController, TaskPath, TaskStateMachine
-from ...errors import ModelError
 from ...perception import body_dimensions
 from ...perception.fusion import FusionConfig, HumanPoseEstimator, laser_filter_delay
 from ...perception.imu_calibration import calibrate_imus, calibration_pose_orientations
 from ...perception.laser import LaserConfig, LaserPipeline
+from ...robots import RobotModel
 from ...sim import (
     CellLayout,
-    CellRenderer,
     Coworker,
     ImuSet,
     LaserScanner,
@@ -41,7 +41,9 @@ from ...sim import (
     capsule_fixtures_part,
     scanner_mjcf_part,
 )
+from .._progress import bar, phase, warm_up_text
 from ..report import write_report
+from ._snapshots import renderer_or_none
 from ._ssm import SsmParameters, protective_distance, violation_time
 
 TICK = 10  # cycles: 100 Hz perception of the IMUs, logging
@@ -62,7 +64,8 @@ class AvoidanceTask:
     coworker_start: tuple
     duration: float
     layout: CellLayout = field(default_factory=CellLayout)
-    model: object = None
+    #: The robot (default: the iiwa 14 with the electric media flange).
+    model: RobotModel = field(default_factory=lambda: robots.iiwa14("media_flange_electric"))
     #: Alg. 3.4's goal stops while the coworker is in the safety zone (test 3); tests 1 and 2 keep the
     #: attraction pole moving along the line and let the repulsion bend the path around the coworker.
     goal_pauses: bool = True
@@ -72,11 +75,7 @@ class AvoidanceTask:
     #: ``make_controller(model, dt, static_obstacles)`` -> an object with the avoidance controller's
     #: ``step(q, qd, goal, human, human_velocity, active=, out=) -> (qd, info)`` and ``info.d_min``;
     #: None: the thesis' avoidance controller (sec. 3.3.5).
-    make_controller: object = None
-
-    def __post_init__(self) -> None:
-        if self.model is None:
-            self.model = robots.iiwa14("media_flange_electric")
+    make_controller: Callable[[RobotModel, float, np.ndarray], Any] | None = None
 
 
 def start_configuration(model, point) -> np.ndarray:
@@ -104,20 +103,21 @@ def run_task(
     base = layout.robot_base()
     dims = body_dimensions(50, "male")
     start = task.path.start if task.path is not None else task.hold_point
-    q0 = start_configuration(model, start)
-    cw = Coworker(dims, task.coworker_script, seed=seed, start=task.coworker_start)
-    scan_cfg = ScannerConfig.at_table_corner(layout)
     static = np.zeros((0, 7)) if task.static_obstacles is None else np.asarray(task.static_obstacles, float)
-    parts = (scanner_mjcf_part(scan_cfg),) + ((capsule_fixtures_part(static, base),) if len(static) else ())
-    twin = TwinRobot(model, layout, parts=parts, coworker=cw, q0=q0)
-    scanner, imus = LaserScanner(twin.mj, scan_cfg, seed=seed), ImuSet(twin.mj, seed=seed)
+    scan_cfg = ScannerConfig.at_table_corner(layout)
     laser_cfg = LaserConfig()
-    laser = LaserPipeline(
-        scanner.angles,
-        laser_cfg,
-        scanner_in_base=(scan_cfg.position[0] - base[0], scan_cfg.position[1] - base[1], scan_cfg.yaw),
-    )
-    laser.learn_background(_empty_cell_scans(model, layout, scan_cfg, seed))
+    with phase(console, f"{task.name}: building the cell and learning the laser background (20 scans)"):
+        q0 = start_configuration(model, start)
+        cw = Coworker(dims, task.coworker_script, seed=seed, start=task.coworker_start)
+        parts = (scanner_mjcf_part(scan_cfg),) + ((capsule_fixtures_part(static, base),) if len(static) else ())
+        twin = TwinRobot(model, layout, parts=parts, coworker=cw, q0=q0)
+        scanner, imus = LaserScanner(twin.mj, scan_cfg, seed=seed), ImuSet(twin.mj, seed=seed)
+        laser = LaserPipeline(
+            scanner.angles,
+            laser_cfg,
+            scanner_in_base=(scan_cfg.position[0] - base[0], scan_cfg.position[1] - base[1], scan_cfg.yaw),
+        )
+        laser.learn_background(_empty_cell_scans(model, layout, scan_cfg, seed))
     if task.make_controller is not None:
         ctrl = task.make_controller(model, twin.period, static)
     else:
@@ -134,17 +134,18 @@ def run_task(
     calib, est, pose, pending = [], None, None, None
     table, hvel = np.zeros((0, 7)), np.zeros((0, 2, 3))
     qd_cmd = np.zeros(model.n)
-    log = {
+    log: dict[str, list] = {
         k: []
         for k in ("t", "tcp", "goal", "d_true", "d_perceived", "r1", "r2", "fresh", "speed", "active", "d_fixture")
     }
     step_us = []
     held_stale = 0
-    renderer = _renderer(twin, console)
+    renderer = renderer_or_none(twin.mj, console, lookat=(0.6, 0.0, 1.2), distance=2.8, elevation=-20.0, azimuth=-100.0)
     frames = []
     wall0 = time.perf_counter()
-    with Progress(console=console, transient=True) as progress:
-        bar = progress.add_task(f"{task.name}: simulated seconds", total=task.duration)
+    # the first cycles with perception and control compile their kernels on a first run: say so until then
+    warming = True
+    with bar(console, f"{task.name} ({warm_up_text()})", task.duration) as progress:
         for k in range(steps):
             t = twin.time()
             if scanner.is_due(t):
@@ -183,6 +184,9 @@ def run_task(
                 c0 = time.perf_counter()
                 qd_cmd, info = ctrl.step(q, qd, goal, table, hvel, active=active, out=qd_cmd)
                 step_us.append(1e6 * (time.perf_counter() - c0))
+                if warming:
+                    progress.describe(task.name)
+                    warming = False
                 if sm is not None:
                     if task.goal_pauses:
                         sm.step(dt, info)
@@ -200,16 +204,17 @@ def run_task(
             if renderer is not None and k % max(1, steps // 6) == 0:
                 frames.append(renderer.snapshot(twin.data))
             if k % 1000 == 0:
-                progress.update(bar, completed=t)
+                progress.update(t)
     wall = time.perf_counter() - wall0
     if renderer is not None:
         renderer.close()
     metrics = _metrics(task, log, step_us, sm, held_stale, wall)
-    write_report(Path(out), task.title, metrics, _figures(task, log, frames), task.summary)
+    write_report(Path(out), task.title, metrics, _figures(task, log, frames), task.summary, console=console)
     console.print(
         f"{task.name}: min true distance {metrics['min_true_distance_m'] * 100:.1f} cm, contact "
-        f"{metrics['contact']}, task completed {metrics['task_completed']}, control step p50 "
-        f"{metrics['control_step_us_p50']:.0f} µs; report {Path(out) / 'report.html'}"
+        f"{metrics['contact']}, time below the SSM separation {metrics['ssm_violation_s']:.2f} s, task completed "
+        f"{metrics['task_completed']}, control step p50 {metrics['control_step_us_p50']:.0f} µs",
+        highlight=False,
     )
     return metrics
 
@@ -330,14 +335,6 @@ def _metrics(task, log, step_us, sm, held_stale, wall) -> dict:
         "simulated_s": float(t[-1]),
         "wall_time_s": wall,
     }
-
-
-def _renderer(twin, console):
-    try:
-        return CellRenderer(twin.mj, 480, 360, lookat=(0.6, 0.0, 1.2), distance=2.8, elevation=-20.0, azimuth=-100.0)
-    except (ModelError, TypeError) as exc:
-        console.print(f"[yellow]no offscreen rendering ({exc}); the report will have no snapshots[/yellow]")
-        return None
 
 
 def _figures(task, log, frames) -> list:

@@ -10,12 +10,15 @@ the twin.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from rich.console import Console
 
 from ... import kinematics, robots
 from ...control.handguide import (
@@ -31,6 +34,7 @@ from ...errors import JointLimitError
 from ...perception.accelerometer import calibrate_mounting, compensate_gravity
 from ...sim import PRECISION_SERVO, CellLayout, EefAccelerometer, ToolLoad, TwinRobot
 from ...sim.operator import SimulatedOperator
+from .._progress import Bar, bar, warm_up_text
 
 HANDLE = 0.12  # handle (TCP) beyond the media flange along z [m]
 TOOL = ToolLoad(1.2, (0.0, 0.0, -0.05), np.diag([4e-3, 4e-3, 2e-3]))  # handle + tool, COM 5 cm above the handle
@@ -131,8 +135,13 @@ def _contact_force(twin, robot_geoms, obstacle_geoms, buf) -> float:
     return total
 
 
-def run_trial(trial: Trial, progress=None, bar=None) -> dict:
-    """Simulate one trial; returns the per-cycle log as arrays."""
+def run_trial(trial: Trial, progress: Bar | None = None, name: str = "") -> dict:
+    """Simulate one trial; returns the per-cycle log as arrays.
+
+    ``progress`` (a :func:`~safecobot.apps._progress.bar` over the trial's ``max_time``) is advanced
+    every 0.5 s simulated and, once the first cycle has run (on a first run it compiles the
+    controller's kernels), described as ``name``.
+    """
     model = hand_model()
     op = SimulatedOperator(trial.strokes, seed=trial.seed)
     twin = TwinRobot(model, trial.layout, tool=TOOL, q0=trial.q0)
@@ -141,25 +150,22 @@ def run_trial(trial: Trial, progress=None, bar=None) -> dict:
     twin.data.time = 0.0
     twin.hooks = (op.apply,)
     tool = HandGuidingTool.at_flange(model, TOOL.mass, TOOL.com)
+    joint: JointAdmittanceHandGuiding | None = None
+    precise: PreciseHandGuiding | None = None
+    contact: ContactHandGuiding | None = None
     if trial.kind == "joint":
-        ctrl = JointAdmittanceHandGuiding(model, JointAdmittanceConfig(dt=twin.period))
+        joint = JointAdmittanceHandGuiding(model, JointAdmittanceConfig(dt=twin.period))
+        joint.reset(trial.q0)
     else:
-        guide = PreciseHandGuiding(model, tool, trial.precise_config)
-        ctrl = (
-            guide
-            if trial.kind == "precise"
-            else ContactHandGuiding(
-                guide,
-                ContactConfig(
-                    **{
-                        **trial.contact_config.__dict__,
-                        "modeled_payload_mass": TOOL.mass,
-                        "modeled_payload_com_tcp": TOOL.com,
-                    }
-                ),
+        precise = PreciseHandGuiding(model, tool, trial.precise_config)
+        if trial.kind == "contact":
+            config = dataclasses.replace(
+                trial.contact_config, modeled_payload_mass=TOOL.mass, modeled_payload_com_tcp=TOOL.com
             )
-        )
-    ctrl.reset(trial.q0)
+            contact = ContactHandGuiding(precise, config)
+            contact.reset(trial.q0)
+        else:
+            precise.reset(trial.q0)
     acc = EefAccelerometer(twin.mj, seed=trial.seed + 101)
     robot_geoms = {i for i in range(twin.mj.ngeom) if (twin.mj.geom(i).name or "").startswith("robot_")}
     obstacle_geoms = {i for i in range(twin.mj.ngeom) if (twin.mj.geom(i).name or "").startswith("obstacle_")}
@@ -185,7 +191,7 @@ def run_trial(trial: Trial, progress=None, bar=None) -> dict:
         "step_us",
         "refused",
     )
-    log = {k: [] for k in keys}
+    log: dict[str, list] = {k: [] for k in keys}
     steps = int(round(trial.max_time / twin.period))
     refused = 0
     for k in range(steps):
@@ -193,20 +199,23 @@ def run_trial(trial: Trial, progress=None, bar=None) -> dict:
         q = twin.joint_positions()
         w = twin.flange_wrench()
         info_f, alpha, warning, tau_c, qd_n = np.zeros(3), 1.0, False, np.zeros(model.n), np.zeros(model.n)
+        group = 0
         tau = None if trial.kind == "precise" else twin.external_torques()
+        hand = None
         c0 = time.perf_counter()  # the controller's cycle (the backend's sensor reads are not part of it)
-        if trial.kind == "joint":
-            q_cmd, _ = ctrl.step(q, tau, t=t, tau_time=t)
-        elif trial.kind == "precise":
-            q_cmd, info = ctrl.step(q, w, t=t, wrench_time=t)
+        if joint is not None:
+            q_cmd, _ = joint.step(q, tau, t=t, tau_time=t)
+            step_us = 1e6 * (time.perf_counter() - c0)
+        elif contact is not None:
+            q_cmd, cinfo = contact.step(q, w, tau, t=t, wrench_time=t, tau_time=t)
+            step_us = 1e6 * (time.perf_counter() - c0)
+            hand, tau_c, qd_n = cinfo.hand, cinfo.tau_c, cinfo.qd_n
         else:
-            q_cmd, cinfo = ctrl.step(q, w, tau, t=t, wrench_time=t, tau_time=t)
-        step_us = 1e6 * (time.perf_counter() - c0)
-        if trial.kind == "precise":
-            info_f, alpha, warning = info.f_b, info.alpha, info.limit_warning
-        elif trial.kind == "contact":
-            info = cinfo.hand
-            info_f, alpha, warning, tau_c, qd_n = info.f_b, info.alpha, info.limit_warning, cinfo.tau_c, cinfo.qd_n
+            assert precise is not None
+            q_cmd, hand = precise.step(q, w, t=t, wrench_time=t)
+            step_us = 1e6 * (time.perf_counter() - c0)
+        if hand is not None:
+            info_f, alpha, warning, group = hand.f_b, hand.alpha, hand.limit_warning, hand.group
         try:
             twin.command_joint_positions(q_cmd)
         except JointLimitError:
@@ -225,7 +234,7 @@ def run_trial(trial: Trial, progress=None, bar=None) -> dict:
         log["phase"].append(op.phase)
         log["f_op"].append(op.force.copy())
         log["f_meas"].append(info_f)
-        log["group"].append(0 if trial.kind == "joint" else info.group)
+        log["group"].append(group)
         log["alpha"].append(alpha)
         log["warning"].append(warning)
         log["tau_ext"].append(tau if tau is not None else np.zeros(model.n))
@@ -235,25 +244,26 @@ def run_trial(trial: Trial, progress=None, bar=None) -> dict:
         log["step_us"].append(step_us)
         log["refused"].append(refused)
         if progress is not None and k % 500 == 0:
-            progress.update(bar, advance=500 * twin.period)
+            progress.update(twin.time())
+            if k == 0 and name:
+                progress.describe(name)
         if op.done and op.phase == "done":
             break
-    out = {k: np.array(v) for k, v in log.items()}
+    out: dict[str, Any] = {k: np.array(v) for k, v in log.items()}
     out["kind"] = trial.kind
     out["strokes"] = trial.strokes
     out["model"] = model
     return out
 
 
-def run_trials(trials, console, name: str) -> list[dict]:
-    """Run the trials one after the other with a progress bar of simulated seconds."""
-    from rich.progress import Progress
-
+def run_trials(trials, console: Console, name: str) -> list[dict]:
+    """Run the trials one after the other, each with a progress bar of simulated seconds."""
     logs = []
-    with Progress(console=console, transient=True) as progress:
-        for tr in trials:
-            bar = progress.add_task(f"{name} ({tr.kind}): simulated seconds", total=tr.max_time)
-            logs.append(run_trial(tr, progress, bar))
+    for i, tr in enumerate(trials):
+        label = f"{name} ({tr.kind}, trial {i + 1}/{len(trials)})"
+        first = f"{label}: {warm_up_text()}" if i == 0 else label
+        with bar(console, first, tr.max_time) as progress:
+            logs.append(run_trial(tr, progress, label))
     return logs
 
 
@@ -278,7 +288,7 @@ def stroke_windows(log) -> list[tuple[int, np.ndarray]]:
 def stroke_metrics(log, calib_R) -> dict:
     """Per-stroke and overall figures of one trial."""
     tcp, R, t = log["tcp"], log["R"], log["t"]
-    per = []
+    per: list[dict[str, Any]] = []
     for k, mask in stroke_windows(log):
         d = np.asarray(log["strokes"][k].direction, float)
         d /= np.linalg.norm(d)

@@ -1,4 +1,4 @@
-"""ISO/TS 15066 speed and separation monitoring as a scenario metric (spec sensors-and-safety.md §4.2).
+"""ISO/TS 15066 speed and separation monitoring as a scenario metric (ISO/TS 15066:2016, 5.5.4).
 
 Protective separation distance, constant-speed form with a constant-deceleration stop:
 
@@ -31,7 +31,7 @@ class SsmParameters:
         C: how far a body part can reach into the protected zone before it is seen (0.1 m: the
         arms are tracked by IMUs, only the hand beyond the wrist is not).
     human_uncertainty_m : float
-        Z_d: the TiM's ±60 mm systematic + 3 x 20 mm statistical error (spec §4.2).
+        Z_d: the TiM5xx's ±60 mm systematic + 3 x 20 mm statistical error (its data sheet; docs/sensors-sim.md).
     robot_uncertainty_m : float
         Z_r.
     """

@@ -19,6 +19,9 @@ from ...control import TaskPath
 from ...sim import Box, CellLayout, LowerArm, Reach, Stand, Walk
 from ._avoidance_cell import CALIBRATION, AvoidanceTask, run_task
 
+#: What ``safecobot run assembly`` runs, in one line (``safecobot run --help``).
+SUMMARY = "thesis test 3: door-card clip insertion while the coworker places a sticker (make demo)"
+
 #: Start/end A, approach B, end of the clip path C, base frame [m].
 A, B, C = (0.35, 0.40, 0.45), (0.50, 0.15, 0.18), (0.50, -0.15, 0.18)
 DOOR_CARD = Box((0.55, -0.05, 1.01), (0.18, 0.38, 0.01), "door_card")

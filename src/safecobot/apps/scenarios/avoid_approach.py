@@ -16,6 +16,9 @@ from ... import kinematics, robots
 from ...sim import Stand, Walk
 from ._avoidance_cell import CALIBRATION, AvoidanceTask, run_task
 
+#: What ``safecobot run avoid-approach`` runs, in one line (``safecobot run --help``).
+SUMMARY = "thesis test 2: a person walks up to the robot at its home pose; the robot gives way"
+
 FAR, NEAR = (2.6, -1.5), (0.8, -0.3)  # world xy [m]: where the coworker starts and where he/she stops
 
 

@@ -17,6 +17,9 @@ from ...control import TaskPath
 from ...sim import Reach, Stand
 from ._avoidance_cell import CALIBRATION, AvoidanceTask, run_task
 
+#: What ``safecobot run avoid-arm`` runs, in one line (``safecobot run --help``).
+SUMMARY = "thesis test 1: the TCP's straight line bends around a forearm held across it"
+
 LINE = ((0.55, -0.5, 0.40), (0.55, 0.55, 0.40))  # base frame [m]
 SPEED = 0.26  # m/s, as in the thesis' test 1
 

@@ -17,6 +17,7 @@ from rich.console import Console
 
 from ...sim import Box, CellLayout
 from ...sim.operator import Stroke
+from .._progress import phase
 from ..report import write_report
 from ._handguide_cell import (
     SCENARIO_KEYS,
@@ -31,6 +32,9 @@ from ._handguide_cell import (
     start_configuration,
     stroke_metrics,
 )
+
+#: What ``safecobot run handguide-contact`` runs, in one line (``safecobot run --help``).
+SUMMARY = "hand-guiding while the upper arm slides along a box (null-space contact navigation)"
 
 START = (0.55, -0.20, 0.40)  # base frame [m]
 Q_HINT = np.deg2rad([-30.0, 30.0, 60.0, -80.0, -30.0, 70.0, 0.0])  # elbow turned to the -y side
@@ -50,7 +54,8 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     q0 = start_configuration(model, np.array(START), Q_HINT)
     max_time = 8.0 if duration is None else float(duration)
     stroke = (Stroke((0.0, 1.0, 0.0), STROKE, force=18.0),)
-    calib = calibrate_accelerometer(model, seed)
+    with phase(console, "calibrating the TCP accelerometer on the twin (Appendix C; compiles on a first run)"):
+        calib = calibrate_accelerometer(model, seed)
     cell = layout()
     trials = [Trial(k, stroke, q0, seed, layout=cell, max_time=max_time) for k in ("contact", "precise", "joint")]
     contact, blind, joint = run_trials(trials, console, "handguide-contact")
@@ -87,19 +92,27 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         ("Contact force with the box", _fig_contact([contact, blind, joint], labels)),
     ]
     summary = (
-        "A 250 mm stroke along base +y (thesis Fig. 4.24) by the simulated operator (seed %d); the upper arm meets "
-        "a fixed box. Contact torques are the twin's external joint torques minus the F/T wrench (eqs. 4.25-4.28); "
-        "the null-space velocity N K tau_c (eq. 4.29) enters Alg. 4.1 through its initial value (eq. 4.31)." % seed
+        f"A 250 mm stroke along base +y (thesis Fig. 4.24) by the simulated operator (seed {seed}); the upper arm "
+        "meets a fixed box. Contact torques are the twin's external joint torques minus the F/T wrench (eqs. "
+        "4.25-4.28); the null-space velocity N K tau_c (eq. 4.29) enters Alg. 4.1 through its initial value "
+        "(eq. 4.31)."
     )
     write_report(
-        Path(out), "Precision hand-guiding with null-space contact navigation (thesis sec. 4.2)", metrics, figs, summary
+        Path(out),
+        "Precision hand-guiding with null-space contact navigation (thesis sec. 4.2)",
+        metrics,
+        figs,
+        summary,
+        console=console,
     )
     console.print(
         f"handguide-contact: off-axis deviation {metrics['offaxis_deviation_max_mm']:.3f} mm over "
-        f"{metrics['travel_mm']:.0f} mm, contact force max {metrics['contact_force_max_n']:.1f} N, joint-limit violations "
-        f"{metrics['joint_limit_violations']}; without null space {metrics['without_nullspace_contact_force_max_n']:.0f} N "
-        f"and {metrics['without_nullspace_travel_mm']:.0f} mm; cycle p50 {metrics['cycle_us_p50']:.0f} µs; "
-        f"report {Path(out) / 'report.html'}"
+        f"{metrics['travel_mm']:.0f} mm, contact force max {metrics['contact_force_max_n']:.1f} N, joint-limit "
+        f"violations {metrics['joint_limit_violations']}; without null space "
+        f"{metrics['without_nullspace_contact_force_max_n']:.0f} N and "
+        f"{metrics['without_nullspace_travel_mm']:.0f} mm; "
+        f"cycle p50 {metrics['cycle_us_p50']:.0f} µs",
+        highlight=False,
     )
     return metrics
 

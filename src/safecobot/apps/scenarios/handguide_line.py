@@ -16,6 +16,7 @@ import numpy as np
 from rich.console import Console
 
 from ...sim.operator import Stroke
+from .._progress import phase
 from ..report import write_report
 from ._handguide_cell import (
     SCENARIO_KEYS,
@@ -32,6 +33,9 @@ from ._handguide_cell import (
     stroke_metrics,
 )
 
+#: What ``safecobot run handguide-line`` runs, in one line (``safecobot run --help``).
+SUMMARY = "precision hand-guiding: three 200 mm strokes against a joint-level baseline"
+
 START = (0.40, -0.10, 0.45)  # base frame [m]; strokes +x, +y, -z of 200 mm from here
 STROKE = 0.2
 
@@ -45,7 +49,8 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     model = hand_model()
     q0 = start_configuration(model, np.array(START))
     max_time = 30.0 if duration is None else float(duration)
-    calib = calibrate_accelerometer(model, seed)
+    with phase(console, "calibrating the TCP accelerometer on the twin (Appendix C; compiles on a first run)"):
+        calib = calibrate_accelerometer(model, seed)
     trials = [
         Trial("precise", strokes(), q0, seed, max_time=max_time),
         Trial("joint", strokes(), q0, seed, max_time=max_time),
@@ -91,19 +96,22 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         ("EEF vibration after gravity compensation (Fig. 4.21)", fig_vibration([precise, joint], labels, calib)),
     ]
     summary = (
-        "Three 200 mm strokes (base +x, +y, -z) by a simulated operator (seed %d: misaligned push, slow wander, "
-        "8-12 Hz tremor, visual correction) with the precision hand-guiding of sec. 4.1 and, under the same "
-        "force profile, a joint-level admittance baseline. Deviations are ground truth of the twin (TCP from "
-        "the measured joints); the 'push' figures are the thesis' measure (deviation from the mean while the "
-        "push is steady), the others span each stroke from rest to rest." % seed
+        f"Three 200 mm strokes (base +x, +y, -z) by a simulated operator (seed {seed}: misaligned push, slow "
+        "wander, 8-12 Hz tremor, visual correction) with the precision hand-guiding of sec. 4.1 and, under the "
+        "same force profile, a joint-level admittance baseline. Deviations are ground truth of the twin (TCP "
+        "from the measured joints); the 'push' figures are the thesis' measure (deviation from the mean while "
+        "the push is steady), the others span each stroke from rest to rest."
     )
-    write_report(Path(out), "Precision hand-guiding on a line (thesis tests 2-3)", metrics, figs, summary)
+    write_report(
+        Path(out), "Precision hand-guiding on a line (thesis tests 2-3)", metrics, figs, summary, console=console
+    )
     console.print(
         f"handguide-line: off-axis deviation precise {metrics['offaxis_deviation_max_mm']:.3f} mm "
         f"(steady push {metrics['offaxis_deviation_push_max_mm']:.3f} mm), baseline "
-        f"{metrics['baseline_offaxis_deviation_max_mm']:.1f} mm; orientation drift {metrics['orientation_drift_max_deg']:.3f} "
-        f"vs {metrics['baseline_orientation_drift_max_deg']:.1f} deg; vibration {metrics['vibration_max_mps2']:.2f} vs "
-        f"{metrics['baseline_vibration_max_mps2']:.2f} m/s^2; cycle p50 {metrics['cycle_us_p50']:.0f} µs; "
-        f"report {Path(out) / 'report.html'}"
+        f"{metrics['baseline_offaxis_deviation_max_mm']:.1f} mm; orientation drift "
+        f"{metrics['orientation_drift_max_deg']:.3f} vs {metrics['baseline_orientation_drift_max_deg']:.1f} deg; "
+        f"vibration {metrics['vibration_max_mps2']:.2f} vs {metrics['baseline_vibration_max_mps2']:.2f} m/s^2; "
+        f"cycle p50 {metrics['cycle_us_p50']:.0f} µs",
+        highlight=False,
     )
     return metrics

@@ -23,10 +23,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 from rich.console import Console
-from rich.progress import Progress
 
 from ... import robots
-from ...errors import ModelError
 from ...perception import body_dimensions
 from ...perception.fusion import FusionConfig, HumanPoseEstimator, laser_filter_delay
 from ...perception.imu_calibration import calibrate_imus, calibration_pose_orientations
@@ -34,7 +32,6 @@ from ...perception.laser import LaserConfig, LaserPipeline
 from ...sim import (
     Box,
     CellLayout,
-    CellRenderer,
     Coworker,
     HoldForearmOut,
     ImuSet,
@@ -47,7 +44,12 @@ from ...sim import (
     Walk,
     scanner_mjcf_part,
 )
+from .._progress import bar, phase, warm_up
 from ..report import write_report
+from ._snapshots import renderer_or_none
+
+#: What ``safecobot run human-pose`` runs, in one line (``safecobot run --help``).
+SUMMARY = "the coworker's pose from the laser scanner and five IMUs among furniture, against ground truth"
 
 START = (1.5, 1.0, math.pi)  # the marked calibration spot and heading (world frame)
 OUTAGE = (14.0, 14.5)  # scanner connection lost [s]
@@ -91,24 +93,25 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     cw = Coworker(dims, coworker_script(), seed=seed, start=START)
     duration = cw.duration if duration is None else min(float(duration), cw.duration)
 
-    # Commissioning: the empty cell's scans give the background (furniture, table).
-    empty = TwinRobot(model, layout, parts=(scanner_mjcf_part(scan_cfg),), q0=robots.HOME)
-    empty_scanner = LaserScanner(empty.mj, scan_cfg, seed=seed + 100)
-    background = np.array([empty_scanner.scan(empty.data).ranges for _ in range(30)])
-
-    twin = TwinRobot(model, layout, parts=(scanner_mjcf_part(scan_cfg),), coworker=cw, q0=robots.HOME)
-    twin.command_joint_positions(robots.HOME)
-    scanner = LaserScanner(twin.mj, scan_cfg, seed=seed)
-    imus = ImuSet(twin.mj, seed=seed)
-    scanner_in_base = (scan_cfg.position[0] - base[0], scan_cfg.position[1] - base[1], scan_cfg.yaw)
-    laser_cfg = LaserConfig()
-    pipeline = LaserPipeline(scanner.angles, laser_cfg, scanner_in_base=scanner_in_base)
-    pipeline.learn_background(background)
-    warm = LaserPipeline(scanner.angles, laser_cfg, scanner_in_base=scanner_in_base)  # compile/load the kernels
-    warm.learn_background(background)
-    for k in range(6):  # scans with the coworker in them, so that every path of the tracker has run once
-        warm.process(scanner.scan(twin.data).ranges, k / scan_cfg.rate)
-    scanner.reset(seed=seed)
+    with phase(console, "building the cell and learning the background (30 scans of the empty cell)"):
+        # Commissioning: the empty cell's scans give the background (furniture, table).
+        empty = TwinRobot(model, layout, parts=(scanner_mjcf_part(scan_cfg),), q0=robots.HOME)
+        empty_scanner = LaserScanner(empty.mj, scan_cfg, seed=seed + 100)
+        background = np.array([empty_scanner.scan(empty.data).ranges for _ in range(30)])
+        twin = TwinRobot(model, layout, parts=(scanner_mjcf_part(scan_cfg),), coworker=cw, q0=robots.HOME)
+        twin.command_joint_positions(robots.HOME)
+        scanner = LaserScanner(twin.mj, scan_cfg, seed=seed)
+        imus = ImuSet(twin.mj, seed=seed)
+        scanner_in_base = (scan_cfg.position[0] - base[0], scan_cfg.position[1] - base[1], scan_cfg.yaw)
+        laser_cfg = LaserConfig()
+        pipeline = LaserPipeline(scanner.angles, laser_cfg, scanner_in_base=scanner_in_base)
+        pipeline.learn_background(background)
+    with warm_up(console):
+        warm = LaserPipeline(scanner.angles, laser_cfg, scanner_in_base=scanner_in_base)  # compile/load the kernels
+        warm.learn_background(background)
+        for k in range(6):  # scans with the coworker in them, so that every path of the tracker has run once
+            warm.process(scanner.scan(twin.data).ranges, k / scan_cfg.rate)
+        scanner.reset(seed=seed)
 
     dt = twin.period
     steps = int(round(duration / dt))
@@ -118,17 +121,12 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     rows = []  # per 10 ms: t, truth/estimate errors and flags
     scans = []  # per scan: t, distance to scanner, torso error, detected, false positives, µs
     path_true, path_est = [], []
-    try:
-        renderer = CellRenderer(twin.mj, 480, 360, lookat=(1.5, 1.2, 0.6), distance=5.5, elevation=-40.0, azimuth=200.0)
-    except (ModelError, TypeError) as exc:
-        console.print(f"[yellow]no offscreen rendering ({exc}); the report will have no snapshot[/yellow]")
-        renderer = None
+    renderer = renderer_or_none(twin.mj, console, lookat=(1.5, 1.2, 0.6), distance=5.5, elevation=-40.0, azimuth=200.0)
     snapshot = None
     pending = None  # a laser result that arrived before the IMUs were calibrated
     c = 0
     wall0 = time.perf_counter()
-    with Progress(console=console, transient=True) as progress:
-        task = progress.add_task("human pose: simulated seconds", total=duration)
+    with bar(console, "human-pose", duration) as progress:
         while c < steps:
             nxt = min(steps, (c // TICK + 1) * TICK, c + scanner.cycles_until_due(twin.data.time, dt))
             twin.step(nxt - c)
@@ -171,7 +169,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
             if renderer is not None and snapshot is None and t >= 9.0:
                 snapshot = renderer.snapshot(twin.data)
             if c % 1000 < TICK and c % TICK == 0:
-                progress.update(task, completed=t)
+                progress.update(t)
     wall = time.perf_counter() - wall0
     if renderer is not None:
         renderer.close()
@@ -186,19 +184,21 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         "scanner among furniture, reaches and holds a forearm out; perception sees only scans and IMU "
         "readings, the metrics compare with the twin's ground truth. The scanner drops out for 0.5 s "
         f"at t = {OUTAGE[0]:g} s.",
+        console=console,
     )
     console.print(
         f"human-pose: torso RMS {metrics['torso_rms_m']['all'] * 100:.1f} cm, limbs RMS "
         f"{metrics['limb_end_point_rms_m'] * 100:.1f} cm, detection {metrics['detection_rate'] * 100:.1f} %, "
         f"{metrics['false_positives_per_scan']:.3f} false positives/scan, scan p50 "
-        f"{metrics['scan_processing_us_p50']:.0f} µs; report {Path(out) / 'report.html'}"
+        f"{metrics['scan_processing_us_p50']:.0f} µs",
+        highlight=False,
     )
     return metrics
 
 
 def _score_scan(det, cw: Coworker, t_pose: float, base, scan_cfg, us: float) -> tuple:
     """(t, true distance from the scanner, torso error or nan, detected, false positives, µs)."""
-    s, e, _ = cw.capsules(t_pose)
+    s, _, _ = cw.capsules(t_pose)
     truth = s[0, :2] - base[:2]
     dist = float(np.linalg.norm(s[0, :2] - np.asarray(scan_cfg.position[:2])))
     errs = [float(np.linalg.norm(np.asarray(p.torso_xy) - truth)) for p in det.people]
@@ -230,7 +230,7 @@ def _rms(x) -> float:
 
 def _metrics(rows: np.ndarray, scans: list, duration: float, wall: float, seed: int) -> dict:
     sc = np.array(scans, dtype=float)
-    t, dist, err, det, fp, us = sc.T
+    _, dist, err, det, fp, us = sc.T
     bands = {"1-2 m": (1.0, 2.0), "2-3 m": (2.0, 3.0), "all": (0.0, 9.0)}
     torso = {k: _rms(err[(dist >= lo) & (dist < hi)]) for k, (lo, hi) in bands.items()}
     in_outage = (rows[:, 0] >= OUTAGE[0] + 0.25) & (rows[:, 0] < OUTAGE[1])

@@ -18,15 +18,18 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 from rich.console import Console
-from rich.progress import Progress
 
 from ... import geometry, kinematics, robots
-from ...errors import ModelError
-from ...sim import CellRenderer, Recorder, TwinRobot
+from ...sim import Recorder, TwinRobot
 from ...sim.coworker import Coworker, table_laps
 from ...sim.imus import EefAccelerometer, ImuSet
 from ...sim.scanner import LaserScanner, ScannerConfig, scanner_mjcf_part
+from .._progress import bar, phase, warm_up
 from ..report import write_report
+from ._snapshots import renderer_or_none
+
+#: What ``safecobot run idle-cell`` runs, in one line (``safecobot run --help``).
+SUMMARY = "the robot holds its pose while the coworker walks laps: twin speed, sensor rates, distance"
 
 DEFAULT_DURATION = 30.0
 DISTANCE_EVERY = 10  # cycles: 100 Hz distance and joint logging
@@ -38,11 +41,13 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     model = robots.iiwa14("media_flange_electric")
     coworker = Coworker(script=table_laps(duration), seed=seed)
     scan_cfg = ScannerConfig()
-    _warm_up(model, coworker, scan_cfg)
-    twin = TwinRobot(model, parts=(scanner_mjcf_part(scan_cfg),), coworker=coworker, q0=robots.HOME)
-    scanner = LaserScanner(twin.mj, scan_cfg, seed=seed)
-    imus = ImuSet(twin.mj, seed=seed)
-    accel = EefAccelerometer(twin.mj, seed=seed)  # 1 kHz, from the twin's per-cycle sensor log
+    with warm_up(console):
+        _warm_up(model, coworker, scan_cfg)
+    with phase(console, "building the cell (twin, laser scanner, IMUs, accelerometer)"):
+        twin = TwinRobot(model, parts=(scanner_mjcf_part(scan_cfg),), coworker=coworker, q0=robots.HOME)
+        scanner = LaserScanner(twin.mj, scan_cfg, seed=seed)
+        imus = ImuSet(twin.mj, seed=seed)
+        accel = EefAccelerometer(twin.mj, seed=seed)  # 1 kHz, from the twin's per-cycle sensor log
     base = np.concatenate([twin.layout.robot_base()] * 2 + [[0.0]])  # shifts a capsule row to the world frame
     query = geometry.PairwiseQuery(len(model.capsules), len(coworker.radius))
     twin.command_joint_positions(robots.HOME)  # hold the pose: the target persists
@@ -58,17 +63,12 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     late_chunks = 0
     worst = 0.0
     n_scans = n_imu = n_joint = 0
-    try:
-        renderer = CellRenderer(twin.mj, 480, 360, lookat=(0.0, 0.0, 0.9), distance=4.5, elevation=-35.0)
-    except ModelError as exc:  # no OpenGL here: run and report without pictures of the cell
-        console.print(f"[yellow]no offscreen rendering ({exc}); the report will have no snapshots[/yellow]")
-        renderer = None
+    renderer = renderer_or_none(twin.mj, console, lookat=(0.0, 0.0, 0.9), distance=4.5, elevation=-35.0)
     snap_every = max(1, steps // 8)
     render_s = 0.0
     c = 0  # cycles done
     wall0 = time.perf_counter()
-    with Progress(console=console, transient=True) as progress:
-        task = progress.add_task("idle cell: simulated seconds", total=duration)
+    with bar(console, "idle-cell", duration) as progress:
         while c < steps:
             # run to the next cycle at which a sensor samples: the 100 Hz grid or the scanner
             nxt = min(
@@ -99,7 +99,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
                 renderer.add_frame(twin.data)
                 render_s += time.perf_counter() - r0
             if c % 1000 < n:
-                progress.update(task, completed=t)
+                progress.update(t)
     ta, acc, acc_true = accel.read_log(dt * np.arange(1, steps + 1), log)  # the 1 kHz accelerometer, in one go
     wall = time.perf_counter() - wall0 - render_s
     # Ground-truth metrics after the run: the coworker's pose is a function of time, the joints are recorded.
@@ -109,57 +109,59 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         res, start, end = _robot_human_distance(query, model, joints[i], base, coworker, joint_t[i])
         dist[i], torso[i] = res.distance, 0.5 * (start[0, :2] + end[0, :2])
     metrics_s = time.perf_counter() - m0
-    rec = Recorder()
-    rec.record_block("joints", joint_t[:n_joint], joints[:n_joint])
-    rec.record_block("distance", joint_t[:n_joint], dist)
-    rec.record_block("human/torso_xy", joint_t[:n_joint], torso)
-    rec.record_block("scan/ranges", scan_t[:n_scans], scan_r[:n_scans])
-    rec.record_block("scan/true_ranges", scan_t[:n_scans], scan_true[:n_scans])
-    rec.record_block("imu/quat_wxyz", imu_t[:n_imu], imu_q[:n_imu])
-    rec.record_block("imu/true_quat_wxyz", imu_t[:n_imu], imu_true[:n_imu])
-    rec.record_block("tcp_acc", ta, acc)
-    rec.record_block("tcp_acc_true", ta, acc_true)
-    rec.event(twin.time(), "end", steps=steps)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    rec.save(out / "recording.npz")
-    snapshot = None
-    if renderer is not None:
-        renderer.add_frame(twin.data)
-        renderer.save_gif(out / "cell.gif", fps=4)
-        snapshot = renderer.frames[len(renderer.frames) // 2]
-        renderer.close()
+    with phase(console, "writing the recording, the animation and the report"):
+        rec = Recorder()
+        rec.record_block("joints", joint_t[:n_joint], joints[:n_joint])
+        rec.record_block("distance", joint_t[:n_joint], dist)
+        rec.record_block("human/torso_xy", joint_t[:n_joint], torso)
+        rec.record_block("scan/ranges", scan_t[:n_scans], scan_r[:n_scans])
+        rec.record_block("scan/true_ranges", scan_t[:n_scans], scan_true[:n_scans])
+        rec.record_block("imu/quat_wxyz", imu_t[:n_imu], imu_q[:n_imu])
+        rec.record_block("imu/true_quat_wxyz", imu_t[:n_imu], imu_true[:n_imu])
+        rec.record_block("tcp_acc", ta, acc)
+        rec.record_block("tcp_acc_true", ta, acc_true)
+        rec.event(twin.time(), "end", steps=steps)
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        rec.save(out / "recording.npz")
+        snapshot = None
+        if renderer is not None:
+            renderer.add_frame(twin.data)
+            renderer.save_gif(out / "cell.gif", fps=4)
+            snapshot = renderer.frames[len(renderer.frames) // 2]
+            renderer.close()
 
-    q_err = np.abs(joints[:n_joint] - robots.HOME).max()
-    metrics = {
-        "real_time_factor": duration / wall,
-        "missed_deadlines": late_chunks,
-        "steps": steps,
-        "wall_time_s": wall,
-        "render_time_s": render_s,
-        "metrics_time_s": metrics_s,
-        "worst_cycle_s": worst,
-        "tcp_acc_samples": int(rec.series("tcp_acc").t.size),
-        "simulated_s": twin.time(),
-        "scans": n_scans,
-        "imu_samples": n_imu,
-        "min_robot_human_distance_m": float(dist.min()),
-        "max_joint_deviation_rad": float(q_err),
-        "seed": seed,
-    }
-    figures = _figures(rec, scanner, snapshot, coworker)
-    write_report(
-        out,
-        "Idle cell: coworker walking around the holding robot",
-        metrics,
-        figures,
-        f"The iiwa 14 holds its home pose while the coworker walks laps around the table for {duration:g} s; "
-        "the twin steps at 1 kHz with the laser scanner at 15 Hz, five IMUs at 100 Hz and the "
-        "robot-human capsule distance at 100 Hz. Recording: recording.npz; animation: cell.gif.",
-    )
+        q_err = np.abs(joints[:n_joint] - robots.HOME).max()
+        metrics = {
+            "real_time_factor": duration / wall,
+            "missed_deadlines": late_chunks,
+            "steps": steps,
+            "wall_time_s": wall,
+            "render_time_s": render_s,
+            "metrics_time_s": metrics_s,
+            "worst_cycle_s": worst,
+            "tcp_acc_samples": int(rec.series("tcp_acc").t.size),
+            "simulated_s": twin.time(),
+            "scans": n_scans,
+            "imu_samples": n_imu,
+            "min_robot_human_distance_m": float(dist.min()),
+            "max_joint_deviation_rad": float(q_err),
+            "seed": seed,
+        }
+        figures = _figures(rec, scanner, snapshot, coworker)
+        write_report(
+            out,
+            "Idle cell: coworker walking around the holding robot",
+            metrics,
+            figures,
+            f"The iiwa 14 holds its home pose while the coworker walks laps around the table for {duration:g} s; "
+            "the twin steps at 1 kHz with the laser scanner at 15 Hz, five IMUs at 100 Hz and the "
+            "robot-human capsule distance at 100 Hz. Recording: recording.npz; animation: cell.gif.",
+        )
     console.print(
         f"idle-cell: {metrics['real_time_factor']:.1f}x real time, {late_chunks} missed deadlines, "
-        f"min distance {metrics['min_robot_human_distance_m']:.3f} m; report {out / 'report.html'}"
+        f"min distance {metrics['min_robot_human_distance_m']:.3f} m",
+        highlight=False,
     )
     return metrics
 
@@ -190,7 +192,7 @@ def _robot_human_distance(query, model, q, base, coworker: Coworker, t: float):
     return query.run(), b[:, 0:3], b[:, 3:6]
 
 
-def _figures(rec: Recorder, scanner: LaserScanner, snapshot: np.ndarray, coworker: Coworker) -> list:
+def _figures(rec: Recorder, scanner: LaserScanner, snapshot: np.ndarray | None, coworker: Coworker) -> list:
     dist = rec.series("distance")
     torso = rec.series("human/torso_xy")
     scans = rec.series("scan/ranges")

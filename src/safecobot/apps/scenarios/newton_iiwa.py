@@ -23,6 +23,9 @@ from ...control.newton import NewtonAvoidanceController, SpatialParams
 from ...sim import LowerArm, Reach, Stand
 from ._avoidance_cell import CALIBRATION, AvoidanceTask, run_task
 
+#: What ``safecobot run newton-iiwa`` runs, in one line (``safecobot run --help``).
+SUMMARY = "Newton-method avoidance on the iiwa: a post beside the path and a forearm across it"
+
 A, B = (0.55, -0.45, 0.35), (0.55, 0.45, 0.35)  # line ends, base frame [m]
 SPEED = 0.15  # m/s along the line
 #: The post: a vertical capsule 15 cm beside the line (base frame): the straight path's forearm would hit it.
@@ -64,8 +67,8 @@ def task(duration: float | None = None, human_speed: float | None = None) -> Avo
         title="Newton-method avoidance on the iiwa: a post beside the path and a forearm across it",
         summary=f"TCP along base y and back at {SPEED} m/s; a fixed post (radius 4 cm) stands beside the line, "
         f"where the forearm would hit it, and the coworker holds the left forearm across its far half for "
-        f"{HOLD:g} s, then lowers it. Controller: damped Newton step (3.37) on the potential field (3.36, 3.40, 3.41) with the "
-        "Hessian (3.38), the coworker seen through the laser scanner and five IMUs only.",
+        f"{HOLD:g} s, then lowers it. Controller: damped Newton step (3.37) on the potential field (3.36, 3.40, "
+        "3.41) with the Hessian (3.38), the coworker seen through the laser scanner and five IMUs only.",
         path=TaskPath.from_points((A, B, A), speed=SPEED, avoidance=[True, True]),
         hold_point=None,
         coworker_script=script,

@@ -21,6 +21,7 @@ step is not held small by the repulsion and the comparison is far closer (docs/n
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -35,8 +36,12 @@ from ...control.newton import (
     planar_world,
 )
 from ...control.newton import run as run_method
-from ...errors import InputShapeError
+from ...errors import ConfigurationError
+from .._progress import bar
 from ..report import write_report
+
+#: What ``safecobot run newton-planar`` runs, in one line (``safecobot run --help``).
+SUMMARY = "damped Newton against gradient descent, 15-DoF planar arm among 10 circles (no twin)"
 
 #: Scenes of the planar test: circles placed beside the straight start configuration (see
 #: :func:`safecobot.control.newton.planar_world`): "cluttered-start" starts with two of the ten
@@ -65,11 +70,19 @@ def newton_iteration_us(world, params: PotentialParams, repeats: int = 7, calls:
     return best * 1e6
 
 
-def test2(world, params: PotentialParams, gd_cap: int = GD_CAP, record: bool = True) -> dict:
+def test2(
+    world,
+    params: PotentialParams,
+    gd_cap: int = GD_CAP,
+    record: bool = True,
+    on_method: Callable[[str], None] | None = None,
+) -> dict:
     """Largest safe step and the run with it for each of newton, gd, momentum (run again with its
-    joint path recorded, for the figures, if ``record``)."""
+    joint path recorded, for the figures, if ``record``); ``on_method(name)`` is called before each."""
     res = {}
     for method, a0, cap in (("newton", 0.05, NEWTON_CAP), ("gd", 1e-4, gd_cap), ("momentum", 1e-5, gd_cap)):
+        if on_method is not None:
+            on_method(method)
         alpha, r, runs = largest_safe_step(world, method, params, alpha0=a0, alpha_max=1.0, tol=TOL, max_iter=cap)
         rec = (
             run_method(world, method, alpha, params, tol=TOL, max_iter=cap, record=True) if alpha > 0 and record else r
@@ -122,14 +135,27 @@ def run(
     scene: str = DEFAULT_SCENE,
 ) -> dict:
     if scene not in SCENES:
-        raise InputShapeError(f"unknown scene {scene!r}; choose one of {', '.join(SCENES)}")
+        raise ConfigurationError(f"--scene: unknown scene {scene!r}; choose one of {', '.join(SCENES)}")
     console = console or Console()
     t0 = time.perf_counter()
     params = PotentialParams()
     world = planar_world(seed, start_obstacles=SCENES[scene])
-    t2 = test2(world, params, gd_cap)
-    t1 = test1(world, params)
-    us = newton_iteration_us(world, params)
+    names = {"newton": "damped Newton", "gd": "gradient descent (up to 250,000 iterations)", "momentum": "momentum"}
+    done = 0  # steps finished
+    with bar(console, "newton-planar", 5, "steps") as progress:
+
+        def step(text: str) -> None:  # the next of the five steps begins
+            nonlocal done
+            progress.update(done)
+            progress.describe(f"newton-planar: {text}")
+            done += 1
+
+        t2 = test2(world, params, gd_cap, on_method=lambda m: step(f"test 2: {names[m]}, largest safe step"))
+        step("test 1: normalised Newton and gradient directions")
+        t1 = test1(world, params)
+        step("timing one Newton iteration")
+        us = newton_iteration_us(world, params)
+        progress.update(done)
     runs = [v["run"] for v in t2.values()] + [t1[m]["run"] for m in ("newton_unit", "gd_unit")]
     penetration = any(r.status in ("unsafe", "non-finite") or r.min_clearance <= 0.0 for r in runs)
     it = {m: t2[m]["run"].iterations for m in t2}
@@ -191,11 +217,13 @@ def run(
         "Thesis sec. 3.4.3: Test 1 (normalised Newton vs gradient directions, same step) and Test 2 "
         "(iterations to 2 cm for damped Newton, fixed-step gradient descent and momentum), each method "
         "with the largest step that never passes into or through an obstacle, found by bisection.",
+        console=console,
     )
     console.print(
         f"newton-planar {scene} seed {seed}: iterations newton {it['newton']} ({metrics['status_newton']}), "
         f"gd {it['gd']} ({metrics['status_gd']}), momentum {it['momentum']} ({metrics['status_momentum']}); "
-        f"one Newton iteration {us:.1f} µs; penetration {penetration}; report {Path(out) / 'report.html'}"
+        f"one Newton iteration {us:.1f} µs; penetration {penetration}",
+        highlight=False,
     )
     return metrics
 

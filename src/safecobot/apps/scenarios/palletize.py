@@ -1,4 +1,4 @@
-"""``safecobot run palletize``: minimum-time palletising with the payload changing on the fly (thesis sec. 5.2.5, Fig. 5.7).
+"""``safecobot run palletize``: minimum-time palletising, the payload changing on the fly (thesis sec. 5.2.5, Fig. 5.7).
 
 The iiwa 14 picks boxes from a conveyor station and stacks them on a pallet. Each box carries a
 label (the thesis' bar-code sticker) with its mass, centre of mass and inertia; the label is read at
@@ -28,12 +28,15 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 from rich.console import Console
-from rich.progress import Progress
 
 from ... import kinematics, planning, robots
-from ...errors import InputShapeError
+from ...errors import InputShapeError, InputValueError
 from ...sim import CellLayout, ToolLoad, TwinRobot
+from .._progress import bar, warm_up
 from ..report import write_report
+
+#: What ``safecobot run palletize`` runs, in one line (``safecobot run --help``).
+SUMMARY = "minimum-time palletising with the payload changing on the fly (re-planned per box)"
 
 #: Fraction of ``tau_max`` the planner may use (the rest is left to the servo's tracking).
 TORQUE_FRACTION = 0.6
@@ -79,7 +82,7 @@ def parse_label(text: str) -> BoxLabel:
         com = np.array([float(v) for v in fields["COM"].split(",")])
         ixx, iyy, izz, ixy, ixz, iyz = (float(v) for v in fields["I"].split(","))
     except (KeyError, ValueError) as exc:
-        raise InputShapeError(f"box label {text!r} is not 'ID=..;M=..;COM=x,y,z;I=6 values': {exc}") from None
+        raise InputValueError(f"box label {text!r} is not 'ID=..;M=..;COM=x,y,z;I=6 values': {exc}") from None
     if com.shape != (3,):
         raise InputShapeError(f"box label COM must have 3 values, got {com.size}")
     inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
@@ -182,17 +185,18 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     dt = layout.timestep
     n_boxes = N_BOXES if duration is None else max(1, min(N_BOXES, int(duration // 8.0)))
     labels = make_labels(seed, n_boxes)
-    # warm-up: compile (or load from cache) the planner's kernels outside the timed re-plans
-    warm = planning.JointPath(np.stack([robots.HOME, robots.HOME + 0.1]))
-    planning.time_optimal(model, warm, planning.Limits.for_model(model, QDD_MAX), points=10)
-    q = _ik(model, PICK, robots.HOME)
-    log = {"t": [], "cmd": [], "q": [], "qd": [], "tau": []}
-    legs, replan_s, all_plans = [], [], []
+    with warm_up(console):  # compile (or load from cache) the planner's kernels outside the timed re-plans
+        warm = planning.JointPath(np.stack([robots.HOME, robots.HOME + 0.1]))
+        planning.time_optimal(model, warm, planning.Limits.for_model(model, QDD_MAX), points=10)
+        q = _ik(model, PICK, robots.HOME)
+    log: dict[str, list] = {"t": [], "cmd": [], "q": [], "qd": [], "tau": []}
+    legs: list[dict] = []
+    replan_s: list[float] = []
+    all_plans: list[tuple] = []
     settle_err = 0.0
     blind_ratio = 0.0
     wall0 = time.perf_counter()
-    with Progress(console=console, transient=True) as progress:
-        task = progress.add_task("palletize: legs", total=2 * n_boxes)
+    with bar(console, "palletize: plan and run each leg", 2 * n_boxes, "legs") as progress:
         for k, text in enumerate(labels):
             box = parse_label(text)  # "scan" the label at the pick station
             slot = SLOTS[k % len(SLOTS)]
@@ -216,7 +220,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
                         "replan_ms": [1e3 * r for r in rs],
                     }
                 )
-                progress.advance(task)
+                progress.advance()
     wall = time.perf_counter() - wall0
     t = np.concatenate(log["t"])
     cmd, qm, qdm, tau = (np.array(log[k]) for k in ("cmd", "q", "qd", "tau"))
@@ -264,11 +268,12 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         f"{VELOCITY_FRACTION:g} qd_max, the acceleration limits {QDD_MAX.tolist()} rad/s^2 and "
         f"{TORQUE_FRACTION:g} tau_max, and executed by the twin's 1 kHz joint position servos "
         "(one twin per leg: the tool load is compiled into the MuJoCo model).",
+        console=console,
     )
     console.print(
         f"palletize: cycle {metrics['cycle_time_s']:.2f} s for {n_boxes} boxes, max torque ratio "
-        f"{metrics['max_torque_ratio']:.3f}, re-plan p50 {metrics['replan_ms_p50']:.2f} ms; "
-        f"report {out / 'report.html'}"
+        f"{metrics['max_torque_ratio']:.3f}, re-plan p50 {metrics['replan_ms_p50']:.2f} ms",
+        highlight=False,
     )
     return metrics
 
