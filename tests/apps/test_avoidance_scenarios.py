@@ -1,10 +1,13 @@
-"""Thesis tests 1-3 on the twin, closed loop through perception: no contact, task done, issue-6 metrics."""
+"""Thesis tests 1-3 on the twin, closed loop through perception: no contact, task done, every metric explained."""
 
 import json
 
 import pytest
 
+from safecobot.apps.report import unexplained
 from safecobot.apps.scenarios import assembly, avoid_approach, avoid_arm
+
+pytestmark = pytest.mark.slow  # whole scenarios on the twin
 
 KEYS = (
     "min_true_distance_m",
@@ -28,6 +31,7 @@ KEYS = (
 def test_no_contact_and_the_task_completes(module, seed, speed, tmp_path):
     m = module.run(tmp_path, seed=seed, human_speed=speed)
     saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert unexplained(saved) == []
     assert all(k in saved for k in KEYS)
     assert not m["contact"] and m["min_true_distance_m"] > 0.03
     assert m["task_completed"]

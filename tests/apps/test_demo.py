@@ -2,12 +2,18 @@
 
 import json
 
+import pytest
+
 from safecobot.apps.demo import run_demo
+from safecobot.apps.report import unexplained
+
+pytestmark = pytest.mark.slow  # the whole demo
 
 
 def test_demo_writes_report_and_metrics(tmp_path):
     metrics = run_demo(tmp_path)
     saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert unexplained(saved) == []
     assert saved["samples"] == metrics["samples"] == 401
     assert 0.0 < saved["peak_torque_ratio"] < 1.0  # the motion stays inside the torque limits
     assert saved["peak_speed_ratio"] <= 0.6 + 1e-12

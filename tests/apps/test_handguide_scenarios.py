@@ -4,11 +4,15 @@ import json
 import math
 
 import numpy as np
+import pytest
 
 import safecobot as sc
 from safecobot import kinematics
+from safecobot.apps.report import unexplained
 from safecobot.apps.scenarios import SCENARIOS, handguide_contact, handguide_line
 from safecobot.sim import CellLayout, TwinRobot
+
+pytestmark = pytest.mark.slow  # the scenarios' trials on the twin
 
 KEYS = (
     "offaxis_deviation_max_mm",
@@ -39,6 +43,7 @@ def test_the_cell_runs_every_controller_on_the_industrial_joint_servo():
 def test_line_first_stroke_precise_beats_the_baseline(tmp_path):
     m = handguide_line.run(tmp_path, seed=1, duration=3.6)
     saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert unexplained(saved) == []
     assert all(k in saved for k in KEYS)
     assert m["strokes_precise"][0]["travel_mm"] > 190.0
     assert m["baseline_offaxis_deviation_max_mm"] > 10.0 * m["offaxis_deviation_max_mm"]
@@ -54,6 +59,7 @@ def test_line_first_stroke_precise_beats_the_baseline(tmp_path):
 def test_contact_stroke_slides_on_the_box(tmp_path):
     m = handguide_contact.run(tmp_path, seed=0, duration=4.5)
     saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert unexplained(saved) == []
     assert all(k in saved for k in KEYS)
     assert m["contact_time_s"] > 0.5 and m["travel_mm"] > 240.0
     assert m["joint_limit_violations"] == 0

@@ -5,14 +5,20 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
+from safecobot.apps.report import unexplained
 from safecobot.apps.scenarios import idle_cell
 from safecobot.sim import load_recording
+
+pytestmark = pytest.mark.slow  # the scenario on the twin
 
 
 def test_idle_cell_runs_and_reports(tmp_path):
     metrics = idle_cell.run(tmp_path, seed=3, duration=2.0)
     saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert unexplained(saved) == []
+    assert set(json.loads((tmp_path / "metrics_help.json").read_text())) == set(saved)  # a flat dict here
     for key in ("real_time_factor", "missed_deadlines", "steps"):
         assert key in saved
     assert saved["steps"] == 2000 and metrics["real_time_factor"] > 1.0
@@ -43,10 +49,15 @@ def test_cli_runs_a_scenario_and_refuses_unknown_ones(tmp_path):
     )
     assert ok.returncode == 0, ok.stderr
     assert json.loads((tmp_path / "metrics.json").read_text())["steps"] == 500
+    # it says what it does while it works, and ends with the absolute path of every output
+    for phase in ("loading idle-cell", "warming up" if "warming" in ok.stdout else "compiling", "building the cell"):
+        assert phase in ok.stdout
+    tail = ok.stdout.split("idle-cell: outputs:")[1].split()
+    assert {str((tmp_path / n).resolve()) for n in ("report.html", "metrics.json", "recording.npz")} <= set(tail)
     bad = subprocess.run(
         [sys.executable, "-m", "safecobot.apps.cli", "run", "no-such-scenario"],
         capture_output=True,
         text=True,
         timeout=120,
     )
-    assert bad.returncode == 2 and "unknown scenario" in bad.stdout
+    assert bad.returncode == 2 and "SCENARIO must be one of" in bad.stderr and "Traceback" not in bad.stderr

@@ -1,11 +1,14 @@
-"""Issue 7: the planar Newton test (thesis Tests 1-2) writes its metrics and figures; targets checked honestly."""
+"""The planar Newton test (thesis Tests 1-2) writes its metrics and figures; targets checked honestly."""
 
 import json
 
 import pytest
 
+from safecobot.apps.report import unexplained
 from safecobot.apps.scenarios import SCENARIOS, newton_iiwa, newton_planar
-from safecobot.errors import InputShapeError
+from safecobot.errors import ConfigurationError
+
+pytestmark = pytest.mark.slow  # whole scenarios
 
 KEYS = (
     "iterations_newton",
@@ -20,9 +23,10 @@ KEYS = (
 
 @pytest.mark.parametrize("seed", [6, 8])
 def test_newton_planar_metrics_and_report(seed, tmp_path):
-    """The default scene (cluttered start, the thesis' regime): recorded GD / Newton 1168x (seed 6) and 914x (seed 8)."""
+    """The default scene (cluttered start, the thesis' regime): recorded GD / Newton 1168x (seed 6), 914x (seed 8)."""
     m = newton_planar.run(tmp_path, seed=seed)
     saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert unexplained(saved) == []
     assert all(k in saved for k in KEYS)
     assert m["scene"] == newton_planar.DEFAULT_SCENE == "cluttered-start" and m["penetration"] is False
     assert m["status_newton"] == "reached" and m["status_gd"] == "reached" and m["iterations_newton"] < 100
@@ -49,19 +53,15 @@ def test_newton_planar_open_scene(tmp_path):
     assert m["iterations_newton"] < m["iterations_gd"] < 100 * m["iterations_newton"]
     assert m["targets"]["met_ratio"] is False
     assert m["alpha_gd"] > 0.05
-    with pytest.raises(InputShapeError, match="unknown scene"):
+    with pytest.raises(ConfigurationError, match="unknown scene"):
         newton_planar.run(tmp_path, seed=8, scene="crowded")
 
 
-def test_scene_option_of_the_cli(tmp_path):
-    from typer.testing import CliRunner
-
-    from safecobot.apps.cli import app
-
-    r = CliRunner().invoke(app, ["run", "newton-planar", "--scene", "crowded", "--out", str(tmp_path)])
-    assert r.exit_code == 2 and "unknown scene" in r.output
-    r = CliRunner().invoke(app, ["run", "avoid-arm", "--scene", "open", "--out", str(tmp_path)])
-    assert r.exit_code == 2 and "does not apply" in r.output
+def test_scene_option_of_the_cli(cli, tmp_path):
+    r = cli("run", "newton-planar", "--scene", "crowded", "--out", tmp_path)
+    assert r.code == 2 and "--scene must be one of cluttered-start, open" in r.output
+    r = cli("run", "avoid-arm", "--scene", "open", "--out", tmp_path)
+    assert r.code == 2 and "does not apply" in r.output
 
 
 def test_newton_iiwa_short_run_avoids_the_post_and_the_coworker(tmp_path):
@@ -69,6 +69,7 @@ def test_newton_iiwa_short_run_avoids_the_post_and_the_coworker(tmp_path):
     or the coworker (ground truth), every command within the twin's limits (the twin raises otherwise)."""
     m = newton_iiwa.run(tmp_path, seed=0, duration=6.0)
     saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert unexplained(saved) == []
     for k in ("min_true_distance_m", "min_fixture_distance_m", "contact", "fixture_contact", "control_step_us_p50"):
         assert k in saved
     assert m["contact"] is False and m["fixture_contact"] is False
