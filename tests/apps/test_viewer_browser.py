@@ -2,9 +2,9 @@
 
 Opens the teach page on the twin, teaches three points with the jog buttons, closes the gripper,
 plays the program, and checks what the page shows and what the twin did; then a replay page.
-Screenshots go to a temporary folder, and to docs/img/hmi-*.png (the pictures of docs/hmi.md) when
-SAFECOBOT_UPDATE_SCREENSHOTS=1, so a test run leaves the working tree as it was. Every wait is for a
-state on the page, never for a time.
+Screenshots go to a temporary folder, and to docs/img/hmi-*.png (the pictures of docs/hmi.md) only
+when SAFECOBOT_UPDATE_SCREENSHOTS=1 (``make docs-images``), so a test run leaves the working tree as it
+was. Every wait is for a state on the page, never for a time.
 """
 
 from __future__ import annotations
@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+pytestmark = pytest.mark.sockets  # viser servers, the robot threads and a browser
 
 CHROMIUM = Path("/usr/bin/chromium")
 DOCS_IMG = Path(__file__).parents[2] / "docs" / "img"
@@ -78,6 +80,13 @@ def _screenshot(page, name: str) -> None:
     assert (IMG / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def _wait_title(page, title: str) -> None:
+    """Wait until the browser tab is called ``title`` (viser's own page is called "Viser")."""
+    from playwright.sync_api import expect
+
+    expect(page).to_have_title(title, timeout=WAIT_MS)
+
+
 def _click(page, label: str) -> None:
     page.get_by_role("button", name=label, exact=True).click(timeout=WAIT_MS)
 
@@ -98,6 +107,7 @@ def test_teach_three_points_and_play(browser, tmp_path):
     try:
         page = browser.new_page(viewport={"width": 1280, "height": 860})
         page.goto(handle.url)
+        _wait_title(page, "safecobot — teach")
         session = handle.page.session
         start = session.tcp_pose()[:3, 3].copy()
         _wait_text(page, "mode: teach (at rest)", "commands done: 0")
@@ -186,7 +196,7 @@ def test_replay_page_with_slider(browser, tmp_path):
     model = robots.iiwa14("media_flange_electric")
     rec = Recorder()
     human = np.array([[0.9, 0.3, -0.2, 0.9, 0.3, 0.6, 0.12], [0.9, 0.3, 0.6, 0.6, 0.2, 0.6, 0.05]])
-    for i, t in enumerate(np.linspace(0.0, 2.0, 41)):
+    for t in np.linspace(0.0, 2.0, 41):
         q = robots.HOME + np.array([0.5 * t, 0, 0, 0, 0, 0, 0])
         rec.record("joints", t, q)
         rec.record("human/capsules", t, human + np.array([0, -0.1 * t, 0, 0, -0.1 * t, 0, 0]))
@@ -197,6 +207,7 @@ def test_replay_page_with_slider(browser, tmp_path):
     try:
         page = browser.new_page(viewport={"width": 1280, "height": 860})
         page.goto(handle.url)
+        _wait_title(page, "safecobot — replay")
         _wait_text(page, "replay of run.npz", "Time [s]", "min_distance_m")
         handle.page.slider.value = 1.5  # what the slider does when dragged
         from playwright.sync_api import expect
@@ -223,6 +234,7 @@ def test_replay_page_with_slider(browser, tmp_path):
         handle.close()
 
 
+@pytest.mark.slow  # the avoid-arm scenario runs on the page
 def test_live_scenario_page(browser, tmp_path):
     from playwright.sync_api import expect
 
@@ -232,6 +244,7 @@ def test_live_scenario_page(browser, tmp_path):
     try:
         page = browser.new_page(viewport={"width": 1280, "height": 860})
         page.goto(handle.url)
+        _wait_title(page, "safecobot — live")
         _wait_text(page, "scenario avoid-arm: finished", "min distance")
         frame = handle.page.view.last
         assert frame.human.shape == (7, 7) and frame.zone is not None and frame.distance_segment is not None

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from safecobot.apps.viewer.hand import VirtualHand
-from safecobot.errors import InputShapeError, ModelError
+from safecobot.errors import ConfigurationError, InputShapeError, InputValueError, NonFiniteError
 
 
 def test_push_profile():
@@ -21,12 +21,20 @@ def test_push_profile():
 
 
 @pytest.mark.parametrize(
-    "force, duration", [([1.0, 2.0], 1.0), ([np.nan, 0, 0], 1.0), ([1.0, 0, 0], 0.1), ([1.0, 0, 0], float("inf"))]
+    "force, duration, err",
+    [
+        ([1.0, 2.0], 1.0, InputShapeError),
+        ([np.nan, 0, 0], 1.0, NonFiniteError),
+        ([1.0, 0, 0], 0.1, InputValueError),
+        ([1.0, 0, 0], float("inf"), InputValueError),
+    ],
 )
-def test_bad_push(force, duration):
-    with pytest.raises((InputShapeError, ModelError)):
+def test_bad_push(force, duration, err):
+    with pytest.raises(err):
         VirtualHand(ramp=0.1).push(force, duration, 0.0)
-    with pytest.raises(ModelError):
+    with pytest.raises(NonFiniteError, match="t_now"):
+        VirtualHand(ramp=0.1).push([1.0, 0, 0], 1.0, float("nan"))
+    with pytest.raises(ConfigurationError, match="ramp"):
         VirtualHand(ramp=0.0)
 
 

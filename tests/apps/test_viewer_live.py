@@ -7,7 +7,10 @@ import socket
 import numpy as np
 import pytest
 
-from safecobot.errors import ModelError
+from safecobot.apps.report import unexplained
+from safecobot.errors import ConfigurationError
+
+pytestmark = pytest.mark.sockets  # a viser server and the scenario's thread
 
 
 def _free_port() -> int:
@@ -16,6 +19,7 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+@pytest.mark.slow
 def test_live_avoid_arm_runs_and_records(tmp_path):
     import viser
 
@@ -31,6 +35,7 @@ def test_live_avoid_arm_runs_and_records(tmp_path):
         assert live.frames > 0 and live.view.last is not None
         assert "finished" in live.status.content
         assert (tmp_path / "report.html").exists() and np.isfinite(metrics["min_true_distance_m"])
+        assert unexplained(metrics) == []  # every metric of the report is explained
         rec = load_recording(tmp_path / "recording.npz")
         assert rec["human/capsules"].values.shape[1:] == (7, 7)
         last = live.view.last
@@ -54,9 +59,9 @@ def test_unknown_live_scenario():
 
     server = viser.ViserServer(host="127.0.0.1", port=_free_port(), verbose=False)
     try:
-        with pytest.raises(ModelError, match="avoid-arm"):
+        with pytest.raises(ConfigurationError, match="avoid-arm"):
             LiveScenario(server, "handguide-line")
-        with pytest.raises(ModelError, match="speed"):
+        with pytest.raises(ConfigurationError, match="speed"):
             LiveScenario(server, "avoid-arm", speed=-1.0)
     finally:
         server.stop()

@@ -8,7 +8,7 @@ import pytest
 from safecobot import kinematics, robots
 from safecobot.apps.viewer.player import QUINTIC_PEAK, PlayerConfig, ProgramPlayer, move_duration, quintic
 from safecobot.apps.viewer.program import GripperStep, MoveStep, Program
-from safecobot.errors import ModelError, UnreachablePoseError
+from safecobot.errors import ConfigurationError, InputTypeError, InputValueError, UnreachablePoseError
 from safecobot.interfaces.robot import Robot
 
 
@@ -96,9 +96,9 @@ def test_unreachable_pose_fails_before_the_robot_moves():
 
 def test_wrong_robot_is_refused():
     robot = ProtocolOnlyRobot(robots.iiwa14(), robots.HOME)
-    with pytest.raises(ModelError, match="6 joints"):
+    with pytest.raises(InputValueError, match="6 joints"):
         ProgramPlayer(robot, Program((), "", 6))
-    with pytest.raises(ModelError):
+    with pytest.raises(InputTypeError, match="must be a Program"):
         ProgramPlayer(robot, "program.json")
 
 
@@ -128,7 +128,7 @@ def test_quintic_and_duration():
     ],
 )
 def test_bad_config(kwargs):
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match=next(iter(kwargs))):
         PlayerConfig(**kwargs)
 
 

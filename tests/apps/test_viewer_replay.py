@@ -7,7 +7,7 @@ import pytest
 
 from safecobot import robots
 from safecobot.apps.viewer.replay import Replay
-from safecobot.errors import InputShapeError, ModelError
+from safecobot.errors import FileFormatError, InputShapeError, NonFiniteError
 from safecobot.sim import Recorder, load_recording
 
 MODEL = robots.iiwa14("media_flange_electric")
@@ -47,14 +47,14 @@ def test_frames_follow_the_recording(tmp_path):
 def test_bad_recordings(tmp_path):
     rec = Recorder()
     rec.record("distance", 0.0, 1.0)
-    with pytest.raises(ModelError, match="no 'joints'"):
+    with pytest.raises(FileFormatError, match="no 'joints'"):
         Replay(MODEL, load_recording(rec.save(tmp_path / "a.npz")))
     rec = Recorder()
     rec.record("joints", 0.0, np.zeros(6))
     with pytest.raises(InputShapeError, match="7 joints"):
         Replay(MODEL, load_recording(rec.save(tmp_path / "b.npz")))
     rp = Replay(MODEL, _recording(tmp_path))
-    with pytest.raises(ModelError):
+    with pytest.raises(NonFiniteError, match="finite"):
         rp.frame_at(float("nan"))
 
 

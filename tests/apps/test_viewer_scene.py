@@ -9,7 +9,7 @@ import pytest
 
 from safecobot import geometry, kinematics, robots
 from safecobot.apps.viewer.scene import SafetyZone, capsule_pose, cell_frame, metrics_markdown, min_distance_segment
-from safecobot.errors import InputShapeError, NonFiniteError
+from safecobot.errors import InputShapeError, InputValueError, NonFiniteError
 from safecobot.kinematics.rotations import matrix_from_quaternion_wxyz
 
 MODEL = robots.iiwa14("media_flange_electric")
@@ -56,7 +56,7 @@ def test_given_segment_and_flat_human_table():
         (dict(q=np.full(7, np.nan)), NonFiniteError),
         (dict(human=np.zeros((2, 6))), InputShapeError),
         (dict(human=np.full((1, 7), np.inf)), NonFiniteError),
-        (dict(human=np.array([[0, 0, 0, 1, 0, 0, -0.1]])), InputShapeError),
+        (dict(human=np.array([[0, 0, 0, 1, 0, 0, -0.1]])), InputValueError),
         (dict(nominal_path=np.zeros((3, 2))), InputShapeError),
         (dict(taught_path=np.array([[0.0, np.nan, 0.0]])), NonFiniteError),
         (dict(distance_segment=np.zeros(3)), InputShapeError),
@@ -70,9 +70,12 @@ def test_bad_input_is_refused(kwargs, err):
         cell_frame(MODEL, q, **kwargs)
 
 
-@pytest.mark.parametrize("center, radius", [((0, 0), 1.0), ((0, 0, np.nan), 1.0), ((0, 0, 0), 0.0)])
-def test_bad_zone(center, radius):
-    with pytest.raises(InputShapeError):
+@pytest.mark.parametrize(
+    "center, radius, err",
+    [((0, 0), 1.0, InputShapeError), ((0, 0, np.nan), 1.0, NonFiniteError), ((0, 0, 0), 0.0, InputValueError)],
+)
+def test_bad_zone(center, radius, err):
+    with pytest.raises(err):
         SafetyZone(center, radius)
 
 
@@ -123,6 +126,7 @@ def test_cell_view_draws_and_updates_nodes():
         cyl = view._robot[1].cyl
         c, wxyz, length = capsule_pose(f.robot[1, :3], f.robot[1, 3:6])
         np.testing.assert_allclose(cyl.position, c)
+        np.testing.assert_allclose(cyl.wxyz, wxyz)
         assert cyl.height == pytest.approx(length)
         assert view._zone.visible and view._zone.radius == pytest.approx(0.3)
         assert view._distance[0].visible and "mm" in view._distance[1].text
@@ -138,7 +142,7 @@ def test_cell_view_draws_and_updates_nodes():
         # a capsule hidden and shown again comes back where the new frame puts it
         moved = HUMAN + np.array([0.1, 0, 0, 0.1, 0, 0, 0])
         view.show(cell_frame(MODEL, robots.HOME, human=moved))
-        c, wxyz, length = capsule_pose(moved[1, :3], moved[1, 3:6])
+        c, _, length = capsule_pose(moved[1, :3], moved[1, 3:6])
         assert all(h.visible for h in (view._human[1].cyl, view._human[1].a, view._human[1].b))
         np.testing.assert_allclose(view._human[1].cyl.position, c)
         np.testing.assert_allclose(view._human[1].b.position, moved[1, 3:6])

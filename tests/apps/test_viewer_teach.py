@@ -8,7 +8,7 @@ import pytest
 from safecobot import kinematics
 from safecobot.apps.viewer.program import GripperStep, Program, load_program, save_program
 from safecobot.apps.viewer.teach import PLAY, TEACH, JogConfig, twin_teach_session
-from safecobot.errors import ModelError
+from safecobot.errors import ConfigurationError, DeviceTimeoutError, InputValueError
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +25,7 @@ def taught(tmp_path_factory):
 
 
 def test_jogs_move_along_one_axis_only(taught):
-    s, start, poses = taught
+    _, start, poses = taught
     p = np.array([start] + [m.position for m in poses])
     for d, (axis, sign) in zip(np.diff(p, axis=0), ((0, 1), (1, 1), (2, -1))):
         assert sign * d[axis] > 0.03  # 20 N for 0.6 s moves ~4-6 cm
@@ -50,7 +50,7 @@ def test_save_load_play(taught, tmp_path):
     s.load(load_program(path))
     player = s.play()
     assert s.mode == PLAY
-    with pytest.raises(ModelError, match="teach mode"):
+    with pytest.raises(ConfigurationError, match="teach mode"):
         s.jog("+x")
     s.run_until_rest(20.0)
     assert s.mode == TEACH and player.done
@@ -65,21 +65,24 @@ def test_save_load_play(taught, tmp_path):
 
 def test_errors():
     s = twin_teach_session("iiwa7")
-    with pytest.raises(ModelError, match="axis"):
+    with pytest.raises(InputValueError, match="axis"):
         s.jog("x")
-    with pytest.raises(ModelError, match="no poses"):
+    with pytest.raises(ConfigurationError, match="no poses"):
         s.play()
-    with pytest.raises(ModelError, match="joints"):
+    with pytest.raises(InputValueError, match="6 joints, the robot has 7"):
         s.load(Program((), "", 6))
     s.save_pose()
     s.clear()
     assert s.program.steps == ()
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="iiwa14 or iiwa7"):
         twin_teach_session("ur5")
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="force"):
         JogConfig(force=100.0)
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="duration"):
         JogConfig(duration=0.1)
+    s.jog("+x")  # a push that is still going: the robot cannot rest within a few cycles
+    with pytest.raises(DeviceTimeoutError, match=r"did not come to rest within 0\.005 s"):
+        s.run_until_rest(0.005)
 
 
 def test_a_real_robot_session_has_no_virtual_hand():
@@ -88,5 +91,5 @@ def test_a_real_robot_session_has_no_virtual_hand():
 
     s0 = twin_teach_session()
     s = TeachSession(s0.robot, s0.guide.tool, None)
-    with pytest.raises(ModelError, match="real robot"):
+    with pytest.raises(ConfigurationError, match="real robot"):
         s.jog("+x")

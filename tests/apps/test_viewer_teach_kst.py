@@ -17,17 +17,17 @@ import threading
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
 
 from safecobot import kinematics
-from safecobot.apps.cli import app
 from safecobot.apps.viewer.server import KST_DEFAULT_PORT, open_viewer, parse_kst_address
 from safecobot.apps.viewer.teach import PLAY, TEACH, kst_teach_session, twin_teach_session
 from safecobot.apps.viewer.teach_page import NO_JOG_NOTE, program_markdown
-from safecobot.errors import ConnectionClosedError, ModelError
+from safecobot.errors import ConfigurationError, ConnectionClosedError
 from safecobot.interfaces.kst import KstClient, KstServer
 from safecobot.interfaces.kst.controller import Mode
 from waiting import settle
+
+pytestmark = pytest.mark.sockets  # the simulated KST server and the page's robot thread
 
 #: Bound on every wait: no timing requirement, only "never gets there" turned into a failure.
 WAIT = 120.0
@@ -107,7 +107,7 @@ def test_parse_kst_address():
     assert parse_kst_address("[::1]:30003") == ("::1", 30003)
     assert parse_kst_address("::1") == ("::1", 30001)
     for bad in ("", "127.0.0.1:", "127.0.0.1:x", "127.0.0.1:0", "127.0.0.1:70000", ":30001", "[::1", "[::1]30001"):
-        with pytest.raises(ModelError, match="--kst"):
+        with pytest.raises(ConfigurationError, match="--kst"):
             parse_kst_address(bad)
 
 
@@ -182,14 +182,11 @@ def test_teach_save_gripper_program_and_play_through_kst(cell, tmp_path):
     _wait_for(lambda: srv.connected, lambda connected: not connected)
 
 
-def test_cli_serves_the_real_robot_page_and_hands_the_robot_back(cell):
+def test_cli_serves_the_real_robot_page_and_hands_the_robot_back(cell, cli):
     srv, _, _ = cell
     sessions0 = srv.sessions
-    r = CliRunner().invoke(
-        app,
-        ["view", "teach", "--kst", f"127.0.0.1:{srv.address[1]}", "--port", str(_free_port()), "--serve-for", "0.5"],
-    )
-    assert r.exit_code == 0, r.output
+    r = cli("view", "teach", "--kst", f"127.0.0.1:{srv.address[1]}", "--port", _free_port(), "--serve-for", "0.5")
+    assert r.code == 0, r.output
     assert "safecobot view (teach, real robot): open http://127.0.0.1:" in r.output
     assert srv.sessions == sessions0 + 1
     _wait_for(lambda: srv.connected, lambda connected: not connected)
@@ -238,25 +235,21 @@ def test_ctrl_c_hands_the_robot_back(cell):
     assert srv.controller.mode is Mode.IDLE
 
 
-def test_connection_failure_is_a_clear_error():
+def test_connection_failure_is_a_clear_error(cli):
     closed = _free_port()  # nothing listens there
     with pytest.raises(ConnectionClosedError, match=f"cannot connect to the KST server at 127.0.0.1:{closed}"):
         kst_teach_session("127.0.0.1", closed)
     with pytest.raises(ConnectionClosedError, match="KST server"):
         open_viewer("teach", port=_free_port(), kst=f"127.0.0.1:{closed}")
-    runner = CliRunner()
-    r = runner.invoke(
-        app, ["view", "teach", "--kst", f"127.0.0.1:{closed}", "--port", str(_free_port()), "--serve-for", "0.5"]
-    )
-    text = " ".join(r.output.split())
-    assert r.exit_code == 2 and f"cannot connect to the KST server at 127.0.0.1:{closed}" in text, r.output
-    assert "Traceback" not in r.output
-    r = runner.invoke(app, ["view", "teach", "--kst", "127.0.0.1:port", "--port", str(_free_port())])
-    assert r.exit_code == 2 and "--kst: the port must be an integer" in " ".join(r.output.split())
-    r = runner.invoke(app, ["view", "avoid-arm", "--kst", "127.0.0.1", "--port", str(_free_port())])
-    assert r.exit_code == 2 and "--kst applies to teach mode only" in " ".join(r.output.split())
-    r = runner.invoke(app, ["view", "teach", "--kst", "127.0.0.1", "--fast", "--port", str(_free_port())])
-    assert r.exit_code == 2 and "--fast applies to the twin only" in " ".join(r.output.split())
+    r = cli("view", "teach", "--kst", f"127.0.0.1:{closed}", "--port", _free_port(), "--serve-for", "0.5")
+    assert r.code == 2 and f"cannot connect to the KST server at 127.0.0.1:{closed}" in r.output, r.output
+    assert "Traceback" not in r.output and r.err.strip().count("\n") == 0
+    r = cli("view", "teach", "--kst", "127.0.0.1:port", "--port", _free_port())
+    assert r.code == 2 and "--kst: the port must be an integer" in r.output
+    r = cli("view", "avoid-arm", "--kst", "127.0.0.1", "--port", _free_port())
+    assert r.code == 2 and "--kst applies to teach mode only" in r.output
+    r = cli("view", "teach", "--kst", "127.0.0.1", "--fast", "--port", _free_port())
+    assert r.code == 2 and "--fast applies to the twin's teach mode only" in r.output
 
 
 def test_a_lost_connection_stops_the_loop_with_a_message_not_a_crash(tmp_path):

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from ...errors import InputShapeError, ModelError
+from ...errors import ConfigurationError, InputShapeError, InputValueError, NonFiniteError
 
 
 class VirtualHand:
@@ -30,7 +30,7 @@ class VirtualHand:
 
     def __init__(self, ramp: float = 0.15) -> None:
         if not (math.isfinite(ramp) and ramp > 0):
-            raise ModelError(f"ramp must be a finite time > 0 s, got {ramp}")
+            raise ConfigurationError(f"ramp must be a finite time > 0 s, got {ramp}")
         self.ramp = float(ramp)
         self._force = np.zeros(3)
         self._t0 = math.inf
@@ -43,12 +43,14 @@ class VirtualHand:
     def push(self, force, duration: float, t_now: float) -> None:
         """Start a push of ``force`` (3,) [N] (base frame) lasting ``duration`` [s] from ``t_now`` [s]."""
         f = np.asarray(force, dtype=float)
-        if f.shape != (3,) or not np.isfinite(f).all():
-            raise InputShapeError(f"force must be a finite 3-vector [N], got {force!r}")
-        if not (math.isfinite(duration) and duration >= 2 * self.ramp):
-            raise ModelError(f"duration must be finite and >= 2 * ramp = {2 * self.ramp} s, got {duration}")
+        if f.shape != (3,):
+            raise InputShapeError(f"force must be a 3-vector [N], got shape {f.shape}")
+        if not np.isfinite(f).all():
+            raise NonFiniteError(f"force must be finite, got {force!r}")
         if not math.isfinite(t_now):
-            raise ModelError(f"t_now must be finite, got {t_now}")
+            raise NonFiniteError(f"t_now must be finite, got {t_now}")
+        if not (math.isfinite(duration) and duration >= 2 * self.ramp):
+            raise InputValueError(f"duration must be finite and >= 2 * ramp = {2 * self.ramp} s, got {duration}")
         self._force, self._t0, self._duration = f.copy(), float(t_now), float(duration)
 
     def release(self) -> None:

@@ -11,23 +11,22 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import logging
 import math
 import threading
 import time
 from pathlib import Path
 
-from ...errors import ModelError
+from ...errors import ConfigurationError
 from ...sim.recorder import Recorder
+from ..scenarios import LIVE, SCENARIOS
 from .scene import SafetyZone, cell_frame
 from .view import CellView
 
-#: Scenarios with a live view (they run the avoidance cell).
-LIVE_SCENARIOS = {
-    "avoid-arm": "safecobot.apps.scenarios.avoid_arm",
-    "avoid-approach": "safecobot.apps.scenarios.avoid_approach",
-    "assembly": "safecobot.apps.scenarios.assembly",
-    "newton-iiwa": "safecobot.apps.scenarios.newton_iiwa",
-}
+log = logging.getLogger(__name__)
+
+#: Scenarios with a live view (they run the avoidance cell): name -> module.
+LIVE_SCENARIOS = {name: SCENARIOS[name] for name in LIVE}
 
 
 def observation_frame(model, obs: dict):
@@ -68,9 +67,11 @@ class LiveScenario:
         fps: float = 25.0,
     ) -> None:
         if name not in LIVE_SCENARIOS:
-            raise ModelError(f"no live view for scenario {name!r}; choose one of {', '.join(LIVE_SCENARIOS)}")
+            raise ConfigurationError(f"no live view for scenario {name!r}; choose one of {', '.join(LIVE_SCENARIOS)}")
         if not (math.isfinite(speed) and speed >= 0):
-            raise ModelError(f"speed must be >= 0 (0 = as fast as possible), got {speed}")
+            raise ConfigurationError(
+                f"--speed must be a finite multiple of real time >= 0 (0 = as fast as possible), got {speed}"
+            )
         self.server, self.name, self.out, self.seed = server, name, Path(out), int(seed)
         self.module = importlib.import_module(LIVE_SCENARIOS[name])
         self.task = self.module.task(duration, None)
@@ -83,7 +84,7 @@ class LiveScenario:
         self.view = CellView(server)
         self.metrics: dict | None = None
         self.error = ""
-        self._wall0 = None
+        self._wall0: float | None = None
         self._last_draw = -1.0
         self._thread: threading.Thread | None = None
         self.frames = 0
@@ -136,11 +137,11 @@ class LiveScenario:
         return self.metrics
 
     def start(self) -> LiveScenario:
-        def _target():
+        def _target() -> None:
             try:
                 self.run()
-            except Exception:  # already on the page
-                pass
+            except Exception:  # shown on the page already; logged for whoever runs the server
+                log.warning("live scenario %s failed", self.name, exc_info=True)
 
         self._thread = threading.Thread(target=_target, name="safecobot-live", daemon=True)
         self._thread.start()

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import kinematics
-from ...errors import ConvergenceError, ModelError, UnreachablePoseError
+from ...errors import ConfigurationError, ConvergenceError, InputTypeError, InputValueError, UnreachablePoseError
 from .program import MoveStep, Program
 
 #: Peak speed of the quintic s(u) = 10u^3 - 15u^4 + 6u^5 relative to the mean speed.
@@ -39,15 +39,15 @@ class PlayerConfig:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.speed_fraction) and 0.0 < self.speed_fraction <= 1.0):
-            raise ModelError(f"speed_fraction must lie in (0, 1], got {self.speed_fraction}")
+            raise ConfigurationError(f"speed_fraction must lie in (0, 1], got {self.speed_fraction}")
         for name in ("settle", "gripper_dwell", "min_duration"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
-                raise ModelError(f"{name} must be a finite time >= 0 s, got {v}")
+                raise ConfigurationError(f"{name} must be a finite time >= 0 s, got {v}")
         for name in ("position_tolerance", "orientation_tolerance"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
-                raise ModelError(f"{name} must be > 0, got {v}")
+                raise ConfigurationError(f"{name} must be a finite tolerance > 0 (m or rad), got {v}")
 
 
 def quintic(q0: np.ndarray, q1: np.ndarray, duration: float, t: float) -> np.ndarray:
@@ -105,10 +105,10 @@ class ProgramPlayer:
 
     def __init__(self, robot, program: Program, config: PlayerConfig = PlayerConfig()) -> None:
         if not isinstance(program, Program):
-            raise ModelError(f"program must be a Program, got {type(program).__name__}")
+            raise InputTypeError(f"program must be a Program, got {type(program).__name__}")
         model = robot.model
         if program.n != model.n:
-            raise ModelError(f"the program is for {program.n} joints, the robot has {model.n}")
+            raise InputValueError(f"the program is for {program.n} joints, the robot has {model.n}")
         self.robot, self.program, self.config = robot, program, config
         self.model = model
         self.targets = [joint_target(model, s, config) if isinstance(s, MoveStep) else None for s in program.steps]
@@ -138,8 +138,10 @@ class ProgramPlayer:
         step = self.program.steps[self.index]
         period = float(self.robot.period)
         if isinstance(step, MoveStep):
+            target = self.targets[self.index]
+            assert target is not None  # every move step has its joint target (checked in __init__)
             self._q0 = self._q_cmd.copy()
-            self._q1 = self.targets[self.index]
+            self._q1: np.ndarray = target
             self._move_t = move_duration(self._q0, self._q1, self._qd_limit, period, self.config.min_duration)
             self._total = self._move_t + self.config.settle
         else:

@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import ProgramFileError
+from ...errors import InputShapeError, NonFiniteError, ProgramFileError
 from ...kinematics.rotations import matrix_from_quaternion_wxyz, quaternion_wxyz_from_matrix
 
 FORMAT = "safecobot-program"
@@ -82,8 +82,10 @@ class MoveStep:
     def from_pose(cls, T, q, name: str = "") -> MoveStep:
         """From a base -> TCP transform (4, 4) and the joint positions q (n,) [rad]."""
         T = np.asarray(T, dtype=float)
-        if T.shape != (4, 4) or not np.isfinite(T).all():
-            raise ProgramFileError(f"pose must be a finite (4, 4) transform, got shape {T.shape}", "", "pose")
+        if T.shape != (4, 4):
+            raise InputShapeError(f"pose must be a (4, 4) transform, got shape {T.shape}")
+        if not np.isfinite(T).all():
+            raise NonFiniteError("pose must be finite")
         return cls(tuple(T[:3, 3]), tuple(quaternion_wxyz_from_matrix(T[:3, :3])), tuple(np.asarray(q, float)), name)
 
     def pose(self) -> np.ndarray:
@@ -189,7 +191,7 @@ def program_from_dict(data, path: str = "") -> Program:
     steps_in = data.get("steps")
     if not isinstance(steps_in, list):
         raise ProgramFileError(f"{where}: 'steps' must be a list, got {steps_in!r}", path, "steps")
-    steps = []
+    steps: list[MoveStep | GripperStep] = []
     for i, s in enumerate(steps_in):
         at = f"steps[{i}]"
         if not isinstance(s, dict):

@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from ...errors import InputShapeError, ModelError
+from ...errors import FileFormatError, InputShapeError, NonFiniteError
 from .scene import CellFrame, SafetyZone, cell_frame
 
 STRUCTURED = ("joints", "human/capsules", "distance/segment", "path/nominal", "path/taught", "zone")
@@ -40,16 +40,19 @@ class Replay:
 
     def __init__(self, model, recording) -> None:
         if "joints" not in recording.series:
-            raise ModelError(f"the recording has no 'joints' series (it has: {', '.join(recording.series) or 'none'})")
+            raise FileFormatError(
+                f"the recording has no 'joints' series (it has: {', '.join(recording.series) or 'none'})",
+                where="joints",
+            )
         joints = recording["joints"]
         if joints.values.ndim != 2 or joints.values.shape[1] != model.n:
             raise InputShapeError(
                 f"recorded joints have shape {joints.values.shape[1:]}, the robot has {model.n} joints"
             )
         if len(joints.t) == 0:
-            raise ModelError("the recording's 'joints' series is empty")
+            raise FileFormatError("the recording's 'joints' series is empty", where="joints")
         if not (np.isfinite(joints.t).all() and np.isfinite(joints.values).all()):
-            raise ModelError("the recording's 'joints' series contains NaN or inf")
+            raise FileFormatError("the recording's 'joints' series contains NaN or inf", where="joints")
         self.model, self.recording = model, recording
         self.t = np.asarray(joints.t, dtype=float)
         self._series = recording.series
@@ -83,7 +86,7 @@ class Replay:
     def frame_at(self, t: float) -> CellFrame:
         """The frame at time ``t`` [s] (clamped to the recording; last sample at or before t)."""
         if not math.isfinite(t):
-            raise ModelError(f"t must be finite, got {t}")
+            raise NonFiniteError(f"t must be finite, got {t}")
         t = min(max(float(t), self.start), self.end)
         q = self._sample("joints", t)
         metrics = {}

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ... import kinematics
-from ...errors import InputShapeError, NonFiniteError
+from ...errors import InputShapeError, InputValueError, NonFiniteError
 
 
 def _table(a, name: str) -> np.ndarray:
@@ -28,7 +28,7 @@ def _table(a, name: str) -> np.ndarray:
     if not np.isfinite(a).all():
         raise NonFiniteError(f"{name} contains NaN or inf")
     if (a[:, 6] < 0).any():
-        raise InputShapeError(f"{name}: capsule radii must be >= 0 m")
+        raise InputValueError(f"{name}: capsule radii must be >= 0 m")
     return a
 
 
@@ -50,10 +50,12 @@ class SafetyZone:
 
     def __post_init__(self) -> None:
         c = np.asarray(self.center, dtype=float)
-        if c.shape != (3,) or not np.isfinite(c).all():
-            raise InputShapeError(f"zone center must be a finite 3-vector [m], got {self.center!r}")
+        if c.shape != (3,):
+            raise InputShapeError(f"zone center must be a 3-vector [m], got {self.center!r}")
+        if not np.isfinite(c).all():
+            raise NonFiniteError(f"zone center must be finite, got {self.center!r}")
         if not (math.isfinite(self.radius) and self.radius > 0):
-            raise InputShapeError(f"zone radius must be a finite length > 0 m, got {self.radius}")
+            raise InputValueError(f"zone radius must be a finite length > 0 m, got {self.radius}")
         object.__setattr__(self, "center", tuple(float(v) for v in c))
         object.__setattr__(self, "radius", float(self.radius))
 
@@ -80,7 +82,7 @@ def min_distance_segment(robot: np.ndarray, human: np.ndarray) -> tuple[float, n
 
     if len(robot) == 0 or len(human) == 0:
         return None
-    best = (math.inf, None)
+    best: tuple[float, np.ndarray | None] = (math.inf, None)
     for a in robot:
         for b in human:
             r = geometry.capsule_distance(a[0:3], a[3:6], a[6], b[0:3], b[3:6], b[6])
@@ -88,7 +90,8 @@ def min_distance_segment(robot: np.ndarray, human: np.ndarray) -> tuple[float, n
                 pa = r.point_1 + a[6] * r.normal
                 pb = r.point_2 - b[6] * r.normal
                 best = (float(r.distance), np.array([pa, pb], dtype=float))
-    return best
+    distance, segment = best
+    return None if segment is None else (distance, segment)
 
 
 def cell_frame(

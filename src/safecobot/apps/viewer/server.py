@@ -5,81 +5,70 @@
 (:func:`~safecobot.apps.viewer.teach.kst_teach_session`); an existing ``.npz`` file a recorded run
 (:class:`~safecobot.sim.Recording`) with a time slider; a scenario name
 (:data:`~safecobot.apps.viewer.live.LIVE_SCENARIOS`) the live view of that scenario running.
+
+Like every server of the command line, a port in use is refused (ConfigurationError) rather than
+moved past (viser by itself would try the next ports); port 0 takes any free port
+(:attr:`ViewerHandle.url` has the real one).
 """
 
 from __future__ import annotations
 
 import ipaddress
-from dataclasses import dataclass
+import zipfile
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-from ...errors import ModelError
-from ...interfaces.kst.codec import DEFAULT_PORT
+from ...errors import ConfigurationError, FileFormatError
+from .._cli_values import KST_DEFAULT_PORT, parse_kst_address
+from .._serving import check_port_free
+
+#: The browser tab's title of each kind of page.
+TITLES = {"teach": "safecobot — teach", "replay": "safecobot — replay", "live": "safecobot — live"}
 
 
 @dataclass
 class ViewerHandle:
-    """A running page: ``server`` (viser), ``page`` (TeachPage, ReplayPage or LiveScenario), ``url``."""
+    """A running page: ``server`` (viser), ``page`` (TeachPage, ReplayPage or LiveScenario), ``url``.
+
+    ``out`` is the folder the page writes into (recordings, reports; None for a replay), ``program``
+    the program file of teach mode's Save program, ``saves`` what the page writes where, in words.
+    """
 
     server: object
     page: object
     url: str
     mode: str
+    out: Path | None = None
+    program: Path | None = None
+    saves: tuple[str, ...] = field(default_factory=tuple)
 
     def close(self) -> None:
         close = getattr(self.page, "close", None)
         if close is not None:
             close()
-        self.server.stop()
+        stop = getattr(self.server, "stop", None)
+        if stop is not None:
+            stop()
 
 
 def check_endpoint(host: str, port: int) -> None:
-    """Raise ModelError for a host that is not an IP address / ``localhost`` or a port outside 1..65535."""
+    """Raise ConfigurationError for a host that is not an IP address / ``localhost`` or a port outside
+    0..65535 (0: any free port)."""
     if host != "localhost":
         try:
             ipaddress.ip_address(host)
         except ValueError:
-            raise ModelError(f"--host must be an IP address or localhost, got {host!r}") from None
-    if not isinstance(port, int) or not 1 <= port <= 65535:
-        raise ModelError(f"--port must be an integer in 1..65535, got {port!r}")
-
-
-#: Port of the KUKA Sunrise Toolbox server (``MatlabToolboxServer``) when ``--kst`` names none.
-KST_DEFAULT_PORT = DEFAULT_PORT
-
-
-def parse_kst_address(text: str) -> tuple[str, int]:
-    """``"HOST"``, ``"HOST:PORT"``, ``"[IPv6]:PORT"`` or a bare IPv6 address -> (host, port).
-
-    The port defaults to :data:`KST_DEFAULT_PORT` (30001); a bad one raises ModelError.
-    """
-    if not isinstance(text, str) or not text.strip():
-        raise ModelError(f"--kst must be HOST or HOST:PORT (e.g. 172.31.1.147:30001), got {text!r}")
-    text = text.strip()
-    port_text = None
-    if text.startswith("["):
-        host, sep, rest = text[1:].partition("]")
-        if not sep or (rest and not rest.startswith(":")):
-            raise ModelError(f"--kst: an IPv6 address with a port is written [ADDRESS]:PORT, got {text!r}")
-        port_text = rest[1:] if rest else None
-    elif text.count(":") == 1:
-        host, port_text = text.split(":")
-    else:
-        host = text  # a host name, an IPv4 address, or a bare IPv6 address
-    if not host:
-        raise ModelError(f"--kst: the host is missing in {text!r}")
-    if port_text is None:
-        return host, KST_DEFAULT_PORT
-    if not port_text.isdigit() or not 1 <= int(port_text) <= 65535:
-        raise ModelError(f"--kst: the port must be an integer in 1..65535, got {port_text!r} in {text!r}")
-    return host, int(port_text)
+            raise ConfigurationError(f"--host must be an IP address or localhost, got {host!r}") from None
+    if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
+        raise ConfigurationError(f"--port must be an integer in 0..65535 (0: any free port), got {port!r}")
 
 
 def _robot(name: str):
     from ... import robots
 
     if name not in ("iiwa14", "iiwa7"):
-        raise ModelError(f"robot must be iiwa14 or iiwa7, got {name!r}")
+        raise ConfigurationError(f"--robot must be iiwa14 or iiwa7, got {name!r}")
     return getattr(robots, name)("media_flange_electric")
 
 
@@ -103,10 +92,16 @@ def open_viewer(
     ``kst`` (teach mode only): ``"HOST[:PORT]"`` of a KST server; the teach page then drives that
     robot (connected, in DirectServo joints, before the page starts; handed back by
     :meth:`ViewerHandle.close`). ``kst_timeout`` [s] bounds the connect and every request.
-    A KST server that does not answer raises ConnectionClosedError or DeviceTimeoutError.
-    """
-    import viser
 
+    Raises
+    ------
+    ConfigurationError
+        A bad host, port (or one in use), robot, target or combination of options.
+    FileFormatError
+        A program or recording file that cannot be read as one (ProgramFileError for programs).
+    ConnectionClosedError, DeviceTimeoutError
+        A KST server that does not answer.
+    """
     from ...sim.recorder import load_recording
     from .live import LIVE_SCENARIOS, LiveScenario
     from .program import load_program
@@ -116,41 +111,46 @@ def open_viewer(
     from .teach_page import TeachPage
 
     check_endpoint(host, port)
+    kst_address = None
     if kst is not None:
         if target not in (None, "teach"):
-            raise ModelError(
+            raise ConfigurationError(
                 f"--kst applies to teach mode only ('safecobot view teach --kst HOST[:PORT]'), not to {target!r}"
             )
         if not realtime:
-            raise ModelError("--fast applies to the twin only: a real robot runs in real time")
+            raise ConfigurationError("--fast applies to the twin only: a real robot runs in real time")
         kst_address = parse_kst_address(kst)
     if target not in (None, "teach") and target not in LIVE_SCENARIOS and not Path(target).is_file():
-        raise ModelError(
+        raise ConfigurationError(
             f"{target!r} is neither 'teach', a live scenario ({', '.join(LIVE_SCENARIOS)}) nor an "
             "existing recording file (.npz)"
         )
+    check_port_free(host, port)  # before a twin is built or a robot connected
     # an existing program file is loaded (a bad one fails before the server starts); a new name is where Save writes
     prog = load_program(program) if program is not None and Path(program).exists() else None
+    page: Any  # TeachPage, LiveScenario or ReplayPage
     if target in (None, "teach"):
         if prog is not None and prog.n != 7:  # before connecting to a robot or building the twin
-            raise ModelError(f"{program}: the program is for {prog.n} joints, the iiwa has 7")
-        if kst is None:
+            raise ConfigurationError(f"{program}: the program is for {prog.n} joints, the iiwa has 7")
+        out_dir = Path(out or "out/teach")
+        program_path = Path(program) if program is not None else out_dir / "program.json"
+        pacing: dict[str, Any]
+        if kst_address is None:
             session = twin_teach_session(robot)
-            label, mode, pacing = "safecobot teach", "teach", dict(realtime=realtime)
+            mode, pacing = "teach", dict(realtime=realtime)
         else:
             session = kst_teach_session(*kst_address, robot, timeout=kst_timeout)  # connected, in DirectServo
-            label, mode = "safecobot teach (real robot)", "teach, real robot"
+            mode = "teach, real robot"
             pacing = dict(robot_paced=True, robot_label=f"{robot} through KST {kst_address[0]}:{kst_address[1]}")
         server = None
         try:  # until the page's robot thread runs, handing a real robot back is up to us
             if prog is not None:
                 session.load(prog)
-            server = viser.ViserServer(host=host, port=port, label=label, verbose=False)
-            out_dir = Path(out or "out/teach")
+            server = _server(host, port, TITLES["teach"] + ("" if kst_address is None else " (real robot)"))
             page = TeachPage(
                 server,
                 session,
-                program_path=program or str(out_dir / "program.json"),
+                program_path=str(program_path),
                 recording_path=out_dir / "recording.npz",
                 **pacing,
             ).start()
@@ -159,26 +159,81 @@ def open_viewer(
             if server is not None:
                 server.stop()
             raise
+        handle = ViewerHandle(
+            server,
+            page,
+            "",
+            mode,
+            out_dir,
+            program_path,
+            (
+                f"Save program writes {program_path.resolve()}",
+                f"Save recording writes {(out_dir / 'recording.npz').resolve()}",
+            ),
+        )
     elif target in LIVE_SCENARIOS:
-        server = viser.ViserServer(host=host, port=port, label=f"safecobot {target}", verbose=False)
-        page = LiveScenario(
-            server, target, out=out or f"out/view-{target}", seed=seed, duration=duration, speed=speed
-        ).start()
-        mode = "live"
+        out_dir = Path(out or f"out/view-{target}")
+        server = _server(host, port, TITLES["live"])
+        try:
+            page = LiveScenario(server, target, out=out_dir, seed=seed, duration=duration, speed=speed).start()
+        except BaseException:
+            server.stop()
+            raise
+        handle = ViewerHandle(
+            server,
+            page,
+            "",
+            "live",
+            out_dir,
+            None,
+            (f"when the run ends, recording.npz, report.html and metrics.json go to {out_dir.resolve()}",),
+        )
     else:
         try:
             rec = load_recording(target)
-        except (OSError, ValueError, KeyError) as exc:
-            raise ModelError(f"{target}: not a recording written by safecobot ({exc})") from None
+        except FileFormatError:
+            raise
+        except (ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:  # what numpy raises for a non-.npz
+            raise FileFormatError(
+                f"{target}: not a recording written by safecobot (not an .npz archive of Recorder.save: "
+                f"{type(exc).__name__})",
+                path=str(target),
+            ) from None
         replay = Replay(_robot(robot), rec)
-        server = viser.ViserServer(host=host, port=port, label="safecobot replay", verbose=False)
-        page = ReplayPage(server, replay, title=Path(target).name).start()
-        mode = "replay"
+        server = _server(host, port, TITLES["replay"])
+        try:
+            page = ReplayPage(server, replay, title=Path(target).name).start()
+        except BaseException:
+            server.stop()
+            raise
+        handle = ViewerHandle(server, page, "", "replay")
     server.scene.set_up_direction("+z")
     server.initial_camera.position = (1.55, -1.2, 1.05)
     server.initial_camera.look_at = (0.4, 0.0, 0.45)
     server.initial_camera.up = (0.0, 0.0, 1.0)
-    return ViewerHandle(server, page, f"http://{host}:{server.get_port()}", mode)
+    handle.url = f"http://{host}:{server.get_port()}"
+    return handle
 
 
-__all__ = ["open_viewer", "ViewerHandle", "check_endpoint", "parse_kst_address", "KST_DEFAULT_PORT"]
+def _server(host: str, port: int, title: str):
+    """A viser server on exactly ``host:port`` (port 0: any free one) whose page is called ``title``.
+
+    viser moves to the next port by itself when one is in use; that is refused here: a server that
+    did not get the port asked for is stopped and ConfigurationError raised.
+    """
+    import viser
+
+    from .view import set_page_title
+
+    server = viser.ViserServer(host=host, port=port, label=title, verbose=False)
+    if port != 0 and server.get_port() != port:
+        server.stop()
+        raise ConfigurationError(
+            f"--port {port}: cannot listen on {host}:{port} (address already in use); choose another port, "
+            "or --port 0 for any free one"
+        )
+    set_page_title(server, title)
+    return server
+
+
+__all__ = ["open_viewer", "ViewerHandle", "check_endpoint", "parse_kst_address", "KST_DEFAULT_PORT", "TITLES"]

@@ -19,12 +19,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
 
 from ... import kinematics
-from ...control.handguide import REST, HandGuidingTool, PreciseHandGuiding
-from ...errors import ModelError
+from ...control.handguide import REST, HandGuidingInfo, HandGuidingTool, PreciseHandGuiding
+from ...errors import ConfigurationError, DeviceTimeoutError, InputValueError, SafecobotError
 from ...interfaces.kst.codec import DEFAULT_PORT
 from .hand import VirtualHand
 from .player import PlayerConfig, ProgramPlayer
@@ -48,9 +49,9 @@ class JogConfig:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.force) and 0.0 < self.force <= 60.0):
-            raise ModelError(f"jog force must lie in (0, 60] N, got {self.force}")
+            raise ConfigurationError(f"jog force must lie in (0, 60] N, got {self.force}")
         if not (math.isfinite(self.duration) and 0.3 <= self.duration <= 5.0):
-            raise ModelError(f"jog duration must lie in [0.3, 5] s, got {self.duration}")
+            raise ConfigurationError(f"jog duration must lie in [0.3, 5] s, got {self.duration}")
 
 
 class TeachSession:
@@ -90,9 +91,9 @@ class TeachSession:
         release=None,
     ) -> None:
         if not (math.isfinite(settle_speed) and settle_speed > 0):
-            raise ModelError(f"settle_speed must be a finite speed > 0 rad/s, got {settle_speed}")
+            raise ConfigurationError(f"settle_speed must be a finite speed > 0 rad/s, got {settle_speed}")
         if not (math.isfinite(settle_distance) and settle_distance > 0):
-            raise ModelError(f"settle_distance must be a finite length > 0 m, got {settle_distance}")
+            raise ConfigurationError(f"settle_distance must be a finite length > 0 m, got {settle_distance}")
         self.settle_speed, self.settle_distance = float(settle_speed), float(settle_distance)
         self._q_cmd: np.ndarray | None = None
         self.robot, self.model, self.hand = robot, robot.model, hand
@@ -102,7 +103,7 @@ class TeachSession:
         self.jog_config, self.player_config = jog, player
         self.mode = TEACH
         self.player: ProgramPlayer | None = None
-        self.info = None
+        self.info: HandGuidingInfo | None = None
         self.gripper_open = True
         self._release = release
 
@@ -151,11 +152,11 @@ class TeachSession:
     def jog(self, axis: str) -> None:
         """Start a push of the virtual hand along ``axis`` (``"+x"``, ``"-z"``, ...; base frame)."""
         if axis not in AXES:
-            raise ModelError(f"axis must be one of {', '.join(AXES)}, got {axis!r}")
+            raise InputValueError(f"axis must be one of {', '.join(AXES)}, got {axis!r}")
         if self.hand is None:
-            raise ModelError("jog needs the twin's virtual hand; on a real robot push the handle")
+            raise ConfigurationError("jog needs the twin's virtual hand; on a real robot push the handle")
         if self.mode != TEACH:
-            raise ModelError("jog is only available in teach mode (the program is playing)")
+            raise ConfigurationError("jog is only available in teach mode (the program is playing)")
         i, sign = AXES[axis]
         f = np.zeros(3)
         f[i] = sign * self.jog_config.force
@@ -164,7 +165,7 @@ class TeachSession:
     def save_pose(self, name: str | None = None) -> MoveStep:
         """Append the current TCP pose (exact, from the measured joints) as a move step."""
         if self.mode != TEACH:
-            raise ModelError("save pose is only available in teach mode")
+            raise ConfigurationError("save pose is only available in teach mode")
         q = np.array(self.robot.joint_positions(), dtype=float)
         name = name if name is not None else f"P{len(self.program.moves) + 1}"
         step = MoveStep.from_pose(kinematics.tcp_pose(self.model, q), q, name)
@@ -174,7 +175,7 @@ class TeachSession:
     def gripper(self, open_: bool, output: int = 0) -> GripperStep:
         """Open or close the gripper now (output on = closed) and append the command to the program."""
         if self.mode != TEACH:
-            raise ModelError("the gripper is only commanded from the page in teach mode")
+            raise ConfigurationError("the gripper is only commanded from the page in teach mode")
         step = GripperStep(bool(open_), output)
         self.robot.set_digital_output(output, not step.open)
         self.gripper_open = step.open
@@ -186,13 +187,13 @@ class TeachSession:
 
     def load(self, program: Program) -> None:
         if program.n != self.model.n:
-            raise ModelError(f"the program is for {program.n} joints, the robot has {self.model.n}")
+            raise InputValueError(f"the program is for {program.n} joints, the robot has {self.model.n}")
         self.program = program
 
     def play(self) -> ProgramPlayer:
         """Switch to playback of the program (checked for reachability first)."""
         if not self.program.moves:
-            raise ModelError("the program has no poses to play; save a pose first")
+            raise ConfigurationError("the program has no poses to play; save a pose first")
         if self.hand is not None:
             self.hand.release()
         self.player = ProgramPlayer(self.robot, self.program, self.player_config)
@@ -210,6 +211,7 @@ class TeachSession:
     def tick(self) -> None:
         """One control cycle of the current mode."""
         if self.mode == PLAY:
+            assert self.player is not None  # play() sets it with the mode
             if not self.player.tick():
                 for s in self.program.steps:
                     if isinstance(s, GripperStep):
@@ -230,7 +232,7 @@ class TeachSession:
             self.tick()
             if self.mode == TEACH and self.at_rest:
                 return
-        raise ModelError(f"the robot did not come to rest within {max_seconds} s")
+        raise DeviceTimeoutError(f"the robot did not come to rest within {max_seconds} s")
 
 
 def _compile_kernels(model, tool: HandGuidingTool, q: np.ndarray) -> None:
@@ -250,7 +252,7 @@ def teach_model(robot_name: str = "iiwa14"):
     from ... import robots
 
     if robot_name not in ("iiwa14", "iiwa7"):
-        raise ModelError(f"robot must be iiwa14 or iiwa7, got {robot_name!r}")
+        raise ConfigurationError(f"robot must be iiwa14 or iiwa7, got {robot_name!r}")
     T_handle = np.eye(4)
     T_handle[2, 3] = HANDLE_OFFSET
     return getattr(robots, robot_name)("media_flange_electric", tool=T_handle)
@@ -266,8 +268,9 @@ def twin_teach_session(robot_name: str = "iiwa14", *, hooks=(), coworker=None, *
     model = teach_model(robot_name)
     load = ToolLoad(TOOL_MASS, TOOL_COM_TCP, np.eye(3) * 3e-3)
     hand = VirtualHand()
+    servo = cast(dict[str, Any], PRECISION_SERVO)  # CellLayout fields of several types (gains, switches)
     robot = TwinRobot(
-        model, CellLayout(**PRECISION_SERVO), tool=load, q0=robots.HOME, hooks=(hand.apply, *hooks), coworker=coworker
+        model, CellLayout(**servo), tool=load, q0=robots.HOME, hooks=(hand.apply, *hooks), coworker=coworker
     )
     robot.command_joint_positions(robots.HOME)
     robot.step(300)
@@ -313,8 +316,8 @@ def kst_teach_session(
 
     Raises
     ------
-    ModelError
-        A malformed host or port (from the client).
+    ConfigurationError
+        A malformed host or port (from the client), or an unknown ``robot_name``.
     ConnectionClosedError, DeviceTimeoutError
         If no KST server answers at ``host:port`` (nothing is left open).
     """
@@ -339,7 +342,7 @@ def kst_teach_session(
     except BaseException:
         try:
             release()
-        except Exception:  # the first error is the one to report
+        except (SafecobotError, OSError):  # the first error is the one to report
             client.disconnect()
         raise
 

@@ -178,7 +178,7 @@ class TeachPage(PageLoop):
         s = self.session
         was_playing = s.mode == PLAY
         s.tick()
-        if was_playing and s.mode != PLAY:
+        if was_playing and s.mode != PLAY and s.player is not None:
             reached, moves = s.player.reached, s.program.moves
             err = max(float(np.linalg.norm(T[:3, 3] - np.array(m.position))) for T, m in zip(reached, moves))
             self.played = f"played {len(reached)}/{len(moves)} poses, largest TCP error {1000 * err:.2f} mm"
@@ -188,7 +188,10 @@ class TeachPage(PageLoop):
 
     def status_markdown(self) -> str:
         s = self.session
-        state = "playing " + s.player.step_name if s.mode == PLAY else ("at rest" if s.at_rest else "moving")
+        if s.mode == PLAY and s.player is not None:
+            state = "playing " + s.player.step_name
+        else:
+            state = "at rest" if s.at_rest else "moving"
         lines = [f"robot: {self.robot_label}"] if self.robot_label else []
         lines += [
             f"mode: {s.mode} ({state})",
@@ -208,7 +211,7 @@ class TeachPage(PageLoop):
         s = self.session
         taught = np.array([m.position for m in s.program.moves]).reshape(-1, 3)
         info = s.info
-        extra = {"mode": s.mode}
+        extra: dict[str, object] = {"mode": s.mode}
         if info is not None:
             extra["hand force [N]"] = float(np.linalg.norm(info.f_b))
             extra["EEF speed [m/s]"] = float(np.linalg.norm(info.xdot[:3]) * info.alpha)

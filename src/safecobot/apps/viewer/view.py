@@ -3,11 +3,13 @@
 Capsules are a cylinder plus two spheres; paths and the minimum-distance segment are line
 segments; the safety zone is a translucent sphere; the TCP a coordinate frame. Node names (for the
 scene tree of the page): ``/robot/c<i>``, ``/human/c<j>``, ``/paths/nominal``, ``/paths/taught``,
-``/paths/points/<k>``, ``/paths/labels/<k>``, ``/distance/segment``, ``/distance/label``, ``/zone``, ``/tcp``. Positions in the robot base frame [m]
-(viser's world frame, z up).
+``/paths/points/<k>``, ``/paths/labels/<k>``, ``/distance/segment``, ``/distance/label``, ``/zone``,
+``/tcp``. Positions in the robot base frame [m] (viser's world frame, z up).
 """
 
 from __future__ import annotations
+
+import json
 
 import numpy as np
 
@@ -57,6 +59,19 @@ class _Capsule:
             self.visible = visible
 
 
+def set_page_title(server, title: str) -> None:
+    """Name the browser tab of every client of ``server`` (viser's own page is called "Viser").
+
+    viser (1.1) has no public call for the tab's title; this sends its ``RunJavascriptMessage`` (the
+    message viser itself uses to load plotly.js), which every client runs, including those that
+    connect later: the message stays in the server's buffer for them.
+    """
+    from viser import _messages
+
+    source = f"document.title = {json.dumps(title)};"
+    server.gui._websock_interface.queue_message(_messages.RunJavascriptMessage(source=source))
+
+
 def _segments(points: np.ndarray) -> np.ndarray:
     return np.stack([points[:-1], points[1:]], axis=1)
 
@@ -74,7 +89,7 @@ class CellView:
         self.scene.add_grid("/grid", width=3.0, height=3.0, cell_size=0.25)
         self._tcp = self.scene.add_frame("/tcp", axes_length=0.1, axes_radius=0.004)
         self._zone = self.scene.add_icosphere("/zone", radius=1.0, color=ZONE_COLOR, opacity=0.15, visible=False)
-        self._distance = None
+        self._distance: tuple | None = None  # (segment, label) handles, made on the first frame with a segment
         with server.gui.add_folder(metrics_folder):
             self.metrics = server.gui.add_markdown("waiting for the first frame ...")
         self.last: CellFrame | None = None
@@ -155,4 +170,4 @@ class CellView:
         self.last = frame
 
 
-__all__ = ["CellView"]
+__all__ = ["CellView", "set_page_title"]
