@@ -10,7 +10,7 @@ import numpy as np
 def rel_err(a, b) -> float:
     """Norm-wise relative error ``||a - b|| / ||b||`` (b is the reference)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    return float(np.linalg.norm(a - b) / max(np.linalg.norm(b), 1e-300))
+    return float(np.linalg.norm(a - b)) / max(float(np.linalg.norm(b)), 1e-300)
 
 
 def mass_matrix_error(A_crba, A_gdahj) -> float:
