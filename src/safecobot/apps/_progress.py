@@ -36,16 +36,25 @@ def numba_cache_is_warm() -> bool:
     return folder.is_dir() and next(folder.glob("_kernels*.nbi"), None) is not None
 
 
-def warm_up_text() -> str:
-    """The warm-up phase's line: a cold cache compiles the kernels (about 1-2 minutes), a warm one loads them."""
+def warm_up_text(short: bool = False) -> str:
+    """The warm-up phase's line: a cold cache compiles the kernels (about 1-2 minutes), a warm one loads
+    them; ``short`` for a progress bar's description."""
     if numba_cache_is_warm():
-        return "warming up (loads the cached Numba kernels, compiles any not cached yet)"
+        return "warming up" if short else "warming up (loads the cached Numba kernels, compiles any not cached yet)"
+    if short:
+        return "compiling Numba kernels, first run: 1-2 min"
     return "compiling Numba kernels (first run: about 1-2 min, cached afterwards)"
 
 
 @contextmanager
-def phase(console: Console, text: str) -> Iterator[None]:
-    """Show ``text`` with a spinner while the block runs (printed once where the console is no terminal)."""
+def phase(console: Console, text: str, compiles: bool = False) -> Iterator[None]:
+    """Show ``text`` with a spinner while the block runs (printed once where the console is no terminal).
+
+    ``compiles``: the step runs kernels for the first time; on a cold Numba cache the text says that
+    it compiles them.
+    """
+    if compiles and not numba_cache_is_warm():
+        text = f"{text} ({warm_up_text(short=True)})"
     if not console.is_terminal:
         console.print(f"{text} ...", highlight=False, soft_wrap=True)
         yield

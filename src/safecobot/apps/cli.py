@@ -540,7 +540,7 @@ def _view(args: argparse.Namespace) -> int:
         what = "the teach page: builds the twin" if args.kst is None else f"the teach page: connects to {args.kst}"
     else:
         what = f"the live view of {target}" if live else f"the replay of {target}"
-    with phase(console, f"starting {what} (compiles Numba kernels on the first run)"):
+    with phase(console, f"starting {what}", compiles=True):
         from .viewer.server import open_viewer
 
         handle = open_viewer(

@@ -106,7 +106,7 @@ def run_task(
     static = np.zeros((0, 7)) if task.static_obstacles is None else np.asarray(task.static_obstacles, float)
     scan_cfg = ScannerConfig.at_table_corner(layout)
     laser_cfg = LaserConfig()
-    with phase(console, f"{task.name}: building the cell and learning the laser background (20 scans)"):
+    with phase(console, f"{task.name}: building the cell and learning the laser background", compiles=True):
         q0 = start_configuration(model, start)
         cw = Coworker(dims, task.coworker_script, seed=seed, start=task.coworker_start)
         parts = (scanner_mjcf_part(scan_cfg),) + ((capsule_fixtures_part(static, base),) if len(static) else ())
@@ -145,7 +145,7 @@ def run_task(
     wall0 = time.perf_counter()
     # the first cycles with perception and control compile their kernels on a first run: say so until then
     warming = True
-    with bar(console, f"{task.name} ({warm_up_text()})", task.duration) as progress:
+    with bar(console, f"{task.name}: {warm_up_text(short=True)}", task.duration) as progress:
         for k in range(steps):
             t = twin.time()
             if scanner.is_due(t):

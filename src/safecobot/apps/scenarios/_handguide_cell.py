@@ -261,7 +261,7 @@ def run_trials(trials, console: Console, name: str) -> list[dict]:
     logs = []
     for i, tr in enumerate(trials):
         label = f"{name} ({tr.kind}, trial {i + 1}/{len(trials)})"
-        first = f"{label}: {warm_up_text()}" if i == 0 else label
+        first = f"{label}: {warm_up_text(short=True)}" if i == 0 else label
         with bar(console, first, tr.max_time) as progress:
             logs.append(run_trial(tr, progress, label))
     return logs

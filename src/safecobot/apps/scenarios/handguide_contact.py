@@ -54,7 +54,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     q0 = start_configuration(model, np.array(START), Q_HINT)
     max_time = 8.0 if duration is None else float(duration)
     stroke = (Stroke((0.0, 1.0, 0.0), STROKE, force=18.0),)
-    with phase(console, "calibrating the TCP accelerometer on the twin (Appendix C; compiles on a first run)"):
+    with phase(console, "calibrating the TCP accelerometer on the twin (Appendix C)", compiles=True):
         calib = calibrate_accelerometer(model, seed)
     cell = layout()
     trials = [Trial(k, stroke, q0, seed, layout=cell, max_time=max_time) for k in ("contact", "precise", "joint")]

@@ -49,7 +49,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     model = hand_model()
     q0 = start_configuration(model, np.array(START))
     max_time = 30.0 if duration is None else float(duration)
-    with phase(console, "calibrating the TCP accelerometer on the twin (Appendix C; compiles on a first run)"):
+    with phase(console, "calibrating the TCP accelerometer on the twin (Appendix C)", compiles=True):
         calib = calibrate_accelerometer(model, seed)
     trials = [
         Trial("precise", strokes(), q0, seed, max_time=max_time),

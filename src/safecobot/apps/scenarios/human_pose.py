@@ -93,7 +93,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
     cw = Coworker(dims, coworker_script(), seed=seed, start=START)
     duration = cw.duration if duration is None else min(float(duration), cw.duration)
 
-    with phase(console, "building the cell and learning the background (30 scans of the empty cell)"):
+    with phase(console, "building the cell and learning the background (30 scans of the empty cell)", compiles=True):
         # Commissioning: the empty cell's scans give the background (furniture, table).
         empty = TwinRobot(model, layout, parts=(scanner_mjcf_part(scan_cfg),), q0=robots.HOME)
         empty_scanner = LaserScanner(empty.mj, scan_cfg, seed=seed + 100)
