@@ -131,8 +131,10 @@ def cell_frame(
             distance_segment = found[1]
     else:
         distance_segment = np.asarray(distance_segment, dtype=float)
-        if distance_segment.shape != (2, 3) or not np.isfinite(distance_segment).all():
-            raise InputShapeError(f"distance_segment must be a finite (2, 3) array, got {distance_segment.shape}")
+        if distance_segment.shape != (2, 3):
+            raise InputShapeError(f"distance_segment must be a (2, 3) array [m], got shape {distance_segment.shape}")
+        if not np.isfinite(distance_segment).all():
+            raise NonFiniteError("distance_segment contains NaN or inf")
     return CellFrame(
         float(t),
         robot,
