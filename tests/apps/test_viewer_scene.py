@@ -60,6 +60,7 @@ def test_given_segment_and_flat_human_table():
         (dict(nominal_path=np.zeros((3, 2))), InputShapeError),
         (dict(taught_path=np.array([[0.0, np.nan, 0.0]])), NonFiniteError),
         (dict(distance_segment=np.zeros(3)), InputShapeError),
+        (dict(distance_segment=np.full((2, 3), np.nan)), NonFiniteError),
         (dict(metrics={"x": float("nan")}), NonFiniteError),
         (dict(t=float("inf")), NonFiniteError),
     ],
