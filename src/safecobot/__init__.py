@@ -26,7 +26,17 @@ __version__ = "0.1.0"
 
 _LAZY = ("robots", "kinematics", "dynamics", "geometry", "perception", "planning", "control", "errors")
 
-__all__ = [*_LAZY, "__version__"]
+__all__ = [
+    "robots",
+    "kinematics",
+    "dynamics",
+    "geometry",
+    "perception",
+    "planning",
+    "control",
+    "errors",
+    "__version__",
+]
 
 if TYPE_CHECKING:
     from . import control, dynamics, errors, geometry, kinematics, perception, planning, robots

@@ -22,7 +22,7 @@ from safecobot import kinematics
 from safecobot.apps.viewer.server import KST_DEFAULT_PORT, open_viewer, parse_kst_address
 from safecobot.apps.viewer.teach import PLAY, TEACH, kst_teach_session, twin_teach_session
 from safecobot.apps.viewer.teach_page import NO_JOG_NOTE, program_markdown
-from safecobot.errors import ConfigurationError, ConnectionClosedError
+from safecobot.errors import ConfigurationError, DeviceConnectionError
 from safecobot.interfaces.kst import KstClient, KstServer
 from safecobot.interfaces.kst.controller import Mode
 from waiting import settle
@@ -237,9 +237,9 @@ def test_ctrl_c_hands_the_robot_back(cell):
 
 def test_connection_failure_is_a_clear_error(cli):
     closed = _free_port()  # nothing listens there
-    with pytest.raises(ConnectionClosedError, match=f"cannot connect to the KST server at 127.0.0.1:{closed}"):
+    with pytest.raises(DeviceConnectionError, match=f"cannot connect to the KST server at 127.0.0.1:{closed}"):
         kst_teach_session("127.0.0.1", closed)
-    with pytest.raises(ConnectionClosedError, match="KST server"):
+    with pytest.raises(DeviceConnectionError, match="KST server"):
         open_viewer("teach", port=_free_port(), kst=f"127.0.0.1:{closed}")
     r = cli("view", "teach", "--kst", f"127.0.0.1:{closed}", "--port", _free_port(), "--serve-for", "0.5")
     assert r.code == 2 and f"cannot connect to the KST server at 127.0.0.1:{closed}" in r.output, r.output

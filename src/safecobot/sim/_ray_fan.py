@@ -526,7 +526,14 @@ class RayFan:
                 f"data has {data.geom_xpos.shape[0]} geoms but the model has {self.model.ngeom}: "
                 "pass the MjData of the model the rays were built for"
             )
-        args = (self.vec, self.by_angle, self.fan, data.geom_xpos, data.geom_xmat, *self._model_args)
+        args: tuple[np.ndarray, ...] = (
+            self.vec,
+            self.by_angle,
+            self.fan,
+            data.geom_xpos,
+            data.geom_xmat,
+            *self._model_args,
+        )
         # the entry point trusts these to be laid out as its signature says (they always are)
         for a, want in zip(args, _CAST_FAN.signature[1:14]):
             if a.dtype != np.dtype(str(want.dtype)) or a.ndim != want.ndim or not a.flags.c_contiguous:

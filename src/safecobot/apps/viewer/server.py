@@ -99,7 +99,7 @@ def open_viewer(
         A bad host, port (or one in use), robot, target or combination of options.
     FileFormatError
         A program or recording file that cannot be read as one (ProgramFileError for programs).
-    ConnectionClosedError, DeviceTimeoutError
+    DeviceConnectionError, DeviceTimeoutError
         A KST server that does not answer.
     """
     from ...sim.recorder import load_recording

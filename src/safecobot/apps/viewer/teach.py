@@ -318,7 +318,7 @@ def kst_teach_session(
     ------
     ConfigurationError
         A malformed host or port (from the client), or an unknown ``robot_name``.
-    ConnectionClosedError, DeviceTimeoutError
+    DeviceConnectionError, DeviceTimeoutError
         If no KST server answers at ``host:port`` (nothing is left open).
     """
     from ...interfaces.kst import KstClient
