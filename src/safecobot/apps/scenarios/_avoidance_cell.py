@@ -334,6 +334,7 @@ def _metrics(task, log, step_us, sm, held_stale, wall) -> dict:
         ),
         "simulated_s": float(t[-1]),
         "wall_time_s": wall,
+        "real_time_factor": float(t[-1]) / wall,
     }
 
 

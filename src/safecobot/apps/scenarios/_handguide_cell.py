@@ -257,14 +257,23 @@ def run_trial(trial: Trial, progress: Bar | None = None, name: str = "") -> dict
 
 
 def run_trials(trials, console: Console, name: str) -> list[dict]:
-    """Run the trials one after the other, each with a progress bar of simulated seconds."""
+    """Run the trials one after the other, each with a progress bar of simulated seconds; each log records
+    the wall time it took (``wall_s``)."""
     logs = []
     for i, tr in enumerate(trials):
         label = f"{name} ({tr.kind}, trial {i + 1}/{len(trials)})"
         first = f"{label}: {warm_up_text(short=True)}" if i == 0 else label
+        wall0 = time.perf_counter()
         with bar(console, first, tr.max_time) as progress:
-            logs.append(run_trial(tr, progress, label))
+            log = run_trial(tr, progress, label)
+        log["wall_s"] = time.perf_counter() - wall0
+        logs.append(log)
     return logs
+
+
+def real_time_factor(logs: list[dict]) -> float:
+    """Simulated seconds of all trials over the wall seconds they took (compilation included)."""
+    return float(sum(log["t"][-1] for log in logs) / sum(log["wall_s"] for log in logs))
 
 
 # ------------------------------------------------------------------------------------------- metrics

@@ -28,6 +28,7 @@ from ._handguide_cell import (
     fig_paths,
     fig_positions,
     hand_model,
+    real_time_factor,
     run_trials,
     start_configuration,
     stroke_metrics,
@@ -74,6 +75,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
             "without_nullspace_travel_mm": mb["strokes"][0]["travel_mm"] if mb["strokes"] else 0.0,
             "without_nullspace_commands_refused": int(blind["refused"][-1]),
             "seed": seed,
+            "real_time_factor": real_time_factor([contact, blind, joint]),
         }
     )
     labels = ("null-space contact (sec. 4.2)", "precise, no null-space", "joint-level baseline")

@@ -28,6 +28,7 @@ from ._handguide_cell import (
     fig_positions,
     fig_vibration,
     hand_model,
+    real_time_factor,
     run_trials,
     start_configuration,
     stroke_metrics,
@@ -73,6 +74,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
             "strokes_precise": mp["strokes"],
             "strokes_baseline": mj["strokes"],
             "seed": seed,
+            "real_time_factor": real_time_factor([precise, joint]),
             "accelerometer_mounting_R_s_ef": np.round(calib, 6).tolist(),
         }
     )

@@ -257,6 +257,7 @@ def _metrics(rows: np.ndarray, scans: list, duration: float, wall: float, seed: 
         "limb_error_when_stale_max_m": float(np.nanmax(rows[~fresh, 2:6])) if (~fresh).any() else 0.0,
         "simulated_s": duration,
         "wall_time_s": wall,
+        "real_time_factor": duration / wall,
         "seed": seed,
     }
 

@@ -252,6 +252,7 @@ def run(out: Path, seed: int = 0, duration: float | None = None, console: Consol
         "labels": labels,
         "leg_summary": legs,
         "wall_time_s": wall,
+        "real_time_factor": float(t[-1] + dt) / wall,  # planning included
         "seed": seed,
     }
     out = Path(out)
