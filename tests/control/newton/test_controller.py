@@ -6,7 +6,7 @@ import pytest
 from safecobot import geometry, kinematics, robots
 from safecobot.control.newton import NewtonAvoidanceController
 from safecobot.control.newton import _kernels as PK
-from safecobot.errors import InputShapeError, ModelError, NonFiniteError
+from safecobot.errors import ConfigurationError, InputShapeError, InputValueError, NonFiniteError
 
 MODEL = robots.iiwa14("media_flange_electric")
 DT = 0.001
@@ -18,8 +18,9 @@ def _start():
     return kinematics.inverse(MODEL, T, robots.HOME).q
 
 
-def _run(ctrl, goal, steps, obstacles=None, static=np.zeros((0, 7))):
+def _run(ctrl, goal, steps, obstacles=None, static=None):
     """Kinematic loop: q integrates the command exactly (an ideal servo)."""
+    static = np.zeros((0, 7)) if static is None else static
     q = _start()
     worst, d_min = 0.0, np.inf
     all_obs = static if obstacles is None else np.vstack([static, obstacles])
@@ -110,24 +111,26 @@ def test_a_joint_at_its_limit_is_only_moved_away_and_out_is_filled():
 def test_bad_inputs_raise_typed_errors():
     ctrl = NewtonAvoidanceController(MODEL, dt=DT)
     q, goal = _start(), np.array([0.5, 0.0, 0.4])
-    with pytest.raises(NonFiniteError):
+    with pytest.raises(NonFiniteError, match=r"q holds NaN or infinity at flat indices \[0, 1, 2, 3, 4, 5, 6\]"):
         ctrl.step(q * np.nan, goal)
-    with pytest.raises(NonFiniteError):
+    with pytest.raises(NonFiniteError, match="obstacles holds NaN or infinity"):
         ctrl.step(q, goal, np.full((1, 7), np.inf))
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputShapeError, match=r"obstacles must have shape \(m, 7\)"):
         ctrl.step(q, goal, np.zeros((1, 6)))
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match=r"capsule radii \(column 6\) must be >= 0, got \[-0.1\]"):
         ctrl.step(q, goal, np.array([[0, 0, 0, 0, 0, 1, -0.1]]))
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputShapeError, match=r"q must have shape \(7,\)"):
         ctrl.step(q[:5], goal)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputShapeError, match="at most 32 moving obstacles, got 40"):
         ctrl.step(q, goal, np.zeros((40, 7)))  # beyond max_obstacles
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="limit_zone"):
         NewtonAvoidanceController(MODEL, dt=DT, limit_zone=1e-4)
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="gain"):
         NewtonAvoidanceController(MODEL, dt=DT, gain=-1.0)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(ConfigurationError, match="max_obstacles"):
+        NewtonAvoidanceController(MODEL, dt=DT, max_obstacles=-1)
+    with pytest.raises(InputValueError, match="static_obstacles: capsule radii"):
         NewtonAvoidanceController(MODEL, static_obstacles=np.zeros((1, 7)) - 1.0)
     assert np.all(ctrl.step(q, goal)[0] == ctrl.step(q, goal)[0])
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="unit vectors"):
         NewtonAvoidanceController(MODEL, planes=[[0.0, 0.0, 2.0, 0.0]])  # not a unit normal

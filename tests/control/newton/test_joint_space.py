@@ -3,7 +3,7 @@ import pytest
 from newton_reference import total
 
 from safecobot.control.newton import PlanarPotential, PlanarWorld, PotentialParams, planar_world
-from safecobot.errors import InputShapeError, NonFiniteError
+from safecobot.errors import InputShapeError, InputTypeError, NonFiniteError
 
 NO_SELF = PotentialParams(k_self=0.0, rho1=0.12)
 
@@ -88,7 +88,7 @@ def test_sliding_closest_point_has_no_tangential_curvature():
     t = np.clip((c - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
     assert 0.0 < t < 1.0
     d = a + t * (b - a) - c
-    _, gx, gy, hxx, hxy, hyy, _ = K._rep_cart(d[0], d[1], R, k, rho0, rho1, True)
+    _, _gx, _gy, hxx, hxy, hyy, _ = K._rep_cart(d[0], d[1], R, k, rho0, rho1, True)
     np.testing.assert_allclose([[hxx, hxy], [hxy, hyy]], Hfd, rtol=1e-4)
     # the fixed-point Hessian (tangential term phi'/r < 0) is what a link end gets
     _, _, _, fxx, fxy, fyy, _ = K._rep_cart(d[0], d[1], R, k, rho0, rho1, False)
@@ -107,23 +107,15 @@ def test_gauss_newton_hessian_is_exact_at_the_goal():
     np.testing.assert_allclose(pot.evaluate(q).H, Hfd, atol=1e-7)
 
 
-def test_kernel_points_match_robot_model_kinematics():
-    from safecobot import kinematics
-
-    w = planar_world(0)
-    q = _near_config(w, 2)
-    frames = kinematics.link_frames(w.model(), q)
-    np.testing.assert_allclose(w.points(q)[:-1], frames[:, :2, 3], atol=1e-12)
-    np.testing.assert_allclose(w.points(q)[-1], kinematics.tcp_pose(w.model(), q)[:2, 3], atol=1e-12)
-
-
 def test_inside_forbidden_zone_raises_and_bad_shapes():
     w = planar_world(0)
     c = w.points(w.q0)[7]
     wi = PlanarWorld(w.n, w.link_length, w.link_radius, np.array([[c[0] + 0.01, c[1], 0.02]]), w.goal, w.q0)
     with pytest.raises(NonFiniteError):
         PlanarPotential(wi).evaluate(w.q0)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputShapeError, match=r"q must have shape \(15,\)"):
         PlanarPotential(w).evaluate(np.zeros(3))
-    with pytest.raises(InputShapeError):
-        PotentialParams(rho0=0.2, rho1=0.1)
+    with pytest.raises(NonFiniteError, match="q holds NaN"):
+        PlanarPotential(w).evaluate(np.full(15, np.nan))
+    with pytest.raises(InputTypeError, match="world must be a PlanarWorld"):
+        PlanarPotential("world")

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from safecobot.control.newton import PlanarPotential, PotentialParams, largest_safe_step, planar_world, run
-from safecobot.errors import InputShapeError
+from safecobot.errors import InputValueError
 
 
 def test_world_is_deterministic_and_valid():
@@ -27,7 +27,7 @@ def test_cluttered_start_places_circles_beside_the_start_arm():
     for cx, cy, r in w.obstacles[2:]:  # the others keep 10 cm from the start arm, as in "open"
         nearest_y = min(max(cy, 0.0), P[-1, 1])
         assert np.hypot(cx, cy - nearest_y) - r >= 0.10
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="start_obstacles <= n_obstacles"):
         planar_world(4, start_obstacles=11)
 
 
@@ -44,11 +44,13 @@ def test_unsafe_step_is_detected_and_search_finds_safe_step():
     w = planar_world(3)
     big = run(w, "gd", 5.0, max_iter=200)
     assert big.status in ("unsafe", "non-finite")
-    a, res, runs = largest_safe_step(w, "gd", alpha0=1e-3, max_iter=3000)
+    a, res, _runs = largest_safe_step(w, "gd", alpha0=1e-3, max_iter=3000)
     assert a > 0 and res.status in ("reached", "capped") and res.min_clearance > 0
     assert run(w, "gd", a, max_iter=3000).status == res.status
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="unknown method 'bogus'; choose one of newton, gd"):
         run(w, "bogus", 0.1)
+    with pytest.raises(InputValueError, match="alpha > 0"):
+        run(w, "gd", -0.1)
 
 
 def test_motion_check_catches_passing_through():
@@ -79,7 +81,7 @@ def test_search_prefers_a_step_that_reaches_over_one_stuck_in_a_local_minimum():
 
 def test_search_falls_back_to_the_largest_safe_step_when_no_run_arrives():
     w = planar_world(3)
-    a, res, runs = largest_safe_step(w, "gd", alpha0=1e-3, max_iter=5)
+    a, res, _runs = largest_safe_step(w, "gd", alpha0=1e-3, max_iter=5)
     assert res.status == "capped" and a > 0
     assert all(run(w, "gd", b, max_iter=5).status == "capped" for b in (a / 2, a))
 

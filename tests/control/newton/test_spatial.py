@@ -5,7 +5,7 @@ import pytest
 
 from safecobot import geometry, kinematics, robots
 from safecobot.control.newton import SpatialParams, SpatialPotential
-from safecobot.errors import InputShapeError, NonFiniteError
+from safecobot.errors import ConfigurationError, InputShapeError, InputValueError, NonFiniteError
 
 MODEL = robots.iiwa14("media_flange_electric")
 Q = np.array([0.3, 0.7, -0.2, -1.3, 0.4, 0.9, 0.1])  # generic: no capsule parallel to an obstacle
@@ -134,11 +134,13 @@ def test_bad_inputs_raise_typed_errors():
         pot.evaluate(Q, _goal(), OBSTACLES[:, :6])
     with pytest.raises(NonFiniteError):
         pot.evaluate(Q, _goal() * np.nan, OBSTACLES)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match=r"capsule radii \(column 6\) must be >= 0"):
         pot.evaluate(Q, _goal(), OBSTACLES * np.array([1, 1, 1, 1, 1, 1, -1.0]))
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="unit vectors"):
         pot.evaluate(Q, _goal(), OBSTACLES, np.array([[0.0, 0.0, 2.0, 0.0]]))  # not a unit normal
-    with pytest.raises(InputShapeError):
+    with pytest.raises(ConfigurationError, match="rho0 < rho1"):
         SpatialParams(rho0=0.3, rho1=0.2)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(ConfigurationError, match="eps and lambda_max must be > 0"):
         SpatialParams(lambda_max=0.0)
+    with pytest.raises(ConfigurationError, match="k_rep must be a number"):
+        SpatialParams(k_rep="1")

@@ -11,7 +11,7 @@ from safecobot.control.newton import (
     newton_direction,
     planar_world,
 )
-from safecobot.errors import InputShapeError
+from safecobot.errors import InputShapeError, InputValueError, NonFiniteError
 
 
 def _ref_direction(H, g, eps, lam_max):
@@ -25,7 +25,7 @@ def test_damping_from_smallest_singular_value():
     assert damping_factor(0.0, 0.1, 0.5) == pytest.approx(0.5)
     assert damping_factor(0.05, 0.1, 0.5) == pytest.approx(0.5 * 0.75)
     assert damping_factor(0.2, 0.1, 0.5) == 0.0
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="sigma_min >= 0"):
         damping_factor(-1.0, 0.1, 0.5)
 
 
@@ -52,6 +52,26 @@ def test_newton_stepper_matches_composed_step():
     np.testing.assert_allclose(st.step(w.q0, 0.3), w.q0 - 0.3 * s, rtol=1e-10, atol=1e-12)
     q1 = st.step(w.q0, 0.05, normalize=True)
     assert np.linalg.norm(q1 - w.q0) == pytest.approx(0.05)
+    out = np.empty(w.n)
+    assert st.step(list(w.q0), 0.3, out=out) is out  # a list is converted, out is filled
+    np.testing.assert_allclose(out, w.q0 - 0.3 * s, rtol=1e-10, atol=1e-12)
+
+
+def test_newton_stepper_rejects_bad_input():
+    w = planar_world(2)
+    st = NewtonStepper(PlanarPotential(w))
+    with pytest.raises(InputShapeError, match=r"q must have shape \(15,\)"):
+        st.step(w.q0[:3], 0.1)
+    with pytest.raises(InputShapeError, match="out must be"):
+        st.step(w.q0, 0.1, out=np.empty(3))
+    q = w.q0.copy()
+    q[4] = np.nan
+    with pytest.raises(NonFiniteError, match=r"q holds NaN or infinity at flat indices \[4\]"):
+        st.step(q, 0.1)
+    with pytest.raises(NonFiniteError, match="alpha holds NaN"):
+        st.step(w.q0, np.inf)
+    with pytest.raises(InputValueError, match="eps > 0"):
+        newton_direction(np.eye(2), np.ones(2), 0.0, 1.0)
 
 
 def test_gradient_and_momentum_steps():

@@ -2,7 +2,8 @@
 
 - :mod:`.potentials`: the Cartesian attraction (3.40) and repulsion (3.41) with analytic
   gradients and Hessians; :class:`PotentialParams`.
-- :mod:`.planar`: the hyper-redundant planar test (15 DoF, 10 circles, a goal) from a seed.
+- :mod:`.world`: :class:`PlanarWorld`, a planar arm among circles with a goal.
+- :mod:`.planar`: the hyper-redundant planar test (15 DoF, 10 circles, a goal) drawn from a seed.
 - :mod:`.joint_space`: joint gradient (3.39) and Hessian (3.38) of the total potential (3.36),
   with joint-limit and self-collision repulsion.
 - :mod:`.steps`: damped Newton step (3.37, 3.43), fixed-step gradient (3.44), momentum.
@@ -13,11 +14,12 @@
 
 from .controller import NewtonAvoidanceController, NewtonInfo
 from .joint_space import PlanarPotential, PotentialEval
-from .planar import PlanarWorld, planar_world
+from .planar import planar_world
 from .potentials import PotentialParams, attraction, repulsion, repulsion_scalar
 from .solver import METHODS, RunResult, largest_safe_step, run
 from .spatial import SpatialEval, SpatialParams, SpatialPotential
 from .steps import MomentumState, NewtonStepper, damping_factor, gradient_step, momentum_step, newton_direction
+from .world import PlanarWorld
 
 __all__ = [
     "PotentialParams",

@@ -24,6 +24,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ..._kernel_call import NONFINITE, NONFINITE_RESULT, OK
+
 INSIDE = 1.0e300  # potential value reported when a distance is inside the forbidden zone rho0
 
 
@@ -277,10 +279,20 @@ def newton_direction(H, g, eps, lam_max, s):
 
 @njit(cache=True)
 def newton_iteration(q, w, p, alpha, normalize, o, jac, g, H, s, q_out):
-    """One damped Newton iteration: evaluate, solve, q_out = q - alpha s (s normalised if asked)."""
-    u, clear = evaluate(q, w, p, o, jac, g, H, True)
-    lam, smin = newton_direction(H, g, p[10], p[11], s)
+    """One damped Newton iteration: evaluate, solve, q_out = q - alpha s (s normalised if asked).
+
+    Returns (status, u, min_clearance, lambda): status NONFINITE for a non-finite q or alpha (nothing
+    computed), NONFINITE_RESULT when q_out is not finite, else OK; u is INSIDE when q lies inside
+    the forbidden zone of an obstacle or a limit.
+    """
     n = q.shape[0]
+    acc = alpha - alpha
+    for i in range(n):
+        acc += q[i] - q[i]
+    if acc != 0.0:
+        return NONFINITE, 0.0, 0.0, 0.0
+    u, clear = evaluate(q, w, p, o, jac, g, H, True)
+    lam, _ = newton_direction(H, g, p[10], p[11], s)
     scale = alpha
     if normalize:
         nn = 0.0
@@ -291,7 +303,10 @@ def newton_iteration(q, w, p, alpha, normalize, o, jac, g, H, s, q_out):
             scale = alpha / nn
     for i in range(n):
         q_out[i] = q[i] - scale * s[i]
-    return u, clear, lam
+        acc += q_out[i] - q_out[i]
+    if acc != 0.0 and u != INSIDE:
+        return NONFINITE_RESULT, u, clear, lam
+    return OK, u, clear, lam
 
 
 @njit(cache=True)
@@ -356,6 +371,12 @@ METHOD_MOMENTUM = 2
 METHOD_NEWTON_UNIT = 3
 METHOD_GD_UNIT = 4
 
+#: How a run of ``run_method`` ended (its second result): outcomes of an iteration, not Status codes.
+RUN_REACHED = 0  # the tip came within tol of the goal
+RUN_CAPPED = 1  # max_iter iterations without reaching it
+RUN_UNSAFE = 2  # a step passed into rho0 of an obstacle or a limit
+RUN_NONFINITE = 3  # an iterate became non-finite
+
 
 @njit(cache=True)
 def run_method(q0, w, p, method, alpha, beta, tol, max_iter, record, Q, C, D):
@@ -366,8 +387,8 @@ def run_method(q0, w, p, method, alpha, beta, tol, max_iter, record, Q, C, D):
     with the normalised direction (3.44). Q (record+1, n) receives the joint positions, C the
     clearance (rho - rho0, every link) and D (record+1, m) rho - rho0 of the last link to each
     circle, for the first ``record`` iterations.
-    Returns (iterations, status, min_clearance, final_error): status 0 reached, 1 capped,
-    2 unsafe (a step passed into rho0 of an obstacle or a limit), 3 non-finite.
+    Returns (iterations, outcome, min_clearance, final_error) with outcome one of RUN_REACHED,
+    RUN_CAPPED, RUN_UNSAFE (a step passed into rho0 of an obstacle or a limit), RUN_NONFINITE.
     """
     n = q0.shape[0]
     m = int(w[3])
@@ -380,10 +401,10 @@ def run_method(q0, w, p, method, alpha, beta, tol, max_iter, record, Q, C, D):
     qn = np.empty(n)
     qt = np.empty(n)
     v = np.zeros(n)
-    use_h = method == METHOD_NEWTON or method == METHOD_NEWTON_UNIT
+    use_h = method in (METHOD_NEWTON, METHOD_NEWTON_UNIT)
     cmin = 1e300
     it = 0
-    status = 1
+    outcome = RUN_CAPPED
     err = 0.0
     for it in range(max_iter + 1):
         u, c = evaluate(q, w, p, o, jac, g, H, use_h)
@@ -404,13 +425,13 @@ def run_method(q0, w, p, method, alpha, beta, tol, max_iter, record, Q, C, D):
                 py = o[n - 1, 1] + tt * (o[n, 1] - o[n - 1, 1]) - cy
                 D[it, j] = math.sqrt(px * px + py * py) - w[8 + 3 * j] - w[2] - p[2]
         if u == INSIDE:
-            status = 2
+            outcome = RUN_UNSAFE
             break
         if err < tol:
-            status = 0
+            outcome = RUN_REACHED
             break
         if it == max_iter:
-            status = 1
+            outcome = RUN_CAPPED
             break
         if use_h:
             newton_direction(H, g, p[10], p[11], s)
@@ -418,7 +439,7 @@ def run_method(q0, w, p, method, alpha, beta, tol, max_iter, record, Q, C, D):
             for a in range(n):
                 s[a] = g[a]
         scale = alpha
-        if method == METHOD_NEWTON_UNIT or method == METHOD_GD_UNIT:
+        if method in (METHOD_NEWTON_UNIT, METHOD_GD_UNIT):
             nn = 0.0
             for a in range(n):
                 nn += s[a] * s[a]
@@ -437,13 +458,13 @@ def run_method(q0, w, p, method, alpha, beta, tol, max_iter, record, Q, C, D):
             if not math.isfinite(qn[a]):
                 finite = False
         if not finite:
-            status = 3
+            outcome = RUN_NONFINITE
             break
         cm = motion_clear(q, qn, c, w, p, o, qt)
         if cm <= 0.0:
-            status = 2
+            outcome = RUN_UNSAFE
             cmin = min(cmin, cm)
             break
         for a in range(n):
             q[a] = qn[a]
-    return it, status, cmin, err
+    return it, outcome, cmin, err

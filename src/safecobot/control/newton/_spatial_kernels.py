@@ -25,6 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..._kernel_call import NEGATIVE, NONFINITE, NONFINITE_RESULT, OK
 from ...geometry._segment_kernels import closest_params
 from ...kinematics._kernels import capsules_from_frames, frames_into, tcp_from_frames
 from .._kernels import limit_command
@@ -212,7 +213,6 @@ C_GAIN, C_EPS, C_LAMBDA_MAX, C_ZONE, C_VMAX = 0, 1, 2, 3, 4
 #: Info layout: u, clearance, tcp error, active pairs, damping, sigma_min, limit bits, scale, closest (7)
 I_U, I_CLEAR, I_ERR, I_PAIRS, I_LAMBDA, I_SIGMA, I_LIMITED, I_SCALE, I_CLOSEST = 0, 1, 2, 3, 4, 5, 6, 7, 8
 INFO_LEN = 15
-OK, NONFINITE, NEGATIVE_RADIUS = 0, 1, 4
 
 
 @njit(cache=True)
@@ -232,7 +232,7 @@ def _inputs_status(q, goal, table, m, planes):
         return NONFINITE
     for j in range(m):
         if table[j, 6] < 0.0:
-            return NEGATIVE_RADIUS
+            return NEGATIVE
     return OK
 
 
@@ -267,8 +267,10 @@ def newton_control_kernel(
     """One control cycle: evaluate at q, damped Newton direction s (3.37), out = -gain s, limits.
 
     ``table[:m]`` are the obstacle capsules, ``planes`` (kp, 4) the half-spaces; ``c`` the controller
-    constants (C_*); ``info`` (INFO_LEN,) receives the I_* record (closest: distance, point on the robot, point on the obstacle).
-    Returns a status (OK, NONFINITE, NEGATIVE_RADIUS); on any status but OK ``out`` is zero.
+    constants (C_*); ``info`` (INFO_LEN,) receives the I_* record (closest: distance, point on the
+    robot, point on the obstacle).
+    Returns a status (OK; NONFINITE for a non-finite input; NEGATIVE for an obstacle radius < 0;
+    NONFINITE_RESULT when the command would not be finite); on any status but OK ``out`` is zero.
     """
     n = q.shape[0]
     status = _inputs_status(q, goal, table, m, planes)
@@ -289,7 +291,7 @@ def newton_control_kernel(
     if acc != 0.0:  # never command NaN
         for a in range(n):
             out[a] = 0.0
-        return NONFINITE
+        return NONFINITE_RESULT
     info[I_U], info[I_CLEAR], info[I_ERR], info[I_PAIRS] = u, clear, err, active
     info[I_LAMBDA], info[I_SIGMA], info[I_LIMITED], info[I_SCALE] = lam, smin, limited, scale
     for i in range(7):

@@ -15,10 +15,43 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..._checks import check_out, finite_array, finite_scalar, vec
-from ...errors import InputShapeError, ModelError, NonFiniteError
+from ..._kernel_call import INT, MAT, NEGATIVE, OUT1, OUT2, OUT3, PACKED, VEC, Kernel, raise_for_status
+from ...errors import ConfigurationError, InputShapeError, InputValueError
 from ...robots.model import RobotModel
 from . import _spatial_kernels as K
 from .spatial import SpatialParams, SpatialPotential, check_planes
+
+# P, caps, tcp, q, q_min + margin, q_max - margin, qd_max, goal, obstacle table, m, planes, params,
+# constants, frames R and p, capsules, TCP, J, Jt, g, H, s, closest, out, info
+_CONTROL = Kernel(
+    K.newton_control_kernel,
+    PACKED,
+    PACKED,
+    PACKED,
+    VEC,
+    OUT1,
+    OUT1,
+    OUT1,
+    VEC,
+    OUT2,
+    INT,
+    MAT,
+    OUT1,
+    OUT1,
+    OUT3,
+    OUT2,
+    OUT2,
+    OUT2,
+    OUT2,
+    OUT2,
+    OUT1,
+    OUT2,
+    OUT1,
+    OUT1,
+    OUT1,
+    OUT1,
+)
+_F64 = np.dtype(np.float64)
 
 
 @dataclass
@@ -104,15 +137,18 @@ class NewtonAvoidanceController:
         self.safety_distance = finite_scalar(safety_distance, "safety_distance")
         frac = finite_scalar(speed_fraction, "speed_fraction")
         if min(self.dt, self.gain, self.v_max, self.limit_zone, frac) <= 0 or frac > 1:
-            raise ModelError("NewtonAvoidanceController: dt, gain, v_max, limit_zone > 0 and 0 < speed_fraction <= 1")
+            raise ConfigurationError(
+                "NewtonAvoidanceController needs dt, gain, v_max, limit_zone > 0 and 0 < speed_fraction <= 1, got"
+                f" {self.dt}, {self.gain}, {self.v_max}, {self.limit_zone}, {frac}"
+            )
         self._qd_max = frac * np.asarray(model.qd_max, dtype=float)
         margin = finite_scalar(limit_margin, "limit_margin")
         if not 0.0 <= margin < 0.5 * float(np.min(model.q_max - model.q_min)):
-            raise ModelError(f"limit_margin must be >= 0 and below half the smallest joint range, got {margin}")
+            raise ConfigurationError(f"limit_margin must be >= 0 and below half the smallest joint range, got {margin}")
         self._lim_lo = np.ascontiguousarray(model.q_min + margin, dtype=float)
         self._lim_hi = np.ascontiguousarray(model.q_max - margin, dtype=float)
         if self.limit_zone < 2.0 * float(np.max(self._qd_max)) * self.dt:
-            raise ModelError(
+            raise ConfigurationError(
                 f"limit_zone {self.limit_zone} rad is below 2 qd_max dt: a joint could pass its limit within one cycle"
             )
         static = (
@@ -121,13 +157,15 @@ class NewtonAvoidanceController:
             else finite_array(static_obstacles, (None, 7), "static_obstacles")
         )
         if np.any(static[:, 6] < 0):
-            raise InputShapeError("static_obstacles: radii (column 6) must be >= 0")
+            raise InputValueError(
+                f"static_obstacles: capsule radii (column 6) must be >= 0, got {static[:, 6].tolist()}"
+            )
         self.static_obstacles = static.copy()
         self.static_obstacles.flags.writeable = False
         self.planes = check_planes(planes).copy()
         self.planes.flags.writeable = False
-        if int(max_obstacles) < 0:
-            raise ModelError("max_obstacles must be >= 0")
+        if isinstance(max_obstacles, bool) or not isinstance(max_obstacles, (int, np.integer)) or max_obstacles < 0:
+            raise ConfigurationError(f"max_obstacles must be an integer >= 0, got {max_obstacles!r}")
         self._table = np.zeros((len(static) + int(max_obstacles), 7))
         self._table[: len(static)] = static
         self._ns = len(static)
@@ -156,9 +194,9 @@ class NewtonAvoidanceController:
         m = self._ns
         if obstacles is not None and active:
             obs = (
-                finite_array(obstacles, (None, 7), "obstacles")
-                if not (type(obstacles) is np.ndarray and obstacles.dtype == np.float64)
-                else obstacles
+                obstacles
+                if type(obstacles) is np.ndarray and obstacles.dtype is _F64
+                else finite_array(obstacles, (None, 7), "obstacles")
             )
             if obs.ndim != 2 or obs.shape[1] != 7:
                 raise InputShapeError(f"obstacles must have shape (m, 7), got {obs.shape}")
@@ -166,11 +204,11 @@ class NewtonAvoidanceController:
             if m > self._table.shape[0]:
                 raise InputShapeError(f"at most {self._table.shape[0] - self._ns} moving obstacles, got {obs.shape[0]}")
             self._table[self._ns : m] = obs
-        if q.shape != (n,) or goal.shape != (3,):
+        if q.shape[0] != n or goal.shape[0] != 3:
             raise InputShapeError(f"q must have shape ({n},) and goal (3,), got {q.shape} and {goal.shape}")
         cmd = self._cmd if out is None else check_out(out, (n,))
         pot = self.potential
-        status = K.newton_control_kernel(
+        status = _CONTROL.entry(
             self.model.packed,
             self.model.capsule_pack,
             self.model.tcp_offset,
@@ -197,10 +235,8 @@ class NewtonAvoidanceController:
             cmd,
             self._info,
         )
-        if status == K.NONFINITE:
-            raise NonFiniteError("NewtonAvoidanceController.step: q, goal and obstacles must be finite")
-        if status == K.NEGATIVE_RADIUS:
-            raise InputShapeError("obstacles: capsule radii (column 6) must be >= 0")
+        if status:
+            self._raise(status, q, goal, m)
         b = self._info
         info = self.info
         info.eef[:] = pot._T[:3, 3]
@@ -213,3 +249,12 @@ class NewtonAvoidanceController:
         info.damping, info.sigma_min = float(b[K.I_LAMBDA]), float(b[K.I_SIGMA])
         info.active_pairs, info.limit_flags, info.scale = int(b[K.I_PAIRS]), int(b[K.I_LIMITED]), float(b[K.I_SCALE])
         return (cmd.copy() if out is None else cmd), info
+
+    def _raise(self, status: int, q: np.ndarray, goal: np.ndarray, m: int) -> None:
+        table = self._table[:m]
+        args = {"q": q, "goal": goal, "static_obstacles": table[: self._ns], "obstacles": table[self._ns :]}
+        if status == NEGATIVE:
+            args = {"obstacles: capsule radii (column 6)": table[self._ns :, 6]}
+        raise_for_status(
+            status, args, detail="NewtonAvoidanceController.step: the command is not finite (finite input, overflow)"
+        )

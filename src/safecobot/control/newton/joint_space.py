@@ -6,10 +6,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import InputShapeError, NonFiniteError
+from ..._checks import finite_array
+from ..._kernel_call import BOOL, CONST_VEC, OUT1, OUT2, VEC, Kernel
+from ...errors import InputTypeError, NonFiniteError
 from . import _kernels as K
-from .planar import PlanarWorld
 from .potentials import PotentialParams
+from .world import PlanarWorld
+
+# q, world, params, joint positions (n + 1, 2), Jacobian columns (2, n), g, H, hessian
+_EVALUATE = Kernel(K.evaluate, VEC, CONST_VEC, VEC, OUT2, OUT2, OUT1, OUT2, BOOL)
+_CLEARANCE = Kernel(K.clearance, VEC, CONST_VEC, VEC, OUT2)
 
 
 @dataclass(frozen=True)
@@ -32,8 +38,13 @@ class PlanarPotential:
     """
 
     def __init__(self, world: PlanarWorld, params: PotentialParams | None = None) -> None:
+        if not isinstance(world, PlanarWorld):
+            raise InputTypeError(f"world must be a PlanarWorld, got {type(world).__name__}")
+        params = PotentialParams() if params is None else params
+        if not isinstance(params, PotentialParams):
+            raise InputTypeError(f"params must be PotentialParams, got {type(params).__name__}")
         self.world = world
-        self.params = params or PotentialParams()
+        self.params = params
         self.p = self.params.packed()
         n = world.n
         self._o = np.empty((n + 1, 2))
@@ -43,17 +54,12 @@ class PlanarPotential:
         self._s = np.empty(n)
 
     def _q(self, q) -> np.ndarray:
-        q = np.ascontiguousarray(q, dtype=float)
-        if q.shape != (self.world.n,):
-            raise InputShapeError(f"q must have shape ({self.world.n},), got {q.shape}")
-        if not np.all(np.isfinite(q)):
-            raise NonFiniteError("q must be finite")
-        return q
+        return finite_array(q, (self.world.n,), "q")
 
     def evaluate(self, q, hessian: bool = True) -> PotentialEval:
         """u, g, H (copies) at q; raises NonFiniteError inside the forbidden zone of an obstacle."""
         q = self._q(q)
-        u, c = K.evaluate(q, self.world.packed, self.p, self._o, self._jac, self.g, self.H, hessian)
+        u, c = _EVALUATE.entry(q, self.world.packed, self.p, self._o, self._jac, self.g, self.H, bool(hessian))
         if u == K.INSIDE:
             raise NonFiniteError(
                 "the arm is inside the forbidden zone (rho <= rho0) of an obstacle, "
@@ -63,4 +69,4 @@ class PlanarPotential:
 
     def clearance(self, q) -> float:
         """Smallest rho - rho0 over every link and circle [m]."""
-        return float(K.clearance(self._q(q), self.world.packed, self.p, self._o))
+        return float(_CLEARANCE.entry(self._q(q), self.world.packed, self.p, self._o))

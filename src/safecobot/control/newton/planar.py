@@ -2,67 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from ...errors import InputShapeError, NonFiniteError
-from ...robots import planar
-from . import _kernels as K
+from ...errors import InputValueError
 from .potentials import PotentialParams
-
-
-@dataclass(frozen=True)
-class PlanarWorld:
-    """A planar arm of ``n`` links of ``link_length`` [m] based at the origin, circles and a goal.
-
-    obstacles : (m, 3) circles (cx, cy, radius) [m]; goal : (2,) [m]; q0 : (n,) start [rad]
-    (vertically straight: q0 = (pi/2, 0, ..., 0), as in the thesis). Link i is the segment from
-    joint i to joint i+1 with ``link_radius`` [m], the same arm as :func:`safecobot.robots.planar`.
-    """
-
-    n: int
-    link_length: float
-    link_radius: float
-    obstacles: np.ndarray
-    goal: np.ndarray
-    q0: np.ndarray
-    seed: int | None = None
-    packed: np.ndarray = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        obs = np.ascontiguousarray(self.obstacles, dtype=float)
-        goal = np.asarray(self.goal, dtype=float)
-        q0 = np.asarray(self.q0, dtype=float)
-        if self.n < 2 or obs.ndim != 2 or obs.shape[1] != 3 or goal.shape != (2,) or q0.shape != (self.n,):
-            raise InputShapeError("PlanarWorld: need n >= 2, obstacles (m, 3), goal (2,), q0 (n,)")
-        if not (np.all(np.isfinite(obs)) and np.all(np.isfinite(goal)) and np.all(np.isfinite(q0))):
-            raise NonFiniteError("PlanarWorld: obstacles, goal and q0 must be finite")
-        if self.link_length <= 0 or self.link_radius < 0 or np.any(obs[:, 2] <= 0):
-            raise InputShapeError("PlanarWorld: link_length and circle radii must be > 0, link_radius >= 0")
-        object.__setattr__(self, "obstacles", obs)
-        object.__setattr__(self, "goal", goal)
-        object.__setattr__(self, "q0", q0)
-        w = np.concatenate([[self.n, self.link_length, self.link_radius, obs.shape[0]], goal, obs.ravel()])
-        w.flags.writeable = False
-        object.__setattr__(self, "packed", w)
-
-    @property
-    def m(self) -> int:
-        return self.obstacles.shape[0]
-
-    def model(self):
-        """The same arm as a :class:`~safecobot.robots.RobotModel` (``robots.planar``)."""
-        return planar(self.n, link_length=self.link_length, radius=max(self.link_radius, 1e-3))
-
-    def points(self, q) -> np.ndarray:
-        """(n+1, 2) joint positions, the last one the tip (EEF)."""
-        q = np.ascontiguousarray(q, dtype=float)
-        if q.shape != (self.n,):
-            raise InputShapeError(f"q must have shape ({self.n},), got {q.shape}")
-        o = np.empty((self.n + 1, 2))
-        K.chain_points(q, self.link_length, o)
-        return o
+from .solver import run
+from .world import PlanarWorld
 
 
 def planar_world(
@@ -89,7 +34,10 @@ def planar_world(
     default of ``safecobot run newton-planar``).
     """
     if n < 2 or n_obstacles < 0 or not 0 <= start_obstacles <= n_obstacles:
-        raise InputShapeError("planar_world: need n >= 2, n_obstacles >= 0 and 0 <= start_obstacles <= n_obstacles")
+        raise InputValueError(
+            f"planar_world: need n >= 2, n_obstacles >= 0 and 0 <= start_obstacles <= n_obstacles, got n={n},"
+            f" n_obstacles={n_obstacles}, start_obstacles={start_obstacles}"
+        )
     rng = np.random.default_rng(seed)
     reach = n * link_length
     side = rng.choice([-1.0, 1.0])
@@ -135,7 +83,7 @@ def planar_world(
         tries += 1
         if tries > 200000:
             hint = " beside the start; use fewer" if near_start else "; use fewer or a smaller arm"
-            raise InputShapeError(f"planar_world: could not place the circles{hint}")
+            raise InputValueError(f"planar_world: could not place the circles{hint}")
         c, r, ok = beside_start() if near_start else off_the_path()
         if ok and apart(c, r):
             obs.append((float(c[0]), float(c[1]), float(r)))
@@ -166,8 +114,6 @@ def _free_sweep(world: PlanarWorld) -> list[np.ndarray]:
     The run uses its own gains (``_SWEEP_PARAMS``: k_att 1, eps = lambda_max = 2), so that a world
     depends on its seed alone and not on the solver's default gains.
     """
-    from .solver import run  # local: solver imports this module
-
     res = run(world, "newton", 0.1, _SWEEP_PARAMS, tol=0.005, max_iter=400, record=True)
     return [world.points(q) for q in res.Q]
 
@@ -178,3 +124,6 @@ def _seg_dist(P: np.ndarray, c: np.ndarray) -> np.ndarray:
     d = b - a
     t = np.clip(np.einsum("ij,ij->i", c - a, d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
     return np.linalg.norm(a + t[:, None] * d - c, axis=1)
+
+
+__all__ = ["planar_world"]

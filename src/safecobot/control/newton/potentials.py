@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import InputShapeError, NonFiniteError
+from ...errors import ConfigurationError, InputShapeError, NonFiniteError
 
 
 @dataclass(frozen=True)
@@ -45,15 +45,24 @@ class PotentialParams:
     lambda_max: float = 0.01
 
     def __post_init__(self) -> None:
-        vals = np.array([getattr(self, f) for f in self.__dataclass_fields__], dtype=float)
-        if not np.all(np.isfinite(vals)):
-            raise NonFiniteError("PotentialParams: every field must be finite")
+        for name in self.__dataclass_fields__:
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise ConfigurationError(f"PotentialParams.{name} must be a number, got {type(v).__name__}")
+            if not np.isfinite(v):
+                raise ConfigurationError(f"PotentialParams.{name} must be finite, got {v}")
         if not (0.0 <= self.rho0 < self.rho1):
-            raise InputShapeError(f"PotentialParams: need 0 <= rho0 < rho1, got {self.rho0}, {self.rho1}")
+            raise ConfigurationError(f"PotentialParams: need 0 <= rho0 < rho1, got {self.rho0}, {self.rho1}")
         if min(self.k_att, self.k_rep, self.k_lim, self.k_self, self.eps, self.lambda_max) < 0:
-            raise InputShapeError("PotentialParams: gains, eps and lambda_max must be >= 0")
+            raise ConfigurationError(
+                "PotentialParams: gains k_att, k_rep, k_lim, k_self, eps and lambda_max must be >= 0, got"
+                f" {self.k_att}, {self.k_rep}, {self.k_lim}, {self.k_self}, {self.eps}, {self.lambda_max}"
+            )
         if self.q_min >= self.q_max or self.lim_rho1 <= 0 or self.self_rho1 <= 0:
-            raise InputShapeError("PotentialParams: need q_min < q_max, lim_rho1 > 0, self_rho1 > 0")
+            raise ConfigurationError(
+                f"PotentialParams: need q_min < q_max, lim_rho1 > 0, self_rho1 > 0, got {self.q_min}, {self.q_max},"
+                f" {self.lim_rho1}, {self.self_rho1}"
+            )
 
     def packed(self) -> np.ndarray:
         """The kernel layout (see control.newton._kernels)."""

@@ -6,10 +6,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import InputShapeError
+from ..._kernel_call import CONST_VEC, FLOAT, INT, OUT1, OUT2, VEC, Kernel
+from ...errors import InputValueError
 from . import _kernels as K
-from .planar import PlanarWorld
 from .potentials import PotentialParams
+from .world import PlanarWorld
+
+# q0, world, params, method, alpha, beta, tol, max_iter, record, Q, C, D
+_RUN = Kernel(K.run_method, VEC, CONST_VEC, VEC, INT, FLOAT, FLOAT, FLOAT, INT, INT, OUT2, OUT1, OUT2)
 
 METHODS = {
     "newton": K.METHOD_NEWTON,
@@ -18,7 +22,8 @@ METHODS = {
     "newton_unit": K.METHOD_NEWTON_UNIT,
     "gd_unit": K.METHOD_GD_UNIT,
 }
-STATUS = {0: "reached", 1: "capped", 2: "unsafe", 3: "non-finite"}
+#: Names of the run outcomes of ``_kernels.run_method`` (how a run ended, not kernel status codes).
+OUTCOMES = {K.RUN_REACHED: "reached", K.RUN_CAPPED: "capped", K.RUN_UNSAFE: "unsafe", K.RUN_NONFINITE: "non-finite"}
 
 
 @dataclass(frozen=True)
@@ -55,19 +60,21 @@ def run(
     step that would enter rho0 of a circle -- or pass through one -- stops the run as 'unsafe'.
     """
     if method not in METHODS:
-        raise InputShapeError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
-    if not (alpha > 0 and np.isfinite(alpha)) or max_iter < 0 or tol <= 0:
-        raise InputShapeError("run: need alpha > 0, max_iter >= 0, tol > 0")
+        raise InputValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    if not (alpha > 0 and np.isfinite(alpha)) or not max_iter >= 0 or not (tol > 0 and np.isfinite(tol)):
+        raise InputValueError(f"run: need finite alpha > 0, max_iter >= 0 and tol > 0, got {alpha}, {max_iter}, {tol}")
+    if not np.isfinite(beta):
+        raise InputValueError(f"run: beta must be finite, got {beta}")
     p = (params or PotentialParams()).packed()
     rec = max_iter if record else 0
     Q = np.zeros((rec + 1, world.n))
     C = np.zeros(rec + 1)
     D = np.zeros((rec + 1, world.m))
-    it, status, cmin, err = K.run_method(
+    it, outcome, cmin, err = _RUN.entry(
         world.q0, world.packed, p, METHODS[method], float(alpha), float(beta), float(tol), int(max_iter), rec, Q, C, D
     )
     k = it + 1 if record else 0
-    return RunResult(method, float(alpha), int(it), STATUS[int(status)], float(cmin), float(err), Q[:k], C[:k], D[:k])
+    return RunResult(method, float(alpha), int(it), OUTCOMES[outcome], float(cmin), float(err), Q[:k], C[:k], D[:k])
 
 
 def largest_safe_step(

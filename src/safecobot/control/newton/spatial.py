@@ -13,9 +13,36 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from ..._checks import finite_array
-from ...errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
+from ..._kernel_call import BOOL, MAT, OUT1, OUT2, OUT3, PACKED, VEC, Kernel
+from ...errors import ConfigurationError, InputTypeError, InputValueError, ModelError, NonFiniteError
 from ...robots.model import RobotModel
 from . import _spatial_kernels as K
+
+# P, caps, tcp, q, q_min, q_max, goal, obstacles (m, 7), planes (kp, 4), params, hessian,
+# frames R (n, 3, 3) and p (n, 3), capsules (k, 7), TCP (4, 4), J (3, n), Jt (3, n), g, H, closest (7,)
+_EVALUATE = Kernel(
+    K.evaluate,
+    PACKED,
+    PACKED,
+    PACKED,
+    VEC,
+    OUT1,
+    OUT1,
+    VEC,
+    MAT,
+    MAT,
+    OUT1,
+    BOOL,
+    OUT3,
+    OUT2,
+    OUT2,
+    OUT2,
+    OUT2,
+    OUT2,
+    OUT1,
+    OUT2,
+    OUT1,
+)
 
 
 @dataclass(frozen=True)
@@ -49,17 +76,23 @@ class SpatialParams:
     lambda_max: float = 0.3
 
     def __post_init__(self) -> None:
-        vals = np.array([getattr(self, f.name) for f in fields(self)], dtype=float)
-        if not np.all(np.isfinite(vals)):
-            raise NonFiniteError("SpatialParams: every field must be finite")
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise ConfigurationError(f"SpatialParams.{f.name} must be a number, got {type(v).__name__}")
+            if not np.isfinite(v):
+                raise ConfigurationError(f"SpatialParams.{f.name} must be finite, got {v}")
         if not (0.0 <= self.rho0 < self.rho1):
-            raise InputShapeError(f"SpatialParams: need 0 <= rho0 < rho1, got {self.rho0}, {self.rho1}")
+            raise ConfigurationError(f"SpatialParams: need 0 <= rho0 < rho1, got {self.rho0}, {self.rho1}")
         if min(self.k_att, self.k_rep, self.k_lim) < 0 or self.e_min <= 0 or self.lim_rho1 <= 0:
-            raise InputShapeError("SpatialParams: gains must be >= 0, e_min and lim_rho1 > 0")
+            raise ConfigurationError(
+                f"SpatialParams: gains k_att, k_rep, k_lim must be >= 0 and e_min, lim_rho1 > 0, got {self.k_att},"
+                f" {self.k_rep}, {self.k_lim}, {self.e_min}, {self.lim_rho1}"
+            )
         if self.eps <= 0 or self.lambda_max <= 0:
-            raise InputShapeError(
+            raise ConfigurationError(
                 "SpatialParams: eps and lambda_max must be > 0 (H is rank-deficient "
-                "for a redundant arm; the damping keeps the step bounded)"
+                f"for a redundant arm; the damping keeps the step bounded), got {self.eps}, {self.lambda_max}"
             )
 
     def packed(self) -> np.ndarray:
@@ -124,7 +157,7 @@ class SpatialPotential:
         goal = finite_array(goal, (3,), "goal")
         obstacles = finite_array(obstacles, (None, 7), "obstacles")
         if np.any(obstacles[:, 6] < 0.0):
-            raise InputShapeError("obstacles: capsule radii (column 6) must be >= 0")
+            raise InputValueError(f"obstacles: capsule radii (column 6) must be >= 0, got {obstacles[:, 6].tolist()}")
         return q, goal, obstacles, check_planes(planes)
 
     def evaluate_into(self, q, goal, obstacles, planes, hessian: bool = True) -> tuple[float, float, float, int]:
@@ -132,7 +165,7 @@ class SpatialPotential:
 
         Returns (u, clearance, tcp_error, active_pairs).
         """
-        u, c, e, na = K.evaluate(
+        u, c, e, na = _EVALUATE.entry(
             self.model.packed,
             self.model.capsule_pack,
             self.model.tcp_offset,
@@ -143,7 +176,7 @@ class SpatialPotential:
             obstacles,
             planes,
             self.p,
-            hessian,
+            bool(hessian),
             self._R,
             self._pf,
             self._capt,
@@ -181,5 +214,5 @@ def check_planes(planes) -> np.ndarray:
         return np.zeros((0, 4))
     planes = finite_array(planes, (None, 4), "planes")
     if planes.shape[0] and not np.allclose(np.linalg.norm(planes[:, :3], axis=1), 1.0, atol=1e-9):
-        raise InputShapeError("planes: the normals (columns 0-2) must be unit vectors")
+        raise InputValueError("planes: the normals (columns 0-2) must be unit vectors")
     return planes

@@ -6,16 +6,29 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import InputShapeError, NonFiniteError
+from ..._checks import as_float_array, check_out, finite_array, finite_scalar
+from ..._kernel_call import BOOL, CONST_VEC, FLOAT, MAT, OUT1, OUT2, VEC, Kernel, raise_for_status
+from ...errors import InputShapeError, InputTypeError, InputValueError, NonFiniteError
 from . import _kernels as K
 from .joint_space import PlanarPotential
+
+_DAMPING = Kernel(K.damping, FLOAT, FLOAT, FLOAT)  # sigma_min, eps, lambda_max
+_DIRECTION = Kernel(K.newton_direction, MAT, VEC, FLOAT, FLOAT, OUT1)  # H, g, eps, lambda_max, s
+# q, world, params, alpha, normalize, joint positions (n + 1, 2), Jacobian columns (2, n), g, H, s, q_out
+_ITERATION = Kernel(K.newton_iteration, VEC, CONST_VEC, VEC, FLOAT, BOOL, OUT2, OUT2, OUT1, OUT2, OUT1, OUT1)
+_F64 = np.dtype(np.float64)
 
 
 def damping_factor(sigma_min: float, eps: float, lambda_max: float) -> float:
     """lambda = lambda_max (1 - (sigma_min/eps)^2) below eps, 0 above (the damping of [105], on H)."""
+    sigma_min = finite_scalar(sigma_min, "sigma_min")
+    eps = finite_scalar(eps, "eps")
+    lambda_max = finite_scalar(lambda_max, "lambda_max")
     if sigma_min < 0 or eps <= 0 or lambda_max < 0:
-        raise InputShapeError("damping_factor: need sigma_min >= 0, eps > 0, lambda_max >= 0")
-    return float(K.damping(float(sigma_min), float(eps), float(lambda_max)))
+        raise InputValueError(
+            f"damping_factor: need sigma_min >= 0, eps > 0, lambda_max >= 0, got {sigma_min}, {eps}, {lambda_max}"
+        )
+    return float(_DAMPING.entry(sigma_min, eps, lambda_max))
 
 
 def newton_direction(H, g, eps: float = 2.0, lambda_max: float = 2.0):
@@ -24,15 +37,15 @@ def newton_direction(H, g, eps: float = 2.0, lambda_max: float = 2.0):
     H symmetric (n, n): the solve uses |eigenvalues| + lambda (equal to H + lambda I when H is
     positive semi-definite; a descent direction also where repulsion makes H indefinite).
     """
-    H = np.ascontiguousarray(H, dtype=float)
-    g = np.ascontiguousarray(g, dtype=float)
+    g = finite_array(g, (None,), "g")
     n = g.shape[0]
-    if g.ndim != 1 or H.shape != (n, n):
-        raise InputShapeError(f"newton_direction: need H (n, n) and g (n,), got {H.shape}, {g.shape}")
-    if not (np.all(np.isfinite(H)) and np.all(np.isfinite(g))):
-        raise NonFiniteError("newton_direction: H and g must be finite")
+    H = finite_array(H, (n, n), "H")
+    eps = finite_scalar(eps, "eps")
+    lambda_max = finite_scalar(lambda_max, "lambda_max")
+    if eps <= 0 or lambda_max < 0:
+        raise InputValueError(f"newton_direction: need eps > 0 and lambda_max >= 0, got {eps}, {lambda_max}")
     s = np.empty(n)
-    lam, _ = K.newton_direction(H, g, float(eps), float(lambda_max), s)
+    lam, _ = _DIRECTION.entry(H, g, eps, lambda_max, s)
     return s, float(lam)
 
 
@@ -44,6 +57,8 @@ class NewtonStepper:
     """
 
     def __init__(self, potential: PlanarPotential) -> None:
+        if not isinstance(potential, PlanarPotential):
+            raise InputTypeError(f"potential must be a PlanarPotential, got {type(potential).__name__}")
         self.potential = potential
         n = potential.world.n
         self._o = np.empty((n + 1, 2))
@@ -53,15 +68,30 @@ class NewtonStepper:
         self._s = np.empty(n)
         self._w = potential.world.packed
         self._p = potential.p
-        self._fn = K.newton_iteration
         self.last_u = 0.0
         self.last_clearance = 0.0
         self.last_lambda = 0.0
 
-    def step(self, q: np.ndarray, alpha: float = 1.0, normalize: bool = False, out: np.ndarray | None = None):
+    def step(self, q, alpha: float = 1.0, normalize: bool = False, out: np.ndarray | None = None) -> np.ndarray:
+        """q_next (n,) [rad] = q - alpha s (eq. 3.37; s of unit length with ``normalize``, eq. 3.43).
+
+        Raises InputShapeError for a q or ``out`` of the wrong shape, NonFiniteError for a
+        non-finite q or alpha, or a q inside the forbidden zone of an obstacle or a limit.
+        """
+        n = self._g.shape[0]
+        if not (type(q) is np.ndarray and q.dtype is _F64 and q.shape == (n,)):
+            q = as_float_array(q, "q")
+            if q.shape != (n,):
+                raise InputShapeError(f"q must have shape ({n},), got {q.shape}")
         if out is None:
-            out = np.empty(self._g.shape[0])
-        u, c, lam = self._fn(q, self._w, self._p, alpha, normalize, self._o, self._jac, self._g, self._H, self._s, out)
+            out = np.empty(n)
+        else:
+            out = check_out(out, (n,))
+        status, u, c, lam = _ITERATION.entry(
+            q, self._w, self._p, alpha, normalize, self._o, self._jac, self._g, self._H, self._s, out
+        )
+        if status:
+            raise_for_status(status, {"q": q, "alpha": alpha}, detail="the Newton step is not finite (singular H?)")
         if u == K.INSIDE:
             raise NonFiniteError("NewtonStepper.step: q is inside the forbidden zone of an obstacle or limit")
         self.last_u, self.last_clearance, self.last_lambda = u, c, lam
@@ -76,15 +106,19 @@ class MomentumState:
 
 
 def gradient_step(q, g, alpha: float, normalize: bool = False) -> np.ndarray:
-    """Fixed-step gradient descent q - alpha g, or q - alpha g/|g| (eq. 3.44) with ``normalize``."""
-    g = np.asarray(g, dtype=float)
+    """Fixed-step gradient descent q - alpha g, or q - alpha g/|g| (eq. 3.44) with ``normalize``; q, g (n,)."""
+    q = finite_array(q, (None,), "q")
+    g = finite_array(g, q.shape, "g")
+    alpha = finite_scalar(alpha, "alpha")
     if normalize:
         ng = float(np.linalg.norm(g))
-        return np.asarray(q, dtype=float) - (alpha / ng * g if ng > 0 else 0.0)
-    return np.asarray(q, dtype=float) - alpha * g
+        return q - (alpha / ng * g if ng > 0 else 0.0)
+    return q - alpha * g
 
 
-def momentum_step(state: MomentumState, q, g, alpha: float, beta: float = 0.9):
-    """Gradient descent with momentum [109]: returns (new state, q + v)."""
-    v = beta * state.v - alpha * np.asarray(g, dtype=float)
-    return MomentumState(v), np.asarray(q, dtype=float) + v
+def momentum_step(state: MomentumState, q, g, alpha: float, beta: float = 0.9) -> tuple[MomentumState, np.ndarray]:
+    """Gradient descent with momentum [109]: returns (new state, q + v); q, g, state.v (n,)."""
+    q = finite_array(q, (None,), "q")
+    g = finite_array(g, q.shape, "g")
+    v = beta * finite_array(state.v, q.shape, "state.v") - finite_scalar(alpha, "alpha") * g
+    return MomentumState(v), q + v
