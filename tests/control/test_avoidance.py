@@ -9,7 +9,14 @@ from hypothesis import strategies as st
 
 import safecobot as sc
 from safecobot.control import AvoidanceConfig, AvoidanceController, AvoidanceInfo, max_step_change
-from safecobot.errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
+from safecobot.errors import (
+    ConfigurationError,
+    InputShapeError,
+    InputTypeError,
+    InputValueError,
+    ModelError,
+    NonFiniteError,
+)
 
 M = sc.robots.iiwa14()
 CFG = AvoidanceConfig()
@@ -120,19 +127,19 @@ def test_lists_and_readonly_arrays_are_accepted(ctrl):
 @pytest.mark.parametrize(
     "kwargs,error,match",
     [
-        ({"q": np.zeros(6)}, InputShapeError, "q must have shape"),
-        ({"qd": np.zeros(8)}, InputShapeError, "qd must have shape"),
+        ({"q": np.zeros(6)}, InputShapeError, r"q must have shape \(7,\) for this 7-joint model, got \(6,\)"),
+        ({"qd": np.zeros(8)}, InputShapeError, r"qd must have shape \(7,\)"),
         ({"goal": np.zeros(2)}, InputShapeError, "goal"),
-        ({"human": np.zeros((2, 6))}, InputShapeError, r"\(k, 7\)"),
-        ({"human": np.zeros(7)}, InputShapeError, r"\(k, 7\)"),
+        ({"human": np.zeros((2, 6))}, InputShapeError, r"human must have shape \(any, 7\) \(capsule table"),
+        ({"human": np.zeros(7)}, InputShapeError, r"human must be a capsule table of shape \(k, 7\)"),
         ({"human_velocity": np.zeros((1, 3))}, InputShapeError, "human_velocity"),
-        ({"human_velocity": np.zeros((2, 2, 3))}, InputShapeError, "human_velocity"),
-        ({"human": np.zeros((17, 7))}, InputShapeError, "capacity"),
-        ({"human": np.array([[0, 0, 0, 1, 0, 0, -0.1]])}, InputShapeError, "radii"),
+        ({"human_velocity": np.zeros((2, 2, 3))}, InputShapeError, r"human_velocity must have shape \(1, 2, 3\)"),
+        ({"human": np.zeros((17, 7))}, InputShapeError, "17 human capsules exceed this controller's capacity of 16"),
+        ({"human": np.array([[0, 0, 0, 1, 0, 0, -0.1]])}, InputValueError, r"radii \(column 6\) \[m\] must be >= 0"),
         ({"human": np.array([[0, 0, np.nan, 1, 0, 0, 0.1]])}, NonFiniteError, "human"),
         ({"human_velocity": np.full((1, 2, 3), np.inf)}, NonFiniteError, "human_velocity"),
-        ({"human_velocity": np.full((1, 2, 3), 1e300)}, NonFiniteError, "human_velocity"),
-        ({"qd": np.full(7, 1e300)}, NonFiniteError, "qd"),
+        ({"human_velocity": np.full((1, 2, 3), 1e300)}, NonFiniteError, "human_velocity holds values beyond"),
+        ({"qd": np.full(7, 1e300)}, NonFiniteError, "qd holds values beyond"),
         ({"q": np.full(7, np.nan)}, NonFiniteError, "q holds"),
         ({"goal": [0.0, np.nan, 0.0]}, NonFiniteError, "goal"),
         ({"human": "torso"}, InputTypeError, "human"),
@@ -157,9 +164,9 @@ def test_constructor_checks():
         )
     with pytest.raises(InputTypeError):
         AvoidanceController(M, config={"kp": 1.0})
-    with pytest.raises(ModelError, match="limit_zone"):
+    with pytest.raises(ConfigurationError, match="limit_zone"):
         AvoidanceController(M, AvoidanceConfig(limit_zone=1e-3))
-    with pytest.raises(ModelError, match="max_human_capsules"):
+    with pytest.raises(ConfigurationError, match="max_human_capsules"):
         AvoidanceController(M, max_human_capsules=0)
     c = AvoidanceController(M, max_human_capsules=32)
     c.step(HOME, np.zeros(7), P0, np.tile(forearm(0.3), (32, 1)))
@@ -217,7 +224,7 @@ def test_limits_are_never_violated(qf, vf, k, seed, active):
             [tcp + rng.normal(0, 0.3, (k, 3)), tcp + rng.normal(0, 0.3, (k, 3)), rng.uniform(0.0, 0.2, k)]
         )
         goal = tcp + rng.normal(0, 1.0, 3)  # far goals too: large attraction
-        cmd, info = c.step(q, qd, goal, H, rng.normal(0, 2.0, (k, 2, 3)), active=active)
+        cmd, _info = c.step(q, qd, goal, H, rng.normal(0, 2.0, (k, 2, 3)), active=active)
         assert np.all(np.isfinite(cmd))
         assert np.all(np.abs(cmd) <= M.qd_max * (1 + 1e-12))
         J = sc.kinematics.jacobian(M, q)[:3]
@@ -247,9 +254,9 @@ def test_joints_slow_down_and_stop_at_their_limits():
 
 
 def test_limit_margin_is_checked_and_zero_restores_the_bare_limits():
-    with pytest.raises(ModelError, match="limit_margin"):
+    with pytest.raises(ConfigurationError, match="limit_margin"):
         AvoidanceController(M, AvoidanceConfig(limit_margin=2.5))
-    with pytest.raises(ModelError, match="limit_margin"):
+    with pytest.raises(ConfigurationError, match="limit_margin"):
         AvoidanceConfig(limit_margin=-0.01)
     c = AvoidanceController(M, AvoidanceConfig(limit_margin=0.0))
     q = HOME.copy()

@@ -8,7 +8,7 @@ import re
 import pytest
 
 from safecobot.control import AvoidanceConfig
-from safecobot.errors import InputTypeError, ModelError, NonFiniteError
+from safecobot.errors import ConfigurationError, ModelError
 
 
 def test_defaults_are_valid_frozen_and_documented():
@@ -25,25 +25,27 @@ def test_defaults_are_valid_frozen_and_documented():
 
 
 @pytest.mark.parametrize(
-    "field,value,error",
+    "field,value,match",
     [
-        ("dt", 0.0, ModelError),
-        ("d1", -0.1, ModelError),
-        ("damping", 0.0, ModelError),
-        ("k1", -1.0, ModelError),
-        ("k2", 1.0, ModelError),
-        ("k2", -0.1, ModelError),
-        ("l1", 0.6, ModelError),
-        ("v_rel_filter", -0.01, ModelError),
-        ("kp", float("nan"), NonFiniteError),
-        ("v_max", float("inf"), NonFiniteError),
-        ("ki", "4", InputTypeError),
-        ("kp", True, InputTypeError),
+        ("dt", 0.0, "dt must be > 0"),
+        ("d1", -0.1, "d1 must be > 0"),
+        ("damping", 0.0, "damping must be > 0"),
+        ("k1", -1.0, "k1 must be >= 0"),
+        ("k2", 1.0, r"k2 must lie in \[0, 1\)"),
+        ("k2", -0.1, r"k2 must lie in \[0, 1\)"),
+        ("l1", 0.6, "l1 < l2"),
+        ("v_rel_filter", -0.01, "v_rel_filter must be >= 0"),
+        ("kp", float("nan"), "kp must be finite"),
+        ("v_max", float("inf"), "v_max must be finite"),
+        ("ki", "4", "ki must be a number"),
+        ("kp", True, "kp must be a number"),
     ],
 )
-def test_bad_values_raise_typed_errors(field, value, error):
-    with pytest.raises(error, match=field):
+def test_bad_values_raise_configuration_errors(field, value, match):
+    # a field of a config dataclass is a setting: ConfigurationError (also a ValueError), whatever was wrong
+    with pytest.raises(ConfigurationError, match=match) as err:
         AvoidanceConfig(**{field: value})
+    assert isinstance(err.value, ValueError) and not isinstance(err.value, ModelError)
 
 
 def test_integers_become_floats():

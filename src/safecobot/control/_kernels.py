@@ -10,8 +10,9 @@ All numbers live in one float64 ``block`` owned by the controller:
 ``[config (CFG_LEN) | state (STATE_LEN) | info (INFO_LEN) | q_min, q_max, qd_max (3n) | work]``, the work
 area holding the link frames R (n, 3, 3) and p (n, 3), the robot's capsule table (kr, 7), the two
 (6, n) Jacobians and the pairwise result buffer.
-Status codes: 0 ok, 1 non-finite input, 3 bad shape, 4 negative radius, 5 more human capsules
-than the controller was built for, 6 non-finite result.
+Status codes (:class:`safecobot._kernel_call.Status`): OK; NONFINITE (an input holds NaN or
+infinity, or coordinates beyond ±COORD_LIMIT); SHAPE; NEGATIVE (a human capsule radius < 0);
+CAPACITY (more human capsules than the controller was built for); NONFINITE_RESULT.
 """
 
 from __future__ import annotations
@@ -19,11 +20,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .._kernel_call import CAPACITY, NONFINITE, NONFINITE_RESULT, OK, SHAPE
 from ..geometry._capsule_kernels import M_DIST, M_I, M_J, M_N, M_PA, M_PB, buffer_length, pairwise_core, table_status
 from ..geometry._segment_kernels import COORD_LIMIT
 from ..kinematics._kernels import capsules_from_frames, frames_into, jacobian_from_frames
-
-OK, NONFINITE, SHAPE, NEGATIVE_RADIUS, CAPACITY, NONFINITE_RESULT = 0, 1, 3, 4, 5, 6
 
 # ----------------------------------------------------------------------------------- block layout
 #: Config section (copied from AvoidanceConfig and the model when the controller is built).
@@ -466,3 +466,7 @@ def avoidance_step_kernel(P, tcp, caps, block, q, qd, goal, human, hvel, active,
     info[I_SCALE] = scale
     info[I_VREL_F] = vf
     return OK
+
+
+# internal API for other packages' kernels (control.newton's controller applies the same limits)
+__all__ = ["limit_command"]

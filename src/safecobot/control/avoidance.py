@@ -24,34 +24,31 @@ Not a certified safety function: see docs/avoidance.md.
 from __future__ import annotations
 
 import numpy as np
-from numba import types
 
 from .._checks import as_float_array, check_out, vec
-from .._fastcall import INT, OUT1, PACKED, VEC, FastKernel
-from ..errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
+from .._kernel_call import (
+    CAPACITY,
+    INT,
+    NEGATIVE,
+    NONFINITE_RESULT,
+    OUT1,
+    OUT2,
+    OUT3,
+    PACKED,
+    VEC,
+    Kernel,
+    joint_shapes,
+    raise_for_status,
+)
+from ..errors import ConfigurationError, InputShapeError, InputTypeError, ModelError
 from ..geometry._segment_kernels import COORD_LIMIT
 from ..robots.model import RobotModel
 from . import _kernels as K
 from .config import AvoidanceConfig
 from .info import AvoidanceInfo
 
-_TABLE = types.Array(types.float64, 2, "C")
-_HVEL = types.Array(types.float64, 3, "C")
-_STEP = FastKernel(
-    K.avoidance_step_kernel,
-    PACKED,
-    PACKED,
-    PACKED,
-    OUT1,
-    VEC,
-    VEC,
-    VEC,
-    _TABLE,
-    _HVEL,
-    INT,
-    OUT1,
-    slot=(globals(), "_STEP"),
-)
+# model.packed, tcp_offset, capsule_pack, block, q, qd, goal, human (k, 7), human velocities (k, 2, 3), active, out
+_STEP = Kernel(K.avoidance_step_kernel, PACKED, PACKED, PACKED, OUT1, VEC, VEC, VEC, OUT2, OUT3, INT, OUT1)
 _F64 = np.dtype(np.float64)
 
 #: Default capacity for human capsules (the perception layer gives 5 to 7 per person).
@@ -98,16 +95,16 @@ class AvoidanceController:
             or not isinstance(max_human_capsules, (int, np.integer))
             or max_human_capsules < 1
         ):
-            raise ModelError(f"max_human_capsules must be an integer >= 1, got {max_human_capsules!r}")
+            raise ConfigurationError(f"max_human_capsules must be an integer >= 1, got {max_human_capsules!r}")
         need = 2.0 * float(np.max(model.qd_max)) * config.dt
         if config.limit_zone < need:
-            raise ModelError(
-                f"limit_zone {config.limit_zone} rad is below 2 qd_max dt = {need:.4g} rad for this"
+            raise ConfigurationError(
+                f"AvoidanceConfig.limit_zone {config.limit_zone} rad is below 2 qd_max dt = {need:.4g} rad for this"
                 " model: a joint could reach its limit within one cycle"
             )
         if not config.limit_margin < 0.5 * float(np.min(model.q_max - model.q_min)):
-            raise ModelError(
-                f"limit_margin {config.limit_margin} rad must be below half the smallest joint range of"
+            raise ConfigurationError(
+                f"AvoidanceConfig.limit_margin {config.limit_margin} rad must be below half the smallest joint range of"
                 f" model {model.name!r}"
             )
         self.model = model
@@ -203,11 +200,13 @@ class AvoidanceController:
         Raises
         ------
         InputShapeError
-            A shape is wrong, more human capsules than ``max_human_capsules``, a negative radius.
+            A shape is wrong, or more human capsules than ``max_human_capsules``.
+        InputValueError
+            A negative human capsule radius.
         InputTypeError
             An input is not numeric.
         NonFiniteError
-            An input holds NaN or infinity (or coordinates beyond ±1e50 m).
+            An input holds NaN or infinity (or coordinates beyond ±1e50 m), or the step's result would.
         """
         q = vec(q, "q")
         qd = vec(qd, "qd")
@@ -229,7 +228,7 @@ class AvoidanceController:
             out = np.empty(self.model.n)
         else:
             out = check_out(out, (self.model.n,), "out")
-        status = _STEP(
+        status = _STEP.entry(
             self.model.packed,
             self.model.tcp_offset,
             self.model.capsule_pack,
@@ -247,34 +246,25 @@ class AvoidanceController:
         return out, self.info
 
     def _raise(self, status, q, qd, goal, human, hvel):
-        n = self.model.n
-        for name, x, want in (("q", q, (n,)), ("qd", qd, (n,)), ("goal", goal, (3,))):
-            if x.shape != want:
-                raise InputShapeError(f"{name} must have shape {want}, got {x.shape}")
-        if human.shape[1] != 7:
-            raise InputShapeError(
-                f"human must be a capsule table of shape (k, 7): start (3), end (3), radius [m]; got {human.shape}"
-            )
         k = human.shape[0]
-        if status == K.CAPACITY or k > self.max_human_capsules:
-            raise InputShapeError(
+        shapes = {
+            **joint_shapes(self.model.n, "q", "qd"),
+            "goal": (3,),
+            "human": ((None, 7), "(capsule table: start (3), end (3), radius [m])"),
+            "human_velocity": ((k, 2, 3), "(start and end point velocity of each human capsule [m/s])"),
+        }
+        args = {"q": q, "qd": qd, "goal": goal, "human": human, "human_velocity": hvel}
+        detail = ""
+        if status == CAPACITY:
+            detail = (
                 f"{k} human capsules exceed this controller's capacity of {self.max_human_capsules};"
                 " build it with a larger max_human_capsules"
             )
-        if hvel.shape != (k, 2, 3):
-            raise InputShapeError(
-                f"human_velocity must have shape ({k}, 2, 3) (start and end point velocity of each"
-                f" human capsule, m/s), got {hvel.shape}"
-            )
-        for name, x in (("q", q), ("qd", qd), ("goal", goal), ("human", human), ("human_velocity", hvel)):
-            if not np.isfinite(x).all():
-                bad = np.argwhere(~np.isfinite(x)).tolist()
-                raise NonFiniteError(f"{name} holds NaN or infinity at {bad[:5]}")
-            if np.abs(x).max(initial=0.0) > COORD_LIMIT:
-                raise NonFiniteError(f"{name} holds values beyond ±{COORD_LIMIT:g}")
-        if (human[:, 6] < 0).any():
-            raise InputShapeError(f"human capsule radii must be >= 0 m, got {human[:, 6].tolist()}")
-        raise NonFiniteError(f"the avoidance step produced non-finite values from finite input (status {status})")
+        elif status == NEGATIVE:
+            args = {"human capsule radii (column 6) [m]": human[:, 6]}
+        elif status == NONFINITE_RESULT:
+            detail = "the avoidance step produced non-finite values from finite input (overflow)"
+        raise_for_status(status, args, shapes=shapes, coord_limit=COORD_LIMIT, detail=detail)
 
     def __repr__(self) -> str:
         return f"AvoidanceController(model={self.model.name!r}, active={self.active}, gamma={self.gamma:.3g})"

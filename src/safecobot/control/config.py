@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-from ..errors import InputTypeError, ModelError, NonFiniteError
+from ..errors import ConfigurationError
 
 
 @dataclass(frozen=True)
@@ -104,21 +104,21 @@ class AvoidanceConfig:
         for f in fields(self):
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise InputTypeError(f"AvoidanceConfig.{f.name} must be a number, got {type(v).__name__}")
+                raise ConfigurationError(f"AvoidanceConfig.{f.name} must be a number, got {type(v).__name__}")
             if not math.isfinite(v):
-                raise NonFiniteError(f"AvoidanceConfig.{f.name} must be finite, got {v}")
+                raise ConfigurationError(f"AvoidanceConfig.{f.name} must be finite, got {v}")
             object.__setattr__(self, f.name, float(v))
         positive = ("dt", "d1", "v_rep_max", "v_max", "a_max", "kp", "damping", "limit_zone")
         for name in positive:
             if not getattr(self, name) > 0.0:
-                raise ModelError(f"AvoidanceConfig.{name} must be > 0, got {getattr(self, name)}")
+                raise ConfigurationError(f"AvoidanceConfig.{name} must be > 0, got {getattr(self, name)}")
         for name in ("c_v", "d_cr", "k1", "ki", "integral_max", "l1", "v_rel_filter", "limit_margin"):
             if getattr(self, name) < 0.0:
-                raise ModelError(f"AvoidanceConfig.{name} must be >= 0, got {getattr(self, name)}")
+                raise ConfigurationError(f"AvoidanceConfig.{name} must be >= 0, got {getattr(self, name)}")
         if not 0.0 <= self.k2 < 1.0:
-            raise ModelError(f"AvoidanceConfig.k2 must lie in [0, 1) (see its docstring), got {self.k2}")
+            raise ConfigurationError(f"AvoidanceConfig.k2 must lie in [0, 1) (see its docstring), got {self.k2}")
         if not self.l1 < self.l2:
-            raise ModelError(f"AvoidanceConfig needs l1 < l2 (eq. 3.28), got l1={self.l1}, l2={self.l2}")
+            raise ConfigurationError(f"AvoidanceConfig needs l1 < l2 (eq. 3.28), got l1={self.l1}, l2={self.l2}")
 
     @property
     def tau(self) -> float:
