@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from safecobot.control import attraction as A
-from safecobot.errors import ModelError
+from safecobot.errors import ConfigurationError
 
 
 def thesis_beta(d_min, d0, d_cr):  # eq. 3.32 (0 inside d_cr: our fix of the even expression)
@@ -68,7 +68,7 @@ def test_quasi_integral_euler_hold_and_bound():
 
 
 def test_quasi_integral_rejects_bad_gains():
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="ki >= 0"):
         A.QuasiIntegral(ki=-1.0)
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match=r"limit=-0\.1"):
         A.QuasiIntegral(ki=1.0, limit=-0.1)

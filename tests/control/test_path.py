@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from safecobot.control import Segment, TaskPath
-from safecobot.errors import InputShapeError, ModelError, NonFiniteError
+from safecobot.errors import ConfigurationError, InputTypeError
 
 
 def test_segment_geometry():
@@ -21,17 +21,18 @@ def test_segment_geometry():
 
 
 @pytest.mark.parametrize(
-    "kwargs,error",
+    "kwargs,match",
     [
-        ({"start": [0, 0, 0], "end": [0, 0, 0]}, ModelError),
-        ({"start": [0, 0], "end": [1, 0, 0]}, InputShapeError),
-        ({"start": [0, 0, np.nan], "end": [1, 0, 0]}, NonFiniteError),
-        ({"start": [0, 0, 0], "end": [1, 0, 0], "speed": 0.0}, ModelError),
-        ({"start": [0, 0, 0], "end": [1, 0, 0], "speed": True}, ModelError),
+        ({"start": [0, 0, 0], "end": [0, 0, 0]}, "has no length"),
+        ({"start": [0, 0], "end": [1, 0, 0]}, r"segment start must have shape \(3,\)"),
+        ({"start": [0, 0, np.nan], "end": [1, 0, 0]}, "segment start must be finite"),
+        ({"start": [0, 0, 0], "end": [1, 0, 0], "speed": 0.0}, r"segment speed \[m/s\] must be > 0"),
+        ({"start": [0, 0, 0], "end": [1, 0, 0], "speed": True}, r"segment speed \[m/s\] must be a number"),
     ],
 )
-def test_segment_validation(kwargs, error):
-    with pytest.raises(error):
+def test_segment_validation(kwargs, match):
+    # a task path is a setting of the task
+    with pytest.raises(ConfigurationError, match=match):
         Segment(**kwargs)
 
 
@@ -48,15 +49,15 @@ def test_path_from_points_speeds_and_flags():
 
 def test_path_validation():
     a = Segment([0, 0, 0], [1, 0, 0])
-    with pytest.raises(ModelError, match="connected"):
+    with pytest.raises(ConfigurationError, match="connected"):
         TaskPath([a, Segment([1, 0.01, 0], [2, 0, 0])])
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="at least one segment"):
         TaskPath([])
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match=r"path speed \[m/s\] must be > 0, got -1"):
         TaskPath([a], speed=-1.0)
-    with pytest.raises(ModelError):
+    with pytest.raises(InputTypeError, match="must be Segment instances, got str"):
         TaskPath([a, "segment"])
-    with pytest.raises(InputShapeError):
+    with pytest.raises(ConfigurationError, match="at least two points"):
         TaskPath.from_points([[0, 0, 0]])
-    with pytest.raises(InputShapeError):
+    with pytest.raises(ConfigurationError, match="1 segments need 1 speeds"):
         TaskPath.from_points([[0, 0, 0], [1, 0, 0]], speeds=[0.1, 0.2])

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from safecobot.control import AvoidanceConfig, Reshaping, max_step_change, reshaping_gamma
-from safecobot.errors import ModelError
+from safecobot.errors import ConfigurationError
 
 
 def test_gamma_is_alg_3_2_for_a_switch_on():
@@ -55,7 +55,7 @@ def test_reshaping_state_follows_the_algorithm_cycle_by_cycle():
 
 
 def test_reshaping_rejects_bad_tau():
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="tau must be finite and > 0"):
         Reshaping(tau=0.0)
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="tau must be finite and > 0"):
         Reshaping(tau=float("nan"))

@@ -8,7 +8,7 @@ import pytest
 import safecobot as sc
 from safecobot.control import AvoidanceConfig, AvoidanceController, Segment, TaskPath, TaskStateMachine
 from safecobot.control.state_machine import COMPLETED, MOVING, PAUSED, REACHING
-from safecobot.errors import InputShapeError, ModelError
+from safecobot.errors import ConfigurationError, InputTypeError, InputValueError
 
 M = sc.robots.iiwa14()
 HOME = sc.robots.HOME
@@ -74,16 +74,18 @@ def test_safety_distance_overrides_the_zone_test():
 
 
 def test_validation():
-    with pytest.raises(ModelError):
+    with pytest.raises(InputTypeError, match="path must be a TaskPath"):
         TaskStateMachine([Segment([0, 0, 0], [1, 0, 0])])
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match=r"safety_distance \[m\] must be > 0"):
         TaskStateMachine(line(True), safety_distance=-1)
+    with pytest.raises(ConfigurationError, match=r"reach_tolerance \[m\] must be finite"):
+        TaskStateMachine(line(True), reach_tolerance=np.nan)
     sm = TaskStateMachine(line(True))
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="dt must be > 0 s"):
         sm.step(0.0, in_zone=False)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="needs info"):
         sm.step(DT)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="not both"):
         sm.step(DT, sm, in_zone=False)
 
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._checks import finite_array
-from ..errors import ModelError
+from ..errors import ConfigurationError
 
 
 def attraction_scale(d_min, d0, d_cr: float) -> np.ndarray:
@@ -65,7 +65,7 @@ class QuasiIntegral:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.ki) and self.ki >= 0.0) or not self.limit >= 0.0:
-            raise ModelError(f"need finite ki >= 0 and limit >= 0, got ki={self.ki}, limit={self.limit}")
+            raise ConfigurationError(f"need finite ki >= 0 and limit >= 0, got ki={self.ki}, limit={self.limit}")
         self.value = finite_array(self.value, (3,), "psi_i").copy()
 
     def step(self, e, dt: float, accumulate: bool) -> np.ndarray:

@@ -8,13 +8,12 @@ in Fig. 3.22) or not (the working path where the robot inserts trim clips). The
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import finite_array
-from ..errors import InputShapeError, ModelError
+from ..errors import ConfigurationError, InputTypeError
+from . import _settings
 
 #: Largest gap allowed between one segment's end and the next one's start [m].
 CONNECT_TOLERANCE = 1e-6
@@ -38,6 +37,8 @@ class Segment:
         state machine is told to pause there too).
     name : str
         Optional label (reports).
+
+    A path is a setting of the task: bad values raise :class:`~safecobot.errors.ConfigurationError`.
     """
 
     start: np.ndarray
@@ -47,22 +48,18 @@ class Segment:
     name: str = ""
 
     def __post_init__(self) -> None:
-        start = finite_array(self.start, (3,), "segment start").copy()
-        end = finite_array(self.end, (3,), "segment end").copy()
+        start = _settings.array("segment start", self.start, (3,)).copy()
+        end = _settings.array("segment end", self.end, (3,)).copy()
         start.flags.writeable = end.flags.writeable = False
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "end", end)
         if self.speed is not None:
-            if (
-                isinstance(self.speed, bool)
-                or not isinstance(self.speed, (int, float))
-                or not (math.isfinite(self.speed) and self.speed > 0.0)
-            ):
-                raise ModelError(f"segment speed must be a finite number > 0 m/s or None, got {self.speed!r}")
-            object.__setattr__(self, "speed", float(self.speed))
+            object.__setattr__(
+                self, "speed", _settings.number("segment speed [m/s]", self.speed, low=0.0, low_open=True)
+            )
         object.__setattr__(self, "avoidance", bool(self.avoidance))
         if self.length < MIN_LENGTH:
-            raise ModelError(f"segment {self.name or ''} from {start.tolist()} to {end.tolist()} has no length")
+            raise ConfigurationError(f"segment {self.name or ''} from {start.tolist()} to {end.tolist()} has no length")
 
     @property
     def length(self) -> float:
@@ -93,16 +90,15 @@ class TaskPath:
     def __init__(self, segments, speed: float = 0.1) -> None:
         segs = tuple(segments)
         if not segs:
-            raise ModelError("a task path needs at least one segment")
+            raise ConfigurationError("a task path needs at least one segment")
         for s in segs:
             if not isinstance(s, Segment):
-                raise ModelError(f"task path segments must be Segment instances, got {type(s).__name__}")
-        if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not (math.isfinite(speed) and speed > 0):
-            raise ModelError(f"path speed must be a finite number > 0 m/s, got {speed!r}")
+                raise InputTypeError(f"task path segments must be Segment instances, got {type(s).__name__}")
+        speed = _settings.number("path speed [m/s]", speed, low=0.0, low_open=True)
         for i in range(len(segs) - 1):
             gap = float(np.linalg.norm(segs[i + 1].start - segs[i].end))
             if gap > CONNECT_TOLERANCE:
-                raise ModelError(
+                raise ConfigurationError(
                     f"segment {i + 1} starts {gap:.3g} m away from the end of segment {i};"
                     " a task path must be connected"
                 )
@@ -115,14 +111,14 @@ class TaskPath:
 
         ``speeds`` entries may be None (path speed); ``avoidance`` defaults to all True.
         """
-        P = finite_array(points, (None, 3), "points")
+        P = _settings.array("points", points, (None, 3))
         m = P.shape[0] - 1
         if m < 1:
-            raise InputShapeError(f"points must hold at least two points, got {P.shape[0]}")
+            raise ConfigurationError(f"points must hold at least two points, got {P.shape[0]}")
         speeds = [None] * m if speeds is None else list(speeds)
         avoidance = [True] * m if avoidance is None else list(avoidance)
         if len(speeds) != m or len(avoidance) != m:
-            raise InputShapeError(
+            raise ConfigurationError(
                 f"{m} segments need {m} speeds and {m} avoidance flags, got {len(speeds)} and {len(avoidance)}"
             )
         return cls([Segment(P[i], P[i + 1], speeds[i], avoidance[i]) for i in range(m)], speed=speed)

@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import geometry, kinematics
 from .._checks import finite_array, finite_joint_vector
-from ..errors import InputShapeError
+from ..errors import InputValueError
 from ..robots.model import RobotModel
 from . import _kernels as K
 from .attraction import QuasiIntegral, attraction_scale, integral_gate, proportional_term
@@ -52,7 +52,7 @@ class ReferenceAvoidanceController:
         k = H.shape[0]
         V = np.zeros((k, 2, 3)) if human_velocity is None else finite_array(human_velocity, (k, 2, 3), "human_velocity")
         if (H[:, 6] < 0).any():
-            raise InputShapeError("human capsule radii must be >= 0")
+            raise InputValueError(f"human capsule radii (column 6) must be >= 0 m, got {H[:, 6].tolist()}")
         info = np.zeros(K.INFO_LEN)
 
         # 1. all robot capsules against all human capsules (first minimum in row-major order)

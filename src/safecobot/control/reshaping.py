@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ModelError
+from ..errors import ConfigurationError
 
 
 def reshaping_gamma(t, tau: float, gamma0: float = 0.0, target: float = 1.0) -> np.ndarray:
@@ -76,7 +76,7 @@ class Reshaping:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.tau) and self.tau > 0.0):
-            raise ModelError(f"tau must be finite and > 0, got {self.tau}")
+            raise ConfigurationError(f"tau must be finite and > 0, got {self.tau}")
 
     def step(self, active: bool, dt: float) -> float:
         """gamma of this cycle; a change of ``active`` since the last cycle is a switch (t0 = now)."""

@@ -27,13 +27,13 @@ Typical loop::
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import finite_array
-from ..errors import InputShapeError, ModelError
+from .._checks import finite_array, finite_scalar
+from ..errors import InputTypeError, InputValueError
+from . import _settings
 from .path import TaskPath
 
 MOVING, PAUSED, REACHING, COMPLETED = "moving", "paused", "reaching", "completed"
@@ -99,16 +99,14 @@ class TaskStateMachine:
         pause_inactive: bool = False,
     ) -> None:
         if not isinstance(path, TaskPath):
-            raise ModelError(f"path must be a TaskPath, got {type(path).__name__}")
-        if safety_distance is not None and not (
-            isinstance(safety_distance, (int, float)) and math.isfinite(safety_distance) and safety_distance > 0.0
-        ):
-            raise ModelError(f"safety_distance must be a finite number > 0 m or None, got {safety_distance!r}")
-        if not (isinstance(reach_tolerance, (int, float)) and math.isfinite(reach_tolerance) and reach_tolerance > 0):
-            raise ModelError(f"reach_tolerance must be a finite number > 0 m, got {reach_tolerance!r}")
+            raise InputTypeError(f"path must be a TaskPath, got {type(path).__name__}")
         self.path = path
-        self.safety_distance = None if safety_distance is None else float(safety_distance)
-        self.reach_tolerance = float(reach_tolerance)
+        self.safety_distance = (
+            None
+            if safety_distance is None
+            else _settings.number("safety_distance [m]", safety_distance, low=0.0, low_open=True)
+        )
+        self.reach_tolerance = _settings.number("reach_tolerance [m]", reach_tolerance, low=0.0, low_open=True)
         self.pause_inactive = bool(pause_inactive)
         self._lengths = np.array([s.length for s in path.segments])
         self._before = np.concatenate([[0.0], np.cumsum(self._lengths)[:-1]])
@@ -171,16 +169,16 @@ class TaskStateMachine:
             TCP position [m] (instead of ``info``). Without a TCP the next segment starts as soon
             as the goal reaches the segment end.
         """
-        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
-            raise ModelError(f"dt must be a finite number > 0 s, got {dt!r}")
+        if not finite_scalar(dt, "dt") > 0.0:
+            raise InputValueError(f"dt must be > 0 s, got {dt!r}")
         if info is not None:
             if in_zone is not None or tcp is not None:
-                raise InputShapeError("give either info or in_zone/tcp, not both")
+                raise InputValueError("give either info or in_zone/tcp, not both")
             zone = info.in_safety_zone if self.safety_distance is None else info.d_min < self.safety_distance
             tcp = info.eef
         else:
             if in_zone is None:
-                raise InputShapeError("step needs info (an AvoidanceInfo) or in_zone")
+                raise InputValueError("step needs info (an AvoidanceInfo) or in_zone")
             zone = bool(in_zone)
             tcp = None if tcp is None else finite_array(tcp, (3,), "tcp")
         self.human_in_zone = bool(zone)
