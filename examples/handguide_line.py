@@ -45,9 +45,9 @@ def run(kind: str) -> np.ndarray:
     while not op.done and len(path) < 4000:
         q = twin.joint_positions()
         if kind == "precise":
-            cmd, info = ctrl.step(q, twin.flange_wrench())
+            cmd, _info = ctrl.step(q, twin.flange_wrench())
         else:
-            cmd, info = ctrl.step(q, twin.external_torques())
+            cmd, _info = ctrl.step(q, twin.external_torques())
         twin.command_joint_positions(cmd)
         twin.step()
         path.append(sc.kinematics.tcp_pose(model, twin.joint_positions())[:3, 3])

@@ -12,7 +12,7 @@ from safecobot.control.handguide import (
     null_space_velocity,
     sensor_weight_torques,
 )
-from safecobot.errors import ModelError
+from safecobot.errors import ConfigurationError, InputTypeError
 from safecobot.sim import ToolLoad, TwinRobot
 
 TOOL_T = np.eye(4)
@@ -101,7 +101,11 @@ def test_a_push_on_the_elbow_is_the_contact_torque_and_moves_the_null_space():
 
 
 def test_configuration_is_validated():
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match=r"ContactConfig\.gain must be a non-empty tuple of values >= 0"):
         ContactConfig(gain=(-1.0,))
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match=r"ContactConfig\.deadband must be finite"):
+        ContactConfig(deadband=np.nan)
+    with pytest.raises(ConfigurationError, match=r"ContactConfig.sensor_com_n must have shape \(3,\)"):
+        ContactConfig(sensor_com_n=(0.0, 0.0))
+    with pytest.raises(InputTypeError, match="guide must be a PreciseHandGuiding"):
         ContactHandGuiding("not a guide")

@@ -5,7 +5,7 @@ import pytest
 
 import safecobot as sc
 from safecobot.control.handguide import JointAdmittanceConfig, JointAdmittanceHandGuiding
-from safecobot.errors import ModelError, NonFiniteError
+from safecobot.errors import ConfigurationError, InputShapeError, NonFiniteError
 
 
 def test_a_torque_moves_its_joint_at_torque_over_damping():
@@ -33,7 +33,13 @@ def test_dead_zone_limits_and_staleness():
         assert np.all(q <= m.q_max) and np.all(np.abs(info.qd) <= m.qd_max)
     _, info = c.step(q, np.ones(7), t=1.0, tau_time=0.5)
     assert info.stale
-    with pytest.raises(NonFiniteError):
+    with pytest.raises(NonFiniteError, match="tau_ext holds NaN"):
         c.step(q, np.full(7, np.nan))
-    with pytest.raises(ModelError):
+    with pytest.raises(InputShapeError, match=r"tau_ext must have shape \(7,\)"):
+        c.step(q, np.zeros(6))
+    with pytest.raises(
+        ConfigurationError, match=r"JointAdmittanceConfig\.damping must be a non-empty tuple of values > 0"
+    ):
         JointAdmittanceConfig(damping=(0.0,))
+    with pytest.raises(ConfigurationError, match=r"JointAdmittanceConfig.speed_margin must be in \(0, 1\]"):
+        JointAdmittanceConfig(speed_margin=1.5)

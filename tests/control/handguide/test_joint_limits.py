@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from safecobot.control.handguide import joint_limit_factors, joint_limit_scale, scale_joint_velocity
-from safecobot.errors import ModelError
+from safecobot.errors import InputValueError
 
 LO, HI, DQ = np.array([-1.0, -1.0]), np.array([1.0, 1.0]), 0.2
 
@@ -26,7 +26,7 @@ def test_product_and_velocity_scaling():
     assert alpha == pytest.approx(a[0] * a[1]) and alpha < 1.0
     qd, al = scale_joint_velocity([1.0, -1.0], [0.9, -0.9], LO, HI, DQ)
     np.testing.assert_allclose(qd, [al, -al])
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="zone must be finite and > 0 rad"):
         joint_limit_factors([0.0], [1.0], [-1.0], [1.0], 0.0)
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from safecobot.control.handguide import coulomb_viscous, eef_velocity
-from safecobot.errors import ModelError, NonFiniteError
+from safecobot.errors import InputValueError, NonFiniteError
 
 
 def test_no_motion_at_or_below_the_threshold():
@@ -27,7 +27,7 @@ def test_cap_and_stacking():
     v = coulomb_viscous([100.0, 0.0, 0.0], 8.1, 120.0, cap=0.25)
     np.testing.assert_allclose(v, [0.25, 0.0, 0.0])
     np.testing.assert_array_equal(eef_velocity([1, 2, 3], [4, 5, 6]), [1, 2, 3, 4, 5, 6])
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="gain > 0"):
         coulomb_viscous([1.0, 0, 0], 1.0, 0.0)
     with pytest.raises(NonFiniteError):
         coulomb_viscous([np.inf, 0, 0], 1.0, 1.0)

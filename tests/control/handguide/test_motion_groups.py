@@ -42,7 +42,7 @@ def test_moment_split_sums_to_the_moment(rng):
     np.testing.assert_allclose(m_xy + m_z, R @ m_e)
     np.testing.assert_allclose(m_z, m_e[2] * R[:, 2])
     assert abs(m_xy @ R[:, 2]) < 1e-12
-    cmd, g = moment_command(m_xy, m_z)
+    _cmd, g = moment_command(m_xy, m_z)
     assert g == (TILT if np.linalg.norm(m_xy) > np.linalg.norm(m_z) else ROLL)
 
 

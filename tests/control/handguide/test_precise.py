@@ -5,7 +5,13 @@ import pytest
 
 import safecobot as sc
 from safecobot.control.handguide import LINEAR, HandGuidingTool, PreciseHandGuiding, PreciseHandGuidingConfig, pinv_svd
-from safecobot.errors import InputShapeError, ModelError, NonFiniteError
+from safecobot.errors import (
+    ConfigurationError,
+    InputShapeError,
+    InputValueError,
+    JointLimitError,
+    NonFiniteError,
+)
 
 TOOL_T = np.eye(4)
 TOOL_T[2, 3] = 0.12
@@ -21,8 +27,9 @@ def _setup(config=PreciseHandGuidingConfig(), q=None):
     return m, tool, g, q
 
 
-def flange_wrench(tool, R_b_e, f_b, m_b=np.zeros(3)):
+def flange_wrench(tool, R_b_e, f_b, m_b=None):
     """What Robot.flange_wrench() reads for a hand force f_b (base frame) at the handle and the tool weight."""
+    m_b = np.zeros(3) if m_b is None else m_b
     R_b_s = R_b_e @ tool.R_e_s
     f_s, m_s, w_s = R_b_s.T @ f_b, R_b_s.T @ m_b, R_b_s.T @ tool.weight_b
     return -np.concatenate([f_s + w_s, m_s + np.cross(tool.p_e_s, f_s) + np.cross(tool.com_s, w_s)])
@@ -37,7 +44,7 @@ def test_svd_pseudo_inverse_matches_numpy(rng):
     np.testing.assert_allclose(pinv_svd(J, 1e-10), np.linalg.pinv(J, rcond=1e-10), atol=1e-9)
 
 
-def _step(g, m, tool, q, f_b, m_b=np.zeros(3)):
+def _step(g, m, tool, q, f_b, m_b=None):
     R = sc.kinematics.tcp_pose(m, q)[:3, :3]
     return g.step(q, flange_wrench(tool, R, f_b, m_b))
 
@@ -82,7 +89,7 @@ def test_eef_referenced_mode_moves_along_the_tool_axis():
     T0 = sc.kinematics.tcp_pose(m, q)
     z = T0[:3, 2]
     for _ in range(200):
-        q, info = _step(g, m, tool, q, 15.0 * z + np.array([2.0, 0.0, 0.0]))
+        q, _info = _step(g, m, tool, q, 15.0 * z + np.array([2.0, 0.0, 0.0]))
     d = sc.kinematics.tcp_pose(m, q)[:3, 3] - T0[:3, 3]
     np.testing.assert_allclose(d / np.linalg.norm(d), z, atol=1e-6)  # a few nm over 11.5 mm
     g.set_frame("base")  # requested while moving: applied once the EEF is at rest
@@ -123,12 +130,22 @@ def test_stale_readings_hold_and_bad_readings_raise():
     w = flange_wrench(tool, R, np.array([0.0, 25.0, 0.0]))
     q2, info = g.step(q, w, t=1.0, wrench_time=0.9)
     assert info.stale and np.array_equal(q2, q)
-    with pytest.raises(NonFiniteError):
+    with pytest.raises(NonFiniteError, match="wrench holds NaN"):
         g.step(q, np.full(6, np.nan))
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputShapeError, match=r"wrench must have shape \(6,\)"):
         g.step(q, np.zeros(5))
-    with pytest.raises(ModelError):
+    q_out = q.copy()
+    q_out[3] = m.q_max[3] + 0.1
+    with pytest.raises(JointLimitError, match=r"q_init\[3\] = .* lies outside joint 4's limits"):
+        g.step(q, w, q_init=q_out)
+    with pytest.raises(ConfigurationError, match=r"PreciseHandGuidingConfig\.frame must be one of 'base', 'eef'"):
         PreciseHandGuidingConfig(frame="tool")
+    with pytest.raises(ConfigurationError, match=r"PreciseHandGuidingConfig\.max_iterations must be an integer >= 1"):
+        PreciseHandGuidingConfig(max_iterations=0)
+    with pytest.raises(ConfigurationError, match=r"PreciseHandGuidingConfig\.dt must be finite"):
+        PreciseHandGuidingConfig(dt=np.inf)
+    with pytest.raises(InputValueError, match="frame must be one of"):
+        g.set_frame("tool")
 
 
 def test_command_is_resynchronised_when_the_robot_is_elsewhere():

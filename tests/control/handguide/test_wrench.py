@@ -5,7 +5,7 @@ import pytest
 
 import safecobot as sc
 from safecobot.control.handguide import HandGuidingTool, hand_wrench, sensor_reading_from_flange_wrench
-from safecobot.errors import InputShapeError, ModelError, NonFiniteError
+from safecobot.errors import ConfigurationError, InputShapeError, NonFiniteError
 from safecobot.sim import ToolLoad, TwinRobot
 
 TOOL_T = np.eye(4)
@@ -84,7 +84,9 @@ def test_bad_input_is_refused():
         hand_wrench(np.zeros(5), np.eye(3), tool)
     with pytest.raises(NonFiniteError):
         hand_wrench([np.nan, 0, 0, 0, 0, 0], np.eye(3), tool)
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match=r"HandGuidingTool\.mass must be >= 0"):
         HandGuidingTool(mass=-1.0)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(ConfigurationError, match=r"HandGuidingTool\.R_e_s must be a rotation matrix"):
         HandGuidingTool(R_e_s=np.diag([1.0, 1.0, -1.0]))
+    with pytest.raises(ConfigurationError, match=r"HandGuidingTool.p_e_s must have shape \(3,\)"):
+        HandGuidingTool(p_e_s=np.zeros(2))

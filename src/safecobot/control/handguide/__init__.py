@@ -14,6 +14,12 @@
 Not a certified safety function: see docs/handguiding.md.
 """
 
+import numpy as np
+
+from ..._checks import finite_array, finite_scalar
+from ..._kernel_call import FLOAT, MAT, OUT2, Kernel
+from ...errors import InputValueError
+from ._kernels import pinv_svd_kernel
 from .contact_nullspace import (
     ContactConfig,
     ContactHandGuiding,
@@ -41,17 +47,20 @@ from .motion_groups import (
 from .precise import HandGuidingInfo, PreciseHandGuiding, PreciseHandGuidingConfig
 from .wrench import GRAVITY, HandGuidingTool, hand_wrench, sensor_reading_from_flange_wrench
 
+_PINV = Kernel(pinv_svd_kernel, MAT, FLOAT, OUT2)  # J (m, n), rcond, out (n, m)
+
 
 def pinv_svd(J, rcond: float = 1e-8):
-    """The SVD pseudo-inverse of eqs. 4.19-4.20 as compiled inside Alg. 4.1 (n, m) for a (m, n) J."""
-    import numpy as np
+    """The SVD pseudo-inverse of eqs. 4.19-4.20 as compiled inside Alg. 4.1 (n, m) for a (m, n) J.
 
-    from ..._checks import finite_array
-    from ._kernels import pinv_svd_kernel
-
+    ``rcond`` is the relative singular-value cut-off (>= 0): values below ``rcond * sigma_max`` count as zero.
+    """
     J = finite_array(J, (None, None), "J")
+    rcond = finite_scalar(rcond, "rcond")
+    if rcond < 0.0:
+        raise InputValueError(f"rcond must be >= 0, got {rcond}")
     out = np.empty((J.shape[1], J.shape[0]))
-    pinv_svd_kernel(J, float(rcond), out)
+    _PINV.entry(J, rcond, out)
     return out
 
 

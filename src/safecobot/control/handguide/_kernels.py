@@ -3,8 +3,9 @@
 ``solve_step`` builds the goal pose ``x_g = x_ref + alpha xdot dt`` (orientation: the rotation
 ``exp(alpha w dt)`` applied in the base frame) and runs Alg. 4.1 from ``q_seed``: repeat
 ``q += J^+(q) e`` with ``e = [p_g - p; rotvec(R_g R^T)]`` until the position error is below
-``eps_p`` and the orientation error below ``eps_o``. Status: 0 ok, 1 non-finite input, 7 not
-converged within ``max_iter`` (``q_out`` then holds the last iterate; the caller must not use it).
+``eps_p`` and the orientation error below ``eps_o``. Status (:class:`safecobot._kernel_call.Status`):
+OK, NONFINITE (a non-finite input), NONFINITE_RESULT (the iteration diverged), NOT_CONVERGED within
+``max_iter`` (``q_out`` then holds the last iterate; the caller must not use it).
 Plain-numpy references live in the tests.
 """
 
@@ -15,9 +16,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ..._kernel_call import HELD_LIMIT, HELD_SPEED, NONFINITE, NONFINITE_RESULT, NOT_CONVERGED, OK
 from ...kinematics._kernels import all_finite, frames_into, jacobian_from_frames, tcp_from_frames
-
-OK, NONFINITE, NOT_CONVERGED = 0, 1, 7
 
 
 @njit(cache=True)
@@ -145,11 +145,8 @@ def solve_step(P, tcp, q_seed, T_ref, xdot, scale, dt, eps_p, eps_o, max_iter, r
                 s += Jp[i, j] * e[j]
             q_out[i] += s
         if not all_finite(q_out):
-            return NONFINITE
+            return NONFINITE_RESULT
         it += 1
-
-
-HELD_SPEED, HELD_LIMIT = 8, 9
 
 
 @njit(cache=True)
@@ -201,7 +198,8 @@ def guide_kernel(
     q1 - seed; if alpha_min < 1 solve again for alpha_min xdot; if a joint would then move more than
     ``step_max`` from ``q_prev`` in this cycle, solve again slower. res (5,) = [iterations,
     position residual [m], alpha_min at q1, scale applied, 1 if speed-limited]. Status: OK, NONFINITE,
-    NOT_CONVERGED, HELD_SPEED (still too fast), HELD_LIMIT (outside [q_min, q_max]).
+    NONFINITE_RESULT, NOT_CONVERGED, or the outcomes HELD_SPEED (still too fast) and HELD_LIMIT
+    (outside [q_min, q_max]): the step is refused and the robot holds.
     """
     n = seed.shape[0]
     r = np.empty(3)
@@ -315,7 +313,7 @@ def contact_kernel(
     tau_fs,
     qd_n,
 ):
-    """Eqs. 4.26-4.29 in one call; returns 1 when |tau_f| exceeds the dead zone (qd_n then set), else 0.
+    """Eqs. 4.26-4.29 in one call; returns True when |tau_f| exceeds the dead zone (qd_n then set), else False.
 
     tau_c = tau_ex - tau_fs - tau_ws + tau_payload at the measured q; tau_f (state) follows it through a
     first-order filter, ``tau_f += smoothing (tau_c - tau_f)``; qd_n = N(seed) K tau_f scaled by
@@ -365,7 +363,7 @@ def contact_kernel(
         qd_n[j] = 0.0
     norm = math.sqrt(norm)
     if not norm > deadband:
-        return 0
+        return False
     # eq. 4.29 at the seed: qd_n = (I - J^+ J) K tau_eff
     frames_into(P, seed, R, p)
     T = np.empty((4, 4))
@@ -398,4 +396,4 @@ def contact_kernel(
     limit_factors_kernel(seed, qd_n, lo, hi, zone, fac)
     for i in range(n):
         qd_n[i] *= fac[i]
-    return 1
+    return True

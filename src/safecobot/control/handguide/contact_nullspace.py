@@ -31,19 +31,21 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import types
 
-from ..._checks import finite_array, finite_joint_vector, finite_scalar
-from ..._fastcall import OUT1, OUT2, PACKED, VEC, FastKernel
-from ...errors import ModelError, NonFiniteError
+from ..._checks import finite_array, finite_joint_vector
+from ..._kernel_call import FLOAT, OUT1, OUT2, PACKED, VEC, Kernel
+from ...errors import ConfigurationError, InputShapeError, InputTypeError, NonFiniteError
 from ...kinematics import jacobian, link_frames, null_space_projector
+from ...robots.model import RobotModel
+from .. import _settings
 from . import _kernels as KER
 from .precise import HandGuidingInfo, PreciseHandGuiding
 from .wrench import GRAVITY, sensor_reading_from_flange_wrench
 
 _Z = np.array([0.0, 0.0, 1.0])
-_F = types.float64
-_CONTACT = FastKernel(
+# P, tcp, q, seed, reading, R_n_s, p_n_s, tau_ex, sensor m g, sensor COM, payload m g, payload COM, K,
+# deadband, qd_n_max, lo, hi, zone, rcond, smoothing, tau_f (state), tau_c, tau_fs, qd_n
+_CONTACT = Kernel(
     KER.contact_kernel,
     PACKED,
     PACKED,
@@ -53,39 +55,46 @@ _CONTACT = FastKernel(
     OUT2,
     OUT1,
     OUT1,
-    _F,
+    FLOAT,
     OUT1,
-    _F,
-    OUT1,
-    OUT1,
-    _F,
-    _F,
+    FLOAT,
     OUT1,
     OUT1,
-    _F,
-    _F,
-    _F,
+    FLOAT,
+    FLOAT,
+    OUT1,
+    OUT1,
+    FLOAT,
+    FLOAT,
+    FLOAT,
     OUT1,
     OUT1,
     OUT1,
     OUT1,
-    slot=(globals(), "_CONTACT"),
 )
 
 
-def _point_jacobian(model, q, point_n) -> np.ndarray:
+def _point_jacobian(model: RobotModel, q: np.ndarray, point_n: np.ndarray) -> np.ndarray:
     return jacobian(model, q, link=model.n, point=point_n)
 
 
-def sensor_weight_torques(model, q, mass: float, com_n, gravity: float = GRAVITY) -> np.ndarray:
+def _model_and_q(model: object, q: object) -> tuple[RobotModel, np.ndarray]:
+    if not isinstance(model, RobotModel):
+        raise InputTypeError(f"model must be a RobotModel, got {type(model).__name__}")
+    return model, finite_joint_vector(q, model.n, "q")
+
+
+def sensor_weight_torques(model: RobotModel, q, mass: float, com_n, gravity: float = GRAVITY) -> np.ndarray:
     """``tau_ws`` (n,) [N m] of eq. 4.26: weight ``mass`` [kg] at ``com_n`` (frame n) [m], as an external force."""
+    model, q = _model_and_q(model, q)
+    com = finite_array(com_n, (3,), "com_n")
     if mass == 0.0:
         return np.zeros(model.n)
-    J = _point_jacobian(model, q, finite_array(com_n, (3,), "com_n"))
-    return J[:3].T @ (-mass * gravity * _Z)
+    J = _point_jacobian(model, q, com)
+    return J[:3].T @ (-float(mass) * float(gravity) * _Z)
 
 
-def ft_wrench_torques(model, q, reading, R_n_s, p_n_s) -> np.ndarray:
+def ft_wrench_torques(model: RobotModel, q, reading, R_n_s, p_n_s) -> np.ndarray:
     """``tau_fs`` (n,) [N m] of eq. 4.27.
 
     Parameters
@@ -95,17 +104,22 @@ def ft_wrench_torques(model, q, reading, R_n_s, p_n_s) -> np.ndarray:
     R_n_s, p_n_s : array_like
         Sensor measurement frame in frame n: rotation (3, 3) and origin (3,) [m].
     """
+    model, q = _model_and_q(model, q)
     u = finite_array(reading, (6,), "reading")
     J = _point_jacobian(model, q, finite_array(p_n_s, (3,), "p_n_s"))
-    R_b_s = link_frames(model, q)[-1, :3, :3] @ np.asarray(R_n_s, float)
+    R_b_s = link_frames(model, q)[-1, :3, :3] @ finite_array(R_n_s, (3, 3), "R_n_s")
     return J[:3].T @ (R_b_s @ u[:3]) + J[3:].T @ (R_b_s @ u[3:])
 
 
-def null_space_velocity(model, q, tau_c, gain) -> np.ndarray:
-    """``qd_n = N K tau_c`` (n,) [rad/s] (eq. 4.29) with N the TCP task's null-space projector."""
+def null_space_velocity(model: RobotModel, q, tau_c, gain) -> np.ndarray:
+    """``qd_n = N K tau_c`` (n,) [rad/s] (eq. 4.29) with N the TCP task's null-space projector.
+
+    ``gain`` is the diagonal of K, one value or (n,) [rad/(s N m)].
+    """
+    model, q = _model_and_q(model, q)
     J = jacobian(model, q)
-    K = np.broadcast_to(np.asarray(gain, dtype=float), (model.n,))
-    return null_space_projector(J) @ (K * np.asarray(tau_c, dtype=float))
+    g = finite_array(np.broadcast_to(np.asarray(gain, dtype=float), (model.n,)), (model.n,), "gain")
+    return null_space_projector(J) @ (g * finite_array(tau_c, (model.n,), "tau_c"))
 
 
 @dataclass(frozen=True)
@@ -130,30 +144,28 @@ class ContactConfig:
         Time constant [s] of a first-order filter on tau_c before the dead zone (0: none).
     """
 
-    gain: tuple = (0.08,)
+    gain: tuple[float, ...] = (0.08,)
     deadband: float = 0.5
     qd_n_max: float = 0.4
     sensor_mass: float = 0.0
-    sensor_com_n: tuple = (0.0, 0.0, 0.0)
+    sensor_com_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
     modeled_payload_mass: float = 0.0
-    modeled_payload_com_tcp: tuple = (0.0, 0.0, 0.0)
+    modeled_payload_com_tcp: tuple[float, float, float] = (0.0, 0.0, 0.0)
     max_sensor_age: float = 0.02
     filter_time: float = 0.01
 
     def __post_init__(self) -> None:
-        if not finite_scalar(self.filter_time, "filter_time") >= 0.0:
-            raise ModelError(f"filter_time must be >= 0 s, got {self.filter_time}")
-        g = np.asarray(self.gain, dtype=float)
-        if g.ndim != 1 or g.size == 0 or not (np.isfinite(g).all() and (g >= 0).all()):
-            raise ModelError(f"gain must be a non-empty tuple of finite values >= 0, got {self.gain}")
+        own = "ContactConfig."
+        _settings.number(own + "filter_time", self.filter_time, low=0.0)
+        g = _settings.array(own + "gain", self.gain, (None,))
+        if g.size == 0 or (g < 0).any():
+            raise ConfigurationError(f"{own}gain must be a non-empty tuple of values >= 0, got {self.gain}")
         for name in ("deadband", "sensor_mass", "modeled_payload_mass"):
-            if not finite_scalar(getattr(self, name), name) >= 0.0:
-                raise ModelError(f"{name} must be >= 0, got {getattr(self, name)}")
-        for name in ("qd_n_max", "max_sensor_age"):
-            if not finite_scalar(getattr(self, name), name) > 0.0:
-                raise ModelError(f"{name} must be > 0, got {getattr(self, name)}")
-        finite_array(self.sensor_com_n, (3,), "sensor_com_n")
-        finite_array(self.modeled_payload_com_tcp, (3,), "modeled_payload_com_tcp")
+            _settings.number(own + name, getattr(self, name), low=0.0)
+        _settings.number(own + "qd_n_max", self.qd_n_max, low=0.0, low_open=True)
+        _settings.number(own + "max_sensor_age", self.max_sensor_age, low=0.0, low_open=True, allow_inf=True)
+        _settings.array(own + "sensor_com_n", self.sensor_com_n, (3,))
+        _settings.array(own + "modeled_payload_com_tcp", self.modeled_payload_com_tcp, (3,))
 
 
 @dataclass
@@ -180,7 +192,9 @@ class ContactHandGuiding:
 
     def __init__(self, guide: PreciseHandGuiding, config: ContactConfig = ContactConfig()) -> None:
         if not isinstance(guide, PreciseHandGuiding):
-            raise ModelError(f"guide must be a PreciseHandGuiding, got {type(guide).__name__}")
+            raise InputTypeError(f"guide must be a PreciseHandGuiding, got {type(guide).__name__}")
+        if not isinstance(config, ContactConfig):
+            raise InputTypeError(f"config must be a ContactConfig, got {type(config).__name__}")
         self.guide, self.config = guide, config
         m = guide.model
         self.model = m
@@ -209,13 +223,16 @@ class ContactHandGuiding:
         self._tau_f[:] = 0.0
 
     def contact_torques(self, q, wrench, tau_ex) -> tuple[np.ndarray, np.ndarray]:
-        """``(tau_c, tau_fs)`` (eqs. 4.26-4.28) from the measured q, ``Robot.flange_wrench()`` and ``tau_ex`` (plain numpy)."""
+        """``(tau_c, tau_fs)`` (n,) [N m] (eqs. 4.26-4.28) in plain numpy.
+
+        From the measured q (n,) [rad], ``Robot.flange_wrench()`` (6,) and ``tau_ex`` (n,) [N m].
+        """
         cfg, m = self.config, self.model
         reading = sensor_reading_from_flange_wrench(wrench)
         tau_fs = ft_wrench_torques(m, q, reading, self._R_n_s, self._p_n_s)
         tau_ws = sensor_weight_torques(m, q, cfg.sensor_mass, cfg.sensor_com_n, self.guide.tool.gravity)
         tau_p = sensor_weight_torques(m, q, cfg.modeled_payload_mass, self._payload_com_n, self.guide.tool.gravity)
-        return np.asarray(tau_ex, float) - tau_fs - tau_ws + tau_p, tau_fs
+        return finite_array(tau_ex, (m.n,), "tau_ex") - tau_fs - tau_ws + tau_p, tau_fs
 
     def step(
         self,
@@ -245,22 +262,18 @@ class ContactHandGuiding:
         q = finite_joint_vector(q, m.n, "q")
         tau_ex = np.ascontiguousarray(tau_ex, dtype=float)
         if tau_ex.shape != (m.n,):
-            raise ModelError(f"tau_ex must have shape ({m.n},), got {tau_ex.shape}")
+            raise InputShapeError(f"tau_ex must have shape ({m.n},) for this {m.n}-joint model, got {tau_ex.shape}")
         if not math.isfinite(float(np.abs(tau_ex).sum())):
-            raise NonFiniteError("tau_ex holds NaN or infinite values")
-        w = np.asarray(wrench, dtype=float)
-        if w.shape != (6,) or not math.isfinite(float(np.abs(w).sum())):
-            raise NonFiniteError(f"wrench must be 6 finite values, got {w}")
-        if self.guide.command is None:
-            self.guide.reset(q)
+            raise NonFiniteError(f"tau_ex holds NaN or infinite values: {tau_ex.tolist()}")
+        w = PreciseHandGuiding._wrench(wrench)
         stale = t is not None and tau_time is not None and t - tau_time > cfg.max_sensor_age
         g = self.guide
-        seed = g._q_cmd
+        seed = g._command_or_reset(q)
         if g.config.seed == "feedback" or np.max(np.abs(q - seed)) > g.config.track_tolerance:
             seed = q
         np.negative(w, out=self._reading)
         gr = g.tool.gravity
-        hit = _CONTACT(
+        hit = _CONTACT.entry(
             m.packed,
             m.tcp_offset,
             q,

@@ -17,8 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..._checks import finite_joint_vector, finite_scalar
-from ...errors import ModelError, NonFiniteError
+from ..._checks import finite_joint_vector
+from ...errors import ConfigurationError, InputShapeError, InputTypeError, NonFiniteError
+from ...robots.model import RobotModel
+from .. import _settings
 from ..limits import joint_velocity_bounds
 
 
@@ -46,7 +48,7 @@ class JointAdmittanceConfig:
     """
 
     dt: float = 0.001
-    damping: tuple = (80.0, 80.0, 50.0, 50.0, 15.0, 15.0, 8.0)
+    damping: tuple[float, ...] = (80.0, 80.0, 50.0, 50.0, 15.0, 15.0, 8.0)
     time_constant: float = 0.05
     deadband: float = 0.3
     limit_zone: float = math.radians(10.0)
@@ -54,16 +56,17 @@ class JointAdmittanceConfig:
     max_sensor_age: float = 0.02
 
     def __post_init__(self) -> None:
-        for name in ("dt", "time_constant", "limit_zone", "max_sensor_age"):
-            if not finite_scalar(getattr(self, name), name) > 0.0:
-                raise ModelError(f"{name} must be > 0, got {getattr(self, name)}")
-        if not finite_scalar(self.deadband, "deadband") >= 0.0:
-            raise ModelError(f"deadband must be >= 0 N m, got {self.deadband}")
-        d = np.asarray(self.damping, dtype=float)
-        if d.ndim != 1 or d.size == 0 or not (np.isfinite(d).all() and (d > 0).all()):
-            raise ModelError(f"damping must be a non-empty tuple of finite values > 0, got {self.damping}")
-        if not 0.0 < self.speed_margin <= 1.0:
-            raise ModelError(f"speed_margin must be in (0, 1], got {self.speed_margin}")
+        own = "JointAdmittanceConfig."
+        for name in ("dt", "time_constant", "limit_zone"):
+            _settings.number(own + name, getattr(self, name), low=0.0, low_open=True)
+        _settings.number(own + "max_sensor_age", self.max_sensor_age, low=0.0, low_open=True, allow_inf=True)
+        _settings.number(own + "deadband", self.deadband, low=0.0)
+        d = _settings.array(own + "damping", self.damping, (None,))
+        if d.size == 0 or not (d > 0).all():
+            raise ConfigurationError(
+                f"{own}damping must be a non-empty tuple of values > 0 N m s/rad, got {self.damping}"
+            )
+        _settings.number(own + "speed_margin", self.speed_margin, low=0.0, high=1.0, low_open=True)
 
 
 @dataclass
@@ -77,7 +80,11 @@ class AdmittanceInfo:
 class JointAdmittanceHandGuiding:
     """Joint-space admittance streaming joint positions (the comparison baseline of sec. 4.1.10.3)."""
 
-    def __init__(self, model, config: JointAdmittanceConfig = JointAdmittanceConfig()) -> None:
+    def __init__(self, model: RobotModel, config: JointAdmittanceConfig = JointAdmittanceConfig()) -> None:
+        if not isinstance(model, RobotModel):
+            raise InputTypeError(f"model must be a RobotModel, got {type(model).__name__}")
+        if not isinstance(config, JointAdmittanceConfig):
+            raise InputTypeError(f"config must be a JointAdmittanceConfig, got {type(config).__name__}")
         self.model, self.config = model, config
         n = model.n
         d = np.asarray(config.damping, dtype=float)
@@ -88,8 +95,13 @@ class JointAdmittanceHandGuiding:
         self._qd_max = np.asarray(model.qd_max, float) * config.speed_margin
 
     def reset(self, q) -> None:
-        self._q_cmd = finite_joint_vector(q, self.model.n, "q").copy()
+        """Synchronise to the robot at joint positions q (n,) [rad]: command = q, joint speed 0."""
+        self._sync(finite_joint_vector(q, self.model.n, "q"))
+
+    def _sync(self, q: np.ndarray) -> np.ndarray:
+        cmd = self._q_cmd = q.copy()
         self._qd[:] = 0.0
+        return cmd
 
     def step(
         self, q, tau_ext, *, t: float | None = None, tau_time: float | None = None
@@ -99,14 +111,13 @@ class JointAdmittanceHandGuiding:
         q = finite_joint_vector(q, n, "q")
         tau = np.asarray(tau_ext, dtype=float)
         if tau.shape != (n,):
-            raise ModelError(f"tau_ext must have shape ({n},), got {tau.shape}")
+            raise InputShapeError(f"tau_ext must have shape ({n},) for this {n}-joint model, got {tau.shape}")
         if not np.isfinite(tau).all():
-            raise NonFiniteError("tau_ext holds NaN or infinite values")
-        if self._q_cmd is None:
-            self.reset(q)
+            raise NonFiniteError(f"tau_ext holds NaN or infinite values: {tau.tolist()}")
+        q_cmd = self._sync(q) if self._q_cmd is None else self._q_cmd
         if t is not None and tau_time is not None and t - tau_time > cfg.max_sensor_age:
             self._qd[:] = 0.0
-            return self._q_cmd.copy(), AdmittanceInfo(np.zeros(n), np.zeros(n), False, True)
+            return q_cmd.copy(), AdmittanceInfo(np.zeros(n), np.zeros(n), False, True)
         tau_in = np.sign(tau) * np.maximum(np.abs(tau) - cfg.deadband, 0.0)
         self._qd += self._a * (tau_in / self._D - self._qd)  # M_v qdd + D qd = tau (explicit Euler)
         qd = self._qd.copy()
@@ -115,7 +126,7 @@ class JointAdmittanceHandGuiding:
         if limited:
             qd *= float(np.min(self._qd_max[big] / np.abs(qd[big])))
         lo, hi = joint_velocity_bounds(
-            self._q_cmd,
+            q_cmd,
             self.model.q_min,
             self.model.q_max,
             self._qd_max,
@@ -124,8 +135,8 @@ class JointAdmittanceHandGuiding:
         clipped = np.clip(qd, lo, hi)
         limited |= bool((clipped != qd).any())
         self._qd[:] = clipped
-        self._q_cmd = np.clip(self._q_cmd + clipped * cfg.dt, self.model.q_min, self.model.q_max)
-        return self._q_cmd.copy(), AdmittanceInfo(clipped, tau_in, limited, False)
+        q_cmd = self._q_cmd = np.clip(q_cmd + clipped * cfg.dt, self.model.q_min, self.model.q_max)
+        return q_cmd.copy(), AdmittanceInfo(clipped, tau_in, limited, False)
 
 
 __all__ = ["JointAdmittanceConfig", "JointAdmittanceHandGuiding", "AdmittanceInfo"]

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..._checks import finite_array
-from ...errors import ModelError
+from ...errors import InputValueError
 
 
 def joint_limit_factors(q, qd, q_min, q_max, zone) -> np.ndarray:
@@ -34,7 +34,7 @@ def joint_limit_factors(q, qd, q_min, q_max, zone) -> np.ndarray:
     lo, hi = finite_array(q_min, (n,), "q_min"), finite_array(q_max, (n,), "q_max")
     dq = np.broadcast_to(np.asarray(zone, dtype=float), (n,))
     if not (np.isfinite(dq).all() and (dq > 0.0).all()):
-        raise ModelError(f"zone must be finite and > 0 rad, got {zone}")
+        raise InputValueError(f"zone must be finite and > 0 rad, got {zone}")
     return _factors(q, qd, lo, hi, dq)
 
 

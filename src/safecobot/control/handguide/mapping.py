@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from ..._checks import finite_array
-from ...errors import ModelError
+from ...errors import InputValueError
 
 
 def coulomb_viscous(cmd, threshold: float, gain: float, cap: float = math.inf) -> np.ndarray:
@@ -42,7 +42,7 @@ def coulomb_viscous(cmd, threshold: float, gain: float, cap: float = math.inf) -
     """
     c = finite_array(cmd, (3,), "cmd")
     if not (threshold >= 0.0 and gain > 0.0 and cap > 0.0):
-        raise ModelError(f"threshold must be >= 0, gain > 0 and cap > 0; got {threshold}, {gain}, {cap}")
+        raise InputValueError(f"threshold must be >= 0, gain > 0 and cap > 0; got {threshold}, {gain}, {cap}")
     return _coulomb_viscous(c, threshold, gain, cap)
 
 
@@ -55,10 +55,10 @@ def _coulomb_viscous(c, threshold, gain, cap) -> np.ndarray:
 
 
 def eef_velocity(v, w) -> np.ndarray:
-    """``xdot = [v; w]`` (6,) (eq. 4.17)."""
+    """``xdot = [v; w]`` (6,) (eq. 4.17) from the linear velocity v (3,) [m/s] and angular velocity w (3,) [rad/s]."""
     out = np.empty(6)
-    out[:3] = v
-    out[3:] = w
+    out[:3] = finite_array(v, (3,), "v")
+    out[3:] = finite_array(w, (3,), "w")
     return out
 
 

@@ -33,18 +33,39 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import types
 
-from ..._checks import finite_joint_vector, finite_scalar
-from ..._fastcall import INT, OUT1, OUT2, PACKED, VEC, FastKernel
-from ...errors import InputShapeError, ModelError, NonFiniteError
+from ..._checks import finite_joint_vector
+from ..._kernel_call import (
+    CONST_VEC,
+    FLOAT,
+    HELD_LIMIT,
+    HELD_SPEED,
+    INT,
+    NOT_CONVERGED,
+    OUT1,
+    OUT2,
+    PACKED,
+    VEC,
+    Kernel,
+    raise_for_status,
+)
+from ...errors import (
+    ConfigurationError,
+    InputShapeError,
+    InputTypeError,
+    InputValueError,
+    JointLimitError,
+    NonFiniteError,
+)
 from ...kinematics import tcp_pose
+from .. import _settings
 from . import _kernels as K
 from .motion_groups import LINEAR, REST, ROLL, TILT, MotionGroupSelector, force_command, force_command_eef
 from .wrench import HandGuidingTool
 
-_F = types.float64
-_GUIDE = FastKernel(
+# P, tcp, seed, q_prev, T_ref, xdot, dt, eps_p, eps_o, max_iter, rcond, lo, hi, zone, step_max, q_min, q_max,
+# q_out, T_goal, factors, res
+_GUIDE = Kernel(
     K.guide_kernel,
     PACKED,
     PACKED,
@@ -52,14 +73,14 @@ _GUIDE = FastKernel(
     OUT1,
     OUT2,
     OUT1,
-    _F,
-    _F,
-    _F,
+    FLOAT,
+    FLOAT,
+    FLOAT,
     INT,
-    _F,
+    FLOAT,
     OUT1,
     OUT1,
-    _F,
+    FLOAT,
     OUT1,
     OUT1,
     OUT1,
@@ -67,11 +88,11 @@ _GUIDE = FastKernel(
     OUT2,
     OUT1,
     OUT1,
-    slot=(globals(), "_GUIDE"),
 )
-_C3 = types.Array(types.float64, 2, "C", readonly=True)
-_CV = types.Array(types.float64, 1, "C", readonly=True)
-_WRENCH = FastKernel(K.hand_wrench_kernel, OUT1, OUT2, _C3, _CV, _CV, _F, OUT2, slot=(globals(), "_WRENCH"))
+# reading u (6,), R_b_e, the tool's R_e_s, p_e_s, com_s (read-only constants), m g, out (5, 3)
+_WRENCH = Kernel(K.hand_wrench_kernel, OUT1, OUT2, PACKED, CONST_VEC, CONST_VEC, FLOAT, OUT2)
+#: Statuses of _GUIDE that refuse the step (the robot holds) instead of raising.
+_HOLD = frozenset({NOT_CONVERGED, HELD_SPEED, HELD_LIMIT})
 
 FRAMES = ("base", "eef")
 _ZERO3 = np.zeros(3)
@@ -140,32 +161,17 @@ class PreciseHandGuidingConfig:
     max_sensor_age: float = 0.02
 
     def __post_init__(self) -> None:
-        for name in (
-            "dt",
-            "b",
-            "beta",
-            "v_max",
-            "w_max",
-            "eps_p",
-            "eps_o",
-            "limit_zone",
-            "track_tolerance",
-            "max_sensor_age",
-        ):
-            v = finite_scalar(getattr(self, name), name) if not math.isinf(getattr(self, name)) else math.inf
-            if not v > 0.0:
-                raise ModelError(f"{name} must be > 0, got {v}")
+        own = "PreciseHandGuidingConfig."
+        for name in ("dt", "b", "beta", "eps_p", "eps_o", "limit_zone", "track_tolerance"):
+            _settings.number(own + name, getattr(self, name), low=0.0, low_open=True)
+        for name in ("v_max", "w_max", "max_sensor_age"):  # inf switches the cap or the staleness test off
+            _settings.number(own + name, getattr(self, name), low=0.0, low_open=True, allow_inf=True)
         for name in ("f_threshold", "m_xy_threshold", "m_z_threshold", "rcond", "limit_margin"):
-            if not finite_scalar(getattr(self, name), name) >= 0.0:
-                raise ModelError(f"{name} must be >= 0, got {getattr(self, name)}")
-        if not 0.0 < self.speed_margin <= 1.0:
-            raise ModelError(f"speed_margin must be in (0, 1], got {self.speed_margin}")
-        if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
-            raise ModelError(f"max_iterations must be an int >= 1, got {self.max_iterations!r}")
-        if self.frame not in FRAMES:
-            raise ModelError(f"frame must be one of {FRAMES}, got {self.frame!r}")
-        if self.seed not in SEEDS:
-            raise ModelError(f"seed must be one of {SEEDS}, got {self.seed!r}")
+            _settings.number(own + name, getattr(self, name), low=0.0)
+        _settings.number(own + "speed_margin", self.speed_margin, low=0.0, high=1.0, low_open=True)
+        _settings.integer(own + "max_iterations", self.max_iterations, low=1)
+        _settings.choice(own + "frame", self.frame, FRAMES)
+        _settings.choice(own + "seed", self.seed, SEEDS)
 
 
 @dataclass
@@ -208,13 +214,18 @@ class PreciseHandGuiding:
 
     def __init__(self, model, tool: HandGuidingTool, config: PreciseHandGuidingConfig = PreciseHandGuidingConfig()):
         if not isinstance(tool, HandGuidingTool):
-            raise ModelError(f"tool must be a HandGuidingTool, got {type(tool).__name__}")
+            raise InputTypeError(f"tool must be a HandGuidingTool, got {type(tool).__name__}")
+        if not isinstance(config, PreciseHandGuidingConfig):
+            raise InputTypeError(f"config must be a PreciseHandGuidingConfig, got {type(config).__name__}")
         self.model, self.tool, self.config = model, tool, config
         n = model.n
         self._lo = np.asarray(model.q_min, float) + config.limit_margin
         self._hi = np.asarray(model.q_max, float) - config.limit_margin
         if np.any(self._lo >= self._hi):
-            raise ModelError("limit_margin leaves no joint range")
+            raise ConfigurationError(
+                f"PreciseHandGuidingConfig.limit_margin {config.limit_margin} rad leaves no range of some joint of"
+                f" model {model.name!r}"
+            )
         self._step_max = np.asarray(model.qd_max, float) * config.dt * config.speed_margin
         self.selector = MotionGroupSelector(config.f_threshold, config.m_xy_threshold, config.m_z_threshold)
         self.frame = config.frame
@@ -244,15 +255,23 @@ class PreciseHandGuiding:
 
     def reset(self, q) -> None:
         """Synchronise to the robot at joint positions q (n,) [rad]: command = q, reference = FK(q)."""
-        q = finite_joint_vector(q, self.model.n, "q").copy()
-        self._q_cmd = q
-        self._T_ref = tcp_pose(self.model, q)
+        self._sync(finite_joint_vector(q, self.model.n, "q"))
+
+    def _sync(self, q: np.ndarray) -> np.ndarray:
+        cmd = q.copy()
+        self._q_cmd = cmd
+        self._T_ref = tcp_pose(self.model, cmd)
         self.selector.reset()
+        return cmd
+
+    def _command_or_reset(self, q: np.ndarray) -> np.ndarray:
+        """The last command, after synchronising to q (validated) if there is none yet."""
+        return self._sync(q) if self._q_cmd is None else self._q_cmd
 
     def set_frame(self, frame: str) -> None:
         """Reference the linear group to ``"base"`` or ``"eef"`` (the thesis' button): applied at rest."""
         if frame not in FRAMES:
-            raise ModelError(f"frame must be one of {FRAMES}, got {frame!r}")
+            raise InputValueError(f"frame must be one of {FRAMES}, got {frame!r}")
         if self.selector.group == REST:
             self.frame, self._pending_frame = frame, None
         else:
@@ -262,16 +281,22 @@ class PreciseHandGuiding:
     def eef_velocity(self, q, wrench) -> np.ndarray:
         """Steps 1-3 only: the EEF velocity xdot (6,) commanded by a reading at q (updates the group lock)."""
         q = finite_joint_vector(q, self.model.n, "q")
+        return self._velocity(q, self._wrench(wrench), np.ascontiguousarray(tcp_pose(self.model, q)[:3, :3]))
+
+    @staticmethod
+    def _wrench(wrench) -> np.ndarray:
         w = np.asarray(wrench, dtype=float)
-        if w.shape != (6,) or not np.isfinite(w).all():
-            raise NonFiniteError(f"wrench must be 6 finite values, got {w}")
-        return self._velocity(q, w, np.ascontiguousarray(tcp_pose(self.model, q)[:3, :3]))
+        if w.shape != (6,):
+            raise InputShapeError(f"wrench must have shape (6,) (force [N], moment [N m]), got {w.shape}")
+        if not math.isfinite(float(np.abs(w).sum())):
+            raise NonFiniteError(f"wrench holds NaN or infinite values (F/T sensor fault?): {w.tolist()}")
+        return w
 
     def _velocity(self, q, wrench, R_b_e) -> np.ndarray:
         cfg, info = self.config, self.info
         tool, W = self.tool, self._wrench_rows
         np.negative(wrench, out=self._reading)  # the reading: wrench on the sensor
-        _WRENCH(self._reading, R_b_e, tool.R_e_s, tool.p_e_s, tool.com_s, tool.mass * tool.gravity, W)
+        _WRENCH.entry(self._reading, R_b_e, tool.R_e_s, tool.p_e_s, tool.com_s, tool.mass * tool.gravity, W)
         Wc = W.copy()
         f_e, f_b, m_e, m_xy, m_z = Wc[0], Wc[1], Wc[2], Wc[3], Wc[4]
         f_lin = f_b if self.frame == "base" else f_e
@@ -330,15 +355,16 @@ class PreciseHandGuiding:
         info : HandGuidingInfo
         """
         q = finite_joint_vector(q, self.model.n, "q")
-        w = np.asarray(wrench, dtype=float)
-        if w.shape != (6,):
-            raise InputShapeError(f"wrench must have shape (6,), got {w.shape}")
-        if not math.isfinite(float(np.abs(w).sum())):
-            raise NonFiniteError("wrench holds NaN or infinite values (F/T sensor fault?)")
+        w = self._wrench(wrench)
         if q_init is not None:
             q_init = finite_joint_vector(q_init, self.model.n, "q_init")
-            if np.any(q_init < self.model.q_min) or np.any(q_init > self.model.q_max):
-                raise InputShapeError("q_init lies outside the joint limits")
+            bad = np.flatnonzero((q_init < self.model.q_min) | (q_init > self.model.q_max))
+            if bad.size:
+                j = int(bad[0])
+                raise JointLimitError(
+                    f"q_init[{j}] = {q_init[j]:.6g} rad lies outside joint {j + 1}'s limits"
+                    f" [{self.model.q_min[j]:.6g}, {self.model.q_max[j]:.6g}] rad"
+                )
         return self._step(q, w, t, wrench_time, q_init)
 
     def _step(self, q, w, t, wrench_time, q_init) -> tuple[np.ndarray, HandGuidingInfo]:
@@ -346,25 +372,25 @@ class PreciseHandGuiding:
         cfg = self.config
         info = self.info = HandGuidingInfo(frame=self.frame, alpha_factors=np.ones(self.model.n))
         T_q = tcp_pose(self.model, q)
-        resync = self._q_cmd is None or cfg.seed == "feedback" or np.max(np.abs(q - self._q_cmd)) > cfg.track_tolerance
-        if resync:
-            prev = self._q_cmd
-            self._q_cmd = q.copy()
+        prev = self._q_cmd
+        if prev is None or cfg.seed == "feedback" or np.max(np.abs(q - prev)) > cfg.track_tolerance:
+            q_prev = self._q_cmd = q.copy()
             self._T_ref = T_q.copy()
             info.resynced = prev is not None and cfg.seed == "command"
-        q_prev = self._q_cmd
+        else:
+            q_prev = prev
         stale = t is not None and wrench_time is not None and (t - wrench_time) > cfg.max_sensor_age
         R_b_e = np.ascontiguousarray(T_q[:3, :3])
         if stale:
             info.stale = True
             self.selector.reset()
-            return self._q_cmd.copy(), info  # the last command: nothing new is known
+            return q_prev.copy(), info  # the last command: nothing new is known
         xdot = self._velocity(q, w, R_b_e)
         seed = q_prev if q_init is None else q_init
         if not info.moving and q_init is None:
-            return self._output(info)
+            return q_prev.copy(), info
         # Alg. 4.1 with alpha = 1, then the joint-limit scaling and re-solve (sec. 4.1.9), then the speed check
-        status = _GUIDE(
+        status = _GUIDE.entry(
             self.model.packed,
             self.model.tcp_offset,
             seed,
@@ -391,24 +417,29 @@ class PreciseHandGuiding:
         info.iterations, info.residual, info.alpha_limits = int(res[0]), float(res[1]), float(res[2])
         info.limit_warning = res[2] < 1.0
         info.speed_limited = res[4] > 0.0
-        if status == K.NONFINITE:
-            raise NonFiniteError("Alg. 4.1 produced non-finite joint positions (singular Jacobian?)")
-        if status != K.OK:
-            return self._hold(info, converged=status != K.NOT_CONVERGED)
+        if status in _HOLD:
+            # the step is refused, the robot holds (Alg. 4.1 without convergence is flagged, not raised)
+            return self._hold(q_prev, info, converged=status != NOT_CONVERGED)
+        if status:
+            raise_for_status(
+                status,
+                {"seed": seed, "xdot": xdot},
+                detail="Alg. 4.1 produced non-finite joint positions (singular Jacobian?)",
+            )
         info.alpha = float(res[3])
-        self._q_cmd = self._q1.copy()
+        cmd = self._q_cmd = self._q1.copy()
         self._T_ref = self._T_goal.copy()
-        return self._output(info, q_prev)
+        return cmd.copy(), info
 
-    def _output(self, info: HandGuidingInfo, q_prev=None) -> tuple[np.ndarray, HandGuidingInfo]:
-        return self._q_cmd.copy(), info
-
-    def _hold(self, info: HandGuidingInfo, converged: bool = True) -> tuple[np.ndarray, HandGuidingInfo]:
+    def _hold(
+        self, q_cmd: np.ndarray, info: HandGuidingInfo, converged: bool = True
+    ) -> tuple[np.ndarray, HandGuidingInfo]:
+        """Keep streaming the last command ``q_cmd``: the step was refused."""
         info.converged = converged
         info.held = True
         info.alpha = 0.0
         self.selector.reset()
-        return self._output(info)
+        return q_cmd.copy(), info
 
 
 __all__ = ["PreciseHandGuidingConfig", "PreciseHandGuiding", "HandGuidingInfo", "FRAMES", "SEEDS"]

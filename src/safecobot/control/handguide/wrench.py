@@ -25,23 +25,26 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..._checks import finite_array, finite_scalar
-from ...errors import InputShapeError, ModelError
+from ..._checks import finite_array
+from ...errors import ConfigurationError
+from .. import _settings
 
 #: Gravity magnitude used for the tool weight [m/s^2] (the models' gravity is (0, 0, -9.81)).
 GRAVITY = 9.81
 
 
 def _rotation(R, name: str) -> np.ndarray:
-    R = finite_array(R, (3, 3), name)
+    R = _settings.array(name, R, (3, 3))
     if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0.0:
-        raise InputShapeError(f"{name} must be a rotation matrix (orthonormal, det +1)")
+        raise ConfigurationError(f"{name} must be a rotation matrix (orthonormal, det +1), got {R.tolist()}")
     return R
 
 
 @dataclass(frozen=True)
 class HandGuidingTool:
     """Where the sensor, the handle and the tool's weight are (fixed data from the tool's calibration).
+
+    Bad values raise :class:`~safecobot.errors.ConfigurationError` (the tool is a setting of the cell).
 
     Attributes
     ----------
@@ -64,14 +67,11 @@ class HandGuidingTool:
     gravity: float = GRAVITY
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "R_e_s", _rotation(self.R_e_s, "R_e_s"))
-        object.__setattr__(self, "p_e_s", finite_array(self.p_e_s, (3,), "p_e_s"))
-        object.__setattr__(self, "com_s", finite_array(self.com_s, (3,), "com_s"))
-        m = finite_scalar(self.mass, "mass")
-        g = finite_scalar(self.gravity, "gravity")
-        if m < 0.0 or g <= 0.0:
-            raise ModelError(f"tool mass must be >= 0 kg and gravity > 0, got {m} and {g}")
-        object.__setattr__(self, "mass", m)
+        object.__setattr__(self, "R_e_s", _rotation(self.R_e_s, "HandGuidingTool.R_e_s"))
+        object.__setattr__(self, "p_e_s", _settings.array("HandGuidingTool.p_e_s", self.p_e_s, (3,)))
+        object.__setattr__(self, "com_s", _settings.array("HandGuidingTool.com_s", self.com_s, (3,)))
+        object.__setattr__(self, "mass", _settings.number("HandGuidingTool.mass", self.mass, low=0.0))
+        g = _settings.number("HandGuidingTool.gravity", self.gravity, low=0.0, low_open=True)
         object.__setattr__(self, "gravity", g)
         for a in (self.R_e_s, self.p_e_s, self.com_s):
             a.flags.writeable = False
@@ -101,7 +101,7 @@ class HandGuidingTool:
         """
         T = np.asarray(model.tool, dtype=float)
         R, p = T[:3, :3], T[:3, 3]
-        com = R @ finite_array(com_tcp, (3,), "com_tcp") + p
+        com = R @ _settings.array("com_tcp", com_tcp, (3,)) + p
         return cls(R_e_s=R.T, p_e_s=p.copy(), mass=mass, com_s=com, gravity=gravity)
 
 
