@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import InputShapeError, JointLimitError, ModelError, NonFiniteError
+from safecobot.errors import InputShapeError, InputValueError, JointLimitError, NonFiniteError
 from safecobot.planning import JointPath, arc_path, line_path
 
 DOWN = np.diag([1.0, -1.0, -1.0])
@@ -21,7 +21,7 @@ def test_joint_path_derivatives():
     wp = np.array([[0.0, 0.1], [0.5, -0.2], [0.7, 0.4], [1.0, 0.0]])
     path = JointPath(wp)
     s = np.linspace(0, 1, 41)
-    q, qs, qss = path.evaluate(s)
+    _q, qs, qss = path.evaluate(s)
     np.testing.assert_allclose(path(path.s_knots), wp, atol=1e-12)
     h = 1e-6
     sm = s[1:-1]
@@ -34,9 +34,9 @@ def test_joint_path_derivatives():
 def test_joint_path_errors():
     with pytest.raises(InputShapeError):
         JointPath(np.zeros((1, 3)))
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match=r"s must be strictly increasing, got s\[2\] = 0.5 after s\[1\] = 0.5"):
         JointPath(np.zeros((3, 2)), s=[0.0, 0.5, 0.5])
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="bc_type must be 'not-a-knot', 'natural' or 'clamped', got 'periodic'"):
         JointPath(np.zeros((3, 2)), bc_type="periodic")
     with pytest.raises(NonFiniteError):
         JointPath([[0.0, np.nan], [1.0, 1.0]])
@@ -44,9 +44,11 @@ def test_joint_path_errors():
     with pytest.raises(JointLimitError):
         JointPath(np.stack([np.zeros(7), np.full(7, 3.0)]), model=m)
     path = JointPath(np.zeros((2, 7)) + [[0.0], [1.0]])
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match=r"s must lie in \[0, 1\]"):
         path.evaluate([1.5])
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputShapeError, match="s must be 1-D"):
+        path.evaluate(np.zeros((2, 2)))
+    with pytest.raises(InputValueError, match="points must be an int >= 2"):
         path.grid(1)
 
 
@@ -71,16 +73,18 @@ def test_arc_path_radius():
         p = sc.kinematics.tcp_pose(m, q)[:3, 3]
         assert np.hypot(p[0], p[1]) == pytest.approx(0.6, abs=2e-3)
         assert p[2] == pytest.approx(0.4, abs=2e-3)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="no radius"):
         arc_path(m, start, [0.6, 0.0, 0.0], [0.0, 0.0, 1.0], 0.6, q0)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="axis must be a non-zero vector"):
         arc_path(m, start, [0.0, 0.0, 0.4], [0.0, 0.0, 0.0], 0.6, q0)
+    with pytest.raises(InputValueError, match="angle must be non-zero"):
+        arc_path(m, start, [0.0, 0.0, 0.4], [0.0, 0.0, 1.0], 0.0, q0)
 
 
 def test_line_path_errors():
     m = sc.robots.iiwa14()
     T = _pose([0.5, 0.0, 0.4])
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="same pose"):
         line_path(m, T, T, sc.robots.HOME)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="samples must be an int >= 2, got 1"):
         line_path(m, T, _pose([0.5, 0.1, 0.4]), sc.robots.HOME, samples=1)

@@ -4,7 +4,13 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import InfeasiblePathError, InputShapeError, InputTypeError, ModelError
+from safecobot.errors import (
+    ConfigurationError,
+    InfeasiblePathError,
+    InputShapeError,
+    InputTypeError,
+    InputValueError,
+)
 from safecobot.planning import ACTIVE_KINDS, JointPath, Limits, sample_path, time_optimal
 
 WAYPOINTS = np.deg2rad([[0, 20, 0, -70, 0, 90, 0], [40, 40, 20, -60, 30, 60, 40], [90, 10, -10, -90, -20, 80, 90]])
@@ -53,7 +59,7 @@ def test_limits_hold_and_bind():
 def test_sampled_trajectory_consistent():
     model = _loaded()
     plan = time_optimal(model, JointPath(WAYPOINTS), _limits(model), points=60)
-    t, q, qd, qdd = plan.sample(0.001)
+    t, q, qd, _qdd = plan.sample(0.001)
     assert t[0] == 0.0 and t[-1] == pytest.approx(plan.duration)
     np.testing.assert_allclose(q[0], WAYPOINTS[0], atol=1e-12)
     np.testing.assert_allclose(q[-1], WAYPOINTS[-1], atol=1e-9)
@@ -92,32 +98,47 @@ def test_rest_to_rest_single_joint_bang_bang():
 def test_infeasible_gravity():
     model = _loaded(12.0)
     lim = Limits.for_model(model, 10.0, torque_fraction=0.1)
-    with pytest.raises(InfeasiblePathError, match="gravity"):
+    with pytest.raises(InfeasiblePathError, match=r"controllable set is empty at grid point \d+ .*gravity") as err:
         time_optimal(model, JointPath(WAYPOINTS), lim)
+    assert 0 <= err.value.index < 100 and f"grid point {err.value.index} " in str(err.value)
+
+
+def test_a_start_speed_outside_the_controllable_set_is_infeasible_at_index_0():
+    model = sc.robots.iiwa14()
+    with pytest.raises(InfeasiblePathError, match="the start speed sd = 100 is outside the controllable set") as err:
+        time_optimal(model, JointPath(WAYPOINTS), Limits.for_model(model, 5.0), points=30, sd_start=100.0)
+    assert err.value.index == 0
 
 
 def test_bad_input():
     model = sc.robots.iiwa14()
     path = JointPath(WAYPOINTS)
-    with pytest.raises(ModelError):
+    # the limits are settings of the planner
+    with pytest.raises(ConfigurationError, match="qdd_max must be finite and > 0 for every joint"):
         Limits.for_model(model, -1.0)
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match=r"torque_fraction must be in \(0, 1\], got 1.5"):
         Limits.for_model(model, 5.0, torque_fraction=1.5)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(ConfigurationError, match=r"qdd_max must be a scalar or have shape \(7,\), got \(3,\)"):
         Limits.for_model(model, np.ones(3))
+    with pytest.raises(ConfigurationError, match=r"qdd_max must be a scalar or have shape \(2,\)"):
+        Limits(np.ones(2), np.ones(3), None)
+    with pytest.raises(ConfigurationError, match="tau_max must be finite"):
+        Limits(np.ones(2), np.ones(2), np.array([1.0, np.nan]))
     with pytest.raises(InputTypeError):
         time_optimal(model, path, {"qd_max": 1})
     with pytest.raises(InputTypeError):
         time_optimal("iiwa", path, Limits.for_model(model, 5.0))
     with pytest.raises(InputShapeError):
         time_optimal(sc.robots.planar(6), path, Limits.for_model(sc.robots.planar(6), 5.0))
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="points must be an int >= 2, got 1"):
         time_optimal(model, path, Limits.for_model(model, 5.0), points=1)
     plan = time_optimal(model, path, Limits.for_model(model, 5.0), points=20)
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="dt must be > 0 s"):
         plan.sample(0.0)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="time must lie in"):
         plan.state_at([plan.duration + 1.0])
+    with pytest.raises(InputValueError, match="sd_start and sd_end must be >= 0"):
+        time_optimal(model, path, Limits.for_model(model, 5.0), sd_start=-1.0)
 
 
 toppra = pytest.importorskip("toppra")

@@ -1,7 +1,8 @@
 """Numba kernels of the planning layer: path-projected dynamics and TOPP-RA reachability.
 
-Kernels return 0 (ok), 1 (non-finite input), 4 (the path is not feasible: an empty controllable
-set) or 5 (the start at rest is not controllable to the end at rest).
+Kernels return a :class:`safecobot._kernel_call.Status`: OK, NONFINITE (a non-finite input),
+EMPTY_SET (the path is not feasible: a controllable set is empty) or START_UNREACHABLE (the start
+state is not controllable to the end state).
 """
 
 from __future__ import annotations
@@ -9,15 +10,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .._kernel_call import EMPTY_SET, NONFINITE, OK, START_UNREACHABLE
 from ..dynamics._christoffel_kernels import christoffel_from_frames
 from ..dynamics._mass_kernels import gdahj_from_frames
 from ..dynamics._rnea_kernels import gravity_kernel
 from ..kinematics._kernels import frames_into
-
-OK = 0
-NONFINITE = 1
-EMPTY_SET = 4
-START_UNREACHABLE = 5
 
 #: Relative slack accepted when two bounds of a one-dimensional LP cross by rounding only.
 _SLACK = 1e-9
@@ -237,9 +234,8 @@ def reachability_kernel(A, B, lo, hi, xmax, ds, x_start, x_end, K, x, u, active)
         if xn < 0.0:
             xn = 0.0
             ui = -xi / ds2
-        if xn >= xmax[i + 1] * (1.0 - 1e-9) and i + 1 < N:
-            if active[i] == -2:
-                active[i] = -1
+        if xn >= xmax[i + 1] * (1.0 - 1e-9) and i + 1 < N and active[i] == -2:
+            active[i] = -1
         x[i + 1] = xn
         u[i] = ui
     x[N] = max(x[N], 0.0)

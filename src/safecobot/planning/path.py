@@ -13,8 +13,15 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation, Slerp
 
-from .._checks import as_float_array, finite_array, pose_matrix
-from ..errors import InputShapeError, JointLimitError, ModelError, NonFiniteError, UnreachablePoseError
+from .._checks import as_float_array, finite_array, finite_scalar, pose_matrix
+from ..errors import (
+    InputShapeError,
+    InputTypeError,
+    InputValueError,
+    JointLimitError,
+    NonFiniteError,
+    UnreachablePoseError,
+)
 from ..robots.model import RobotModel
 
 #: Largest joint step allowed between consecutive IK samples of a Cartesian path [rad]: more means
@@ -49,9 +56,12 @@ class JointPath:
         k = wp.shape[0]
         ss = np.linspace(0.0, 1.0, k) if s is None else finite_array(s, (k,), "s")
         if np.any(np.diff(ss) <= 0.0):
-            raise InputShapeError("s must be strictly increasing")
+            i = int(np.flatnonzero(np.diff(ss) <= 0.0)[0])
+            raise InputValueError(
+                f"s must be strictly increasing, got s[{i + 1}] = {ss[i + 1]:g} after s[{i}] = {ss[i]:g}"
+            )
         if bc_type not in ("not-a-knot", "natural", "clamped"):
-            raise ModelError(f"bc_type must be 'not-a-knot', 'natural' or 'clamped', got {bc_type!r}")
+            raise InputValueError(f"bc_type must be 'not-a-knot', 'natural' or 'clamped', got {bc_type!r}")
         self.waypoints = wp
         self.s_knots = ss
         self.bc_type = bc_type
@@ -60,6 +70,8 @@ class JointPath:
         self._d1 = self._spline.derivative(1)
         self._d2 = self._spline.derivative(2)
         if model is not None:
+            if not isinstance(model, RobotModel):
+                raise InputTypeError(f"model must be a RobotModel or None, got {type(model).__name__}")
             if model.n != self.dof:
                 raise InputShapeError(f"waypoints have {self.dof} joints, the model {model.n}")
             dense = self._spline(np.linspace(ss[0], ss[-1], 10 * (k - 1) + 1))
@@ -82,7 +94,7 @@ class JointPath:
     def grid(self, points: int) -> np.ndarray:
         """``points`` uniformly spaced values of s over the path (points >= 2)."""
         if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
-            raise InputShapeError(f"points must be an int >= 2, got {points!r}")
+            raise InputValueError(f"points must be an int >= 2, got {points!r}")
         return np.linspace(self.s_start, self.s_end, int(points))
 
     def evaluate(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -94,7 +106,7 @@ class JointPath:
             raise NonFiniteError("s holds NaN or infinite values")
         tol = 1e-9 * (1.0 + abs(self.s_end))
         if s.size and (s.min() < self.s_start - tol or s.max() > self.s_end + tol):
-            raise InputShapeError(f"s must lie in [{self.s_start:g}, {self.s_end:g}], got [{s.min():g}, {s.max():g}]")
+            raise InputValueError(f"s must lie in [{self.s_start:g}, {self.s_end:g}], got [{s.min():g}, {s.max():g}]")
         s = np.clip(s, self.s_start, self.s_end)
         return (
             np.ascontiguousarray(self._spline(s)),
@@ -149,13 +161,13 @@ def line_path(model: RobotModel, start_pose, end_pose, q_start, samples: int = 2
     T0 = pose_matrix(start_pose, "start_pose")
     T1 = pose_matrix(end_pose, "end_pose")
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
-        raise InputShapeError(f"samples must be an int >= 2, got {samples!r}")
+        raise InputValueError(f"samples must be an int >= 2, got {samples!r}")
     length = float(np.linalg.norm(T1[:3, 3] - T0[:3, 3]))
     rots = Rotation.from_matrix(np.stack([T0[:3, :3], T1[:3, :3]]))
     angle = float((rots[0].inv() * rots[1]).magnitude())
     scale = length if length > 1e-9 else angle
     if scale <= 1e-9:
-        raise InputShapeError("start_pose and end_pose are the same pose: the line has no length")
+        raise InputValueError("start_pose and end_pose are the same pose: the line has no length")
     f = np.linspace(0.0, 1.0, int(samples))
     R = Slerp([0.0, 1.0], rots)(f).as_matrix()
     poses = np.tile(np.eye(4), (len(f), 1, 1))
@@ -174,17 +186,17 @@ def arc_path(model: RobotModel, start_pose, center, axis, angle: float, q_start,
     c = finite_array(center, (3,), "center")
     ax = finite_array(axis, (3,), "axis")
     if np.linalg.norm(ax) < 1e-12:
-        raise InputShapeError("axis must be a non-zero vector")
+        raise InputValueError("axis must be a non-zero vector")
     ax = ax / np.linalg.norm(ax)
-    angle = float(angle)
-    if not np.isfinite(angle) or abs(angle) < 1e-9:
-        raise InputShapeError(f"angle must be finite and non-zero, got {angle}")
+    angle = finite_scalar(angle, "angle")
+    if abs(angle) < 1e-9:
+        raise InputValueError(f"angle must be non-zero [rad], got {angle}")
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
-        raise InputShapeError(f"samples must be an int >= 2, got {samples!r}")
+        raise InputValueError(f"samples must be an int >= 2, got {samples!r}")
     r = T0[:3, 3] - c
     radius = float(np.linalg.norm(r - ax * (ax @ r)))
     if radius < 1e-6:
-        raise InputShapeError("the start point lies on the axis: the arc has no radius")
+        raise InputValueError("the start point lies on the axis: the arc has no radius")
     f = np.linspace(0.0, 1.0, int(samples))
     rot = Rotation.from_rotvec(np.outer(f * angle, ax)).as_matrix()
     poses = np.tile(np.eye(4), (len(f), 1, 1))

@@ -18,10 +18,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._checks import as_float_array, check_out, finite_array
-from ..errors import InputShapeError, NonFiniteError
+from .._checks import as_float_array, check_out
+from .._kernel_call import CONST_VEC, OUT2, PACKED, Kernel, raise_for_status
+from ..errors import InputShapeError, InputTypeError
 from ..robots.model import RobotModel
 from . import _kernels as K
+
+# P, gravity, q, q', q'' (N, n; C-contiguous: the wrapper makes them so), m, c, d (N, n)
+_PATH_DYNAMICS = Kernel(K.path_dynamics_kernel, PACKED, CONST_VEC, OUT2, OUT2, OUT2, OUT2, OUT2, OUT2)
 
 
 class PathDynamics(NamedTuple):
@@ -51,6 +55,8 @@ def path_dynamics(model: RobotModel, q, qs, qss, out: PathDynamics | None = None
         ``m = M q'`` [kg m^2 rad per unit s], ``c = M q'' + sum_ij c_ij^k q'_i q'_j`` (same units per
         unit s), ``d = g(q)`` [N m]. With sd in unit s per second, m sdd + c sd^2 + d is in N m.
     """
+    if not isinstance(model, RobotModel):
+        raise InputTypeError(f"model must be a RobotModel, got {type(model).__name__}")
     n = model.n
     arrays = []
     for name, x in (("q", q), ("qs", qs), ("qss", qss)):
@@ -68,9 +74,7 @@ def path_dynamics(model: RobotModel, q, qs, qss, out: PathDynamics | None = None
         out = PathDynamics(np.empty((N, n)), np.empty((N, n)), np.empty((N, n)))
     else:
         out = PathDynamics(*(check_out(a, (N, n), f"out.{f}") for a, f in zip(out, PathDynamics._fields)))
-    status = K.path_dynamics_kernel(model.packed, model.gravity, q, qs, qss, out.m, out.c, out.d)
+    status = _PATH_DYNAMICS.entry(model.packed, model.gravity, q, qs, qss, out.m, out.c, out.d)
     if status:
-        for name, arr in (("q", q), ("qs", qs), ("qss", qss)):
-            finite_array(arr, (None, n), name)
-        raise NonFiniteError("path samples hold NaN or infinite values")
+        raise_for_status(status, {"q": q, "qs": qs, "qss": qss})
     return out

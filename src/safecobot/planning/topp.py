@@ -22,13 +22,39 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
+from numba import types
 
 from .._checks import as_float_array, finite_scalar
-from ..errors import InfeasiblePathError, InputShapeError, InputTypeError, ModelError
+from .._kernel_call import EMPTY_SET, FLOAT, NONFINITE, OUT1, OUT2, START_UNREACHABLE, Kernel, error_for_status
+from ..errors import (
+    ConfigurationError,
+    InfeasiblePathError,
+    InputShapeError,
+    InputTypeError,
+    InputValueError,
+    NonFiniteError,
+)
 from ..robots.model import RobotModel
 from . import _kernels as K
 from .path import JointPath
 from .path_dynamics import PathDynamics, path_dynamics
+
+# A, B, lo, hi (N, rows), xmax (N,), ds (N - 1,), x_start, x_end, K (N, 2), x (N,), u (N - 1,), active (N - 1,) int
+_REACHABILITY = Kernel(
+    K.reachability_kernel,
+    OUT2,
+    OUT2,
+    OUT2,
+    OUT2,
+    OUT1,
+    OUT1,
+    FLOAT,
+    FLOAT,
+    OUT2,
+    OUT1,
+    OUT1,
+    types.Array(types.int64, 1, "C"),
+)
 
 #: Names of ``TimedPath.active_kind`` codes.
 ACTIVE_KINDS = ("none", "velocity", "acceleration", "torque", "reach")
@@ -70,33 +96,50 @@ class Limits:
     qdd_max: np.ndarray
     tau_max: np.ndarray | None
 
+    def __post_init__(self) -> None:
+        qd = _check_limit(self.qd_max, None, "qd_max")
+        n = qd.shape[0]
+        object.__setattr__(self, "qd_max", qd)
+        object.__setattr__(self, "qdd_max", _check_limit(self.qdd_max, n, "qdd_max"))
+        if self.tau_max is not None:
+            object.__setattr__(self, "tau_max", _check_limit(self.tau_max, n, "tau_max"))
+
     @classmethod
     def for_model(
         cls, model: RobotModel, qdd_max, *, velocity_fraction: float = 1.0, torque_fraction: float | None = 1.0
     ) -> Limits:
         """``model.qd_max * velocity_fraction``, ``qdd_max`` (scalar or (n,)), ``model.tau_max * torque_fraction``
         (None: no torque constraint)."""
-        vf = finite_scalar(velocity_fraction, "velocity_fraction")
-        if not 0.0 < vf <= 1.0:
-            raise ModelError(f"velocity_fraction must be in (0, 1], got {vf}")
-        tau = None
-        if torque_fraction is not None:
-            tf = finite_scalar(torque_fraction, "torque_fraction")
-            if not 0.0 < tf <= 1.0:
-                raise ModelError(f"torque_fraction must be in (0, 1], got {tf}")
-            tau = model.tau_max * tf
+        if not isinstance(model, RobotModel):
+            raise InputTypeError(f"model must be a RobotModel, got {type(model).__name__}")
+        vf = _fraction(velocity_fraction, "velocity_fraction")
+        tau = None if torque_fraction is None else model.tau_max * _fraction(torque_fraction, "torque_fraction")
         return cls(model.qd_max * vf, _check_limit(qdd_max, model.n, "qdd_max"), tau)
 
 
-def _check_limit(x, n: int, name: str) -> np.ndarray:
-    arr = as_float_array(x, name)
-    if arr.ndim == 0:
+def _fraction(value, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ConfigurationError(f"{name} must be a number in (0, 1], got {type(value).__name__} {value!r}")
+    if not 0.0 < float(value) <= 1.0:
+        raise ConfigurationError(f"{name} must be in (0, 1], got {value}")
+    return float(value)
+
+
+def _check_limit(x, n: int | None, name: str) -> np.ndarray:
+    """A planner limit as a read-only (n,) float64 array, each entry finite and > 0 (a scalar is repeated)."""
+    try:
+        arr = np.array(x, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"{name} must be numbers (one per joint), got {type(x).__name__}") from None
+    if arr.ndim == 0 and n is not None:
         arr = np.full(n, float(arr))
-    if arr.shape != (n,):
-        raise InputShapeError(f"{name} must be a scalar or have shape ({n},), got {arr.shape}")
+    if arr.ndim != 1 or (n is not None and arr.shape != (n,)):
+        want = "(n,)" if n is None else f"({n},)"
+        raise ConfigurationError(f"{name} must be a scalar or have shape {want}, got {arr.shape}")
     if not np.isfinite(arr).all() or (arr <= 0.0).any():
-        raise ModelError(f"{name} must be finite and > 0 for every joint, got {arr.tolist()}")
-    return np.ascontiguousarray(arr, dtype=float)
+        raise ConfigurationError(f"{name} must be finite and > 0 for every joint, got {arr.tolist()}")
+    arr.flags.writeable = False
+    return arr
 
 
 @dataclass(frozen=True, eq=False)
@@ -146,10 +189,14 @@ class TimedPath:
     def state_at(self, time) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """s, q, qd, qdd at the given times (M,) [s] within [0, duration]: q (M, n) [rad], qd [rad/s], qdd [rad/s^2]."""
         tt = np.atleast_1d(as_float_array(time, "time"))
-        if tt.ndim != 1 or not np.isfinite(tt).all():
-            raise InputShapeError("time must be a finite 1-D array")
+        if tt.ndim != 1:
+            raise InputShapeError(f"time must be a scalar or a 1-D array, got shape {tt.shape}")
+        if not np.isfinite(tt).all():
+            raise NonFiniteError("time holds NaN or infinite values")
         if tt.size and (tt.min() < -1e-12 or tt.max() > self.duration + 1e-9):
-            raise InputShapeError(f"time must lie in [0, {self.duration:g}] s")
+            raise InputValueError(
+                f"time must lie in [0, {self.duration:g}] s, got values from {tt.min():g} to {tt.max():g} s"
+            )
         tt = np.clip(tt, 0.0, self.duration)
         g = self.grid
         i = np.clip(np.searchsorted(self.t, tt, side="right") - 1, 0, len(self.sdd) - 1)
@@ -165,7 +212,7 @@ class TimedPath:
         end, the step before it may be shorter), q, qd, qdd (M, n)."""
         dt = finite_scalar(dt, "dt")
         if dt <= 0.0:
-            raise ModelError(f"dt must be > 0, got {dt}")
+            raise InputValueError(f"dt must be > 0 s, got {dt}")
         k = int(np.ceil(self.duration / dt - 1e-9))
         tt = np.minimum(np.arange(k + 1) * dt, self.duration)
         _, q, qd, qdd = self.state_at(tt)
@@ -213,13 +260,13 @@ def time_optimal(
     n = model.n
     if grid.q.shape[1] != n:
         raise InputShapeError(f"the path has {grid.q.shape[1]} joints, the model {n}")
-    qd_max = _check_limit(limits.qd_max, n, "qd_max")
-    qdd_max = _check_limit(limits.qdd_max, n, "qdd_max")
-    tau_max = None if limits.tau_max is None else _check_limit(limits.tau_max, n, "tau_max")
+    if limits.qd_max.shape != (n,):
+        raise InputShapeError(f"the limits are for {limits.qd_max.shape[0]} joints, the model has {n}")
+    qd_max, qdd_max, tau_max = limits.qd_max, limits.qdd_max, limits.tau_max
     sd_start = finite_scalar(sd_start, "sd_start")
     sd_end = finite_scalar(sd_end, "sd_end")
     if sd_start < 0.0 or sd_end < 0.0:
-        raise ModelError(f"sd_start and sd_end must be >= 0, got {sd_start}, {sd_end}")
+        raise InputValueError(f"sd_start and sd_end must be >= 0, got {sd_start}, {sd_end}")
     x_start, x_end = sd_start * sd_start, sd_end * sd_end
     N1 = grid.s.shape[0]
     qs, qss = grid.qs, grid.qss
@@ -248,24 +295,33 @@ def time_optimal(
     x = np.zeros(N1)
     u = np.zeros(N1 - 1)
     act = np.zeros(N1 - 1, dtype=np.int64)
-    status = K.reachability_kernel(A, B, lo, hi, xmax, ds, x_start, x_end, Kset, x, u, act)
-    if status == K.NONFINITE:
-        raise InfeasiblePathError("the path's coefficients are not finite")
-    if status == K.EMPTY_SET:
+    status = _REACHABILITY.entry(A, B, lo, hi, xmax, ds, x_start, x_end, Kset, x, u, act)
+    if status == NONFINITE:
+        coefficients = {"q'(s) (grid.qs)": qs, "q''(s) (grid.qss)": qss}
+        if dyn is not None:
+            coefficients.update({"m(s) of eq. 5.37": dyn.m, "c(s) of eq. 5.37": dyn.c})
+        raise error_for_status(status, coefficients, detail="the path's coefficients are not finite")
+    if status == EMPTY_SET:
         bad = np.flatnonzero(Kset[:, 0] > Kset[:, 1])
         idx = int(bad.max()) if bad.size else -1
         why = _why_infeasible(grid, dyn, tau_max, idx)
-        raise InfeasiblePathError(
-            f"no time parametrisation satisfies the limits: the controllable set is empty at "
+        err = error_for_status(
+            status,
+            detail=f"no time parametrisation satisfies the limits: the controllable set is empty at "
             f"grid point {idx} (s = {grid.s[idx]:.4g}){why}",
-            idx,
         )
-    if status == K.START_UNREACHABLE:
-        raise InfeasiblePathError(
-            f"the start speed sd = {sd_start:g} is outside the controllable set "
+        if isinstance(err, InfeasiblePathError):  # what EMPTY_SET maps to
+            err.index = idx
+        raise err
+    if status == START_UNREACHABLE:
+        err = error_for_status(
+            status,
+            detail=f"the start speed sd = {sd_start:g} is outside the controllable set "
             f"[{np.sqrt(Kset[0, 0]):.4g}, {np.sqrt(Kset[0, 1]):.4g}]",
-            0,
         )
+        if isinstance(err, InfeasiblePathError):
+            err.index = 0
+        raise err
     sd = np.sqrt(x)
     den = sd[:-1] + sd[1:]
     if (den <= 0.0).any():
@@ -287,7 +343,7 @@ def time_optimal(
     if dyn is not None:
         uu = np.concatenate([sdd, sdd[-1:]])
         tau = dyn.m * uu[:, None] + dyn.c * x[:, None] + dyn.d
-    return TimedPath(grid, sd, sdd, t, float(t[-1]), kind, joint, tau, dyn, Limits(qd_max, qdd_max, tau_max), Kset)
+    return TimedPath(grid, sd, sdd, t, float(t[-1]), kind, joint, tau, dyn, limits, Kset)
 
 
 def _why_infeasible(grid: PathGrid, dyn: PathDynamics | None, tau_max, idx: int) -> str:
