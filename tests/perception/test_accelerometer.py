@@ -51,7 +51,7 @@ def test_compensated_readings_are_the_tcp_acceleration():
     t = np.arange(400) * twin.period
     qs, fs = [], []
     q_start = twin.joint_positions()
-    for k, tk in enumerate(t):  # a smooth, fast wave of joints 1, 2 and 4
+    for _k, tk in enumerate(t):  # a smooth, fast wave of joints 1, 2 and 4
         target = q_start + 0.15 * np.sin(2 * np.pi * 1.5 * tk) * np.array([1, 0.5, 0, -0.7, 0, 0, 0])
         twin.command_joint_positions(target)
         twin.step()

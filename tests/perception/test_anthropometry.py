@@ -4,7 +4,7 @@ import dataclasses
 
 import pytest
 
-from safecobot.errors import InputTypeError, ModelError
+from safecobot.errors import ConfigurationError, ModelError
 from safecobot.perception import PERCENTILES, PROVENANCE, SEXES, BodyDimensions, body_dimensions
 
 
@@ -66,17 +66,19 @@ def test_every_number_has_provenance():
     assert all("sec. 6" in v for v in PROVENANCE.values())
 
 
-def test_bad_choices_and_values_raise():
-    with pytest.raises(ModelError, match="percentile"):
+def test_bad_choices_and_values_raise_configuration_errors():
+    # the body of the coworker is a setting of the human model (user-given dimensions), not robot data
+    with pytest.raises(ConfigurationError, match="percentile"):
         body_dimensions(75)
-    with pytest.raises(ModelError, match="sex"):
+    with pytest.raises(ConfigurationError, match="sex"):
         body_dimensions(50, "other")
     d = body_dimensions()
-    with pytest.raises(ModelError, match="stature"):
+    with pytest.raises(ConfigurationError, match="stature"):
         dataclasses.replace(d, stature=-1.0)
-    with pytest.raises(ModelError, match="finite"):
+    with pytest.raises(ConfigurationError, match="finite"):
         dataclasses.replace(d, forearm_radius=float("nan"))
-    with pytest.raises(ModelError, match="must exceed"):
+    with pytest.raises(ConfigurationError, match="must exceed"):
         dataclasses.replace(d, chest_height=1.5)
-    with pytest.raises(InputTypeError):
+    with pytest.raises(ConfigurationError, match=r"span must be a number \[m\], got str") as err:
         dataclasses.replace(d, span="long")
+    assert not isinstance(err.value, ModelError)

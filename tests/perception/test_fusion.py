@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
+from safecobot.errors import ConfigurationError, InputTypeError, InputValueError, NonFiniteError
 from safecobot.perception import body_dimensions
 from safecobot.perception.fusion import FusionConfig, HumanPoseEstimator, relative_velocity
 from safecobot.perception.imu_calibration import IMU_NAMES, calibrate_imus, calibration_pose_orientations
@@ -40,7 +40,7 @@ def _run(script, duration, drop_laser=(), drop_imu=None):
         scanner.angles, LaserConfig(), scanner_in_base=(cfg.position[0] - BASE[0], cfg.position[1] - BASE[1], cfg.yaw)
     )
     calib, est, out = [], None, []
-    for k in range(int(duration * 100)):
+    for _k in range(int(duration * 100)):
         twin.step(10)
         t = twin.time()
         if scanner.is_due(t) or scanner.next_time < t:
@@ -89,9 +89,9 @@ def test_walking_velocity_and_relative_velocity():
     p = walking[-1]
     np.testing.assert_allclose(relative_velocity(p, 0, 0.5, np.zeros(3)), -p.velocity_at(0, 0.5))
     np.testing.assert_allclose(p.velocity_at(2, 1.0), p.velocity_end[2])
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match=r"capsule must be 0\.\.4, got 5"):
         p.velocity_at(5, 0.5)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match=r"s must lie in \[0, 1\], got 1.5"):
         p.velocity_at(0, 1.5)
 
 
@@ -133,16 +133,18 @@ def test_missing_sources_and_the_choice_of_the_coworker():
     est.update_laser(det(0.4, person(11, (3.0, 3.0))))  # far away: the coworker is lost
     p = est.estimate(0.4)
     assert not p.present and not p.fresh and len(p.others) == 1
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="older than the previous one"):
         est.update_laser(det(0.35))  # time went backwards
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="unknown IMU 'elbow'"):
         est.update_imus(0.5, np.zeros((1, 4)) + 1.0, which=["elbow"])
     with pytest.raises(NonFiniteError):
         est.estimate(math.nan)
     with pytest.raises(InputTypeError):
         HumanPoseEstimator(DIMS, "calibration")
-    with pytest.raises(ModelError):
+    with pytest.raises(ConfigurationError, match="FusionConfig: laser_max_age_s"):
         FusionConfig(laser_max_age_s=0.0)
+    with pytest.raises(ConfigurationError, match="finite numbers"):
+        FusionConfig(floor_z=np.nan)
 
 
 def test_laser_filter_delay_is_the_mean_lag_of_eq_3_11():
@@ -154,5 +156,5 @@ def test_laser_filter_delay_is_the_mean_lag_of_eq_3_11():
     w = a * (1 - a) ** k
     assert laser_filter_delay(a, rate) == pytest.approx(np.sum(k * w) / np.sum(w) / rate)
     assert laser_filter_delay(1.0, rate) == 0.0
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match=r"alpha must lie in \(0, 1\]"):
         laser_filter_delay(0.0, rate)

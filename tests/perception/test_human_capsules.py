@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from safecobot.errors import InputShapeError, JointLimitError, NonFiniteError
+from safecobot.errors import InputShapeError, InputTypeError, JointLimitError, NonFiniteError
 from safecobot.kinematics.rotations import quaternion_wxyz_from_matrix
 from safecobot.perception import (
     ARM_ANGLE_RANGES,
@@ -141,7 +141,7 @@ def test_bad_inputs_raise_typed_errors():
         human_capsules_from_angles(D, (0.0, 0.0), 0.0, [[0, 0, 3.0, 0], [0, 0, 0, 0]])
     with pytest.raises(JointLimitError):
         human_capsules(D, (0.0, 0.0), 0.0, dirs, (2.0, 0.0))
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputTypeError, match="dims must be a BodyDimensions, got str"):
         human_capsules("P50", (0.0, 0.0), 0.0, dirs)
     # directions are normalised, not rejected
     c = human_capsules(D, (0.0, 0.0), 0.0, 3.0 * dirs)

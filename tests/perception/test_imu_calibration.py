@@ -17,7 +17,8 @@ DIMS = body_dimensions(50, "male")
 SCRIPT = (Stand(1.0), Reach("left", (1.0, 0.2, 1.3), 1.0), HoldForearmOut("right", 1.0), Stand(1.0, yaw=2.5))
 
 
-def _cell(config=ImuConfig(), seed=0):
+def _cell(config=None, seed=0):
+    config = ImuConfig() if config is None else config
     cw = Coworker(DIMS, SCRIPT, seed=seed, start=(1.4, 0.2, math.pi))
     mj, d = load_cell(sc.robots.iiwa14(), parts=(cw.mjcf_part(),))
     return cw, mj, d, ImuSet(mj, config, seed=seed)

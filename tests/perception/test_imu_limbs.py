@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import InputShapeError, NonFiniteError
+from safecobot.errors import InputShapeError, InputTypeError, NonFiniteError
 from safecobot.perception import body_dimensions
 from safecobot.perception.imu_calibration import calibrate_imus, calibration_pose_orientations
 from safecobot.perception.imu_limbs import UPPER_BODY, heading_from_chest, limb_points, upper_body_capsules
@@ -52,14 +52,14 @@ def _run(dims, config, seed=0):
     cal = calibrate_imus(read(0.0).quat_wxyz, calibration_pose_orientations(dims, math.pi))
     for t in np.arange(0.02, cw.duration, 0.02):
         q = cal.to_base(read(t).quat_wxyz)
-        s, e, r = cw.capsules(t)
+        s, e, _r = cw.capsules(t)
         yield t, s - base, e - base, q
 
 
 @pytest.mark.parametrize("percentile,sex", [(50, "male"), (5, "female"), (95, "male")])
 def test_noise_free_imus_give_the_true_arm_capsules(percentile, sex):
     dims = body_dimensions(percentile, sex)
-    for t, s, e, q in _run(dims, ImuConfig(noise_std=0.0, yaw_random_walk=0.0)):
+    for _t, s, e, q in _run(dims, ImuConfig(noise_std=0.0, yaw_random_walk=0.0)):
         caps = upper_body_capsules(dims, s[0, :2], FLOOR_Z, q)
         np.testing.assert_allclose(caps.start, s[:5], atol=1e-7)
         np.testing.assert_allclose(caps.end, e[:5], atol=1e-7)
@@ -69,7 +69,7 @@ def test_noise_free_imus_give_the_true_arm_capsules(percentile, sex):
 def test_limb_end_points_within_5_cm_with_noisy_calibrated_imus():
     dims = body_dimensions(50, "male")
     errs = []
-    for t, s, e, q in _run(dims, ImuConfig(), seed=3):
+    for _t, s, e, q in _run(dims, ImuConfig(), seed=3):
         caps = upper_body_capsules(dims, s[0, :2], FLOOR_Z, q)
         errs.append(np.linalg.norm(caps.end[1:5] - e[1:5], axis=1))  # elbows and wrists
     errs = np.array(errs)
@@ -94,7 +94,7 @@ def test_bad_inputs_raise_typed_errors():
     q = calibration_pose_orientations(dims, 0.0)
     with pytest.raises(InputShapeError):
         limb_points(dims, (0.0, 0.0), q)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputTypeError, match="dims must be a BodyDimensions, got str"):
         limb_points("tall", (0.0, 0.0, 1.0), q)
     with pytest.raises(NonFiniteError):
         upper_body_capsules(dims, (np.nan, 0.0), -1.0, q)

@@ -120,3 +120,7 @@ def pose_from_angles(geom, x, y, yaw, angles, legs, start, end, frames, dirs):
         L[0, 2], L[1, 2], L[2, 2] = -sth * hx, -sth * hy, cth
         L[0, 0], L[1, 0], L[2, 0] = cth * hx, cth * hy, sth
         L[0, 1], L[1, 1], L[2, 1] = -hy, hx, 0.0
+
+
+# internal API for other packages' kernels (the twin's coworker poses its capsules with them)
+__all__ = ["GEOMETRY_LEN", "pose_from_angles"]

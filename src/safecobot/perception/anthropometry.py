@@ -15,10 +15,11 @@ dimensions size a simulated coworker and the perception model; they are not cert
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, fields
 
-from ..errors import InputTypeError, ModelError
+from ..errors import ConfigurationError
 
 #: Where every field of :class:`BodyDimensions` comes from (ANSUR II measure, spec sec. 6 table).
 PROVENANCE: dict[str, str] = {
@@ -111,6 +112,10 @@ class BodyDimensions:
     with ``dataclasses.replace``. Validation: every length finite and > 0, and the heights ordered
     ``stature > acromial > chest > trochanterion > tibial > malleolus``.
 
+    The dimensions describe the coworker the human model is built for: like every setting given
+    when a model or an estimator is built, a bad value raises
+    :class:`~safecobot.errors.ConfigurationError` (robot data alone raise ``ModelError``).
+
     The derived properties are what the capsule model uses (thesis sec. 3.2.2.3): ``d1`` chest
     point to shoulder height, ``d2`` half shoulder width, ``d3`` upper arm, ``d4`` forearm.
     """
@@ -147,9 +152,9 @@ class BodyDimensions:
                 continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise InputTypeError(f"BodyDimensions.{f.name} must be a number [m], got {type(v).__name__}")
+                raise ConfigurationError(f"BodyDimensions.{f.name} must be a number [m], got {type(v).__name__}")
             if not math.isfinite(v) or v <= 0.0:
-                raise ModelError(f"BodyDimensions.{f.name} must be finite and > 0 [m], got {v!r}")
+                raise ConfigurationError(f"BodyDimensions.{f.name} must be finite and > 0 [m], got {v!r}")
         order = (
             "stature",
             "acromial_height",
@@ -158,18 +163,18 @@ class BodyDimensions:
             "tibial_height",
             "lateral_malleolus_height",
         )
-        for hi, lo in zip(order, order[1:]):
+        for hi, lo in itertools.pairwise(order):
             if getattr(self, hi) <= getattr(self, lo):
-                raise ModelError(
+                raise ConfigurationError(
                     f"BodyDimensions: {hi} ({getattr(self, hi)} m) must exceed {lo} ({getattr(self, lo)} m)"
                 )
         if self.stature - self.trochanterion_height <= 2.0 * self.torso_radius:
-            raise ModelError(
+            raise ConfigurationError(
                 "BodyDimensions: stature - trochanterion_height must exceed 2 torso_radius "
                 "(the torso capsule needs a positive axis length)"
             )
         if self.hip_breadth <= 2.0 * self.calf_radius:
-            raise ModelError("BodyDimensions: hip_breadth must exceed 2 calf_radius (the legs would overlap)")
+            raise ConfigurationError("BodyDimensions: hip_breadth must exceed 2 calf_radius (the legs would overlap)")
 
     # --- derived quantities of the capsule model (thesis sec. 3.2.2.3) ---
     @property
@@ -234,13 +239,13 @@ def body_dimensions(percentile: int = 50, sex: str = "male") -> BodyDimensions:
 
     Raises
     ------
-    ModelError
+    ConfigurationError
         For a percentile or sex that section 6 does not tabulate.
     """
     if sex not in SEXES:
-        raise ModelError(f"sex must be one of {SEXES}, got {sex!r}")
+        raise ConfigurationError(f"sex must be one of {SEXES}, got {sex!r}")
     if isinstance(percentile, bool) or percentile not in PERCENTILES:
-        raise ModelError(f"percentile must be one of {PERCENTILES}, got {percentile!r}")
+        raise ConfigurationError(f"percentile must be one of {PERCENTILES}, got {percentile!r}")
     col = PERCENTILES.index(percentile)
     values = {name: row[col] / 1000.0 for name, row in _TABLE_MM[sex].items()}
     return BodyDimensions(

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._checks import finite_array
-from ..errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
+from ..errors import ConfigurationError, InputTypeError, InputValueError, NonFiniteError
 from .anthropometry import BodyDimensions
 from .human_capsules import HumanCapsules
 from .imu_calibration import IMU_NAMES, ImuCalibration
@@ -82,10 +82,13 @@ class FusionConfig:
             self.laser_filter_delay_s,
             self.reacquire_distance_m,
         )
-        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in vals):
-            raise NonFiniteError(f"FusionConfig values must be finite numbers, got {vals}")
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in vals):
+            raise ConfigurationError(f"FusionConfig values must be finite numbers, got {vals}")
         if min(vals[1:4]) <= 0.0 or vals[4] < 0.0 or vals[5] <= 0.0:
-            raise ModelError("ages, time constant and reacquire distance must be > 0 and the filter delay >= 0")
+            raise ConfigurationError(
+                "FusionConfig: laser_max_age_s, imu_max_age_s, velocity_time_constant_s and reacquire_distance_m"
+                f" must be > 0 and laser_filter_delay_s >= 0, got {vals[1:]}"
+            )
 
 
 @dataclass(frozen=True)
@@ -135,10 +138,10 @@ class HumanPose:
     def velocity_at(self, capsule: int, s: float) -> np.ndarray:
         """Velocity (3,) [m/s] of the point at fraction s in [0, 1] along capsule ``capsule``'s axis."""
         if not 0 <= int(capsule) < self.velocity_start.shape[0]:
-            raise InputShapeError(f"capsule must be 0..{self.velocity_start.shape[0] - 1}, got {capsule}")
+            raise InputValueError(f"capsule must be 0..{self.velocity_start.shape[0] - 1}, got {capsule}")
         s = float(s)
         if not 0.0 <= s <= 1.0:
-            raise InputShapeError(f"s must lie in [0, 1], got {s}")
+            raise InputValueError(f"s must lie in [0, 1], got {s}")
         return (1.0 - s) * self.velocity_start[capsule] + s * self.velocity_end[capsule]
 
 
@@ -146,7 +149,7 @@ def laser_filter_delay(alpha: float, scan_rate_hz: float) -> float:
     """Mean delay [s] of the temporal low-pass of eq. 3.11 with gain ``alpha`` at ``scan_rate_hz``:
     ``(1 - alpha) / alpha`` scan periods (the value for ``FusionConfig.laser_filter_delay_s``)."""
     if not (0.0 < alpha <= 1.0 and scan_rate_hz > 0.0):
-        raise ModelError(f"alpha must lie in (0, 1] and the scan rate be > 0 Hz, got {alpha}, {scan_rate_hz}")
+        raise InputValueError(f"alpha must lie in (0, 1] and the scan rate be > 0 Hz, got {alpha}, {scan_rate_hz}")
     return (1.0 - alpha) / alpha / scan_rate_hz
 
 
@@ -211,7 +214,7 @@ class HumanPoseEstimator:
         if not math.isfinite(t):
             raise NonFiniteError(f"laser time must be finite, got {t}")
         if self._laser_time is not None and t < self._laser_time:
-            raise ModelError(f"laser result at t = {t} s is older than the previous one ({self._laser_time} s)")
+            raise InputValueError(f"laser result at t = {t} s is older than the previous one ({self._laser_time} s)")
         people = tuple(detections.people)
         mine = self._pick(people)
         if mine is not None:
@@ -258,7 +261,7 @@ class HumanPoseEstimator:
         try:
             return IMU_NAMES.index(name)
         except ValueError:
-            raise ModelError(f"unknown IMU {name!r}; IMUs are {list(IMU_NAMES)}") from None
+            raise InputValueError(f"unknown IMU {name!r}; IMUs are {list(IMU_NAMES)}") from None
 
     def _offsets(self) -> np.ndarray:
         caps = upper_body_capsules(self.dims, (0.0, 0.0), self.config.floor_z, self._q_base)
@@ -287,7 +290,8 @@ class HumanPoseEstimator:
                     stale.append(name)
         zeros = np.zeros((5, 3))
         others = tuple(self._other_capsule(xy) for xy in self._others)
-        if self._torso is None or "chest" in missing:
+        laser_time = self._laser_time
+        if self._torso is None or laser_time is None or "chest" in missing:
             return HumanPose(
                 t,
                 None,
@@ -302,7 +306,7 @@ class HumanPoseEstimator:
                 0.0,
                 self._track,
             )
-        dt_scan = min(max(0.0, t - self._laser_time), c.laser_max_age_s)  # no extrapolating far past a lost scan
+        dt_scan = min(max(0.0, t - laser_time), c.laser_max_age_s)  # no extrapolating far past a lost scan
         v2 = self._v_torso
         xy = self._torso + v2 * dt_scan  # extrapolate from the scan to t
         caps = upper_body_capsules(self.dims, xy, c.floor_z, self._q_base)

@@ -36,9 +36,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import as_float_array, finite_array
-from ..errors import InputShapeError, JointLimitError, NonFiniteError
+from .._kernel_call import FLOAT, INT, OUT1, OUT2, OUT3, VEC, Kernel
+from ..errors import InputShapeError, InputTypeError, JointLimitError, NonFiniteError
 from . import _human_kernels as _k
 from .anthropometry import BodyDimensions
+
+_ARM_FRAMES = Kernel(_k.arm_frames, FLOAT, VEC, INT, OUT2, OUT2)  # yaw, angles (4,), side, U, F (3, 3)
+# geometry, torso x, y, yaw, directions (2, 2, 3), leg swings (2,), start, end (7, 3)
+_PLACE = Kernel(_k.place_capsules, OUT1, FLOAT, FLOAT, FLOAT, OUT3, OUT1, OUT2, OUT2)
+# geometry, torso x, y, yaw, arm angles (2, 4), leg swings, start, end (7, 3), frames (7, 3, 3), directions (2, 2, 3)
+_POSE = Kernel(_k.pose_from_angles, OUT1, FLOAT, FLOAT, FLOAT, OUT2, OUT1, OUT2, OUT2, OUT3, OUT3)
 
 CAPSULE_NAMES = ("torso", "upper_arm_left", "forearm_left", "upper_arm_right", "forearm_right", "leg_left", "leg_right")
 N_CAPSULES = len(CAPSULE_NAMES)
@@ -84,7 +91,7 @@ class HumanCapsules:
 def pack_geometry(dims: BodyDimensions) -> np.ndarray:
     """The numbers of the capsule model as one float64 vector (layout ``G_*`` in the kernels)."""
     if not isinstance(dims, BodyDimensions):
-        raise InputShapeError(f"dims must be a BodyDimensions, got {type(dims).__name__}")
+        raise InputTypeError(f"dims must be a BodyDimensions, got {type(dims).__name__}")
     g = np.empty(_k.GEOMETRY_LEN)
     g[_k.G_TORSO_R] = dims.torso_radius
     g[_k.G_TORSO_BOTTOM] = dims.trochanterion_height + dims.torso_radius
@@ -165,7 +172,7 @@ def arm_directions(yaw, arm_angles) -> np.ndarray:
     U, F = np.empty((3, 3)), np.empty((3, 3))
     out = np.empty((2, 2, 3))
     for k in range(2):
-        _k.arm_frames(yaw, a[k], k, U, F)
+        _ARM_FRAMES.entry(yaw, a[k], k, U, F)
         out[k, 0], out[k, 1] = U[:, 2], F[:, 2]
     return out
 
@@ -224,7 +231,7 @@ def human_capsules(dims: BodyDimensions, torso_xy, yaw, arm_dirs, leg_swing=(0.0
         raise NonFiniteError("arm_dirs holds a zero vector; directions must be non-zero")
     d = np.ascontiguousarray(d / n)
     start, end = np.empty((N_CAPSULES, 3)), np.empty((N_CAPSULES, 3))
-    _k.place_capsules(g, xy[0], xy[1], yaw, d, _legs(leg_swing), start, end)
+    _PLACE.entry(g, xy[0], xy[1], yaw, d, _legs(leg_swing), start, end)
     return HumanCapsules(CAPSULE_NAMES, start, end, capsule_radii(dims))
 
 
@@ -242,7 +249,7 @@ def human_capsules_from_angles(dims: BodyDimensions, torso_xy, yaw, arm_angles, 
     a = check_arm_angles(arm_angles)
     start, end = np.empty((N_CAPSULES, 3)), np.empty((N_CAPSULES, 3))
     frames, dirs = np.empty((N_CAPSULES, 3, 3)), np.empty((2, 2, 3))
-    _k.pose_from_angles(g, xy[0], xy[1], yaw, a, _legs(leg_swing), start, end, frames, dirs)
+    _POSE.entry(g, xy[0], xy[1], yaw, a, _legs(leg_swing), start, end, frames, dirs)
     return HumanCapsules(CAPSULE_NAMES, start, end, capsule_radii(dims), frames)
 
 

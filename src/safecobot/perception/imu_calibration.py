@@ -97,8 +97,9 @@ def calibration_pose_orientations(dims: BodyDimensions, yaw: float, mountings=No
     if mountings is None:
         mountings = np.array([CHEST_MOUNTING_WXYZ] + [LIMB_MOUNTING_WXYZ] * 4)
     mount = unit_quaternion_wxyz(mountings, "mountings", (5, 4))
-    pose = human_capsules_from_angles(dims, (0.0, 0.0), yaw, np.zeros((2, 4)))
-    seg = np.array([quaternion_wxyz_from_matrix(pose.frames[c]) for c in IMU_SEGMENTS])
+    frames = human_capsules_from_angles(dims, (0.0, 0.0), yaw, np.zeros((2, 4))).frames
+    assert frames is not None  # the model from angles always has its segment frames
+    seg = np.array([quaternion_wxyz_from_matrix(frames[c]) for c in IMU_SEGMENTS])
     return canonical_quaternion_wxyz(quaternion_wxyz_multiply(seg, mount))
 
 

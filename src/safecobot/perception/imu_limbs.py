@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._checks import finite_array, finite_scalar
-from ..errors import InputShapeError
+from ..errors import InputTypeError
 from ..kinematics.rotations import rotate_by_quaternion_wxyz, unit_quaternion_wxyz
 from .anthropometry import BodyDimensions
 from .human_capsules import CAPSULE_NAMES, HumanCapsules, capsule_radii
@@ -50,7 +50,7 @@ def limb_points(dims: BodyDimensions, chest_point, q_base_imu) -> np.ndarray:
         3 wrist p3.
     """
     if not isinstance(dims, BodyDimensions):
-        raise InputShapeError(f"dims must be a BodyDimensions, got {type(dims).__name__}")
+        raise InputTypeError(f"dims must be a BodyDimensions, got {type(dims).__name__}")
     p0 = finite_array(chest_point, (3,), "chest_point")
     q = unit_quaternion_wxyz(q_base_imu, "q_base_imu", (5, 4))
     out = np.empty((2, 4, 3))

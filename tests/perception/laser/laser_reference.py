@@ -8,6 +8,7 @@ least squares for the circle fit.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -108,7 +109,7 @@ def find_split(r_s, sel, radius, dtheta, depth_min):
             continue
         minima.append(j)
     best, best_depth = -1, depth_min
-    for m0, m1 in zip(minima, minima[1:]):
+    for m0, m1 in itertools.pairwise(minima):
         between = sel[(sel > m0) & (sel < m1)]
         if between.size == 0:
             continue

@@ -17,6 +17,7 @@ truth is therefore taken at ``scan.time - dt``.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -217,7 +218,7 @@ def walking(distance: float, speed: float = 1.0, path_m: float = 3.0, **kw) -> t
     pts = arc(distance, half)
     heading = math.atan2(pts[1][1] - pts[0][1], pts[1][0] - pts[0][0])
     scene = build([(Walk(pts[1:], speed=speed),)], [(pts[0][0], pts[0][1], heading)], **kw)
-    length = sum(math.dist(a, b) for a, b in zip(pts, pts[1:]))
+    length = sum(math.dist(a, b) for a, b in itertools.pairwise(pts))
     return scene, scene.frames(length / speed)
 
 

@@ -263,7 +263,6 @@ class ReferenceTracker:
         rc = math.hypot(cx, cy)
         ux, uy = cx / rc, cy / rc
         hx, hy = other
-        rh = math.hypot(hx, hy)
         rho = self._radius
         if _in_shadow(cx, cy, hx, hy, rho):
             # in the seen leg's shadow; along the ray: the prediction for a walking person, half

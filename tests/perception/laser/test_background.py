@@ -4,7 +4,7 @@ import laser_reference as R
 import numpy as np
 import pytest
 
-from safecobot.errors import InputShapeError, ModelError, NonFiniteError
+from safecobot.errors import ConfigurationError, FileFormatError, InputShapeError, InputValueError, NonFiniteError
 from safecobot.perception.laser import BackgroundModel, ScanValueError
 from safecobot.perception.laser import _kernels as K
 
@@ -56,6 +56,29 @@ def test_save_load_roundtrip(tmp_path):
     assert c.dilate_beams == 1
 
 
+def test_unreadable_files_raise_file_format_errors_that_never_suggest_unpickling(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        BackgroundModel.load(tmp_path / "none.npz")
+    cases = {
+        "text.npz": lambda p: p.write_text("not an archive"),
+        "cut.npz": lambda p: p.write_bytes(BackgroundModel(np.ones(4)).save(tmp_path / "whole").read_bytes()[:40]),
+        "objects.npz": lambda p: np.savez(p, ranges_m=np.array([1.0, None], dtype=object), dilate_beams=1),
+        "other.npz": lambda p: np.savez(p, ranges=np.ones(3)),
+        "bad_values.npz": lambda p: np.savez(p, ranges_m=np.array([1.0, -2.0]), dilate_beams=1),
+        "one_array.npy": lambda p: np.save(p, np.ones(3)),
+    }
+    for name, write in cases.items():
+        path = tmp_path / name
+        write(path)
+        with pytest.raises(FileFormatError) as err:
+            BackgroundModel.load(path)
+        assert err.value.path == str(path) and name in str(err.value), name
+        assert "allow_pickle" not in str(err.value), name
+    with pytest.raises(FileFormatError, match="lacks ranges_m, dilate_beams") as err:
+        BackgroundModel.load(tmp_path / "other.npz")
+    assert err.value.where == "ranges_m"
+
+
 def test_bad_backgrounds_raise_typed_errors():
     with pytest.raises(InputShapeError):
         BackgroundModel.learn(np.zeros((0, 5)))
@@ -65,9 +88,11 @@ def test_bad_backgrounds_raise_typed_errors():
         BackgroundModel.learn(np.array([[1.0, 1, 1], [1, 1, np.nan]]))
     with pytest.raises(ScanValueError, match="negative"):
         BackgroundModel.learn(np.array([[1.0, -1.0, 1.0]]))
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match=r"must be > 0 m .* got 0\.0 at beam 1"):
         BackgroundModel(np.array([1.0, 0.0]))
-    with pytest.raises(ModelError):
+    with pytest.raises(NonFiniteError, match=r"holds NaN at beams \[0\]"):
+        BackgroundModel(np.array([np.nan, 1.0]))
+    with pytest.raises(ConfigurationError, match="dilate_beams must be an integer >= 0, got -1"):
         BackgroundModel(np.array([1.0, 2.0]), dilate_beams=-1)
     with pytest.raises(InputShapeError):
         BackgroundModel(np.ones((2, 2)))

@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from safecobot.errors import InputTypeError, ModelError
+from safecobot.errors import ConfigurationError, InputValueError
 from safecobot.perception import body_dimensions
 from safecobot.perception.laser import MOUNTING_RANGE, LaserConfig, leg_radius_range
 from safecobot.perception.laser import _kernels as K
@@ -42,31 +42,37 @@ def test_explicit_sizes_win_over_derived_ones():
 
 
 @pytest.mark.parametrize(
-    "kwargs,error",
+    "kwargs,match",
     [
-        ({"alpha": 0.0}, ModelError),
-        ({"alpha": 1.5}, ModelError),
-        ({"n_average": 4}, ModelError),
-        ({"n_average": 0}, ModelError),
-        ({"clip_m": -1.0}, ModelError),
-        ({"clip_m": float("nan")}, ModelError),
-        ({"mounting_height_m": 0.9}, ModelError),
-        ({"mounting_height_m": MOUNTING_RANGE[0] / 2}, ModelError),
-        ({"leg_centre": "mean"}, ModelError),
-        ({"leg_width_min_m": 0.3}, ModelError),
-        ({"max_pair_m": 0.1}, ModelError),
-        ({"background_min_echo_fraction": 1.5}, ModelError),
-        ({"confirm_scans": 0}, ModelError),
-        ({"max_hole_beams": -1}, ModelError),
-        ({"n_average": 5.0}, InputTypeError),
-        ({"alpha": "0.5"}, InputTypeError),
-        ({"report_coasting": 1}, InputTypeError),
-        ({"gate_m": True}, InputTypeError),
+        ({"alpha": 0.0}, r"alpha \(eq. 3.11\) must lie in \(0, 1\]"),
+        ({"alpha": 1.5}, r"alpha \(eq. 3.11\) must lie in \(0, 1\]"),
+        ({"n_average": 4}, "n_average .* odd number"),
+        ({"n_average": 0}, "n_average .* odd number"),
+        ({"clip_m": -1.0}, "clip_m must be > 0"),
+        ({"clip_m": float("nan")}, r"LaserConfig\.clip_m must be finite"),
+        ({"mounting_height_m": 0.9}, r"mounting_height_m must lie in \[0.05, 0.75\] m"),
+        ({"mounting_height_m": MOUNTING_RANGE[0] / 2}, "mounting_height_m must lie in"),
+        ({"leg_centre": "mean"}, "leg_centre must be one of"),
+        ({"leg_width_min_m": 0.3}, "leg_width_min_m < leg_width_max_m"),
+        ({"max_pair_m": 0.1}, "max_pair_m must exceed two leg radii"),
+        ({"background_min_echo_fraction": 1.5}, "background_min_echo_fraction must lie in"),
+        ({"confirm_scans": 0}, "confirm_scans must be >= 1"),
+        ({"max_hole_beams": -1}, "max_hole_beams must be >= 0"),
+        ({"n_average": 5.0}, r"LaserConfig\.n_average must be an int"),
+        ({"alpha": "0.5"}, r"LaserConfig\.alpha must be a number"),
+        ({"report_coasting": 1}, "report_coasting must be a bool"),
+        ({"gate_m": True}, r"LaserConfig\.gate_m must be a number"),
     ],
 )
-def test_bad_parameters_raise_typed_errors(kwargs, error):
-    with pytest.raises(error):
+def test_bad_parameters_raise_configuration_errors(kwargs, match):
+    # every field of the config is a setting: ConfigurationError, whatever was wrong with it
+    with pytest.raises(ConfigurationError, match=match):
         LaserConfig(**kwargs)
+
+
+def test_a_leg_radius_range_outside_the_mounting_range_is_a_bad_argument():
+    with pytest.raises(InputValueError, match="mounting_height_m must lie in"):
+        leg_radius_range(0.9)
 
 
 def test_packed_vectors_carry_the_parameters():

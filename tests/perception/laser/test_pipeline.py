@@ -13,7 +13,7 @@ import laser_scenes as S
 import numpy as np
 import pytest
 
-from safecobot.errors import InputShapeError, InputTypeError, ModelError, NonFiniteError
+from safecobot.errors import InputShapeError, InputTypeError, InputValueError, NonFiniteError
 from safecobot.perception.laser import (
     BackgroundModel,
     LaserConfig,
@@ -226,5 +226,5 @@ def test_bad_inputs_raise_typed_errors():
         pipe.learn_background(np.ones((3, 10)))
     with pytest.raises(InputShapeError):
         pipe.background = np.ones(10)
-    with pytest.raises(ModelError):
+    with pytest.raises(InputValueError, match="background ranges_m must be > 0 m"):
         pipe.background = np.zeros(angles.size)

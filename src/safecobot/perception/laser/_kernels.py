@@ -18,8 +18,8 @@ import math
 import numpy as np
 from numba import njit
 
-#: Status codes returned by the kernels (0 = ok); the wrappers turn them into typed errors.
-OK, NONFINITE, NEGATIVE = 0, 1, 2
+# Status codes the range checks return (OK, NONFINITE, NEGATIVE); the wrappers turn them into typed errors.
+from ..._kernel_call import NEGATIVE, NONFINITE, OK
 
 #: Layout of the packed parameter vector (see :meth:`LaserConfig.packed`).
 (
@@ -65,7 +65,7 @@ def check_ranges(meas):
     """(status, index): NONFINITE or NEGATIVE at the first bad beam, else (OK, -1)."""
     for i in range(meas.shape[0]):
         v = meas[i]
-        if not (v - v == 0.0):  # NaN or +-inf
+        if v - v != 0.0:  # NaN or +-inf
             return NONFINITE, i
         if v < 0.0:
             return NEGATIVE, i
@@ -221,7 +221,7 @@ def learn_background(scans, min_fraction, out):
     for a in range(k):
         for i in range(n):
             v = scans[a, i]
-            if not (v - v == 0.0):
+            if v - v != 0.0:
                 return NONFINITE, a * n + i
             if v < 0.0:
                 return NEGATIVE, a * n + i

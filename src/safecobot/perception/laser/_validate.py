@@ -12,10 +12,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import types
 
 from ..._checks import as_float_array
+from ..._kernel_call import NEGATIVE, VEC, Kernel, error_for_status
 from ...errors import InputShapeError, InputTypeError, NonFiniteError, ScanValueError
 from . import _kernels as K
+
+#: Layout of the kernels' int64 index arrays (labels, first and last beams, partners).
+INT_OUT1 = types.Array(types.int64, 1, "C")
+_CHECK_RANGES = Kernel(K.check_ranges, VEC)  # ranges (n,) -> (status, first bad beam)
 
 _F64 = np.dtype(np.float64)
 
@@ -61,17 +67,28 @@ def ranges_vector(x, n: int, name: str = "ranges_m") -> np.ndarray:
     return arr
 
 
+def check_ranges(r: np.ndarray, name: str = "ranges_m") -> None:
+    """Raise for a range vector (float64, 1-D) that holds NaN, infinity or a negative range."""
+    status, index = _CHECK_RANGES.entry(r)
+    if status:
+        raise_for_ranges(status, index, r, name)
+
+
 def raise_for_ranges(status: int, index: int, arr: np.ndarray, name: str = "ranges_m", n: int | None = None) -> None:
-    """Turn the kernel's range status into NonFiniteError / ScanValueError."""
-    if status == K.NONFINITE:
-        where = f"beam {index}" if n is None else f"scan {index // n}, beam {index % n}"
-        raise NonFiniteError(f"{name} holds a NaN or infinite value at {where}; use 0 for a beam without echo")
-    if status == K.NEGATIVE:
-        where = f"beam {index}" if n is None else f"scan {index // n}, beam {index % n}"
-        raise ScanValueError(
-            f"{name} holds a negative range ({arr.flat[index]!r} m) at {where}; ranges are >= 0 m and 0 means no echo"
-        )
-    raise AssertionError(f"unknown kernel status {status}")  # pragma: no cover
+    """Turn a range kernel's status into its typed error: NonFiniteError, or ScanValueError for a negative range.
+
+    ``index`` is the bad reading's flat index (scan ``index // n``, beam ``index % n`` when ``n``
+    is given for a (k, n) set of scans).
+    """
+    where = f"beam {index}" if n is None else f"scan {index // n}, beam {index % n}"
+    if status == NEGATIVE:
+        value = float(arr.flat[index])
+        detail = f"{name} holds a negative range ({value!r} m) at {where}; ranges are >= 0 m and 0 means no echo"
+    else:
+        detail = f"{name} holds a NaN or infinite value at {where}; use 0 for a beam without echo"
+    err = error_for_status(status, detail=detail)
+    # a scan's impossible value is the InputValueError of scans (errors.ScanValueError)
+    raise ScanValueError(str(err)) if status == NEGATIVE else err
 
 
 def scan_time(t, previous: float | None) -> float:

@@ -16,14 +16,19 @@ otherwise be absorbed into the background). Learn it again after the cell change
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from ..._checks import as_float_array
-from ...errors import InputShapeError, ModelError
+from ..._kernel_call import FLOAT, INT, OUT1, OUT2, Kernel
+from ...errors import ConfigurationError, FileFormatError, InputShapeError, InputValueError, NonFiniteError
 from . import _kernels as K
 from ._validate import raise_for_ranges
+
+_DILATE = Kernel(K.dilate_min, OUT1, INT, OUT1)  # background (n,), beams each side, out (n,)
+_LEARN = Kernel(K.learn_background, OUT2, FLOAT, OUT1)  # scans (k, n), min echo fraction, out (n,)
 
 
 class BackgroundModel:
@@ -41,17 +46,21 @@ class BackgroundModel:
         b = np.array(as_float_array(ranges_m, "background ranges_m"), dtype=float, order="C")
         if b.ndim != 1:
             raise InputShapeError(f"background ranges_m must have shape (n,), got {b.shape}")
-        if np.isnan(b).any() or (b <= 0.0).any():
-            raise ModelError(
-                "background ranges_m must be > 0 m (+inf where a beam has no static surface), not NaN, 0 or negative"
+        if np.isnan(b).any():
+            raise NonFiniteError(f"background ranges_m holds NaN at beams {np.flatnonzero(np.isnan(b))[:10].tolist()}")
+        if (b <= 0.0).any():
+            i = int(np.flatnonzero(b <= 0.0)[0])
+            raise InputValueError(
+                "background ranges_m must be > 0 m (+inf where a beam has no static surface),"
+                f" got {float(b[i])} at beam {i}"
             )
-        if int(dilate_beams) < 0:
-            raise ModelError(f"dilate_beams must be >= 0, got {dilate_beams}")
+        if isinstance(dilate_beams, bool) or not isinstance(dilate_beams, (int, np.integer)) or dilate_beams < 0:
+            raise ConfigurationError(f"dilate_beams must be an integer >= 0, got {dilate_beams!r}")
         self.dilate_beams = int(dilate_beams)
         self.ranges_m = b
         self.ranges_m.setflags(write=False)
         self.dilated = np.empty_like(b)
-        K.dilate_min(b, self.dilate_beams, self.dilated)
+        _DILATE.entry(b, self.dilate_beams, self.dilated)
         self.dilated.setflags(write=False)
 
     @classmethod
@@ -78,9 +87,12 @@ class BackgroundModel:
         if s.ndim != 2 or s.shape[0] < 1 or (n_beams is not None and s.shape[1] != n_beams):
             want = "(k, n)" if n_beams is None else f"(k, {n_beams})"
             raise InputShapeError(f"scans must have shape {want}: k >= 1 scans of the empty cell, got {s.shape}")
+        fraction = float(min_echo_fraction)
+        if not 0.0 <= fraction <= 1.0:
+            raise InputValueError(f"min_echo_fraction must lie in [0, 1], got {min_echo_fraction}")
         out = np.empty(s.shape[1])
-        st, i = K.learn_background(s, float(min_echo_fraction), out)
-        if st != K.OK:
+        st, i = _LEARN.entry(s, fraction, out)
+        if st:
             raise_for_ranges(st, i, s, "scans", s.shape[1])
         return cls(out, dilate_beams)
 
@@ -96,6 +108,46 @@ class BackgroundModel:
 
     @classmethod
     def load(cls, path) -> BackgroundModel:
-        """Read a model written by :meth:`save`."""
-        with np.load(Path(path)) as f:
-            return cls(f["ranges_m"], int(f["dilate_beams"]))
+        """Read a model written by :meth:`save`.
+
+        Raises
+        ------
+        FileNotFoundError
+            No such file.
+        FileFormatError
+            Not an ``.npz`` archive of this model (``ranges_m``, ``dilate_beams``), or values a
+            background cannot have.
+        """
+        path = Path(path)
+        try:
+            f = np.load(path, allow_pickle=False)
+            if not isinstance(f, np.lib.npyio.NpzFile):
+                raise FileFormatError(f"{path} holds a single array, not a background model (.npz)", path=str(path))
+            with f:
+                missing = [k for k in ("ranges_m", "dilate_beams") if k not in f.files]
+                if missing:
+                    raise FileFormatError(
+                        f"{path} is not a background model: it lacks {', '.join(missing)}",
+                        path=str(path),
+                        where=missing[0],
+                    )
+                ranges, dilate = f["ranges_m"], f["dilate_beams"]
+        except (FileNotFoundError, FileFormatError):
+            raise
+        except (OSError, EOFError, zipfile.BadZipFile, ValueError) as exc:
+            why = (
+                "it is not an .npz archive of plain arrays (its content would need unpickling, which is never done)"
+                if "pickle" in str(exc)
+                else f"the file is corrupt or not an .npz archive ({type(exc).__name__})"
+            )
+            raise FileFormatError(f"{path} cannot be read as a background model: {why}", path=str(path)) from None
+        if ranges.dtype.kind not in "fiu" or dilate.shape != () or dilate.dtype.kind not in "iu":
+            raise FileFormatError(
+                f"{path}: ranges_m must be numbers and dilate_beams one integer, got {ranges.dtype} and {dilate.dtype}"
+                f" {dilate.shape}",
+                path=str(path),
+            )
+        try:
+            return cls(ranges, int(dilate))
+        except (InputShapeError, InputValueError, ConfigurationError) as exc:
+            raise FileFormatError(f"{path}: {exc}", path=str(path), where="ranges_m") from None

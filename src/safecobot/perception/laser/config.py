@@ -14,7 +14,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ...errors import InputTypeError, ModelError
+from ...errors import ConfigurationError, InputValueError
 from ..anthropometry import body_dimensions
 from . import _kernels as K
 from . import _track_kernels as T
@@ -38,14 +38,14 @@ def leg_radius_range(mounting_height_m: float) -> tuple[float, float, float]:
 
     Raises
     ------
-    ModelError
+    InputValueError
         For a height outside :data:`MOUNTING_RANGE` (feet and floor below; thighs, hands and the
         robot table above).
     """
     h = float(mounting_height_m)
     lo, hi = MOUNTING_RANGE
     if not (math.isfinite(h) and lo <= h <= hi):
-        raise ModelError(f"mounting_height_m must lie in [{lo}, {hi}] m (ankle to above the knee), got {h}")
+        raise InputValueError(f"mounting_height_m must lie in [{lo}, {hi}] m (ankle to above the knee), got {h}")
     small, typical, large = body_dimensions(5, "female"), body_dimensions(50, "male"), body_dimensions(95, "male")
     if h < 0.15:
         return small.ankle_radius, typical.ankle_radius, large.ankle_radius
@@ -193,6 +193,7 @@ class LaserConfig:
     report_coasting: bool = True
 
     def __post_init__(self) -> None:
+        """Check every field (ConfigurationError naming it) and fill in the leg sizes left at None."""
         ints = (
             "lpf_hold_scans",
             "n_average",
@@ -205,30 +206,30 @@ class LaserConfig:
             v = getattr(self, f.name)
             if f.name == "leg_centre":
                 if v not in LEG_CENTRE_METHODS:
-                    raise ModelError(f"leg_centre must be one of {sorted(LEG_CENTRE_METHODS)}, got {v!r}")
+                    raise ConfigurationError(f"leg_centre must be one of {sorted(LEG_CENTRE_METHODS)}, got {v!r}")
             elif f.name == "report_coasting":
                 if not isinstance(v, (bool, np.bool_)):
-                    raise InputTypeError(f"report_coasting must be a bool, got {type(v).__name__}")
+                    raise ConfigurationError(f"report_coasting must be a bool, got {type(v).__name__}")
             elif f.name in ints:
                 if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
-                    raise InputTypeError(f"LaserConfig.{f.name} must be an int, got {v!r}")
+                    raise ConfigurationError(f"LaserConfig.{f.name} must be an int, got {v!r}")
             elif v is not None:
                 if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
-                    raise InputTypeError(f"LaserConfig.{f.name} must be a number, got {type(v).__name__}")
+                    raise ConfigurationError(f"LaserConfig.{f.name} must be a number, got {type(v).__name__}")
                 if not math.isfinite(float(v)):
-                    raise ModelError(f"LaserConfig.{f.name} must be finite, got {v}")
+                    raise ConfigurationError(f"LaserConfig.{f.name} must be finite, got {v}")
         if not 0.0 < self.alpha <= 1.0:
-            raise ModelError(f"alpha (eq. 3.11) must lie in (0, 1], got {self.alpha}")
+            raise ConfigurationError(f"alpha (eq. 3.11) must lie in (0, 1], got {self.alpha}")
         if self.n_average < 1 or self.n_average % 2 == 0:
-            raise ModelError(f"n_average (eq. 3.12) must be an odd number of beams >= 1, got {self.n_average}")
+            raise ConfigurationError(f"n_average (eq. 3.12) must be an odd number of beams >= 1, got {self.n_average}")
         for name in ("lpf_hold_scans", "background_dilate_beams", "max_hole_beams"):
             if getattr(self, name) < 0:
-                raise ModelError(f"{name} must be >= 0, got {getattr(self, name)}")
+                raise ConfigurationError(f"{name} must be >= 0, got {getattr(self, name)}")
         for name in ("min_points", "confirm_scans"):
             if getattr(self, name) < 1:
-                raise ModelError(f"{name} must be >= 1, got {getattr(self, name)}")
+                raise ConfigurationError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.min_points < 2 and self.leg_centre == "circle_fit":
-            raise ModelError("the circle fit needs min_points >= 2")
+            raise ConfigurationError("the circle fit needs min_points >= 2")
         for name in (
             "lpf_reset_m",
             "lpf_reset_gap_s",
@@ -248,34 +249,39 @@ class LaserConfig:
             "walking_speed_mps",
         ):
             if not getattr(self, name) > 0.0:
-                raise ModelError(f"{name} must be > 0, got {getattr(self, name)}")
+                raise ConfigurationError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.new_track_min_dist_m < 0.0:
-            raise ModelError(f"new_track_min_dist_m must be >= 0 m, got {self.new_track_min_dist_m}")
+            raise ConfigurationError(f"new_track_min_dist_m must be >= 0 m, got {self.new_track_min_dist_m}")
         if not 0.0 <= self.background_min_echo_fraction <= 1.0:
-            raise ModelError(
+            raise ConfigurationError(
                 f"background_min_echo_fraction must lie in [0, 1], got {self.background_min_echo_fraction}"
             )
-        small, typical, large = leg_radius_range(self.mounting_height_m)
-        derived = {
-            "leg_radius_m": typical,
-            "leg_width_min_m": 1.2 * small,
-            "leg_width_max_m": 2.0 * large * 1.15 + 0.04,
-        }
-        for name, value in derived.items():
-            if getattr(self, name) is None:
-                object.__setattr__(self, name, float(value))
-        if self.merged_width_max_m is None:
-            object.__setattr__(self, "merged_width_max_m", 2.0 * float(self.leg_width_max_m))
-        if not self.leg_radius_m > 0.0:
-            raise ModelError(f"leg_radius_m must be > 0 m, got {self.leg_radius_m}")
-        if not 0.0 < self.leg_width_min_m < self.leg_width_max_m <= self.merged_width_max_m:
-            raise ModelError(
-                "need 0 < leg_width_min_m < leg_width_max_m <= merged_width_max_m, got "
-                f"{self.leg_width_min_m}, {self.leg_width_max_m}, {self.merged_width_max_m} m"
+        lo, hi = MOUNTING_RANGE
+        if not lo <= self.mounting_height_m <= hi:
+            raise ConfigurationError(
+                f"mounting_height_m must lie in [{lo}, {hi}] m (ankle to above the knee), got {self.mounting_height_m}"
             )
-        if self.max_pair_m <= 2.0 * self.leg_radius_m:
-            raise ModelError(
-                f"max_pair_m must exceed two leg radii ({2 * self.leg_radius_m:.3f} m), got {self.max_pair_m}"
+        small, typical, large = leg_radius_range(self.mounting_height_m)
+        radius = typical if self.leg_radius_m is None else float(self.leg_radius_m)
+        w_min = 1.2 * small if self.leg_width_min_m is None else float(self.leg_width_min_m)
+        w_max = 2.0 * large * 1.15 + 0.04 if self.leg_width_max_m is None else float(self.leg_width_max_m)
+        merged = 2.0 * w_max if self.merged_width_max_m is None else float(self.merged_width_max_m)
+        for name, value in (
+            ("leg_radius_m", radius),
+            ("leg_width_min_m", w_min),
+            ("leg_width_max_m", w_max),
+            ("merged_width_max_m", merged),
+        ):
+            object.__setattr__(self, name, value)
+        if not radius > 0.0:
+            raise ConfigurationError(f"leg_radius_m must be > 0 m, got {radius}")
+        if not 0.0 < w_min < w_max <= merged:
+            raise ConfigurationError(
+                f"need 0 < leg_width_min_m < leg_width_max_m <= merged_width_max_m, got {w_min}, {w_max}, {merged} m"
+            )
+        if self.max_pair_m <= 2.0 * radius:
+            raise ConfigurationError(
+                f"max_pair_m must exceed two leg radii ({2 * radius:.3f} m), got {self.max_pair_m}"
             )
 
     @property

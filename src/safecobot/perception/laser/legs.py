@@ -36,11 +36,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import InputShapeError
+from ..._kernel_call import FLOAT, INT, OUT1, OUT2, VEC, Kernel
+from ...errors import InputShapeError, InputTypeError
 from . import _kernels as K
-from ._validate import beam_angles, raise_for_ranges, ranges_vector
+from ._validate import INT_OUT1, beam_angles, check_ranges, ranges_vector
 from .background import BackgroundModel
 from .config import LaserConfig
+
+# ranges, cos, sin, gap, holes, labels, first, last (n,)
+_SEGMENT = Kernel(K.segment, VEC, OUT1, OUT1, FLOAT, INT, INT_OUT1, INT_OUT1, INT_OUT1)
+_AVERAGE = Kernel(K.moving_average, VEC, INT_OUT1, INT_OUT1, INT_OUT1, INT, OUT1)
+_FOREGROUND = Kernel(K.foreground, OUT1, OUT1, FLOAT, FLOAT, OUT1)  # smoothed, background, clip, margin, out
+# r_t, r_s, angles, cos, sin, labels, first, last, clusters, params, candidate table
+_CANDIDATES = Kernel(K.leg_candidates, OUT1, OUT1, OUT1, OUT1, OUT1, INT_OUT1, INT_OUT1, INT_OUT1, INT, OUT1, OUT2)
 
 KIND_LEG, KIND_MERGED = K.KIND_LEG, K.KIND_MERGED
 
@@ -112,12 +120,14 @@ def find_legs(
     background : BackgroundModel, optional
         Static background; none: everything within ``clip_m`` is foreground.
     """
+    if not isinstance(config, LaserConfig):
+        raise InputTypeError(f"config must be a LaserConfig, got {type(config).__name__}")
+    if background is not None and not isinstance(background, BackgroundModel):
+        raise InputTypeError(f"background must be a BackgroundModel or None, got {type(background).__name__}")
     a = beam_angles(angles_rad)
     n = a.shape[0]
     r = ranges_vector(ranges_m, n)
-    st, i = K.check_ranges(r)
-    if st != K.OK:
-        raise_for_ranges(st, i, r)
+    check_ranges(r)
     bg = BackgroundModel.empty(n) if background is None else background
     if bg.n != n:
         raise InputShapeError(f"background has {bg.n} beams but the scan has {n}")
@@ -126,10 +136,10 @@ def find_legs(
     r_t = np.minimum(r, config.clip_m)
     ints = [np.empty(n, np.int64) for _ in range(6)]
     r_s, r_fg = np.empty(n), np.empty(n)
-    K.segment(r_t, cosa, sina, config.segment_gap_m, config.max_hole_beams, ints[0], ints[1], ints[2])
-    K.moving_average(r_t, ints[0], ints[1], ints[2], config.n_average, r_s)
-    K.foreground(r_s, bg.dilated, config.clip_m, config.background_margin_m, r_fg)
-    ncl = K.segment(r_fg, cosa, sina, config.segment_gap_m, config.max_hole_beams, ints[3], ints[4], ints[5])
+    _SEGMENT.entry(r_t, cosa, sina, config.segment_gap_m, config.max_hole_beams, ints[0], ints[1], ints[2])
+    _AVERAGE.entry(r_t, ints[0], ints[1], ints[2], config.n_average, r_s)
+    _FOREGROUND.entry(r_s, bg.dilated, config.clip_m, config.background_margin_m, r_fg)
+    ncl = _SEGMENT.entry(r_fg, cosa, sina, config.segment_gap_m, config.max_hole_beams, ints[3], ints[4], ints[5])
     cand = np.empty((K.MAX_CANDIDATES, K.N_COLS))
-    nc = K.leg_candidates(r_t, r_s, a, cosa, sina, ints[3], ints[4], ints[5], ncl, params, cand)
+    nc = _CANDIDATES.entry(r_t, r_s, a, cosa, sina, ints[3], ints[4], ints[5], ncl, params, cand)
     return LegCandidates.from_table(cand[:nc])

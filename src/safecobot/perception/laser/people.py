@@ -57,25 +57,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import types
 
-from ..._checks import as_float_array
-from ..._fastcall import FastKernel
-from ...errors import InputShapeError, NonFiniteError
+from ..._checks import as_float_array, finite_scalar
+from ..._kernel_call import FLOAT, OUT1, OUT2, Kernel
+from ...errors import InputShapeError, InputTypeError, InputValueError, NonFiniteError
 from . import _kernels as K
 from . import _track_kernels as T
+from ._validate import INT_OUT1
 from .config import LaserConfig
 
-_PAIR_LEGS = FastKernel(
-    K.pair_legs,
-    types.Array(types.float64, 2, "C"),
-    types.float64,
-    types.Array(types.int64, 1, "C"),
-    slot=(globals(), "_PAIR_LEGS"),
-)
-_F1 = types.Array(types.float64, 1, "C")
-_F2 = types.Array(types.float64, 2, "C")
-_TRACK = FastKernel(T.track_update, _F2, types.float64, _F1, _F2, _F1, slot=(globals(), "_TRACK"))
+_PAIR_LEGS = Kernel(K.pair_legs, OUT2, FLOAT, INT_OUT1)  # legs (m, 2), max_pair_m, partner (m,)
+#: One scan's tracking: candidate table (m, N_COLS), t, tracker parameters, track table, scalars.
+TRACK = Kernel(T.track_update, OUT2, FLOAT, OUT1, OUT2, OUT1)
 
 
 def pair_legs(xy, max_pair_m: float = 0.8) -> np.ndarray:
@@ -90,8 +83,11 @@ def pair_legs(xy, max_pair_m: float = 0.8) -> np.ndarray:
         raise InputShapeError(f"xy must have shape (m, 2), got {p.shape}")
     if not np.isfinite(p).all():
         raise NonFiniteError("xy holds NaN or infinite values")
+    max_pair = finite_scalar(max_pair_m, "max_pair_m")
+    if not max_pair > 0.0:
+        raise InputValueError(f"max_pair_m must be > 0 m, got {max_pair_m}")
     partner = np.empty(p.shape[0], np.int64)
-    _PAIR_LEGS(p, float(max_pair_m), partner)
+    _PAIR_LEGS.entry(p, max_pair, partner)
     return partner
 
 
@@ -140,6 +136,8 @@ class PeopleTracker:
     """
 
     def __init__(self, config: LaserConfig = LaserConfig()) -> None:
+        if not isinstance(config, LaserConfig):
+            raise InputTypeError(f"config must be a LaserConfig, got {type(config).__name__}")
         self.config = config
         self.params = config.tracker_packed()
         self.table = np.zeros((T.MAX_TRACKS, T.N_TCOLS))
@@ -167,7 +165,7 @@ class PeopleTracker:
             raise InputShapeError(f"cand must have shape (m, {K.N_COLS}) (the leg-candidate table), got {cand.shape}")
         if not np.isfinite(cand).all():
             raise NonFiniteError("cand holds NaN or infinite values")
-        n = self.n = _TRACK(cand, float(t), self.params, self.table, self.state)
+        n = self.n = TRACK.entry(cand, finite_scalar(t, "t"), self.params, self.table, self.state)
         tab = self.table
         coasting = self.config.report_coasting
         return [k for k in range(n) if tab[k, T.T_ID] > 0.0 and (coasting or tab[k, T.T_SEEN] > 0.0)]

@@ -24,48 +24,43 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import types
 
-from ..._fastcall import FastKernel
+from ..._kernel_call import BOOL, INT, OUT1, OUT2, VEC, Kernel
 from ...errors import InputShapeError, InputTypeError
 from . import _kernels as K
 from . import _track_kernels as T
-from ._validate import beam_angles, raise_for_ranges, ranges_vector, scan_time
+from ._validate import INT_OUT1, beam_angles, raise_for_ranges, ranges_vector, scan_time
 from .background import BackgroundModel
 from .config import LaserConfig
 from .legs import LegCandidates
 from .mounting import ScannerMount
-from .people import PeopleTracker, PersonDetection
+from .people import TRACK, PeopleTracker, PersonDetection
 
-_F1 = types.Array(types.float64, 1, "C")
-_FA = types.Array(types.float64, 1, "A")
-_I1 = types.Array(types.int64, 1, "C")
-_F2 = types.Array(types.float64, 2, "C")
-_PROCESS = FastKernel(
+# ranges (any stride), angles, cos, sin, background, params, filter state and age, r_t, r_s, r_fg (n,),
+# labels, first, last of the surface segments and of the foreground clusters (n,) int, candidates (MAX, N_COLS)
+_PROCESS = Kernel(
     K.process_scan,
-    _FA,
-    _F1,
-    _F1,
-    _F1,
-    _F1,
-    _F1,
-    _F1,
-    _F1,
-    _F1,
-    _F1,
-    _F1,
-    _I1,
-    _I1,
-    _I1,
-    _I1,
-    _I1,
-    _I1,
-    _F2,
-    slot=(globals(), "_PROCESS"),
+    VEC,
+    OUT1,
+    OUT1,
+    OUT1,
+    OUT1,
+    OUT1,
+    OUT1,
+    OUT1,
+    OUT1,
+    OUT1,
+    OUT1,
+    INT_OUT1,
+    INT_OUT1,
+    INT_OUT1,
+    INT_OUT1,
+    INT_OUT1,
+    INT_OUT1,
+    OUT2,
 )
-_TRACK = FastKernel(T.track_update, _F2, types.float64, _F1, _F2, _F1, slot=(globals(), "_TRACK"))
-_REPORT = FastKernel(T.report_people, _F2, types.int64, types.boolean, _F1, _F2, slot=(globals(), "_REPORT"))
-_TO_BASE = FastKernel(T.points_to_base, _F2, _F1, _F2, slot=(globals(), "_TO_BASE"))
+_REPORT = Kernel(T.report_people, OUT2, INT, BOOL, OUT1, OUT2)  # tracks, n, coasting, pose, out (n, N_RCOLS)
+_TO_BASE = Kernel(T.points_to_base, OUT2, OUT1, OUT2)  # candidates (m, N_COLS), pose, out (m, 2)
 _NO_LEGS = np.zeros((0, 2))
 _NO_LEGS.setflags(write=False)
 
@@ -219,7 +214,7 @@ class LaserPipeline:
             self._state[:] = 0.0
             self._age[:] = 0.0
         i = self._ints
-        st, count, n_valid, n_fg = _PROCESS(
+        st, count, n_valid, n_fg = _PROCESS.entry(
             r,
             self.angles,
             self._cos,
@@ -245,17 +240,17 @@ class LaserPipeline:
         self._ncand = count
         cand = self._cand[:count]
         tracker = self.tracker
-        n = tracker.n = _TRACK(cand, t, tracker.params, tracker.table, tracker.state)
+        n = tracker.n = TRACK.entry(cand, t, tracker.params, tracker.table, tracker.state)
         if count:
             legs = np.empty((count, 2))
-            _TO_BASE(cand, self._pose, legs)
+            _TO_BASE.entry(cand, self._pose, legs)
             legs.setflags(write=False)
         else:
             legs = _NO_LEGS
         people: tuple = ()
         if n:
             out = np.empty((n, T.N_RCOLS))
-            k = _REPORT(tracker.table, n, self.config.report_coasting, self._pose, out)
+            k = _REPORT.entry(tracker.table, n, self.config.report_coasting, self._pose, out)
             out.setflags(write=False)  # the people's arrays are views of it
             if k:
                 people = tuple(
