@@ -44,7 +44,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         m = run_task(task, Path(tmp), seed=0, console=Console(quiet=True))
     print(
-        f"closest approach {100 * m['min_true_distance_m']:.1f} cm (perceived {100 * m['min_perceived_distance_m']:.1f} cm),"
+        f"closest approach {100 * m['min_true_distance_m']:.1f} cm"
+        f" (perceived {100 * m['min_perceived_distance_m']:.1f} cm),"
         f" contact {m['contact']}, task completed {m['task_completed']}, largest detour "
         f"{100 * m['path_deviation_max_m']:.1f} cm, control step p50 {m['control_step_us_p50']:.1f} µs"
     )

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from safecobot.apps.bench import SUITES
 from safecobot.apps.bench import control as B
@@ -19,6 +20,7 @@ def test_scene_puts_the_coworker_inside_the_zone():
         assert info.in_safety_zone and info.v_rep > 0
 
 
+@pytest.mark.slow  # runs the benchmark end to end
 def test_quick_run_writes_its_section(tmp_path: Path):
     assert SUITES["control"] == "safecobot.apps.bench.control"
     md = tmp_path / "benchmarks.md"

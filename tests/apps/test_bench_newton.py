@@ -3,8 +3,12 @@
 import json
 from pathlib import Path
 
+import pytest
+
 from safecobot.apps.bench import SUITES
 from safecobot.apps.bench import newton as B
+
+pytestmark = pytest.mark.slow  # runs the benchmark end to end
 
 
 def test_quick_run_writes_section_metrics_and_report(tmp_path: Path, monkeypatch):

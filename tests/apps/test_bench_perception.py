@@ -3,8 +3,12 @@
 import json
 from pathlib import Path
 
+import pytest
+
 from safecobot.apps.bench import SUITES
 from safecobot.apps.bench import perception as B
+
+pytestmark = pytest.mark.slow  # runs the benchmark end to end
 
 
 def test_quick_bench_writes_its_section_and_meets_the_target(tmp_path: Path):

@@ -1,4 +1,4 @@
-"""``safecobot run palletize``: a short run (one box) writes the metrics the issue asks for."""
+"""``safecobot run palletize``: a short run (one box) writes its metrics (cycle time, torque ratio, re-plan time)."""
 
 import json
 
@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from safecobot.apps.scenarios import SCENARIOS, palletize
-from safecobot.errors import InputShapeError
+from safecobot.errors import SafecobotError
+
+pytestmark = pytest.mark.slow  # runs the scenario end to end
 
 
 def test_label_round_trip():
@@ -14,8 +16,9 @@ def test_label_round_trip():
     box = palletize.parse_label(text)
     assert box.name == "BOX-02" and 2.0 <= box.mass <= 14.0
     assert box.inertia.shape == (3, 3) and np.allclose(box.inertia, box.inertia.T)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(SafecobotError, match="box label 'ID=X;M=heavy' is not") as err:
         palletize.parse_label("ID=X;M=heavy")
+    assert isinstance(err.value, ValueError)
 
 
 def test_short_run(tmp_path):

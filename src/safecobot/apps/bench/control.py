@@ -1,13 +1,13 @@
 """``safecobot bench control``: the cost of one collision-avoidance step (thesis sec. 3.3.5) from Python.
 
-Target (the avoidance issue): the whole control step -- kinematics, every robot capsule against
-every human capsule, the partial Jacobian at the closest point, the Jacobian at the EEF, both
-damped-least-squares solves and the limits -- under 50 µs p50 from Python for the iiwa 14 (4
-capsules) against 5-7 human capsules. Measured, side by side in one process:
+Target: the whole control step -- kinematics, every robot capsule against every human capsule,
+the partial Jacobian at the closest point, the Jacobian at the EEF, both damped-least-squares
+solves and the limits -- under 50 µs p50 from Python for the iiwa 14 (4 capsules) against 5-7
+human capsules. Measured, side by side in one process:
 
-- ``AvoidanceController.step`` (one Numba kernel on preallocated buffers, called through
-  FastKernel): per-call p50 / p99 / p99.9 from individually timed calls after a warm-up, and the
-  median of interleaved rounds;
+- ``AvoidanceController.step`` (one Numba kernel on preallocated buffers, called through its
+  compiled entry point, ``safecobot._kernel_call.Kernel``): per-call p50 / p99 / p99.9 from
+  individually timed calls after a warm-up, and the median of interleaved rounds;
 - the same step in plain numpy (``ReferenceAvoidanceController``), for scale;
 - the same step composed from the public compiled building blocks called one by one from Python
   (``capsule_table`` into a ``PairwiseQuery``, two ``jacobian`` calls, two ``dls`` solves, the numpy
@@ -221,10 +221,11 @@ def markdown_body(rows: list[dict], quick: bool, wall: float) -> str:
             "One `AvoidanceController.step` (thesis sec. 3.3.5) for the iiwa 14 (4 body capsules) against k human"
             " capsules, called from Python with `out=`: forward kinematics, all 4 x k capsule distances, the partial"
             " Jacobian at the closest point, the EEF Jacobian, both damped-least-squares solves (eqs. 3.33-3.35),"
-            " repulsion with reshaping, attraction with the anti-windup integral, joint position / velocity limits and the"
-            " EEF cap. The coworker stands inside the influence zone, so every term is live. Per-call percentiles come"
-            f" from {rows[0]['step']['calls']} individually timed calls after a warm-up (the timer adds about 0.1 µs)."
-            " *numpy reference*: `ReferenceAvoidanceController`, the same step in plain numpy (same result, last column)."
+            " repulsion with reshaping, attraction with the anti-windup integral, joint position / velocity limits and"
+            " the EEF cap. The coworker stands inside the influence zone, so every term is live. Per-call percentiles"
+            f" come from {rows[0]['step']['calls']} individually timed calls after a warm-up (the timer adds about"
+            " 0.1 µs). *numpy reference*: `ReferenceAvoidanceController`, the same step in plain numpy (same result,"
+            " last column)."
             " *composed*: the same step from the public compiled pieces called one by one from Python"
             " (`capsule_table` into a `PairwiseQuery`, `link_frames`, `jacobian`, `tcp_pose_and_jacobian`, two `dls`,"
             " `apply_limits`).",
@@ -251,7 +252,7 @@ def markdown_body(rows: list[dict], quick: bool, wall: float) -> str:
             markdown_table(["human capsules"] + list(rows[0]["median_s"]), medians),
             "",
             markdown_table(
-                ["target (avoidance issue)", "measured", "verdict"],
+                ["target", "measured", "verdict"],
                 [
                     [
                         f"whole step < {TARGET_P50_S * 1e6:.0f} µs p50 from Python, iiwa 14 vs 5-7 human capsules",

@@ -2,7 +2,7 @@
 
 For each seed: the full ``newton-planar`` scenario (Tests 1 and 2, each method with its largest
 safe step found by search, figures as Figs. 3.23-3.28 in ``out/seed<N>/report.html``). Then, for
-the suite: iterations per method and seed, the ratios against the issue's targets, and the time
+the suite: iterations per method and seed, the ratios against the targets, and the time
 of one Newton iteration (15 DoF, 10 circles) from Python against the same iteration in plain
 numpy. Writes ``out/metrics.json``, ``out/report.html`` and its section of docs/benchmarks.md.
 """
@@ -63,7 +63,7 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
     us_numpy = numpy_iteration_us(seeds[0])
     us = min(m["newton_iteration_us"] for m in scenes.values())
     penetration = any(m["penetration"] for m in scenes.values())
-    default = scenes[newton_planar.DEFAULT_SCENE]  # issue 7's keys at the top level: the scene `run newton-planar` runs
+    default = scenes[newton_planar.DEFAULT_SCENE]  # top-level keys: the scene `run newton-planar` runs
     metrics = {
         "quick": quick,
         "machine": machine_description(),
@@ -90,7 +90,7 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
         | {"iteration_under_50_us": bool(us < 50.0), "no_penetration": not penetration},
         "wall_s": time.perf_counter() - t0,
     }
-    rows = {}
+    rows: dict[str, list[list[str]]] = {}
     for scene, m in scenes.items():
         table = Table(title=f"{COMMAND}: scene {scene}")
         for c in ("seed", "newton", "gd", "momentum", "gd/newton", "min clear. newton", "min clear. gd"):
@@ -142,7 +142,7 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
 
 def _gain_sensitivity(seeds, start_obstacles: int) -> dict:
     """Test 2 iterations per method and seed with STIFF_ATTRACTION instead of the default gains."""
-    its = {m: [] for m in ("newton", "gd", "momentum")}
+    its: dict[str, list[int]] = {m: [] for m in ("newton", "gd", "momentum")}
     for s in seeds:
         t2 = newton_planar.test2(planar_world(s, start_obstacles=start_obstacles), STIFF_ATTRACTION, record=False)
         for m in its:
@@ -250,5 +250,5 @@ def _body(m: dict, rows: dict, sensitivity_rows: list) -> str:
             "met" if t["no_penetration"] else "MISSED",
         ],
     ]
-    lines.append(markdown_table(["target (issue 7)", "measured", "verdict"], verdict))
+    lines.append(markdown_table(["target", "measured", "verdict"], verdict))
     return "\n".join(lines)

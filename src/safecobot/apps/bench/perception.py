@@ -1,6 +1,6 @@
 """``safecobot bench perception``: the laser people detector's cost per scan on twin scans.
 
-Target (issue 5): ``LaserPipeline.process`` on one 811-beam scan in under 200 µs on the 2-core
+Target: ``LaserPipeline.process`` on one 811-beam scan in under 200 µs on the 2-core
 benchmark machine. Scans are recorded first on the twin (the iiwa cell, the TiM-like scanner at
 the table corner, 20 mm noise), then replayed through the pipeline after a warm-up (Numba compile
 or cache load, one pass over the scans); the timing is the median over interleaved rounds of
@@ -12,8 +12,10 @@ check, the torso RMS error against the coworker's ground truth in each scene.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +24,7 @@ from rich.table import Table
 
 from ... import robots
 from ...perception.laser import LaserConfig, LaserPipeline
+from ...perception.laser import people as _people
 from ...perception.laser import pipeline as _pl
 from ...sim import Box, CellLayout, Coworker, LaserScanner, ScannerConfig, Stand, TwinRobot, Walk, scanner_mjcf_part
 from ...sim.coworker import BODY_NAMES
@@ -62,7 +65,7 @@ def loop(distance: float, bearing_deg: float, radius: float, laps: int) -> tuple
     cx, cy = at_range(distance, bearing_deg)
     pts = [(cx + radius * math.cos(a), cy + radius * math.sin(a)) for a in np.linspace(0, 2 * math.pi, 13)]
     heading = math.atan2(pts[1][1] - pts[0][1], pts[1][0] - pts[0][0])
-    lap = sum(math.dist(p, q) for p, q in zip(pts, pts[1:]))
+    lap = sum(math.dist(p, q) for p, q in itertools.pairwise(pts))
     return tuple(Walk(tuple(pts[1:]), speed=1.0) for _ in range(laps)), (pts[0][0], pts[0][1], heading), lap
 
 
@@ -74,7 +77,7 @@ class _SecondCoworker:
 
         self._mujoco, self.cw, self.prefix = mujoco, cw, prefix
         self.names = [prefix + n[len("human_") :] for n in BODY_NAMES]
-        self.ids = None
+        self.ids: list[int] | None = None
 
     def part(self):
         from ...sim import MjcfPart
@@ -87,7 +90,7 @@ class _SecondCoworker:
 
         if self.ids is None:
             m, mj = data.model, self._mujoco
-            self.ids = [m.body_mocapid[mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, n)] for n in self.names]
+            self.ids = [int(m.body_mocapid[mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, n)]) for n in self.names]
         start, end, _ = self.cw.capsules(t)
         frames = self.cw.frames(t)
         for k, i in enumerate(self.ids):
@@ -170,7 +173,7 @@ def _stage_calls(pipe: LaserPipeline, ranges: np.ndarray, period: float):
     def kernel():
         r = rs[k[0]]
         k[0] = (k[0] + 1) % len(rs)
-        _pl._PROCESS(
+        _pl._PROCESS.entry(
             r,
             pipe.angles,
             pipe._cos,
@@ -204,7 +207,7 @@ def _stage_calls(pipe: LaserPipeline, ranges: np.ndarray, period: float):
         cand = tables[j[0]]
         j[0] = (j[0] + 1) % len(tables)
         t[0] += period
-        _pl._TRACK(cand, t[0], tracker.params, tracker.table, tracker.state)
+        _people.TRACK.entry(cand, t[0], tracker.params, tracker.table, tracker.state)
 
     return kernel, track
 
@@ -246,7 +249,7 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
     angles = SCANNER.beam_angles()
     period = 1.0 / SCANNER.rate
     rows = []
-    calls = {}
+    calls: dict[str, Callable[[], object]] = {}
     pipes = {}
     for name, (ranges, times, truth, empty) in data.items():
         pipe = LaserPipeline(angles, LaserConfig(), scanner_in_base=pose)
@@ -362,7 +365,7 @@ def markdown_body(res: dict) -> str:
             markdown_table(["part", "time per scan"], [[k, fmt_time(v)] for k, v in res["stages_s"].items()]),
             "",
             markdown_table(
-                ["target (issue 5)", "measured", "verdict"],
+                ["target", "measured", "verdict"],
                 [
                     [
                         f"`process` on one 811-beam scan < {res['target_s'] * 1e6:.0f} µs",

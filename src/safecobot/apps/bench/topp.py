@@ -15,7 +15,7 @@ Figures: the durations (both summed as ``2 ds / (sd_i + sd_i+1)``, the constant-
 parametrisation of the grid solution), their relative difference, and the re-plan time with a new
 payload (the path samples are kept; the model, the projected dynamics / constraint coefficients and
 the reachability passes are redone), timed in interleaved rounds after a warm-up.
-Issue 11's targets: durations within 1 %, re-plan of a 7-DoF path of 100 grid points < 20 ms.
+Targets: durations within 1 %, re-plan of a 7-DoF path of 100 grid points < 20 ms.
 """
 
 from __future__ import annotations
@@ -92,6 +92,9 @@ def _toppra_plan(ta, model, path: planning.JointPath, lim: planning.Limits, grid
     import toppra.algorithm as algo
     import toppra.constraint as tc
 
+    tau_max = lim.tau_max
+    if tau_max is None:
+        raise ValueError("the toppra baseline plans with torque limits; the problem has none")
     tpath = ta.SplineInterpolator(path.s_knots, path.waypoints, bc_type=path.bc_type)
     coll = tc.DiscretizationType.Collocation
 
@@ -102,7 +105,7 @@ def _toppra_plan(ta, model, path: planning.JointPath, lim: planning.Limits, grid
         tc.JointVelocityConstraint(np.c_[-lim.qd_max, lim.qd_max]),
         tc.JointAccelerationConstraint(np.c_[-lim.qdd_max, lim.qdd_max], discretization_scheme=coll),
         tc.JointTorqueConstraint(
-            inv_dyn, np.c_[-lim.tau_max, lim.tau_max], np.zeros(model.n), discretization_scheme=coll
+            inv_dyn, np.c_[-tau_max, tau_max], np.zeros(model.n), discretization_scheme=coll
         ),
     ]
     inst = algo.TOPPRA(cons, tpath, gridpoints=grid, solver_wrapper="seidel")
@@ -111,6 +114,10 @@ def _toppra_plan(ta, model, path: planning.JointPath, lim: planning.Limits, grid
         return float("nan"), None
     ds = np.diff(grid)
     return float(np.sum(2.0 * ds / (sd[:-1] + sd[1:]))), sd
+
+
+def _verdict(met: bool) -> str:
+    return "PASS" if met else "FAIL"
 
 
 def run(quick: bool, markdown: Path, out: Path) -> dict:
@@ -133,19 +140,20 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
         # re-plan with a new payload: model merge + projected dynamics + reachability (path samples kept)
         masses = iter(np.linspace(1.0, 1.0 + pm, 10_000_000 if not quick else 1_000_000))
 
-        def ours_replan():
+        # the closures run within this iteration only; the defaults bind this problem's values explicitly
+        def ours_replan(base=base, masses=masses, pc=pc, pi=pi, grid=grid, lim=lim):
             m = base.with_payload(next(masses), pc, pi)
             return planning.time_optimal(m, grid, lim)
 
-        def toppra_replan():
+        def toppra_replan(base=base, masses=masses, pc=pc, pi=pi, grid=grid, lim=lim, path=prob["path"]):
             m = base.with_payload(next(masses), pc, pi)
-            return _toppra_plan(ta, m, prob["path"], lim, grid.s)
+            return _toppra_plan(ta, m, path, lim, grid.s)
 
-        def ours_full():
+        def ours_full(base=base, masses=masses, pc=pc, pi=pi, lim=lim, path=prob["path"]):
             m = base.with_payload(next(masses), pc, pi)
-            return planning.time_optimal(m, prob["path"], lim, points=GRID)
+            return planning.time_optimal(m, path, lim, points=GRID)
 
-        def ours_same_model():
+        def ours_same_model(loaded=loaded, grid=grid, lim=lim):
             return planning.time_optimal(loaded, grid, lim)
 
         times = compare(
@@ -154,7 +162,7 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
             target_s=2e-2 if quick else 5e-2,
             warmup=2,
         )
-        kinds = {}
+        kinds: dict[str, int] = {}
         for name in ours.active_names():
             key = name.split()[0]
             kinds[key] = kinds.get(key, 0) + 1
@@ -237,14 +245,14 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
             "`sum 2 ds / (sd_i + sd_i+1)` for both. *Re-plan*: a new payload on a kept path sampling: "
             "`with_payload` + path-projected dynamics (ours: GDAHJ + Christoffel, eq. 5.50; toppra: 3 inverse-dynamics "
             "calls per grid point) + both reachability passes. *Ours, model kept*: the same without `with_payload` "
-            "(the cost of the loaded `RobotModel`, whose last link alone is checked and repacked, is the difference). *Plan from path*: "
-            "ours with a new payload, sampling the spline included.",
+            "(the cost of the loaded `RobotModel`, whose last link alone is checked and repacked, is the difference). "
+            "*Plan from path*: ours with a new payload, sampling the spline included.",
             "",
             markdown_table(header, rows),
             "",
-            f"Targets (issue 11): durations within 1 % of toppra: **{'PASS' if metrics['targets']['durations_within_1pct'] else 'FAIL'}** "
+            f"Targets: durations within 1 % of toppra: **{_verdict(metrics['targets']['durations_within_1pct'])}** "
             f"(worst {100 * worst_rel:.2g} %); re-plan of a 7-DoF, {GRID}-point path with a new payload under 20 ms: "
-            f"**{'PASS' if metrics['targets']['replan_7dof_100pts_under_20ms'] else 'FAIL'}** (worst {fmt_time(worst_replan)}).",
+            f"**{_verdict(metrics['targets']['replan_7dof_100pts_under_20ms'])}** (worst {fmt_time(worst_replan)}).",
         ]
     )
     write_section(markdown, "topp", body)
