@@ -1,4 +1,4 @@
-"""ANSUR II body dimensions (spec sec. 6) and their validation."""
+"""ANSUR II body dimensions and their validation."""
 
 import dataclasses
 
@@ -63,7 +63,7 @@ def test_percentiles_grow_for_every_length():
 def test_every_number_has_provenance():
     numeric = {f.name for f in dataclasses.fields(BodyDimensions)} - {"sex", "percentile", "source"}
     assert numeric == set(PROVENANCE)
-    assert all("sec. 6" in v for v in PROVENANCE.values())
+    assert all("ANSUR II" in v for v in PROVENANCE.values())
 
 
 def test_bad_choices_and_values_raise_configuration_errors():

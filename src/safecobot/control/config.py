@@ -1,7 +1,7 @@
 """Parameters of the collision-avoidance controller (thesis sec. 3.3.5), with units and equations.
 
 The thesis gives the equations but no parameter values, and the author's public code has no
-collision-avoidance demo (``shared/specs/reference-implementations.md`` sec. 6). The defaults
+collision-avoidance demo (none of d0, d_cr, k1, k2, l1, l2, tau, K_p, K_i appears in it). The defaults
 below are chosen here from what the thesis reports about its experiments (test 1: EEF at about
 0.26 m/s along y, closest approach about 5 cm; test 2: the robot starts reacting when the walking
 coworker is about 0.5 m away) and from the stability of the loop at 1 kHz; docs/avoidance.md

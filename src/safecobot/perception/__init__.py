@@ -2,7 +2,7 @@
 
 Pure computation (numpy/Numba, no MuJoCo, no sockets), shared by the MuJoCo twin and the real cell.
 
-- :mod:`.anthropometry`: ANSUR II body dimensions, P5/P50/P95, men and women (spec sec. 6).
+- :mod:`.anthropometry`: ANSUR II body dimensions, P5/P50/P95, men and women (Gordon et al. 2014).
 - :mod:`.human_capsules`: torso, arm and leg capsules from torso position, heading and arm
   directions or angles (thesis sec. 3.2, eqs. 3.17-3.22).
 - :mod:`.laser`: scan filtering, background, legs, people and tracks (eqs. 3.11-3.14, 3.20).

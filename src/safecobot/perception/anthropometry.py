@@ -2,10 +2,9 @@
 
 Every number comes from ANSUR II, the 2012 anthropometric survey of the US Army (Gordon et al.,
 *2012 Anthropometric Survey of U.S. Army Personnel: Methods and Summary Statistics*, 2014;
-n = 4082 men, 1986 women), as tabulated in ``shared/specs/sensors-and-safety.md`` section 6:
-percentiles computed with linear interpolation from the public raw files
-``ANSUR_II_MALE_Public.csv`` / ``ANSUR_II_FEMALE_Public.csv``. Radii are the "derived capsule
-radii" of the same section (circumference / 2 pi, or half a breadth).
+n = 4082 men, 1986 women): percentiles computed with linear interpolation from the public raw
+files ``ANSUR_II_MALE_Public.csv`` / ``ANSUR_II_FEMALE_Public.csv``. The capsule radii are derived
+from the same percentiles (circumference / 2 pi, or half a breadth).
 
 Caveats carried over from the source: ANSUR II is a young, fit, military population; German or
 European design values (DIN 33402-2, ISO 7250) differ. Percentiles do not add up: a body made of
@@ -21,36 +20,36 @@ from dataclasses import dataclass, fields
 
 from ..errors import ConfigurationError
 
-#: Where every field of :class:`BodyDimensions` comes from (ANSUR II measure, spec sec. 6 table).
+#: Where every field of :class:`BodyDimensions` comes from (the ANSUR II measure behind it).
 PROVENANCE: dict[str, str] = {
-    "stature": "ANSUR II stature; sec. 6 main table",
-    "acromial_height": "ANSUR II acromial height (shoulder joint z); sec. 6 main table",
-    "chest_height": "ANSUR II chest height (thesis chest point height l, eq. 3.19); sec. 6 main table",
-    "trochanterion_height": "ANSUR II trochanterion height (hip joint z, approx.); sec. 6 main table",
-    "tibial_height": "ANSUR II tibial height (knee joint z, approx.); sec. 6 main table",
-    "lateral_malleolus_height": "ANSUR II lateral malleolus height (ankle z); sec. 6 main table",
-    "biacromial_breadth": "ANSUR II biacromial breadth (shoulder-joint spacing, thesis 2 d2); sec. 6 main table",
-    "bideltoid_breadth": "ANSUR II bideltoid breadth (outer shoulder width); sec. 6 main table",
-    "acromion_radiale_length": "ANSUR II acromion-radiale length (upper arm, thesis d3); sec. 6 main table",
-    "radiale_stylion_length": "ANSUR II radiale-stylion length (forearm elbow->wrist, thesis d4); sec. 6 main table",
-    "forearm_hand_length": "ANSUR II forearm-hand length (elbow->fingertip); sec. 6 main table",
-    "chest_breadth": "ANSUR II chest breadth; sec. 6 main table",
-    "chest_depth": "ANSUR II chest depth; sec. 6 main table",
-    "hip_breadth": "ANSUR II hip breadth; sec. 6 main table",
-    "span": "ANSUR II span (reach check); sec. 6 main table",
-    "upper_arm_radius": "biceps circumference (flexed) / 2 pi; sec. 6 derived radii",
-    "forearm_radius": "forearm circumference (flexed) / 2 pi; sec. 6 derived radii",
-    "head_radius": "head circumference / 2 pi; sec. 6 derived radii",
-    "torso_radius": "half chest breadth; sec. 6 derived radii",
-    "thigh_radius": "thigh circumference / 2 pi; sec. 6 derived radii",
-    "calf_radius": "calf circumference (max) / 2 pi; sec. 6 derived radii",
-    "ankle_radius": "ankle circumference / 2 pi; sec. 6 derived radii",
+    "stature": "ANSUR II stature",
+    "acromial_height": "ANSUR II acromial height (shoulder joint z)",
+    "chest_height": "ANSUR II chest height (thesis chest point height l, eq. 3.19)",
+    "trochanterion_height": "ANSUR II trochanterion height (hip joint z, approx.)",
+    "tibial_height": "ANSUR II tibial height (knee joint z, approx.)",
+    "lateral_malleolus_height": "ANSUR II lateral malleolus height (ankle z)",
+    "biacromial_breadth": "ANSUR II biacromial breadth (shoulder-joint spacing, thesis 2 d2)",
+    "bideltoid_breadth": "ANSUR II bideltoid breadth (outer shoulder width)",
+    "acromion_radiale_length": "ANSUR II acromion-radiale length (upper arm, thesis d3)",
+    "radiale_stylion_length": "ANSUR II radiale-stylion length (forearm elbow->wrist, thesis d4)",
+    "forearm_hand_length": "ANSUR II forearm-hand length (elbow->fingertip)",
+    "chest_breadth": "ANSUR II chest breadth",
+    "chest_depth": "ANSUR II chest depth",
+    "hip_breadth": "ANSUR II hip breadth",
+    "span": "ANSUR II span (reach check)",
+    "upper_arm_radius": "biceps circumference (flexed) / 2 pi; from the ANSUR II percentile",
+    "forearm_radius": "forearm circumference (flexed) / 2 pi; from the ANSUR II percentile",
+    "head_radius": "head circumference / 2 pi; from the ANSUR II percentile",
+    "torso_radius": "half chest breadth; from the ANSUR II percentile",
+    "thigh_radius": "thigh circumference / 2 pi; from the ANSUR II percentile",
+    "calf_radius": "calf circumference (max) / 2 pi; from the ANSUR II percentile",
+    "ankle_radius": "ankle circumference / 2 pi; from the ANSUR II percentile",
 }
 
 SEXES = ("male", "female")
 PERCENTILES = (5, 50, 95)
 
-# Spec sec. 6, in mm, (P5, P50, P95) per sex; order of the fields of BodyDimensions after `percentile`.
+# ANSUR II percentiles in mm, (P5, P50, P95) per sex; order of the fields of BodyDimensions after `percentile`.
 _TABLE_MM: dict[str, dict[str, tuple[float, float, float]]] = {
     "male": {
         "stature": (1648, 1755, 1870),
@@ -223,7 +222,7 @@ class BodyDimensions:
 
 
 def body_dimensions(percentile: int = 50, sex: str = "male") -> BodyDimensions:
-    """Tabulated ANSUR II body (spec sec. 6) of a percentile and sex.
+    """Tabulated ANSUR II body of a percentile and sex.
 
     Parameters
     ----------
@@ -240,7 +239,7 @@ def body_dimensions(percentile: int = 50, sex: str = "male") -> BodyDimensions:
     Raises
     ------
     ConfigurationError
-        For a percentile or sex that section 6 does not tabulate.
+        For a percentile or sex that the table does not hold.
     """
     if sex not in SEXES:
         raise ConfigurationError(f"sex must be one of {SEXES}, got {sex!r}")
@@ -248,9 +247,7 @@ def body_dimensions(percentile: int = 50, sex: str = "male") -> BodyDimensions:
         raise ConfigurationError(f"percentile must be one of {PERCENTILES}, got {percentile!r}")
     col = PERCENTILES.index(percentile)
     values = {name: row[col] / 1000.0 for name, row in _TABLE_MM[sex].items()}
-    return BodyDimensions(
-        sex=sex, percentile=percentile, source="ANSUR II (Gordon et al. 2014) via spec sec. 6", **values
-    )
+    return BodyDimensions(sex=sex, percentile=percentile, source="ANSUR II (Gordon et al. 2014)", **values)
 
 
 __all__ = ["BodyDimensions", "body_dimensions", "PROVENANCE", "SEXES", "PERCENTILES"]

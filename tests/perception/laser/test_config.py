@@ -1,4 +1,4 @@
-"""LaserConfig: defaults, sizes derived from the mounting height (spec §6), validation, packing."""
+"""LaserConfig: defaults, sizes derived from the mounting height (ANSUR II radii), validation, packing."""
 
 import dataclasses
 
@@ -32,7 +32,7 @@ def test_leg_sizes_follow_the_mounting_height(h, part):
     assert large == getattr(body_dimensions(95, "male"), f"{part}_radius")
     c = LaserConfig(mounting_height_m=h)
     assert c.leg_radius_m == typical
-    assert leg_radius_range(0.6) == (0.055, 0.065, 0.074)  # above the knee: spec §6 lower thigh
+    assert leg_radius_range(0.6) == (0.055, 0.065, 0.074)  # above the knee: ANSUR II lower thigh
     assert LaserConfig(mounting_height_m=0.1).leg_width_max_m < LaserConfig().leg_width_min_m * 3
 
 

@@ -1,4 +1,4 @@
-"""Static background of the cell, per beam, learned from scans of the empty cell (spec §2.2 item 5).
+"""Static background of the cell, per beam, learned from scans of the empty cell.
 
 Furniture with leg-like sections (table and chair legs, pipes, the robot pedestal) is the classic
 false positive of a leg detector. Like leg_detector's ``ScanMask``, the model keeps one range per
@@ -10,7 +10,7 @@ foreground). The pipeline compares with the nearest background of a beam and its
 beam is foreground only when it lies a noise-sized margin (5 sigma of the 20 mm TiM noise by
 default) in front of that.
 
-The model is learned once and never adapted (spec §2.2 item 6: a person who stands still would
+The model is learned once and never adapted (a person who stands still would
 otherwise be absorbed into the background). Learn it again after the cell changes.
 """
 

@@ -1,8 +1,9 @@
 """Parameters of the laser people detector (:class:`LaserConfig`) and the leg sizes behind them.
 
 Every parameter carries its unit and where it comes from: a thesis equation (sec. 3.2.1,
-eqs. 3.11-3.14, 3.20), a fact of the sensors-and-safety spec (§1.1 TiM5xx, §2 leg detection,
-§6 anthropometry) or a tuning on the twin (``tests/perception/laser``). The defaults are for a
+eqs. 3.11-3.14, 3.20), a fact of the sensor (the TiM5xx data sheet), of leg detection (the ROS
+``leg_detector`` and ``leg_tracker`` packages), of anthropometry (ANSUR II,
+:mod:`safecobot.perception.anthropometry`) or a tuning on the twin (``tests/perception/laser``). The defaults are for a
 TiM561/571 (811 beams, 0.333 deg, 20 mm noise) at calf height, 0.30 m above the floor, as in the
 twin's default :class:`~safecobot.sim.ScannerConfig`.
 """
@@ -30,11 +31,11 @@ _LOWER_THIGH_RADII = (0.055, 0.065, 0.074)
 def leg_radius_range(mounting_height_m: float) -> tuple[float, float, float]:
     """Leg cross-section radii at a scan-plane height: (smallest, typical, largest) [m].
 
-    From the spec's ANSUR II radii (§6, "derived capsule radii", via
+    From the ANSUR II capsule radii (via
     :func:`~safecobot.perception.body_dimensions`): women P5 (smallest), men P50 (typical, the
     thesis' rho_l of eq. 3.13) and men P95 (largest) of the ankle below 0.15 m, of the calf from
     0.15 m to 0.50 m (the ANSUR tibial height, i.e. the knee, is 0.40-0.51 m), and of the lower
-    thigh above it (spec §6 table).
+    thigh above it (ANSUR II lower-thigh circumference / 2 pi).
 
     Raises
     ------
@@ -68,8 +69,8 @@ class LaserConfig:
     lpf_reset_m : float
         [m] A reading that differs from the beam's filtered value by more restarts the filter at
         the reading instead of averaging (a leg entering or leaving the beam, or moving along it,
-        is a new surface, not noise). Default 0.06 m = 3 sigma of the TiM noise (spec §1.1:
-        20 mm).
+        is a new surface, not noise). Default 0.06 m = 3 sigma of the TiM noise (TiM5xx data
+        sheet: 20 mm).
     lpf_hold_scans : int
         After this many consecutive no-echo scans a beam forgets its filtered value. Default 3.
     lpf_reset_gap_s : float
@@ -79,12 +80,12 @@ class LaserConfig:
         centred and shrinks at range jumps and no-echo gaps (see :func:`.filters.moving_average`).
     clip_m : float
         [m] Ranges beyond are clipped to it and never foreground (the thesis clips at 1.4 m, its
-        cell). Default 5.0 m: about 4 returns on a calf at 0.333 deg (spec §1.1).
+        cell). Default 5.0 m: about 4 returns on a calf at 0.333 deg (TiM5xx data sheet).
 
-    Background (spec §2.2 items 5-6)
-    --------------------------------
+    Background
+    ----------
     range_noise_m : float
-        [m] 1-sigma range noise of the scanner (spec §1.1: 20 mm). Sets the margins below.
+        [m] 1-sigma range noise of the scanner (TiM5xx data sheet: 20 mm). Sets the margins below.
     background_margin_sigmas : float
         A beam is foreground when it lies more than ``background_margin_sigmas * range_noise_m``
         in front of its background range. Default 5 (0.10 m).
@@ -95,19 +96,19 @@ class LaserConfig:
         A beam needs an echo in at least this fraction of the learning scans to have a static
         surface; otherwise every echo there is foreground. Default 0.1.
 
-    Segmentation and legs (spec §2, §6)
-    -----------------------------------
+    Segmentation and legs
+    ---------------------
     segment_gap_m : float
         [m] Largest Euclidean distance between consecutive points of one cluster (and of one
         segment for eq. 3.12). Default 0.13 m, leg_tracker's value (leg_detector: 0.06 m); 0.10 m
         cut legs in two on the twin now and then (consecutive 20 mm-noise readings differ by
         28 mm 1-sigma).
     max_hole_beams : int
-        No-echo beams bridged inside a cluster (dropouts on dark clothing, spec §2.2 item 7);
+        No-echo beams bridged inside a cluster (dropouts on dark clothing);
         beams with an echo behind the cluster always break it. Default 2.
     mounting_height_m : float
         [m] Height of the scan plane above the floor: chooses the leg radii of
-        :func:`leg_radius_range` (spec §2.2 item 8). Default 0.30 m (calf).
+        :func:`leg_radius_range`. Default 0.30 m (calf).
     leg_radius_m : float, optional
         [m] rho_l of eq. 3.13. Default: men P50 at the mounting height (0.062 m at the calf).
     leg_width_min_m, leg_width_max_m : float, optional
@@ -115,7 +116,7 @@ class LaserConfig:
         smallest diameter: grazing edges and partly hidden legs), and 2 x the largest radius
         x 1.15 (a leg swung by 30 deg cuts the plane in an ellipse) + 0.04 m of clothing.
     merged_width_max_m : float, optional
-        [m] Widest cluster taken as two merged legs (spec §2.2 item 2: ~0.3-0.4 m). Default
+        [m] Widest cluster taken as two merged legs (feet together, skirts, coats: ~0.3-0.4 m). Default
         2 x ``leg_width_max_m``.
     min_points : int
         Fewest points of a leg cluster (leg_tracker: 3). Default 3.
@@ -130,8 +131,8 @@ class LaserConfig:
         all points (see :mod:`.legs`). Torso RMS on the twin: 0.6-0.9 cm against 1.2-1.9 cm for
         the minimum (docs/laser-perception.md).
 
-    People (spec §2.2 items 1, 4)
-    -----------------------------
+    People
+    ------
     max_pair_m : float
         [m] Largest distance between the two legs of one person (leg_tracker 0.8 m). Default 0.8.
     gate_m : float

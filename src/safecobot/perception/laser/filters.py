@@ -3,7 +3,7 @@
 These are the stand-alone forms of the pipeline's first stages (the pipeline runs the same
 kernels fused into one call, :func:`._kernels.process_scan`).
 
-*No-echo beams.* A TiM reports 0 where no echo came back (spec §1.1, §2.2 item 7). That is
+*No-echo beams.* A TiM reports 0 where no echo came back (dark clothing, out of range). That is
 "unknown", neither free space nor range 0: the low-pass never averages a 0 in (the beam reads
 0 for that scan and keeps its filter state for up to ``hold_scans`` scans), and the moving
 average skips such beams.

@@ -9,10 +9,10 @@ Steps (the kernels of :mod:`._kernels`):
    as the peaks of the mirrored curve). A cluster wider than one leg is split at the deepest
    ridge between two local minima of the smoothed range, recursively, as long as the ridge lies
    ``split_depth_m`` behind the minima: two legs side by side or one partly behind the other.
-3. **Size** (spec §6 at the mounting height, :func:`.config.leg_radius_range`). A piece with at
+3. **Size** (ANSUR II radii at the mounting height, :func:`.config.leg_radius_range`). A piece with at
    least ``min_points`` points whose chord width lies in [``leg_width_min_m``,
    ``leg_width_max_m``] is a leg; a wider one that cannot be split, up to
-   ``merged_width_max_m``, is two merged legs (spec §2.2 item 2: feet together, skirts, coats),
+   ``merged_width_max_m``, is two merged legs (feet together, skirts, coats),
    reported as its two angular halves (so two *people's* legs that touch are not taken for one
    person: the tracker decides whose each half is). A narrower piece (down to half the
    minimum) is a leg when exactly one side is hidden behind something nearer (the other leg).

@@ -4,7 +4,7 @@ The thesis mounts the scanner parallel to the robot base, so eq. 3.20 is a trans
 ``x_b = x_s + (c1, c2)``. Here the scanner may also be turned by ``yaw`` about the vertical:
 ``x_b = R(yaw) x_s + (x, y)``. Both frames are right-handed with z up; the scanner frame has x
 along the middle beam and angles counter-clockwise seen from above (the ROS convention of the
-TiM drivers, spec §1.4; the twin's :class:`~safecobot.sim.ScannerConfig`).
+TiM drivers; the twin's :class:`~safecobot.sim.ScannerConfig`).
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """People from legs: pairing (eq. 3.14), tracking across scans, occlusion handling.
 
 **Torso.** A person's torso on the floor is the midpoint of the two legs (eq. 3.14). Each track
-also remembers where its two legs were (slots a and b); when only one leg is seen (spec §2.2
-items 1-2) the torso comes from the track:
+also remembers where its two legs were (slots a and b); when only one leg is seen (one hidden
+behind the other, or merged with it) the torso comes from the track:
 
 - *one leg hidden behind the other* (the other slot's predicted leg lies in the seen leg c's
   shadow, as seen from the scanner): the hidden leg is on the ray from the scanner through c,

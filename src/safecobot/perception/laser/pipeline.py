@@ -15,7 +15,7 @@ Steps 1-4 are one compiled call (:func:`._kernels.process_scan`), step 5 another
 objects. Pure computation: numpy and Numba; no sockets, no MuJoCo. The same object runs on the
 twin's :class:`~safecobot.sim.LaserScan` and on a real TiM's scans. The beams are taken as
 evenly spaced (as a TiM's are): their mean spacing sets the silhouette edges.
-Not a certified safety function (the TiM5xx is not a safety-rated sensor, spec §1.1).
+Not a certified safety function (the TiM5xx is not a safety-rated sensor).
 """
 
 from __future__ import annotations
