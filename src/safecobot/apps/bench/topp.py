@@ -104,9 +104,7 @@ def _toppra_plan(ta, model, path: planning.JointPath, lim: planning.Limits, grid
     cons = [
         tc.JointVelocityConstraint(np.c_[-lim.qd_max, lim.qd_max]),
         tc.JointAccelerationConstraint(np.c_[-lim.qdd_max, lim.qdd_max], discretization_scheme=coll),
-        tc.JointTorqueConstraint(
-            inv_dyn, np.c_[-tau_max, tau_max], np.zeros(model.n), discretization_scheme=coll
-        ),
+        tc.JointTorqueConstraint(inv_dyn, np.c_[-tau_max, tau_max], np.zeros(model.n), discretization_scheme=coll),
     ]
     inst = algo.TOPPRA(cons, tpath, gridpoints=grid, solver_wrapper="seidel")
     _, sd, _, _ = inst.compute_parameterization(0.0, 0.0, return_data=True)
