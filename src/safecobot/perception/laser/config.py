@@ -1,8 +1,9 @@
 """Parameters of the laser people detector (:class:`LaserConfig`) and the leg sizes behind them.
 
 Every parameter carries its unit and where it comes from: a thesis equation (sec. 3.2.1,
-eqs. 3.11-3.14, 3.20), a fact of the sensors-and-safety spec (§1.1 TiM5xx, §2 leg detection,
-§6 anthropometry) or a tuning on the twin (``tests/perception/laser``). The defaults are for a
+eqs. 3.11-3.14, 3.20), a fact of the sensor (the TiM5xx data sheet), of leg detection (the ROS
+``leg_detector`` and ``leg_tracker`` packages), of anthropometry (ANSUR II,
+:mod:`safecobot.perception.anthropometry`) or a tuning on the twin (``tests/perception/laser``). The defaults are for a
 TiM561/571 (811 beams, 0.333 deg, 20 mm noise) at calf height, 0.30 m above the floor, as in the
 twin's default :class:`~safecobot.sim.ScannerConfig`.
 """
@@ -14,7 +15,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ...errors import InputTypeError, ModelError
+from ...errors import ConfigurationError, InputValueError
 from ..anthropometry import body_dimensions
 from . import _kernels as K
 from . import _track_kernels as T
@@ -30,22 +31,22 @@ _LOWER_THIGH_RADII = (0.055, 0.065, 0.074)
 def leg_radius_range(mounting_height_m: float) -> tuple[float, float, float]:
     """Leg cross-section radii at a scan-plane height: (smallest, typical, largest) [m].
 
-    From the spec's ANSUR II radii (§6, "derived capsule radii", via
+    From the ANSUR II capsule radii (via
     :func:`~safecobot.perception.body_dimensions`): women P5 (smallest), men P50 (typical, the
     thesis' rho_l of eq. 3.13) and men P95 (largest) of the ankle below 0.15 m, of the calf from
     0.15 m to 0.50 m (the ANSUR tibial height, i.e. the knee, is 0.40-0.51 m), and of the lower
-    thigh above it (spec §6 table).
+    thigh above it (ANSUR II lower-thigh circumference / 2 pi).
 
     Raises
     ------
-    ModelError
+    InputValueError
         For a height outside :data:`MOUNTING_RANGE` (feet and floor below; thighs, hands and the
         robot table above).
     """
     h = float(mounting_height_m)
     lo, hi = MOUNTING_RANGE
     if not (math.isfinite(h) and lo <= h <= hi):
-        raise ModelError(f"mounting_height_m must lie in [{lo}, {hi}] m (ankle to above the knee), got {h}")
+        raise InputValueError(f"mounting_height_m must lie in [{lo}, {hi}] m (ankle to above the knee), got {h}")
     small, typical, large = body_dimensions(5, "female"), body_dimensions(50, "male"), body_dimensions(95, "male")
     if h < 0.15:
         return small.ankle_radius, typical.ankle_radius, large.ankle_radius
@@ -68,8 +69,8 @@ class LaserConfig:
     lpf_reset_m : float
         [m] A reading that differs from the beam's filtered value by more restarts the filter at
         the reading instead of averaging (a leg entering or leaving the beam, or moving along it,
-        is a new surface, not noise). Default 0.06 m = 3 sigma of the TiM noise (spec §1.1:
-        20 mm).
+        is a new surface, not noise). Default 0.06 m = 3 sigma of the TiM noise (TiM5xx data
+        sheet: 20 mm).
     lpf_hold_scans : int
         After this many consecutive no-echo scans a beam forgets its filtered value. Default 3.
     lpf_reset_gap_s : float
@@ -79,12 +80,12 @@ class LaserConfig:
         centred and shrinks at range jumps and no-echo gaps (see :func:`.filters.moving_average`).
     clip_m : float
         [m] Ranges beyond are clipped to it and never foreground (the thesis clips at 1.4 m, its
-        cell). Default 5.0 m: about 4 returns on a calf at 0.333 deg (spec §1.1).
+        cell). Default 5.0 m: about 4 returns on a calf at 0.333 deg (TiM5xx data sheet).
 
-    Background (spec §2.2 items 5-6)
-    --------------------------------
+    Background
+    ----------
     range_noise_m : float
-        [m] 1-sigma range noise of the scanner (spec §1.1: 20 mm). Sets the margins below.
+        [m] 1-sigma range noise of the scanner (TiM5xx data sheet: 20 mm). Sets the margins below.
     background_margin_sigmas : float
         A beam is foreground when it lies more than ``background_margin_sigmas * range_noise_m``
         in front of its background range. Default 5 (0.10 m).
@@ -95,19 +96,19 @@ class LaserConfig:
         A beam needs an echo in at least this fraction of the learning scans to have a static
         surface; otherwise every echo there is foreground. Default 0.1.
 
-    Segmentation and legs (spec §2, §6)
-    -----------------------------------
+    Segmentation and legs
+    ---------------------
     segment_gap_m : float
         [m] Largest Euclidean distance between consecutive points of one cluster (and of one
         segment for eq. 3.12). Default 0.13 m, leg_tracker's value (leg_detector: 0.06 m); 0.10 m
         cut legs in two on the twin now and then (consecutive 20 mm-noise readings differ by
         28 mm 1-sigma).
     max_hole_beams : int
-        No-echo beams bridged inside a cluster (dropouts on dark clothing, spec §2.2 item 7);
+        No-echo beams bridged inside a cluster (dropouts on dark clothing);
         beams with an echo behind the cluster always break it. Default 2.
     mounting_height_m : float
         [m] Height of the scan plane above the floor: chooses the leg radii of
-        :func:`leg_radius_range` (spec §2.2 item 8). Default 0.30 m (calf).
+        :func:`leg_radius_range`. Default 0.30 m (calf).
     leg_radius_m : float, optional
         [m] rho_l of eq. 3.13. Default: men P50 at the mounting height (0.062 m at the calf).
     leg_width_min_m, leg_width_max_m : float, optional
@@ -115,7 +116,7 @@ class LaserConfig:
         smallest diameter: grazing edges and partly hidden legs), and 2 x the largest radius
         x 1.15 (a leg swung by 30 deg cuts the plane in an ellipse) + 0.04 m of clothing.
     merged_width_max_m : float, optional
-        [m] Widest cluster taken as two merged legs (spec §2.2 item 2: ~0.3-0.4 m). Default
+        [m] Widest cluster taken as two merged legs (feet together, skirts, coats: ~0.3-0.4 m). Default
         2 x ``leg_width_max_m``.
     min_points : int
         Fewest points of a leg cluster (leg_tracker: 3). Default 3.
@@ -130,8 +131,8 @@ class LaserConfig:
         all points (see :mod:`.legs`). Torso RMS on the twin: 0.6-0.9 cm against 1.2-1.9 cm for
         the minimum (docs/laser-perception.md).
 
-    People (spec §2.2 items 1, 4)
-    -----------------------------
+    People
+    ------
     max_pair_m : float
         [m] Largest distance between the two legs of one person (leg_tracker 0.8 m). Default 0.8.
     gate_m : float
@@ -193,6 +194,7 @@ class LaserConfig:
     report_coasting: bool = True
 
     def __post_init__(self) -> None:
+        """Check every field (ConfigurationError naming it) and fill in the leg sizes left at None."""
         ints = (
             "lpf_hold_scans",
             "n_average",
@@ -205,30 +207,30 @@ class LaserConfig:
             v = getattr(self, f.name)
             if f.name == "leg_centre":
                 if v not in LEG_CENTRE_METHODS:
-                    raise ModelError(f"leg_centre must be one of {sorted(LEG_CENTRE_METHODS)}, got {v!r}")
+                    raise ConfigurationError(f"leg_centre must be one of {sorted(LEG_CENTRE_METHODS)}, got {v!r}")
             elif f.name == "report_coasting":
                 if not isinstance(v, (bool, np.bool_)):
-                    raise InputTypeError(f"report_coasting must be a bool, got {type(v).__name__}")
+                    raise ConfigurationError(f"report_coasting must be a bool, got {type(v).__name__}")
             elif f.name in ints:
                 if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
-                    raise InputTypeError(f"LaserConfig.{f.name} must be an int, got {v!r}")
+                    raise ConfigurationError(f"LaserConfig.{f.name} must be an int, got {v!r}")
             elif v is not None:
                 if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
-                    raise InputTypeError(f"LaserConfig.{f.name} must be a number, got {type(v).__name__}")
+                    raise ConfigurationError(f"LaserConfig.{f.name} must be a number, got {type(v).__name__}")
                 if not math.isfinite(float(v)):
-                    raise ModelError(f"LaserConfig.{f.name} must be finite, got {v}")
+                    raise ConfigurationError(f"LaserConfig.{f.name} must be finite, got {v}")
         if not 0.0 < self.alpha <= 1.0:
-            raise ModelError(f"alpha (eq. 3.11) must lie in (0, 1], got {self.alpha}")
+            raise ConfigurationError(f"alpha (eq. 3.11) must lie in (0, 1], got {self.alpha}")
         if self.n_average < 1 or self.n_average % 2 == 0:
-            raise ModelError(f"n_average (eq. 3.12) must be an odd number of beams >= 1, got {self.n_average}")
+            raise ConfigurationError(f"n_average (eq. 3.12) must be an odd number of beams >= 1, got {self.n_average}")
         for name in ("lpf_hold_scans", "background_dilate_beams", "max_hole_beams"):
             if getattr(self, name) < 0:
-                raise ModelError(f"{name} must be >= 0, got {getattr(self, name)}")
+                raise ConfigurationError(f"{name} must be >= 0, got {getattr(self, name)}")
         for name in ("min_points", "confirm_scans"):
             if getattr(self, name) < 1:
-                raise ModelError(f"{name} must be >= 1, got {getattr(self, name)}")
+                raise ConfigurationError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.min_points < 2 and self.leg_centre == "circle_fit":
-            raise ModelError("the circle fit needs min_points >= 2")
+            raise ConfigurationError("the circle fit needs min_points >= 2")
         for name in (
             "lpf_reset_m",
             "lpf_reset_gap_s",
@@ -248,34 +250,39 @@ class LaserConfig:
             "walking_speed_mps",
         ):
             if not getattr(self, name) > 0.0:
-                raise ModelError(f"{name} must be > 0, got {getattr(self, name)}")
+                raise ConfigurationError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.new_track_min_dist_m < 0.0:
-            raise ModelError(f"new_track_min_dist_m must be >= 0 m, got {self.new_track_min_dist_m}")
+            raise ConfigurationError(f"new_track_min_dist_m must be >= 0 m, got {self.new_track_min_dist_m}")
         if not 0.0 <= self.background_min_echo_fraction <= 1.0:
-            raise ModelError(
+            raise ConfigurationError(
                 f"background_min_echo_fraction must lie in [0, 1], got {self.background_min_echo_fraction}"
             )
-        small, typical, large = leg_radius_range(self.mounting_height_m)
-        derived = {
-            "leg_radius_m": typical,
-            "leg_width_min_m": 1.2 * small,
-            "leg_width_max_m": 2.0 * large * 1.15 + 0.04,
-        }
-        for name, value in derived.items():
-            if getattr(self, name) is None:
-                object.__setattr__(self, name, float(value))
-        if self.merged_width_max_m is None:
-            object.__setattr__(self, "merged_width_max_m", 2.0 * float(self.leg_width_max_m))
-        if not self.leg_radius_m > 0.0:
-            raise ModelError(f"leg_radius_m must be > 0 m, got {self.leg_radius_m}")
-        if not 0.0 < self.leg_width_min_m < self.leg_width_max_m <= self.merged_width_max_m:
-            raise ModelError(
-                "need 0 < leg_width_min_m < leg_width_max_m <= merged_width_max_m, got "
-                f"{self.leg_width_min_m}, {self.leg_width_max_m}, {self.merged_width_max_m} m"
+        lo, hi = MOUNTING_RANGE
+        if not lo <= self.mounting_height_m <= hi:
+            raise ConfigurationError(
+                f"mounting_height_m must lie in [{lo}, {hi}] m (ankle to above the knee), got {self.mounting_height_m}"
             )
-        if self.max_pair_m <= 2.0 * self.leg_radius_m:
-            raise ModelError(
-                f"max_pair_m must exceed two leg radii ({2 * self.leg_radius_m:.3f} m), got {self.max_pair_m}"
+        small, typical, large = leg_radius_range(self.mounting_height_m)
+        radius = typical if self.leg_radius_m is None else float(self.leg_radius_m)
+        w_min = 1.2 * small if self.leg_width_min_m is None else float(self.leg_width_min_m)
+        w_max = 2.0 * large * 1.15 + 0.04 if self.leg_width_max_m is None else float(self.leg_width_max_m)
+        merged = 2.0 * w_max if self.merged_width_max_m is None else float(self.merged_width_max_m)
+        for name, value in (
+            ("leg_radius_m", radius),
+            ("leg_width_min_m", w_min),
+            ("leg_width_max_m", w_max),
+            ("merged_width_max_m", merged),
+        ):
+            object.__setattr__(self, name, value)
+        if not radius > 0.0:
+            raise ConfigurationError(f"leg_radius_m must be > 0 m, got {radius}")
+        if not 0.0 < w_min < w_max <= merged:
+            raise ConfigurationError(
+                f"need 0 < leg_width_min_m < leg_width_max_m <= merged_width_max_m, got {w_min}, {w_max}, {merged} m"
+            )
+        if self.max_pair_m <= 2.0 * radius:
+            raise ConfigurationError(
+                f"max_pair_m must exceed two leg radii ({2 * radius:.3f} m), got {self.max_pair_m}"
             )
 
     @property
