@@ -99,3 +99,10 @@ def test_outcomes_raise_nothing_and_cannot_be_turned_into_errors():
             error_for_status(outcome)
     with pytest.raises(ValueError):
         error_for_status(99)
+
+
+def test_a_domain_may_raise_a_subclass_of_the_status_error_but_not_another_class():
+    err = error_for_status(Status.NEGATIVE, detail="ranges_m holds a negative range", cls=errors.ScanValueError)
+    assert type(err) is errors.ScanValueError and isinstance(err, errors.InputValueError)
+    with pytest.raises(TypeError, match="ConfigurationError is not a InputValueError"):
+        error_for_status(Status.NEGATIVE, cls=errors.ConfigurationError)

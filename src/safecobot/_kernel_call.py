@@ -98,6 +98,7 @@ MAT = types.Array(types.float64, 2, "A")  #: (k, 3) point sets and other inputs:
 OUT1 = types.Array(types.float64, 1, "C")  #: outputs and work buffers
 OUT2 = types.Array(types.float64, 2, "C")
 OUT3 = types.Array(types.float64, 3, "C")
+INT_OUT1 = types.Array(types.int64, 1, "C")  #: integer outputs and work buffers (indices, labels)
 INT = types.int64
 FLOAT = types.float64
 BOOL = types.boolean
@@ -177,6 +178,7 @@ def error_for_status(
     nonnegative: tuple[str, ...] | None = None,
     coord_limit: float | None = None,
     detail: str = "",
+    cls: type[SafecobotError] | None = None,
 ) -> SafecobotError:
     """The typed error that a kernel's non-zero ``status`` stands for, with a message naming the culprit.
 
@@ -198,11 +200,18 @@ def error_for_status(
     detail : str
         Replaces the generic message when the arguments do not explain the status (e.g. "the mass
         matrix is not numerically positive definite at this configuration").
+    cls : type, optional
+        A subclass of the status' own class, for a domain's more specific error (a negative laser
+        range is a :class:`~safecobot.errors.ScanValueError`, an :class:`InputValueError`).
     """
     code = Status(status)
     if code in OUTCOMES:
         raise ValueError(f"Status.{code.name} is an outcome, not an error")
-    cls = ERROR_OF_STATUS[code]
+    mapped = ERROR_OF_STATUS[code]
+    if cls is None:
+        cls = mapped
+    elif not issubclass(cls, mapped):
+        raise TypeError(f"{cls.__name__} is not a {mapped.__name__}, the error of Status.{code.name}")
     args = {} if args is None else args
     message: str | None = None
     if code is Status.SHAPE and shapes:
@@ -246,11 +255,12 @@ def raise_for_status(
     nonnegative: tuple[str, ...] | None = None,
     coord_limit: float | None = None,
     detail: str = "",
+    cls: type[SafecobotError] | None = None,
 ) -> None:
     """Raise :func:`error_for_status` for an error ``status``; return for OK and the other :data:`OUTCOMES`."""
     if status and status not in OUTCOMES:
         raise error_for_status(
-            status, args, shapes=shapes, nonnegative=nonnegative, coord_limit=coord_limit, detail=detail
+            status, args, shapes=shapes, nonnegative=nonnegative, coord_limit=coord_limit, detail=detail, cls=cls
         )
 
 
@@ -266,6 +276,7 @@ __all__ = [
     "OUTCOMES",
     "FLOAT",
     "INT",
+    "INT_OUT1",
     "MAT",
     "OUT1",
     "OUT2",

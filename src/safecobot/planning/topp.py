@@ -22,10 +22,19 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from numba import types
 
 from .._checks import as_float_array, finite_scalar
-from .._kernel_call import EMPTY_SET, FLOAT, NONFINITE, OUT1, OUT2, START_UNREACHABLE, Kernel, error_for_status
+from .._kernel_call import (
+    EMPTY_SET,
+    FLOAT,
+    INT_OUT1,
+    NONFINITE,
+    OUT1,
+    OUT2,
+    START_UNREACHABLE,
+    Kernel,
+    error_for_status,
+)
 from ..errors import (
     ConfigurationError,
     InfeasiblePathError,
@@ -53,7 +62,7 @@ _REACHABILITY = Kernel(
     OUT2,
     OUT1,
     OUT1,
-    types.Array(types.int64, 1, "C"),
+    INT_OUT1,
 )
 
 #: Names of ``TimedPath.active_kind`` codes.

@@ -28,10 +28,9 @@ from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
-from numba import types
 
 from .._checks import check_out
-from .._kernel_call import FLOAT, OUT1, OUT2, Kernel
+from .._kernel_call import FLOAT, INT_OUT1, OUT1, OUT2, Kernel
 from ..errors import (
     ConfigurationError,
     InputError,
@@ -71,7 +70,7 @@ SIDES = ("left", "right")
 _EVALUATE = Kernel(_k.evaluate, FLOAT, OUT2, OUT1, OUT1, OUT1)  # t, table, t0s, params, work
 _CAPSULE_ROWS = Kernel(_k.capsule_rows, FLOAT, OUT2, OUT1, OUT1, OUT1, OUT1, OUT2)  # ..., radius, out
 _APPLY_MOCAP = Kernel(
-    _k.apply_mocap, FLOAT, OUT2, OUT1, OUT1, types.Array(types.int64, 1, "C"), OUT1, OUT2, OUT2
+    _k.apply_mocap, FLOAT, OUT2, OUT1, OUT1, INT_OUT1, OUT1, OUT2, OUT2
 )  # t, table, t0s, params, mocap ids, work, mocap_pos, mocap_quat
 
 

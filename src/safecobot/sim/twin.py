@@ -14,10 +14,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from numba import types
 
 from .._checks import check_out, finite_joint_vector
-from .._kernel_call import BOOL, CONST_VEC, FLOAT, INT, OUT1, OUT2, PACKED, Kernel
+from .._kernel_call import BOOL, CONST_VEC, FLOAT, INT, INT_OUT1, OUT1, OUT2, PACKED, Kernel
 from ..dynamics import inverse_dynamics
 from ..errors import ConfigurationError, InputTypeError, InputValueError, JointLimitError, ModelError
 from ..robots.model import RobotModel
@@ -26,7 +25,6 @@ from ._cycle_kernel import run_cycles
 from .coworker import Coworker
 from .mjcf import CellLayout, MjcfPart, ToolLoad, load_cell
 
-_INT_VEC = types.Array(types.int64, 1, "C")
 #: run_cycles through the entry point of its one signature: a dispatcher would resolve 45 arguments per call.
 _RUN_CYCLES = Kernel(
     run_cycles,
@@ -69,7 +67,7 @@ _RUN_CYCLES = Kernel(
     OUT2,
     OUT1,
     OUT1,
-    _INT_VEC,
+    INT_OUT1,
     OUT1,
     OUT2,
     OUT2,  # coworker

@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import types
 
 from ..._checks import as_float_array
 from ..._kernel_call import NEGATIVE, VEC, Kernel, error_for_status
@@ -20,7 +19,6 @@ from ...errors import InputShapeError, InputTypeError, NonFiniteError, ScanValue
 from . import _kernels as K
 
 #: Layout of the kernels' int64 index arrays (labels, first and last beams, partners).
-INT_OUT1 = types.Array(types.int64, 1, "C")
 _CHECK_RANGES = Kernel(K.check_ranges, VEC)  # ranges (n,) -> (status, first bad beam)
 
 _F64 = np.dtype(np.float64)
@@ -86,9 +84,8 @@ def raise_for_ranges(status: int, index: int, arr: np.ndarray, name: str = "rang
         detail = f"{name} holds a negative range ({value!r} m) at {where}; ranges are >= 0 m and 0 means no echo"
     else:
         detail = f"{name} holds a NaN or infinite value at {where}; use 0 for a beam without echo"
-    err = error_for_status(status, detail=detail)
     # a scan's impossible value is the InputValueError of scans (errors.ScanValueError)
-    raise ScanValueError(str(err)) if status == NEGATIVE else err
+    raise error_for_status(status, detail=detail, cls=ScanValueError if status == NEGATIVE else None)
 
 
 def scan_time(t, previous: float | None) -> float:

@@ -25,10 +25,10 @@ import math
 import numpy as np
 
 from ..._checks import check_out
-from ..._kernel_call import FLOAT, INT, OUT1, VEC, Kernel
+from ..._kernel_call import FLOAT, INT, INT_OUT1, OUT1, VEC, Kernel
 from ...errors import ConfigurationError, InputValueError
 from . import _kernels as K
-from ._validate import INT_OUT1, beam_angles, check_ranges, ranges_vector
+from ._validate import beam_angles, check_ranges, ranges_vector
 
 # ranges, clip, alpha, reset, hold, state, age, out (n,)
 _LOWPASS = Kernel(K.temporal_lpf, VEC, FLOAT, FLOAT, FLOAT, FLOAT, OUT1, OUT1, OUT1)

@@ -36,10 +36,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..._kernel_call import FLOAT, INT, OUT1, OUT2, VEC, Kernel
+from ..._kernel_call import FLOAT, INT, INT_OUT1, OUT1, OUT2, VEC, Kernel
 from ...errors import InputShapeError, InputTypeError
 from . import _kernels as K
-from ._validate import INT_OUT1, beam_angles, check_ranges, ranges_vector
+from ._validate import beam_angles, check_ranges, ranges_vector
 from .background import BackgroundModel
 from .config import LaserConfig
 

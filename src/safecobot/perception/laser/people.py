@@ -59,11 +59,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..._checks import as_float_array, finite_scalar
-from ..._kernel_call import FLOAT, OUT1, OUT2, Kernel
+from ..._kernel_call import FLOAT, INT_OUT1, OUT1, OUT2, Kernel
 from ...errors import InputShapeError, InputTypeError, InputValueError, NonFiniteError
 from . import _kernels as K
 from . import _track_kernels as T
-from ._validate import INT_OUT1
 from .config import LaserConfig
 
 _PAIR_LEGS = Kernel(K.pair_legs, OUT2, FLOAT, INT_OUT1)  # legs (m, 2), max_pair_m, partner (m,)

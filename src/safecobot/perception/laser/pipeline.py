@@ -25,11 +25,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..._kernel_call import BOOL, INT, OUT1, OUT2, VEC, Kernel
+from ..._kernel_call import BOOL, INT, INT_OUT1, OUT1, OUT2, VEC, Kernel
 from ...errors import InputShapeError, InputTypeError
 from . import _kernels as K
 from . import _track_kernels as T
-from ._validate import INT_OUT1, beam_angles, raise_for_ranges, ranges_vector, scan_time
+from ._validate import beam_angles, raise_for_ranges, ranges_vector, scan_time
 from .background import BackgroundModel
 from .config import LaserConfig
 from .legs import LegCandidates
