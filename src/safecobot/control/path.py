@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigurationError, InputTypeError
-from . import _settings
+from .. import _settings
 
 #: Largest gap allowed between one segment's end and the next one's start [m].
 CONNECT_TOLERANCE = 1e-6

@@ -33,7 +33,7 @@ import numpy as np
 
 from .._checks import finite_array, finite_scalar
 from ..errors import InputTypeError, InputValueError
-from . import _settings
+from .. import _settings
 from .path import TaskPath
 
 MOVING, PAUSED, REACHING, COMPLETED = "moving", "paused", "reaching", "completed"

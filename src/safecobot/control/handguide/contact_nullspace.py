@@ -37,7 +37,7 @@ from ..._kernel_call import FLOAT, OUT1, OUT2, PACKED, VEC, Kernel
 from ...errors import ConfigurationError, InputShapeError, InputTypeError, NonFiniteError
 from ...kinematics import jacobian, link_frames, null_space_projector
 from ...robots.model import RobotModel
-from .. import _settings
+from ... import _settings
 from . import _kernels as KER
 from .precise import HandGuidingInfo, PreciseHandGuiding
 from .wrench import GRAVITY, sensor_reading_from_flange_wrench

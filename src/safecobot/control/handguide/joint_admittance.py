@@ -20,7 +20,7 @@ import numpy as np
 from ..._checks import finite_joint_vector
 from ...errors import ConfigurationError, InputShapeError, InputTypeError, NonFiniteError
 from ...robots.model import RobotModel
-from .. import _settings
+from ... import _settings
 from ..limits import joint_velocity_bounds
 
 

@@ -58,7 +58,7 @@ from ...errors import (
     NonFiniteError,
 )
 from ...kinematics import tcp_pose
-from .. import _settings
+from ... import _settings
 from . import _kernels as K
 from .motion_groups import LINEAR, REST, ROLL, TILT, MotionGroupSelector, force_command, force_command_eef
 from .wrench import HandGuidingTool

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from safecobot.control import _settings as S
+from safecobot import _settings as S
 from safecobot.errors import ConfigurationError
 
 

@@ -1,4 +1,4 @@
-"""Checks of the settings of the controllers (config dataclasses, constructor options).
+"""Checks of settings (config dataclasses, constructor options) for every layer.
 
 A setting is given once, when a controller is built, so every way it can be wrong -- not a number,
 NaN, out of range -- is a :class:`~safecobot.errors.ConfigurationError` naming the setting and what
@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ..errors import ConfigurationError
+from .errors import ConfigurationError
 
 
 def number(
@@ -90,3 +90,6 @@ def _range(low: float | None, high: float | None, low_open: bool, high_open: boo
     if low is None:
         return f"{'<' if high_open else '<='} {high:g}"
     return f"in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+
+
+__all__ = ["array", "choice", "integer", "number"]
