@@ -1,8 +1,11 @@
 """Input validation shared by every public function.
 
-The hot-path helpers (:func:`joint_vector`) cost a few hundred nanoseconds when the input is
-already a contiguous float64 array of the right shape; the finiteness test of hot paths is done
-inside the Numba kernels, which report it back with a status code.
+The hot-path helpers (:func:`joint_vector`, :func:`vec`) cost about 0.1 µs when the input is
+already a float64 array of the right kind; lengths and finiteness of hot-path inputs are checked
+inside the Numba kernels, which report them with a status code (:mod:`safecobot._kernel_call`).
+The fastest wrappers inline the type test themselves,
+``type(x) is np.ndarray and x.dtype is F64 and x.ndim == k``, and call these helpers only for
+inputs that fail it.
 """
 
 from __future__ import annotations
@@ -11,9 +14,11 @@ import math
 
 import numpy as np
 
-from .errors import InputShapeError, InputTypeError, NonFiniteError
+from .errors import InputShapeError, InputTypeError, InputValueError, NonFiniteError
 
-_F64 = np.dtype(np.float64)
+#: The float64 dtype object: ``x.dtype is F64`` is the cheapest dtype test.
+F64 = np.dtype(np.float64)
+_F64 = F64
 _STRIDE1 = (8,)
 
 
@@ -115,24 +120,24 @@ def raise_nonfinite(names: tuple[str, ...], arrays: tuple[np.ndarray, ...]) -> N
     raise NonFiniteError("the computation produced non-finite values from finite input (overflow)")
 
 
-def _writeable_c(flags) -> bool:
-    return flags.c_contiguous and flags.writeable
-
-
 def check_out(out, shape: tuple[int, ...], name: str = "out") -> np.ndarray:
-    """Validate a caller-supplied output buffer: float64, C-contiguous, writeable, of ``shape``."""
-    if not (type(out) is np.ndarray and out.dtype is _F64 and out.shape == shape) or not _writeable_c(out.flags):
+    """Validate a caller-supplied output buffer: float64, C-contiguous, aligned, writeable, of ``shape``."""
+    if not (type(out) is np.ndarray and out.dtype is _F64 and out.shape == shape) or not out.flags.carray:
         got = f"{getattr(out, 'shape', None)} {getattr(out, 'dtype', type(out).__name__)}"
         raise InputShapeError(f"{name} must be a writeable C-contiguous float64 array of shape {shape}, got {got}")
     return out
 
 
 def pose_matrix(T, name: str = "pose") -> np.ndarray:
-    """Validate a 4x4 homogeneous transform (finite, orthonormal rotation, last row 0 0 0 1)."""
+    """Validate a 4x4 homogeneous transform (finite, orthonormal rotation, last row 0 0 0 1).
+
+    Raises InputShapeError (not 4x4), NonFiniteError, or InputValueError (a rotation block that is
+    not orthonormal with det +1, or another last row).
+    """
     T = finite_array(T, (4, 4), name)
     R = T[:3, :3]
     if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0.0:
-        raise InputShapeError(f"{name} rotation block must be orthonormal with det +1")
+        raise InputValueError(f"{name} rotation block must be orthonormal with det +1")
     if not np.allclose(T[3], [0.0, 0.0, 0.0, 1.0], atol=1e-12):
-        raise InputShapeError(f"{name} last row must be [0, 0, 0, 1], got {T[3].tolist()}")
+        raise InputValueError(f"{name} last row must be [0, 0, 0, 1], got {T[3].tolist()}")
     return T

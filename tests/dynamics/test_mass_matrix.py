@@ -1,5 +1,7 @@
 """Mass matrix: GDAHJ and CRBA against Pinocchio, the Lagrangian definition and a numpy GDAHJ."""
 
+from typing import ClassVar
+
 import numpy as np
 import pytest
 
@@ -7,7 +9,7 @@ import safecobot as sc
 from models import random_state
 from oracles import pin_mass_matrix, pinocchio_model, rel_err
 from oracles_numpy import mass_matrix_gdahj, mass_matrix_lagrangian
-from safecobot.errors import InputShapeError, NonFiniteError
+from safecobot.errors import InputShapeError, InputValueError, NonFiniteError
 
 
 @pytest.mark.parametrize("method", ["gdahj", "crba"])
@@ -58,7 +60,7 @@ def test_bad_input():
         sc.dynamics.mass_matrix(m, np.zeros(5))
     with pytest.raises(NonFiniteError):
         sc.dynamics.mass_matrix(m, [0, 0, np.nan, 0, 0, 0, 0], method="crba")
-    with pytest.raises(InputShapeError, match="method"):
+    with pytest.raises(InputValueError, match=r"method must be one of \['crba', 'gdahj'\], got 'aba'"):
         sc.dynamics.mass_matrix(m, np.zeros(7), method="aba")
     with pytest.raises(InputShapeError, match="out"):
         sc.dynamics.mass_matrix(m, np.zeros(7), out=np.empty((7, 6)))
@@ -67,7 +69,7 @@ def test_bad_input():
 class _Counted:
     """A number that counts the multiplications and additions done with it."""
 
-    ops = {"mul": 0, "add": 0}
+    ops: ClassVar[dict[str, int]] = {"mul": 0, "add": 0}
 
     def __init__(self, v=1.0):
         self.v = v

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import InputShapeError, JointLimitError, UnreachablePoseError
+from safecobot.errors import InputShapeError, InputValueError, JointLimitError, UnreachablePoseError
 
 
 @pytest.mark.parametrize("make", [sc.robots.iiwa14, lambda: sc.robots.iiwa7("media_flange_electric")])
@@ -69,7 +69,9 @@ def test_bad_input():
         sc.kinematics.inverse(m, np.eye(4), np.full(7, 3.0))
     bad = np.eye(4)
     bad[0, 0] = 2
-    with pytest.raises(InputShapeError, match="orthonormal"):
+    with pytest.raises(InputValueError, match="orthonormal"):
         sc.kinematics.inverse(m, bad, np.zeros(7))
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputShapeError, match=r"target_pose must have shape \(4, 4\)"):
         sc.kinematics.inverse(m, np.eye(3), np.zeros(7))
+    with pytest.raises(InputValueError, match="max_step > 0"):
+        sc.kinematics.inverse(m, np.eye(4), np.zeros(7), max_step=0.0)

@@ -8,7 +8,7 @@ import safecobot as sc
 from models import random_state
 from oracles import pinocchio_model
 from oracles_numpy import point_jacobian
-from safecobot.errors import InputShapeError, ModelError, NonFiniteError
+from safecobot.errors import InputShapeError, InputTypeError, InputValueError, NonFiniteError
 
 
 def test_tcp_jacobian_matches_pinocchio(model, rng):
@@ -47,8 +47,11 @@ def test_tcp_pose_and_jacobian_agree_with_separate_calls(rng):
 
 def test_bad_link_and_point():
     m = sc.robots.iiwa14()
-    for bad in (0, 8, 2.0, True, "3"):
-        with pytest.raises(ModelError, match="link"):
+    for bad in (0, 8, -1):
+        with pytest.raises(InputValueError, match=r"link must be an integer in 1\.\.7, got"):
+            sc.kinematics.jacobian(m, np.zeros(7), link=bad)
+    for bad in (2.0, True, "3"):
+        with pytest.raises(InputTypeError, match="link must be an integer"):
             sc.kinematics.jacobian(m, np.zeros(7), link=bad)
     with pytest.raises(InputShapeError, match="point"):
         sc.kinematics.jacobian(m, np.zeros(7), link=2, point=[1.0, 2.0])

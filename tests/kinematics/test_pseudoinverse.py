@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from safecobot.errors import InputShapeError, NonFiniteError
+from safecobot.errors import InputShapeError, InputValueError, NonFiniteError
 from safecobot.kinematics import dls, manipulability, pinv, singular_values
 
 # Entries below 1e-100 are flushed to 0: pinv deliberately treats singular values under 1e-150 as
@@ -64,5 +64,7 @@ def test_bad_input():
         pinv(np.zeros(3))
     with pytest.raises(NonFiniteError):
         pinv(np.array([[np.nan, 1.0]]))
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="damping must be finite and > 0, got 0.0"):
         dls(np.eye(2), 0.0)
+    with pytest.raises(InputValueError, match="rcond must be >= 0"):
+        pinv(np.eye(2), -1.0)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import ModelError
+from safecobot.errors import InputValueError
 from safecobot.robots import iiwa as iiwa_data
 from safecobot.robots.inertia import principal_moments
 
@@ -46,7 +46,7 @@ def test_flange_options_move_the_tcp(flange, h):
 
 
 def test_unknown_flange_is_refused():
-    with pytest.raises(ModelError, match="unknown flange"):
+    with pytest.raises(InputValueError, match="unknown flange"):
         sc.robots.iiwa14("suction_cup")
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import safecobot as sc
-from safecobot.errors import InertiaError, InputShapeError, JointLimitError, ModelError, NonFiniteError
+from safecobot.errors import InertiaError, InputShapeError, InputTypeError, JointLimitError, ModelError, NonFiniteError
 from safecobot.robots import _layout as L
 
 
@@ -152,6 +152,8 @@ def test_capsule_validation():
         sc.robots.Capsule(1, np.zeros(2), np.ones(3), 0.1)
     with pytest.raises(ModelError, match="link 9"):
         sc.robots.RobotModel.from_dh(**_dh(2), capsules=[sc.robots.Capsule(9, np.zeros(3), np.ones(3), 0.1)])
+    with pytest.raises(InputTypeError, match="capsules must be Capsule instances, got tuple"):
+        sc.robots.RobotModel.from_dh(**_dh(2), capsules=[(1, np.zeros(3), np.ones(3), 0.1)])
 
 
 def test_with_tool_moves_the_tcp_and_stretches_the_wrist_capsule():

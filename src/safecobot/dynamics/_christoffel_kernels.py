@@ -1,7 +1,8 @@
 """Numba kernels for Christoffel symbols of the first kind and the Christoffel-consistent Coriolis matrix.
 
-Index convention (DESIGN.md): ``G[k, i, j] = c_ij^k``, torque_k = sum_ij G[k, i, j] qd_i qd_j.
-Kernels return 0 (ok) or 1 (non-finite input).
+Index convention (docs/dynamics.md): ``G[k, i, j] = c_ij^k``, torque_k = sum_ij G[k, i, j] qd_i qd_j.
+Kernels return a :class:`safecobot._kernel_call.Status`: OK, NONFINITE (non-finite q or qd) or SHAPE
+(an input or output of the wrong size).
 """
 
 from __future__ import annotations
@@ -9,9 +10,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..kinematics._kernels import OK, check_vec, frames_into
+from .._kernel_call import OK, SHAPE
+from ..kinematics._kernels import check_vec, frames_into, frames_scratch
 from ..robots._layout import MASS
 from ._mass_kernels import com_offset, rotate_inertia_lowrank
+
+# internal API for other packages' kernels (planning) and for the benchmark loop (apps.bench)
+__all__ = ["christoffel_from_frames", "christoffel_loop"]
 
 
 @njit(cache=True)
@@ -58,84 +63,125 @@ def sym_mul(X, l, vx, vy, vz):
 
 @njit(cache=True)
 def christoffel_from_frames(P, R, p, G):
-    """G (n, n, n) by the backward recursion on half-inertial forces and moments (thesis sec. 5.2).
+    """G (n, n, n) from the base-frame frames R (n, 3, 3), p (n, 3) (thesis sec. 5.2, eqs. 5.44-5.48).
 
-    For each joint pair j <= m and each link l >= m (eqs. 5.44-5.45):
-        f_l = m_l k_j x (k_m x (p_cl - p_m)),   h_l = 1/2 (L_l k_j) x k_m.
-    Accumulating from l = n down, F = sum f_l and H_O = sum (h_l + p_cl x f_l) (moments about the
-    base origin) give, for the torque index i with threshold max(i, m) (eqs. 5.46-5.48),
-        c_jm^i = k_i . (H_O - p_i x F) = k_i . H_O - (k_i x p_i) . F,
-    so each symbol costs 6 multiplications once the sums are formed.
+    The thesis' backward recursion, for the pair of unit joint velocities j <= m, sums over the links
+    l >= m the half inertial forces and moments (eqs. 5.44-5.45)
+        f_l = m_l k_j x (k_m x (p_cl - p_m)),   h_l = 1/2 (L_l k_j) x k_m,
+    and c_jm^i is the moment of the sums about joint i along k_i (eqs. 5.46-5.48), for every torque
+    index i with threshold max(i, m). With d_l = p_cl - p_m the sums at threshold m have a closed form:
+        F = sum f_l = k_j x (k_m x D_m),   H = sum (h_l + d_l x f_l) = (Psi_m k_j) x k_m
+    (moments about p_m; d . (k_m x d) = 0 removes the rest), where D_m = sum m_l d_l and
+    Psi_m = sum (L_l / 2 + m_l d_l d_l^T) are the first and second moments of the links l >= m about
+    p_m, carried down the chain by the parallel-axis shift (O(n) in all). Then, for i < m,
+        c_jm^i = k_i . (H + (p_m - p_i) x F) = k_i . H + (k_i x (p_m - p_i)) . F.
+    The symbols with i >= m follow from the serial-chain identities instead of further sums:
+    dM_ab/dq_c = 0 for c <= min(a, b) gives c_jm^m = 0 and c_ij^m = -c_mj^i for j <= i < m
+    (from c_bc^a + c_ac^b = dM_ab/dq_c). So each of the n^2 (n + 1) / 2 distinct symbols costs at most
+    one 6-term dot product, and only relative vectors enter (no cancellation of base-frame moments).
     """
+    christoffel_into(P, R, p, G, np.empty((R.shape[0], 12)))
+
+
+@njit(cache=True)
+def christoffel_into(P, R, p, G, W):
+    """:func:`christoffel_from_frames` with the work array W (n, 12) given: per link m, Psi_m (0:6,
+    xx xy xz yy yz zz) and w_m = k_m x D_m (6:9), and e_i = k_i x (p_m - p_i) (9:12) for the current m."""
     n = R.shape[0]
-    X = np.empty((n, 15))
-    link_geometry(P, R, p, X)
-    # V[l, m] = m_l k_m x (p_cl - p_m) (m <= l): the COM momentum of link l per unit qd_m
-    VL = np.empty((n, n, 6))  # [l, m, 0:3] = V, [l, j, 3:6] = Lk (one allocation)
-    for l in range(n):
-        ml = P[l, MASS]
-        for m in range(l + 1):
-            dx = X[l, 3] - p[m, 0]
-            dy = X[l, 4] - p[m, 1]
-            dz = X[l, 5] - p[m, 2]
-            VL[l, m, 0] = ml * (X[m, 1] * dz - X[m, 2] * dy)
-            VL[l, m, 1] = ml * (X[m, 2] * dx - X[m, 0] * dz)
-            VL[l, m, 2] = ml * (X[m, 0] * dy - X[m, 1] * dx)
-            # Lk[l, j] = (L_l / 2) k_j (j <= l)
-            a0, a1, a2 = sym_mul(X, l, X[m, 0], X[m, 1], X[m, 2])
-            VL[l, m, 3] = a0
-            VL[l, m, 4] = a1
-            VL[l, m, 5] = a2
+    M = 0.0  # mass of the links beyond the current one
+    D0 = D1 = D2 = 0.0  # their first moment about the current origin
+    t00 = t01 = t02 = t11 = t12 = t22 = 0.0  # their Psi about the current origin
+    for m in range(n - 1, -1, -1):
+        if m < n - 1:  # carry the moments of links > m from p_{m+1} to p_m (parallel-axis shift)
+            dx = p[m + 1, 0] - p[m, 0]
+            dy = p[m + 1, 1] - p[m, 1]
+            dz = p[m + 1, 2] - p[m, 2]
+            t00 += 2.0 * dx * D0 + M * dx * dx
+            t01 += dx * D1 + D0 * dy + M * dx * dy
+            t02 += dx * D2 + D0 * dz + M * dx * dz
+            t11 += 2.0 * dy * D1 + M * dy * dy
+            t12 += dy * D2 + D1 * dz + M * dy * dz
+            t22 += 2.0 * dz * D2 + M * dz * dz
+            D0 += M * dx
+            D1 += M * dy
+            D2 += M * dz
+        ml = P[m, MASS]
+        r0, r1, r2 = com_offset(R, m, P)  # d_m = p_cm - p_m
+        # L_m / 2 = tr(I)/2 E - R I R^T (eq. 5.14; the trace is rotation invariant)
+        xx, xy, xz, yy, yz, zz = rotate_inertia_lowrank(R, m, P, m)
+        ht = 0.5 * (xx + yy + zz)
+        t00 += ht - xx + ml * r0 * r0
+        t01 += ml * r0 * r1 - xy
+        t02 += ml * r0 * r2 - xz
+        t11 += ht - yy + ml * r1 * r1
+        t12 += ml * r1 * r2 - yz
+        t22 += ht - zz + ml * r2 * r2
+        D0 += ml * r0
+        D1 += ml * r1
+        D2 += ml * r2
+        M += ml
+        kx = R[m, 0, 2]
+        ky = R[m, 1, 2]
+        kz = R[m, 2, 2]
+        W[m, 0] = t00
+        W[m, 1] = t01
+        W[m, 2] = t02
+        W[m, 3] = t11
+        W[m, 4] = t12
+        W[m, 5] = t22
+        W[m, 6] = ky * D2 - kz * D1
+        W[m, 7] = kz * D0 - kx * D2
+        W[m, 8] = kx * D1 - ky * D0
     for m in range(n):
-        kmx = X[m, 0]
-        kmy = X[m, 1]
-        kmz = X[m, 2]
+        kmx = R[m, 0, 2]
+        kmy = R[m, 1, 2]
+        kmz = R[m, 2, 2]
+        a00, a01, a02, a11, a12, a22 = W[m, 0], W[m, 1], W[m, 2], W[m, 3], W[m, 4], W[m, 5]
+        wx, wy, wz = W[m, 6], W[m, 7], W[m, 8]
+        for i in range(m):  # e_i = k_i x (p_m - p_i)
+            ux = p[m, 0] - p[i, 0]
+            uy = p[m, 1] - p[i, 1]
+            uz = p[m, 2] - p[i, 2]
+            W[i, 9] = R[i, 1, 2] * uz - R[i, 2, 2] * uy
+            W[i, 10] = R[i, 2, 2] * ux - R[i, 0, 2] * uz
+            W[i, 11] = R[i, 0, 2] * uy - R[i, 1, 2] * ux
         for j in range(m + 1):
-            kjx = X[j, 0]
-            kjy = X[j, 1]
-            kjz = X[j, 2]
-            Fx = Fy = Fz = 0.0
-            Hx = Hy = Hz = 0.0
-            for l in range(n - 1, m - 1, -1):
-                vx = VL[l, m, 0]
-                vy = VL[l, m, 1]
-                vz = VL[l, m, 2]
-                fx = kjy * vz - kjz * vy
-                fy = kjz * vx - kjx * vz
-                fz = kjx * vy - kjy * vx
-                Fx += fx
-                Fy += fy
-                Fz += fz
-                ax = VL[l, j, 3]
-                ay = VL[l, j, 4]
-                az = VL[l, j, 5]
-                cx = X[l, 3]
-                cy = X[l, 4]
-                cz = X[l, 5]
-                Hx += ay * kmz - az * kmy + cy * fz - cz * fy
-                Hy += az * kmx - ax * kmz + cz * fx - cx * fz
-                Hz += ax * kmy - ay * kmx + cx * fy - cy * fx
-                if l > m:
-                    val = X[l, 0] * Hx + X[l, 1] * Hy + X[l, 2] * Hz - X[l, 6] * Fx - X[l, 7] * Fy - X[l, 8] * Fz
-                    G[l, j, m] = val
-                    G[l, m, j] = val
-            for i in range(m + 1):
-                val = X[i, 0] * Hx + X[i, 1] * Hy + X[i, 2] * Hz - X[i, 6] * Fx - X[i, 7] * Fy - X[i, 8] * Fz
+            kjx = R[j, 0, 2]
+            kjy = R[j, 1, 2]
+            kjz = R[j, 2, 2]
+            bx = a00 * kjx + a01 * kjy + a02 * kjz  # Psi_m k_j
+            by = a01 * kjx + a11 * kjy + a12 * kjz
+            bz = a02 * kjx + a12 * kjy + a22 * kjz
+            Hx = by * kmz - bz * kmy
+            Hy = bz * kmx - bx * kmz
+            Hz = bx * kmy - by * kmx
+            Fx = kjy * wz - kjz * wy
+            Fy = kjz * wx - kjx * wz
+            Fz = kjx * wy - kjy * wx
+            for i in range(m):
+                val = R[i, 0, 2] * Hx + R[i, 1, 2] * Hy + R[i, 2, 2] * Hz + W[i, 9] * Fx + W[i, 10] * Fy + W[i, 11] * Fz
                 G[i, j, m] = val
                 G[i, m, j] = val
+            for i in range(j, m):  # c_ij^m = -c_mj^i (j <= i < m)
+                val = -G[i, j, m]
+                G[m, i, j] = val
+                G[m, j, i] = val
+            G[m, j, m] = 0.0
+            G[m, m, j] = 0.0
 
 
 @njit(cache=True)
 def christoffel_kernel(P, q, G):
     """G (n, n, n), forward kinematics included."""
-    status = check_vec(q, P.shape[0])
+    n = P.shape[0]
+    status = check_vec(q, n)
     if status:
         return status
-    n = q.shape[0]
-    R = np.empty((n, 3, 3))
-    p = np.empty((n, 3))
+    if G.shape[0] != n or G.shape[1] != n or G.shape[2] != n:
+        return SHAPE
+    R, p, w = frames_scratch(n, 12 * n)
     frames_into(P, q, R, p)
-    christoffel_from_frames(P, R, p, G)
+    christoffel_into(P, R, p, G, w.reshape((n, 12)))
     return OK
 
 
@@ -210,9 +256,9 @@ def coriolis_kernel(P, q, qd, C):
     status = check_vec(q, n) or check_vec(qd, n)
     if status:
         return status
-    n = q.shape[0]
-    R = np.empty((n, 3, 3))
-    p = np.empty((n, 3))
+    if C.shape[0] != n or C.shape[1] != n:
+        return SHAPE
+    R, p, _ = frames_scratch(n, 0)
     frames_into(P, q, R, p)
     coriolis_from_frames(P, R, p, qd, C)
     return OK

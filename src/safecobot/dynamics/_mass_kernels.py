@@ -1,7 +1,8 @@
 """Numba kernels for the joint-space inertia matrix: GDAHJ (thesis sec. 5.1) and CRBA (baseline).
 
 Scalar 3x3 arithmetic throughout: tiny temporary arrays and ``@`` on 3x3 blocks cost more than
-the arithmetic itself inside Numba. Kernels return 0 (ok) or 1 (non-finite input).
+the arithmetic itself inside Numba. Kernels return a :class:`safecobot._kernel_call.Status`: OK,
+NONFINITE (non-finite q) or SHAPE (q or M of the wrong size).
 """
 
 from __future__ import annotations
@@ -9,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..kinematics._kernels import OK, check_vec, frames_into
+from .._kernel_call import OK, SHAPE
+from ..kinematics._kernels import check_vec, frames_into, frames_scratch
 from ..robots._layout import (
     CA,
     CX,
@@ -37,6 +39,9 @@ from ..robots._layout import (
 )
 from ..robots._layout import A as DH_A
 from ..robots._layout import D as DH_D
+
+# internal API for other packages' kernels (planning) and for the benchmark loops (apps.bench)
+__all__ = ["crba_loop", "crba_trig_loop", "gdahj_frames_loop", "gdahj_from_frames", "gdahj_loop"]
 
 
 @njit(cache=True, inline="always")
@@ -172,29 +177,33 @@ def gdahj_fill(W, M):
 @njit(cache=True)
 def mass_matrix_gdahj_kernel(P, q, M):
     """M (n, n) by GDAHJ, forward kinematics included."""
-    status = check_vec(q, P.shape[0])
+    n = P.shape[0]
+    status = check_vec(q, n)
     if status:
         return status
-    n = q.shape[0]
-    R = np.empty((n, 3, 3))
-    p = np.empty((n, 3))
+    if M.shape[0] != n or M.shape[1] != n:
+        return SHAPE
+    R, p, w = frames_scratch(n, 12 * n)
     frames_into(P, q, R, p)
-    gdahj_from_frames(P, R, p, M, np.empty((12, n)))
+    gdahj_from_frames(P, R, p, M, w.reshape((12, n)))
     return OK
 
 
 @njit(cache=True)
 def mass_matrix_crba_kernel(P, q, M):
     """M (n, n) by Featherstone's composite-rigid-body algorithm in link-local frames (cos/sin included)."""
-    status = check_vec(q, P.shape[0])
+    n = P.shape[0]
+    status = check_vec(q, n)
     if status:
         return status
-    n = q.shape[0]
-    cs = np.empty((n, 2))
+    if M.shape[0] != n or M.shape[1] != n:
+        return SHAPE
+    buf = np.empty(12 * n)
+    cs = buf[: 2 * n].reshape((n, 2))
     for i in range(n):
         cs[i, 0] = np.cos(q[i])
         cs[i, 1] = np.sin(q[i])
-    crba_from_trig(P, cs, M, np.empty((n, 10)))
+    crba_from_trig(P, cs, M, buf[2 * n :].reshape((n, 10)))
     return OK
 
 
@@ -330,9 +339,8 @@ def crba_loop(P, q, M, count):
 def gdahj_frames_loop(P, q, M, count):
     """``count`` GDAHJ evaluations from precomputed frames: the thesis' set-up, kinematics excluded."""
     n = q.shape[0]
-    R = np.empty((n, 3, 3))
-    p = np.empty((n, 3))
-    W = np.empty((12, n))
+    R, p, w = frames_scratch(n, 12 * n)
+    W = w.reshape((12, n))
     frames_into(P, q, R, p)
     for _ in range(count):
         gdahj_from_frames(P, R, p, M, W)

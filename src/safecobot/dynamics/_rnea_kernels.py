@@ -1,7 +1,9 @@
 """Numba kernels for inverse dynamics (RNEA), gravity torques and forward dynamics.
 
 Base-frame formulation on the frames of ``frames_into``; ``g`` is the gravity vector (3,) in
-the base frame. Kernels return 0 (ok), 1 (non-finite input) or 2 (singular mass matrix).
+the base frame. Kernels return a :class:`safecobot._kernel_call.Status`: OK, NONFINITE (a non-finite
+joint vector), SHAPE (a vector of the wrong length) or SINGULAR (a mass matrix that is not
+numerically positive definite).
 """
 
 from __future__ import annotations
@@ -9,9 +11,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..kinematics._kernels import OK, SINGULAR, check_vec, frames_into
+from .._kernel_call import OK, SHAPE, SINGULAR
+from ..kinematics._kernels import check_vec, frames_into, frames_scratch
 from ..robots._layout import MASS
 from ._mass_kernels import com_offset, gdahj_from_frames, rotate_inertia_lowrank
+
+# internal API for other packages' kernels (planning and sim compile these in)
+__all__ = ["gravity_kernel", "inverse_dynamics_kernel"]
 
 
 @njit(cache=True)
@@ -102,9 +108,9 @@ def inverse_dynamics_kernel(P, q, qd, qdd, g, tau):
     status = check_vec(q, n) or check_vec(qd, n) or check_vec(qdd, n)
     if status:
         return status
-    n = q.shape[0]
-    R = np.empty((n, 3, 3))
-    p = np.empty((n, 3))
+    if tau.shape[0] != n:
+        return SHAPE
+    R, p, _ = frames_scratch(n, 0)
     frames_into(P, q, R, p)
     rnea_from_frames(P, R, p, qd, qdd, g, tau)
     return OK
@@ -113,12 +119,13 @@ def inverse_dynamics_kernel(P, q, qd, qdd, g, tau):
 @njit(cache=True)
 def gravity_kernel(P, q, g, tau):
     """tau_j = k_j . ((S_j - m_j^tot p_j) x (-g)), S_j = sum_{i>=j} m_i p_ci (O(n), backward)."""
-    status = check_vec(q, P.shape[0])
+    n = P.shape[0]
+    status = check_vec(q, n)
     if status:
         return status
-    n = q.shape[0]
-    R = np.empty((n, 3, 3))
-    p = np.empty((n, 3))
+    if tau.shape[0] != n:
+        return SHAPE
+    R, p, _ = frames_scratch(n, 0)
     frames_into(P, q, R, p)
     sx = sy = sz = 0.0
     mt = 0.0
@@ -177,14 +184,15 @@ def forward_dynamics_kernel(P, q, qd, tau, g, qdd):
     status = check_vec(q, n) or check_vec(qd, n) or check_vec(tau, n)
     if status:
         return status
-    n = q.shape[0]
-    R = np.empty((n, 3, 3))
-    p = np.empty((n, 3))
+    if qdd.shape[0] != n:
+        return SHAPE
+    R, p, w = frames_scratch(n, n * n + 13 * n)
     frames_into(P, q, R, p)
-    zero = np.zeros(n)
+    zero = w[:n]
+    zero[:] = 0.0
     rnea_from_frames(P, R, p, qd, zero, g, qdd)  # bias torques into qdd
     for i in range(n):
         qdd[i] = tau[i] - qdd[i]
-    M = np.empty((n, n))
-    gdahj_from_frames(P, R, p, M, np.empty((12, n)))
+    M = w[n : n + n * n].reshape((n, n))
+    gdahj_from_frames(P, R, p, M, w[n + n * n :].reshape((12, n)))
     return cholesky_solve_inplace(M, qdd)

@@ -1,8 +1,9 @@
 """Numba kernels for forward kinematics and Jacobians (scalar arithmetic, no temporaries).
 
-All kernels take the model's packed per-link array ``P`` (see ``robots._layout``) and return an
-integer status: 0 = ok, 1 = non-finite input. Frames are base-frame rotations ``R[i]`` (3x3) and
-origins ``p[i]`` (3,) of frame i+1 (0-based arrays, link numbers 1..n).
+All kernels take the model's packed per-link array ``P`` (see ``robots._layout``) and return a
+status of :class:`safecobot._kernel_call.Status`: OK, NONFINITE (an input holds NaN or infinity) or
+SHAPE (an input or output length disagrees with the model). Frames are base-frame rotations
+``R[i]`` (3x3) and origins ``p[i]`` (3,) of frame i+1 (0-based arrays, link numbers 1..n).
 """
 
 from __future__ import annotations
@@ -10,18 +11,24 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .._kernel_call import NONFINITE, OK, SHAPE
 from ..robots._layout import CA, SA, A, D
 
-OK = 0
-NONFINITE = 1
-SINGULAR = 2
-SHAPE = 3
+# internal API for other packages' kernels (control, planning and sim compile these in)
+__all__ = [
+    "all_finite",
+    "capsules_from_frames",
+    "check_vec",
+    "frames_into",
+    "jacobian_from_frames",
+    "tcp_from_frames",
+]
 
 
 @njit(cache=True, inline="always")
 def all_finite(x) -> bool:
     """True when every entry of the 1-D array x is finite (x - x is NaN for NaN and inf)."""
-    for i in range(x.shape[0]):
+    for i in range(x.shape[0]):  # noqa: SIM110 - a generator inside all() does not compile in nopython mode
         if x[i] - x[i] != 0.0:
             return False
     return True
@@ -35,6 +42,13 @@ def check_vec(x, n):
     if not all_finite(x):
         return NONFINITE
     return OK
+
+
+@njit(cache=True, inline="always")
+def frames_scratch(n, extra):
+    """Uninitialised R (n, 3, 3), p (n, 3) for :func:`frames_into` and ``extra`` more floats, one allocation."""
+    buf = np.empty(12 * n + extra)
+    return buf[: 9 * n].reshape((n, 3, 3)), buf[9 * n : 12 * n].reshape((n, 3)), buf[12 * n :]
 
 
 @njit(cache=True)
@@ -95,12 +109,13 @@ def frames_into(P, q, R, p):
 @njit(cache=True)
 def link_frames_kernel(P, q, out):
     """out (n, 4, 4): homogeneous base -> frame i transforms."""
-    status = check_vec(q, P.shape[0])
+    n = P.shape[0]
+    status = check_vec(q, n)
     if status:
         return status
-    n = q.shape[0]
-    R = np.empty((n, 3, 3))
-    p = np.empty((n, 3))
+    if out.shape[0] != n or out.shape[1] != 4 or out.shape[2] != 4:
+        return SHAPE
+    R, p, _ = frames_scratch(n, 0)
     frames_into(P, q, R, p)
     for i in range(n):
         for r in range(3):
@@ -118,12 +133,13 @@ def capsule_table_kernel(P, q, caps, out):
 
     Row layout of out: start (3), end (3), radius; link 0 is the fixed base (identity).
     """
-    status = check_vec(q, P.shape[0])
+    n = P.shape[0]
+    status = check_vec(q, n)
     if status:
         return status
-    n = q.shape[0]
-    R = np.empty((n, 3, 3))
-    p = np.empty((n, 3))
+    if out.shape[0] != caps.shape[0] or out.shape[1] != 7:
+        return SHAPE
+    R, p, _ = frames_scratch(n, 0)
     frames_into(P, q, R, p)
     capsules_from_frames(R, p, caps, out)
     return OK
@@ -165,12 +181,13 @@ def tcp_from_frames(R, p, tcp, out):
 @njit(cache=True)
 def tcp_pose_kernel(P, q, tcp, out):
     """out (4, 4): base -> TCP, i.e. T_n @ tcp (tcp = flange @ tool)."""
-    status = check_vec(q, P.shape[0])
+    n = P.shape[0]
+    status = check_vec(q, n)
     if status:
         return status
-    n = q.shape[0]
-    R = np.empty((n, 3, 3))
-    p = np.empty((n, 3))
+    if out.shape[0] != 4 or out.shape[1] != 4:
+        return SHAPE
+    R, p, _ = frames_scratch(n, 0)
     frames_into(P, q, R, p)
     tcp_from_frames(R, p, tcp, out)
     return OK
@@ -204,13 +221,17 @@ def jacobian_from_frames(R, p, k, x, y, z, out):
 
 @njit(cache=True)
 def jacobian_kernel(P, q, link, point, out):
-    """out (6, n): geometric Jacobian in the base frame of ``point`` (3,) fixed in frame ``link`` (1..n)."""
-    status = check_vec(q, P.shape[0]) or check_vec(point, 3)
+    """out (6, n): geometric Jacobian in the base frame of ``point`` (3,) fixed in frame ``link`` (1..n).
+
+    The caller guarantees 1 <= link <= n (the wrapper checks a link it is given).
+    """
+    n = P.shape[0]
+    status = check_vec(q, n) or check_vec(point, 3)
     if status:
         return status
-    n = q.shape[0]
-    R = np.empty((n, 3, 3))
-    p = np.empty((n, 3))
+    if out.shape[0] != 6 or out.shape[1] != n:
+        return SHAPE
+    R, p, _ = frames_scratch(n, 0)
     frames_into(P, q, R, p)
     k = link - 1
     x = p[k, 0] + R[k, 0, 0] * point[0] + R[k, 0, 1] * point[1] + R[k, 0, 2] * point[2]
@@ -223,12 +244,13 @@ def jacobian_kernel(P, q, link, point, out):
 @njit(cache=True)
 def tcp_pose_jacobian_kernel(P, q, tcp, T_out, J_out):
     """T_out (4, 4) base -> TCP and J_out (6, n) TCP Jacobian from one forward pass (for IK)."""
-    status = check_vec(q, P.shape[0])
+    n = P.shape[0]
+    status = check_vec(q, n)
     if status:
         return status
-    n = q.shape[0]
-    R = np.empty((n, 3, 3))
-    p = np.empty((n, 3))
+    if T_out.shape[0] != 4 or T_out.shape[1] != 4 or J_out.shape[0] != 6 or J_out.shape[1] != n:
+        return SHAPE
+    R, p, _ = frames_scratch(n, 0)
     frames_into(P, q, R, p)
     tcp_from_frames(R, p, tcp, T_out)
     k = n - 1

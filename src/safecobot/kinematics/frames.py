@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._checks import check_out, raise_for_status, vec
-from .._fastcall import OUT2, OUT3, PACKED, VEC, FastKernel
+from .._checks import F64, check_out, vec
+from .._kernel_call import OUT2, OUT3, PACKED, VEC, Kernel, joint_shapes, raise_for_status
 from ..robots.model import RobotModel
 from . import _kernels as K
 
-_FRAMES = FastKernel(K.link_frames_kernel, PACKED, VEC, OUT3, slot=(globals(), "_FRAMES"))
-_TCP = FastKernel(K.tcp_pose_kernel, PACKED, VEC, PACKED, OUT2, slot=(globals(), "_TCP"))
-_CAPSULES = FastKernel(K.capsule_table_kernel, PACKED, VEC, PACKED, OUT2, slot=(globals(), "_CAPSULES"))
+_FRAMES = Kernel(K.link_frames_kernel, PACKED, VEC, OUT3)
+_TCP = Kernel(K.tcp_pose_kernel, PACKED, VEC, PACKED, OUT2)
+_CAPSULES = Kernel(K.capsule_table_kernel, PACKED, VEC, PACKED, OUT2)
+
+_ND = np.ndarray
 
 
 def link_frames(model: RobotModel, q, out: np.ndarray | None = None) -> np.ndarray:
@@ -23,28 +25,46 @@ def link_frames(model: RobotModel, q, out: np.ndarray | None = None) -> np.ndarr
     q : array_like, shape (n,)
         Joint positions [rad]; any finite value (limits are not enforced here).
     out : ndarray, shape (n, 4, 4), optional
-        Output buffer.
+        Output buffer (writeable, C-contiguous float64).
 
     Returns
     -------
     ndarray, shape (n, 4, 4)
         ``out[i-1]`` is the pose of frame i in the base frame [m].
     """
-    q = vec(q)
-    out = np.empty((model.n, 4, 4)) if out is None else check_out(out, (model.n, 4, 4))
-    status = _FRAMES(model.packed, q, out)
+    if type(q) is not _ND or q.dtype is not F64 or q.ndim != 1:
+        q = vec(q)
+    n = model.n
+    if out is None:
+        out = np.empty((n, 4, 4))
+    elif type(out) is not _ND or out.dtype is not F64 or out.ndim != 3 or not out.flags.carray:
+        out = check_out(out, (n, 4, 4))
+    status = _FRAMES.entry(model.packed, q, out)
     if status:
-        raise_for_status(status, model.n, ("q",), (q,))
+        raise_for_status(status, {"q": q, "out": out}, shapes={**joint_shapes(n, "q"), "out": (n, 4, 4)})
     return out
 
 
 def tcp_pose(model: RobotModel, q, out: np.ndarray | None = None) -> np.ndarray:
-    """Base -> TCP transform (4, 4): ``T_n @ model.flange @ model.tool``."""
-    q = vec(q)
-    out = np.empty((4, 4)) if out is None else check_out(out, (4, 4))
-    status = _TCP(model.packed, q, model.tcp_offset, out)
+    """Base -> TCP transform (4, 4): ``T_n @ model.flange @ model.tool``.
+
+    Parameters
+    ----------
+    model : RobotModel
+    q : array_like, shape (n,)
+        Joint positions [rad].
+    out : ndarray, shape (4, 4), optional
+        Output buffer (writeable, C-contiguous float64).
+    """
+    if type(q) is not _ND or q.dtype is not F64 or q.ndim != 1:
+        q = vec(q)
+    if out is None:
+        out = np.empty((4, 4))
+    elif type(out) is not _ND or out.dtype is not F64 or out.ndim != 2 or not out.flags.carray:
+        out = check_out(out, (4, 4))
+    status = _TCP.entry(model.packed, q, model.tcp_offset, out)
     if status:
-        raise_for_status(status, model.n, ("q",), (q,))
+        raise_for_status(status, {"q": q, "out": out}, shapes={**joint_shapes(model.n, "q"), "out": (4, 4)})
     return out
 
 
@@ -68,10 +88,14 @@ def capsule_table(model: RobotModel, q, out: np.ndarray | None = None) -> np.nda
     The layout of :func:`safecobot.geometry.pairwise_packed` and ``PairwiseQuery.a``; pass
     ``out=query.a`` to fill a query in place every control cycle (about a microsecond).
     """
-    q = vec(q)
-    k = model.capsule_pack.shape[0]
-    out = np.empty((k, 7)) if out is None else check_out(out, (k, 7))
-    status = _CAPSULES(model.packed, q, model.capsule_pack, out)
+    if type(q) is not _ND or q.dtype is not F64 or q.ndim != 1:
+        q = vec(q)
+    caps = model.capsule_pack
+    if out is None:
+        out = np.empty((caps.shape[0], 7))
+    elif type(out) is not _ND or out.dtype is not F64 or out.ndim != 2 or not out.flags.carray:
+        out = check_out(out, (caps.shape[0], 7))
+    status = _CAPSULES.entry(model.packed, q, caps, out)
     if status:
-        raise_for_status(status, model.n, ("q",), (q,))
+        raise_for_status(status, {"q": q, "out": out}, shapes={**joint_shapes(model.n, "q"), "out": (caps.shape[0], 7)})
     return out

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._checks import finite_joint_vector, pose_matrix
-from ..errors import InputShapeError, JointLimitError, UnreachablePoseError
+from ..errors import InputValueError, JointLimitError, UnreachablePoseError
 from ..robots.model import RobotModel
 from .jacobian import tcp_pose_and_jacobian
 from .rotations import pose_error
@@ -87,6 +87,17 @@ def inverse(
     Returns
     -------
     IKResult
+
+    Raises
+    ------
+    InputShapeError, NonFiniteError
+        ``target_pose`` is not a finite (4, 4) array, or ``q0`` not a finite (n,) vector.
+    InputValueError
+        ``target_pose`` is not a homogeneous transform, or a solver setting is out of range.
+    JointLimitError
+        ``q0`` lies outside the joint limits.
+    UnreachablePoseError
+        No attempt converged and ``raise_on_failure`` is true.
     """
     T_target = pose_matrix(target_pose, "target_pose")
     q0 = finite_joint_vector(q0, model.n, "q0")
@@ -97,7 +108,10 @@ def inverse(
             f"q0: joint {j + 1} at {q0[j]:.6g} rad is outside [{model.q_min[j]:.6g}, {model.q_max[j]:.6g}]"
         )
     if not (max_iterations >= 1 and restarts >= 0 and damping > 0 and max_step > 0):
-        raise InputShapeError("max_iterations >= 1, restarts >= 0, damping > 0 and max_step > 0 are required")
+        raise InputValueError(
+            "max_iterations >= 1, restarts >= 0, damping > 0 and max_step > 0 are required, got "
+            f"{max_iterations}, {restarts}, {damping}, {max_step}"
+        )
     q_nom = (
         0.5 * (model.q_min + model.q_max) if q_nominal is None else finite_joint_vector(q_nominal, model.n, "q_nominal")
     )
@@ -125,6 +139,7 @@ def inverse(
         if result.success:
             return IKResult(result.q, True, total, ep, eo, attempt)
         start = rng.uniform(model.q_min, model.q_max)
+    assert best is not None  # restarts >= 0: the loop ran at least once
     best = IKResult(best.q, False, total, best.position_error, best.orientation_error, restarts)
     if raise_on_failure:
         raise UnreachablePoseError(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._checks import finite_array
-from ..errors import InputShapeError
+from ..errors import InputValueError
 
 _ABS_CUTOFF = 1e-150  # below this a singular value is zero for any physical Jacobian
 
@@ -29,7 +29,7 @@ def pinv(J, rcond: float = 1e-10) -> np.ndarray:
     """
     J = finite_array(J, (None, None), "J")
     if not rcond >= 0.0:
-        raise InputShapeError(f"rcond must be >= 0, got {rcond}")
+        raise InputValueError(f"rcond must be >= 0, got {rcond}")
     U, s, Vt = np.linalg.svd(J, full_matrices=False)
     keep = s > max(rcond * (s[0] if s.size else 0.0), _ABS_CUTOFF)
     inv = np.zeros_like(s)
@@ -52,7 +52,7 @@ def dls(J, damping: float) -> np.ndarray:
     """
     J = finite_array(J, (None, None), "J")
     if not (np.isfinite(damping) and damping > 0.0):
-        raise InputShapeError(f"damping must be finite and > 0, got {damping}")
+        raise InputValueError(f"damping must be finite and > 0, got {damping}")
     A = J @ J.T
     A[np.diag_indices_from(A)] += damping * damping
     return np.linalg.solve(A, J).T

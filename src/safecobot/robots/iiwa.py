@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ModelError
+from ..errors import InputValueError
 from .inertia import repair_triangle
 from .model import Capsule, RobotModel
 
@@ -129,7 +129,7 @@ def _flange_height(flange: str) -> float:
     key = _FLANGE_ALIASES.get(flange.lower(), flange.lower())
     if key not in FLANGE_HEIGHTS:
         allowed = ", ".join(sorted(FLANGE_HEIGHTS) + sorted(_FLANGE_ALIASES))
-        raise ModelError(f"unknown flange {flange!r}; allowed: {allowed}")
+        raise InputValueError(f"unknown flange {flange!r}; allowed: {allowed}")
     return FLANGE_HEIGHTS[key]
 
 

@@ -1,6 +1,6 @@
 """Immutable robot model: modified DH kinematics, link inertias, limits, tool and body capsules.
 
-Conventions (DESIGN.md): modified DH (Craig), ``A_i = RotX(alpha_i) TransX(a_i) RotZ(q_i) TransZ(d_i)``,
+Conventions (docs/robots.md): modified DH (Craig), ``A_i = RotX(alpha_i) TransX(a_i) RotZ(q_i) TransZ(d_i)``,
 all joints revolute, base z up, SI units. Link i's centre of mass ``com[i-1]`` and its inertia
 about the COM ``inertia[i-1]`` are expressed in frame i. Public link numbers run 1..n.
 """
@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .._checks import as_float_array
-from ..errors import InputShapeError, JointLimitError, ModelError, NonFiniteError
+from ..errors import InputShapeError, InputTypeError, JointLimitError, ModelError, NonFiniteError
 from . import _layout as L
 from .inertia import check_inertia
 
@@ -154,7 +154,7 @@ class RobotModel:
         caps = tuple(capsules)
         for c in caps:
             if not isinstance(c, Capsule):
-                raise ModelError(f"capsules must be Capsule instances, got {type(c).__name__}")
+                raise InputTypeError(f"capsules must be Capsule instances, got {type(c).__name__}")
             if c.link > self.n:
                 raise ModelError(f"capsule {c.name!r} is attached to link {c.link}, but the model has {self.n} links")
         object.__setattr__(self, "tool", _frozen(tool))

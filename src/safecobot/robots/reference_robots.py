@@ -6,8 +6,8 @@ Provenance
   ``recursiveChristoffelSymbols`` repository (thesis sec. 5.2.4, Table 5.2), made by its
   ``generateRandomRobot.m``: DH alfa, a, d and the COMs from U[0, 1], masses ``|rand|``,
   inertias ``R^T diag(|rand|) R`` with ``R = rotx*roty*rotz(rand)``. The numbers are MATLAB's
-  default-seed random stream, transcribed to 16 digits in the project notes
-  (``specs/reference-implementations.md`` §3), inertia columns in the order xx yy zz xy xz yz.
+  default-seed random stream, transcribed to 16 digits from that ``.mat`` file, inertia columns
+  in the order xx yy zz xy xz yz.
 """
 
 from __future__ import annotations
