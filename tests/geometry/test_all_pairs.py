@@ -8,7 +8,7 @@ from capsule_cases import random_segments
 from capsule_oracles import coal_capsule_distance, exact_d2
 
 import safecobot as sc
-from safecobot.errors import InputShapeError, InputTypeError, NonFiniteError
+from safecobot.errors import InputShapeError, InputTypeError, InputValueError, NonFiniteError
 
 g = sc.geometry
 
@@ -58,7 +58,7 @@ def test_signed_capsule_distances_against_coal():
 
 def test_bad_inputs():
     P, U = random_segments(np.random.default_rng(44), 5)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match=r"method must be one of \['ericson', .*got 'fastest'"):
         g.all_pairs_squared(P, U, method="fastest")
     with pytest.raises(InputShapeError):
         g.all_pairs_squared(P[:, :2], U[:, :2])
@@ -69,12 +69,29 @@ def test_bad_inputs():
     for bad in (np.nan, -np.inf, 1e51):
         Q = P.copy()
         Q[3, 2] = bad
-        with pytest.raises(NonFiniteError, match="U|P"):
+        with pytest.raises(NonFiniteError, match=r"U|P"):
             g.all_pairs_squared(P, Q)
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match=r"R must be >= 0, got \[-1.0"):
         g.all_pairs(P, U, -np.ones(5))
-    with pytest.raises(NonFiniteError):
+    with pytest.raises(NonFiniteError, match="R holds NaN"):
         g.all_pairs(P, U, np.full(5, np.nan))
-    with pytest.raises(InputShapeError):
+    with pytest.raises(NonFiniteError, match="R holds values beyond"):
+        g.all_pairs(P, U, np.full(5, 1e60))
+    with pytest.raises(InputShapeError, match=r"R must have shape \(5,\)"):
         g.all_pairs(P, U, np.ones(4))
+    with pytest.raises(InputShapeError, match=r"U must have shape \(5, 3\)"):
+        g.all_pairs_squared(P, U[:4])
     assert g.all_pairs_squared(np.empty((0, 3)), np.empty((0, 3))).shape == (0, 0)
+
+
+def test_signed_distances_equal_the_squared_ones_minus_the_radii_bitwise():
+    rng = np.random.default_rng(45)
+    P, U = random_segments(rng, 12, -1.0, 1.0)
+    R = rng.uniform(0.0, 0.2, 12)
+    for method in g.METHODS:
+        D2 = g.all_pairs_squared(P, U, method)
+        ref = np.sqrt(D2) - R[:, None] - R[None, :]
+        ref[np.tril_indices(12)] = 0.0
+        out = np.full((12, 12), np.nan)
+        assert g.all_pairs(P, U, R, method, out=out) is out
+        np.testing.assert_array_equal(out, ref)

@@ -9,7 +9,7 @@ from capsule_oracles import coal_capsule_distance, exact_d2
 from hypothesis import given
 
 import safecobot as sc
-from safecobot.errors import InputShapeError, InputTypeError, NonFiniteError
+from safecobot.errors import InputShapeError, InputTypeError, InputValueError, NonFiniteError
 
 g = sc.geometry
 
@@ -70,7 +70,7 @@ def test_bad_inputs_raise_typed_errors():
     g.capsule_distance(*ok)
     with pytest.raises(InputShapeError):
         g.capsule_distance([0, 0], *ok[1:])
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match=r"r2 must be >= 0, got \[-0.1\]"):
         g.capsule_distance(*ok[:5], -0.1)
     with pytest.raises(InputTypeError):
         g.capsule_distance(*ok[:2], "wide", *ok[3:])

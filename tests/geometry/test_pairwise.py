@@ -7,7 +7,7 @@ import pytest
 from capsule_oracles import coal_capsule_distance
 
 import safecobot as sc
-from safecobot.errors import InputShapeError, InputTypeError, NonFiniteError
+from safecobot.errors import InputShapeError, InputTypeError, InputValueError, NonFiniteError
 
 g = sc.geometry
 
@@ -115,8 +115,10 @@ def test_bad_inputs_raise_typed_errors():
         g.pairwise(PA, UA, RA, PB, UB, RB, out=g.PairwiseResult(3, 3))
     with pytest.raises(InputTypeError):
         g.pairwise(PA, UA, RA, PB, UB, RB, out=np.empty(30))
-    with pytest.raises(InputShapeError):
+    with pytest.raises(InputValueError, match="RA must be >= 0"):
         g.pairwise(PA, UA, -RA, PB, UB, RB, out=out)
+    with pytest.raises(InputValueError, match="RB must be >= 0"):
+        g.pairwise(PA, UA, RA, PB, UB, -RB)
     with pytest.raises(InputShapeError):
         g.PairwiseResult(0, 3)
     with pytest.raises(InputShapeError):
@@ -157,9 +159,6 @@ def test_packed_and_query_forms_equal_the_six_array_form():
 
 
 def test_packed_and_query_forms_reject_bad_input():
-    import safecobot as sc
-    from safecobot.errors import InputShapeError, NonFiniteError
-
     with pytest.raises(InputShapeError, match=r"\(k, 7\)"):
         sc.geometry.pairwise_packed(np.zeros((3, 6)), np.zeros((2, 7)))
     q = sc.geometry.PairwiseQuery(2, 3)
@@ -171,5 +170,37 @@ def test_packed_and_query_forms_reject_bad_input():
         q.run()
     q.a[1, 0] = 0.0
     q.b[0, 6] = -1.0
-    with pytest.raises(InputShapeError, match=">= 0"):
+    with pytest.raises(InputValueError, match=r"B\[:, 6\] must be >= 0, got \[-1.0, 0.1, 0.1\]"):
         q.run()
+
+
+def test_exact_ties_report_the_first_pair_in_row_major_order():
+    # four identical capsules of B at the same distance from both capsules of A: (0, 0) wins
+    PA = np.array([[0.0, 0, 0], [0.0, 0, 0]])
+    UA = np.array([[1.0, 0, 0], [1.0, 0, 0]])
+    PB = np.tile([[0.0, 1.0, 0.0]], (4, 1))
+    UB = np.tile([[1.0, 1.0, 0.0]], (4, 1))
+    res = g.pairwise(PA, UA, np.full(2, 0.1), PB, UB, np.full(4, 0.1))
+    assert res.index == (0, 0) and res.distance == pytest.approx(0.8)
+    assert np.all(res.distances == res.distances[0, 0])
+    # a strictly smaller one later in the matrix wins; -0.0 and 0.0 tie
+    PB[2, 1] = 0.9
+    UB[2, 1] = 0.9
+    assert g.pairwise(PA, UA, np.full(2, 0.1), PB, UB, np.full(4, 0.1)).index == (0, 2)
+    touching = g.pairwise(PA, UA, np.zeros(2), PB - [0, 1, 0], UB - [0, 1, 0], np.zeros(4))
+    assert touching.index == (0, 0) and touching.distance == 0.0
+
+
+def test_plain_and_preallocated_calls_are_bit_identical():
+    rng = np.random.default_rng(55)
+    for ka, kb in ((1, 1), (7, 10), (3, 17)):
+        args = _sets(rng, ka, kb)
+        plain = g.pairwise(*args)
+        out = g.PairwiseResult(ka, kb)
+        g.pairwise(*args, out=out)
+        np.testing.assert_array_equal(plain.distances, out.distances)
+        assert plain.index == out.index and plain.shape == out.shape == (ka, kb)
+        np.testing.assert_array_equal(plain.normal, out.normal)
+        packed = g.pairwise_packed(g.pack_capsules(*args[:3]), g.pack_capsules(*args[3:]))
+        np.testing.assert_array_equal(packed.distances, plain.distances)
+        assert "PairwiseResult(shape=" in repr(plain)

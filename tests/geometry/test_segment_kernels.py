@@ -8,6 +8,7 @@ from capsule_cases import GEOMETRY_SETTINGS, degenerate_pair, with_scale
 from capsule_oracles import brute_d2, exact_candidates, exact_d2
 from hypothesis import given
 
+from safecobot._kernel_call import Status
 from safecobot.geometry import _segment_kernels as S
 
 
@@ -78,17 +79,17 @@ def test_input_checks():
         x = good.copy()
         x[2, 1] = bad
         assert not S.coords_ok(x) and not S.vector_ok(x[2])
-    assert S.radii_status(np.array([0.0, 1.0])) == S.OK
-    assert S.radii_status(np.array([0.1, -1e-9])) == S.NEGATIVE_RADIUS
-    assert S.radii_status(np.array([np.nan, -1.0])) == S.NONFINITE
+    assert S.radii_status(np.array([0.0, 1.0])) == Status.OK
+    assert S.radii_status(np.array([0.1, -1e-9])) == Status.NEGATIVE
+    assert S.radii_status(np.array([np.nan, -1.0])) == Status.NONFINITE
 
 
 def test_pack_segments_table():
     P = np.array([[0.0, 0, 0], [1, 1, 1]])
     U = np.array([[3.0, 4, 0], [1, 1, 1]])
     T = np.empty((S.TABLE_ROWS, 2))
-    assert S.pack_segments(P, U, T) == S.OK
+    assert S.pack_segments(P, U, T) == Status.OK
     np.testing.assert_array_equal(T[:, 0], [0, 0, 0, 3, 4, 0, 25, 1 / 25])
     np.testing.assert_array_equal(T[:, 1], [1, 1, 1, 0, 0, 0, 0, 0])  # zero length: 1/|S|^2 stored as 0
-    assert S.pack_segments(P, U[:1], T) == S.SHAPE
-    assert S.pack_segments(P, np.full((2, 3), np.nan), T) == S.NONFINITE
+    assert S.pack_segments(P, U[:1], T) == Status.SHAPE
+    assert S.pack_segments(P, np.full((2, 3), np.nan), T) == Status.NONFINITE

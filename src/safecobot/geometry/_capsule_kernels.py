@@ -9,17 +9,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .._kernel_call import NEGATIVE, NONFINITE, OK, SHAPE
 from ._qr_kernels import WHERE_PARALLEL, qr_d2, qr_params
 from ._segment_kernels import (
+    COORD_LIMIT,
     ISS,
     LEN2_TINY,
-    NEGATIVE_RADIUS,
-    NONFINITE,
-    OK,
     PX,
     PY,
     PZ,
-    SHAPE,
     SS,
     SX,
     SY,
@@ -30,9 +28,11 @@ from ._segment_kernels import (
     coords_ok,
     gap2,
     point_segment_param,
-    radii_status,
     vector_ok,
 )
+
+# internal API for other packages' kernels (control compiles these in)
+__all__ = ["M_DIST", "M_I", "M_J", "M_N", "M_PA", "M_PB", "buffer_length", "pairwise_core", "table_status"]
 
 #: Layout of the flat result buffer of ``pairwise_kernel``: the (kA, kB) distance matrix first,
 #: then META_LEN numbers, then as scratch the (8, kB) segment table of set B, (ROW_ROWS, kA) of A
@@ -117,17 +117,19 @@ def pair_into(p1x, p1y, p1z, s1x, s1y, s1z, r1, p2x, p2y, p2z, s2x, s2y, s2z, r2
 
 
 @njit(cache=True, error_model="numpy")
-def capsule_pair_kernel(p1, u1, p2, u2, radii, out):
-    """One capsule pair: p1, u1, p2, u2 (3,) [m], radii (2,) [m], out (10,) as in ``pair_into``."""
-    points_of_3 = 0
-    for v in (p1, u1, p2, u2):
-        points_of_3 += v.shape[0] == 3
-    if points_of_3 != 4 or radii.shape[0] != 2 or out.shape[0] < 10:
+def capsule_pair_kernel(p1, u1, r1, p2, u2, r2, out):
+    """One capsule pair: axes p1 -> u1 and p2 -> u2 (3,) [m], radii r1, r2 [m], out (10,) as in ``pair_into``.
+
+    Returns SHAPE (a point not of length 3, out shorter than 10), NONFINITE (NaN, infinity or a
+    magnitude above COORD_LIMIT), NEGATIVE (a negative radius) or OK.
+    """
+    if p1.shape[0] != 3 or u1.shape[0] != 3 or p2.shape[0] != 3 or u2.shape[0] != 3 or out.shape[0] < 10:
         return SHAPE
-    if not (vector_ok(p1) and vector_ok(u1) and vector_ok(p2) and vector_ok(u2)):
+    radii_ok = (r1 - r1) + (r2 - r2) == 0.0 and max(abs(r1), abs(r2)) <= COORD_LIMIT
+    if not (vector_ok(p1) and vector_ok(u1) and vector_ok(p2) and vector_ok(u2) and radii_ok):
         return NONFINITE
-    if radii_status(radii) != OK:
-        return radii_status(radii)
+    if r1 < 0.0 or r2 < 0.0:
+        return NEGATIVE
     pair_into(
         p1[0],
         p1[1],
@@ -135,14 +137,14 @@ def capsule_pair_kernel(p1, u1, p2, u2, radii, out):
         u1[0] - p1[0],
         u1[1] - p1[1],
         u1[2] - p1[2],
-        radii[0],
+        r1,
         p2[0],
         p2[1],
         p2[2],
         u2[0] - p2[0],
         u2[1] - p2[1],
         u2[2] - p2[2],
-        radii[1],
+        r2,
         out,
         0,
     )
@@ -150,23 +152,102 @@ def capsule_pair_kernel(p1, u1, p2, u2, radii, out):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _pairwise_checks(PA, UA, RA, PB, UB, RB, buf):
-    kA = PA.shape[0]
-    kB = PB.shape[0]
-    if PA.shape[1] != 3 or UA.shape[0] != kA or UA.shape[1] != 3 or RA.shape[0] != kA:
-        return SHAPE
-    if PB.shape[1] != 3 or UB.shape[0] != kB or UB.shape[1] != 3 or RB.shape[0] != kB:
-        return SHAPE
-    if kA == 0 or kB == 0 or buf.shape[0] != buffer_length(kA, kB):
+def result_buffer_status(buf, kA, kB):
+    """SHAPE unless ``buf`` is a result buffer made for kA x kB capsules (kA, kB >= 1), else OK.
+
+    The meta block of a buffer names the sizes it was made for (``PairwiseResult`` writes them,
+    ``pairwise_new_kernel`` for a new buffer), so a result of another shape is never overwritten.
+    """
+    if kA <= 0 or kB <= 0 or buf.shape[0] != buffer_length(kA, kB):
         return SHAPE
     if buf[kA * kB + M_KA] != kA or buf[kA * kB + M_KB] != kB:
         return SHAPE
-    if not (coords_ok(PA) and coords_ok(UA) and coords_ok(PB) and coords_ok(UB)):
+    return OK
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def input_status(acc, big, negative):
+    """Status of the accumulated input checks: NONFINITE (NaN/inf: ``acc`` is NaN; a magnitude above
+    COORD_LIMIT: ``big``), else NEGATIVE for a negative radius, else OK."""
+    if not (acc == 0.0 and big <= COORD_LIMIT):
         return NONFINITE
-    status = radii_status(RA)
-    if status != OK:
-        return status
-    return radii_status(RB)
+    return NEGATIVE if negative else OK
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def fill_b_table(PB, UB, RB, buf, kA):
+    """Per-capsule data of set B into the scratch of ``buf``: the (8, kB) segment table and the radii.
+
+    Returns ``(acc, big, negative)`` over the inputs read: ``acc`` sums ``v - v`` (NaN exactly when
+    some v is NaN or infinite), ``big`` is the largest magnitude, ``negative`` counts radii < 0.
+    One pass does the checks and the O(kB) work; the divisions are unconditional (branch-free).
+    """
+    kB = PB.shape[0]
+    t0 = kA * kB + META_LEN
+    rb0 = t0 + TABLE_ROWS * kB + ROW_ROWS * kA
+    acc = 0.0
+    big = 0.0
+    negative = 0
+    for j in range(kB):
+        p0 = PB[j, 0]
+        p1 = PB[j, 1]
+        p2 = PB[j, 2]
+        u0 = UB[j, 0]
+        u1 = UB[j, 1]
+        u2 = UB[j, 2]
+        r = RB[j]
+        acc += (p0 - p0) + (p1 - p1) + (p2 - p2) + (u0 - u0) + (u1 - u1) + (u2 - u2) + (r - r)
+        big = max(big, max(max(abs(p0), abs(p1)), max(abs(p2), abs(r))), max(abs(u0), max(abs(u1), abs(u2))))
+        negative += r < 0.0
+        sx = u0 - p0
+        sy = u1 - p1
+        sz = u2 - p2
+        ss = sx * sx + sy * sy + sz * sz
+        inv = 1.0 / max(ss, LEN2_TINY)
+        buf[t0 + PX * kB + j] = p0
+        buf[t0 + PY * kB + j] = p1
+        buf[t0 + PZ * kB + j] = p2
+        buf[t0 + SX * kB + j] = sx
+        buf[t0 + SY * kB + j] = sy
+        buf[t0 + SZ * kB + j] = sz
+        buf[t0 + SS * kB + j] = ss
+        buf[t0 + ISS * kB + j] = inv if ss > LEN2_TINY else 0.0
+        buf[rb0 + j] = r
+    return acc, big, negative
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def fill_a_rows(PA, UA, RA, buf, kB):
+    """Per-capsule data of set A into the scratch of ``buf``: e1 = S / |S| (3), rho = |S| and 1 / rho
+    (0 for a zero-length axis); returns the checks of its inputs like :func:`fill_b_table`."""
+    kA = PA.shape[0]
+    e0 = kA * kB + META_LEN + TABLE_ROWS * kB
+    acc = 0.0
+    big = 0.0
+    negative = 0
+    for i in range(kA):
+        p0 = PA[i, 0]
+        p1 = PA[i, 1]
+        p2 = PA[i, 2]
+        u0 = UA[i, 0]
+        u1 = UA[i, 1]
+        u2 = UA[i, 2]
+        r = RA[i]
+        acc += (p0 - p0) + (p1 - p1) + (p2 - p2) + (u0 - u0) + (u1 - u1) + (u2 - u2) + (r - r)
+        big = max(big, max(max(abs(p0), abs(p1)), max(abs(p2), abs(r))), max(abs(u0), max(abs(u1), abs(u2))))
+        negative += r < 0.0
+        six = u0 - p0
+        siy = u1 - p1
+        siz = u2 - p2
+        a = six * six + siy * siy + siz * siz
+        inv = 1.0 / np.sqrt(max(a, LEN2_TINY))
+        inv = inv if a > LEN2_TINY else 0.0  # 0 makes every pair of row i "parallel"
+        buf[e0 + i] = six * inv
+        buf[e0 + kA + i] = siy * inv
+        buf[e0 + 2 * kA + i] = siz * inv
+        buf[e0 + 3 * kA + i] = a * inv
+        buf[e0 + 4 * kA + i] = inv
+    return acc, big, negative
 
 
 @njit(cache=True, error_model="numpy")
@@ -174,22 +255,74 @@ def pairwise_kernel(PA, UA, RA, PB, UB, RB, buf):
     """Every capsule of A (kA) against every capsule of B (kB); results in the flat buffer ``buf``.
 
     buf[:kA*kB] receives the signed distances row by row (A index major) [m]; the meta block
-    (offset kA*kB) must hold kA and kB on entry and receives the closest pair (i, j), its signed
-    distance, the closest points on both axes and the unit normal from A[i] towards B[j].
-    The QR method fills the matrix; the closest pair is then recomputed from its closest points
-    (``pair_into``), so the reported minimum carries no cancellation error.
+    (offset kA*kB) receives the closest pair (i, j), its signed distance, the closest points on both
+    axes and the unit normal from A[i] towards B[j] (see :func:`result_buffer_status` for the sizes
+    it holds). The QR method fills the matrix; the closest pair is then recomputed from its closest
+    points (``pair_into``), so the reported minimum carries no cancellation error.
+    Returns SHAPE, NONFINITE, NEGATIVE or OK (only then are the results written).
     """
-    status = _pairwise_checks(PA, UA, RA, PB, UB, RB, buf)
+    kA = PA.shape[0]
+    kB = PB.shape[0]
+    if PA.shape[1] != 3 or UA.shape[0] != kA or UA.shape[1] != 3 or RA.shape[0] != kA:
+        return SHAPE
+    if PB.shape[1] != 3 or UB.shape[0] != kB or UB.shape[1] != 3 or RB.shape[0] != kB:
+        return SHAPE
+    status = result_buffer_status(buf, kA, kB)
     if status != OK:
         return status
-    return pairwise_core(PA, UA, RA, PB, UB, RB, buf)
+    acc_b, big_b, neg_b = fill_b_table(PB, UB, RB, buf, kA)
+    acc_a, big_a, neg_a = fill_a_rows(PA, UA, RA, buf, kB)
+    status = input_status(acc_a + acc_b, max(big_a, big_b), neg_a + neg_b)
+    if status != OK:
+        return status
+    return pairwise_from_tables(PA, UA, RA, RB, buf)
+
+
+@njit(cache=True, error_model="numpy")
+def pairwise_new_kernel(PA, UA, RA, PB, UB, RB, buf):
+    """``pairwise_kernel`` into a new, uninitialised buffer of the right length: its sizes are written first."""
+    kA = PA.shape[0]
+    kB = PB.shape[0]
+    if kA <= 0 or kB <= 0 or buf.shape[0] != buffer_length(kA, kB):
+        return SHAPE
+    buf[kA * kB + M_KA] = kA
+    buf[kA * kB + M_KB] = kB
+    return pairwise_kernel(PA, UA, RA, PB, UB, RB, buf)
 
 
 @njit(cache=True, error_model="numpy")
 def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
-    """The body of ``pairwise_kernel`` for inputs that have passed its checks."""
+    """The body of ``pairwise_kernel`` for inputs that have passed its checks (no status, no meta sizes)."""
+    fill_b_table(PB, UB, RB, buf, PA.shape[0])
+    fill_a_rows(PA, UA, RA, buf, PB.shape[0])
+    return pairwise_from_tables(PA, UA, RA, RB, buf)
+
+
+@njit(cache=True, error_model="numpy", fastmath={"nnan", "ninf", "nsz"})
+def _finite_min(x):
+    """min(x) of a non-empty 1-D array of finite values (the flags let the reduction vectorise; a
+    minimum involves no rounding, so the result is exact)."""
+    best = x[0]
+    for k in range(1, x.shape[0]):
+        best = min(best, x[k])
+    return best
+
+
+@njit(cache=True, error_model="numpy")
+def first_minimum(x):
+    """Index of the first minimum of a non-empty 1-D array of finite values (row-major ties: first wins)."""
+    best = _finite_min(x)
+    for k in range(x.shape[0]):
+        if x[k] == best:
+            return k
+    return 0
+
+
+@njit(cache=True, error_model="numpy")
+def pairwise_from_tables(PA, UA, RA, RB, buf):
+    """Distance matrix, closest pair and its geometry from the tables of ``fill_b_table`` and ``fill_a_rows``."""
     kA = PA.shape[0]
-    kB = PB.shape[0]
+    kB = RB.shape[0]
     m0 = kA * kB
     t0 = m0 + META_LEN
     px = buf[t0 + PX * kB : t0 + (PX + 1) * kB]
@@ -200,29 +333,9 @@ def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
     sz = buf[t0 + SZ * kB : t0 + (SZ + 1) * kB]
     ss = buf[t0 + SS * kB : t0 + (SS + 1) * kB]
     iss = buf[t0 + ISS * kB : t0 + (ISS + 1) * kB]
-    for j in range(kB):  # O(kB) part, hoisted out of the pair loop
-        px[j] = PB[j, 0]
-        py[j] = PB[j, 1]
-        pz[j] = PB[j, 2]
-        sx[j] = UB[j, 0] - PB[j, 0]
-        sy[j] = UB[j, 1] - PB[j, 1]
-        sz[j] = UB[j, 2] - PB[j, 2]
-        ss[j] = sx[j] * sx[j] + sy[j] * sy[j] + sz[j] * sz[j]
-        iss[j] = 1.0 / ss[j] if ss[j] > LEN2_TINY else 0.0
-    # O(kA) part first, so the square roots of all rows pipeline instead of stalling each row
     e0 = t0 + TABLE_ROWS * kB
     E = buf[e0 : e0 + ROW_ROWS * kA].reshape((ROW_ROWS, kA))
-    for i in range(kA):
-        six = UA[i, 0] - PA[i, 0]
-        siy = UA[i, 1] - PA[i, 1]
-        siz = UA[i, 2] - PA[i, 2]
-        a = six * six + siy * siy + siz * siz
-        inv = 1.0 / np.sqrt(a) if a > LEN2_TINY else 0.0  # 0 makes every pair of row i "parallel"
-        E[0, i] = six * inv
-        E[1, i] = siy * inv
-        E[2, i] = siz * inv
-        E[3, i] = a * inv
-        E[4, i] = inv
+    rb = buf[e0 + ROW_ROWS * kA : e0 + ROW_ROWS * kA + kB]
     flagged = 0
     for i in range(kA):
         ax, ay, az = PA[i, 0], PA[i, 1], PA[i, 2]
@@ -246,21 +359,14 @@ def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
                     six, siy, siz = UA[i, 0] - ax, UA[i, 1] - ay, UA[i, 2] - az
                     s, t = closest_params(yx, yy, yz, six, siy, siz, sx[j], sy[j], sz[j])
                     buf[i * kB + j] = gap2(yx, yy, yz, six, siy, siz, sx[j], sy[j], sz[j], s, t)
-    rb = buf[e0 + ROW_ROWS * kA : e0 + ROW_ROWS * kA + kB]
-    for j in range(kB):
-        rb[j] = RB[j]
-    for i in range(kA):  # straight-line on contiguous rows: vectorises (sqrt included)
+    for k in range(m0):  # one contiguous loop: vectorises without a remainder per row
+        buf[k] = np.sqrt(buf[k])
+    for i in range(kA):
         ri = RA[i]
         o = i * kB
         for j in range(kB):
-            buf[o + j] = np.sqrt(buf[o + j]) - ri - rb[j]
-    best = np.inf
-    bk = 0
-    for k in range(m0):  # first minimum in row-major order
-        d = buf[k]
-        better = d < best
-        best = d if better else best
-        bk = k if better else bk
+            buf[o + j] = buf[o + j] - ri - rb[j]
+    bk = first_minimum(buf[:m0])
     bi = bk // kB
     bj = bk - bi * kB
     pair_into(
@@ -277,7 +383,7 @@ def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
         sx[bj],
         sy[bj],
         sz[bj],
-        RB[bj],
+        rb[bj],
         buf,
         m0 + M_DIST,
     )
@@ -288,18 +394,8 @@ def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def result_buffer_status(buf, kA, kB):
-    """SHAPE unless ``buf`` is a result buffer made for kA x kB capsules (kA, kB >= 1), else OK."""
-    if kA <= 0 or kB <= 0 or buf.shape[0] != buffer_length(kA, kB):
-        return SHAPE
-    if buf[kA * kB + M_KA] != kA or buf[kA * kB + M_KB] != kB:
-        return SHAPE
-    return OK
-
-
-@njit(cache=True, error_model="numpy", inline="always")
 def table_status(T):
-    """Checks of a capsule table T (k, 7): SHAPE, NONFINITE (incl. |x| > COORD_LIMIT), NEGATIVE_RADIUS or OK.
+    """Checks of a capsule table T (k, 7): SHAPE, NONFINITE (incl. |x| > COORD_LIMIT), NEGATIVE or OK.
 
     One pass over the table instead of six strided ones over its columns.
     """
@@ -310,21 +406,26 @@ def table_status(T):
     negative = 0
     for i in range(T.shape[0]):
         negative += T[i, 6] < 0.0
-    return NEGATIVE_RADIUS if negative else OK
+    return NEGATIVE if negative else OK
 
 
 @njit(cache=True, error_model="numpy")
 def pairwise_packed_kernel(A, B, buf):
     """``pairwise_kernel`` on packed capsule tables A (kA, 7) and B (kB, 7): start (3), end (3), radius.
 
-    Three arguments instead of seven: Numba's per-argument type check is most of a 7 x 10 call.
+    Three arguments instead of seven: each array argument costs a call about 0.05 µs to unbox.
     """
-    kA = A.shape[0]
-    kB = B.shape[0]
-    status = result_buffer_status(buf, kA, kB) or table_status(A) or table_status(B)
-    if status != OK:
-        return status
-    return pairwise_core(A[:, 0:3], A[:, 3:6], A[:, 6], B[:, 0:3], B[:, 3:6], B[:, 6], buf)
+    if A.shape[1] != 7 or B.shape[1] != 7:
+        return SHAPE
+    return pairwise_kernel(A[:, 0:3], A[:, 3:6], A[:, 6], B[:, 0:3], B[:, 3:6], B[:, 6], buf)
+
+
+@njit(cache=True, error_model="numpy")
+def pairwise_packed_new_kernel(A, B, buf):
+    """``pairwise_packed_kernel`` into a new, uninitialised buffer of the right length."""
+    if A.shape[1] != 7 or B.shape[1] != 7:
+        return SHAPE
+    return pairwise_new_kernel(A[:, 0:3], A[:, 3:6], A[:, 6], B[:, 0:3], B[:, 3:6], B[:, 6], buf)
 
 
 @njit(cache=True, error_model="numpy")
@@ -336,8 +437,32 @@ def pairwise_query_kernel(block):
     if kA <= 0 or kB <= 0 or block.shape[0] < n_in:
         return SHAPE
     T = block[2:n_in].reshape((kA + kB, 7))
-    buf = block[n_in:]
-    status = result_buffer_status(buf, kA, kB) or table_status(T)
-    if status != OK:
-        return status
-    return pairwise_core(T[:kA, 0:3], T[:kA, 3:6], T[:kA, 6], T[kA:, 0:3], T[kA:, 3:6], T[kA:, 6], buf)
+    return pairwise_kernel(T[:kA, 0:3], T[:kA, 3:6], T[:kA, 6], T[kA:, 0:3], T[kA:, 3:6], T[kA:, 6], block[n_in:])
+
+
+@njit(cache=True, error_model="numpy")
+def signed_distances_kernel(D, R):
+    """D (k, k) of squared axis distances (strict upper triangle) -> signed capsule distances, in place.
+
+    ``D[i, j] = sqrt(D[i, j]) - R[i] - R[j]`` for i < j [m] (eq. 3.3), 0 on and below the diagonal.
+    Returns SHAPE (R not of length k), NONFINITE (a radius NaN, infinite or above COORD_LIMIT),
+    NEGATIVE (a radius < 0) or OK; D is untouched unless OK.
+    """
+    k = D.shape[0]
+    if D.shape[1] != k or R.shape[0] != k:
+        return SHAPE
+    if not vector_ok(R):
+        return NONFINITE
+    negative = 0
+    for i in range(k):
+        negative += R[i] < 0.0
+    if negative:
+        return NEGATIVE
+    for i in range(k):
+        row = D[i]
+        ri = R[i]
+        for j in range(i + 1):
+            row[j] = 0.0
+        for j in range(i + 1, k):
+            row[j] = np.sqrt(row[j]) - ri - R[j]
+    return OK

@@ -17,10 +17,10 @@ from __future__ import annotations
 
 from numba import njit
 
+from .._kernel_call import OK
 from ._segment_kernels import (
     ISS,
     LEN2_TINY,
-    OK,
     PX,
     PY,
     PZ,

@@ -43,15 +43,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .._kernel_call import OK, SHAPE
 from ._segment_kernels import (
     ISS,
     LEN2_TINY,
-    OK,
     PARALLEL_SIN2,
     PX,
     PY,
     PZ,
-    SHAPE,
     SS,
     SX,
     SY,
@@ -67,7 +66,7 @@ from ._segment_kernels import (
 )
 
 #: Where the closest point of the parallelogram lies, as reported by ``qr_params``. The letters
-#: follow the author's branches (reference-implementations.md §1.2); "vertex" gathers D1, D2, E1, E2.
+#: follow the branches of the thesis author's reference code; "vertex" gathers D1, D2, E1, E2.
 #: Results of ``qr_d2`` below this fraction of the pair's squared size are recomputed robustly.
 CANCELLATION = 1e-6
 
@@ -151,7 +150,7 @@ def qr_params(yx, yy, yz, ex, ey, ez, rho, sx, sy, sz, ss, iss):
     ``where == WHERE_PARALLEL`` means the pair is near-parallel and s, t are meaningless.
     On ties the candidates win in the order: inside, edge t = 0, edge t = 1, oblique.
     """
-    (_, _, r2sq, x00, x01, r1, w0, h, near0, xs, xb, xt, tob, bottom, top, oblique, inside) = qr_core(
+    (_, _, r2sq, x00, x01, _, w0, h, near0, _, xb, xt, tob, bottom, top, oblique, inside) = qr_core(
         yx, yy, yz, ex, ey, ez, rho, sx, sy, sz, ss, iss
     )
     if r2sq * iss <= PARALLEL_SIN2:

@@ -4,8 +4,9 @@ Notation used by every kernel of this package: segment i runs from ``p_i`` along
 ``A(s) = p_i + s S_i`` for ``s`` in [0, 1] (thesis eq. 3.1); segment j likewise with ``t`` (eq. 3.2);
 ``y = p_i - p_j`` and the gap vector is ``D(s, t) = A(s) - B(t) = y + s S_i - t S_j``.
 
-Kernels return an integer status: 0 = ok, 1 = non-finite or out-of-range input, 3 = bad shape,
-4 = negative radius (the Python wrappers turn it into a typed error).
+Kernels return a :class:`safecobot._kernel_call.Status`: OK, NONFINITE (NaN, infinity or a
+coordinate beyond :data:`COORD_LIMIT`), SHAPE (a bad or inconsistent shape) or NEGATIVE (a negative
+radius); the Python wrappers turn it into a typed error with ``_kernel_call.raise_for_status``.
 """
 
 from __future__ import annotations
@@ -13,8 +14,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-#: Status codes (0, 1 and 3 match ``safecobot._checks``).
-OK, NONFINITE, SHAPE, NEGATIVE_RADIUS = 0, 1, 3, 4
+from .._kernel_call import NEGATIVE, NONFINITE, OK, SHAPE
+
+# internal API for other packages' kernels (control compiles these in)
+__all__ = ["COORD_LIMIT", "closest_params"]
 
 #: Largest accepted coordinate magnitude [m]. Far beyond any cell, and small enough that the
 #: fourth powers formed inside the kernels (|S|^2 |y|^2 ~ 1e200) never overflow.
@@ -201,13 +204,13 @@ def vector_ok(x):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def radii_status(r):
-    """OK, NONFINITE (NaN, inf or above COORD_LIMIT) or NEGATIVE_RADIUS for the 1-D radii r."""
+    """OK, NONFINITE (NaN, inf or above COORD_LIMIT) or NEGATIVE for the 1-D radii r."""
     if not vector_ok(r):
         return NONFINITE
     negative = 0
     for i in range(r.shape[0]):
         negative += r[i] < 0.0
-    return NEGATIVE_RADIUS if negative else OK
+    return NEGATIVE if negative else OK
 
 
 #: Rows of the segment table built by ``pack_segments`` (structure of arrays, one column per

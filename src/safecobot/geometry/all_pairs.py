@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._checks import check_out
-from ..errors import InputShapeError
+from .._checks import F64, check_out
+from .._kernel_call import MAT, OUT2, SHAPE, VEC, Kernel, raise_for_status
+from ..errors import InputValueError
+from . import _capsule_kernels as C
 from . import _ericson_kernels as E
 from . import _qr_kernels as Q
-from ._calls import points, radii, raise_for_status
-from ._segment_kernels import COORD_LIMIT, NEGATIVE_RADIUS, NONFINITE
+from ._calls import points, radii
+from ._segment_kernels import COORD_LIMIT
 
 #: Kernels behind ``method``; each fills the strict upper triangle and zeros the rest.
 METHODS = {
@@ -18,6 +20,10 @@ METHODS = {
     "ericson-modified": E.all_pairs_ericson_modified_kernel,
     "ericson-branchless": E.all_pairs_ericson_branchless_kernel,
 }
+_KERNELS = {name: Kernel(kernel, MAT, MAT, OUT2) for name, kernel in METHODS.items()}
+_SIGNED = Kernel(C.signed_distances_kernel, OUT2, VEC)
+
+_ND = np.ndarray
 
 
 def all_pairs_squared(P, U, method: str = "qr", out: np.ndarray | None = None) -> np.ndarray:
@@ -38,7 +44,7 @@ def all_pairs_squared(P, U, method: str = "qr", out: np.ndarray | None = None) -
         per segment (Table 3.1). ``"ericson-branchless"``: our branch-free evaluation of Ericson's
         method, the like-for-like baseline of the QR kernel.
     out : ndarray, shape (k, k), optional
-        C-contiguous float64 buffer to fill (every entry is written).
+        Writeable C-contiguous float64 buffer to fill (every entry is written).
 
     Returns
     -------
@@ -51,22 +57,28 @@ def all_pairs_squared(P, U, method: str = "qr", out: np.ndarray | None = None) -
     Raises
     ------
     InputShapeError
-        P or U is not (k, 3), shapes differ, ``out`` does not fit, or ``method`` is unknown.
+        P or U is not (k, 3), shapes differ, or ``out`` does not fit.
+    InputValueError
+        ``method`` is unknown.
     NonFiniteError
         A coordinate is NaN, infinite or beyond ±1e50 m.
     """
-    kernel = METHODS.get(method)
+    kernel = _KERNELS.get(method)
     if kernel is None:
-        raise InputShapeError(f"method must be one of {sorted(METHODS)}, got {method!r}")
-    P = points(P, "P")
-    U = points(U, "U")
-    if U.shape != P.shape:
-        raise InputShapeError(f"P and U must have the same shape, got {P.shape} and {U.shape}")
+        raise InputValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+    if type(P) is not _ND or P.dtype is not F64 or P.ndim != 2:
+        P = points(P, "P")
+    if type(U) is not _ND or U.dtype is not F64 or U.ndim != 2:
+        U = points(U, "U")
     k = P.shape[0]
-    out = np.empty((k, k)) if out is None else check_out(out, (k, k))
-    status = kernel(P, U, out)
+    if out is None:
+        out = np.empty((k, k))
+    elif type(out) is not _ND or out.dtype is not F64 or out.ndim != 2 or not out.flags.carray:
+        out = check_out(out, (k, k))
+    status = kernel.entry(P, U, out)
     if status:
-        raise_for_status(status, {"P": P, "U": U})
+        args = {"P": P, "U": U, "out": out} if status == SHAPE else {"P": P, "U": U}
+        raise_for_status(status, args, shapes={"P": (None, 3), "U": (k, 3), "out": (k, k)}, coord_limit=COORD_LIMIT)
     return out
 
 
@@ -87,17 +99,25 @@ def all_pairs(P, U, R, method: str = "qr", out: np.ndarray | None = None) -> np.
     Returns
     -------
     ndarray, shape (k, k)
-        ``sqrt(D2[i, j]) - R[i] - R[j]`` for i < j [m], negative where capsules overlap;
+        ``sqrt(D2[i, j]) - R[i] - R[j]`` for i < j [m] (eq. 3.3), negative where capsules overlap;
         0 on and below the diagonal.
+
+    Raises
+    ------
+    InputShapeError, InputValueError, NonFiniteError
+        As :func:`all_pairs_squared`; also for R of another length (shape), a negative radius
+        (value) or a radius that is NaN, infinite or beyond ±1e50 m.
     """
     D = all_pairs_squared(P, U, method, out)
-    R = radii(R, D.shape[0], "R")
-    if not (np.abs(R) <= COORD_LIMIT).all():
-        raise_for_status(NONFINITE, {"R": R})
-    if np.any(R < 0.0):
-        raise_for_status(NEGATIVE_RADIUS, {"R": R})
-    np.sqrt(D, out=D)
-    D -= R[:, None]
-    D -= R[None, :]
-    D[np.tril_indices(D.shape[0])] = 0.0
+    if type(R) is not _ND or R.dtype is not F64 or R.ndim != 1:
+        R = radii(R, D.shape[0], "R")
+    status = _SIGNED.entry(D, R)
+    if status:
+        k = D.shape[0]
+        raise_for_status(
+            status, {"R": R}, shapes={"R": ((k,), "(one radius in m per capsule)")}, coord_limit=COORD_LIMIT
+        )
     return D
+
+
+__all__ = ["METHODS", "all_pairs", "all_pairs_squared"]

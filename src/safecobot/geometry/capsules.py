@@ -5,14 +5,16 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import types
 
+from .._checks import F64
+from .._kernel_call import FLOAT, OK, OUT1, VEC, Kernel, raise_for_status
 from ..errors import InputTypeError
 from . import _capsule_kernels as K
-from ._calls import Frozen, point, raise_for_status
+from ._calls import point
+from ._segment_kernels import COORD_LIMIT
 
-_VEC = types.Array(types.float64, 1, "C")
-_KERNEL = Frozen(K.capsule_pair_kernel, (_VEC,) * 6)
+_PAIR = Kernel(K.capsule_pair_kernel, VEC, VEC, FLOAT, VEC, VEC, FLOAT, OUT1)
+_ND = np.ndarray
 
 
 class CapsuleDistance(NamedTuple):
@@ -76,20 +78,42 @@ def capsule_distance(p1, u1, r1, p2, u2, r2) -> CapsuleDistance:
     Raises
     ------
     InputShapeError
-        A point is not of shape (3,), or a radius is negative.
+        A point is not of shape (3,).
+    InputValueError
+        A radius is negative.
     InputTypeError
         An input is not numeric.
     NonFiniteError
         An input holds NaN or infinity, or a coordinate beyond ±1e50 m.
     """
-    a = point(p1, "p1"), point(u1, "u1"), point(p2, "p2"), point(u2, "u2")
-    radii = np.array([_radius(r1, "r1"), _radius(r2, "r2")])
     out = np.empty(10)
-    status = _KERNEL()(a[0], a[1], a[2], a[3], radii, out)
+    if (
+        type(p1) is _ND
+        and type(u1) is _ND
+        and type(p2) is _ND
+        and type(u2) is _ND
+        and p1.dtype is u1.dtype is p2.dtype is u2.dtype is F64
+        and p1.ndim == u1.ndim == p2.ndim == u2.ndim == 1
+        and isinstance(r1, float)
+        and isinstance(r2, float)
+        and _PAIR.entry(p1, u1, r1, p2, u2, r2, out) == OK
+    ):
+        return CapsuleDistance(
+            out.item(K.C_DIST), out[K.C_P1 : K.C_P1 + 3], out[K.C_P2 : K.C_P2 + 3], out[K.C_N : K.C_N + 3]
+        )
+    return _capsule_distance_checked(p1, u1, r1, p2, u2, r2, out)
+
+
+def _capsule_distance_checked(p1, u1, r1, p2, u2, r2, out: np.ndarray) -> CapsuleDistance:
+    """Convert and validate every argument, then run the kernel (odd inputs and errors)."""
+    a = point(p1, "p1"), point(u1, "u1"), point(p2, "p2"), point(u2, "u2")
+    rad = _radius(r1, "r1"), _radius(r2, "r2")
+    status = _PAIR.entry(a[0], a[1], rad[0], a[2], a[3], rad[1], out)
     if status:
-        raise_for_status(status, {"p1": a[0], "u1": a[1], "p2": a[2], "u2": a[3], "r1": radii[:1], "r2": radii[1:]})
+        named = {"p1": a[0], "u1": a[1], "p2": a[2], "u2": a[3], "r1": rad[0], "r2": rad[1]}
+        raise_for_status(status, named, nonnegative=("r1", "r2"), coord_limit=COORD_LIMIT)
     return CapsuleDistance(
-        float(out[K.C_DIST]), out[K.C_P1 : K.C_P1 + 3], out[K.C_P2 : K.C_P2 + 3], out[K.C_N : K.C_N + 3]
+        out.item(K.C_DIST), out[K.C_P1 : K.C_P1 + 3], out[K.C_P2 : K.C_P2 + 3], out[K.C_N : K.C_N + 3]
     )
 
 

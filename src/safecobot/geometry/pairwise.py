@@ -3,28 +3,39 @@
 Typical use: A = the robot's capsules from ``safecobot.kinematics.capsule_endpoints(model, q)``,
 B = the coworker's capsules from the perception layer, both in the robot base frame; the
 controller reads the minimum distance, its closest points and the normal every control cycle.
+
+Calls of float64 arrays of the right dimensions go straight to the compiled kernel, which checks
+shapes, finiteness and radii itself; anything else (lists, other dtypes, errors) takes the checked
+path, which converts the inputs and names the argument that is wrong.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import types
 
-from .._checks import as_float_array
-from .._fastcall import FastKernel
+from .._checks import F64, as_float_array
+from .._kernel_call import MAT, OK, OUT1, SHAPE, VEC, Kernel, raise_for_status
 from ..errors import InputShapeError, InputTypeError
 from . import _capsule_kernels as K
-from ._calls import Frozen, points, radii, raise_for_status
+from ._calls import points, radii
+from ._segment_kernels import COORD_LIMIT, TABLE_ROWS
 
-_MAT = types.Array(types.float64, 2, "A")
-_VEC = types.Array(types.float64, 1, "A")
-_BUF = types.Array(types.float64, 1, "C")
-_FROZEN = Frozen(K.pairwise_kernel, (_MAT, _MAT, _VEC, _MAT, _MAT, _VEC, _BUF))
-_KERNEL = None  # the frozen dispatcher once compiled; None makes the fast path fall through
-_FROZEN_PACKED = Frozen(K.pairwise_packed_kernel, (_MAT, _MAT, _BUF))
-_KERNEL_PACKED = None
-# PairwiseQuery owns both of its buffers (C-contiguous float64), so it may skip the type check.
-_QUERY = FastKernel(K.pairwise_query_kernel, _BUF, slot=(globals(), "_QUERY"))
+_PAIRWISE = Kernel(K.pairwise_kernel, MAT, MAT, VEC, MAT, MAT, VEC, OUT1)
+_PACKED = Kernel(K.pairwise_packed_kernel, MAT, MAT, OUT1)
+# plain calls: a new, unfilled buffer whose sizes the kernel writes
+_PAIRWISE_NEW = Kernel(K.pairwise_new_kernel, MAT, MAT, VEC, MAT, MAT, VEC, OUT1)
+_PACKED_NEW = Kernel(K.pairwise_packed_new_kernel, MAT, MAT, OUT1)
+# PairwiseQuery owns its one buffer (C-contiguous float64): a single argument
+_QUERY = Kernel(K.pairwise_query_kernel, OUT1)
+
+_RADII = ("RA", "RB")
+_PER_A, _PER_B, _META = K.ROW_ROWS, TABLE_ROWS + 1, K.META_LEN  # buffer_length = kA kB + META_LEN + 9 kB + 5 kA
+_new = object.__new__
+_empty = np.empty
+
+
+def _buffer_length(ka: int, kb: int) -> int:
+    return ka * kb + K.META_LEN + _PER_B * kb + _PER_A * ka
 
 
 class PairwiseResult:
@@ -32,6 +43,8 @@ class PairwiseResult:
 
     Create one with ``PairwiseResult(kA, kB)`` and pass it as ``out=`` to :func:`pairwise` on a
     hot path: each call overwrites its arrays in place (copy what must outlive the next call).
+    Everything lives in one float64 buffer; the array attributes are views of it, made on first
+    access and then kept, so a result costs one allocation.
 
     Attributes
     ----------
@@ -47,9 +60,19 @@ class PairwiseResult:
         (i, j) of the closest pair; the first in row-major order on exact ties.
     distance : float
         Its signed distance [m], equal to ``distances[index]``.
+    shape : tuple of int
+        (kA, kB).
     """
 
-    __slots__ = ("_buf", "_m", "distances", "normal", "point_a", "point_b", "shape")
+    __slots__ = ("_buf", "_distances", "_m", "_normal", "_point_a", "_point_b", "shape")
+
+    _buf: np.ndarray
+    _m: int
+    shape: tuple[int, int]
+    _distances: np.ndarray
+    _point_a: np.ndarray
+    _point_b: np.ndarray
+    _normal: np.ndarray
 
     def __init__(self, ka: int, kb: int, _buffer: np.ndarray | None = None) -> None:
         ka, kb = int(ka), int(kb)
@@ -57,15 +80,46 @@ class PairwiseResult:
             raise InputShapeError(f"both capsule sets need at least one capsule, got kA={ka}, kB={kb}")
         m = ka * kb
         # _buffer: a zeroed float64 view of the right length owned by a PairwiseQuery
-        self._buf = np.zeros(K.buffer_length.py_func(ka, kb)) if _buffer is None else _buffer
+        self._buf = np.zeros(_buffer_length(ka, kb)) if _buffer is None else _buffer
         self._buf[m + K.M_KA] = ka
         self._buf[m + K.M_KB] = kb
         self._m = m
         self.shape = (ka, kb)
-        self.distances = self._buf[:m].reshape(ka, kb)
-        self.point_a = self._buf[m + K.M_PA : m + K.M_PA + 3]
-        self.point_b = self._buf[m + K.M_PB : m + K.M_PB + 3]
-        self.normal = self._buf[m + K.M_N : m + K.M_N + 3]
+
+    def _view(self, start: int, stop: int) -> np.ndarray:
+        return self._buf[self._m + start : self._m + stop]
+
+    @property
+    def distances(self) -> np.ndarray:
+        try:
+            return self._distances
+        except AttributeError:
+            self._distances = self._buf[: self._m].reshape(self.shape)
+            return self._distances
+
+    @property
+    def point_a(self) -> np.ndarray:
+        try:
+            return self._point_a
+        except AttributeError:
+            self._point_a = self._view(K.M_PA, K.M_PA + 3)
+            return self._point_a
+
+    @property
+    def point_b(self) -> np.ndarray:
+        try:
+            return self._point_b
+        except AttributeError:
+            self._point_b = self._view(K.M_PB, K.M_PB + 3)
+            return self._point_b
+
+    @property
+    def normal(self) -> np.ndarray:
+        try:
+            return self._normal
+        except AttributeError:
+            self._normal = self._view(K.M_N, K.M_N + 3)
+            return self._normal
 
     @property
     def index(self) -> tuple[int, int]:
@@ -97,8 +151,8 @@ def pairwise(PA, UA, RA, PB, UB, RB, *, out: PairwiseResult | None = None) -> Pa
     RB : array_like, shape (kB,)
         Their radii [m], >= 0.
     out : PairwiseResult, optional
-        Result of a previous call with the same (kA, kB), filled in place. With ``out`` and
-        float64 ndarrays a 7 x 10 call costs about 2 µs (see docs/benchmarks.md).
+        Result of a previous call with the same (kA, kB), filled in place. With float64 ndarrays a
+        7 x 10 call costs about 1.5 µs with ``out`` and 2 µs without (see docs/benchmarks.md).
 
     Returns
     -------
@@ -108,39 +162,62 @@ def pairwise(PA, UA, RA, PB, UB, RB, *, out: PairwiseResult | None = None) -> Pa
     Raises
     ------
     InputShapeError
-        Shapes are not (k, 3) / (k,), are inconsistent, a set is empty, ``out`` has another
-        shape, or a radius is negative.
+        Shapes are not (k, 3) / (k,), are inconsistent, a set is empty, or ``out`` has another shape.
+    InputValueError
+        A radius is negative.
     InputTypeError
         ``out`` is not a :class:`PairwiseResult`, or an input is not numeric.
     NonFiniteError
         An input holds NaN or infinity, or a value beyond ±1e50 m.
     """
-    if out is not None:
-        try:  # fast path: float64 ndarrays of the right dimensions, checked in C by Numba
-            status = _KERNEL(PA, UA, RA, PB, UB, RB, out._buf)
-        except (TypeError, AttributeError):
-            status = -1
-        if status == 0:
-            return out
+    try:  # float64 arrays of the right ndim go straight to the kernel, which checks the rest
+        fast = (
+            PA.dtype is UA.dtype is RA.dtype is PB.dtype is UB.dtype is RB.dtype is F64
+            and PA.ndim == UA.ndim == PB.ndim == UB.ndim == 2
+            and RA.ndim == RB.ndim == 1
+        )
+    except AttributeError:  # not arrays
+        fast = False
+    if fast and (out is None or type(out) is PairwiseResult):
+        try:
+            if out is None:  # a new result, unfilled: the kernel checks the sizes and writes them
+                res = _new(PairwiseResult)
+                ka, kb = len(PA), len(PB)
+                res._m = m = ka * kb
+                res._buf = buf = _empty(m + _META + _PER_B * kb + _PER_A * ka)
+                res.shape = (ka, kb)
+                if _PAIRWISE_NEW.entry(PA, UA, RA, PB, UB, RB, buf) == OK:
+                    return res
+            elif _PAIRWISE.entry(PA, UA, RA, PB, UB, RB, out._buf) == OK:
+                return out
+        except TypeError:  # an object with float64 dtype and ndim that is not an ndarray
+            pass
     return _pairwise_checked(PA, UA, RA, PB, UB, RB, out)
 
 
-def _pairwise_checked(PA, UA, RA, PB, UB, RB, out):
-    """Convert and validate every argument, then run the kernel (first call, odd inputs, errors)."""
-    global _KERNEL
-    PA, UA, PB, UB = points(PA, "PA"), points(UA, "UA"), points(PB, "PB"), points(UB, "UB")
-    RA, RB = radii(RA, PA.shape[0], "RA"), radii(RB, PB.shape[0], "RB")
-    named = {"PA": PA, "UA": UA, "RA": RA, "PB": PB, "UB": UB, "RB": RB}
-    if UA.shape != PA.shape or UB.shape != PB.shape:
-        raise_for_status(K.SHAPE, named)
+def _result_for(out, ka: int, kb: int) -> PairwiseResult:
+    """``out`` checked against the set sizes, or a new result (the checked paths)."""
     if out is None:
-        out = PairwiseResult(PA.shape[0], PB.shape[0])
-    elif not isinstance(out, PairwiseResult):
+        return PairwiseResult(ka, kb)
+    if not isinstance(out, PairwiseResult):
         raise InputTypeError(f"out must be a PairwiseResult, got {type(out).__name__}")
-    elif out.shape != (PA.shape[0], PB.shape[0]):
-        raise_for_status(K.SHAPE, {**named, "out": np.empty(out.shape)})
-    _KERNEL = _FROZEN()
-    raise_for_status(_KERNEL(PA, UA, RA, PB, UB, RB, out._buf), named)
+    if out.shape != (ka, kb):
+        raise InputShapeError(f"out was made for {out.shape[0]} x {out.shape[1]} capsules, the inputs have {ka} x {kb}")
+    return out
+
+
+def _pairwise_checked(PA, UA, RA, PB, UB, RB, out) -> PairwiseResult:
+    """Convert and validate every argument, then run the kernel (odd inputs and errors)."""
+    PA, UA, PB, UB = points(PA, "PA"), points(UA, "UA"), points(PB, "PB"), points(UB, "UB")
+    ka, kb = PA.shape[0], PB.shape[0]
+    RA, RB = radii(RA, ka, "RA"), radii(RB, kb, "RB")
+    named = {"PA": PA, "UA": UA, "RA": RA, "PB": PB, "UB": UB, "RB": RB}
+    shapes = {"UA": (ka, 3), "UB": (kb, 3)}
+    if UA.shape != PA.shape or UB.shape != PB.shape:
+        raise_for_status(SHAPE, named, shapes=shapes)
+    out = _result_for(out, ka, kb)
+    status = _PAIRWISE.entry(PA, UA, RA, PB, UB, RB, out._buf)
+    raise_for_status(status, named, shapes=shapes, nonnegative=_RADII, coord_limit=COORD_LIMIT)
     return out
 
 
@@ -159,22 +236,33 @@ def pack_capsules(P, U, R) -> np.ndarray:
 def pairwise_packed(A, B, *, out: PairwiseResult | None = None) -> PairwiseResult:
     """:func:`pairwise` on capsule tables A (kA, 7) and B (kB, 7), columns start (3), end (3), radius.
 
-    The same computation with three arguments instead of seven, which is what makes the control-loop
-    call fast (a 7 x 10 query with ``out=`` costs under 2 µs from Python, see docs/benchmarks.md).
-    Inputs other than float64 (k, 7) ndarrays, and all errors, go through :func:`pairwise`'s checks.
+    The same computation with three arguments instead of seven (each array argument costs the
+    call about 0.05 µs): the form for control loops that keep their capsules as tables
+    (``safecobot.kinematics.capsule_table``). Inputs other than float64 (k, 7) ndarrays, and all
+    errors, go through the checked path; it raises like :func:`pairwise`.
     """
-    if out is not None:
+    try:
+        fast = A.dtype is B.dtype is F64 and A.ndim == B.ndim == 2
+    except AttributeError:
+        fast = False
+    if fast and (out is None or type(out) is PairwiseResult):
         try:
-            status = _KERNEL_PACKED(A, B, out._buf)
-        except (TypeError, AttributeError):
-            status = -1
-        if status == 0:
-            return out
+            if out is None:  # a new result, unfilled: the kernel checks the sizes and writes them
+                res = _new(PairwiseResult)
+                ka, kb = len(A), len(B)
+                res._m = m = ka * kb
+                res._buf = buf = _empty(m + _META + _PER_B * kb + _PER_A * ka)
+                res.shape = (ka, kb)
+                if _PACKED_NEW.entry(A, B, buf) == OK:
+                    return res
+            elif _PACKED.entry(A, B, out._buf) == OK:
+                return out
+        except TypeError:
+            pass
     return _pairwise_packed_checked(A, B, out)
 
 
-def _pairwise_packed_checked(A, B, out):
-    global _KERNEL_PACKED
+def _pairwise_packed_checked(A, B, out) -> PairwiseResult:
     tables = []
     for name, T in (("A", A), ("B", B)):
         T = np.ascontiguousarray(as_float_array(T, name))
@@ -184,9 +272,11 @@ def _pairwise_packed_checked(A, B, out):
             )
         tables.append(T)
     A, B = tables
-    result = _pairwise_checked(A[:, 0:3], A[:, 3:6], A[:, 6], B[:, 0:3], B[:, 3:6], B[:, 6], out)
-    _KERNEL_PACKED = _FROZEN_PACKED()
-    return result
+    out = _result_for(out, A.shape[0], B.shape[0])
+    status = _PACKED.entry(A, B, out._buf)
+    named = {"A": A, "B": B, "A[:, 6]": A[:, 6], "B[:, 6]": B[:, 6]}
+    raise_for_status(status, named, nonnegative=("A[:, 6]", "B[:, 6]"), coord_limit=COORD_LIMIT)
+    return out
 
 
 class PairwiseQuery:
@@ -205,8 +295,8 @@ class PairwiseQuery:
     result : PairwiseResult
         Overwritten by every :meth:`run`.
 
-    Inputs and outputs live in buffers this object owns, so :meth:`run` passes two arrays of a known
-    layout straight to the compiled kernel: a 7 x 10 query costs under 2 µs from Python.
+    Inputs and outputs live in one buffer this object owns, so :meth:`run` passes a single array
+    of a known layout straight to the compiled kernel: a 7 x 10 query costs about 1.2 µs from Python.
     """
 
     __slots__ = ("_block", "a", "b", "result")
@@ -217,15 +307,15 @@ class PairwiseQuery:
             raise InputShapeError(f"both capsule sets need at least one capsule, got kA={ka}, kB={kb}")
         # one block: (ka, kb), the two tables, then the result buffer -- a single kernel argument
         n_in = 2 + 7 * (ka + kb)
-        self._block = np.zeros(n_in + K.buffer_length.py_func(ka, kb))
+        self._block = np.zeros(n_in + _buffer_length(ka, kb))
         self._block[0], self._block[1] = ka, kb
         self.a = self._block[2 : 2 + 7 * ka].reshape(ka, 7)
         self.b = self._block[2 + 7 * ka : n_in].reshape(kb, 7)
         self.result = PairwiseResult(ka, kb, _buffer=self._block[n_in:])
 
     def run(self) -> PairwiseResult:
-        """Distances of every capsule of ``a`` to every capsule of ``b``; raises like :func:`pairwise`."""
-        if _QUERY(self._block) != 0:
+        """Distances of every capsule of ``a`` to every capsule of ``b``; raises like :func:`pairwise_packed`."""
+        if _QUERY.entry(self._block) != OK:
             # the kernel found bad input: the checked path names it and raises
-            pairwise_packed(self.a.copy(), self.b.copy(), out=PairwiseResult(*self.result.shape))
+            _pairwise_packed_checked(self.a.copy(), self.b.copy(), PairwiseResult(*self.result.shape))
         return self.result
