@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from rich.console import Console
 
 from safecobot.apps.bench import capsules as B
@@ -23,6 +24,7 @@ def test_eq310_stats_against_numpy():
     assert same == np.mean(a == b)
 
 
+@pytest.mark.slow
 def test_sweep_report_and_targets(tmp_path: Path):
     console = Console(file=open(tmp_path / "log.txt", "w"))
     res = {
@@ -40,11 +42,23 @@ def test_sweep_report_and_targets(tmp_path: Path):
     assert res["pairwise"]["max_abs_diff_vs_coal"] < 1e-7
     assert abs(res["pairwise"]["pin_min"] - res["pairwise"]["min_distance"]) < 1e-7
     res["targets"] = B.evaluate_targets(res)
-    by_name = {t["target"].split(" ")[1]: t for t in res["targets"]}
-    assert by_name["<"]["met"] is None  # "QR < 15 ns per pair at k = 2000": not in this sweep
-    assert by_name["pairwise"]["met"] in (True, False)
+    by_name = {t["target"]: t for t in res["targets"]}
+    assert by_name["QR < 15 ns per pair at k = 2000"]["met"] is None  # not in this sweep
+    for target, limit in (
+        ("7x10 pairwise (plain, allocating) <= 3 µs", 3.0),
+        ("7x10 pairwise(out=) <= 1.5 µs", 1.5),
+        ("7x10 pairwise_packed (plain, allocating) <= 3 µs", 3.0),
+        ("7x10 pairwise_packed(out=) <= 1.5 µs", 1.5),
+        ("7x10 PairwiseQuery.run() <= 1.5 µs", 1.5),
+    ):
+        us = float(by_name[target]["measured"].split(" ")[0])
+        assert by_name[target]["met"] == (us <= limit), target
+    assert by_name["7x10 pairwise: plain call <= 2x its out= form"]["met"] in (True, False)
+    assert by_name["7x10 pairwise_packed: plain call <= 2x its out= form"]["met"] in (True, False)
     body = B.markdown_body(res, B.save_figures(res["sweep"], [tmp_path]))
-    assert "safecobot bench capsules --quick" in body and "### Targets (issue 3)" in body
+    assert "safecobot bench capsules --quick" in body and "### Targets\n" in body and "(issue" not in body
+    for form in (B.PLAIN, B.OUT, B.PACKED_PLAIN, B.PACKED_OUT, B.QUERY):
+        assert f"| {form} |" in body
     assert all((tmp_path / f).exists() for f in ("bench-capsules-time.png", "bench-capsules-error.png"))
 
 

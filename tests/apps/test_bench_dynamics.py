@@ -77,7 +77,7 @@ def test_error_metrics():
     assert christoffel_error(G, G_hat) == pytest.approx(0.125)
 
 
-def _fake_results(iiwa_ratio=1.2, ratio30=0.5, speedup7=12.0, cross=12, err=1e-15):
+def _fake_results(iiwa_ratio=1.2, ratio30=0.5, speedup7=12.0, speedup7_out=14.0, cross=12, err=1e-15, plain_ratio=1.3):
     rows = [
         {
             "n": n,
@@ -96,8 +96,13 @@ def _fake_results(iiwa_ratio=1.2, ratio30=0.5, speedup7=12.0, cross=12, err=1e-1
     ]
     return {
         "mass_sweep": {"rows": rows, "crossover_kernel": cross, "crossover_thesis": cross},
-        "christoffel": [{"n": 7, "speedup": speedup7, "rel_err_vs_pin": 1e-16}],
+        "christoffel": [{"n": 7, "speedup": speedup7, "speedup_out": speedup7_out, "rel_err_vs_pin": 1e-16}],
         "api": api,
+        "plain_vs_out": [
+            {"robot": "iiwa14", "function": "dynamics.christoffel", "plain_over_out": plain_ratio},
+            {"robot": "iiwa14", "function": "dynamics.mass_matrix", "plain_over_out": 1.1},
+            {"robot": "iiwa14", "function": "kinematics.pinv", "plain_over_out": None},
+        ],
     }
 
 
@@ -106,10 +111,12 @@ def test_targets_pass_and_fail_as_measured():
     misses = [
         dict(iiwa_ratio=1.51),
         dict(ratio30=1.01),
-        dict(speedup7=9.9),
+        dict(speedup7=11.9),
+        dict(speedup7=13.0, speedup7_out=12.5),  # out= must be faster than the plain call
         dict(cross=14),
         dict(cross=None),
         dict(err=2e-10),
+        dict(plain_ratio=2.01),
     ]
     for i, kw in enumerate(misses):
         passed = [t["pass"] for t in bench.evaluate_targets(_fake_results(**kw))]
@@ -118,6 +125,8 @@ def test_targets_pass_and_fail_as_measured():
     assert crossing["measured"] == "n = 12 (CRBA/GDAHJ time 1.020 there)"
     worst = bench.evaluate_targets(_fake_results(err=3e-9))[-1]
     assert "3.0e-09" in worst["measured"] and "GDAHJ" in worst["measured"]
+    plain = bench.evaluate_targets(_fake_results(plain_ratio=2.5))[-2]
+    assert plain["measured"] == "worst 2.50x (dynamics.christoffel)" and not plain["pass"]
 
 
 # ----------------------------------------------------------------------------- reference robot
@@ -159,6 +168,7 @@ def test_christoffel_5dof_repairs_only_the_infeasible_links():
 
 
 # ----------------------------------------------------------------------------- end to end
+@pytest.mark.slow
 def test_quick_suite_runs_end_to_end(tmp_path):
     md, out = tmp_path / "docs" / "benchmarks.md", tmp_path / "out"
     write_section(md, "capsules", "## Capsules\n\nother suite")
@@ -175,6 +185,9 @@ def test_quick_suite_runs_end_to_end(tmp_path):
         "Pinocchio route call",
         "symbolic Lagrangian",
         "| robot | function | safecobot | Pinocchio |",
+        "### Plain calls vs preallocated (out=) calls",
+        "| robot | function | plain call | out= call | plain / out= |",
+        "christoffel(out=) call",
         "`safecobot bench dynamics --quick`",
     ):
         assert heading in text, heading
@@ -185,8 +198,15 @@ def test_quick_suite_runs_end_to_end(tmp_path):
     times = [v for r in res["mass_sweep"]["rows"] for k, v in r.items() if k.endswith("_s")]
     times += [v for r in res["christoffel"] for k, v in r.items() if k.endswith("_s")]
     times += [r["ours_s"] for r in res["api"]] + [r["pin_s"] for r in res["api"]]
+    times += [r["plain_s"] for r in res["plain_vs_out"]] + [r["out_s"] for r in res["plain_vs_out"] if r["out_s"]]
+    functions = {r["function"] for r in res["plain_vs_out"]}
+    for module in (sc.kinematics, sc.dynamics):  # every public function of both packages is timed
+        for name in module.__all__:
+            if callable(getattr(module, name)) and not isinstance(getattr(module, name), type):
+                assert any(f.split(" ")[0] == f"{module.__name__.split('.')[-1]}.{name}" for f in functions), name
     times += [res["symbolic"]["generation_s"], res["symbolic"]["symbolic_call_s"], res["symbolic"]["ours_call_s"]]
     assert times and all(math.isfinite(t) and t > 0 for t in times)
     assert res["symbolic"]["n"] == 3 and res["symbolic"]["error_eq549"] < 1e-10
-    assert len(res["targets"]) == 5
+    assert len(res["targets"]) == 6
+    assert "### Targets (issue" not in text
     assert sum(t["pass"] for t in res["targets"]) == text.split("### Targets")[1].split("###")[0].count("| PASS |")

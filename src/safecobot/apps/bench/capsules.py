@@ -7,13 +7,17 @@ Measures, side by side in one process:
 - the relative error of eq. 3.10 between QR and the published Ericson method (Fig. 3.7; max,
   min over the pairs that differ at all, mean, share of pairs that agree to the last bit);
 - where the closest point of the QR parallelogram lies (the branch frequencies of the reference);
-- the per-call cost of the 7 x 10 robot-human query (:func:`safecobot.geometry.pairwise`) next to
-  coal's capsule distance and Pinocchio's ``computeDistances`` (both imported here only).
+- the per-call cost of the 7 x 10 robot-human query in each of its forms (plain
+  :func:`safecobot.geometry.pairwise`, with ``out=``, :func:`~safecobot.geometry.pairwise_packed`,
+  :class:`~safecobot.geometry.PairwiseQuery`) next to coal's capsule distance and Pinocchio's
+  ``computeDistances`` (both imported here only).
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -31,8 +35,10 @@ SEED = 2019
 SIZES = (10, 20, 50, 100, 200, 500, 1000, 2000, 5000)
 QUICK_SIZES = (10, 100, 500, 1000)
 METHODS = ("qr", "ericson", "ericson-modified", "ericson-branchless")
-#: Targets of issue 3.
-TARGET_SPEEDUP, TARGET_SPEEDUP_FROM_K, TARGET_NS_PAIR, TARGET_NS_AT_K, TARGET_PAIRWISE_US = 1.15, 500, 15.0, 2000, 2.0
+#: Targets: QR vs Ericson for k >= 500, ns per pair at k = 2000, and the 7 x 10 query's per-call costs
+#: (the plain call, the preallocated forms, and the plain call at most twice its preallocated form).
+TARGET_SPEEDUP, TARGET_SPEEDUP_FROM_K, TARGET_NS_PAIR, TARGET_NS_AT_K = 1.15, 500, 15.0, 2000
+TARGET_PLAIN_US, TARGET_PREALLOCATED_US, TARGET_PLAIN_OVER_OUT = 3.0, 1.5, 2.0
 ROBOT_K, HUMAN_K = 7, 10
 
 
@@ -74,7 +80,9 @@ def all_pairs_sweep(sizes, quick: bool, console: Console) -> list[dict]:
     for k in sizes:
         P, U = random_set(k)
         outs = {m: np.empty((k, k)) for m in METHODS}
-        calls = {m: (lambda m=m: geometry.all_pairs_squared(P, U, m, out=outs[m])) for m in METHODS}
+        calls: dict[str, Callable[[], object]] = {
+            m: partial(geometry.all_pairs_squared, P, U, m, out=outs[m]) for m in METHODS
+        }
         for f in calls.values():  # compile / warm caches before timing
             f()
         rounds = 3 if quick else (25 if k <= 200 else 11 if k <= 1000 else 5)
@@ -151,6 +159,13 @@ def _rotation_z_to(d):
     return np.column_stack([x, np.cross(z, x), z])
 
 
+PLAIN = "safecobot pairwise (plain, allocating)"
+OUT = "safecobot pairwise(out=)"
+PACKED_PLAIN = "safecobot pairwise_packed (plain, allocating)"
+PACKED_OUT = "safecobot pairwise_packed(out=)"
+QUERY = "safecobot PairwiseQuery.run()"
+
+
 def pairwise_comparison(rounds: int) -> dict:
     """Per-call cost of the 7 x 10 query: ours vs coal (Python loop) vs Pinocchio computeDistances."""
     import coal
@@ -205,10 +220,11 @@ def pairwise_comparison(rounds: int) -> dict:
         return min(r.min_distance for r in gdata.distanceResults)
 
     candidates = {
-        "safecobot pairwise(out=)": lambda: geometry.pairwise(PA, UA, RA, PB, UB, RB, out=res),
-        "safecobot pairwise (allocating)": lambda: geometry.pairwise(PA, UA, RA, PB, UB, RB),
-        "safecobot pairwise_packed(out=)": lambda: geometry.pairwise_packed(A, B, out=res_packed),
-        "safecobot PairwiseQuery.run()": query.run,
+        PLAIN: lambda: geometry.pairwise(PA, UA, RA, PB, UB, RB),
+        OUT: lambda: geometry.pairwise(PA, UA, RA, PB, UB, RB, out=res),
+        PACKED_PLAIN: lambda: geometry.pairwise_packed(A, B),
+        PACKED_OUT: lambda: geometry.pairwise_packed(A, B, out=res_packed),
+        QUERY: query.run,
         "coal: 70 distance calls": coal_all,
         "pinocchio computeDistances": pin_distances,
     }
@@ -216,21 +232,22 @@ def pairwise_comparison(rounds: int) -> dict:
     pin_min = pin_distances()
     return {
         "times_s": t,
-        "ours_us": t["safecobot pairwise(out=)"] * 1e6,
+        "ours_us": t[OUT] * 1e6,
+        "us": {name: t[name] * 1e6 for name in (PLAIN, OUT, PACKED_PLAIN, PACKED_OUT, QUERY)},
         "fastest_us": min(t[k] for k in t if k.startswith("safecobot")) * 1e6,
-        "fastest_form": min((k for k in t if k.startswith("safecobot")), key=t.get),
+        "fastest_form": min((k for k in t if k.startswith("safecobot")), key=lambda k: t[k]),
         "max_abs_diff_vs_coal": float(np.abs(res.distances - coal_matrix).max()),
         "min_distance": res.distance,
         "closest_pair": list(res.index),
         "coal_min": float(coal_matrix.min()),
         "pin_min": float(pin_min),
-        "dispatch_note": "Numba's type check of the 7 array arguments alone costs ~1 µs of the call",
+        "dispatch_note": "the six input arrays cost the call ~0.6 µs (type test and unboxing) before the kernel runs",
     }
 
 
 # --------------------------------------------------------------------------- targets, report
 def evaluate_targets(res: dict) -> list[dict]:
-    """Each target of the issue with the measured figure and met / MISSED."""
+    """Each target with the measured figure and met / MISSED (context rows: None)."""
     sweep = [r for r in res["sweep"] if r["k"] >= TARGET_SPEEDUP_FROM_K]
     out = []
     if sweep:
@@ -245,7 +262,7 @@ def evaluate_targets(res: dict) -> list[dict]:
         wb = min(sweep, key=lambda r: r["branchless_over_qr"])
         out.append(
             {
-                "target": "(context, not an issue target) QR vs our branch-free Ericson, k >= 500",
+                "target": "(context, no target) QR vs our branch-free Ericson, k >= 500",
                 "measured": f"worst branch-free-ericson/qr = {wb['branchless_over_qr']:.2f} (k = {wb['k']})",
                 "met": None,
             }
@@ -268,16 +285,31 @@ def evaluate_targets(res: dict) -> list[dict]:
                 "met": None,
             }
         )
-    pw = res["pairwise"]
-    us = pw["fastest_us"]
-    out.append(
-        {
-            "target": f"7x10 pairwise with closest points < {TARGET_PAIRWISE_US:g} µs from Python",
-            "measured": f"{us:.2f} µs ({pw['fastest_form'].replace('safecobot ', '')}); six-array"
-            f" pairwise(out=) {pw['ours_us']:.2f} µs",
-            "met": us < TARGET_PAIRWISE_US,
-        }
-    )
+    us = res["pairwise"]["us"]
+    for form, limit in (
+        (PLAIN, TARGET_PLAIN_US),
+        (OUT, TARGET_PREALLOCATED_US),
+        (PACKED_PLAIN, TARGET_PLAIN_US),
+        (PACKED_OUT, TARGET_PREALLOCATED_US),
+        (QUERY, TARGET_PREALLOCATED_US),
+    ):
+        out.append(
+            {
+                "target": f"7x10 {form.replace('safecobot ', '')} <= {limit:g} µs",
+                "measured": f"{us[form]:.2f} µs",
+                "met": us[form] <= limit,
+            }
+        )
+    for plain, pre in ((PLAIN, OUT), (PACKED_PLAIN, PACKED_OUT)):
+        ratio = us[plain] / us[pre]
+        out.append(
+            {
+                "target": f"7x10 {plain.replace('safecobot ', '').split(' ')[0]}: plain call <= "
+                f"{TARGET_PLAIN_OVER_OUT:g}x its out= form",
+                "measured": f"{ratio:.2f}x",
+                "met": ratio <= TARGET_PLAIN_OVER_OUT,
+            }
+        )
     return out
 
 
@@ -318,7 +350,7 @@ def tables(res: dict) -> dict:
     ]
     pw = res["pairwise"]
     pw_rows = [
-        [name, fmt_time(t), f"{t / pw['times_s']['safecobot pairwise(out=)']:.1f}x"]
+        [name, fmt_time(t), f"{t / pw['times_s'][OUT]:.1f}x"]
         for name, t in sorted(pw["times_s"].items(), key=lambda kv: kv[1])
     ]
     where = res["where"]
@@ -342,7 +374,7 @@ def tables(res: dict) -> dict:
         ),
         "ratio": (["k", "ericson / qr", "modified / qr", "ericson / modified", "branch-free ericson / qr"], ratio_rows),
         "error": (["k", "max e (3.10)", "min e > 0", "mean e", "pairs identical"], err_rows),
-        "pairwise": (["7 x 10 capsules, per call", "time", "vs ours"], pw_rows),
+        "pairwise": (["7 x 10 capsules, per call", "time", "vs pairwise(out=)"], pw_rows),
         "where": (["closest point", f"share (k = {res['where_k']})", "reference (200k pairs)"], where_rows),
         "targets": (
             ["target", "measured", "verdict"],
@@ -375,7 +407,7 @@ def markdown_body(res: dict, figures: list[str]) -> str:
         " method (the thesis' 25 % in C++ compared branchy code with branchy code).",
         "",
     ]
-    lines += _block("Targets (issue 3)", t["targets"])
+    lines += _block("Targets", t["targets"])
     lines += _block("Time per call and per pair (thesis Fig. 3.5)", t["time"])
     lines += _block("Time ratios (thesis Fig. 3.6)", t["ratio"])
     lines += _block(
@@ -394,12 +426,16 @@ def markdown_body(res: dict, figures: list[str]) -> str:
         "Robot vs human, 7 x 10 capsules, per call from Python",
         t["pairwise"],
         "`pairwise` returns the (7, 10) signed-distance matrix, the closest pair, its closest points and the"
-        " normal. coal: one `coal.distance` per pair on prepared `coal.Capsule` objects, in a Python loop;"
+        " normal; the plain call allocates its `PairwiseResult`, `out=` refills one; `pairwise_packed` takes"
+        " the two (k, 7) capsule tables instead of six arrays, and `PairwiseQuery.run` the query's own buffer"
+        " (one argument). All forms are timed interleaved in one run after a warm-up."
+        " coal: one `coal.distance` per pair on prepared `coal.Capsule` objects, in a Python loop;"
         " Pinocchio: `computeDistances(geometry_model, geometry_data)` over 70 collision pairs. Both need the"
         " capsules as poses (a rotation taking z to the axis, and the midpoint), prepared outside the timed"
         " call; `pairwise` takes the end points directly."
-        f" Largest difference of our matrix from coal's: {pw['max_abs_diff_vs_coal']:.1e} m. Of our time,"
-        " about 1 µs is Numba's type check and unboxing of the seven array arguments.",
+        f" Largest difference of our matrix from coal's: {pw['max_abs_diff_vs_coal']:.1e} m. Each array"
+        " argument costs a call about 0.1 µs before the kernel runs (type test and unboxing), which is what"
+        " separates the six-array form from the packed and query forms.",
     )
     lines += [f"![{name}](img/{name})" for name in figures]
     return "\n".join(lines)

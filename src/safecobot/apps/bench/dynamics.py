@@ -1,18 +1,21 @@
 """``safecobot bench dynamics``: mass matrix, Christoffel symbols and the dynamics API vs Pinocchio.
 
-Four parts, each measured side by side in this process (interleaved rounds, medians; see
-:mod:`._timing`):
+Five parts, each measured side by side in this process (interleaved rounds after a warm-up,
+medians; see :mod:`._timing`):
 
 1. GDAHJ vs our CRBA vs ``pin.crba`` on random chains of 2..40 DoF (thesis Figs. 5.4 and 5.5):
    kernel-loop times (many evaluations inside one compiled loop, no Python dispatch; unlike the
    thesis' C++ loop ours include the forward kinematics, which both methods need), per-call
    times from Python, the crossover, the error of eq. 5.32 and the relative error vs Pinocchio.
-2. ``christoffel`` vs the Pinocchio route (n ``computeCoriolisMatrix`` calls) at 5, 7, 15, 30 DoF.
+2. ``christoffel`` (plain call and ``out=``) vs the Pinocchio route (n ``computeCoriolisMatrix``
+   calls) at 5, 7, 15, 30 DoF.
 3. ``christoffel`` vs a symbolic Lagrangian generated with sympy for the thesis' 5-DoF robot
    (Table 5.2): generation time, per-call time, error of eq. 5.49.
 4. Per-call time of the public dynamics API for iiwa14 and a 30-DoF chain next to Pinocchio.
+5. Every public kinematics and dynamics function for iiwa14: the plain call (which allocates its
+   result) next to its preallocated ``out=`` form.
 
-The run ends with the issue's targets, each PASS or FAIL as measured.
+The run ends with its targets, each PASS or FAIL as measured.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from rich.progress import track
 from rich.table import Table
 
 from ... import dynamics as dyn
+from ... import kinematics as kin
 from ...dynamics._christoffel_kernels import christoffel_loop
 from ...dynamics._mass_kernels import crba_loop, crba_trig_loop, gdahj_frames_loop, gdahj_loop
 from ...kinematics import jacobian
@@ -46,10 +50,12 @@ CHRISTOFFEL_SIZES = (5, 7, 15, 30)
 #: Random configurations per robot for the error figures (the maximum is reported).
 ERROR_SAMPLES = 5
 
-# Issue 2's targets.
+# Targets.
 MASS_IIWA_MAX_RATIO = 1.5
 MASS_30_MAX_RATIO = 1.0
-CHRISTOFFEL_7_MIN_SPEEDUP = 10.0
+CHRISTOFFEL_7_MIN_SPEEDUP = 12.0
+#: Largest allowed time of a plain call over its preallocated (out=) form.
+PLAIN_OVER_OUT_MAX = 2.0
 CROSSOVER_MAX_DOF = 13
 AGREEMENT_MAX_REL = 1e-10
 
@@ -139,10 +145,12 @@ def christoffel_vs_pinocchio(sizes, rounds: int, console: Console) -> list[dict]
         route = pinref.christoffel_route(model, data)
         q = _configs(n, 1, 2)[0]
         G = np.empty((n, n, n))
+        G_out = np.empty((n, n, n))
         t = compare(
             {
                 "kernel": _kernel_time(christoffel_loop, m.packed, q, G),
                 "call": lambda: dyn.christoffel(m, q),
+                "call_out": lambda: dyn.christoffel(m, q, out=G_out),
                 "pin_route": lambda: route(q),
             },
             rounds=rounds,
@@ -153,8 +161,10 @@ def christoffel_vs_pinocchio(sizes, rounds: int, console: Console) -> list[dict]
                 "n": n,
                 "kernel_s": t["kernel"] / KERNEL_COUNT,
                 "call_s": t["call"],
+                "call_out_s": t["call_out"],
                 "pin_route_s": t["pin_route"],
                 "speedup": t["pin_route"] / t["call"],
+                "speedup_out": t["pin_route"] / t["call_out"],
                 "rel_err_vs_pin": err,
             }
         )
@@ -185,7 +195,7 @@ def symbolic_comparison(quick: bool, rounds: int, console: Console) -> dict:
     res = {"robot": robot.name, "n": n, "generation_s": sym.generation_s, "source_bytes": len(sym.source.encode())}
     q = _configs(n, 1, 4)[0]
     G = np.empty((n, n, n))
-    candidates = {
+    candidates: dict[str, Callable[[], object]] = {
         "ours": lambda: dyn.christoffel(robot, q),
         "symbolic": lambda: sym(q, G),
     }
@@ -278,9 +288,107 @@ def api_per_call(robots, rounds: int, console: Console) -> list[dict]:
     return rows
 
 
+# --------------------------------------------------------------------------- 5. plain vs out=
+def _call_pairs(m: RobotModel) -> dict[str, tuple[Callable[[], object], Callable[[], object] | None]]:
+    """Every public kinematics and dynamics function: (plain call, out= call or None without one)."""
+    n = m.n
+    q, qd, qdd = _configs(n, 3, 7)
+    tau = dyn.inverse_dynamics(m, q, qd, qdd)
+    point = np.array([0.01, 0.02, 0.03])
+    buf = {s: np.empty(s) for s in ((n, 4, 4), (4, 4), (len(m.capsules), 7), (6, n), (n, n), (n, n, n), (n,))}
+    T, J = kin.tcp_pose_and_jacobian(m, q)
+    R = T[:3, :3]
+    quat = kin.quaternion_wxyz_from_matrix(R)
+    return {
+        "kinematics.link_frames": (lambda: kin.link_frames(m, q), lambda: kin.link_frames(m, q, out=buf[(n, 4, 4)])),
+        "kinematics.tcp_pose": (lambda: kin.tcp_pose(m, q), lambda: kin.tcp_pose(m, q, out=buf[(4, 4)])),
+        "kinematics.capsule_table": (
+            lambda: kin.capsule_table(m, q),
+            lambda: kin.capsule_table(m, q, out=buf[(len(m.capsules), 7)]),
+        ),
+        "kinematics.capsule_endpoints": (lambda: kin.capsule_endpoints(m, q), None),
+        "kinematics.jacobian": (lambda: kin.jacobian(m, q), lambda: kin.jacobian(m, q, out=buf[(6, n)])),
+        "kinematics.jacobian (link 4, point)": (
+            lambda: kin.jacobian(m, q, 4, point),
+            lambda: kin.jacobian(m, q, 4, point, out=buf[(6, n)]),
+        ),
+        "kinematics.tcp_pose_and_jacobian": (lambda: kin.tcp_pose_and_jacobian(m, q), None),
+        "kinematics.pinv": (lambda: kin.pinv(J), None),
+        "kinematics.dls": (lambda: kin.dls(J, 0.01), None),
+        "kinematics.singular_values": (lambda: kin.singular_values(J), None),
+        "kinematics.manipulability": (lambda: kin.manipulability(J), None),
+        "kinematics.null_space_projector": (lambda: kin.null_space_projector(J), None),
+        "kinematics.inverse (from the solution)": (lambda: kin.inverse(m, T, q), None),
+        "kinematics.pose_error": (lambda: kin.pose_error(T, T), None),
+        "kinematics.rotation_vector": (lambda: kin.rotation_vector(R), None),
+        "kinematics.quaternion_wxyz_from_matrix": (lambda: kin.quaternion_wxyz_from_matrix(R), None),
+        "kinematics.matrix_from_quaternion_wxyz": (lambda: kin.matrix_from_quaternion_wxyz(quat), None),
+        "kinematics.quaternion_wxyz_multiply": (lambda: kin.quaternion_wxyz_multiply(quat, quat), None),
+        "kinematics.quaternion_wxyz_conjugate": (lambda: kin.quaternion_wxyz_conjugate(quat), None),
+        "kinematics.rotate_by_quaternion_wxyz": (lambda: kin.rotate_by_quaternion_wxyz(quat, point), None),
+        "dynamics.mass_matrix": (lambda: dyn.mass_matrix(m, q), lambda: dyn.mass_matrix(m, q, out=buf[(n, n)])),
+        "dynamics.mass_matrix (crba)": (
+            lambda: dyn.mass_matrix(m, q, "crba"),
+            lambda: dyn.mass_matrix(m, q, "crba", out=buf[(n, n)]),
+        ),
+        "dynamics.christoffel": (lambda: dyn.christoffel(m, q), lambda: dyn.christoffel(m, q, out=buf[(n, n, n)])),
+        "dynamics.coriolis_matrix": (
+            lambda: dyn.coriolis_matrix(m, q, qd),
+            lambda: dyn.coriolis_matrix(m, q, qd, out=buf[(n, n)]),
+        ),
+        "dynamics.mass_matrix_derivative": (
+            lambda: dyn.mass_matrix_derivative(m, q, qd),
+            lambda: dyn.mass_matrix_derivative(m, q, qd, out=buf[(n, n)]),
+        ),
+        "dynamics.inverse_dynamics": (
+            lambda: dyn.inverse_dynamics(m, q, qd, qdd),
+            lambda: dyn.inverse_dynamics(m, q, qd, qdd, out=buf[(n,)]),
+        ),
+        "dynamics.gravity_torques": (
+            lambda: dyn.gravity_torques(m, q),
+            lambda: dyn.gravity_torques(m, q, out=buf[(n,)]),
+        ),
+        "dynamics.forward_dynamics": (
+            lambda: dyn.forward_dynamics(m, q, qd, tau),
+            lambda: dyn.forward_dynamics(m, q, qd, tau, out=buf[(n,)]),
+        ),
+    }
+
+
+def plain_vs_out(m: RobotModel, rounds: int, console: Console) -> list[dict]:
+    """Plain call and out= call of every public kinematics and dynamics function, all interleaved."""
+    console.print(f"plain calls vs out= calls, {m.name} ...")
+    pairs = _call_pairs(m)
+    cands: dict[str, Callable[[], object]] = {}
+    for name, (plain, with_out) in pairs.items():
+        cands[name] = plain
+        if with_out is not None:
+            cands[name + " out="] = with_out
+    t = compare(cands, rounds=rounds)
+    rows = []
+    for name, (_, with_out) in pairs.items():
+        out_s = t[name + " out="] if with_out is not None else None
+        rows.append(
+            {
+                "robot": m.name,
+                "function": name,
+                "plain_s": t[name],
+                "out_s": out_s,
+                "plain_over_out": None if out_s is None else t[name] / out_s,
+            }
+        )
+    return rows
+
+
 # --------------------------------------------------------------------------- targets
 #: CRBA/GDAHJ time ratios below this at the crossover are within run-to-run noise on a shared machine.
 NOISE_MARGIN = 1.03
+
+
+def _near_crossover(sweep: dict, setup: str) -> bool:
+    """True when the CRBA/GDAHJ margin at the crossover of ``setup`` is within run-to-run noise."""
+    margin = _crossover_margin(sweep, setup)
+    return margin is not None and margin < NOISE_MARGIN
 
 
 def _crossover_margin(sweep: dict, setup: str = "kernel") -> float | None:
@@ -291,11 +399,14 @@ def _crossover_margin(sweep: dict, setup: str = "kernel") -> float | None:
 
 
 def evaluate_targets(res: dict) -> list[dict]:
-    """The issue's targets, each with its measured value and PASS/FAIL (never adjusted)."""
+    """The targets, each with its measured value and PASS/FAIL (never adjusted)."""
     api = {(r["robot"], r["function"]): r for r in res["api"]}
     iiwa = api[("iiwa14", "mass_matrix")]["time_ratio"]
     chain30 = next(r for r in res["api"] if r["n"] == 30 and r["function"] == "mass_matrix")["time_ratio"]
-    chr7 = next(r for r in res["christoffel"] if r["n"] == 7)["speedup"]
+    chr7_row = next(r for r in res["christoffel"] if r["n"] == 7)
+    chr7, chr7_out = chr7_row["speedup"], chr7_row.get("speedup_out", chr7_row["speedup"])
+    with_out = [r for r in res.get("plain_vs_out", []) if r["plain_over_out"] is not None]
+    worst_plain = max(with_out, key=lambda r: r["plain_over_out"]) if with_out else None
     xo = res["mass_sweep"]["crossover_thesis"]
     margin = _crossover_margin(res["mass_sweep"], "thesis")
     errs = [("mass sweep GDAHJ", r["rel_err_gdahj_vs_pin"]) for r in res["mass_sweep"]["rows"]]
@@ -317,16 +428,24 @@ def evaluate_targets(res: dict) -> list[dict]:
             "pass": bool(chain30 <= MASS_30_MAX_RATIO),
         },
         {
-            "target": "christoffel speed-up over the Pinocchio route, 7 DoF",
+            "target": "christoffel speed-up over the Pinocchio route, 7 DoF (plain call; out= must be faster still)",
             "required": f">= {CHRISTOFFEL_7_MIN_SPEEDUP:g}x",
-            "measured": f"{chr7:.1f}x",
-            "pass": bool(chr7 >= CHRISTOFFEL_7_MIN_SPEEDUP),
+            "measured": f"{chr7:.1f}x (out= {chr7_out:.1f}x)",
+            "pass": bool(chr7 >= CHRISTOFFEL_7_MIN_SPEEDUP and chr7_out >= chr7),
         },
         {
             "target": "GDAHJ faster than our CRBA from n DoF on (thesis set-up: kernel loops, kinematics excluded)",
             "required": f"n <= {CROSSOVER_MAX_DOF}",
             "measured": "never" if xo is None else f"n = {xo} (CRBA/GDAHJ time {margin:.3f} there)",
             "pass": bool(xo is not None and xo <= CROSSOVER_MAX_DOF),
+        },
+        {
+            "target": "plain call / out= call, every kinematics and dynamics function with out= (iiwa14)",
+            "required": f"<= {PLAIN_OVER_OUT_MAX:g}x",
+            "measured": "not measured"
+            if worst_plain is None
+            else f"worst {worst_plain['plain_over_out']:.2f}x ({worst_plain['function']})",
+            "pass": bool(worst_plain is not None and worst_plain["plain_over_out"] <= PLAIN_OVER_OUT_MAX),
         },
         {
             "target": "max relative error vs Pinocchio (all comparisons)",
@@ -451,8 +570,10 @@ def tables(res: dict) -> dict[str, tuple[list[str], list[list[str]]]]:
             "DoF",
             "christoffel kernel",
             "christoffel call",
+            "christoffel(out=) call",
             "Pinocchio route call",
             "speed-up (route/call)",
+            "speed-up (route/out= call)",
             "rel. err vs pin",
         ],
         [
@@ -460,8 +581,10 @@ def tables(res: dict) -> dict[str, tuple[list[str], list[list[str]]]]:
                 str(r["n"]),
                 fmt_time(r["kernel_s"]),
                 fmt_time(r["call_s"]),
+                fmt_time(r["call_out_s"]),
                 fmt_time(r["pin_route_s"]),
                 f"{r['speedup']:.1f}x",
+                f"{r['speedup_out']:.1f}x",
                 _sci(r["rel_err_vs_pin"]),
             ]
             for r in res["christoffel"]
@@ -507,6 +630,19 @@ def tables(res: dict) -> dict[str, tuple[list[str], list[list[str]]]]:
             for r in res["api"]
         ],
     )
+    out["plain_vs_out"] = (
+        ["robot", "function", "plain call", "out= call", "plain / out="],
+        [
+            [
+                r["robot"],
+                r["function"],
+                fmt_time(r["plain_s"]),
+                "-" if r["out_s"] is None else fmt_time(r["out_s"]),
+                "-" if r["plain_over_out"] is None else f"{r['plain_over_out']:.2f}x",
+            ]
+            for r in res.get("plain_vs_out", [])
+        ],
+    )
     return out
 
 
@@ -535,7 +671,7 @@ def markdown_body(res: dict, figures: list[str]) -> str:
         " loop. Random chains are"
         f" `random_chain(n, {SEED})`; errors are the maximum over {ERROR_SAMPLES} random configurations.",
         "",
-        "### Targets (issue 2)",
+        "### Targets",
         "",
         markdown_table(*t["targets"]),
         "",
@@ -551,7 +687,7 @@ def markdown_body(res: dict, figures: list[str]) -> str:
             f" At the {label} crossover the margin is within run-to-run noise (CRBA/GDAHJ"
             f" {_crossover_margin(sw, setup):.3f}), so it can move by a DoF or two between runs."
             for setup, label in (("thesis", "thesis-set-up"), ("kernel", "kernel-loop"))
-            if sw[f"crossover_{setup}"] is not None and _crossover_margin(sw, setup) < NOISE_MARGIN
+            if _near_crossover(sw, setup)
         )
         + " `pin.crba` fills only the upper triangle; our calls return the full symmetric matrix."
         " e (5.32) is absolute [kg m²], the Pinocchio columns are norm-wise relative errors.",
@@ -564,7 +700,8 @@ def markdown_body(res: dict, figures: list[str]) -> str:
         "",
         "### Christoffel symbols: recursive vs the Pinocchio route",
         "",
-        "The Pinocchio route is n calls of `computeCoriolisMatrix` with unit velocities, symmetrised.",
+        "The Pinocchio route is n calls of `computeCoriolisMatrix` with unit velocities, symmetrised."
+        " The plain call allocates the (n, n, n) result; the `out=` call fills a preallocated one.",
         "",
         markdown_table(*t["christoffel"]),
         "",
@@ -586,6 +723,15 @@ def markdown_body(res: dict, figures: list[str]) -> str:
         "### Per-call time of the dynamics API vs Pinocchio",
         "",
         markdown_table(*t["api"]),
+        "",
+        "### Plain calls vs preallocated (out=) calls",
+        "",
+        "Every public function of `safecobot.kinematics` and `safecobot.dynamics` for iiwa14, all candidates"
+        " interleaved in one `compare` run. The plain call allocates its result; the `out=` form fills a"
+        " buffer the caller keeps (functions without an `out=` parameter show their plain call only). The"
+        " difference is the allocation of the result array, about 0.2-0.3 µs.",
+        "",
+        markdown_table(*t["plain_vs_out"]),
     ]
     return "\n".join(lines)
 
@@ -597,6 +743,7 @@ def print_tables(res: dict, console: Console) -> None:
         "christoffel": "Christoffel vs Pinocchio route",
         "symbolic": "Christoffel vs symbolic Lagrangian",
         "api": "Per-call API vs Pinocchio",
+        "plain_vs_out": "Plain calls vs out= calls",
         "targets": "Targets",
     }  # targets last, where the eye lands after the run
     t = tables(res)
@@ -649,6 +796,7 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
     res["christoffel"] = christoffel_vs_pinocchio(CHRISTOFFEL_SIZES, rounds, console)
     res["symbolic"] = symbolic_comparison(quick, rounds, console)
     res["api"] = api_per_call((iiwa14(), random_chain(30, SEED)), rounds, console)
+    res["plain_vs_out"] = plain_vs_out(iiwa14(), rounds, console)
     res["targets"] = evaluate_targets(res)
     markdown = Path(markdown)
     res["figures"] = save_figures(res["mass_sweep"], [Path(out), markdown.parent / "img"])
