@@ -340,32 +340,27 @@ def pairwise_from_tables(PA, UA, RA, RB, buf):
     for i in range(kA):
         ax, ay, az = PA[i, 0], PA[i, 1], PA[i, 2]
         ex, ey, ez, rho = E[0, i], E[1, i], E[2, i], E[3, i]
+        ri = RA[i]
         o = i * kB
         if E[4, i] > 0.0:
-            for j in range(kB):
+            for j in range(kB):  # straight-line code: vectorises (sqrt included)
                 d2 = qr_d2(ax - px[j], ay - py[j], az - pz[j], ex, ey, ez, rho, sx[j], sy[j], sz[j], ss[j], iss[j])
-                buf[o + j] = d2
+                buf[o + j] = np.sqrt(d2) - ri - rb[j]  # NaN where qr_d2 hands the pair over (d2 = -1)
                 flagged += d2 < 0.0
         else:
             for j in range(kB):
-                buf[o + j] = -1.0  # zero-length capsule of A: every pair goes the robust route
+                buf[o + j] = np.nan  # zero-length capsule of A: every pair goes the robust route
             flagged += kB
     if flagged:  # zero-length capsule of A, near-parallel or nearly touching pair: robust route
         for i in range(kA):
             ax, ay, az = PA[i, 0], PA[i, 1], PA[i, 2]
             for j in range(kB):
-                if buf[i * kB + j] < 0.0:
+                if buf[i * kB + j] != buf[i * kB + j]:
                     yx, yy, yz = ax - px[j], ay - py[j], az - pz[j]
                     six, siy, siz = UA[i, 0] - ax, UA[i, 1] - ay, UA[i, 2] - az
                     s, t = closest_params(yx, yy, yz, six, siy, siz, sx[j], sy[j], sz[j])
-                    buf[i * kB + j] = gap2(yx, yy, yz, six, siy, siz, sx[j], sy[j], sz[j], s, t)
-    for k in range(m0):  # one contiguous loop: vectorises without a remainder per row
-        buf[k] = np.sqrt(buf[k])
-    for i in range(kA):
-        ri = RA[i]
-        o = i * kB
-        for j in range(kB):
-            buf[o + j] = buf[o + j] - ri - rb[j]
+                    d2 = gap2(yx, yy, yz, six, siy, siz, sx[j], sy[j], sz[j], s, t)
+                    buf[i * kB + j] = np.sqrt(d2) - RA[i] - rb[j]
     bk = first_minimum(buf[:m0])
     bi = bk // kB
     bj = bk - bi * kB
