@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -26,13 +27,14 @@ def test_eq310_stats_against_numpy():
 
 @pytest.mark.slow
 def test_sweep_report_and_targets(tmp_path: Path):
-    console = Console(file=open(tmp_path / "log.txt", "w"))
-    res = {
+    with (tmp_path / "log.txt").open("w") as log:
+        sweep = B.all_pairs_sweep((10, 40), quick=True, console=Console(file=log))
+    res: dict[str, Any] = {
         "quick": True,
         "machine": "test",
         "wall_s": 1.0,
         "where_k": 80,
-        "sweep": B.all_pairs_sweep((10, 40), quick=True, console=console),
+        "sweep": sweep,
         "where": B.where_frequencies(80),
     }
     for r in res["sweep"]:

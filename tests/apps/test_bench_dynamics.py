@@ -2,6 +2,7 @@
 
 import json
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -31,7 +32,7 @@ def test_chain_rule_over_cse_equals_direct_differentiation():
     repl, red = sp.cse(exprs)
     assert repl, "the test needs shared subexpressions"
     defs, derivs = _chain_rule(repl, red, (x, y))
-    subs = {}
+    subs: dict = {}
     for s, e in defs:  # back-substitute in evaluation order
         subs[s] = e.subs(subs)
     for k, v in enumerate((x, y)):
@@ -108,7 +109,7 @@ def _fake_results(iiwa_ratio=1.2, ratio30=0.5, speedup7=12.0, speedup7_out=14.0,
 
 def test_targets_pass_and_fail_as_measured():
     assert all(t["pass"] for t in bench.evaluate_targets(_fake_results()))
-    misses = [
+    misses: list[dict[str, Any]] = [
         dict(iiwa_ratio=1.51),
         dict(ratio30=1.01),
         dict(speedup7=11.9),
@@ -118,7 +119,7 @@ def test_targets_pass_and_fail_as_measured():
         dict(err=2e-10),
         dict(plain_ratio=2.01),
     ]
-    for i, kw in enumerate(misses):
+    for kw in misses:
         passed = [t["pass"] for t in bench.evaluate_targets(_fake_results(**kw))]
         assert passed.count(False) == 1, kw
     crossing = bench.evaluate_targets(_fake_results(cross=12))[3]

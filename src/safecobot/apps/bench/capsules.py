@@ -387,7 +387,7 @@ def markdown_body(res: dict, figures: list[str]) -> str:
     t = tables(res)
     pw = res["pairwise"]
     quick = " --quick" if res["quick"] else ""
-    big = [r for r in res["sweep"] if r["k"] == max(r["k"] for r in res["sweep"])][0]
+    big = max(res["sweep"], key=lambda r: r["k"])
     lines = [
         "## Capsules",
         "",

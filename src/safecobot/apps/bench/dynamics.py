@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -97,9 +98,9 @@ def mass_matrix_sweep(sizes, rounds: int, console: Console) -> dict:
                 "crba_kernel": _kernel_time(crba_loop, m.packed, q, M),
                 "gdahj_thesis": _kernel_time(gdahj_frames_loop, m.packed, q, M),
                 "crba_thesis": _kernel_time(crba_trig_loop, m.packed, q, M),
-                "gdahj_call": lambda: dyn.mass_matrix(m, q, method="gdahj"),
-                "crba_call": lambda: dyn.mass_matrix(m, q, method="crba"),
-                "pin_call": lambda: pin_crba(model, data, q),
+                "gdahj_call": partial(dyn.mass_matrix, m, q, method="gdahj"),
+                "crba_call": partial(dyn.mass_matrix, m, q, method="crba"),
+                "pin_call": partial(pin_crba, model, data, q),
             },
             rounds=rounds,
         )
@@ -149,9 +150,9 @@ def christoffel_vs_pinocchio(sizes, rounds: int, console: Console) -> list[dict]
         t = compare(
             {
                 "kernel": _kernel_time(christoffel_loop, m.packed, q, G),
-                "call": lambda: dyn.christoffel(m, q),
-                "call_out": lambda: dyn.christoffel(m, q, out=G_out),
-                "pin_route": lambda: route(q),
+                "call": partial(dyn.christoffel, m, q),
+                "call_out": partial(dyn.christoffel, m, q, out=G_out),
+                "pin_route": partial(route, q),
             },
             rounds=rounds,
         )
@@ -356,18 +357,26 @@ def _call_pairs(m: RobotModel) -> dict[str, tuple[Callable[[], object], Callable
 
 
 def plain_vs_out(m: RobotModel, rounds: int, console: Console) -> list[dict]:
-    """Plain call and out= call of every public kinematics and dynamics function, all interleaved."""
+    """Plain call and out= call of every public kinematics and dynamics function, interleaved.
+
+    The functions with an ``out=`` form are timed together (each plain call beside its out= call);
+    those without one, mostly numpy linear algebra whose BLAS threads would disturb the
+    microsecond calls, in a second run.
+    """
     console.print(f"plain calls vs out= calls, {m.name} ...")
     pairs = _call_pairs(m)
-    cands: dict[str, Callable[[], object]] = {}
-    for name, (plain, with_out) in pairs.items():
-        cands[name] = plain
-        if with_out is not None:
-            cands[name + " out="] = with_out
-    t = compare(cands, rounds=rounds)
+    with_out: dict[str, Callable[[], object]] = {}
+    plain_only: dict[str, Callable[[], object]] = {}
+    for name, (plain, out_call) in pairs.items():
+        if out_call is None:
+            plain_only[name] = plain
+        else:
+            with_out[name] = plain
+            with_out[name + " out="] = out_call
+    t = {**compare(with_out, rounds=rounds), **compare(plain_only, rounds=max(3, rounds // 4))}
     rows = []
-    for name, (_, with_out) in pairs.items():
-        out_s = t[name + " out="] if with_out is not None else None
+    for name, (_, out_call) in pairs.items():
+        out_s = t[name + " out="] if out_call is not None else None
         rows.append(
             {
                 "robot": m.name,
@@ -726,10 +735,11 @@ def markdown_body(res: dict, figures: list[str]) -> str:
         "",
         "### Plain calls vs preallocated (out=) calls",
         "",
-        "Every public function of `safecobot.kinematics` and `safecobot.dynamics` for iiwa14, all candidates"
-        " interleaved in one `compare` run. The plain call allocates its result; the `out=` form fills a"
-        " buffer the caller keeps (functions without an `out=` parameter show their plain call only). The"
-        " difference is the allocation of the result array, about 0.2-0.3 µs.",
+        "Every public function of `safecobot.kinematics` and `safecobot.dynamics` for iiwa14. The plain call"
+        " allocates its result; the `out=` form fills a buffer the caller keeps. The functions with an `out=`"
+        " form are timed in one interleaved run, each plain call beside its `out=` call (the difference is the"
+        " allocation of the result array, about 0.2-0.3 µs); those without one show their plain call only,"
+        " timed in a second run.",
         "",
         markdown_table(*t["plain_vs_out"]),
     ]
