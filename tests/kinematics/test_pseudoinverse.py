@@ -64,7 +64,7 @@ def test_bad_input():
         pinv(np.zeros(3))
     with pytest.raises(NonFiniteError):
         pinv(np.array([[np.nan, 1.0]]))
-    with pytest.raises(InputValueError, match="damping must be finite and > 0, got 0.0"):
+    with pytest.raises(InputValueError, match=r"damping must be finite and > 0, got 0\.0"):
         dls(np.eye(2), 0.0)
     with pytest.raises(InputValueError, match="rcond must be >= 0"):
         pinv(np.eye(2), -1.0)

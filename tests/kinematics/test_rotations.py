@@ -5,6 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from safecobot.errors import InputShapeError, InputValueError, NonFiniteError
 from safecobot.kinematics import matrix_from_quaternion_wxyz, pose_error, quaternion_wxyz_from_matrix, rotation_vector
 
 
@@ -85,7 +86,6 @@ def test_canonical_quaternion_normalises_and_puts_w_first_non_negative():
 
 
 def test_unit_quaternion_checks_shape_finiteness_and_norm():
-    from safecobot.errors import InputShapeError, InputValueError, NonFiniteError
     from safecobot.kinematics.rotations import unit_quaternion_wxyz
 
     np.testing.assert_allclose(
@@ -99,3 +99,36 @@ def test_unit_quaternion_checks_shape_finiteness_and_norm():
         unit_quaternion_wxyz(np.zeros((2, 4)), "q", (2, 4))
     with pytest.raises(InputValueError, match=r"norm in \(0.5, 2\), got norm 3"):
         unit_quaternion_wxyz([3.0, 0.0, 0.0, 0.0], norm_range=(0.5, 2.0))
+
+
+def test_single_quaternion_path_equals_the_broadcast_path_bitwise(rng):
+    from safecobot.kinematics.rotations import (
+        canonical_quaternion_wxyz,
+        quaternion_wxyz_multiply,
+        rotate_by_quaternion_wxyz,
+    )
+
+    q = rng.normal(size=(50, 4)) * rng.choice([1e-3, 1.0, 1e3], size=(50, 1))
+    q[::7, 0] = -np.abs(q[::7, 0])  # negative w: flipped to the w >= 0 hemisphere
+    v = rng.normal(size=(50, 3))
+    unit = canonical_quaternion_wxyz(q)
+    many = (canonical_quaternion_wxyz(q), quaternion_wxyz_multiply(q, q[::-1]), rotate_by_quaternion_wxyz(unit, v))
+    for k in range(50):
+        np.testing.assert_array_equal(canonical_quaternion_wxyz(q[k]), many[0][k])
+        np.testing.assert_array_equal(quaternion_wxyz_multiply(q[k], q[::-1][k]), many[1][k])
+        np.testing.assert_array_equal(rotate_by_quaternion_wxyz(unit[k], v[k]), many[2][k])
+    assert np.isnan(canonical_quaternion_wxyz(np.zeros(4))).all()
+
+
+@pytest.mark.parametrize("perm", [(0, 1, 2), (1, 2, 0), (2, 0, 1)])
+def test_shepperd_branches_near_pi(perm):
+    # rotations by pi about each axis make every branch of Shepperd's method the largest once
+    for axis in np.eye(3)[list(perm)]:
+        for angle in (np.pi, np.pi - 1e-9, 2.0):
+            R = _rot(axis, angle)
+            q = quaternion_wxyz_from_matrix(R)
+            assert q[0] >= 0 and abs(np.linalg.norm(q) - 1) < 1e-15
+            np.testing.assert_allclose(matrix_from_quaternion_wxyz(q), R, atol=1e-12)
+            np.testing.assert_allclose(np.linalg.norm(rotation_vector(R)), angle, atol=1e-8)
+    with pytest.raises(InputShapeError, match=r"\(3, 3\)"):
+        quaternion_wxyz_from_matrix(np.eye(4))

@@ -1,4 +1,10 @@
-"""Rotation helpers: rotation vectors and quaternions (w, x, y, z)."""
+"""Rotation helpers: rotation vectors and quaternions (w, x, y, z).
+
+Single quaternions and vectors take a scalar path (Python floats, the same operations in the same
+order as the broadcast numpy path, so the results are identical): numpy's per-call overhead made
+one rotation cost tens of microseconds, and IK, the KST motions and the IMU limb model call these
+in loops.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +13,7 @@ import math
 import numpy as np
 
 from .._checks import finite_array
-from ..errors import InputValueError
+from ..errors import InputShapeError, InputValueError
 
 
 def canonical_quaternion_wxyz(q) -> np.ndarray:
@@ -17,8 +23,20 @@ def canonical_quaternion_wxyz(q) -> np.ndarray:
     :func:`unit_quaternion_wxyz` for checked input). A zero quaternion gives NaN.
     """
     q = np.asarray(q, dtype=float)
+    if q.shape == (4,):
+        return np.array(_canonical(*q.tolist()))
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
     return q * np.where(q[..., :1] < 0.0, -1.0, 1.0)
+
+
+def _canonical(w: float, x: float, y: float, z: float) -> tuple[float, float, float, float]:
+    """:func:`canonical_quaternion_wxyz` of one quaternion, in floats (same rounding as numpy's path)."""
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if n == 0.0 or n != n:
+        return math.nan, math.nan, math.nan, math.nan
+    w, x, y, z = w / n, x / n, y / n, z / n
+    s = -1.0 if w < 0.0 else 1.0
+    return w * s, x * s, y * s, z * s
 
 
 def unit_quaternion_wxyz(
@@ -47,22 +65,30 @@ def unit_quaternion_wxyz(
 
 def quaternion_wxyz_from_matrix(R: np.ndarray) -> np.ndarray:
     """Unit quaternion (w, x, y, z) with w >= 0 of a rotation matrix (3, 3) (Shepperd's method)."""
-    t = np.trace(R)
-    m = np.array([t, R[0, 0], R[1, 1], R[2, 2]])
-    i = int(np.argmax(m))
+    return np.array(_canonical(*_shepperd(R)))
+
+
+def _shepperd(R) -> tuple[float, float, float, float]:
+    """Shepperd's quaternion of a rotation matrix (3, 3), before normalisation, in floats."""
+    R = np.asarray(R, dtype=float)
+    if R.shape != (3, 3):
+        raise InputShapeError(f"a rotation matrix must have shape (3, 3), got {R.shape}")
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    t = r00 + r11 + r22
+    i = max(range(4), key=(t, r00, r11, r22).__getitem__)  # the first largest, as numpy's argmax
     if i == 0:
-        w = 0.5 * np.sqrt(1.0 + t)
-        x, y, z = (R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w)
+        w = 0.5 * math.sqrt(1.0 + t)
+        x, y, z = (r21 - r12) / (4 * w), (r02 - r20) / (4 * w), (r10 - r01) / (4 * w)
     elif i == 1:
-        x = 0.5 * np.sqrt(max(1.0 + 2 * R[0, 0] - t, 0.0))
-        w, y, z = (R[2, 1] - R[1, 2]) / (4 * x), (R[0, 1] + R[1, 0]) / (4 * x), (R[0, 2] + R[2, 0]) / (4 * x)
+        x = 0.5 * math.sqrt(max(1.0 + 2 * r00 - t, 0.0))
+        w, y, z = (r21 - r12) / (4 * x), (r01 + r10) / (4 * x), (r02 + r20) / (4 * x)
     elif i == 2:
-        y = 0.5 * np.sqrt(max(1.0 + 2 * R[1, 1] - t, 0.0))
-        w, x, z = (R[0, 2] - R[2, 0]) / (4 * y), (R[0, 1] + R[1, 0]) / (4 * y), (R[1, 2] + R[2, 1]) / (4 * y)
+        y = 0.5 * math.sqrt(max(1.0 + 2 * r11 - t, 0.0))
+        w, x, z = (r02 - r20) / (4 * y), (r01 + r10) / (4 * y), (r12 + r21) / (4 * y)
     else:
-        z = 0.5 * np.sqrt(max(1.0 + 2 * R[2, 2] - t, 0.0))
-        w, x, y = (R[1, 0] - R[0, 1]) / (4 * z), (R[0, 2] + R[2, 0]) / (4 * z), (R[1, 2] + R[2, 1]) / (4 * z)
-    return canonical_quaternion_wxyz(np.array([w, x, y, z]))
+        z = 0.5 * math.sqrt(max(1.0 + 2 * r22 - t, 0.0))
+        w, x, y = (r10 - r01) / (4 * z), (r02 + r20) / (4 * z), (r12 + r21) / (4 * z)
+    return w, x, y, z
 
 
 def matrix_from_quaternion_wxyz(qwxyz) -> np.ndarray:
@@ -79,11 +105,12 @@ def matrix_from_quaternion_wxyz(qwxyz) -> np.ndarray:
 
 def rotation_vector(R: np.ndarray) -> np.ndarray:
     """Axis-angle vector (3,) [rad] of a rotation matrix, exact up to and including pi."""
-    w, x, y, z = quaternion_wxyz_from_matrix(R)
-    s = np.sqrt(x * x + y * y + z * z)
+    w, x, y, z = _canonical(*_shepperd(R))
+    s = math.sqrt(x * x + y * y + z * z)
     if s < 1e-12:
-        return 2.0 * np.array([x, y, z])  # first order: angle ~ 2 s
-    return (2.0 * np.arctan2(s, w) / s) * np.array([x, y, z])
+        return np.array([2.0 * x, 2.0 * y, 2.0 * z])  # first order: angle ~ 2 s
+    f = 2.0 * math.atan2(s, w) / s
+    return np.array([f * x, f * y, f * z])
 
 
 def pose_error(T_target: np.ndarray, T: np.ndarray) -> np.ndarray:
@@ -100,6 +127,16 @@ def quaternion_wxyz_multiply(a, b) -> np.ndarray:
     With active rotations ``q_a_c = q_a_b * q_b_c`` (frame c expressed in frame a).
     """
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape == b.shape == (4,):
+        (aw, ax, ay, az), (bw, bx, by, bz) = a.tolist(), b.tolist()
+        return np.array(
+            [
+                aw * bw - ax * bx - ay * by - az * bz,
+                aw * bx + ax * bw + ay * bz - az * by,
+                aw * by - ax * bz + ay * bw + az * bx,
+                aw * bz + ax * by - ay * bx + az * bw,
+            ]
+        )
     aw, ax, ay, az = np.moveaxis(a, -1, 0)
     bw, bx, by, bz = np.moveaxis(b, -1, 0)
     return np.stack(
@@ -123,6 +160,16 @@ def quaternion_wxyz_conjugate(q) -> np.ndarray:
 def rotate_by_quaternion_wxyz(q, v) -> np.ndarray:
     """``q v q^-1`` for unit quaternions q (..., 4) and vectors v (..., 3), broadcast (thesis eq. 3.17)."""
     q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+    if q.shape == (4,) and v.shape == (3,):
+        (w, ux, uy, uz), (vx, vy, vz) = q.tolist(), v.tolist()
+        tx, ty, tz = 2.0 * (uy * vz - uz * vy), 2.0 * (uz * vx - ux * vz), 2.0 * (ux * vy - uy * vx)
+        return np.array(
+            [
+                vx + w * tx + (uy * tz - uz * ty),
+                vy + w * ty + (uz * tx - ux * tz),
+                vz + w * tz + (ux * ty - uy * tx),
+            ]
+        )
     w, u = q[..., :1], q[..., 1:]
     t = 2.0 * np.cross(u, v)
     return v + w * t + np.cross(u, t)
