@@ -8,6 +8,7 @@ from capsule_oracles import coal_capsule_distance
 
 import safecobot as sc
 from safecobot.errors import InputShapeError, InputTypeError, InputValueError, NonFiniteError
+from safecobot.geometry._capsule_kernels import buffer_length
 
 g = sc.geometry
 
@@ -196,6 +197,7 @@ def test_plain_and_preallocated_calls_are_bit_identical():
     for ka, kb in ((1, 1), (7, 10), (3, 17)):
         args = _sets(rng, ka, kb)
         plain = g.pairwise(*args)
+        assert plain._buf.size == buffer_length.py_func(ka, kb)  # the fast path's own arithmetic
         out = g.PairwiseResult(ka, kb)
         g.pairwise(*args, out=out)
         np.testing.assert_array_equal(plain.distances, out.distances)

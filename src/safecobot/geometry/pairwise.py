@@ -29,13 +29,11 @@ _PACKED_NEW = Kernel(K.pairwise_packed_new_kernel, MAT, MAT, OUT1)
 _QUERY = Kernel(K.pairwise_query_kernel, OUT1)
 
 _RADII = ("RA", "RB")
-_PER_A, _PER_B, _META = K.ROW_ROWS, TABLE_ROWS + 1, K.META_LEN  # buffer_length = kA kB + META_LEN + 9 kB + 5 kA
+# K.buffer_length(kA, kB) = kA kB + META_LEN + (TABLE_ROWS + 1) kB + ROW_ROWS kA, written out on the hot path
+_PER_A, _PER_B, _META = K.ROW_ROWS, TABLE_ROWS + 1, K.META_LEN
+_buffer_length = K.buffer_length.py_func
 _new = object.__new__
 _empty = np.empty
-
-
-def _buffer_length(ka: int, kb: int) -> int:
-    return ka * kb + K.META_LEN + _PER_B * kb + _PER_A * ka
 
 
 class PairwiseResult:
