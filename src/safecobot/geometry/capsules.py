@@ -7,7 +7,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._checks import F64
-from .._kernel_call import FLOAT, OK, OUT1, VEC, Kernel, raise_for_status
+from .._kernel_call import FLOAT, OUT1, VEC, Kernel, raise_for_status
 from ..errors import InputTypeError
 from . import _capsule_kernels as K
 from ._calls import point
@@ -96,7 +96,7 @@ def capsule_distance(p1, u1, r1, p2, u2, r2) -> CapsuleDistance:
         and p1.ndim == u1.ndim == p2.ndim == u2.ndim == 1
         and isinstance(r1, float)
         and isinstance(r2, float)
-        and _PAIR.entry(p1, u1, r1, p2, u2, r2, out) == OK
+        and not _PAIR.entry(p1, u1, r1, p2, u2, r2, out)
     ):
         return CapsuleDistance(
             out.item(K.C_DIST), out[K.C_P1 : K.C_P1 + 3], out[K.C_P2 : K.C_P2 + 3], out[K.C_N : K.C_N + 3]

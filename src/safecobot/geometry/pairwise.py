@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._checks import F64, as_float_array
-from .._kernel_call import MAT, OK, OUT1, SHAPE, VEC, Kernel, raise_for_status
+from .._kernel_call import MAT, OUT1, SHAPE, VEC, Kernel, raise_for_status
 from ..errors import InputShapeError, InputTypeError
 from . import _capsule_kernels as K
 from ._calls import points, radii
@@ -168,27 +168,34 @@ def pairwise(PA, UA, RA, PB, UB, RB, *, out: PairwiseResult | None = None) -> Pa
     NonFiniteError
         An input holds NaN or infinity, or a value beyond ±1e50 m.
     """
-    try:  # float64 arrays of the right ndim go straight to the kernel, which checks the rest
-        fast = (
-            PA.dtype is UA.dtype is RA.dtype is PB.dtype is UB.dtype is RB.dtype is F64
-            and PA.ndim == UA.ndim == PB.ndim == UB.ndim == 2
-            and RA.ndim == RB.ndim == 1
-        )
-    except AttributeError:  # not arrays
-        fast = False
-    if fast and (out is None or type(out) is PairwiseResult):
+    # float64 arrays of the right ndim go straight to the kernel, which checks everything else
+    # (AttributeError: not arrays; TypeError: an array-like the entry point cannot unbox)
+    if out is None:
         try:
-            if out is None:  # a new result, unfilled: the kernel checks the sizes and writes them
+            if (
+                PA.dtype is UA.dtype is RA.dtype is PB.dtype is UB.dtype is RB.dtype is F64
+                and PA.ndim == UA.ndim == PB.ndim == UB.ndim == 2
+                and RA.ndim == RB.ndim == 1
+            ):  # a new result, unfilled: the kernel checks the sizes and writes them
                 res = _new(PairwiseResult)
                 ka, kb = len(PA), len(PB)
                 res._m = m = ka * kb
                 res._buf = buf = _empty(m + _META + _PER_B * kb + _PER_A * ka)
                 res.shape = (ka, kb)
-                if _PAIRWISE_NEW.entry(PA, UA, RA, PB, UB, RB, buf) == OK:
+                if not _PAIRWISE_NEW.entry(PA, UA, RA, PB, UB, RB, buf):
                     return res
-            elif _PAIRWISE.entry(PA, UA, RA, PB, UB, RB, out._buf) == OK:
+        except (AttributeError, TypeError):
+            pass
+    elif type(out) is PairwiseResult:
+        try:
+            if (
+                PA.dtype is UA.dtype is RA.dtype is PB.dtype is UB.dtype is RB.dtype is F64
+                and PA.ndim == UA.ndim == PB.ndim == UB.ndim == 2
+                and RA.ndim == RB.ndim == 1
+                and not _PAIRWISE.entry(PA, UA, RA, PB, UB, RB, out._buf)
+            ):
                 return out
-        except TypeError:  # an object with float64 dtype and ndim that is not an ndarray
+        except (AttributeError, TypeError):
             pass
     return _pairwise_checked(PA, UA, RA, PB, UB, RB, out)
 
@@ -239,23 +246,23 @@ def pairwise_packed(A, B, *, out: PairwiseResult | None = None) -> PairwiseResul
     (``safecobot.kinematics.capsule_table``). Inputs other than float64 (k, 7) ndarrays, and all
     errors, go through the checked path; it raises like :func:`pairwise`.
     """
-    try:
-        fast = A.dtype is B.dtype is F64 and A.ndim == B.ndim == 2
-    except AttributeError:
-        fast = False
-    if fast and (out is None or type(out) is PairwiseResult):
+    if out is None:
         try:
-            if out is None:  # a new result, unfilled: the kernel checks the sizes and writes them
-                res = _new(PairwiseResult)
+            if A.dtype is B.dtype is F64 and A.ndim == B.ndim == 2:
+                res = _new(PairwiseResult)  # a new result, unfilled: the kernel checks the sizes and writes them
                 ka, kb = len(A), len(B)
                 res._m = m = ka * kb
                 res._buf = buf = _empty(m + _META + _PER_B * kb + _PER_A * ka)
                 res.shape = (ka, kb)
-                if _PACKED_NEW.entry(A, B, buf) == OK:
+                if not _PACKED_NEW.entry(A, B, buf):
                     return res
-            elif _PACKED.entry(A, B, out._buf) == OK:
+        except (AttributeError, TypeError):
+            pass
+    elif type(out) is PairwiseResult:
+        try:
+            if A.dtype is B.dtype is F64 and A.ndim == B.ndim == 2 and not _PACKED.entry(A, B, out._buf):
                 return out
-        except TypeError:
+        except (AttributeError, TypeError):
             pass
     return _pairwise_packed_checked(A, B, out)
 
@@ -297,7 +304,7 @@ class PairwiseQuery:
     of a known layout straight to the compiled kernel: a 7 x 10 query costs about 1.2 µs from Python.
     """
 
-    __slots__ = ("_block", "a", "b", "result")
+    __slots__ = ("_block", "_run", "a", "b", "result")
 
     def __init__(self, ka: int, kb: int) -> None:
         ka, kb = int(ka), int(kb)
@@ -310,10 +317,11 @@ class PairwiseQuery:
         self.a = self._block[2 : 2 + 7 * ka].reshape(ka, 7)
         self.b = self._block[2 + 7 * ka : n_in].reshape(kb, 7)
         self.result = PairwiseResult(ka, kb, _buffer=self._block[n_in:])
+        self._run = _QUERY.compile()  # the kernel's entry point, kept: run() is one slot lookup and the call
 
     def run(self) -> PairwiseResult:
         """Distances of every capsule of ``a`` to every capsule of ``b``; raises like :func:`pairwise_packed`."""
-        if _QUERY.entry(self._block) != OK:
+        if self._run(self._block):
             # the kernel found bad input: the checked path names it and raises
             _pairwise_packed_checked(self.a.copy(), self.b.copy(), PairwiseResult(*self.result.shape))
         return self.result
