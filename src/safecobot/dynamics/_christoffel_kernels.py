@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 from .._kernel_call import OK, SHAPE
-from ..kinematics._kernels import check_vec, frames_into, frames_scratch
+from ..kinematics._kernels import check_vec, frames_into
 from ..robots._layout import MASS
 from ._mass_kernels import com_offset, rotate_inertia_lowrank
 
@@ -179,9 +179,10 @@ def christoffel_kernel(P, q, G):
         return status
     if G.shape[0] != n or G.shape[1] != n or G.shape[2] != n:
         return SHAPE
-    R, p, w = frames_scratch(n, 12 * n)
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
     frames_into(P, q, R, p)
-    christoffel_into(P, R, p, G, w.reshape((n, 12)))
+    christoffel_into(P, R, p, G, np.empty((n, 12)))
     return OK
 
 
@@ -258,7 +259,8 @@ def coriolis_kernel(P, q, qd, C):
         return status
     if C.shape[0] != n or C.shape[1] != n:
         return SHAPE
-    R, p, _ = frames_scratch(n, 0)
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
     frames_into(P, q, R, p)
     coriolis_from_frames(P, R, p, qd, C)
     return OK

@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 from .._kernel_call import OK, SHAPE
-from ..kinematics._kernels import check_vec, frames_into, frames_scratch
+from ..kinematics._kernels import check_vec, frames_into
 from ..robots._layout import (
     CA,
     CX,
@@ -183,9 +183,10 @@ def mass_matrix_gdahj_kernel(P, q, M):
         return status
     if M.shape[0] != n or M.shape[1] != n:
         return SHAPE
-    R, p, w = frames_scratch(n, 12 * n)
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
     frames_into(P, q, R, p)
-    gdahj_from_frames(P, R, p, M, w.reshape((12, n)))
+    gdahj_from_frames(P, R, p, M, np.empty((12, n)))
     return OK
 
 
@@ -198,12 +199,11 @@ def mass_matrix_crba_kernel(P, q, M):
         return status
     if M.shape[0] != n or M.shape[1] != n:
         return SHAPE
-    buf = np.empty(12 * n)
-    cs = buf[: 2 * n].reshape((n, 2))
+    cs = np.empty((n, 2))
     for i in range(n):
         cs[i, 0] = np.cos(q[i])
         cs[i, 1] = np.sin(q[i])
-    crba_from_trig(P, cs, M, buf[2 * n :].reshape((n, 10)))
+    crba_from_trig(P, cs, M, np.empty((n, 10)))
     return OK
 
 
@@ -339,8 +339,9 @@ def crba_loop(P, q, M, count):
 def gdahj_frames_loop(P, q, M, count):
     """``count`` GDAHJ evaluations from precomputed frames: the thesis' set-up, kinematics excluded."""
     n = q.shape[0]
-    R, p, w = frames_scratch(n, 12 * n)
-    W = w.reshape((12, n))
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
+    W = np.empty((12, n))
     frames_into(P, q, R, p)
     for _ in range(count):
         gdahj_from_frames(P, R, p, M, W)

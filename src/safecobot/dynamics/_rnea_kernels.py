@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 
 from .._kernel_call import OK, SHAPE, SINGULAR
-from ..kinematics._kernels import check_vec, frames_into, frames_scratch
+from ..kinematics._kernels import check_vec, frames_into
 from ..robots._layout import MASS
 from ._mass_kernels import com_offset, gdahj_from_frames, rotate_inertia_lowrank
 
@@ -110,7 +110,8 @@ def inverse_dynamics_kernel(P, q, qd, qdd, g, tau):
         return status
     if tau.shape[0] != n:
         return SHAPE
-    R, p, _ = frames_scratch(n, 0)
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
     frames_into(P, q, R, p)
     rnea_from_frames(P, R, p, qd, qdd, g, tau)
     return OK
@@ -125,7 +126,8 @@ def gravity_kernel(P, q, g, tau):
         return status
     if tau.shape[0] != n:
         return SHAPE
-    R, p, _ = frames_scratch(n, 0)
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
     frames_into(P, q, R, p)
     sx = sy = sz = 0.0
     mt = 0.0
@@ -186,13 +188,13 @@ def forward_dynamics_kernel(P, q, qd, tau, g, qdd):
         return status
     if qdd.shape[0] != n:
         return SHAPE
-    R, p, w = frames_scratch(n, n * n + 13 * n)
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
     frames_into(P, q, R, p)
-    zero = w[:n]
-    zero[:] = 0.0
+    zero = np.zeros(n)
     rnea_from_frames(P, R, p, qd, zero, g, qdd)  # bias torques into qdd
     for i in range(n):
         qdd[i] = tau[i] - qdd[i]
-    M = w[n : n + n * n].reshape((n, n))
-    gdahj_from_frames(P, R, p, M, w[n + n * n :].reshape((12, n)))
+    M = np.empty((n, n))
+    gdahj_from_frames(P, R, p, M, np.empty((12, n)))
     return cholesky_solve_inplace(M, qdd)

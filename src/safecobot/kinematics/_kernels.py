@@ -44,13 +44,6 @@ def check_vec(x, n):
     return OK
 
 
-@njit(cache=True, inline="always")
-def frames_scratch(n, extra):
-    """Uninitialised R (n, 3, 3), p (n, 3) for :func:`frames_into` and ``extra`` more floats, one allocation."""
-    buf = np.empty(12 * n + extra)
-    return buf[: 9 * n].reshape((n, 3, 3)), buf[9 * n : 12 * n].reshape((n, 3)), buf[12 * n :]
-
-
 @njit(cache=True)
 def frames_into(P, q, R, p):
     """Fill R (n, 3, 3) and p (n, 3) with the base-frame pose of frames 1..n (eq. 2.2, modified DH).
@@ -115,7 +108,8 @@ def link_frames_kernel(P, q, out):
         return status
     if out.shape[0] != n or out.shape[1] != 4 or out.shape[2] != 4:
         return SHAPE
-    R, p, _ = frames_scratch(n, 0)
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
     frames_into(P, q, R, p)
     for i in range(n):
         for r in range(3):
@@ -139,7 +133,8 @@ def capsule_table_kernel(P, q, caps, out):
         return status
     if out.shape[0] != caps.shape[0] or out.shape[1] != 7:
         return SHAPE
-    R, p, _ = frames_scratch(n, 0)
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
     frames_into(P, q, R, p)
     capsules_from_frames(R, p, caps, out)
     return OK
@@ -187,7 +182,8 @@ def tcp_pose_kernel(P, q, tcp, out):
         return status
     if out.shape[0] != 4 or out.shape[1] != 4:
         return SHAPE
-    R, p, _ = frames_scratch(n, 0)
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
     frames_into(P, q, R, p)
     tcp_from_frames(R, p, tcp, out)
     return OK
@@ -231,7 +227,8 @@ def jacobian_kernel(P, q, link, point, out):
         return status
     if out.shape[0] != 6 or out.shape[1] != n:
         return SHAPE
-    R, p, _ = frames_scratch(n, 0)
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
     frames_into(P, q, R, p)
     k = link - 1
     x = p[k, 0] + R[k, 0, 0] * point[0] + R[k, 0, 1] * point[1] + R[k, 0, 2] * point[2]
@@ -250,7 +247,8 @@ def tcp_pose_jacobian_kernel(P, q, tcp, T_out, J_out):
         return status
     if T_out.shape[0] != 4 or T_out.shape[1] != 4 or J_out.shape[0] != 6 or J_out.shape[1] != n:
         return SHAPE
-    R, p, _ = frames_scratch(n, 0)
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
     frames_into(P, q, R, p)
     tcp_from_frames(R, p, tcp, T_out)
     k = n - 1
