@@ -299,20 +299,20 @@ def pairwise_core(PA, UA, RA, PB, UB, RB, buf):
 
 
 @njit(cache=True, error_model="numpy", fastmath={"nnan", "ninf", "nsz"})
-def _finite_min(x):
-    """min(x) of a non-empty 1-D array of finite values (the flags let the reduction vectorise; a
-    minimum involves no rounding, so the result is exact)."""
+def _finite_min(x, m):
+    """min(x[:m]) of finite values, m >= 1 (the flags let the reduction vectorise; a minimum involves
+    no rounding, so the result is exact)."""
     best = x[0]
-    for k in range(1, x.shape[0]):
+    for k in range(1, m):
         best = min(best, x[k])
     return best
 
 
 @njit(cache=True, error_model="numpy")
-def first_minimum(x):
-    """Index of the first minimum of a non-empty 1-D array of finite values (row-major ties: first wins)."""
-    best = _finite_min(x)
-    for k in range(x.shape[0]):
+def first_minimum(x, m):
+    """Index of the first minimum of x[:m], finite values, m >= 1 (row-major ties: the first wins)."""
+    best = _finite_min(x, m)
+    for k in range(m):
         if x[k] == best:
             return k
     return 0
@@ -320,32 +320,48 @@ def first_minimum(x):
 
 @njit(cache=True, error_model="numpy")
 def pairwise_from_tables(PA, UA, RA, RB, buf):
-    """Distance matrix, closest pair and its geometry from the tables of ``fill_b_table`` and ``fill_a_rows``."""
+    """Distance matrix, closest pair and its geometry from the tables of ``fill_b_table`` and ``fill_a_rows``.
+
+    The tables are read at their offsets in ``buf`` rather than through views: every view of an
+    array costs the kernel a reference count on its memory.
+    """
     kA = PA.shape[0]
     kB = RB.shape[0]
     m0 = kA * kB
     t0 = m0 + META_LEN
-    px = buf[t0 + PX * kB : t0 + (PX + 1) * kB]
-    py = buf[t0 + PY * kB : t0 + (PY + 1) * kB]
-    pz = buf[t0 + PZ * kB : t0 + (PZ + 1) * kB]
-    sx = buf[t0 + SX * kB : t0 + (SX + 1) * kB]
-    sy = buf[t0 + SY * kB : t0 + (SY + 1) * kB]
-    sz = buf[t0 + SZ * kB : t0 + (SZ + 1) * kB]
-    ss = buf[t0 + SS * kB : t0 + (SS + 1) * kB]
-    iss = buf[t0 + ISS * kB : t0 + (ISS + 1) * kB]
+    o_px = t0 + PX * kB
+    o_py = t0 + PY * kB
+    o_pz = t0 + PZ * kB
+    o_sx = t0 + SX * kB
+    o_sy = t0 + SY * kB
+    o_sz = t0 + SZ * kB
+    o_ss = t0 + SS * kB
+    o_iss = t0 + ISS * kB
     e0 = t0 + TABLE_ROWS * kB
-    E = buf[e0 : e0 + ROW_ROWS * kA].reshape((ROW_ROWS, kA))
-    rb = buf[e0 + ROW_ROWS * kA : e0 + ROW_ROWS * kA + kB]
+    o_rb = e0 + ROW_ROWS * kA  # radii of B
     flagged = 0
     for i in range(kA):
         ax, ay, az = PA[i, 0], PA[i, 1], PA[i, 2]
-        ex, ey, ez, rho = E[0, i], E[1, i], E[2, i], E[3, i]
+        ex, ey, ez, rho = buf[e0 + 0 * kA + i], buf[e0 + 1 * kA + i], buf[e0 + 2 * kA + i], buf[e0 + 3 * kA + i]
         ri = RA[i]
         o = i * kB
-        if E[4, i] > 0.0:
+        if buf[e0 + 4 * kA + i] > 0.0:
             for j in range(kB):  # straight-line code: vectorises (sqrt included)
-                d2 = qr_d2(ax - px[j], ay - py[j], az - pz[j], ex, ey, ez, rho, sx[j], sy[j], sz[j], ss[j], iss[j])
-                buf[o + j] = np.sqrt(d2) - ri - rb[j]  # NaN where qr_d2 hands the pair over (d2 = -1)
+                d2 = qr_d2(
+                    ax - buf[o_px + j],
+                    ay - buf[o_py + j],
+                    az - buf[o_pz + j],
+                    ex,
+                    ey,
+                    ez,
+                    rho,
+                    buf[o_sx + j],
+                    buf[o_sy + j],
+                    buf[o_sz + j],
+                    buf[o_ss + j],
+                    buf[o_iss + j],
+                )
+                buf[o + j] = np.sqrt(d2) - ri - buf[o_rb + j]  # NaN where qr_d2 hands the pair over (d2 = -1)
                 flagged += d2 < 0.0
         else:
             for j in range(kB):
@@ -356,12 +372,12 @@ def pairwise_from_tables(PA, UA, RA, RB, buf):
             ax, ay, az = PA[i, 0], PA[i, 1], PA[i, 2]
             for j in range(kB):
                 if buf[i * kB + j] != buf[i * kB + j]:
-                    yx, yy, yz = ax - px[j], ay - py[j], az - pz[j]
+                    yx, yy, yz = ax - buf[o_px + j], ay - buf[o_py + j], az - buf[o_pz + j]
                     six, siy, siz = UA[i, 0] - ax, UA[i, 1] - ay, UA[i, 2] - az
-                    s, t = closest_params(yx, yy, yz, six, siy, siz, sx[j], sy[j], sz[j])
-                    d2 = gap2(yx, yy, yz, six, siy, siz, sx[j], sy[j], sz[j], s, t)
-                    buf[i * kB + j] = np.sqrt(d2) - RA[i] - rb[j]
-    bk = first_minimum(buf[:m0])
+                    s, t = closest_params(yx, yy, yz, six, siy, siz, buf[o_sx + j], buf[o_sy + j], buf[o_sz + j])
+                    d2 = gap2(yx, yy, yz, six, siy, siz, buf[o_sx + j], buf[o_sy + j], buf[o_sz + j], s, t)
+                    buf[i * kB + j] = np.sqrt(d2) - RA[i] - buf[o_rb + j]
+    bk = first_minimum(buf, m0)
     bi = bk // kB
     bj = bk - bi * kB
     pair_into(
@@ -372,13 +388,13 @@ def pairwise_from_tables(PA, UA, RA, RB, buf):
         UA[bi, 1] - PA[bi, 1],
         UA[bi, 2] - PA[bi, 2],
         RA[bi],
-        px[bj],
-        py[bj],
-        pz[bj],
-        sx[bj],
-        sy[bj],
-        sz[bj],
-        rb[bj],
+        buf[o_px + bj],
+        buf[o_py + bj],
+        buf[o_pz + bj],
+        buf[o_sx + bj],
+        buf[o_sy + bj],
+        buf[o_sz + bj],
+        buf[o_rb + bj],
         buf,
         m0 + M_DIST,
     )
