@@ -424,7 +424,8 @@ def table_status(T):
 def pairwise_packed_kernel(A, B, buf):
     """``pairwise_kernel`` on packed capsule tables A (kA, 7) and B (kB, 7): start (3), end (3), radius.
 
-    Three arguments instead of seven: each array argument costs a call about 0.05 µs to unbox.
+    Three arguments instead of seven: each array argument costs a call from Python about 0.1 µs
+    (its type test and unboxing).
     """
     if A.shape[1] != 7 or B.shape[1] != 7:
         return SHAPE

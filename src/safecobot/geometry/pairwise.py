@@ -150,7 +150,7 @@ def pairwise(PA, UA, RA, PB, UB, RB, *, out: PairwiseResult | None = None) -> Pa
         Their radii [m], >= 0.
     out : PairwiseResult, optional
         Result of a previous call with the same (kA, kB), filled in place. With float64 ndarrays a
-        7 x 10 call costs about 1.5 µs with ``out`` and 2 µs without (see docs/benchmarks.md).
+        7 x 10 call costs about 1.9 µs with ``out`` and 2.6 µs without (see docs/benchmarks.md).
 
     Returns
     -------
@@ -242,7 +242,7 @@ def pairwise_packed(A, B, *, out: PairwiseResult | None = None) -> PairwiseResul
     """:func:`pairwise` on capsule tables A (kA, 7) and B (kB, 7), columns start (3), end (3), radius.
 
     The same computation with three arguments instead of seven (each array argument costs the
-    call about 0.05 µs): the form for control loops that keep their capsules as tables
+    call about 0.1 µs): the form for control loops that keep their capsules as tables
     (``safecobot.kinematics.capsule_table``). Inputs other than float64 (k, 7) ndarrays, and all
     errors, go through the checked path; it raises like :func:`pairwise`.
     """
