@@ -92,3 +92,25 @@ def test_wrapper_equals_the_kernel_called_through_its_dispatcher():
     out = np.empty((7, 7))
     assert K.mass_matrix_gdahj_kernel(M.packed, np.ascontiguousarray(q), out) == 0
     np.testing.assert_array_equal(sc.dynamics.mass_matrix(M, q), out)
+
+
+def test_every_kernel_helper_other_packages_use_is_declared_internal_api():
+    """Kernels of other packages import robots/kinematics/dynamics/geometry helpers only from ``__all__``."""
+    import ast
+    import importlib
+    from pathlib import Path
+
+    root = Path(sc.__file__).parent
+    used: dict[str, set[str]] = {}
+    for path in root.rglob("*.py"):
+        package = path.relative_to(root).parts[0]
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level and node.module:
+                parts = node.module.split(".")
+                lowest = parts[0] in ("robots", "kinematics", "dynamics", "geometry")
+                if len(parts) == 2 and lowest and parts[0] != package and "kernel" in parts[1]:
+                    used.setdefault(".".join(parts), set()).update(a.name for a in node.names)
+    assert "kinematics._kernels" in used and "geometry._capsule_kernels" in used
+    for module, names in used.items():
+        declared = set(importlib.import_module(f"safecobot.{module}").__all__)
+        assert names <= declared, (module, sorted(names - declared))

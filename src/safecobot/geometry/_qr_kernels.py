@@ -65,6 +65,9 @@ from ._segment_kernels import (
     upper_row,
 )
 
+# internal API for other packages' kernels and the capsules benchmark (apps.bench)
+__all__ = ["WHERE_NAMES", "qr_where_histogram"]
+
 #: Where the closest point of the parallelogram lies, as reported by ``qr_params``. The letters
 #: follow the branches of the thesis author's reference code; "vertex" gathers D1, D2, E1, E2.
 #: Results of ``qr_d2`` below this fraction of the pair's squared size are recomputed robustly.
