@@ -1,7 +1,9 @@
 """Numba kernels for inverse dynamics (RNEA), gravity torques and forward dynamics.
 
 Base-frame formulation on the frames of ``frames_into``; ``g`` is the gravity vector (3,) in
-the base frame. Kernels return 0 (ok), 1 (non-finite input) or 2 (singular mass matrix).
+the base frame. Kernels return a :class:`safecobot._kernel_call.Status`: OK, NONFINITE (a non-finite
+joint vector), SHAPE (a vector of the wrong length) or SINGULAR (a mass matrix that is not
+numerically positive definite).
 """
 
 from __future__ import annotations
@@ -9,9 +11,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..kinematics._kernels import OK, SINGULAR, check_vec, frames_into
+from .._kernel_call import OK, SHAPE, SINGULAR
+from ..kinematics._kernels import check_vec, frames_into
 from ..robots._layout import MASS
 from ._mass_kernels import com_offset, gdahj_from_frames, rotate_inertia_lowrank
+
+# internal API for other packages' kernels (planning and sim compile these in)
+__all__ = ["gravity_kernel", "inverse_dynamics_kernel"]
 
 
 @njit(cache=True)
@@ -102,7 +108,8 @@ def inverse_dynamics_kernel(P, q, qd, qdd, g, tau):
     status = check_vec(q, n) or check_vec(qd, n) or check_vec(qdd, n)
     if status:
         return status
-    n = q.shape[0]
+    if tau.shape[0] != n:
+        return SHAPE
     R = np.empty((n, 3, 3))
     p = np.empty((n, 3))
     frames_into(P, q, R, p)
@@ -113,10 +120,12 @@ def inverse_dynamics_kernel(P, q, qd, qdd, g, tau):
 @njit(cache=True)
 def gravity_kernel(P, q, g, tau):
     """tau_j = k_j . ((S_j - m_j^tot p_j) x (-g)), S_j = sum_{i>=j} m_i p_ci (O(n), backward)."""
-    status = check_vec(q, P.shape[0])
+    n = P.shape[0]
+    status = check_vec(q, n)
     if status:
         return status
-    n = q.shape[0]
+    if tau.shape[0] != n:
+        return SHAPE
     R = np.empty((n, 3, 3))
     p = np.empty((n, 3))
     frames_into(P, q, R, p)
@@ -177,7 +186,8 @@ def forward_dynamics_kernel(P, q, qd, tau, g, qdd):
     status = check_vec(q, n) or check_vec(qd, n) or check_vec(tau, n)
     if status:
         return status
-    n = q.shape[0]
+    if qdd.shape[0] != n:
+        return SHAPE
     R = np.empty((n, 3, 3))
     p = np.empty((n, 3))
     frames_into(P, q, R, p)
