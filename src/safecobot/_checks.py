@@ -60,24 +60,6 @@ def vec(x, name: str = "q") -> np.ndarray:
     return arr
 
 
-#: Kernel status codes (0 = ok).
-STATUS_OK, STATUS_NONFINITE, STATUS_SINGULAR, STATUS_SHAPE = 0, 1, 2, 3
-
-
-def raise_for_status(status: int, n: int, names: tuple[str, ...], arrays: tuple[np.ndarray, ...]) -> None:
-    """Turn a kernel's non-zero status into the typed error that says what was wrong."""
-    from .errors import SingularityError
-
-    if status == STATUS_SINGULAR:
-        raise SingularityError("the mass matrix is not numerically positive definite at this configuration")
-    for name, arr in zip(names, arrays):
-        want = 3 if name == "point" else n
-        if arr.shape[0] != want:
-            whose = "" if name == "point" else f" for this {n}-joint model"
-            raise InputShapeError(f"{name} must have shape ({want},){whose}, got {arr.shape}")
-    raise_nonfinite(names, arrays)
-
-
 def finite_joint_vector(x, n: int, name: str = "q") -> np.ndarray:
     """Like :func:`joint_vector` and also rejects NaN and infinity."""
     arr = joint_vector(x, n, name)
@@ -111,15 +93,6 @@ def finite_scalar(value, name: str) -> float:
     return v
 
 
-def raise_nonfinite(names: tuple[str, ...], arrays: tuple[np.ndarray, ...]) -> None:
-    """Raise :class:`NonFiniteError` naming the first argument that holds NaN or infinity."""
-    for name, arr in zip(names, arrays):
-        if not np.isfinite(arr).all():
-            bad = np.flatnonzero(~np.isfinite(np.ravel(arr)))
-            raise NonFiniteError(f"{name} holds non-finite values at indices {bad.tolist()}")
-    raise NonFiniteError("the computation produced non-finite values from finite input (overflow)")
-
-
 def check_out(out, shape: tuple[int, ...], name: str = "out") -> np.ndarray:
     """Validate a caller-supplied output buffer: float64, C-contiguous, aligned, writeable, of ``shape``."""
     if not (type(out) is np.ndarray and out.dtype is _F64 and out.shape == shape) or not out.flags.carray:
@@ -141,3 +114,16 @@ def pose_matrix(T, name: str = "pose") -> np.ndarray:
     if not np.allclose(T[3], [0.0, 0.0, 0.0, 1.0], atol=1e-12):
         raise InputValueError(f"{name} last row must be [0, 0, 0, 1], got {T[3].tolist()}")
     return T
+
+
+__all__ = [
+    "F64",
+    "as_float_array",
+    "check_out",
+    "finite_array",
+    "finite_joint_vector",
+    "finite_scalar",
+    "joint_vector",
+    "pose_matrix",
+    "vec",
+]

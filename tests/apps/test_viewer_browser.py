@@ -45,10 +45,13 @@ def _screenshot_folder(tmp_path_factory):
 @pytest.fixture(scope="module")
 def browser():
     if not CHROMIUM.exists():
-        pytest.fail(
-            f"{CHROMIUM} is missing: install the Debian packages chromium and chromium-driver "
-            "(`make test` does it: apt-get install -y chromium chromium-driver)"
+        why = (
+            f"{CHROMIUM} is missing: install Debian's chromium package (`make test` tries: apt-get install -y "
+            "chromium; see out/chromium-install.log)"
         )
+        if os.environ.get("SAFECOBOT_REQUIRE_BROWSER") == "1":  # CI: the browser test must run
+            pytest.fail(why)
+        pytest.skip(why)
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:

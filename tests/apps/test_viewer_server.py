@@ -38,7 +38,7 @@ def test_bad_target_and_program(tmp_path):
         open_viewer("teach", port=_free_port(), program=str(bad))
     notrec = tmp_path / "x.npz"
     notrec.write_text("not a zip")
-    with pytest.raises(FileFormatError, match="not a recording") as exc:
+    with pytest.raises(FileFormatError, match="not a safecobot recording") as exc:
         open_viewer(str(notrec), port=_free_port())
     assert "allow_pickle" not in str(exc.value)
 

@@ -180,20 +180,21 @@ def _add_demo(sub) -> None:
     p.set_defaults(handler=_demo)
 
 
-def _server_options(p, default_port: int, what: str) -> None:
+def _server_options(p, default_port: int, what: str, host_note: str = "loopback unless told otherwise") -> None:
+    """--host and --port of every command that listens (one behaviour: a busy port is refused, 0 = any)."""
     p.add_argument(
         "--host",
         metavar="ADDRESS",
         type=v.host,
         default="127.0.0.1",
-        help="IP address to listen on (loopback unless told otherwise) [default: 127.0.0.1]",
+        help=f"IP address to listen on ({host_note}) [default: 127.0.0.1]",
     )
     p.add_argument(
         "--port",
         metavar="PORT",
         type=v.port,
         default=default_port,
-        help=f"TCP port, 0..65535; 0 = any free port (printed) [default: {default_port}, {what}]",
+        help=f"TCP port{what}, 0..65535; 0 = any free port (printed) [default: {default_port}]",
     )
 
 
@@ -221,7 +222,7 @@ def _add_serve(sub) -> None:
         "real time): the cell of 'safecobot run idle-cell'. Any TiM5xx client can connect.",
         formatter_class=_Formatter,
     )
-    _server_options(tim, 2112, "as the real TiM5xx")
+    _server_options(tim, 2112, " (2112 on the real TiM5xx)")
     tim.add_argument(
         "--beams",
         metavar="N",
@@ -247,7 +248,7 @@ def _add_serve(sub) -> None:
         "for KstClient, iiwaPy3 or the MATLAB KST class.",
         formatter_class=_Formatter,
     )
-    _server_options(kst, 30001, "as the real KST server")
+    _server_options(kst, 30001, " (30001 on the real KST server)")
     kst.add_argument(
         "--robot", metavar="NAME", type=v.choice(*ROBOTS), default="iiwa14", help="iiwa14 or iiwa7 [default: iiwa14]"
     )
@@ -288,20 +289,7 @@ def _add_view(sub) -> None:
         formatter_class=_Formatter,
     )
     p.add_argument("target", metavar="TARGET", nargs="?", default="teach", help="teach, FILE.npz or a live scenario")
-    p.add_argument(
-        "--host",
-        metavar="ADDRESS",
-        type=v.host,
-        default="127.0.0.1",
-        help="IP address to listen on (the page can move the robot: keep loopback) [default: 127.0.0.1]",
-    )
-    p.add_argument(
-        "--port",
-        metavar="PORT",
-        type=v.port,
-        default=8080,
-        help="TCP port of the page, 0..65535; 0 = any free port (printed) [default: 8080]",
-    )
+    _server_options(p, 8080, " of the page", host_note="the page can move the robot: keep loopback")
     p.add_argument(
         "--robot",
         metavar="NAME",
@@ -629,6 +617,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # --help, --version (0) or a bad option (2, message already printed)
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     prog = " ".join(x for x in ("safecobot", args.command, getattr(args, "device", None)) if x)
+    # before any command imports mujoco (a bench suite does so directly): offscreen rendering (EGL)
+    # without a screen, as the twin's reports and the HMI need
+    from .._gl import prefer_headless_gl
+
+    prefer_headless_gl()
     return run_command(prog, args.handler, args)
 
 

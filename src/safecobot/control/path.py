@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigurationError, InputTypeError
 from .. import _settings
+from ..errors import ConfigurationError, InputTypeError
 
 #: Largest gap allowed between one segment's end and the next one's start [m].
 CONNECT_TOLERANCE = 1e-6

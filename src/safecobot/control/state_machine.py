@@ -31,9 +31,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _settings
 from .._checks import finite_array, finite_scalar
 from ..errors import InputTypeError, InputValueError
-from .. import _settings
 from .path import TaskPath
 
 MOVING, PAUSED, REACHING, COMPLETED = "moving", "paused", "reaching", "completed"

@@ -10,7 +10,7 @@ from ..errors import InputValueError
 from . import _capsule_kernels as C
 from . import _ericson_kernels as E
 from . import _qr_kernels as Q
-from ._calls import points, radii
+from ._inputs import points, radii
 from ._segment_kernels import COORD_LIMIT
 
 #: Kernels behind ``method``; each fills the strict upper triangle and zeros the rest.

@@ -10,7 +10,7 @@ from .._checks import F64
 from .._kernel_call import FLOAT, OUT1, VEC, Kernel, raise_for_status
 from ..errors import InputTypeError
 from . import _capsule_kernels as K
-from ._calls import point
+from ._inputs import point
 from ._segment_kernels import COORD_LIMIT
 
 _PAIR = Kernel(K.capsule_pair_kernel, VEC, VEC, FLOAT, VEC, VEC, FLOAT, OUT1)

@@ -17,7 +17,7 @@ from .._checks import F64, as_float_array
 from .._kernel_call import MAT, OUT1, SHAPE, VEC, Kernel, raise_for_status
 from ..errors import InputShapeError, InputTypeError
 from . import _capsule_kernels as K
-from ._calls import points, radii
+from ._inputs import points, radii
 from ._segment_kernels import COORD_LIMIT, TABLE_ROWS
 
 _PAIRWISE = Kernel(K.pairwise_kernel, MAT, MAT, VEC, MAT, MAT, VEC, OUT1)

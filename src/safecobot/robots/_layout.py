@@ -25,3 +25,41 @@ MCX, MCY, MCZ = 22, 23, 24  # first mass moment m_i c_i [kg m]
 LMIN = 25
 Q00, Q01, Q10, Q11, Q20, Q21 = 26, 27, 28, 29, 30, 31
 COLS = 32
+
+
+# internal API for other packages' kernels: the column indices of RobotModel.packed
+__all__ = [
+    "ALPHA",
+    "A",
+    "D",
+    "CA",
+    "SA",
+    "MASS",
+    "CX",
+    "CY",
+    "CZ",
+    "IXX",
+    "IXY",
+    "IXZ",
+    "IYY",
+    "IYZ",
+    "IZZ",
+    "SIGMA",
+    "OXX",
+    "OXY",
+    "OXZ",
+    "OYY",
+    "OYZ",
+    "OZZ",
+    "MCX",
+    "MCY",
+    "MCZ",
+    "LMIN",
+    "Q00",
+    "Q01",
+    "Q10",
+    "Q11",
+    "Q20",
+    "Q21",
+    "COLS",
+]

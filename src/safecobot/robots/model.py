@@ -69,6 +69,24 @@ class Capsule:
         object.__setattr__(self, "link", int(self.link))
 
 
+#: The array fields of a RobotModel, converted, validated and frozen when it is built.
+_ARRAY_FIELDS = (
+    "alpha",
+    "a",
+    "d",
+    "mass",
+    "com",
+    "inertia",
+    "q_min",
+    "q_max",
+    "qd_max",
+    "tau_max",
+    "flange",
+    "tool",
+    "gravity",
+)
+
+
 @dataclass(frozen=True, eq=False)
 class RobotModel:
     """Serial chain of n revolute joints; immutable (arrays are read-only).
@@ -130,21 +148,7 @@ class RobotModel:
     def __post_init__(self) -> None:
         n = _validate_chain(self)
         object.__setattr__(self, "n", n)
-        for name in (
-            "alpha",
-            "a",
-            "d",
-            "mass",
-            "com",
-            "inertia",
-            "q_min",
-            "q_max",
-            "qd_max",
-            "tau_max",
-            "flange",
-            "tool",
-            "gravity",
-        ):
+        for name in _ARRAY_FIELDS:
             object.__setattr__(self, name, _frozen(getattr(self, name)))
         object.__setattr__(self, "packed", _frozen(_pack(self)))
         self._set_tool(self.tool, self.capsules)
@@ -368,24 +372,7 @@ def link_segment_capsules(model: RobotModel, radius: float) -> tuple[Capsule, ..
 
 def _validate_chain(m: RobotModel) -> int:
     """Check shapes, finiteness and physical validity of every field; return n."""
-    arrays = {
-        k: as_float_array(getattr(m, k), k)
-        for k in (
-            "alpha",
-            "a",
-            "d",
-            "mass",
-            "com",
-            "inertia",
-            "q_min",
-            "q_max",
-            "qd_max",
-            "tau_max",
-            "flange",
-            "tool",
-            "gravity",
-        )
-    }
+    arrays = {k: as_float_array(getattr(m, k), k) for k in _ARRAY_FIELDS}
     if arrays["alpha"].ndim != 1 or arrays["alpha"].shape[0] < 1:
         raise InputShapeError(f"alpha must be a 1-D array of n >= 1 joints, got shape {arrays['alpha'].shape}")
     n = arrays["alpha"].shape[0]

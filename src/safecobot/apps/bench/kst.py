@@ -81,6 +81,10 @@ def _chunk(
     """One connection: warm up, then time n round trips; (round-trip times, wall time, timeouts)."""
     with KstClient(host, port, timeout=3.0, ack_delay=0.0, nodelay=nodelay) as c:
         if servo:
+            # the first flange_wrench() loads the kinematics kernels (from Numba's cache or by compiling):
+            # done before the stream, since a pause inside it would make the wall-time target jump, and
+            # the client refuses a streamed step faster than the joint speed limits
+            c.flange_wrench()
             c.start_joint_servo()
             _stream(c, warm, feedback, paced)
             t0 = time.perf_counter()

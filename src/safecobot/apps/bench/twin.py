@@ -11,7 +11,7 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-import mujoco
+import mujoco  # after safecobot.apps.cli chose the GL backend (prefer_headless_gl)
 import numpy as np
 from rich.console import Console
 from rich.table import Table

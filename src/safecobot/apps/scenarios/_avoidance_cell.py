@@ -374,3 +374,6 @@ def _figures(task, log, frames) -> list:
             axi.set_axis_off()
         figs.append(("Snapshots of the twin", fig4))
     return figs
+
+
+__all__ = ["CALIBRATION", "AvoidanceTask", "run_task", "start_configuration"]

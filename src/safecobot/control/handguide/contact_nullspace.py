@@ -32,12 +32,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ... import _settings
 from ..._checks import finite_array, finite_joint_vector
 from ..._kernel_call import FLOAT, OUT1, OUT2, PACKED, VEC, Kernel
 from ...errors import ConfigurationError, InputShapeError, InputTypeError, NonFiniteError
 from ...kinematics import jacobian, link_frames, null_space_projector
 from ...robots.model import RobotModel
-from ... import _settings
 from . import _kernels as KER
 from .precise import HandGuidingInfo, PreciseHandGuiding
 from .wrench import GRAVITY, sensor_reading_from_flange_wrench

@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ... import _settings
 from ..._checks import finite_joint_vector
 from ...errors import ConfigurationError, InputShapeError, InputTypeError, NonFiniteError
 from ...robots.model import RobotModel
-from ... import _settings
 from ..limits import joint_velocity_bounds
 
 

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ... import _settings
 from ..._checks import finite_joint_vector
 from ..._kernel_call import (
     CONST_VEC,
@@ -58,7 +59,6 @@ from ...errors import (
     NonFiniteError,
 )
 from ...kinematics import tcp_pose
-from ... import _settings
 from . import _kernels as K
 from .motion_groups import LINEAR, REST, ROLL, TILT, MotionGroupSelector, force_command, force_command_eef
 from .wrench import HandGuidingTool

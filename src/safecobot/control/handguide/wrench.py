@@ -25,9 +25,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ... import _settings
 from ..._checks import finite_array
 from ...errors import ConfigurationError
-from ... import _settings
 
 #: Gravity magnitude used for the tool weight [m/s^2] (the models' gravity is (0, 0, -9.81)).
 GRAVITY = 9.81

@@ -46,6 +46,7 @@ from ...errors import (
     InputTypeError,
     NonFiniteError,
     ScanValueError,
+    SopasError,
     TelegramError,
 )
 from . import sopas
@@ -175,12 +176,9 @@ class Reply:
     note: str = ""  # why a request was refused (for the log; the wire carries only the code)
 
 
-class _Refused(Exception):
-    """Internal: answer the request with sFA <code>."""
-
-    def __init__(self, code: int, why: str) -> None:
-        super().__init__(why)
-        self.code = code
+def _refused(code: int, why: str) -> SopasError:
+    """The refusal of a request with ``sFA <code>`` (raised inside the device, answered by ``handle``)."""
+    return SopasError(why, code, sopas.sopas_error_name(code))
 
 
 class TimDevice:
@@ -363,7 +361,7 @@ class TimDevice:
         try:
             with self._lock:
                 return self._dispatch(msg, session)
-        except _Refused as refused:
+        except SopasError as refused:
             return _refusal(refused.code, msg.dialect, str(refused))
         except TelegramError as exc:
             return _refusal(_code_for(exc, msg.dialect), msg.dialect, str(exc))
@@ -372,7 +370,7 @@ class TimDevice:
         kind, name = msg.kind, msg.name
         if kind == "sRI":
             if name != "0":
-                raise _Refused(sopas.VARIABLE_UNKNOWNINDEX, f"variable index {name} is unknown (only 0, DeviceIdent)")
+                raise _refused(sopas.VARIABLE_UNKNOWNINDEX, f"variable index {name} is unknown (only 0, DeviceIdent)")
             msg.reader().expect_end()
             w = writer_for(msg.dialect)
             self._device_ident(w)
@@ -382,7 +380,7 @@ class TimDevice:
         if kind == "sRN":
             readers = self._readers()
             if name not in readers:
-                raise _Refused(sopas.VARIABLE_UNKNOWNINDEX, f"variable {name} is unknown")
+                raise _refused(sopas.VARIABLE_UNKNOWNINDEX, f"variable {name} is unknown")
             msg.reader().expect_end()
             if name == "LMDscandata":
                 return Reply((self._poll(msg, session),))
@@ -391,24 +389,24 @@ class TimDevice:
             writer = self._writers().get(name)
             if writer is None:
                 code = sopas.VARIABLE_WRITE_ACCESSDENIED if name in self._readers() else sopas.VARIABLE_UNKNOWNINDEX
-                raise _Refused(code, f"variable {name} cannot be written")
+                raise _refused(code, f"variable {name} cannot be written")
             if session.access_level < 3:
-                raise _Refused(sopas.VARIABLE_WRITE_ACCESSDENIED, f"writing {name} needs access level 3")
+                raise _refused(sopas.VARIABLE_WRITE_ACCESSDENIED, f"writing {name} needs access level 3")
             writer(msg.reader())
             return Reply((build_payload("sWA", name, b"", msg.dialect, trailing_space=True),))
         if kind == "sMN":
             return self._method(msg, session)
         if kind == "sEN":
             if name != "LMDscandata":
-                raise _Refused(sopas.EVENTREG_UNKNOWNINDEX, f"event {name} is unknown")
+                raise _refused(sopas.EVENTREG_UNKNOWNINDEX, f"event {name} is unknown")
             r = msg.reader()
             on = r.uint(8, "subscribe")
             r.expect_end()
             if on not in (0, 1):
-                raise _Refused(sopas.LOCALCONDITIONFAILED, f"sEN LMDscandata takes 0 or 1, got {on}")
+                raise _refused(sopas.LOCALCONDITIONFAILED, f"sEN LMDscandata takes 0 or 1, got {on}")
             session.streaming, session.stream_dialect, session.scans_seen = bool(on), msg.dialect, 0
             return self._answer(msg, "sEA", name, lambda w: w.uint(on, 8))
-        raise _Refused(sopas.UNKNOWN_COLA_COMMAND, f"command type {kind} is not a request this device serves")
+        raise _refused(sopas.UNKNOWN_COLA_COMMAND, f"command type {kind} is not a request this device serves")
 
     def _answer(self, msg: Message, kind: str, name: str, fill) -> Reply:
         w = writer_for(msg.dialect)
@@ -417,7 +415,7 @@ class TimDevice:
 
     def _poll(self, msg: Message, session: Session) -> bytes:
         if self.latest is None:
-            raise _Refused(sopas.METHODIN_SERVER_BUSY, "no scan measured yet")
+            raise _refused(sopas.METHODIN_SERVER_BUSY, "no scan measured yet")
         return self.scan_telegram(session, self.latest, msg.dialect, "sRA")
 
     # ------------------------------------------------------------------ variables
@@ -459,37 +457,37 @@ class TimDevice:
         step, start, stop = r.uint(32, "angular step"), r.int(32, "start angle"), r.int(32, "stop angle")
         r.expect_end()
         if sectors != 1:
-            raise _Refused(sopas.LOCALCONDITIONFAILED, f"the TiM5xx has one output sector, got {sectors}")
+            raise _refused(sopas.LOCALCONDITIONFAILED, f"the TiM5xx has one output sector, got {sectors}")
         if step != self.step:
-            raise _Refused(sopas.LOCALCONDITIONFAILED, f"angular step must stay {self.step} (1/10000 deg), got {step}")
+            raise _refused(sopas.LOCALCONDITIONFAILED, f"angular step must stay {self.step} (1/10000 deg), got {step}")
         if not TIM5XX_START <= start <= stop <= TIM5XX_STOP:
-            raise _Refused(
+            raise _refused(
                 sopas.LOCALCONDITIONFAILED,
                 f"need {TIM5XX_START} <= start <= stop <= {TIM5XX_STOP}, got {start}, {stop}",
             )
         if (stop - TIM5XX_START) // step < -(-(start - TIM5XX_START) // step):
-            raise _Refused(sopas.LOCALCONDITIONFAILED, "the output range holds no beam")
+            raise _refused(sopas.LOCALCONDITIONFAILED, "the output range holds no beam")
         self.config.output_range = (step, start, stop)
 
     def _write_scandatacfg(self, r) -> None:
         cfg = ScanDataConfig.read(r)
         why = cfg.problem()
         if why:
-            raise _Refused(sopas.LOCALCONDITIONFAILED, why)
+            raise _refused(sopas.LOCALCONDITIONFAILED, why)
         self.config.scan = cfg
 
     def _write_cola(self, r) -> None:
         value = r.uint(8, "dialect")
         r.expect_end()
         if value not in (0, 1):
-            raise _Refused(sopas.LOCALCONDITIONFAILED, f"EIHstCola takes 0 (CoLa A) or 1 (CoLa B), got {value}")
+            raise _refused(sopas.LOCALCONDITIONFAILED, f"EIHstCola takes 0 (CoLa A) or 1 (CoLa B), got {value}")
         self.config.cola_dialect = value
 
     def _write_location(self, r) -> None:
         name = r.string("location name")
         r.expect_end()
         if len(name) > MAX_LOCATION_NAME:
-            raise _Refused(
+            raise _refused(
                 sopas.LOCALCONDITIONFAILED,
                 f"LocationName holds at most {MAX_LOCATION_NAME} characters, got {len(name)}",
             )
@@ -499,14 +497,14 @@ class TimDevice:
         on, threshold = r.uint(8, "enable"), r.uint(16, "threshold")
         r.expect_end()
         if on not in (0, 1):
-            raise _Refused(sopas.LOCALCONDITIONFAILED, f"LFPparticle enable must be 0 or 1, got {on}")
+            raise _refused(sopas.LOCALCONDITIONFAILED, f"LFPparticle enable must be 0 or 1, got {on}")
         self.config.particle_filter = (on, threshold)
 
     def _write_mean(self, r) -> None:
         on, n, last = r.uint(8, "enable"), r.uint(16, "number of scans"), r.uint(8, "reserved")
         r.expect_end()
         if on not in (0, 1) or n < 1:
-            raise _Refused(sopas.LOCALCONDITIONFAILED, f"LFPmeanfilter needs enable 0/1 and >= 1 scans, got {on}, {n}")
+            raise _refused(sopas.LOCALCONDITIONFAILED, f"LFPmeanfilter needs enable 0/1 and >= 1 scans, got {on}, {n}")
         self.config.mean_filter = (on, n, last)
 
     # ------------------------------------------------------------------ methods
@@ -525,9 +523,9 @@ class TimDevice:
             return self._answer(msg, "sAN", name, lambda w: w.uint(1, 8))
         protected = {"LMCstartmeas": 0, "LMCstopmeas": 0, "mEEwriteall": 1, "mSCreboot": None}
         if name not in protected:
-            raise _Refused(sopas.METHODIN_UNKNOWNINDEX, f"method {name} is unknown")
+            raise _refused(sopas.METHODIN_UNKNOWNINDEX, f"method {name} is unknown")
         if session.access_level < 3:
-            raise _Refused(sopas.METHODIN_ACCESSDENIED, f"method {name} needs access level 3")
+            raise _refused(sopas.METHODIN_ACCESSDENIED, f"method {name} needs access level 3")
         r.expect_end()
         if name == "LMCstartmeas":
             self.measuring = True
