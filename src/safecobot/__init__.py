@@ -1,6 +1,6 @@
 """safecobot: safe human-robot collaboration with redundant manipulators.
 
-Subpackages (layers point downwards only, see DESIGN.md):
+Subpackages (layers point downwards only, see docs/design-notes.md):
 
 - :mod:`safecobot.robots`: immutable robot models (iiwa7, iiwa14, planar, random chains)
 - :mod:`safecobot.kinematics`: frames, Jacobians, pseudo-inverses, null space, inverse kinematics

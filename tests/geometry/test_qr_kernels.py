@@ -102,7 +102,7 @@ def test_zero_length_rows_and_points():
 
 
 def test_where_frequencies_match_the_reference_study():
-    """Where the closest point lies for random pairs (reference-implementations.md §1.2, 200k pairs):
+    """Where the closest point lies for random pairs (200k pairs, classified as the thesis author's QR code does):
     inside 41.9 %, edges A/B/D3/E3 about 12 % each, the four vertex cases about 2.5 % each."""
     P, U = random_segments(np.random.default_rng(14), 400)
     counts = np.zeros(len(Q.WHERE_NAMES), np.int64)

@@ -79,7 +79,7 @@ class Raw:
 
 
 class IiwaPy3Socket:
-    """The original iiwaPy3 ``mySock`` wire behaviour, restated from the spec (§4.1): ``send`` (not
+    """The original iiwaPy3 ``mySock`` wire behaviour, from iiwaPy3's ``python_client``: ``send`` (not
     sendall) of the text, one ``recv(1024)`` per reply, no timeout on the socket (the test passes one
     so that a hang fails instead of blocking forever), Senders messages with a double line end."""
 
@@ -93,7 +93,7 @@ class IiwaPy3Socket:
     def receive(self) -> str:
         return self.sock.recv(1024).decode("utf-8")
 
-    # the iiwaPy3 helpers as they go on the wire (spec §4.1, §4.2)
+    # the iiwaPy3 helpers as they go on the wire (iiwaPy3 ``python_client``)
     def ptp_send(self, cmd: str) -> str:
         self.send(cmd + "\n")
         msg = self.receive()
@@ -126,7 +126,7 @@ class IiwaPy3Socket:
 
 
 def iiwapy3_joints(q) -> str:
-    """iiwaPy3's joint formatting: ``str(math.ceil(v * 10000) / 10000)`` (spec §1.4)."""
+    """iiwaPy3's joint formatting: ``str(math.ceil(v * 10000) / 10000)`` (iiwaPy3's number format)."""
     import math
 
     return "_".join(str(math.ceil(v * 10000) / 10000) for v in np.asarray(q, dtype=float)) + "_"

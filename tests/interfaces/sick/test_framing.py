@@ -1,4 +1,4 @@
-"""CoLa A / CoLa B frames: the spec's exact bytes, round trips, and the incremental splitter."""
+"""CoLa A / CoLa B frames: the documented exact bytes, round trips, and the incremental splitter."""
 
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ def _b(kind, name, fill=None):
     return frame_cola_b(build_payload(kind, name, w.payload(), Dialect.COLA_B))
 
 
-# CoLa B bytes of the sensors-and-safety spec §1.3 table, written out in full there.
+# CoLa B bytes of SICK's telegram listing (as sick_scan_xd sends them), written out in full.
 SPEC_FRAMES = {
     "SetAccessMode": (
         lambda: _b("sMN", "SetAccessMode", lambda w: w.uint(3, 8).uint(0xF4724744, 32)),

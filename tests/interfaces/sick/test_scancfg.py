@@ -8,7 +8,7 @@ from safecobot.errors import TelegramError
 from safecobot.interfaces.sick.codec import BinaryReader, BinaryWriter, TokenReader, TokenWriter
 from safecobot.interfaces.sick.scancfg import ScanDataConfig
 
-SICK_SCAN_XD = ScanDataConfig(remission=1, time=1)  # "01 00 1 0 0 00 00 0 0 0 1 1", spec §1.3
+SICK_SCAN_XD = ScanDataConfig(remission=1, time=1)  # "01 00 1 0 0 00 00 0 0 0 1 1", sick_scan_xd's default
 
 
 def test_layout_matches_the_real_device_log():

@@ -41,7 +41,7 @@ The simulator:
 * :mod:`.interaction` - :class:`DoubleHitDetector`.
 
 Units above the codec are SI (m, rad, s, N, N m), poses 4x4. Nothing here is a safety function:
-the robot's Sunrise safety configuration is. See ``docs/kst.md`` and the spec ``kst-protocol.md``.
+the robot's Sunrise safety configuration is. See ``docs/kst.md`` (and its sources).
 """
 
 from .client import HOME_POSITION, KST_NAMES, TRANSPORT_POSITION, KstClient

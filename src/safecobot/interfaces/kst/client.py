@@ -8,7 +8,7 @@ KST names (MATLAB's and iiwaPy3's, e.g. ``movePTPJointSpace``, ``getJointsPos``,
 
 The class is assembled from one layer per concern, each in its own module (see the package
 docstring): :mod:`.transport`, :mod:`.streaming`, :mod:`.state`, :mod:`.motions`, :mod:`.guiding`,
-:mod:`.robot`, :mod:`.names`. What it does that the original clients do not (spec §6):
+:mod:`.robot`, :mod:`.names`. What it does that the original clients do not (docs/kst.md, "Timeouts and robustness"):
 
 * line framing: several replies in one ``recv`` or one reply in several are both fine;
 * a timeout on every blocking call, raising :class:`~safecobot.errors.DeviceTimeoutError`; the next
@@ -59,7 +59,7 @@ class KstClient(KstNames):
         Age beyond which cached streaming feedback is refused [s].
     ack_delay : float
         Pause after a main-thread acknowledgement before the next request [s]; works around the
-        real server's race that erases a command arriving just after an ACK (spec §6.2).
+        real server's race that erases a command arriving just after an ACK (docs/kst.md).
     nodelay : bool
         Set TCP_NODELAY (off only to measure what Nagle costs).
     connect : bool

@@ -1,9 +1,9 @@
 """The KST wire format as pure functions: numbers, units, commands and replies (no sockets).
 
-The KUKA Sunrise Toolbox speaks ASCII lines (spec ``kst-protocol.md`` §1, §3). This module is the
-only place where its units exist: Cartesian positions in **mm** and orientations as KUKA **A-B-C**
-angles (intrinsic Z-Y'-X'': A about z, B about the new y, C about the newest x, rad). Everything
-above it works in SI units with 4x4 homogeneous poses (m).
+The KUKA Sunrise Toolbox speaks ASCII lines (the KST 1.7 LTS server and the iiwaPy3 client; sources
+in docs/kst.md). This module is the only place where its units exist: Cartesian positions in
+**mm** and orientations as KUKA **A-B-C** angles (intrinsic Z-Y'-X'': A about z, B about the new y,
+C about the newest x, rad). Everything above it works in SI units with 4x4 homogeneous poses (m).
 
 * numbers: :func:`java_double` prints a float as Java's ``Double.toString`` does (what the server
   sends); :func:`parse_java_double` accepts exactly what ``Double.parseDouble`` accepts (what the
@@ -180,7 +180,7 @@ def encode(name: str, values=(), trailing: bool = True) -> bytes:
     return f"{name}_{body}{'_' if trailing else ''}\n".encode("ascii")
 
 
-#: Joint-target prefixes by feedback (spec §3.6): the reply each one gets.
+#: Joint-target prefixes by feedback (the server's DirectServo commands): the reply each one gets.
 JOINT_PREFIX = {
     "ack": "jp",
     "external_torques": "jpExT",
@@ -313,7 +313,7 @@ END = line("end")
 START_SERVO_JOINTS, START_SERVO_CARTESIAN = line("startDirectServoJoints"), line("stDcEEf_")
 START_VELOCITY, STOP_SERVO = line("stVelDcJoint_"), line("stopDirectServoJoints")
 HAND_GUIDING = line("handGuiding")
-#: PTP triggers (spec §3.4).
+#: PTP triggers (the server's blocking motions, each answered twice).
 DO_PTP_JOINTS, DO_PTP_LINE = line("doPTPinJS"), line("doPTPinCS")
 DO_PTP_REL_BASE, DO_PTP_REL_TOOL = line("doPTPinCSRelBase"), line("doPTPinCSRelEEF")
 DO_PTP_CIRCLE = line("doPTPinCSCircle1_")
@@ -407,7 +407,8 @@ def format_pose(T) -> str:
 
 # ----------------------------------------------------------------------------- server side: classify a line
 #: Commands answered by the server's BackgroundTask (also during motions) and by its main thread
-#: (only when idle), spec §2. Lines that are matched whole rather than by their first token:
+#: (only when idle; the server's thread split, docs/kst.md). Lines that are matched whole rather
+#: than by their first token:
 WHOLE_LINE = {"Eef_pos", "Eef_force", "Eef_moment", "Torques_ext_J", "Torques_m_J"}
 #: name -> (thread "B"/"M", number of values or None for "any").
 COMMANDS: dict[str, tuple[str, int | None]] = {

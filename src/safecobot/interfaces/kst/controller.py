@@ -5,7 +5,7 @@ paced to wall-clock time, and in each cycle turns the current mode into a joint 
 commands it, steps the robot and publishes a :class:`Snapshot` of the measured state. The KST
 server's two threads only talk to it (targets in, snapshots out), never to the robot.
 
-Modes, as on the Sunrise cabinet (spec §2):
+Modes, as on the Sunrise cabinet (the KST server's main thread and ``BackgroundTask``; docs/kst.md):
 
 * ``IDLE`` - hold the last target;
 * ``PTP`` - play a planned :class:`~.motion.Trajectory`; an optional break condition (joint

@@ -1,7 +1,7 @@
 """PTP motions of :class:`~.client.KstClient` and their waits: joints, lines, circles, arcs, ellipses.
 
 :class:`KstMotions` sends KST's point-to-point motions (``doPTPinJS``, ``doPTPinCS``,
-``doPTPinCSRelBase/RelEEF``, ``doPTPinCSCircle1_``, the torque-conditional ``doPTP!...``, spec §3.4)
+``doPTPinCSRelBase/RelEEF``, ``doPTPinCSCircle1_``, the torque-conditional ``doPTP!...``, the server's blocking motions)
 with their setup (``jRelVel``, ``jp_``, ``cArtixanPosition*``), and waits for the motion's final
 reply: ``done`` (reached), ``interrupted`` (a torque condition fired) or ``nak`` (refused or failed).
 Arcs and ellipses are computed here from the TCP pose (:mod:`.motion`'s geometry), as MATLAB KST does.

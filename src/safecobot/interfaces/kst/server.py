@@ -1,7 +1,7 @@
 """A simulated KUKA Sunrise Toolbox server (``MatlabToolboxServer``) on TCP, backed by any Robot.
 
-It answers as the KST 1.7 LTS server does (spec §2, §3, §7), so our :class:`~.client.KstClient`,
-the original iiwaPy3 and the MATLAB KST class work against it unchanged:
+It answers as the KST 1.7 LTS server does (its threads, commands and replies; docs/kst.md), so our
+:class:`~.client.KstClient`, the original iiwaPy3 and the MATLAB KST class work against it unchanged:
 
 * **two threads share the work like the real server's.** The *reader* thread (the real
   ``BackgroundTask``) reads lines and answers the fast commands at once - streaming targets and
@@ -48,7 +48,7 @@ from .motion import plan_circle, plan_joint_ptp, plan_line, relative_target
 
 log = logging.getLogger(__name__)
 
-#: Smallest time between the two replies of a PTP trigger [s] (spec §7.4).
+#: Smallest time between the two replies of a PTP trigger [s] (the original iiwaPy3 client needs them apart).
 MIN_REPLY_GAP = 0.06
 #: Largest tool centre-of-mass distance for precise hand-guiding [m] and impedance tool mass [kg].
 MAX_COM_NORM, MAX_TOOL_MASS = 0.5, 10.0

@@ -17,7 +17,7 @@ from .framing import Dialect, encode_frame
 from .scan import Encoder, ScanTime
 from .sopas import build_payload
 
-#: TiM5xx beam grids: beam count -> angular step [1/10000 deg] (spec §1.1).
+#: TiM5xx beam grids: beam count -> angular step [1/10000 deg] (the TiM5xx data sheets).
 TIM5XX_STEPS = {811: 3333, 271: 10000}
 #: First beam of a TiM5xx [1/10000 deg, SICK convention] = -45 deg.
 TIM5XX_START = -450000

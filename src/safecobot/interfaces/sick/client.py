@@ -51,7 +51,7 @@ from .sopas import Message, build_payload, parse_message, read_sopas_error, sopa
 
 log = logging.getLogger(__name__)
 
-#: Factory address and port of a TiM5xx (sensors-and-safety spec §1.2).
+#: Factory address and port of a TiM5xx (SICK's operating instructions; sick_scan_xd's launch files).
 DEFAULT_HOST = "192.168.0.1"
 DEFAULT_PORT = 2112
 

@@ -2,8 +2,8 @@
 
 :class:`TimDevice` answers one SOPAS request at a time (:meth:`TimDevice.handle`) and turns
 measured scans into ``LMDscandata`` telegrams for a connection (:meth:`TimDevice.scan_telegram`);
-:class:`~.server.TimServer` does the sockets and the timing. What it answers (sensors-and-safety
-spec §1.3 and §7):
+:class:`~.server.TimServer` does the sockets and the timing. What it answers (docs/sick-tim.md, "What the
+simulator answers"):
 
 =====================  ===================================================  ==============
 request                reply                                                needs level 3
@@ -57,7 +57,7 @@ from .scan import ScanTime
 from .scancfg import ScanDataConfig
 from .sopas import Message, build_payload
 
-#: (level, password) pairs the device accepts: "authorized client" and "service" (spec §1.3).
+#: (level, password) pairs the device accepts: "authorized client" and "service" (the TiM5xx defaults).
 PASSWORDS = {3: 0xF4724744, 4: 0x81BE23AA}
 #: Last beam of a TiM5xx [1/10000 deg] = 225 deg.
 TIM5XX_STOP = 2250000
@@ -227,7 +227,7 @@ class TimDevice:
 
     def _power_on(self) -> None:
         self.config = copy.deepcopy(self._saved)
-        self.measuring = True  # a TiM5xx measures from power-up (spec §1.3)
+        self.measuring = True  # a TiM5xx measures from power-up
         self.latest: MeasuredScan | None = None
         self.scan_counter = 0
         self.source_failed = False
@@ -519,7 +519,7 @@ class TimDevice:
             return self._answer(msg, "sAN", name, lambda w: w.uint(1 if ok else 0, 8))
         if name == "Run":
             r.expect_end()
-            session.access_level = 0  # "log out / apply" (spec §1.3)
+            session.access_level = 0  # "log out / apply"
             return self._answer(msg, "sAN", name, lambda w: w.uint(1, 8))
         protected = {"LMCstartmeas": 0, "LMCstopmeas": 0, "mEEwriteall": 1, "mSCreboot": None}
         if name not in protected:

@@ -7,7 +7,7 @@
 
 :class:`FrameSplitter` cuts a byte stream into frames of either dialect as bytes arrive: it keeps
 partial frames until they are complete, skips garbage between frames, and rejects frames longer
-than its limit (then resynchronises on the next frame start). See the sensors-and-safety spec §1.2.
+than its limit (then resynchronises on the next frame start). See docs/sick-tim.md.
 """
 
 from __future__ import annotations

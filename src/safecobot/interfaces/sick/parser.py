@@ -1,4 +1,4 @@
-"""Decoding of ``LMDscandata`` telegrams (sensors-and-safety spec §1.4) into :class:`~.scan.TimScan`.
+"""Decoding of ``LMDscandata`` telegrams (SICK's telegram listing) into :class:`~.scan.TimScan`.
 
 One layout, read through a dialect-specific cursor (:mod:`.codec`), so CoLa A and CoLa B share
 every check. Field order: version, device number, serial number, device status (2 x uint8),

@@ -1,4 +1,4 @@
-"""``LMDscandatacfg``: the content of the scan telegram a TiM5xx sends (sensors-and-safety spec §1.3).
+"""``LMDscandatacfg``: the content of the scan telegram a TiM5xx sends (SICK's telegram listing, docs/sick-tim.md).
 
 Shared by the client (to configure a device) and the simulated device (to obey it).
 """

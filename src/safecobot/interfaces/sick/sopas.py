@@ -13,7 +13,7 @@ Exceptions to that pattern, both from the real devices' logs and drivers:
 * reads by index: ``sRI0`` / ``sRI 0`` (CoLa A, uos/sick_tim sends ``sRI0``) and ``sRI`` + uint16
   (CoLa B); the reply is ``sRA 0 ...``.
 
-Request types and their replies (sensors-and-safety spec §1.2): ``sRN→sRA``, ``sWN→sWA``,
+Request types and their replies (SOPAS, docs/sick-tim.md): ``sRN→sRA``, ``sWN→sWA``,
 ``sMN→sAN`` (some devices ``sMA``), ``sEN→sEA`` then ``sSN`` events, ``sRI→sRA``; ``sFA`` is an error.
 """
 
