@@ -175,6 +175,17 @@ def input_status(acc, big, negative):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def capsule_checks(p0, p1, p2, u0, u1, u2, r):
+    """The input checks of one capsule (start, end, radius): ``(v - v summed, largest magnitude, r < 0)``.
+
+    The sum is NaN exactly when some value is NaN or infinite; callers accumulate the three over a set.
+    """
+    acc = (p0 - p0) + (p1 - p1) + (p2 - p2) + (u0 - u0) + (u1 - u1) + (u2 - u2) + (r - r)
+    big = max(max(max(abs(p0), abs(p1)), max(abs(p2), abs(r))), max(abs(u0), max(abs(u1), abs(u2))))
+    return acc, big, r < 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def fill_b_table(PB, UB, RB, buf, kA):
     """Per-capsule data of set B into the scratch of ``buf``: the (8, kB) segment table and the radii.
 
@@ -196,9 +207,10 @@ def fill_b_table(PB, UB, RB, buf, kA):
         u1 = UB[j, 1]
         u2 = UB[j, 2]
         r = RB[j]
-        acc += (p0 - p0) + (p1 - p1) + (p2 - p2) + (u0 - u0) + (u1 - u1) + (u2 - u2) + (r - r)
-        big = max(big, max(max(abs(p0), abs(p1)), max(abs(p2), abs(r))), max(abs(u0), max(abs(u1), abs(u2))))
-        negative += r < 0.0
+        a, b, neg = capsule_checks(p0, p1, p2, u0, u1, u2, r)
+        acc += a
+        big = max(big, b)
+        negative += neg
         sx = u0 - p0
         sy = u1 - p1
         sz = u2 - p2
@@ -233,9 +245,10 @@ def fill_a_rows(PA, UA, RA, buf, kB):
         u1 = UA[i, 1]
         u2 = UA[i, 2]
         r = RA[i]
-        acc += (p0 - p0) + (p1 - p1) + (p2 - p2) + (u0 - u0) + (u1 - u1) + (u2 - u2) + (r - r)
-        big = max(big, max(max(abs(p0), abs(p1)), max(abs(p2), abs(r))), max(abs(u0), max(abs(u1), abs(u2))))
-        negative += r < 0.0
+        a, b, neg = capsule_checks(p0, p1, p2, u0, u1, u2, r)
+        acc += a
+        big = max(big, b)
+        negative += neg
         six = u0 - p0
         siy = u1 - p1
         siz = u2 - p2
