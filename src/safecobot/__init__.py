@@ -12,6 +12,7 @@ Subpackages (layers point downwards only, see docs/design-notes.md):
 - :mod:`safecobot.errors`: the exception taxonomy (docs/errors.md)
 - :mod:`safecobot.interfaces` (import explicitly): the SICK TiM driver, IMU stream, KST client
 - :mod:`safecobot.sim` (import explicitly; needs MuJoCo): the digital twin of the cell
+- :mod:`safecobot.cell`: the runtime, the closed loop on the twin or on real devices, cell files
 
 The subpackages load on first use (``sc.robots`` imports :mod:`safecobot.robots`), so that
 ``import safecobot`` and the command line start in a fraction of a second.
@@ -24,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
-_LAZY = ("robots", "kinematics", "dynamics", "geometry", "perception", "planning", "control", "errors")
+_LAZY = ("robots", "kinematics", "dynamics", "geometry", "perception", "planning", "control", "errors", "cell")
 
 __all__ = [
     "robots",
@@ -35,11 +36,12 @@ __all__ = [
     "planning",
     "control",
     "errors",
+    "cell",
     "__version__",
 ]
 
 if TYPE_CHECKING:
-    from . import control, dynamics, errors, geometry, kinematics, perception, planning, robots
+    from . import cell, control, dynamics, errors, geometry, kinematics, perception, planning, robots
 
 
 def __getattr__(name: str) -> Any:

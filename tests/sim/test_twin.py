@@ -8,7 +8,7 @@ import pytest
 
 import safecobot as sc
 from safecobot.errors import ConfigurationError, InputValueError, JointLimitError, NonFiniteError
-from safecobot.interfaces import Robot
+from safecobot.robots import Robot
 from safecobot.sim import ToolLoad
 from safecobot.sim.twin import RealTimePacer, TwinRobot
 

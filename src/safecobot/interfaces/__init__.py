@@ -1,5 +1,4 @@
-"""Interfaces between controllers and robots (the twin, the real iiwa) and sensor streams."""
+"""Robot backends and devices: the KUKA Sunrise Toolbox client and server, the SICK TiM, the IMU stream.
 
-from .robot import Robot
-
-__all__ = ["Robot"]
+The ``Robot`` protocol they implement is :class:`safecobot.robots.Robot`.
+"""

@@ -10,10 +10,12 @@ from .chains import planar, random_chain
 from .iiwa import FLANGE_HEIGHTS, HOME, iiwa7, iiwa14, iiwa_capsules
 from .inertia import check_inertia, principal_moments, random_inertia, repair_triangle
 from .model import MAX_JOINTS, Capsule, RobotModel, link_segment_capsules
+from .protocol import Robot
 from .reference_robots import christoffel_5dof
 
 __all__ = [
     "RobotModel",
+    "Robot",
     "Capsule",
     "iiwa7",
     "iiwa14",

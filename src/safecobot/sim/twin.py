@@ -1,4 +1,4 @@
-"""The twin backend of the :class:`~safecobot.interfaces.robot.Robot` protocol, and real-time pacing.
+"""The twin backend of the :class:`~safecobot.robots.Robot` protocol, and real-time pacing.
 
 The physics step equals the control period (1 ms): each cycle applies the current joint target
 to the position servos, moves the coworker, lets every Python hook update the scene, and

@@ -9,7 +9,7 @@ from kst_helpers import ScriptedPeer, peer_lines, settle
 
 from safecobot import robots
 from safecobot.errors import ConfigurationError
-from safecobot.interfaces import Robot
+from safecobot.robots import Robot
 from safecobot.interfaces.kst import KST_NAMES, KstClient
 
 pytestmark = pytest.mark.sockets

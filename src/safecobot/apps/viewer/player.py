@@ -1,6 +1,6 @@
 """Play a taught :class:`~safecobot.apps.viewer.program.Program` through the Robot protocol only.
 
-The player uses nothing but :class:`safecobot.interfaces.robot.Robot` (joint positions, position
+The player uses nothing but :class:`safecobot.robots.Robot` (joint positions, position
 targets, digital outputs, ``step``) and :mod:`safecobot.kinematics`, so the same program plays on
 the twin and, through :class:`safecobot.interfaces.kst.KstClient`, on a real iiwa.
 

@@ -24,7 +24,7 @@ measurement to check tracking: if the robot is further than ``track_tolerance`` 
 was moved by something else, or the servo faulted) the controller re-synchronises to it.
 
 Pure computation: no sockets, threads or MuJoCo; the backend is any
-:class:`~safecobot.interfaces.robot.Robot`.
+:class:`~safecobot.robots.Robot`.
 """
 
 from __future__ import annotations

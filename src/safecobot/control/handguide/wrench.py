@@ -6,7 +6,7 @@ operator's force acts, ``s`` the sensor's measurement frame. ``R_x_y`` maps y-co
 
 Reading convention: the thesis' sensor reading ``u^s, tau^s`` is the wrench that the tool (and the
 operator's hand through it) exerts **on the sensor**, moments about the sensor origin. The
-:class:`~safecobot.interfaces.robot.Robot` protocol's ``flange_wrench()`` is the opposite, what the
+:class:`~safecobot.robots.Robot` protocol's ``flange_wrench()`` is the opposite, what the
 flange exerts on the tool; :func:`sensor_reading_from_flange_wrench` converts (a sign flip).
 With that reading the equations are:
 

@@ -1,4 +1,4 @@
-"""A Sunrise-like robot controller around any :class:`~safecobot.interfaces.robot.Robot`.
+"""A Sunrise-like robot controller around any :class:`~safecobot.robots.Robot`.
 
 :class:`SunriseController` owns the robot: its **control thread** runs one cycle per robot period,
 paced to wall-clock time, and in each cycle turns the current mode into a joint target, checks it,
@@ -37,7 +37,7 @@ import numpy as np
 from ...errors import ConfigurationError, DeviceTimeoutError, InputTypeError, JointLimitError, SafecobotError
 from ...kinematics import tcp_pose_and_jacobian
 from ...kinematics.rotations import rotation_vector
-from ..robot import Robot
+from ...robots.protocol import Robot
 from .motion import Trajectory, plan_stop
 
 log = logging.getLogger(__name__)

@@ -1,6 +1,6 @@
 """The ``Robot`` protocol on :class:`~.client.KstClient`: what every safecobot controller calls.
 
-:class:`KstRobot` implements :class:`~safecobot.interfaces.robot.Robot` over KST, so a controller
+:class:`KstRobot` implements :class:`~safecobot.robots.Robot` over KST, so a controller
 that runs on the twin runs on a real iiwa unchanged: ``time``, ``joint_positions``,
 ``joint_velocities`` (estimated from the two newest joint feedbacks: KST sends none),
 ``measured_torques``, ``external_torques``, ``flange_wrench``, ``command_joint_positions`` (enters

@@ -39,7 +39,7 @@ import numpy as np
 
 from ...errors import ConfigurationError, FramingError, ProtocolError, SafecobotError
 from .._lifecycle import ServerLifecycle, bind_listener
-from ..robot import Robot
+from ...robots.protocol import Robot
 from . import codec
 from .codec import Command, format_pose, format_values, parse_command, pose_from_wire
 from .controller import Mode, MotionResult, SunriseController

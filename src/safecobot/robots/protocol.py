@@ -9,7 +9,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ..robots.model import RobotModel
+from .model import RobotModel
 
 
 @runtime_checkable

@@ -1,0 +1,171 @@
+"""A cell described as data: which robot, scanner and IMUs, which task and controller, what to log.
+
+:class:`CellSpec` is what a cell file (TOML, :mod:`.files`) becomes and what the runtime
+(:mod:`.loop`, :mod:`.twin`, :mod:`.devices`) is built from. Every device is either simulated in
+the twin (``kind="twin"`` / ``"sim"``) or real, named by an address: the iiwa's KST server
+(``kst://HOST:PORT``), a SICK TiM (``tim://HOST:PORT``), the IMU UDP stream (``udp://BIND:PORT``).
+The twin's own world (coworker script, fixtures, obstacles) sits in :class:`TwinSpec`; a real
+cell ignores it.
+
+Frames and units: the robot base frame (z up) for every pose and point of the task, metres,
+radians, seconds; the twin's world frame only where named (obstacle boxes, the coworker's script).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..control import TaskPath
+from ..sim import CellLayout
+
+#: Robot models a cell may name (``robots.iiwa14``, ``robots.iiwa7``).
+ROBOT_MODELS = ("iiwa14", "iiwa7")
+#: TiM models whose beam layout and range the scanner spec knows.
+TIM_MODELS = ("TiM551", "TiM561", "TiM571")
+#: Controllers a cell may name.
+CONTROLLERS = ("avoidance", "newton")
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """The arm: ``kind="twin"`` (simulated) or ``"kst"`` (a real iiwa's KST server at host:port)."""
+
+    kind: str = "twin"
+    model: str = "iiwa14"
+    flange: str = "media_flange_electric"
+    host: str = ""
+    port: int = 30001
+
+
+@dataclass(frozen=True)
+class ScannerSpec:
+    """The 2-D laser scanner: ``kind="sim"`` (in the twin) or ``"tim"`` (a SICK TiM at host:port).
+
+    ``mounting`` is the scanner's pose in the robot base frame, ``(x [m], y [m], z [m], yaw [rad])``:
+    the twin places its simulated scanner there, the perception uses it for either; None (twin only)
+    puts it just outside the robot table's corner, 0.30 m above the floor, looking away from the table.
+    ``stale_after`` [s]: a scan older than this stops the robot.
+    """
+
+    kind: str = "sim"
+    model: str = "TiM571"
+    host: str = ""
+    port: int = 2112
+    mounting: tuple[float, float, float, float] | None = None
+    stale_after: float = 0.25
+
+
+@dataclass(frozen=True)
+class ImuSpec:
+    """The coworker's IMUs: ``kind="sim"`` (in the twin) or ``"udp"`` (the IMU stream bound to bind:port).
+
+    ``mapping`` names, for a real stream, the sensor id worn on each body segment
+    (``{"chest": 1, "upper_arm_left": 2, ...}``); ``stale_after`` [s] as for the scanner.
+    """
+
+    kind: str = "sim"
+    bind: str = "127.0.0.1"
+    port: int = 5005
+    mapping: tuple[tuple[str, int], ...] = ()
+    stale_after: float = 0.1
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """What the robot does: follow ``path`` (Alg. 3.4) or hold ``hold_point`` (base frame [m]).
+
+    ``goal_pauses``: the goal stops while the coworker is in the safety zone (Alg. 3.4); False keeps
+    it moving and lets the repulsion bend the path. ``calibration`` [s]: the coworker stands at the
+    marked spot this long at the start (IMU calibration) before the robot may move.
+    """
+
+    path: TaskPath | None = None
+    hold_point: tuple[float, float, float] | None = None
+    goal_pauses: bool = True
+    reach_tolerance: float = 0.02
+    calibration: float = 1.0
+    #: The coworker's heading at the calibration spot [rad], world frame (the calibration pose).
+    calibration_heading: float = 0.0
+    #: Where the TCP starts (None: the start of the path, or the hold point).
+    start: tuple[float, float, float] | None = None
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """``kind`` (:data:`CONTROLLERS`) and its parameters (the fields of its config dataclass)."""
+
+    kind: str = "avoidance"
+    params: tuple[tuple[str, Any], ...] = ()
+
+
+@dataclass(frozen=True)
+class CoworkerSpec:
+    """The twin's scripted coworker: start ``(x, y, heading)`` (world [m, m, rad]) and the script
+    (:class:`~safecobot.sim.Walk`, :class:`~safecobot.sim.Stand`, :class:`~safecobot.sim.Reach`, ...)."""
+
+    start: tuple[float, float, float] = (2.0, 0.0, math.pi)
+    script: tuple = ()
+    percentile: int = 50
+    sex: str = "male"
+
+
+@dataclass(frozen=True)
+class TwinSpec:
+    """The twin's world: cell layout (table, obstacle boxes), fixed capsules (k, 7) in the base frame, coworker."""
+
+    layout: CellLayout = field(default_factory=CellLayout)
+    fixtures: np.ndarray | None = None
+    coworker: CoworkerSpec = field(default_factory=CoworkerSpec)
+
+
+@dataclass(frozen=True)
+class LogSpec:
+    """What the run writes: ``out`` directory, ``snapshots`` (rendered twin images in the report)."""
+
+    out: Path | None = None
+    snapshots: bool = True
+
+
+@dataclass(frozen=True)
+class CellSpec:
+    """A whole cell: devices, task, controller, the twin's world, logging, and how long to run [s]."""
+
+    name: str
+    title: str = ""
+    summary: str = ""
+    duration: float = 30.0
+    robot: RobotSpec = field(default_factory=RobotSpec)
+    scanner: ScannerSpec = field(default_factory=ScannerSpec)
+    imus: ImuSpec = field(default_factory=ImuSpec)
+    task: TaskSpec = field(default_factory=TaskSpec)
+    controller: ControllerSpec = field(default_factory=ControllerSpec)
+    twin: TwinSpec = field(default_factory=TwinSpec)
+    logging: LogSpec = field(default_factory=LogSpec)
+    #: Where the spec came from (a cell file's path), for messages.
+    source: str = ""
+
+    @property
+    def simulated(self) -> bool:
+        """True when every device is the twin's (the compiled in-process loop may run it)."""
+        return self.robot.kind == "twin" and self.scanner.kind == "sim" and self.imus.kind == "sim"
+
+
+__all__ = [
+    "CONTROLLERS",
+    "ROBOT_MODELS",
+    "TIM_MODELS",
+    "CellSpec",
+    "ControllerSpec",
+    "CoworkerSpec",
+    "ImuSpec",
+    "LogSpec",
+    "RobotSpec",
+    "ScannerSpec",
+    "TaskSpec",
+    "TwinSpec",
+]
