@@ -57,6 +57,10 @@ class KstClient(KstNames):
         Control period of the Robot protocol's ``step()`` [s] (servo streaming rate).
     stale_after : float
         Age beyond which cached streaming feedback is refused [s].
+    stream_timeout : float, optional
+        Timeout of the reply to a streamed target (servo and velocity modes) [s]; default ``timeout``.
+        A control loop sets it to a few cycles, so that a robot that stops answering is noticed (and
+        the loop stops) within them instead of after the main-thread timeout.
     ack_delay : float
         Pause after a main-thread acknowledgement before the next request [s]; works around the
         real server's race that erases a command arriving just after an ACK (docs/kst.md).
@@ -69,7 +73,8 @@ class KstClient(KstNames):
     ------
     ConfigurationError
         A bad setting: an empty host, a port outside 1..65535, a model without 7 joints, a timeout,
-        ``period`` or ``stale_after`` that is not a finite number > 0, a negative ``ack_delay``.
+        ``stream_timeout``, ``period`` or ``stale_after`` that is not a finite number > 0, a negative
+        ``ack_delay``.
     DeviceConnectionError, DeviceTimeoutError
         With ``connect=True``: the server cannot be reached (refused; no answer within ``timeout``).
 
@@ -92,6 +97,7 @@ class KstClient(KstNames):
         stale_after: float = 0.1,
         ack_delay: float = 0.005,
         nodelay: bool = True,
+        stream_timeout: float | None = None,
         connect: bool = True,
     ) -> None:
         super().__init__(
@@ -104,6 +110,7 @@ class KstClient(KstNames):
             stale_after=stale_after,
             ack_delay=ack_delay,
             nodelay=nodelay,
+            stream_timeout=stream_timeout,
         )
         if connect:
             self.connect()

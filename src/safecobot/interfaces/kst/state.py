@@ -59,11 +59,13 @@ class KstState(KstStreaming):
         """Measured joint positions (7,) [rad].
 
         While a servo or velocity mode streams, the reply to the last streamed target carries the
-        joints; within two periods of it (this control cycle: ``step`` received it and then waited for
-        the cycle) that measurement is returned without a request, so a controller's cycle costs one
-        round trip less. Otherwise ``getJointsPositions`` asks (answered also during motions).
+        joints; within two control cycles of it (two periods, or two of the caller's measured cycles
+        when they are longer: ``step`` received it in this cycle) that measurement is returned without
+        a request, so a controller's cycle costs one round trip, whatever its rate. Otherwise
+        ``getJointsPositions`` asks (answered also during motions).
         """
-        if self.mode in STREAMING_MODES and time.monotonic() - self._stream_q_t <= 2.0 * self.period:
+        window = 2.0 * max(self.period, self._cycle)
+        if self.mode in STREAMING_MODES and time.monotonic() - self._stream_q_t <= window:
             return self._q_hist[-1][1].copy()
         return self._ask_joints()
 

@@ -45,6 +45,7 @@ class KstStreaming(KstTransport):
         self._q_hist: deque[tuple[float, np.ndarray]] = deque(maxlen=2)
         self._feedback_t = -math.inf
         self._stream_q_t = -math.inf  # when a streamed target's reply last carried the joints
+        self._cycle = self.period  # mean interval of the caller's control cycle (Robot protocol steps) [s]
 
     # ------------------------------------------------------------------ joint feedback
     def _note_q(self, q: np.ndarray) -> float:
@@ -156,7 +157,7 @@ class KstStreaming(KstTransport):
                 self.resync()
             self._send(data)
             return None
-        reply = self._exchange(data, what)
+        reply = self._exchange(data, what, self.stream_timeout)
         if reply == codec.NAK:
             raise KstNakError(f"the KST server refused {what} (nak)", what)
         if size is None:

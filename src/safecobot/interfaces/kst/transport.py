@@ -103,6 +103,7 @@ class KstTransport:
         stale_after: float,
         ack_delay: float,
         nodelay: bool,
+        stream_timeout: float | None = None,
     ) -> None:
         if not isinstance(host, str) or not host.strip():
             raise ConfigurationError(f"the KST host must be a non-empty host name or IP address, got {host!r}")
@@ -119,6 +120,11 @@ class KstTransport:
         self.motion_timeout = _positive_seconds("motion_timeout", motion_timeout)
         self.period = _positive_seconds("period", period)
         self.stale_after = _positive_seconds("stale_after", stale_after)
+        #: Timeout of a streamed target's reply [s] (the servo modes' round trip): a control loop must
+        #: learn within a few cycles that the robot stopped answering, not after the main-thread timeout.
+        self.stream_timeout = (
+            self.timeout if stream_timeout is None else _positive_seconds("stream_timeout", stream_timeout)
+        )
         if isinstance(ack_delay, bool) or not (
             isinstance(ack_delay, (int, float)) and math.isfinite(ack_delay) and ack_delay >= 0
         ):

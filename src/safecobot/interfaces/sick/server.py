@@ -12,7 +12,10 @@ Two threads, neither of which ever blocks on a client:
   ``scan_source()`` (while measuring), hands the scan to the device and wakes the I/O thread.
 
 The server knows nothing about where scans come from: ``scan_source`` is any callable returning a
-:class:`~.device.SourceScan` (or ``(ranges_m[, rssi[, index]])``). Bad input from a client is
+:class:`~.device.SourceScan` (or ``(ranges_m[, rssi[, index]])``). A source with a clock of its
+own (a simulated world that casts its scans on its own schedule) passes ``scan_source=None``
+instead and hands each scan over with :meth:`TimServer.push` the moment it is measured: there is
+no measurement thread then, and no second clock that would add up to a scan period of delay. Bad input from a client is
 logged (logger ``safecobot.interfaces.sick.server``) and answered with ``sFA`` where it could be
 delimited; a connection that sends nothing but garbage is closed. A scan source that raises is
 logged and reported by the device as an error state (``SCdevicestate`` 2).
@@ -61,10 +64,11 @@ class TimServer(ServerLifecycle):
 
     Parameters
     ----------
-    scan_source : callable
+    scan_source : callable or None
         ``scan_source() -> SourceScan | (ranges_m[, rssi[, index]])``: ranges (n_beams,) [m]
         over -135 ... +135 deg (ROS angles), 0 = no echo; called from the measurement thread at
-        the scan rate. A repeated ``index`` means "no new scan" and is skipped.
+        the scan rate. A repeated ``index`` means "no new scan" and is skipped. None: the scans
+        are pushed (:meth:`push`); ``scan_rate_hz`` is then only what the telegrams report.
     host : str
         Address to listen on (default loopback).
     port : int
@@ -112,8 +116,10 @@ class TimServer(ServerLifecycle):
         max_clients: int = 16,
         send_buffer: int | None = None,
     ) -> None:
-        if not callable(scan_source):
-            raise InputTypeError(f"scan_source must be callable, got {type(scan_source).__name__}")
+        if scan_source is not None and not callable(scan_source):
+            raise InputTypeError(
+                f"scan_source must be callable or None (pushed scans), got {type(scan_source).__name__}"
+            )
         port = check_port(port)
         if not isinstance(host, str):
             raise ConfigurationError(f"host must be an address or host name (str), got {host!r}")
@@ -190,13 +196,12 @@ class TimServer(ServerLifecycle):
         sel.register(wake_r, selectors.EVENT_READ, "wake")
         self._sel = sel
         self._stop.clear()
-        self._threads = [
-            threading.Thread(target=self._io_loop, name="tim-io", daemon=True),
-            threading.Thread(target=self._measure_loop, name="tim-measure", daemon=True),
-        ]
+        self._threads = [threading.Thread(target=self._io_loop, name="tim-io", daemon=True)]
+        if self.scan_source is not None:
+            self._threads.append(threading.Thread(target=self._measure_loop, name="tim-measure", daemon=True))
         for t in self._threads:
             t.start()
-        if not self._first_scan.wait(first_scan_timeout):
+        if self.scan_source is not None and not self._first_scan.wait(first_scan_timeout):
             log.warning(
                 "no scan from the scan source within %.1f s of start; polls are refused until one comes",
                 first_scan_timeout,
@@ -241,9 +246,43 @@ class TimServer(ServerLifecycle):
                 due += skipped * period
             self._stop.wait(max(0.0, due - clock()))
 
+    def push(self, scan, measured_at: float | None = None) -> bool:
+        """Hand one measured scan to the device and stream it (a server built with ``scan_source=None``).
+
+        Parameters
+        ----------
+        scan : SourceScan, or tuple ``(ranges_m[, rssi[, index]])``, or array of ranges
+            As a scan source returns it; a repeated ``index`` is skipped.
+        measured_at : float, optional
+            When it was measured, on the device's clock (:attr:`TimDevice.clock`) [s]; default now.
+
+        Returns
+        -------
+        bool
+            True when the device took it; False while it is not measuring (``LMCstopmeas``) or
+            when the index repeats the last one.
+
+        Raises
+        ------
+        InputShapeError, NonFiniteError, InputTypeError, ScanValueError
+            A scan the device cannot hold (see :meth:`TimDevice.accept_scan`); the device is not changed.
+        """
+        if not self.device.measuring:
+            return False
+        m = self.device.accept_scan(scan, measured_at=measured_at)
+        if m is None:
+            return False
+        self._first_scan.set()
+        self._scans.put(m)
+        self._wake()
+        return True
+
     def _measure_once(self, due: float) -> None:
+        source = self.scan_source
+        if source is None:  # pushed scans: no measurement thread runs this
+            return
         try:
-            raw = self.scan_source()
+            raw = source()
             scan = self.device.accept_scan(raw, measured_at=due)
         except Exception as exc:  # a faulty source must not kill the device
             self._source_errors += 1
