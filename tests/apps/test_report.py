@@ -85,7 +85,7 @@ def test_the_glossary_is_well_formed():
 #: Lists of row dicts in the sources and the names their rows have in metrics.json.
 ROWS = {"per": ("strokes_precise[]", "strokes_baseline[]"), "legs": ("leg_summary[]",)}
 #: Functions whose dict literals are metrics.
-WRITERS = {"run", "_metrics", "stroke_metrics", "run_demo"}
+WRITERS = {"run", "_metrics", "stroke_metrics", "run_demo", "truth_metrics", "contact_metrics", "loop_metrics"}
 
 
 def _metric_names(path: Path) -> set[str]:
@@ -134,7 +134,8 @@ def _metric_names(path: Path) -> set[str]:
     return names
 
 
-SOURCES = sorted((APPS / "scenarios").glob("*.py")) + [APPS / "demo.py"]
+CELL = APPS.parent / "cell"
+SOURCES = sorted((APPS / "scenarios").glob("*.py")) + [APPS / "demo.py", CELL / "metrics.py", CELL / "loop.py"]
 
 
 @pytest.mark.parametrize("path", SOURCES, ids=lambda p: p.name)
@@ -154,9 +155,8 @@ def test_every_metric_a_scenario_writes_is_explained(path):
 
 def test_the_metric_name_extraction_finds_the_known_metrics():
     """The source scan above really sees the metrics (it would pass vacuously otherwise)."""
-    assert {"ssm_violation_s", "ssm_parameters", "contact", "fixture_contact"} <= _metric_names(
-        APPS / "scenarios" / "_avoidance_cell.py"
-    )
+    assert {"ssm_violation_s", "ssm_parameters", "contact", "fixture_contact"} <= _metric_names(CELL / "metrics.py")
+    assert {"cycle_period_ms_p99", "scan_latency_ms_p50"} <= _metric_names(CELL / "loop.py")
     assert {"leg_summary[].payload_kg", "max_torque_ratio"} <= _metric_names(APPS / "scenarios" / "palletize.py")
     assert {"strokes_precise[].travel_mm", "limit_warning_s"} <= _metric_names(
         APPS / "scenarios" / "_handguide_cell.py"

@@ -117,7 +117,33 @@ _AVOIDANCE = {
     "ssm_parameters.human_uncertainty_m": _m("Z_d in S_p: the human position's uncertainty (laser scanner)", "m"),
     "ssm_parameters.robot_uncertainty_m": _m("Z_r in S_p: the robot position's uncertainty", "m"),
     "cycles_held_for_stale_perception": _m(
-        "control cycles the robot was held still because the perception was stale (a sensor stopped)", "", "lower"
+        "control cycles the robot was held still because the coworker's estimate was not fresh", "", "lower"
+    ),
+    "cycles_held_for_stale_sensor": _m(
+        "control cycles the robot was held still because a sensor stream (scanner or IMUs) went stale", "", "lower"
+    ),
+    "stale_sensor_events": _m("times a sensor stream went stale during the run (each one held the robot)", "", "lower"),
+    "cycles": _m("control cycles the loop ran"),
+    "run_s": _m("loop time of the run on the robot's clock", "s"),
+    "cycle_period_ms_p50": _m(
+        "median period of the control loop on the robot's clock (1 ms on the twin; a DirectServo round trip on a "
+        "real iiwa)",
+        "ms",
+    ),
+    "cycle_period_ms_p99": _m("99th percentile of the control loop's period", "ms", "lower"),
+    "deadline_miss_fraction": _m("share of cycles longer than 1.5 nominal periods", "", "lower"),
+    "scan_latency_ms_p50": _m(
+        "median age of a laser scan when the controller first acted on it (0 on the twin: a scan is taken in its "
+        "cycle)",
+        "ms",
+        "lower",
+    ),
+    "imu_latency_ms_p50": _m("median age of an IMU reading when the controller first acted on it", "ms", "lower"),
+    "contact_while_moving": _m(
+        "whether the robot touched the coworker while a joint moved (ground truth); a contact at standstill is the "
+        "coworker walking into a still robot",
+        "",
+        "false",
     ),
     "min_fixture_distance_m": _m("smallest true distance between the robot and the fixed obstacles", "m", "higher"),
     "fixture_contact": _m("whether the robot touched a fixed obstacle", "", "false"),

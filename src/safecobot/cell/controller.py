@@ -33,10 +33,17 @@ class ControlInfo(Protocol):
         changed the command of this step.
     """
 
-    d_min: float
-    in_safety_zone: bool
-    eef: np.ndarray
-    d0: float
+    @property
+    def d_min(self) -> float: ...
+
+    @property
+    def in_safety_zone(self) -> bool: ...
+
+    @property
+    def eef(self) -> np.ndarray: ...
+
+    @property
+    def d0(self) -> float: ...
 
     @property
     def limited_velocity(self) -> bool: ...
@@ -65,7 +72,10 @@ class JointVelocityController(Protocol):
     object every step, overwritten).
     """
 
-    info: ControlInfo
+    @property
+    def info(self) -> ControlInfo:
+        """The record of the last step."""
+        ...
 
     def step(
         self,

@@ -49,7 +49,8 @@ class ScannerSpec:
     ``mounting`` is the scanner's pose in the robot base frame, ``(x [m], y [m], z [m], yaw [rad])``:
     the twin places its simulated scanner there, the perception uses it for either; None (twin only)
     puts it just outside the robot table's corner, 0.30 m above the floor, looking away from the table.
-    ``stale_after`` [s]: a scan older than this stops the robot.
+    ``stale_after`` [s]: a scan older than this stops the robot (three scans at 15 Hz; also the
+    fusion's ``laser_max_age_s``).
     """
 
     kind: str = "sim"
@@ -57,7 +58,7 @@ class ScannerSpec:
     host: str = ""
     port: int = 2112
     mounting: tuple[float, float, float, float] | None = None
-    stale_after: float = 0.25
+    stale_after: float = 0.2
 
 
 @dataclass(frozen=True)
@@ -65,14 +66,15 @@ class ImuSpec:
     """The coworker's IMUs: ``kind="sim"`` (in the twin) or ``"udp"`` (the IMU stream bound to bind:port).
 
     ``mapping`` names, for a real stream, the sensor id worn on each body segment
-    (``{"chest": 1, "upper_arm_left": 2, ...}``); ``stale_after`` [s] as for the scanner.
+    (``{"chest": 1, "upper_arm_left": 2, ...}``); ``stale_after`` [s] as for the scanner (five
+    readings at 100 Hz; the fusion's ``imu_max_age_s``).
     """
 
     kind: str = "sim"
     bind: str = "127.0.0.1"
     port: int = 5005
     mapping: tuple[tuple[str, int], ...] = ()
-    stale_after: float = 0.1
+    stale_after: float = 0.05
 
 
 @dataclass(frozen=True)
@@ -89,8 +91,9 @@ class TaskSpec:
     goal_pauses: bool = True
     reach_tolerance: float = 0.02
     calibration: float = 1.0
-    #: The coworker's heading at the calibration spot [rad], world frame (the calibration pose).
-    calibration_heading: float = 0.0
+    #: The coworker's heading at the calibration spot [rad], base frame (the calibration pose);
+    #: None: the twin's coworker's start heading (0 on a real cell).
+    calibration_heading: float | None = None
     #: Where the TCP starts (None: the start of the path, or the hold point).
     start: tuple[float, float, float] | None = None
 

@@ -10,6 +10,7 @@ from safecobot.errors import ConfigurationError, InputShapeError, InputValueErro
 
 MODEL = robots.iiwa14("media_flange_electric")
 DT = 0.001
+ZERO_QD = np.zeros(MODEL.n)
 
 
 def _start():
@@ -25,7 +26,7 @@ def _run(ctrl, goal, steps, obstacles=None, static=None):
     worst, d_min = 0.0, np.inf
     all_obs = static if obstacles is None else np.vstack([static, obstacles])
     for _ in range(steps):
-        qd, info = ctrl.step(q, goal, obstacles)
+        qd, info = ctrl.step(q, ZERO_QD, goal, obstacles)
         worst = max(worst, float(np.max(np.abs(qd) / MODEL.qd_max)))
         tcp_speed = float(np.linalg.norm(kinematics.jacobian(MODEL, q)[:3] @ qd))
         assert tcp_speed <= ctrl.v_max * (1 + 1e-9)
@@ -73,7 +74,7 @@ def test_step_matches_the_composed_numpy_step():
     obs = np.array([[0.5, 0.2, 0.1, 0.5, 0.2, 0.6, 0.05]])
     ctrl = NewtonAvoidanceController(MODEL, dt=DT, limit_margin=0.0)
     q, goal = _start(), np.array([0.5, 0.3, 0.4])
-    qd, info = ctrl.step(q, goal, obs)
+    qd, info = ctrl.step(q, ZERO_QD, goal, obs)
     ev = ctrl.potential.evaluate(q, goal, obs, ctrl.planes)
     s = np.empty(MODEL.n)
     PK.newton_direction(ev.H, ev.g, ctrl.params.eps, ctrl.params.lambda_max, s)
@@ -89,9 +90,9 @@ def test_inactive_mode_ignores_the_coworker_but_not_the_fixtures():
     arm = np.array([[0.55, -0.2, 0.35, 0.55, -0.2, 0.55, 0.05]])
     ctrl = NewtonAvoidanceController(MODEL, dt=DT, static_obstacles=post)
     q, goal = _start(), np.array([0.55, 0.0, 0.35])
-    _, on = ctrl.step(q, goal, arm, active=True)
+    _, on = ctrl.step(q, ZERO_QD, goal, arm, active=True)
     d_on = on.d_min
-    _, off = ctrl.step(q, goal, arm, active=False)
+    _, off = ctrl.step(q, ZERO_QD, goal, arm, active=False)
     assert d_on < off.d_min  # the coworker's capsule is nearer than the post
     tab = kinematics.capsule_table(MODEL, q)
     assert off.d_min == pytest.approx(
@@ -104,7 +105,7 @@ def test_a_joint_at_its_limit_is_only_moved_away_and_out_is_filled():
     q = _start()
     q[1] = MODEL.q_max[1] - 0.01  # inside the margin
     out = np.empty(MODEL.n)
-    qd, _ = ctrl.step(q, np.array([0.9, 0.0, 0.2]), out=out)
+    qd, _ = ctrl.step(q, ZERO_QD, np.array([0.9, 0.0, 0.2]), out=out)
     assert qd is out and qd[1] <= 0.0
 
 
@@ -112,17 +113,17 @@ def test_bad_inputs_raise_typed_errors():
     ctrl = NewtonAvoidanceController(MODEL, dt=DT)
     q, goal = _start(), np.array([0.5, 0.0, 0.4])
     with pytest.raises(NonFiniteError, match=r"q holds NaN or infinity at flat indices \[0, 1, 2, 3, 4, 5, 6\]"):
-        ctrl.step(q * np.nan, goal)
+        ctrl.step(q * np.nan, ZERO_QD, goal)
     with pytest.raises(NonFiniteError, match="obstacles holds NaN or infinity"):
-        ctrl.step(q, goal, np.full((1, 7), np.inf))
+        ctrl.step(q, ZERO_QD, goal, np.full((1, 7), np.inf))
     with pytest.raises(InputShapeError, match=r"obstacles must have shape \(m, 7\)"):
-        ctrl.step(q, goal, np.zeros((1, 6)))
+        ctrl.step(q, ZERO_QD, goal, np.zeros((1, 6)))
     with pytest.raises(InputValueError, match=r"capsule radii \(column 6\) must be >= 0, got \[-0.1\]"):
-        ctrl.step(q, goal, np.array([[0, 0, 0, 0, 0, 1, -0.1]]))
+        ctrl.step(q, ZERO_QD, goal, np.array([[0, 0, 0, 0, 0, 1, -0.1]]))
     with pytest.raises(InputShapeError, match=r"q must have shape \(7,\)"):
-        ctrl.step(q[:5], goal)
+        ctrl.step(q[:5], ZERO_QD, goal)
     with pytest.raises(InputShapeError, match="at most 32 moving obstacles, got 40"):
-        ctrl.step(q, goal, np.zeros((40, 7)))  # beyond max_obstacles
+        ctrl.step(q, ZERO_QD, goal, np.zeros((40, 7)))  # beyond max_obstacles
     with pytest.raises(ConfigurationError, match="limit_zone"):
         NewtonAvoidanceController(MODEL, dt=DT, limit_zone=1e-4)
     with pytest.raises(ConfigurationError, match="gain"):
@@ -131,6 +132,19 @@ def test_bad_inputs_raise_typed_errors():
         NewtonAvoidanceController(MODEL, dt=DT, max_obstacles=-1)
     with pytest.raises(InputValueError, match="static_obstacles: capsule radii"):
         NewtonAvoidanceController(MODEL, static_obstacles=np.zeros((1, 7)) - 1.0)
-    assert np.all(ctrl.step(q, goal)[0] == ctrl.step(q, goal)[0])
+    assert np.all(ctrl.step(q, ZERO_QD, goal)[0] == ctrl.step(q, ZERO_QD, goal)[0])
     with pytest.raises(InputValueError, match="unit vectors"):
         NewtonAvoidanceController(MODEL, planes=[[0.0, 0.0, 2.0, 0.0]])  # not a unit normal
+
+
+def test_satisfies_the_cell_controller_protocol_and_checks_qd():
+    from safecobot.cell import ControlInfo, JointVelocityController
+
+    ctrl = NewtonAvoidanceController(MODEL, dt=DT)
+    assert isinstance(ctrl, JointVelocityController)
+    q = 0.5 * (MODEL.q_min + MODEL.q_max)
+    _, info = ctrl.step(q, ZERO_QD, np.array([0.6, 0.0, 0.4]), np.zeros((0, 7)), np.zeros((0, 2, 3)))
+    assert isinstance(info, ControlInfo)
+    assert info.limited_velocity in (True, False) and info.limited_position in (True, False)
+    with pytest.raises(InputShapeError, match="qd must have shape"):
+        ctrl.step(q, np.zeros(3), np.array([0.6, 0.0, 0.4]))

@@ -9,8 +9,8 @@ from kst_helpers import ScriptedPeer, peer_lines, settle
 
 from safecobot import robots
 from safecobot.errors import ConfigurationError
-from safecobot.robots import Robot
 from safecobot.interfaces.kst import KST_NAMES, KstClient
+from safecobot.robots import Robot
 
 pytestmark = pytest.mark.sockets
 

@@ -38,7 +38,6 @@ def task(duration: float | None = None, human_speed: float | None = None) -> Avo
         coworker_script=script,
         coworker_start=(*FAR, math.pi * 0.8),
         duration=(CALIBRATION + 0.2 + walk + 2.5 + 3.0) if duration is None else duration,
-        model=model,
     )
 
 

@@ -6,8 +6,8 @@ half of the line for 4 s, then lowers it. Every 1 ms the damped Newton step (3.3
 potential -- attraction of the TCP to the moving goal (3.40), repulsion (3.41) of every robot
 capsule from the post, the table and the coworker's capsules as perceived by the laser scanner and
 the IMUs, joint limits -- gives the joint velocity command, through the joint and TCP speed limits.
-The loop, the perception and the metrics are the avoidance scenarios' (:mod:`._avoidance_cell`);
-the controller is :class:`~safecobot.control.newton.NewtonAvoidanceController`.
+The loop, the perception and the metrics are the cell runtime's (:mod:`safecobot.cell`); the
+controller is :class:`~safecobot.control.newton.NewtonAvoidanceController`, named in the cell spec.
 """
 
 from __future__ import annotations
@@ -19,7 +19,6 @@ import numpy as np
 from rich.console import Console
 
 from ...control import TaskPath
-from ...control.newton import NewtonAvoidanceController, SpatialParams
 from ...sim import LowerArm, Reach, Stand
 from ._avoidance_cell import CALIBRATION, AvoidanceTask, run_task
 
@@ -32,25 +31,6 @@ SPEED = 0.15  # m/s along the line
 POST = np.array([[0.70, -0.15, 0.0, 0.70, -0.15, 0.45, 0.04]])
 FOREARM_TARGET = (0.50, 0.22, 1.42)  # world: where the coworker's left hand goes
 HOLD = 4.0  # s the forearm stays across the line
-
-
-class _AvoidanceLoopStep:
-    """The avoidance loop's controller interface around the Newton controller (velocities unused:
-    the potential of sec. 3.4 depends on positions only)."""
-
-    def __init__(self, ctrl: NewtonAvoidanceController) -> None:
-        self.ctrl = ctrl
-
-    @property
-    def info(self):
-        return self.ctrl.info
-
-    def step(self, q, qd, goal, human, human_velocity=None, *, active: bool = True, out=None):
-        return self.ctrl.step(q, goal, human, active=active, out=out)
-
-
-def make_controller(model, dt: float, static: np.ndarray, params: SpatialParams | None = None):
-    return _AvoidanceLoopStep(NewtonAvoidanceController(model, params, dt=dt, static_obstacles=static))
 
 
 def task(duration: float | None = None, human_speed: float | None = None) -> AvoidanceTask:
@@ -76,7 +56,7 @@ def task(duration: float | None = None, human_speed: float | None = None) -> Avo
         duration=24.0 if duration is None else duration,
         goal_pauses=False,
         static_obstacles=POST,
-        make_controller=make_controller,
+        controller="newton",
     )
 
 

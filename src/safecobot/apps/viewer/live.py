@@ -1,6 +1,6 @@
 """Live view of a running avoidance scenario (``avoid-arm``, ``avoid-approach``, ``assembly``, ``newton-iiwa``).
 
-The scenario runs its own loop (``_avoidance_cell.run_task``) in a background thread and calls
+The scenario's cell runs (:mod:`safecobot.cell`'s loop, ``_avoidance_cell.run_cell``) in a background thread and calls
 :meth:`LiveScenario.observe` at every logging tick (100 Hz). The observer paces the run to wall
 time (``speed`` x real time; 0 = as fast as possible), redraws the page at most ``fps`` times a
 second and records every observation, so the run is saved as ``recording.npz`` (with
@@ -30,7 +30,7 @@ LIVE_SCENARIOS = {name: SCENARIOS[name] for name in LIVE}
 
 
 def observation_frame(model, obs: dict):
-    """A CellFrame of one scenario observation (see ``run_task``'s ``observer``).
+    """A CellFrame of one scenario observation (see ``run_cell``'s ``observer``).
 
     The minimum-distance segment (surface point to surface point) and ``min_distance_m`` are
     computed from the robot's and the true coworker capsules; the safety zone is the influence
@@ -74,8 +74,12 @@ class LiveScenario:
             )
         self.server, self.name, self.out, self.seed = server, name, Path(out), int(seed)
         self.module = importlib.import_module(LIVE_SCENARIOS[name])
-        self.task = self.module.task(duration, None)
-        self.model = self.task.model
+        from ...cell.twin import robot_model
+        from ..scenarios._avoidance_cell import AvoidanceTask, cell_spec
+
+        task = self.module.task(duration, None)
+        self.spec = cell_spec(task) if isinstance(task, AvoidanceTask) else task
+        self.model = robot_model(self.spec)
         self.speed, self.fps = float(speed), float(fps)
         self.recorder = Recorder()
         server.gui.configure_theme(control_width="medium", show_share_button=False)
@@ -90,7 +94,7 @@ class LiveScenario:
         self.frames = 0
 
     def observe(self, obs: dict) -> None:
-        """``run_task`` observer: record, pace to wall time, redraw."""
+        """``run_cell`` observer: record, pace to wall time, redraw."""
         t = float(obs["t"])
         frame = observation_frame(self.model, obs)
         rec = self.recorder
@@ -113,7 +117,7 @@ class LiveScenario:
                 time.sleep(ahead)
         if now - self._last_draw >= 1.0 / self.fps:
             self.view.show(frame)
-            self.status.content = f"scenario {self.name}: running, t = {t:.2f} s of {self.task.duration:.1f} s"
+            self.status.content = f"scenario {self.name}: running, t = {t:.2f} s of {self.spec.duration:.1f} s"
             self._last_draw = now
             self.frames += 1
 
@@ -121,10 +125,10 @@ class LiveScenario:
         """Run the scenario to its end (blocking); saves the recording next to the report."""
         from rich.console import Console
 
-        from ..scenarios._avoidance_cell import run_task
+        from ..scenarios._avoidance_cell import run_cell
 
         try:
-            self.metrics = run_task(self.task, self.out, self.seed, Console(quiet=True), observer=self.observe)
+            self.metrics = run_cell(self.spec, self.out, self.seed, Console(quiet=True), observer=self.observe)
         except Exception as exc:  # shown on the page, then re-raised
             self.error = str(exc)
             self.status.content = f"scenario {self.name}: failed: {exc}"

@@ -18,6 +18,7 @@ from ..._checks import check_out, finite_array, finite_scalar, vec
 from ..._kernel_call import INT, MAT, NEGATIVE, OUT1, OUT2, OUT3, PACKED, VEC, Kernel, raise_for_status
 from ...errors import ConfigurationError, InputShapeError, InputValueError
 from ...robots.model import RobotModel
+from ..limits import LIMIT_EEF, LIMIT_POSITION, LIMIT_VELOCITY
 from . import _spatial_kernels as K
 from .spatial import SpatialParams, SpatialPotential, check_planes
 
@@ -74,6 +75,21 @@ class NewtonInfo:
     active_pairs: int = 0  #: repulsion pairs within rho1
     limit_flags: int = 0  #: ``control.limits`` bits that changed the command
     scale: float = 1.0  #: uniform scale the speed limits applied (1 = none)
+
+    @property
+    def limited_velocity(self) -> bool:
+        """The joint speed limits scaled the command."""
+        return bool(self.limit_flags & LIMIT_VELOCITY)
+
+    @property
+    def limited_position(self) -> bool:
+        """A joint position limit clipped the command."""
+        return bool(self.limit_flags & LIMIT_POSITION)
+
+    @property
+    def limited_eef(self) -> bool:
+        """The TCP speed cap scaled the command."""
+        return bool(self.limit_flags & LIMIT_EEF)
 
 
 class NewtonAvoidanceController:
@@ -179,10 +195,21 @@ class NewtonAvoidanceController:
         self.info = NewtonInfo()
 
     def step(
-        self, q, goal, obstacles=None, *, active: bool = True, out: np.ndarray | None = None
+        self,
+        q,
+        qd,
+        goal,
+        obstacles=None,
+        obstacle_velocity=None,
+        *,
+        active: bool = True,
+        out: np.ndarray | None = None,
     ) -> tuple[np.ndarray, NewtonInfo]:
         """Joint velocity command (n,) [rad/s] toward ``goal`` (3,) [m] at the measured q (n,) [rad].
 
+        The signature of :class:`safecobot.cell.JointVelocityController`: ``qd`` (n,) [rad/s] and
+        ``obstacle_velocity`` (m, 2, 3) [m/s] are accepted and not used, since the potential of
+        sec. 3.4 depends on positions only (``qd`` is still checked).
         ``obstacles`` (m, 7): moving obstacle capsules this cycle (the coworker as perceived), base
         frame; with ``active=False`` they are ignored (a working segment where the thesis' cell
         switches the avoidance off) while the static obstacles and the joint limits stay.
@@ -190,6 +217,8 @@ class NewtonAvoidanceController:
         """
         n = self.model.n
         q = vec(q)
+        if vec(qd, "qd").shape != (n,):
+            raise InputShapeError(f"qd must have shape ({n},) (joint velocities [rad/s]), got {np.shape(qd)}")
         goal = vec(goal, "goal")
         m = self._ns
         if obstacles is not None and active:

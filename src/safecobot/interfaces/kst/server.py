@@ -38,8 +38,8 @@ import time
 import numpy as np
 
 from ...errors import ConfigurationError, FramingError, ProtocolError, SafecobotError
-from .._lifecycle import ServerLifecycle, bind_listener
 from ...robots.protocol import Robot
+from .._lifecycle import ServerLifecycle, bind_listener
 from . import codec
 from .codec import Command, format_pose, format_values, parse_command, pose_from_wire
 from .controller import Mode, MotionResult, SunriseController

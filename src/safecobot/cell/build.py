@@ -1,0 +1,218 @@
+"""From a :class:`~.spec.CellSpec` to a running loop: the twin's or real devices, the perception,
+the controller and the task, opened together and closed together.
+
+:func:`open_cell` opens every device the spec names (the twin world in-process, or the KST robot,
+the TiM and the IMU stream through :mod:`.devices`), and closes what it already opened when a
+later step fails, so a bad cell leaves nothing running. The returned :class:`OpenCell` is a
+context manager.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..control import AvoidanceConfig, AvoidanceController, TaskStateMachine
+from ..control.newton import NewtonAvoidanceController, SpatialParams
+from ..errors import ConfigurationError
+from .controller import JointVelocityController
+from .loop import CellLoop
+from .perception import CellPerception
+from .spec import CellSpec
+from .twin import (
+    TwinImuSource,
+    TwinScanSource,
+    TwinTruth,
+    TwinWorld,
+    build_twin_world,
+    coworker_dimensions,
+    empty_cell_scans,
+    fixtures,
+    robot_model,
+    scanner_in_base,
+)
+
+log = logging.getLogger("safecobot.cell")
+
+#: Report snapshots of the twin per run.
+SNAPSHOTS = 6
+
+
+def make_controller(spec: CellSpec, model, dt: float) -> JointVelocityController:
+    """The spec's controller for ``model`` at cycle ``dt`` [s] (parameters checked by their config classes)."""
+    params = dict(spec.controller.params)
+    kind = spec.controller.kind
+    where = f"{spec.source or spec.name}: [controller]"
+    if kind == "avoidance":
+        names = {f.name for f in dataclasses.fields(AvoidanceConfig)}
+        _known(params, names, where)
+        return AvoidanceController(model, AvoidanceConfig(**{"dt": dt, **params}))
+    if kind == "newton":
+        names = {f.name for f in dataclasses.fields(SpatialParams)}
+        _known(params, names, where)
+        return NewtonAvoidanceController(model, SpatialParams(**params), dt=dt, static_obstacles=fixtures(spec))
+    raise ConfigurationError(f"{where} kind = {kind!r}: must be 'avoidance' or 'newton'")
+
+
+def _known(params: dict, names: set, where: str) -> None:
+    unknown = sorted(set(params) - names)
+    if unknown:
+        raise ConfigurationError(f"{where} unknown parameter {unknown[0]!r}; known: {', '.join(sorted(names))}")
+
+
+def make_task(spec: CellSpec) -> TaskStateMachine | None:
+    """Alg. 3.4's state machine over the spec's path (None for a hold point)."""
+    if spec.task.path is None:
+        return None
+    return TaskStateMachine(spec.task.path, reach_tolerance=spec.task.reach_tolerance)
+
+
+@dataclass
+class OpenCell:
+    """A cell ready to run: its loop, and for the twin its world and ground-truth observer."""
+
+    spec: CellSpec
+    loop: CellLoop
+    world: TwinWorld | None = None
+    truth: TwinTruth | None = None
+    closers: list = field(default_factory=list)
+
+    def close(self) -> None:
+        """Close every device (in reverse order of opening; idempotent)."""
+        while self.closers:
+            close = self.closers.pop()
+            try:
+                close()
+            except Exception as exc:  # noqa: BLE001 - closing goes on whatever one device raised
+                log.warning("closing a device failed: %s", exc)
+
+    def __enter__(self) -> OpenCell:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def open_cell(spec: CellSpec, seed: int = 0, *, snapshots: int | None = None, observers: tuple = ()) -> OpenCell:
+    """Open the devices of ``spec`` and build its loop (see the module docstring).
+
+    ``snapshots``: twin states kept for report pictures (default :data:`SNAPSHOTS` when the spec's
+    logging asks for them); ``observers`` more loop observers (the live viewer).
+    """
+    if spec.simulated:
+        return _open_twin(spec, seed, snapshots, observers)
+    if spec.robot.kind == "twin" or spec.scanner.kind == "sim" or spec.imus.kind == "sim":
+        raise ConfigurationError(
+            f"{spec.source or spec.name}: a cell runs either all on the twin or all on real devices; got robot "
+            f"{spec.robot.kind!r}, scanner {spec.scanner.kind!r}, IMUs {spec.imus.kind!r} (to drive the twin over "
+            "the real protocols, start 'safecobot serve cell' and name its addresses)"
+        )
+    return _open_devices(spec, observers)
+
+
+def _perception(spec: CellSpec, angles, rate, in_base, heading: float) -> CellPerception:
+    return CellPerception(
+        angles,
+        in_base,
+        rate,
+        coworker_dimensions(spec),
+        floor_z=-spec.twin.layout.table_height,
+        calibration_end=spec.task.calibration,
+        calibration_heading=heading,
+        scan_max_age=spec.scanner.stale_after,
+        imu_max_age=spec.imus.stale_after,
+    )
+
+
+def _open_twin(spec: CellSpec, seed: int, snapshots: int | None, observers: tuple) -> OpenCell:
+    world = build_twin_world(spec, seed)
+    twin = world.twin
+    scans = TwinScanSource(world.scanner, twin, spec.scanner.stale_after)
+    imus = TwinImuSource(world.imus, twin, spec.imus.stale_after)
+    heading = spec.task.calibration_heading
+    if heading is None:
+        heading = spec.twin.coworker.start[2]
+    perception = _perception(spec, scans.angles, scans.rate_hz, scanner_in_base(spec, world.scan_config), heading)
+    perception.learn_background(empty_cell_scans(spec, world.scan_config, seed))
+    if snapshots is None:
+        snapshots = SNAPSHOTS if spec.logging.snapshots else 0
+    truth = TwinTruth(world, snapshots, spec.duration)
+    loop = CellLoop(
+        twin,
+        scans,
+        imus,
+        perception,
+        make_controller(spec, world.model, twin.period),
+        make_task(spec),
+        hold_point=spec.task.hold_point,
+        goal_pauses=spec.task.goal_pauses,
+        observers=(truth, *observers),
+    )
+    return OpenCell(spec, loop, world, truth)
+
+
+def _open_devices(spec: CellSpec, observers: tuple) -> OpenCell:
+    from . import devices  # sockets and threads: only for real cells
+
+    model = robot_model(spec)
+    closers: list = []
+    try:
+        robot = devices.open_robot(spec.robot, model)
+        closers.append(robot.close)
+        scans = devices.open_scanner(spec.scanner, robot.time)
+        closers.append(scans.close)
+        imus = devices.open_imus(spec.imus, robot.time)
+        closers.append(imus.close)
+        if spec.scanner.mounting is None:
+            raise ConfigurationError(f"{spec.source or spec.name}: [scanner] mounting is required for a real scanner")
+        x, y, _, yaw = spec.scanner.mounting
+        heading = 0.0 if spec.task.calibration_heading is None else spec.task.calibration_heading
+        perception = _perception(spec, scans.angles, scans.rate_hz, (x, y, yaw), heading)
+        perception.learn_background(devices.background_scans(scans))
+        loop = CellLoop(
+            robot,
+            scans,
+            imus,
+            perception,
+            make_controller(spec, model, robot.period),
+            make_task(spec),
+            hold_point=spec.task.hold_point,
+            goal_pauses=spec.task.goal_pauses,
+            observers=tuple(observers),
+        )
+    except BaseException:
+        for close in reversed(closers):
+            try:
+                close()
+            except Exception as exc:  # noqa: BLE001 - cleaning up after the first failure
+                log.warning("closing a device after a failed start: %s", exc)
+        raise
+    return OpenCell(spec, loop, None, None, closers)
+
+
+def cell_metrics(cell: OpenCell) -> dict:
+    """metrics.json of a finished run: the loop's own figures, the ground truth (twin), real-time factor."""
+    from .loop import loop_metrics
+    from .metrics import task_completed, truth_metrics
+
+    loop = cell.loop
+    out = loop_metrics(loop)
+    rec = loop.record
+    simulated = float(rec.column("t")[-1] - rec.column("t")[0] + loop.period) if rec.size else 0.0
+    if cell.truth is not None:
+        cols = cell.truth.cols
+        tcp_last = cols["tcp"][-1] if cols["tcp"] else np.full(3, math.nan)
+        out.update(truth_metrics(cell.spec, cols, task_completed(cell.spec, loop.task, tcp_last)))
+    elif loop.task is not None:
+        out["task_completed"] = bool(loop.task.completed)
+    out["simulated_s" if cell.truth is not None else "run_s"] = simulated
+    out["wall_time_s"] = loop.stats.wall_time_s
+    out["real_time_factor"] = simulated / loop.stats.wall_time_s if loop.stats.wall_time_s > 0 else math.inf
+    return out
+
+
+__all__ = ["SNAPSHOTS", "OpenCell", "cell_metrics", "make_controller", "make_task", "open_cell"]

@@ -1,0 +1,275 @@
+"""The closed loop of the thesis system, written once for the twin and for real devices.
+
+Every cycle, on the loop clock ``t = robot.time()``:
+
+1. the newest laser scan and IMU reading, if any arrived, go to the perception
+   (:class:`~.perception.CellPerception`: laser pipeline, IMU calibration during the first
+   ``calibration`` seconds, then fusion, sec. 3.2);
+2. a source whose newest sample is older than its ``stale_after`` stands the robot still (the
+   perceived pose is never used as if it were current), with a log line naming the source; so does
+   an estimate that is not fresh; motion resumes when both are current again;
+3. otherwise the task state machine (Alg. 3.4) gives the goal and the avoidance flag, and the
+   controller (:class:`~.controller.JointVelocityController`) the joint velocity command;
+4. the command goes to the :class:`~safecobot.robots.Robot`, which checks it against the joint
+   position and velocity limits, and ``robot.step()`` advances one cycle (one simulated
+   millisecond on the twin; one DirectServo round trip on a real iiwa).
+
+A per-cycle :class:`~.record.CycleRecord` keeps what the loop saw and did; observers (the twin's
+ground truth, the live viewer) are called every ``tick`` seconds of loop time. When the robot
+stops answering or a command is refused, the loop halts the robot (zero velocity, then the
+robot's own stop where it has one) and re-raises the typed error.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._settings import number
+from ..control import TaskStateMachine
+from ..errors import ConfigurationError, DeviceError, DeviceTimeoutError
+from ..robots import Robot
+from .controller import JointVelocityController
+from .perception import CellPerception
+from .record import CALIBRATING, CONTROLLING, HELD_PERCEPTION, HELD_STALE_SOURCE, CycleRecord
+from .sources import ImuSource, ScanSource, age
+
+log = logging.getLogger("safecobot.cell")
+
+#: A cycle longer than this many nominal periods is a missed deadline.
+DEADLINE_FACTOR = 1.5
+
+
+@dataclass
+class LoopStats:
+    """What the loop measured about itself and its sources (loop clock, seconds)."""
+
+    wall_time_s: float = 0.0
+    cycles: int = 0
+    stale_events: int = 0
+    scan_ages: list | None = None
+    imu_ages: list | None = None
+    stopped_by: str = ""
+
+
+class CellLoop:
+    """One cell's closed loop (see the module docstring).
+
+    Parameters
+    ----------
+    robot : Robot
+        The twin or a real robot.
+    scans, imus : ScanSource, ImuSource
+        The laser scanner and the coworker's IMUs.
+    perception : CellPerception
+        Turns their samples into the perceived coworker.
+    controller : JointVelocityController
+        The avoidance controller (or any other with that protocol).
+    task : TaskStateMachine or None
+        The path's state machine (Alg. 3.4); None holds ``hold_point``.
+    hold_point : array_like (3,), optional
+        The TCP's goal when there is no path [m], base frame.
+    goal_pauses : bool
+        Alg. 3.4's goal stops while the coworker is in the safety zone; False keeps it moving.
+    tick : float
+        Observer period [s] of loop time (100 Hz).
+    observers : sequence of callables ``observer(loop)``
+        Called after the robot's step every ``tick``, with this loop (read its attributes).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        scans: ScanSource,
+        imus: ImuSource,
+        perception: CellPerception,
+        controller: JointVelocityController,
+        task: TaskStateMachine | None,
+        *,
+        hold_point=None,
+        goal_pauses: bool = True,
+        tick: float = 0.01,
+        observers: tuple[Callable[[CellLoop], None], ...] = (),
+    ) -> None:
+        if task is None and hold_point is None:
+            raise ConfigurationError("a cell loop needs a task path or a hold point")
+        self.robot, self.scans, self.imus = robot, scans, imus
+        self.perception, self.controller, self.task = perception, controller, task
+        self.hold_point = None if hold_point is None else np.asarray(hold_point, float).reshape(3)
+        self.goal_pauses = bool(goal_pauses)
+        self.period = float(robot.period)
+        self.tick_cycles = max(1, round(number("tick [s]", tick, low=0.0, low_open=True) / self.period))
+        self.observers = tuple(observers)
+        n = robot.model.n
+        self.record = CycleRecord(n)
+        self.qd_cmd = np.zeros(n)
+        self.stats = LoopStats(scan_ages=[], imu_ages=[])
+        # the state of the current cycle, for observers
+        self.k = 0
+        self.t = 0.0
+        self.goal = np.zeros(3)
+        self.active = True
+        self.ready = False
+        self.mode = CALIBRATING
+        self.stale_source = ""
+        self._scan_unused: float | None = None  # time of a scan not acted on yet
+        self._imu_unused: float | None = None
+
+    # ------------------------------------------------------------------ one cycle
+    def _goal(self) -> tuple[np.ndarray, bool]:
+        if self.task is not None:
+            return self.task.goal, self.task.avoidance_active
+        assert self.hold_point is not None
+        return self.hold_point, True
+
+    def _check_sources(self, t: float) -> str:
+        """Name of a stale source ('' if none), logging each change."""
+        stale = ""
+        if t >= self.perception.calibration_end:
+            if age(self.scans.latest(), t) > self.scans.stale_after:
+                stale = "laser scanner"
+            elif age(self.imus.latest(), t) > self.imus.stale_after:
+                stale = "IMU stream"
+        if stale != self.stale_source:
+            if stale:
+                src = self.scans if stale == "laser scanner" else self.imus
+                a = age(src.latest(), t)
+                shown = "no sample yet" if math.isinf(a) else f"newest sample {a * 1e3:.0f} ms old"
+                log.warning("%s stale (%s, limit %.0f ms): the robot stands still", stale, shown, src.stale_after * 1e3)
+                self.stats.stale_events += 1
+            else:
+                log.warning("%s fresh again: the robot resumes", self.stale_source)
+            self.stale_source = stale
+        return stale
+
+    def cycle(self) -> None:
+        """Run one cycle (see the module docstring)."""
+        robot, perception = self.robot, self.perception
+        t = robot.time()
+        scan = self.scans.poll(t)
+        if scan is not None:
+            perception.on_scan(scan)
+            self._scan_unused = scan.time
+        imu = self.imus.poll(t)
+        if imu is not None:
+            perception.on_imus(imu)
+            self._imu_unused = imu.time
+        stale = self._check_sources(t)
+        q, qd = robot.joint_positions(), robot.joint_velocities()
+        goal, active = self._goal()
+        self.ready = perception.ready and not stale
+        d_min, in_zone, step_us = math.nan, False, math.nan
+        if self.ready:
+            human, hvel = perception.table()
+            c0 = time.perf_counter()
+            _, info = self.controller.step(q, qd, goal, human, hvel, active=active, out=self.qd_cmd)
+            step_us = 1e6 * (time.perf_counter() - c0)
+            d_min, in_zone = info.d_min, bool(info.in_safety_zone)
+            if self.task is not None:
+                if self.goal_pauses:
+                    self.task.step(self.period, info)
+                else:
+                    self.task.step(self.period, in_zone=False, tcp=info.eef)
+            self.mode = CONTROLLING
+            if self._scan_unused is not None:
+                self.stats.scan_ages.append(t - self._scan_unused)  # type: ignore[union-attr]
+                self._scan_unused = None
+            if self._imu_unused is not None:
+                self.stats.imu_ages.append(t - self._imu_unused)  # type: ignore[union-attr]
+                self._imu_unused = None
+        else:  # never act on an old or missing pose: stand still
+            self.qd_cmd[:] = 0.0
+            self.mode = (
+                HELD_STALE_SOURCE if stale else (HELD_PERCEPTION if perception.pose is not None else CALIBRATING)
+            )
+        robot.command_joint_velocities(self.qd_cmd)
+        robot.step()
+        rec = self.record
+        period = t - rec.column("t")[-1] if rec.size else math.nan
+        rec.append(t, period, q, self.qd_cmd, goal, d_min, in_zone, active, self.mode, step_us)
+        self.t, self.goal, self.active = t, goal, active
+
+    # ------------------------------------------------------------------ the run
+    def run(self, duration: float, progress: Callable[[float], None] | None = None) -> CycleRecord:
+        """Run for ``duration`` seconds of loop time (or until the task is completed and has been held
+        for the rest of that time); returns the record.
+
+        Raises
+        ------
+        DeviceError, DeviceTimeoutError, ...
+            The robot or a source failed: the robot was halted first (:meth:`halt`).
+        """
+        duration = number("duration [s]", duration, low=0.0, low_open=True)
+        t_end = self.robot.time() + duration
+        wall0 = time.perf_counter()
+        try:
+            while True:
+                self.cycle()
+                self.k += 1
+                if self.k % self.tick_cycles == 0:
+                    for observer in self.observers:
+                        observer(self)
+                if progress is not None and self.k % 1000 == 0:
+                    progress(self.t)
+                if self.robot.time() >= t_end - 0.5 * self.period:
+                    break
+        except BaseException as exc:
+            self.stats.stopped_by = f"{type(exc).__name__}: {exc}"
+            self.halt(f"the loop stopped on {type(exc).__name__}")
+            raise
+        finally:
+            self.stats.wall_time_s = time.perf_counter() - wall0
+            self.stats.cycles = self.k
+        return self.record
+
+    def halt(self, why: str) -> None:
+        """Stop the robot: zero velocity for one cycle, then the robot's own ``stop()`` if it has one
+        (the KST client leaves servo mode). Failures of a robot that no longer answers are logged."""
+        log.warning("%s: halting the robot (zero velocity, then stop)", why)
+        try:
+            self.robot.command_joint_velocities(np.zeros(self.robot.model.n))
+            self.robot.step()
+        except (DeviceError, DeviceTimeoutError, OSError) as exc:
+            log.warning("the robot did not take the zero-velocity command: %s", exc)
+        except Exception as exc:  # noqa: BLE001 - halting must go on to the stop whatever the robot raised
+            log.warning("zero-velocity command failed: %s", exc)
+        stop = getattr(self.robot, "stop", None)
+        if callable(stop):
+            try:
+                stop()
+            except Exception as exc:  # noqa: BLE001 - as above
+                log.warning("the robot's stop failed: %s", exc)
+
+
+def loop_metrics(loop: CellLoop) -> dict:
+    """The loop's own timing figures (keys of metrics.json): cycle period, deadline misses, source
+    latencies (age of a sample when the controller first acts on it), cycles held and why."""
+    rec = loop.record
+    period = rec.column("period")[1:]
+    mode = rec.column("mode")
+    us = rec.column("control_us")
+    us = us[np.isfinite(us)]
+    scan_ages = np.asarray(loop.stats.scan_ages, float)
+    imu_ages = np.asarray(loop.stats.imu_ages, float)
+    late = period > DEADLINE_FACTOR * loop.period
+    return {
+        "cycles": int(rec.size),
+        "cycle_period_ms_p50": float(np.median(period) * 1e3) if period.size else math.nan,
+        "cycle_period_ms_p99": float(np.percentile(period, 99) * 1e3) if period.size else math.nan,
+        "deadline_miss_fraction": float(np.mean(late)) if period.size else 0.0,
+        "scan_latency_ms_p50": float(np.median(scan_ages) * 1e3) if scan_ages.size else math.nan,
+        "imu_latency_ms_p50": float(np.median(imu_ages) * 1e3) if imu_ages.size else math.nan,
+        "control_step_us_p50": float(np.median(us)) if us.size else math.nan,
+        "control_step_us_p99": float(np.percentile(us, 99)) if us.size else math.nan,
+        "cycles_held_for_stale_perception": int(np.sum(mode == HELD_PERCEPTION)),
+        "cycles_held_for_stale_sensor": int(np.sum(mode == HELD_STALE_SOURCE)),
+        "stale_sensor_events": int(loop.stats.stale_events),
+    }
+
+
+__all__ = ["DEADLINE_FACTOR", "CellLoop", "LoopStats", "loop_metrics"]

@@ -1,0 +1,96 @@
+"""Ground-truth metrics of a cell run: distances, contact, ISO/TS 15066 separation, task, speeds.
+
+Computed from the twin's ground truth (:class:`~.twin.TwinTruth`, one row per 10 ms tick), never
+from what the controller perceived: ``min_true_distance_m``, ``contact`` (true distance <= 0),
+``contact_while_moving`` (contact while a joint moved faster than 1e-3 rad/s), the time below the
+protective separation distance (:mod:`.ssm`), path deviation, TCP speed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .spec import CellSpec
+from .ssm import SsmParameters, protective_distance, violation_time
+
+
+def contact_metrics(d_true, moving) -> dict:
+    """``min_true_distance_m``, ``contact`` and ``contact_while_moving`` from true distances [m] and
+    the robot-moving flags of the same instants."""
+    d = np.asarray(d_true, float)
+    mv = np.asarray(moving, bool)
+    if d.size == 0:
+        return {"min_true_distance_m": math.inf, "contact": False, "contact_while_moving": False}
+    touch = d <= 0.0
+    return {
+        "min_true_distance_m": float(d.min()),
+        "contact": bool(touch.any()),
+        "contact_while_moving": bool(np.any(touch & mv)),
+    }
+
+
+def ssm_violation(t, d_true, r1, r2, params: SsmParameters | None = None) -> float:
+    """Seconds with the true distance below the protective separation distance S_p, the speeds of the
+    closest points along their connecting line taken from the ground truth (finite differences)."""
+    t, d = np.asarray(t, float), np.asarray(d_true, float)
+    if t.size < 2:
+        return 0.0
+    r1, r2 = np.asarray(r1, float), np.asarray(r2, float)
+    n = r1 - r2
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
+    v1, v2 = np.gradient(r1, t, axis=0), np.gradient(r2, t, axis=0)
+    v_r = -np.sum(v1 * n, axis=1)  # the robot's closest point towards the human
+    v_h = np.sum(v2 * n, axis=1)  # the human's closest point towards the robot
+    return violation_time(t, d, protective_distance(v_h, v_r, params or SsmParameters()))
+
+
+def path_deviation(spec: CellSpec, tcp: np.ndarray) -> float:
+    """Largest distance [m] of the TCP positions (s, 3) from the nominal path (or the hold point)."""
+    task = spec.task
+    if task.path is None:
+        return float(np.max(np.linalg.norm(tcp - np.asarray(task.hold_point, float), axis=1)))
+    best = np.full(len(tcp), np.inf)
+    for seg in task.path.segments:
+        a, b = seg.start, seg.end
+        u = b - a
+        s = np.clip((tcp - a) @ u / max(u @ u, 1e-12), 0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(tcp - (a + s[:, None] * u), axis=1))
+    return float(best.max())
+
+
+def truth_metrics(spec: CellSpec, cols: dict, task_completed: bool) -> dict:
+    """Every ground-truth metric of a run from :class:`~.twin.TwinTruth` columns."""
+    t = np.array(cols["t"])
+    tcp = np.array(cols["tcp"])
+    perceived = np.array(cols["d_perceived"], dtype=float)
+    ssm = SsmParameters()
+    metrics = {
+        **contact_metrics(cols["d_true"], cols["moving"]),
+        "min_perceived_distance_m": float(np.nanmin(perceived)) if np.isfinite(perceived).any() else math.inf,
+        "task_completed": bool(task_completed),
+        "path_deviation_max_m": path_deviation(spec, tcp),
+        "tcp_speed_max_mps": float(np.max(cols["speed"])),
+        "ssm_violation_s": ssm_violation(t, cols["d_true"], cols["r1"], cols["r2"], ssm),
+        "ssm_parameters": ssm.as_dict(),
+    }
+    if cols["d_fixture"]:
+        metrics.update(
+            {
+                "min_fixture_distance_m": float(np.min(cols["d_fixture"])),
+                "fixture_contact": bool(np.min(cols["d_fixture"]) <= 0.0),
+            }
+        )
+    return metrics
+
+
+def task_completed(spec: CellSpec, state_machine, tcp_last) -> bool:
+    """The path's state machine completed, or the TCP is at the hold point (within the reach tolerance)."""
+    if state_machine is not None:
+        return bool(state_machine.completed)
+    hold = np.asarray(spec.task.hold_point, float)
+    return bool(np.linalg.norm(np.asarray(tcp_last, float) - hold) < spec.task.reach_tolerance)
+
+
+__all__ = ["contact_metrics", "path_deviation", "ssm_violation", "task_completed", "truth_metrics"]

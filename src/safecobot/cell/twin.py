@@ -1,0 +1,267 @@
+"""The twin cell of a :class:`~.spec.CellSpec`: the simulated iiwa, coworker, scanner and IMUs.
+
+:func:`build_twin_world` builds the MuJoCo world (the robot at the task's start, the scripted
+coworker, the laser scanner at its mounting, the fixtures); :class:`TwinScanSource` and
+:class:`TwinImuSource` give its simulated scanner and IMUs the loop's source protocols (sampled
+on the twin's clock, at their rates); :class:`TwinTruth` records the ground truth the metrics are
+computed from (the controller never sees it): the true robot-coworker distance and its closest
+points, robot-fixture distances, TCP speed, and the twin's state at a few instants for snapshots.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import geometry, kinematics, robots
+from ..perception import BodyDimensions, body_dimensions
+from ..robots import RobotModel
+from ..sim import (
+    Coworker,
+    ImuSet,
+    LaserScan,
+    LaserScanner,
+    ScannerConfig,
+    TwinRobot,
+    capsule_fixtures_part,
+    scanner_mjcf_part,
+)
+from .sources import ImuSample, ScanSample
+from .spec import CellSpec
+
+#: Beams of the simulated scanner per TiM model (TiM571: 0.33°, TiM551/561: 1° over 270°).
+TIM_BEAMS = {"TiM571": 811, "TiM561": 271, "TiM551": 271}
+BACKGROUND_SCANS = 20  # scans of the empty cell the laser pipeline learns its background from
+
+
+def robot_model(spec: CellSpec) -> RobotModel:
+    """The cell's robot model (``robots.iiwa14`` / ``iiwa7`` with the named flange)."""
+    make = robots.iiwa14 if spec.robot.model == "iiwa14" else robots.iiwa7
+    return make(spec.robot.flange)
+
+
+def start_configuration(model: RobotModel, point) -> np.ndarray:
+    """Joint positions with the TCP at ``point`` (base frame [m]) and the home pose's orientation."""
+    T = kinematics.tcp_pose(model, robots.HOME)
+    T[:3, 3] = point
+    return kinematics.inverse(model, T, robots.HOME).q
+
+
+def task_start(spec: CellSpec) -> np.ndarray:
+    """Where the TCP starts: the task's ``start``, else the path's start, else the hold point [m]."""
+    t = spec.task
+    if t.start is not None:
+        return np.asarray(t.start, float)
+    if t.path is not None:
+        return np.asarray(t.path.start, float)
+    return np.asarray(t.hold_point, float)
+
+
+def fixtures(spec: CellSpec) -> np.ndarray:
+    """Fixed capsules (k, 7) of the cell in the base frame [m] (k = 0 without)."""
+    f = spec.twin.fixtures
+    return np.zeros((0, 7)) if f is None else np.ascontiguousarray(np.asarray(f, float).reshape(-1, 7))
+
+
+def scanner_config(spec: CellSpec) -> ScannerConfig:
+    """The simulated scanner: at the spec's mounting (base frame) or the table corner by default."""
+    layout = spec.twin.layout
+    beams = TIM_BEAMS.get(spec.scanner.model, 811)
+    if spec.scanner.mounting is None:
+        return ScannerConfig.at_table_corner(layout, n_beams=beams)
+    x, y, z, yaw = spec.scanner.mounting
+    base = layout.robot_base()
+    return ScannerConfig(position=(base[0] + x, base[1] + y, base[2] + z), yaw=yaw, n_beams=beams)
+
+
+def scanner_in_base(spec: CellSpec, config: ScannerConfig) -> tuple[float, float, float]:
+    """``(x, y, yaw)`` of the scanner in the robot base frame [m, m, rad]."""
+    if spec.scanner.mounting is not None:
+        x, y, _, yaw = spec.scanner.mounting
+        return (float(x), float(y), float(yaw))
+    base = spec.twin.layout.robot_base()
+    return (config.position[0] - base[0], config.position[1] - base[1], config.yaw)
+
+
+def coworker_dimensions(spec: CellSpec) -> BodyDimensions:
+    return body_dimensions(spec.twin.coworker.percentile, spec.twin.coworker.sex)
+
+
+@dataclass
+class TwinWorld:
+    """The built twin: the robot, its coworker, scanner and IMUs (one MuJoCo world)."""
+
+    spec: CellSpec
+    model: RobotModel
+    twin: TwinRobot
+    coworker: Coworker
+    scanner: LaserScanner
+    imus: ImuSet
+    scan_config: ScannerConfig
+
+
+def build_twin_world(spec: CellSpec, seed: int = 0) -> TwinWorld:
+    """The twin world of ``spec`` (robot at the task's start, coworker at its start, sensors seeded)."""
+    model = robot_model(spec)
+    layout = spec.twin.layout
+    base = layout.robot_base()
+    cfg = scanner_config(spec)
+    cw_spec = spec.twin.coworker
+    q0 = start_configuration(model, task_start(spec))
+    cw = Coworker(coworker_dimensions(spec), cw_spec.script, seed=seed, start=cw_spec.start)
+    static = fixtures(spec)
+    parts = (scanner_mjcf_part(cfg),) + ((capsule_fixtures_part(static, base),) if len(static) else ())
+    twin = TwinRobot(model, layout, parts=parts, coworker=cw, q0=q0)
+    return TwinWorld(spec, model, twin, cw, LaserScanner(twin.mj, cfg, seed=seed), ImuSet(twin.mj, seed=seed), cfg)
+
+
+def empty_cell_scans(spec: CellSpec, config: ScannerConfig, seed: int, count: int = BACKGROUND_SCANS) -> np.ndarray:
+    """Scans (count, m) [m] of the cell without the coworker (the laser pipeline's background)."""
+    model = robot_model(spec)
+    empty = TwinRobot(model, spec.twin.layout, parts=(scanner_mjcf_part(config),), q0=robots.HOME)
+    sc = LaserScanner(empty.mj, config, seed=seed + 1000)
+    return np.array([sc.scan(empty.data).ranges for _ in range(count)])
+
+
+class TwinScanSource:
+    """The twin's laser scanner as a :class:`~.sources.ScanSource`: a scan whenever one is due."""
+
+    def __init__(self, scanner: LaserScanner, twin: TwinRobot, stale_after: float) -> None:
+        self.scanner, self.twin = scanner, twin
+        self.angles = scanner.angles
+        self.rate_hz = float(scanner.config.rate)
+        self.stale_after = float(stale_after)
+        self._latest: ScanSample | None = None
+        self.last_scan: LaserScan | None = None  # the full scan (with ground truth) of the newest sample
+
+    def poll(self, now: float) -> ScanSample | None:
+        if not self.scanner.is_due(now):
+            return None
+        s = self.scanner.scan(self.twin.data)
+        self.last_scan = s
+        self._latest = ScanSample(s.ranges, s.time, float(now), s.time, s.index)
+        return self._latest
+
+    def latest(self) -> ScanSample | None:
+        return self._latest
+
+    def close(self) -> None:
+        pass  # nothing to release: the scanner lives in the twin
+
+
+class TwinImuSource:
+    """The twin's IMUs as an :class:`~.sources.ImuSource`: a reading whenever one is due (100 Hz)."""
+
+    def __init__(self, imus: ImuSet, twin: TwinRobot, stale_after: float) -> None:
+        self.imus, self.twin = imus, twin
+        self.names = tuple(imus.names)
+        self.rate_hz = float(imus.config.rate)
+        self.stale_after = float(stale_after)
+        self._latest: ImuSample | None = None
+
+    def poll(self, now: float) -> ImuSample | None:
+        if not self.imus.is_due(now):
+            return None
+        r = self.imus.read(self.twin.data)
+        self._latest = ImuSample(r.quat_wxyz, r.time, float(now), r.time, r.index)
+        return self._latest
+
+    def latest(self) -> ImuSample | None:
+        return self._latest
+
+    def close(self) -> None:
+        pass
+
+
+class TwinTruth:
+    """Ground-truth observer of a twin cell (called by the loop every tick, after the robot's step).
+
+    Columns (lists, one entry per tick): ``t`` [s], ``tcp`` (3,) [m], ``d_true`` [m] (robot-coworker,
+    signed capsule distance), ``r1``/``r2`` (3,) closest points on robot / coworker [m] (base frame),
+    ``speed`` TCP speed [m/s], ``moving`` (robot joint speed above 1e-3 rad/s), ``d_fixture`` [m],
+    ``goal``, ``fresh`` (the loop acted on a current perception), ``active``, ``d_perceived``.
+    """
+
+    def __init__(self, world: TwinWorld, snapshots: int = 0, duration: float = 0.0) -> None:
+        self.world = world
+        model = world.model
+        base = world.spec.twin.layout.robot_base()
+        self.base = np.asarray(base, float)
+        self.shift = np.concatenate([base, base, [0.0]])
+        self.pair = geometry.PairwiseQuery(len(model.capsules), len(world.coworker.capsule_table(0.0)))
+        static = fixtures(world.spec)
+        self.fixtures = geometry.PairwiseQuery(len(model.capsules), len(static)) if len(static) else None
+        if self.fixtures is not None:
+            self.fixtures.b[:] = static
+        self.cols: dict[str, list] = {
+            k: []
+            for k in (
+                "t",
+                "tcp",
+                "goal",
+                "d_true",
+                "d_perceived",
+                "r1",
+                "r2",
+                "fresh",
+                "speed",
+                "moving",
+                "active",
+                "d_fixture",
+            )
+        }
+        self.snapshot_every = max(1, round(duration / world.twin.period / snapshots)) if snapshots else 0
+        #: ``(t, qpos, mocap_pos, mocap_quat)`` of the twin at ``snapshots`` instants (for pictures).
+        self.states: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
+
+    def __call__(self, loop) -> None:
+        twin, model, c = self.world.twin, self.world.model, self.cols
+        t = twin.time()
+        q, qd = twin.joint_positions(), twin.joint_velocities()
+        if self.fixtures is not None:
+            kinematics.capsule_table(model, q, out=self.fixtures.a)
+            c["d_fixture"].append(self.fixtures.run().distance)
+        kinematics.capsule_table(model, q, out=self.pair.a)
+        self.pair.a += self.shift
+        self.world.coworker.capsule_table(t - twin.period, out=self.pair.b)  # the pose the physics has
+        res = self.pair.run()
+        c["t"].append(t)
+        c["tcp"].append(kinematics.tcp_pose(model, q)[:3, 3])
+        c["goal"].append(np.array(loop.goal, float))
+        c["d_true"].append(res.distance)
+        c["d_perceived"].append(loop.controller.info.d_min if loop.ready else math.nan)
+        c["r1"].append(res.point_a - self.base)
+        c["r2"].append(res.point_b - self.base)
+        c["fresh"].append(loop.ready)
+        c["speed"].append(float(np.linalg.norm(kinematics.jacobian(model, q)[:3] @ qd)))
+        c["moving"].append(bool(np.max(np.abs(qd)) > 1e-3))
+        c["active"].append(loop.active)
+        if self.snapshot_every and loop.k % self.snapshot_every < loop.tick_cycles:
+            d = twin.data
+            self.states.append((t, d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy()))
+
+    @property
+    def human(self) -> np.ndarray:
+        """The coworker's true capsules (k, 7) of the newest tick, base frame [m]."""
+        return self.pair.b - self.shift
+
+
+__all__ = [
+    "BACKGROUND_SCANS",
+    "TIM_BEAMS",
+    "TwinImuSource",
+    "TwinScanSource",
+    "TwinTruth",
+    "TwinWorld",
+    "build_twin_world",
+    "coworker_dimensions",
+    "empty_cell_scans",
+    "fixtures",
+    "robot_model",
+    "scanner_config",
+    "scanner_in_base",
+    "start_configuration",
+    "task_start",
+]

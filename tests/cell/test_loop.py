@@ -1,0 +1,104 @@
+"""The cell loop on the twin: it stands still until the perception is ready, controls, holds on
+stale sensors and resumes, and halts the robot when a device fails."""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import pytest
+
+from safecobot.cell.build import cell_metrics, open_cell
+from safecobot.cell.loop import CellLoop, loop_metrics
+from safecobot.cell.record import CALIBRATING, CONTROLLING, HELD_STALE_SOURCE
+from safecobot.errors import ConfigurationError, DeviceTimeoutError
+
+from .conftest import line_cell
+
+
+class Interrupted:
+    """A real twin source whose stream stops between ``t0`` and ``t1`` (a cable pulled and put back),
+    or raises ``error`` from ``t0`` on (a device that failed)."""
+
+    def __init__(self, source, t0: float, t1: float = np.inf, error: Exception | None = None) -> None:
+        self.source, self.t0, self.t1, self.error = source, t0, t1, error
+        self.angles = getattr(source, "angles", None)
+        self.names = getattr(source, "names", None)
+        self.rate_hz, self.stale_after = source.rate_hz, source.stale_after
+        self._latest = None
+
+    def poll(self, now):
+        if self.t0 <= now and self.error is not None:
+            raise self.error
+        sample = self.source.poll(now)
+        if sample is not None and not (self.t0 <= now < self.t1):
+            self._latest = sample
+            return sample
+        return None
+
+    def latest(self):
+        return self._latest
+
+    def close(self):
+        self.source.close()
+
+
+def test_calibrates_still_then_controls_within_limits(cell_spec):
+    with open_cell(cell_spec, seed=1, snapshots=0) as cell:
+        rec = cell.loop.run(cell_spec.duration)
+        t, mode, qd = rec.column("t"), rec.column("mode"), rec.column("qd_cmd")
+        assert len(rec) == round(cell_spec.duration / cell.loop.period)
+        assert np.all(mode[t < cell_spec.task.calibration] == CALIBRATING)  # IMU calibration: no motion
+        assert np.all(qd[mode != CONTROLLING] == 0.0)
+        assert np.mean(mode[t > 1.2] == CONTROLLING) > 0.99
+        model = cell.world.model
+        assert np.all(np.abs(qd) <= model.qd_max + 1e-12)
+        assert np.all((rec.column("q") >= model.q_min) & (rec.column("q") <= model.q_max))
+        m = cell_metrics(cell)
+    assert m["cycle_period_ms_p50"] == pytest.approx(1.0, abs=1e-9)
+    assert m["deadline_miss_fraction"] == 0.0 and m["stale_sensor_events"] == 0
+    assert m["scan_latency_ms_p50"] <= 1.0 and m["imu_latency_ms_p50"] <= 1.0  # used in the cycle they arrive
+    assert not m["contact"] and m["min_true_distance_m"] > 0.03
+    assert m["real_time_factor"] > 0.0 and np.isfinite(m["control_step_us_p50"])
+
+
+def test_stale_scanner_holds_the_robot_and_motion_resumes(caplog):
+    spec = line_cell(3.0)
+    with open_cell(spec, seed=2, snapshots=0) as cell:
+        loop = cell.loop
+        loop.scans = Interrupted(loop.scans, 1.6, 2.2)
+        with caplog.at_level(logging.WARNING, logger="safecobot.cell"):
+            rec = loop.run(spec.duration)
+        t, mode, qd = rec.column("t"), rec.column("mode"), rec.column("qd_cmd")
+        stale_from = 1.6 + spec.scanner.stale_after
+        held = (t > stale_from + 0.07) & (t < 2.2)
+        assert np.all(mode[held] == HELD_STALE_SOURCE) and np.all(qd[held] == 0.0)
+        assert np.all(mode[(t > 1.3) & (t < 1.6 + spec.scanner.stale_after - 0.01)] == CONTROLLING)
+        assert np.mean(mode[t > 2.4] == CONTROLLING) > 0.99  # resumed
+        metrics = loop_metrics(loop)
+    assert metrics["stale_sensor_events"] == 1 and metrics["cycles_held_for_stale_sensor"] > 300
+    text = caplog.text
+    assert "laser scanner stale" in text and "the robot stands still" in text and "fresh again" in text
+
+
+def test_a_failing_device_halts_the_robot_and_raises_its_error():
+    spec = line_cell(3.0)
+    with open_cell(spec, seed=3, snapshots=0) as cell:
+        loop = cell.loop
+        loop.imus = Interrupted(loop.imus, 1.5, error=DeviceTimeoutError("IMU receiver: no datagram for 2 s"))
+        with pytest.raises(DeviceTimeoutError, match="no datagram"):
+            loop.run(spec.duration)
+        twin = cell.world.twin
+        target = twin.target
+        twin.step(50)  # the halt left a zero-velocity command: the target no longer moves
+        assert np.array_equal(twin.target, target)
+        assert "DeviceTimeoutError" in loop.stats.stopped_by
+
+
+def test_hold_point_or_path_is_required(cell_spec):
+    with open_cell(cell_spec, seed=0, snapshots=0) as cell:
+        loop = cell.loop
+        with pytest.raises(ConfigurationError, match="task path or a hold point"):
+            CellLoop(loop.robot, loop.scans, loop.imus, loop.perception, loop.controller, None)
+        with pytest.raises(ConfigurationError, match="duration"):
+            loop.run(-1.0)
