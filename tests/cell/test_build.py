@@ -1,0 +1,53 @@
+"""open_cell: the spec's controller and task, clear errors for what cannot be built."""
+
+import dataclasses
+
+import pytest
+
+from safecobot.cell import ControllerSpec, RobotSpec
+from safecobot.cell.build import make_controller, open_cell
+from safecobot.cell.twin import robot_model
+from safecobot.control import AvoidanceController
+from safecobot.control.newton import NewtonAvoidanceController
+from safecobot.errors import ConfigurationError
+
+from .conftest import line_cell
+
+
+def test_controllers_of_the_spec_with_their_parameters():
+    spec = line_cell()
+    model = robot_model(spec)
+    ctrl = make_controller(
+        dataclasses.replace(spec, controller=ControllerSpec("avoidance", (("v_max", 0.2),))), model, 1e-3
+    )
+    assert isinstance(ctrl, AvoidanceController) and ctrl.config.v_max == 0.2
+    newton = make_controller(dataclasses.replace(spec, controller=ControllerSpec("newton")), model, 1e-3)
+    assert isinstance(newton, NewtonAvoidanceController)
+
+
+@pytest.mark.parametrize(
+    "controller,match",
+    [
+        (ControllerSpec("potential"), "must be 'avoidance' or 'newton'"),
+        (ControllerSpec("avoidance", (("speed", 1.0),)), "unknown parameter 'speed'"),
+        (ControllerSpec("newton", (("k_rep", 1.0), ("bogus", 2))), "unknown parameter 'bogus'"),
+    ],
+)
+def test_bad_controllers_name_what_is_wrong(controller, match):
+    spec = dataclasses.replace(line_cell(), controller=controller)
+    with pytest.raises(ConfigurationError, match=match):
+        make_controller(spec, robot_model(spec), 1e-3)
+
+
+def test_a_cell_is_all_twin_or_all_real():
+    spec = dataclasses.replace(line_cell(), robot=RobotSpec(kind="kst", host="127.0.0.1", port=30001))
+    with pytest.raises(ConfigurationError, match="either all on the twin or all on real devices"):
+        open_cell(spec)
+
+
+def test_the_twin_cell_has_ground_truth_and_its_controller(cell_spec):
+    with open_cell(cell_spec, seed=0, snapshots=3) as cell:
+        assert cell.world is not None and cell.truth is not None
+        assert isinstance(cell.loop.controller, AvoidanceController)
+        cell.loop.run(1.0)
+        assert len(cell.truth.cols["t"]) == 100 and len(cell.truth.states) == 1  # every 2.5 s / 3
