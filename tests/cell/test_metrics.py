@@ -37,3 +37,22 @@ def test_path_deviation_and_completion():
     assert path_deviation(spec, on + [0.0, 0.0, 0.05]) == pytest.approx(0.05, abs=1e-12)
     hold = CellSpec(name="hold", task=TaskSpec(hold_point=(0.5, 0.0, 0.4)))
     assert task_completed(hold, None, (0.5, 0.0, 0.41)) and not task_completed(hold, None, (0.5, 0.0, 0.45))
+
+
+def test_columns_from_the_loop_record_follow_the_ground_truth(cell_spec):
+    """What a real cell reports (measured joints through the model) against the twin's ground truth."""
+    from safecobot.cell.build import open_cell
+    from safecobot.cell.metrics import measured_metrics, record_columns
+    from safecobot.cell.twin import robot_model
+
+    with open_cell(cell_spec, seed=4, snapshots=0) as cell:
+        cell.loop.run(2.0)
+        cols = record_columns(cell.loop.record, robot_model(cell_spec), cell.loop.tick_cycles)
+        truth = cell.truth.cols
+    n = min(len(cols["t"]), len(truth["t"]))
+    # the record holds q at the start of a tick's cycle, the truth at its end: 9 cycles apart at <= 0.5 m/s
+    gap = np.linalg.norm(np.array(cols["tcp"][1:n]) - np.array(truth["tcp"][: n - 1]), axis=1)
+    assert gap.max() < 0.006
+    m = measured_metrics(cell_spec, cols, False)
+    assert m["tcp_speed_max_mps"] == pytest.approx(max(truth["speed"]), abs=0.05)
+    assert m["min_perceived_distance_m"] == pytest.approx(np.nanmin(np.array(truth["d_perceived"], float)), abs=0.02)

@@ -20,7 +20,8 @@ from ..control import AvoidanceConfig, AvoidanceController, TaskStateMachine
 from ..control.newton import NewtonAvoidanceController, SpatialParams
 from ..errors import ConfigurationError
 from .controller import JointVelocityController
-from .loop import CellLoop
+from .loop import CellLoop, loop_metrics
+from .metrics import measured_metrics, record_columns, task_completed, truth_metrics
 from .perception import CellPerception
 from .spec import CellSpec
 from .twin import (
@@ -194,25 +195,30 @@ def _open_devices(spec: CellSpec, observers: tuple) -> OpenCell:
     return OpenCell(spec, loop, None, None, closers)
 
 
+def cell_columns(cell: OpenCell) -> dict:
+    """The run's 100 Hz columns: the twin's ground truth, or on a real cell the loop's own record."""
+    if cell.truth is not None:
+        return cell.truth.cols
+    return record_columns(cell.loop.record, robot_model(cell.spec), cell.loop.tick_cycles)
+
+
 def cell_metrics(cell: OpenCell) -> dict:
     """metrics.json of a finished run: the loop's own figures, the ground truth (twin), real-time factor."""
-    from .loop import loop_metrics
-    from .metrics import task_completed, truth_metrics
-
     loop = cell.loop
     out = loop_metrics(loop)
     rec = loop.record
     simulated = float(rec.column("t")[-1] - rec.column("t")[0] + loop.period) if rec.size else 0.0
+    cols = cell_columns(cell)
+    tcp_last = cols["tcp"][-1] if cols["tcp"] else np.full(3, math.nan)
+    done = task_completed(cell.spec, loop.task, tcp_last)
     if cell.truth is not None:
-        cols = cell.truth.cols
-        tcp_last = cols["tcp"][-1] if cols["tcp"] else np.full(3, math.nan)
-        out.update(truth_metrics(cell.spec, cols, task_completed(cell.spec, loop.task, tcp_last)))
-    elif loop.task is not None:
-        out["task_completed"] = bool(loop.task.completed)
+        out.update(truth_metrics(cell.spec, cols, done))
+    else:
+        out.update(measured_metrics(cell.spec, cols, done))
     out["simulated_s" if cell.truth is not None else "run_s"] = simulated
     out["wall_time_s"] = loop.stats.wall_time_s
     out["real_time_factor"] = simulated / loop.stats.wall_time_s if loop.stats.wall_time_s > 0 else math.inf
     return out
 
 
-__all__ = ["SNAPSHOTS", "OpenCell", "cell_metrics", "make_controller", "make_task", "open_cell"]
+__all__ = ["SNAPSHOTS", "OpenCell", "cell_columns", "cell_metrics", "make_controller", "make_task", "open_cell"]

@@ -225,12 +225,14 @@ class CellLoop:
         finally:
             self.stats.wall_time_s = time.perf_counter() - wall0
             self.stats.cycles = self.k
+        if callable(getattr(self.robot, "stop", None)):  # a real robot: bring it to rest and leave servo mode
+            self.halt("the run ended", level=logging.INFO)
         return self.record
 
-    def halt(self, why: str) -> None:
+    def halt(self, why: str, level: int = logging.WARNING) -> None:
         """Stop the robot: zero velocity for one cycle, then the robot's own ``stop()`` if it has one
         (the KST client leaves servo mode). Failures of a robot that no longer answers are logged."""
-        log.warning("%s: halting the robot (zero velocity, then stop)", why)
+        log.log(level, "%s: halting the robot (zero velocity, then stop)", why)
         try:
             self.robot.command_joint_velocities(np.zeros(self.robot.model.n))
             self.robot.step()

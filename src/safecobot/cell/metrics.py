@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from .. import kinematics
 from .spec import CellSpec
 from .ssm import SsmParameters, protective_distance, violation_time
 
@@ -85,6 +86,38 @@ def truth_metrics(spec: CellSpec, cols: dict, task_completed: bool) -> dict:
     return metrics
 
 
+def record_columns(record, model, every: int = 10) -> dict:
+    """Columns like :class:`~.twin.TwinTruth`'s from the loop's own record (a real cell has no ground
+    truth): ``t``, ``tcp`` (measured joints through the model), ``goal``, ``d_perceived``, ``speed``
+    (TCP speed from successive measured TCP positions [m/s]), every ``every``-th cycle."""
+    t = record.column("t")[::every]
+    q = record.column("q")[::every]
+    tcp = np.array([kinematics.tcp_pose(model, qi)[:3, 3] for qi in q]) if len(q) else np.zeros((0, 3))
+    speed = np.zeros(len(t))
+    if len(t) > 1:
+        speed[1:] = np.linalg.norm(np.diff(tcp, axis=0), axis=1) / np.maximum(np.diff(t), 1e-9)
+    return {
+        "t": list(t),
+        "tcp": list(tcp),
+        "goal": list(record.column("goal")[::every]),
+        "d_perceived": list(record.column("d_perceived")[::every]),
+        "speed": list(speed),
+        "d_fixture": [],
+    }
+
+
+def measured_metrics(spec: CellSpec, cols: dict, task_completed: bool) -> dict:
+    """The metrics a real cell can give without ground truth (from :func:`record_columns`)."""
+    perceived = np.array(cols["d_perceived"], dtype=float)
+    tcp = np.array(cols["tcp"])
+    return {
+        "min_perceived_distance_m": float(np.nanmin(perceived)) if np.isfinite(perceived).any() else math.inf,
+        "task_completed": bool(task_completed),
+        "path_deviation_max_m": path_deviation(spec, tcp) if len(tcp) else math.nan,
+        "tcp_speed_max_mps": float(np.max(cols["speed"])) if cols["speed"] else 0.0,
+    }
+
+
 def task_completed(spec: CellSpec, state_machine, tcp_last) -> bool:
     """The path's state machine completed, or the TCP is at the hold point (within the reach tolerance)."""
     if state_machine is not None:
@@ -93,4 +126,12 @@ def task_completed(spec: CellSpec, state_machine, tcp_last) -> bool:
     return bool(np.linalg.norm(np.asarray(tcp_last, float) - hold) < spec.task.reach_tolerance)
 
 
-__all__ = ["contact_metrics", "path_deviation", "ssm_violation", "task_completed", "truth_metrics"]
+__all__ = [
+    "contact_metrics",
+    "measured_metrics",
+    "path_deviation",
+    "record_columns",
+    "ssm_violation",
+    "task_completed",
+    "truth_metrics",
+]

@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 from rich.console import Console
 
 from ...cell import CellSpec, ControllerSpec, CoworkerSpec, TaskSpec, TwinSpec
-from ...cell.build import cell_metrics, open_cell
+from ...cell.build import cell_columns, cell_metrics, open_cell
 from ...control import TaskPath
 from ...sim import CellLayout
 from .._progress import bar, phase, warm_up_text
@@ -75,7 +75,8 @@ def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None 
 
 
 def run_cell(spec: CellSpec, out: Path, seed: int, console: Console | None = None, observer=None) -> dict:
-    """Run the twin cell ``spec`` for its duration, write metrics.json and report.html into ``out``.
+    """Run the cell ``spec`` (the twin, or real devices) for its duration, write metrics.json and
+    report.html into ``out``. A real cell has no ground truth: its report shows what the loop measured.
 
     ``observer(obs)``, if given, is called at every logging tick (100 Hz) with a dict of plain arrays
     (robot base frame): ``t``, ``q``, ``human`` (k, 7) true coworker capsules, ``segment`` (2, 3)
@@ -98,16 +99,25 @@ def run_cell(spec: CellSpec, out: Path, seed: int, console: Console | None = Non
 
         cell.loop.run(spec.duration, progress=show)
     metrics = cell_metrics(cell)
-    assert cell.truth is not None and cell.world is not None
-    frames = _snapshots(cell, console)
-    write_report(Path(out), spec.title, metrics, _figures(spec, cell.truth.cols, frames), spec.summary, console=console)
-    console.print(
-        f"{spec.name}: min true distance {metrics['min_true_distance_m'] * 100:.1f} cm, contact "
-        f"{metrics['contact']}, time below the SSM separation {metrics['ssm_violation_s']:.2f} s, task completed "
-        f"{metrics['task_completed']}, control step p50 {metrics['control_step_us_p50']:.0f} µs, "
-        f"{metrics['real_time_factor']:.1f}x real time",
-        highlight=False,
+    frames = _snapshots(cell, console) if cell.truth is not None else []
+    write_report(
+        Path(out), spec.title, metrics, _figures(spec, cell_columns(cell), frames), spec.summary, console=console
     )
+    if cell.truth is not None:
+        console.print(
+            f"{spec.name}: min true distance {metrics['min_true_distance_m'] * 100:.1f} cm, contact "
+            f"{metrics['contact']}, time below the SSM separation {metrics['ssm_violation_s']:.2f} s, task completed "
+            f"{metrics['task_completed']}, control step p50 {metrics['control_step_us_p50']:.0f} µs, "
+            f"{metrics['real_time_factor']:.1f}x real time",
+            highlight=False,
+        )
+    else:
+        console.print(
+            f"{spec.name}: min perceived distance {metrics['min_perceived_distance_m'] * 100:.1f} cm, task completed "
+            f"{metrics['task_completed']}, cycle period p50 {metrics['cycle_period_ms_p50']:.2f} ms "
+            f"(p99 {metrics['cycle_period_ms_p99']:.2f} ms), deadline misses {metrics['deadline_miss_fraction']:.1%}",
+            highlight=False,
+        )
     return metrics
 
 
@@ -169,7 +179,8 @@ def _figures(spec: CellSpec, log: dict, frames: list) -> list:
     tcp, goal = np.array(log["tcp"]), np.array(log["goal"])
     fig = Figure(figsize=(11, 7), layout="constrained")
     a, b, c = fig.subplots(3, 1, sharex=True)
-    a.plot(t, np.array(log["d_true"]), label="true (ground truth)")
+    if "d_true" in log:
+        a.plot(t, np.array(log["d_true"]), label="true (ground truth)")
     a.plot(t, np.array(log["d_perceived"], dtype=float), "--", label="perceived (laser + IMUs)")
     if log["d_fixture"]:
         a.plot(t, np.array(log["d_fixture"]), label="robot-fixture (true)")
