@@ -157,6 +157,11 @@ def _open_twin(spec: CellSpec, seed: int, snapshots: int | None, observers: tupl
 
 
 def _open_devices(spec: CellSpec, observers: tuple) -> OpenCell:
+    """Real devices through :mod:`.devices`: ``open_robot(RobotSpec, model)`` -> a connected Robot
+    with ``close()`` (and ``stop()``) whose ``period`` is the cycle it sustains; ``open_scanner(ScannerSpec,
+    clock)`` and ``open_imus(ImuSpec, clock)`` -> streaming sources stamped on ``clock`` (the robot's
+    ``time``); ``background_scans(source)`` -> scans (s, m) [m] of the empty cell, read before the loop
+    starts (the served twin keeps its coworker out of the cell until the first servo command)."""
     from . import devices  # sockets and threads: only for real cells
 
     model = robot_model(spec)

@@ -75,8 +75,8 @@ def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None 
 
 
 def run_cell(spec: CellSpec, out: Path, seed: int, console: Console | None = None, observer=None) -> dict:
-    """Run the cell ``spec`` (the twin, or real devices) for its duration, write metrics.json and
-    report.html into ``out``. A real cell has no ground truth: its report shows what the loop measured.
+    """Run the cell ``spec`` (the twin, or real devices) for its duration, write metrics.json,
+    report.html and the per-cycle record cycles.npz (:class:`~safecobot.cell.record.CycleRecord`) into ``out``. A real cell has no ground truth: its report shows what the loop measured.
 
     ``observer(obs)``, if given, is called at every logging tick (100 Hz) with a dict of plain arrays
     (robot base frame): ``t``, ``q``, ``human`` (k, 7) true coworker capsules, ``segment`` (2, 3)
@@ -99,6 +99,8 @@ def run_cell(spec: CellSpec, out: Path, seed: int, console: Console | None = Non
 
         cell.loop.run(spec.duration, progress=show)
     metrics = cell_metrics(cell)
+    Path(out).mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(Path(out) / "cycles.npz", **cell.loop.record.as_dict())
     frames = _snapshots(cell, console) if cell.truth is not None else []
     write_report(
         Path(out), spec.title, metrics, _figures(spec, cell_columns(cell), frames), spec.summary, console=console
