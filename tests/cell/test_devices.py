@@ -105,7 +105,7 @@ def test_open_scanner_and_imus_follow_their_specs(tim):
     port = free_port(socket.SOCK_DGRAM)
     imus = open_imus(ImuSpec(kind="udp", bind="127.0.0.1", port=port, stale_after=1.0))
     try:
-        assert scanner.angles.shape == (811,) and scanner.stale_after == 0.25
+        assert scanner.angles.shape == (811,) and scanner.stale_after == ScannerSpec().stale_after
         scan = settle(lambda: scanner.poll(0.0), lambda s: s is not None, timeout=5)
         np.testing.assert_allclose(scan.ranges, 3.0)
         with ImuSender("127.0.0.1", port) as tx:
@@ -155,3 +155,29 @@ def test_a_device_that_fails_closes_the_ones_opened_before(kst):
     # the IMU port was never bound: it is free
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", spec.imus.port))
+
+
+def test_background_scans_are_consecutive_new_scans(tim):
+    from safecobot.cell.devices import background_scans
+    from safecobot.errors import StaleScanError
+
+    with open_scanner(ScannerSpec(kind="tim", host=tim.address[0], port=tim.address[1])) as scanner:
+        scans = background_scans(scanner, 5)
+        assert scans.shape == (5, 811)
+        np.testing.assert_allclose(scans, 3.0)
+        assert scanner.stats().delivered >= 5
+    with pytest.raises(ConfigurationError, match="count must be an int >= 1"):
+        background_scans(scanner, 0)
+    with pytest.raises(StaleScanError, match="0 of the 3 scans of the empty cell"):
+        background_scans(scanner, 3, timeout=0.3)  # closed: no scan comes
+
+
+def test_a_robot_stop_halts_and_leaves_the_servo(kst):
+    robot = open_robot(robot_spec(kst), robot_model(robot_spec(kst)))
+    try:
+        robot.command_joint_velocities(np.zeros(7))
+        robot.step()
+        assert robot.stop() is True and robot.mode == "idle"
+        assert kst.controller.mode.value == "idle"
+    finally:
+        robot.close()

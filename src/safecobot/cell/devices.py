@@ -26,12 +26,22 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+
 from .. import robots
-from ..errors import ConfigurationError, DeviceConnectionError, DeviceTimeoutError, KstError, ProtocolError
+from ..errors import (
+    ConfigurationError,
+    DeviceConnectionError,
+    DeviceTimeoutError,
+    KstError,
+    ProtocolError,
+    StaleScanError,
+)
 from ..interfaces.kst import KstClient
 from ..robots.model import RobotModel
 from .addresses import DeviceAddress
@@ -48,6 +58,10 @@ KST_PERIOD = 0.004
 KST_STREAM_TIMEOUT = 0.2
 #: Timeout of the KST connect and of the main-thread requests (mode changes) [s].
 KST_TIMEOUT = 3.0
+#: Round trips measured when the robot is opened.
+PING_COUNT = 20
+#: Scans of the empty cell the laser background is learnt from (as the twin's).
+BACKGROUND_SCANS = 20
 
 _MODEL_FACTORIES = {"iiwa14": robots.iiwa14, "iiwa7": robots.iiwa7}
 
@@ -70,6 +84,7 @@ def robot_model(spec: RobotSpec) -> RobotModel:
 
 def open_robot(
     spec: RobotSpec,
+    model: RobotModel | None = None,
     *,
     period: float = KST_PERIOD,
     stream_timeout: float = KST_STREAM_TIMEOUT,
@@ -82,7 +97,12 @@ def open_robot(
     ----------
     spec : RobotSpec
         ``kind="kst"`` with host, port, model and flange.
-    period, stream_timeout, timeout, stale_after : float
+    model : RobotModel, optional
+        The robot's model (default :func:`robot_model` of ``spec``).
+    period : float
+        The shortest cycle [s]; raised to twice the measured round trip (whole milliseconds) when
+        the link is slower than that, so that ``period`` is a cycle the robot sustains (logged).
+    stream_timeout, timeout, stale_after : float
         See :class:`~safecobot.interfaces.kst.KstClient` [s].
 
     Raises
@@ -95,7 +115,7 @@ def open_robot(
     """
     if spec.kind != "kst":
         raise ConfigurationError(f"open_robot opens a KST robot (kind 'kst'), got kind {spec.kind!r}")
-    model = robot_model(spec)
+    model = robot_model(spec) if model is None else model
     where = str(DeviceAddress("kst", spec.host, spec.port))
     try:
         client = KstClient(
@@ -114,13 +134,30 @@ def open_robot(
         ) from None
     try:
         client.joint_positions()
+        rtt = float(np.median(client.update_delay(PING_COUNT)))
     except (DeviceConnectionError, DeviceTimeoutError, ProtocolError, KstError) as exc:
         client.close()
         raise DeviceConnectionError(f"robot at {where} does not answer as a KST server: {exc}") from None
     except BaseException:
         client.close()
         raise
-    log.info("robot at %s: connected (%s, round trip %.2f ms)", where, model.name, 1e3 * client.ping())
+    if 2.0 * rtt > client.period:
+        slower = math.ceil(2.0 * rtt * 1e3) * 1e-3
+        log.warning(
+            "robot at %s: round trip %.2f ms; the control period is %.0f ms instead of %.0f ms",
+            where,
+            rtt * 1e3,
+            slower * 1e3,
+            client.period * 1e3,
+        )
+        client.period = slower
+    log.info(
+        "robot at %s: connected (%s, round trip %.2f ms, period %.0f ms)",
+        where,
+        model.name,
+        rtt * 1e3,
+        client.period * 1e3,
+    )
     return client
 
 
@@ -154,6 +191,35 @@ def open_imus(spec: ImuSpec, clock: Callable[[], float] = time.monotonic) -> Imu
     return ImuStreamSource(
         DeviceAddress("udp", spec.bind, spec.port), spec.mapping, clock=clock, stale_after=spec.stale_after
     )
+
+
+def background_scans(source, count: int = BACKGROUND_SCANS, timeout: float | None = None) -> np.ndarray:
+    """``count`` consecutive new scans of ``source`` (count, m) [m]: the laser background, read before
+    the loop starts while the cell is empty.
+
+    Raises
+    ------
+    StaleScanError
+        Fewer than ``count`` scans within ``timeout`` [s] (default: twice the time they take at the
+        source's rate, at least 5 s); the message names how many came.
+    """
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise ConfigurationError(f"count must be an int >= 1 (scans), got {count!r}")
+    wait = max(5.0, 2.0 * count / source.rate_hz) if timeout is None else float(timeout)
+    end = time.monotonic() + wait
+    source.poll(0.0)  # a scan that arrived before this call may be older than the empty cell
+    scans: list[np.ndarray] = []
+    while len(scans) < count:
+        if time.monotonic() > end:
+            raise StaleScanError(
+                f"the scanner delivered {len(scans)} of the {count} scans of the empty cell within {wait:g} s"
+            )
+        sample = source.poll(0.0)
+        if sample is None:
+            time.sleep(0.005)
+            continue
+        scans.append(np.asarray(sample.ranges, float))
+    return np.array(scans)
 
 
 @dataclass
@@ -211,10 +277,13 @@ def open_devices(spec: CellSpec, clock: Callable[[], float] | None = None) -> Op
 
 
 __all__ = [
+    "BACKGROUND_SCANS",
     "KST_PERIOD",
     "KST_STREAM_TIMEOUT",
     "KST_TIMEOUT",
     "OpenedDevices",
+    "PING_COUNT",
+    "background_scans",
     "open_devices",
     "open_imus",
     "open_robot",

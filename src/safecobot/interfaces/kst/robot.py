@@ -204,6 +204,10 @@ class KstRobot(KstGuiding):
             return False
         return self._halt_unanswered(mode)
 
+    def stop(self) -> bool:
+        """The robot's own stop at the end of a control loop (after its zero-velocity cycle): :meth:`halt`."""
+        return self.halt()
+
     def _hold_measured(self) -> None:
         hold = self._q_hist[-1][1] if self._q_hist else self._cmd_q
         if hold is not None:
