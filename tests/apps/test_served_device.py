@@ -19,7 +19,7 @@ def test_banner_pattern():
 
 
 def test_unknown_kind_is_refused_before_starting_anything():
-    with pytest.raises(ConfigurationError, match="kind must be 'kst' or 'tim'"):
+    with pytest.raises(ConfigurationError, match="kind must be 'kst', 'tim' or 'cell'"):
         ServedDevice("ur5")
 
 

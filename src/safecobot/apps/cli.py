@@ -1,4 +1,4 @@
-"""The ``safecobot`` command line: ``run``, ``bench``, ``demo``, ``serve tim|kst``, ``view`` (docs/cli.md).
+"""The ``safecobot`` command line: ``run``, ``bench``, ``demo``, ``serve tim|kst|cell``, ``view`` (docs/cli.md).
 
 Exit codes: 0 done, 2 bad input (an option, a file, a port in use, a device that does not answer:
 one line on stderr naming what was wrong, no traceback), 1 a bug (its traceback), 130 interrupted.
@@ -208,6 +208,7 @@ def _add_serve(sub) -> None:
             {
                 "tim": "the twin cell's laser scanner as a SICK TiM5xx (CoLa A/B, 15 Hz)",
                 "kst": "the twin's iiwa as a KUKA Sunrise Toolbox server (KST protocol, 1 kHz)",
+                "cell": "a scenario's whole twin cell at once: KST robot, TiM scanner and IMU stream",
             }
         )
         + "\n\nA port in use is refused (exit code 2); --port 0 picks a free one and the banner prints it.",
@@ -270,6 +271,7 @@ def _add_serve(sub) -> None:
         "--duration", metavar="S", type=v.duration, help="stop after this many wall seconds [s] [default: Ctrl-C]"
     )
     kst.set_defaults(handler=_serve_kst)
+    _add_serve_cell(devices)
 
 
 def _add_view(sub) -> None:
@@ -483,6 +485,142 @@ def _serve_kst(args: argparse.Namespace) -> int:
         duration=args.duration,
         console=console,
     )
+    return EXIT_OK
+
+
+# ------------------------------------------------------------------------------------------- serve cell
+#: Scenarios whose cell ``serve cell`` can serve (the avoidance cells), the default first.
+SERVED_CELLS = ("assembly", "avoid-arm", "avoid-approach", "newton-iiwa")
+#: Where ``serve cell`` sends the IMU stream unless told (``udp://127.0.0.1:5005``, the cell's default).
+IMU_TO_DEFAULT = ("127.0.0.1", 5005)
+
+
+def _imu_destination(text: str) -> tuple[str, int]:
+    """``--imu-to HOST:PORT`` (``[IPv6]:PORT``) -> (host, port); the port is required (1..65535)."""
+    value = text.strip()
+    if value.startswith("["):
+        host, _, rest = value[1:].partition("]")
+        port_text = rest[1:] if rest.startswith(":") else ""
+    else:
+        host, _, port_text = value.rpartition(":")
+    if not host or (":" in host and not value.startswith("[")):
+        raise argparse.ArgumentTypeError(f"must be HOST:PORT (e.g. 127.0.0.1:5005, [::1]:5005), got {text!r}")
+    if not port_text.isdigit() or not 1 <= int(port_text) <= 65535:
+        raise argparse.ArgumentTypeError(f"must be HOST:PORT with a port in 1..65535, got {text!r}")
+    return host, int(port_text)
+
+
+def _add_serve_cell(devices) -> None:
+    """``safecobot serve cell``: a scenario's twin cell over KST, CoLa and the IMU stream at once."""
+    cell = devices.add_parser(
+        "cell",
+        help="a scenario's whole twin cell over the real protocols (KST, TiM CoLa, IMU UDP) at once",
+        description="Serve a scenario's twin cell as its real devices would be reached, in one process and\n"
+        "one world: the robot as a KUKA Sunrise Toolbox server, the laser scanner as a SICK TiM5xx\n"
+        "(CoLa A and B), the coworker's IMUs as the UDP IMU stream. The world is paced in real time;\n"
+        "it waits, with the coworker out of the cell, until the first motion command (a runtime's\n"
+        "loop start), so the runtime meets the scenario from its beginning and learns the laser\n"
+        "background of the empty cell first. Stopping (Ctrl-C, SIGTERM or --duration) writes the\n"
+        "ground truth (min_true_distance_m, contact, contact_while_moving) to OUT/metrics.json.\n\n"
+        "Run a runtime against it, e.g.:\n"
+        "  safecobot run assembly --robot kst://127.0.0.1:30001 --scanner tim://127.0.0.1:2112 \\\n"
+        "      --imus udp://127.0.0.1:5005\n\n"
+        "cells: " + ", ".join(SERVED_CELLS),
+        formatter_class=_Formatter,
+    )
+    cell.add_argument(
+        "scenario",
+        metavar="SCENARIO",
+        nargs="?",
+        default=SERVED_CELLS[0],
+        type=v.choice(*SERVED_CELLS),
+        help=f"the scenario whose cell is served [default: {SERVED_CELLS[0]}]",
+    )
+    cell.add_argument(
+        "--host",
+        metavar="ADDRESS",
+        type=v.host,
+        default="127.0.0.1",
+        help="IP address the KST and TiM servers listen on (loopback unless told otherwise) [default: 127.0.0.1]",
+    )
+    cell.add_argument(
+        "--kst-port",
+        metavar="PORT",
+        type=v.port,
+        default=30001,
+        help="TCP port of the robot's KST server, 0..65535; 0 = any free port (printed) [default: 30001]",
+    )
+    cell.add_argument(
+        "--tim-port",
+        metavar="PORT",
+        type=v.port,
+        default=2112,
+        help="TCP port of the TiM scanner, 0..65535; 0 = any free port (printed) [default: 2112]",
+    )
+    cell.add_argument(
+        "--imu-to",
+        metavar="HOST:PORT",
+        type=_imu_destination,
+        default=IMU_TO_DEFAULT,
+        help="where the IMU datagrams go (the runtime's udp://BIND:PORT) [default: 127.0.0.1:5005]",
+    )
+    cell.add_argument(
+        "--seed",
+        metavar="N",
+        type=v.seed,
+        default=0,
+        help=f"seed of the coworker's sway and every sensor's noise, 0..{v.SEED_MAX} [default: 0]",
+    )
+    cell.add_argument(
+        "--out",
+        metavar="DIR",
+        type=v.output_folder,
+        default=None,
+        help="folder of metrics.json (the ground truth) [default: out/serve-SCENARIO]",
+    )
+    cell.add_argument(
+        "--duration", metavar="S", type=v.duration, help="stop after this many wall seconds [s] [default: Ctrl-C]"
+    )
+    cell.set_defaults(handler=_serve_cell)
+
+
+def _served_cell_spec(name: str):
+    """The twin cell of scenario ``name`` (its task and coworker, every device the twin's)."""
+    from .scenarios import SCENARIOS
+    from .scenarios._avoidance_cell import cell_spec
+
+    return cell_spec(importlib.import_module(SCENARIOS[name]).task())
+
+
+def _serve_cell(args: argparse.Namespace) -> int:
+    kst_port, tim_port = args.kst_port, args.tim_port
+    if kst_port and kst_port == tim_port:
+        _refuse("--tim-port", f"{tim_port} is also the --kst-port: the two servers need two ports")
+    _check_port(args.host, kst_port)
+    _check_port(args.host, tim_port)
+    out = Path("out") / f"serve-{args.scenario}" if args.out is None else args.out
+    console = _console()
+    from ._progress import phase
+
+    with phase(console, f"serve cell {args.scenario}: building the twin world (imports numpy, Numba, MuJoCo)"):
+        from ..cell.serve import CellServer
+
+        server = CellServer(
+            _served_cell_spec(args.scenario),
+            seed=args.seed,
+            host=args.host,
+            kst_port=kst_port,
+            tim_port=tim_port,
+            imu_to=args.imu_to,
+        )
+    from ._serving import serve_cell_until_stopped
+
+    previous = _sigterm_as_ctrl_c()  # `kill PID` stops it as Ctrl-C does: the metrics are written
+    try:
+        serve_cell_until_stopped(server, out, args.duration, console)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return EXIT_OK
 
 

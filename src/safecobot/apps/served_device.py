@@ -1,9 +1,10 @@
-"""A simulated device server (``safecobot serve kst|tim ...``) run as its own process.
+"""A simulated device server (``safecobot serve kst|tim|cell ...``) run as its own process.
 
 A real robot controller or laser scanner is another machine; benchmarks and tests that want the
 same separation start the simulator as a child process on a free loopback port and read the
 address from its banner (``... listening on HOST:PORT ...``, printed by
-:func:`~safecobot.apps._serving.serve_until_stopped`). Both output pipes are drained on threads
+:func:`~safecobot.apps._serving.serve_until_stopped`; ``serve cell`` prints the KST server's and
+the TiM's, then a ready line, and :attr:`ServedDevice.addresses` holds both). Both output pipes are drained on threads
 for the child's whole life, so a chatty server never blocks on a full pipe and everything it
 printed is there to inspect after it stops.
 """
@@ -19,9 +20,17 @@ import threading
 import time
 
 from ..errors import ConfigurationError, DeviceTimeoutError
+from ._serving import CELL_READY
 
 #: The banner's address, as ``serve_until_stopped`` prints it.
 LISTENING = re.compile(r"listening on ([\d.]+):(\d+)")
+#: Which server a banner names: ``KST server simulator listening on ...``, ``TiM5xx simulator ...``.
+SERVERS = {
+    "kst": re.compile(r"KST server simulator listening on ([\d.]+):(\d+)"),
+    "tim": re.compile(r"TiM5xx simulator listening on ([\d.]+):(\d+)"),
+}
+#: The ports ``serve KIND`` is given (0: any free one).
+PORT_OPTIONS = {"kst": ("--port",), "tim": ("--port",), "cell": ("--kst-port", "--tim-port")}
 
 
 class ServedDevice:
@@ -30,9 +39,11 @@ class ServedDevice:
     Parameters
     ----------
     kind : str
-        ``"kst"`` (the simulated Sunrise controller) or ``"tim"`` (the simulated TiM scanner).
+        ``"kst"`` (the simulated Sunrise controller), ``"tim"`` (the simulated TiM scanner) or
+        ``"cell"`` (a scenario's whole twin cell: both, and the IMU stream).
     *args : str
-        More command-line options for ``safecobot serve KIND`` (e.g. ``"--duration", "60"``).
+        More command-line options for ``safecobot serve KIND`` (e.g. ``"--duration", "60"``; for a
+        cell the scenario and ``"--imu-to", "127.0.0.1:PORT"``).
     start_timeout : float
         How long to wait for the banner [s] (the first start compiles Numba kernels).
 
@@ -46,11 +57,13 @@ class ServedDevice:
     """
 
     def __init__(self, kind: str, *args: str, start_timeout: float = 120.0) -> None:
-        if kind not in ("kst", "tim"):
-            raise ConfigurationError(f"kind must be 'kst' or 'tim', got {kind!r}")
+        if kind not in PORT_OPTIONS:
+            raise ConfigurationError(f"kind must be 'kst', 'tim' or 'cell', got {kind!r}")
+        self.kind = kind
         env = dict(os.environ, PYTHONUNBUFFERED="1")
+        ports = [x for option in PORT_OPTIONS[kind] for x in (option, "0")]
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "safecobot.apps.cli", "serve", kind, "--port", "0", *map(str, args)],
+            [sys.executable, "-m", "safecobot.apps.cli", "serve", kind, *ports, *map(str, args)],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
@@ -67,7 +80,9 @@ class ServedDevice:
         end = time.monotonic() + start_timeout
         match = None
         while match is None:
-            match = next((m for m in map(LISTENING.search, list(self._out)) if m), None)
+            lines = list(self._out)
+            ready = kind != "cell" or any(CELL_READY in line for line in lines)
+            match = next((m for m in map(LISTENING.search, lines) if m), None) if ready else None
             if match is None and (self.proc.poll() is not None or time.monotonic() > end):
                 self.kill()
                 raise DeviceTimeoutError(
@@ -77,6 +92,13 @@ class ServedDevice:
                 )
             time.sleep(0.02)
         self.host, self.port = match.group(1), int(match.group(2))
+        #: Every server's address by name (``"kst"``, ``"tim"``) from the banners.
+        self.addresses: dict[str, tuple[str, int]] = {}
+        for line in lines:
+            for name, pattern in SERVERS.items():
+                m = pattern.search(line)
+                if m:
+                    self.addresses[name] = (m.group(1), int(m.group(2)))
 
     @staticmethod
     def _drain(pipe, lines: list[str]) -> None:

@@ -172,10 +172,10 @@ class ServedWorld:
             if self.imu_sender is not None:
                 self.imu_sender.send(r.names, r.quat_wxyz, r.time)
             self.imu_readings += 1
-        if self._cycles % self._truth_every == 0:
-            self.truth.observe()
-        self._cycles += 1
         twin.step()
+        self._cycles += 1
+        if self._cycles % self._truth_every == 0:  # after the step, as the in-process twin's ground truth
+            self.truth.observe()
 
     def _empty_cell_scan(self) -> None:
         now = time.monotonic()
