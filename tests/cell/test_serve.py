@@ -67,7 +67,7 @@ def test_the_first_motion_command_starts_one_world(served, tmp_path):
     np.testing.assert_allclose(q_kst, twin.joint_positions(), atol=1e-4)  # the robot of the world moved
     assert q_kst[0] - q0[0] > 0.015  # about 0.1 s at 0.3 rad/s
     first = rx.wait(5.0)
-    assert first and min(r.sample.sensor_time for r in first) < 1.0  # world time from the start
+    assert first and min(r.sample.sensor_time for r in first) > 0.0  # the IMU network's clock since power-on
     names = {r.sample.name for r in first + rx.wait(0.2)}
     assert names == set(server.world.imus.names)
     truth = server.served.truth

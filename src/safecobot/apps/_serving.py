@@ -61,6 +61,8 @@ def serve_until_stopped(server, banner: str, duration: float | None, console: Co
 
 #: The line ``serve cell`` prints once both servers listen (what a test or script waits for).
 CELL_READY = "serving in real time"
+#: The line ``serve cell`` prints when the first motion command starts the world.
+WORLD_STARTED = "the world started"
 
 
 def serve_cell_until_stopped(server, out: Path, duration: float | None, console: Console) -> dict:
@@ -86,9 +88,14 @@ def serve_cell_until_stopped(server, out: Path, duration: float | None, console:
         console.print(line, highlight=False, soft_wrap=True)
     console.file.flush()
     t0 = time.monotonic()
+    announced = False
     try:
         while server.running and (duration is None or time.monotonic() - t0 < duration):
-            time.sleep(0.1)
+            if server.started and not announced:
+                console.print(f"cell {spec.name}: {WORLD_STARTED} (first motion command)", highlight=False)
+                console.file.flush()
+                announced = True
+            time.sleep(0.05)
     except KeyboardInterrupt:
         console.print("stopping (Ctrl-C)")
     finally:
@@ -109,4 +116,4 @@ def serve_cell_until_stopped(server, out: Path, duration: float | None, console:
     return m
 
 
-__all__ = ["CELL_READY", "check_port_free", "serve_cell_until_stopped", "serve_until_stopped"]
+__all__ = ["CELL_READY", "WORLD_STARTED", "check_port_free", "serve_cell_until_stopped", "serve_until_stopped"]

@@ -586,10 +586,12 @@ def _add_serve_cell(devices) -> None:
 
 def _served_cell_spec(name: str):
     """The twin cell of scenario ``name`` (its task and coworker, every device the twin's)."""
+    from ..cell import CellSpec
     from .scenarios import SCENARIOS
     from .scenarios._avoidance_cell import cell_spec
 
-    return cell_spec(importlib.import_module(SCENARIOS[name]).task())
+    task = importlib.import_module(SCENARIOS[name]).task()
+    return task if isinstance(task, CellSpec) else cell_spec(task)
 
 
 def _serve_cell(args: argparse.Namespace) -> int:

@@ -13,7 +13,10 @@ fixtures) and serves it the way the real cell's devices are reached:
 It is **one world**: the scanner and the IMUs sample the same MuJoCo state that the KST client's
 commands move, on the world's clock (the scans at 15 Hz, the IMUs at 100 Hz of simulated time, as
 in the in-process twin); the world is paced in real time by the KST controller thread, which is the
-only thread that touches it.
+only thread that touches it. The devices stamp their samples as real ones do, on their own clocks
+running in wall time since ``serve cell`` started (the TiM's µs since power-on, the IMU stream's
+seconds), not in simulated time: a world that falls behind real time on a loaded machine then
+delivers samples of an older world state, never samples that look older than they are.
 
 **Before the run.** Until the first motion command (a servo mode or a PTP), the world does not
 advance and the coworker is not in the cell: the TiM streams scans of the empty cell (the world
@@ -125,6 +128,7 @@ class ServedWorld:
         )
         self._empty_scanner = LaserScanner(self._empty.mj, world.scan_config, seed=seed + EMPTY_CELL_SEED)
         self._empty_next = time.monotonic()
+        self._clock0 = self._empty_next  # the devices' power-on: their clocks run in wall time from here
 
     # the Robot protocol: the twin's
     def time(self) -> float:
@@ -169,8 +173,8 @@ class ServedWorld:
             self._push(w.scanner.scan(twin.data).ranges)
         if w.imus.is_due(t):
             r = w.imus.read(twin.data)
-            if self.imu_sender is not None:
-                self.imu_sender.send(r.names, r.quat_wxyz, r.time)
+            if self.imu_sender is not None:  # stamped on the IMU network's clock, as a real one stamps
+                self.imu_sender.send(r.names, r.quat_wxyz, time.monotonic() - self._clock0)
             self.imu_readings += 1
         twin.step()
         self._cycles += 1
