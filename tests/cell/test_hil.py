@@ -10,10 +10,15 @@ from __future__ import annotations
 import json
 import signal
 import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+
 from hil_helpers import TcpRelay, free_udp_port, start_runtime
 
 from safecobot.apps._serving import WORLD_STARTED

@@ -49,7 +49,7 @@ from ..interfaces.imu import ImuSender
 from ..interfaces.kst import KstServer, Mode
 from ..interfaces.sick import SourceScan, TimIdentity, TimServer
 from ..robots import HOME
-from ..sim import LaserScanner, TwinRobot, scanner_mjcf_part
+from ..sim import ImuSet, LaserScanner, TwinRobot, scanner_mjcf_part
 from .imu_source import checked_mapping
 from .metrics import contact_metrics
 from .spec import CellSpec
@@ -127,8 +127,24 @@ class ServedWorld:
             world.model, world.spec.twin.layout, parts=(scanner_mjcf_part(world.scan_config),), q0=HOME
         )
         self._empty_scanner = LaserScanner(self._empty.mj, world.scan_config, seed=seed + EMPTY_CELL_SEED)
+        self._warm_up(seed)
         self._empty_next = time.monotonic()
         self._clock0 = self._empty_next  # the devices' power-on: their clocks run in wall time from here
+
+    def _warm_up(self, seed: int) -> None:
+        """Run every compiled kernel of a cycle once before serving (a cold Numba cache compiles for
+        seconds: not in the middle of a run), on throwaway sensors so that the world's own noise
+        streams stay those of the in-process twin."""
+        w = self.world
+        ImuSet(w.twin.mj, w.imus.config, seed=seed).read(w.twin.data)
+        self._empty_scanner.scan(self._empty.data)
+        self._empty_scanner.reset(seed + EMPTY_CELL_SEED)  # the empty cell's scans start over
+        kinematics.capsule_table(w.model, w.twin.joint_positions(), out=self.truth.pair.a)
+        w.coworker.capsule_table(0.0, out=self.truth.pair.b)
+        self.truth.pair.run()
+        kinematics.jacobian(w.model, w.twin.joint_positions())
+        if self.truth.fixtures is not None:
+            self.truth.fixtures.run()
 
     # the Robot protocol: the twin's
     def time(self) -> float:
