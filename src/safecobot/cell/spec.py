@@ -14,7 +14,7 @@ radians, seconds; the twin's world frame only where named (obstacle boxes, the c
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -93,6 +93,19 @@ class TaskSpec:
     calibration_heading: float = 0.0
     #: Where the TCP starts (None: the start of the path, or the hold point).
     start: tuple[float, float, float] | None = None
+    #: The taught program (JSON, :mod:`.files`) ``path`` was made from, as an absolute path; "" for none.
+    program: str = ""
+
+    def __eq__(self, other: object) -> bool:
+        # by value: TaskPath compares by identity, its segments hold arrays
+        if not isinstance(other, TaskSpec):
+            return NotImplemented
+        return all(
+            _path_key(getattr(self, f.name)) == _path_key(getattr(other, f.name))
+            if f.name == "path"
+            else getattr(self, f.name) == getattr(other, f.name)
+            for f in fields(self)
+        )
 
 
 @dataclass(frozen=True)
@@ -122,6 +135,16 @@ class TwinSpec:
     fixtures: np.ndarray | None = None
     coworker: CoworkerSpec = field(default_factory=CoworkerSpec)
 
+    def __eq__(self, other: object) -> bool:
+        # by value: the fixtures are an array
+        if not isinstance(other, TwinSpec):
+            return NotImplemented
+        a, b = self.fixtures, other.fixtures
+        same = (a is None and b is None) or (
+            a is not None and b is not None and np.shape(a) == np.shape(b) and np.array_equal(a, b)
+        )
+        return same and self.layout == other.layout and self.coworker == other.coworker
+
 
 @dataclass(frozen=True)
 class LogSpec:
@@ -146,13 +169,23 @@ class CellSpec:
     controller: ControllerSpec = field(default_factory=ControllerSpec)
     twin: TwinSpec = field(default_factory=TwinSpec)
     logging: LogSpec = field(default_factory=LogSpec)
-    #: Where the spec came from (a cell file's path), for messages.
-    source: str = ""
+    #: Where the spec came from (a cell file's path), for messages; not part of the cell (not compared).
+    source: str = field(default="", compare=False)
 
     @property
     def simulated(self) -> bool:
         """True when every device is the twin's (the compiled in-process loop may run it)."""
         return self.robot.kind == "twin" and self.scanner.kind == "sim" and self.imus.kind == "sim"
+
+
+def _path_key(path: TaskPath | None) -> tuple | None:
+    """A task path as plain values (points, speeds, flags, names), for comparing two specs."""
+    if path is None:
+        return None
+    return (
+        float(path.speed),
+        tuple((tuple(s.start.tolist()), tuple(s.end.tolist()), s.speed, s.avoidance, s.name) for s in path.segments),
+    )
 
 
 __all__ = [
