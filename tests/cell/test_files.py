@@ -8,7 +8,6 @@ import math
 import numpy as np
 import pytest
 
-from safecobot import robots
 from safecobot.cell import files
 
 SCENARIO_MODULES = {
@@ -25,6 +24,8 @@ def _path_points(path):
 
 def assert_spec_is_task(spec, task):
     """Field by field: the cell spec ``spec`` describes what the scenario task ``task`` runs."""
+    from safecobot.apps.scenarios._avoidance_cell import CALIBRATION, cell_spec
+
     assert (spec.name, spec.title, spec.summary, spec.duration) == (task.name, task.title, task.summary, task.duration)
     if task.path is None:
         assert spec.task.path is None
@@ -33,8 +34,8 @@ def assert_spec_is_task(spec, task):
         assert spec.task.hold_point is None
         assert _path_points(spec.task.path) == _path_points(task.path)
     assert spec.task.goal_pauses == task.goal_pauses
-    assert spec.task.calibration == 1.0 and spec.task.reach_tolerance == 0.02  # the loop's CALIBRATION, REACHED
-    assert spec.task.calibration_heading == task.coworker_start[2]
+    assert spec.task.calibration == CALIBRATION and spec.task.reach_tolerance == 0.02
+    assert spec.task.calibration_heading is None  # the twin's coworker's start heading, as the scenarios had
     assert spec.task.start is None
     assert spec.twin.coworker.script == task.coworker_script
     assert spec.twin.coworker.start == task.coworker_start
@@ -44,13 +45,11 @@ def assert_spec_is_task(spec, task):
         assert spec.twin.fixtures is None
     else:
         assert np.array_equal(spec.twin.fixtures, task.static_obstacles)
-    model = getattr(robots, spec.robot.model)(spec.robot.flange)
-    assert model.name == task.model.name and np.array_equal(model.flange, task.model.flange)
-    assert np.array_equal(model.tool, task.model.tool)
-    assert spec.controller.kind == ("avoidance" if task.make_controller is None else "newton")
-    assert spec.controller.params == ()
+    assert (spec.robot.model, spec.robot.flange) == ("iiwa14", "media_flange_electric")
+    assert spec.controller.kind == task.controller and spec.controller.params == tuple(task.controller_params)
     assert (spec.robot.kind, spec.scanner.kind, spec.imus.kind) == ("twin", "sim", "sim")
     assert spec.scanner.mounting is None and spec.scanner.model == "TiM571"
+    assert spec == cell_spec(task)  # and nothing else differs
 
 
 @pytest.mark.parametrize("name", list(SCENARIO_MODULES))

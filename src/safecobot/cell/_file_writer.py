@@ -105,7 +105,7 @@ def cell_text(spec: CellSpec) -> str:
         "goal_pauses": t.goal_pauses,
         "reach_tolerance": float(t.reach_tolerance),
         "calibration": float(t.calibration),
-        "calibration_heading": float(t.calibration_heading),
+        "calibration_heading": None if t.calibration_heading is None else float(t.calibration_heading),
         "start": None if t.start is None else _floats(t.start),
     }
     if t.program:

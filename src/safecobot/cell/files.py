@@ -173,13 +173,13 @@ def parse_cell(mapping: Any, source: str = "<cell>", base: str | Path | None = N
         robot=robot,
         scanner=_scanner(top),
         imus=_imus(top),
-        task=_task(top, robot, coworker, base),
+        task=_task(top, robot, base),
         controller=_controller(top),
         twin=_twin(top, coworker),
         logging=_logging(top, base),
         source=source,
     )
-    _check_twin_world(spec, source)
+    _check_devices(spec, source)
     return spec
 
 
@@ -286,9 +286,22 @@ def with_devices(
         changes["scanner"] = _named("scanner", scanner, lambda: scanner_device(scanner, spec.scanner))
     if imus is not None:
         changes["imus"] = _named("imus", imus, lambda: imu_device(imus, spec.imus))
+    if "scanner" in changes and changes["scanner"].kind == "tim" and changes["scanner"].mounting is None:
+        # a twin scenario on real devices talks to 'serve cell', whose scanner stands where the twin puts it
+        changes["scanner"] = replace(changes["scanner"], mounting=twin_scanner_mounting(spec))
     out = replace(spec, **changes)
-    _check_twin_world(out, spec.source or spec.name)
+    _check_devices(out, spec.source or spec.name, "with the devices given,")
     return out
+
+
+def twin_scanner_mounting(spec: CellSpec) -> tuple[float, float, float, float]:
+    """Where the twin of ``spec`` puts its scanner, ``(x, y, z, yaw)`` in the robot base frame [m, rad]."""
+    from .twin import scanner_config
+
+    cfg = scanner_config(spec)
+    base = spec.twin.layout.robot_base()
+    x, y, z = (float(cfg.position[i] - base[i]) for i in range(3))
+    return (x, y, z, float(cfg.yaw))
 
 
 def _named(key: str, text: str, make):
@@ -342,7 +355,7 @@ def _scanner(top: Reader) -> ScannerSpec:
 def _imus(top: Reader) -> ImuSpec:
     r = top.table("imus", ("device", "mapping", "stale_after"), required='give device = "sim" or "udp://BIND:PORT"')
     assert r is not None
-    mapping = dict(THESIS_SENSOR_IDS)
+    mapping: dict[str, int] = {}  # none given: the thesis' ids (THESIS_SENSOR_IDS)
     m = r.table("mapping", IMU_SEGMENTS)
     if m is not None:
         for segment in IMU_SEGMENTS:
@@ -377,7 +390,7 @@ _TASK_KEYS = (
 )
 
 
-def _task(top: Reader, robot: RobotSpec, coworker: CoworkerSpec | None, base: Path) -> TaskSpec:
+def _task(top: Reader, robot: RobotSpec, base: Path) -> TaskSpec:
     t = top.table("task", _TASK_KEYS, required="give a [task.path], hold = [x, y, z] or program = FILE.json")
     assert t is not None
     given = [k for k in ("path", "hold", "program") if t.has(k)]
@@ -400,16 +413,13 @@ def _task(top: Reader, robot: RobotSpec, coworker: CoworkerSpec | None, base: Pa
         speed = t.number("program_speed", 0.1, unit="m/s", low=0.0, low_open=True)
         avoidance = t.boolean("program_avoidance", True)
         path = TaskPath.from_points(points, speed=speed, avoidance=[avoidance] * (len(points) - 1))
-    heading_default = coworker.start[2] if coworker is not None else TaskSpec.calibration_heading
     return TaskSpec(
         path=path,
         hold_point=hold,
         goal_pauses=t.boolean("goal_pauses", TaskSpec.goal_pauses),
         reach_tolerance=t.number("reach_tolerance", TaskSpec.reach_tolerance, unit="m", low=0.0, low_open=True),
         calibration=t.number("calibration", TaskSpec.calibration, unit="s", low=0.0, low_open=True),
-        calibration_heading=t.number(
-            "calibration_heading", heading_default, unit="rad", low=-2 * math.pi, high=2 * math.pi
-        ),
+        calibration_heading=t.number("calibration_heading", None, unit="rad", low=-2 * math.pi, high=2 * math.pi),
         start=t.vector("start", 3, None, unit="m", what="x, y, z in the robot base frame"),
         program=program,
     )
@@ -665,14 +675,26 @@ def _script_step(s: Reader):
     return SCRIPT_KINDS[kind](**values)
 
 
-def _check_twin_world(spec: CellSpec, source: str) -> None:
-    """A simulated device lives in the twin, and the twin's IMUs and scanner need its coworker."""
-    sim = [n for n, on in (("robot", spec.robot.kind == "twin"), ("scanner", spec.scanner.kind == "sim"),
-                          ("imus", spec.imus.kind == "sim")) if on]  # fmt: skip
-    if sim and not spec.twin.coworker.script:
+def _check_devices(spec: CellSpec, source: str, where: str = "") -> None:
+    """All devices simulated (then the twin needs its coworker) or all real (then the scanner needs its mounting)."""
+    kinds = {"robot": spec.robot.kind == "twin", "scanner": spec.scanner.kind == "sim", "imus": spec.imus.kind == "sim"}
+    at = f"{source}: {where}" if where else f"{source}:"
+    if any(kinds.values()) and not all(kinds.values()):
+        sim = [k for k, on in kinds.items() if on]
+        real = [k for k, on in kinds.items() if not on]
         raise ConfigurationError(
-            f"{source}: [twin.coworker] is missing: the simulated {', '.join(sim)} need the twin's coworker "
-            "(start and script); give [twin.coworker] or real devices"
+            f"{at} a cell runs all on the twin or all on real devices, got simulated {', '.join(sim)} and real "
+            f"{', '.join(real)}; to drive the twin over the real protocols start 'safecobot serve cell' and name "
+            "all three of its addresses"
+        )
+    if spec.simulated and not spec.twin.coworker.script:
+        raise ConfigurationError(
+            f"{at} [twin.coworker] is missing: the twin's scanner and IMUs see its coworker; give its start and script"
+        )
+    if spec.scanner.kind == "tim" and spec.scanner.mounting is None:
+        raise ConfigurationError(
+            f"{at} [scanner].mounting is missing: a real scanner needs its pose in the robot base frame, "
+            "mounting = { x = ..., y = ..., z = ..., yaw = ... } [m, rad]"
         )
 
 
@@ -753,5 +775,6 @@ __all__ = [
     "parse_cell",
     "robot_device",
     "scanner_device",
+    "twin_scanner_mounting",
     "with_devices",
 ]
