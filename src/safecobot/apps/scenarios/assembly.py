@@ -6,55 +6,51 @@ with the avoidance off, and back with the avoidance active. Meanwhile the cowork
 places a sticker on the card corner next to the robot, and leaves. While the coworker is in the
 safety zone on an avoidance segment the goal point stops and the robot gives way; on the
 insertion segment the robot keeps working.
+
+The cell is the packaged cell file ``assembly.toml`` (:mod:`safecobot.cell.files`, docs/cell.md);
+this module applies the run's options to it.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 from rich.console import Console
 
-from ...control import TaskPath
-from ...sim import Box, CellLayout, LowerArm, Reach, Stand, Walk
-from ._avoidance_cell import CALIBRATION, AvoidanceTask, run_task
+from ...cell import CellSpec
+from ...cell.files import packaged
+from ...sim import Stand, Walk
+from ._avoidance_cell import run_cell
 
 #: What ``safecobot run assembly`` runs, in one line (``safecobot run --help``).
 SUMMARY = "thesis test 3: door-card clip insertion while the coworker places a sticker (make demo)"
 
-#: Start/end A, approach B, end of the clip path C, base frame [m].
-A, B, C = (0.35, 0.40, 0.45), (0.50, 0.15, 0.18), (0.50, -0.15, 0.18)
-DOOR_CARD = Box((0.55, -0.05, 1.01), (0.18, 0.38, 0.01), "door_card")
-FAR, NEAR = (2.4, -1.4), (1.05, -0.55)  # world xy: the coworker's start and sticker spot
-STICKER = (0.68, -0.32, 1.12)  # world: where the sticker goes (card corner next to the clip path's end)
+#: When the coworker arrives at the table [s]: about when the robot leaves the clip path (segment 3).
+ARRIVAL = 11.5
 
 
-def task(duration: float | None = None, human_speed: float | None = None) -> AvoidanceTask:
-    speed = 0.8 if human_speed is None else float(human_speed)
-    # the coworker sets off so as to arrive about when the robot leaves the clip path (segment 3)
-    leave = max(CALIBRATION + 0.2, 11.5 - math.dist(FAR, NEAR) / speed)
-    script = (
-        Stand(leave),
-        Walk((NEAR,), speed=speed),
-        Reach("right", STICKER, 1.0),
-        Stand(2.0),
-        LowerArm("right", 0.8),
-        Walk((FAR,), speed=speed),
-        Stand(60.0),
-    )
-    path = TaskPath.from_points((A, B, C, A), speeds=(0.12, 0.04, 0.12), avoidance=(True, False, True))
-    return AvoidanceTask(
-        name="assembly",
-        title="Test 3: the door-card assembly cell",
-        summary="Clip insertion on a car door card (avoidance off on the insertion segment, on elsewhere) while the "
-        f"coworker walks up at {speed:g} m/s, places a sticker on the card corner and leaves (Alg. 3.4).",
-        path=path,
-        hold_point=None,
-        coworker_script=script,
-        coworker_start=(*FAR, math.pi * 0.8),
-        duration=32.0 if duration is None else duration,
-        layout=CellLayout(obstacles=(DOOR_CARD,)),
-    )
+def task(duration: float | None = None, human_speed: float | None = None) -> CellSpec:
+    """The packaged cell with the run's options: ``duration`` [s], and the coworker's walking speed
+    ``human_speed`` [m/s], with which he or she sets off so as to arrive at :data:`ARRIVAL` still."""
+    spec = packaged("assembly")
+    if human_speed is not None:
+        spec = _walking_at(spec, float(human_speed))
+    return spec if duration is None else replace(spec, duration=float(duration))
+
+
+def _walking_at(spec: CellSpec, speed: float) -> CellSpec:
+    cw = spec.twin.coworker
+    walks = [s for s in cw.script if isinstance(s, Walk)]
+    far, near = cw.start[:2], walks[0].waypoints[-1]  # the coworker's start and the sticker spot
+    leave = max(spec.task.calibration + 0.2, ARRIVAL - math.dist(far, near) / speed)
+    script = tuple(replace(s, speed=speed) if isinstance(s, Walk) else s for s in cw.script)
+    assert isinstance(script[0], Stand)  # the wait before setting off
+    script = (replace(script[0], duration=leave), *script[1:])
+    summary = spec.summary.replace(f"walks up at {walks[0].speed:g} m/s", f"walks up at {speed:g} m/s")
+    twin = replace(spec.twin, coworker=replace(cw, script=script))
+    return replace(spec, summary=summary, twin=twin)
 
 
 def run(
@@ -64,4 +60,4 @@ def run(
     console: Console | None = None,
     human_speed: float | None = None,
 ) -> dict:
-    return run_task(task(duration, human_speed), out, seed, console)
+    return run_cell(task(duration, human_speed), out, seed, console)

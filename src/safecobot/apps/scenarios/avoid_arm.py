@@ -4,41 +4,37 @@ The robot drives its TCP along a straight line in the base y direction at 0.26 m
 stands at the table and holds the left forearm across that line. The avoidance (sec. 3.3.5)
 bends the path around the forearm and returns to the line; the coworker is seen only through the
 laser scanner and the IMUs.
+
+The cell is the packaged cell file ``avoid-arm.toml`` (:mod:`safecobot.cell.files`, docs/cell.md);
+this module applies the run's options to it.
 """
 
 from __future__ import annotations
 
-import math
+from dataclasses import replace
 from pathlib import Path
 
 from rich.console import Console
 
-from ...control import TaskPath
-from ...sim import Reach, Stand
-from ._avoidance_cell import CALIBRATION, AvoidanceTask, run_task
+from ...cell import CellSpec
+from ...cell.files import packaged
+from ...sim import Reach
+from ._avoidance_cell import run_cell
 
 #: What ``safecobot run avoid-arm`` runs, in one line (``safecobot run --help``).
 SUMMARY = "thesis test 1: the TCP's straight line bends around a forearm held across it"
 
-LINE = ((0.55, -0.5, 0.40), (0.55, 0.55, 0.40))  # base frame [m]
-SPEED = 0.26  # m/s, as in the thesis' test 1
 
-
-def task(duration: float | None = None, human_speed: float | None = None) -> AvoidanceTask:
-    reach = 1.0 if human_speed is None else max(0.3, 0.6 / float(human_speed))  # arm motion time [s]
-    script = (Stand(CALIBRATION + 0.2), Reach("left", (0.5, -0.05, 1.40), reach), Stand(30.0))
-    return AvoidanceTask(
-        name="avoid-arm",
-        title="Test 1: a forearm held across a straight-line path",
-        summary=f"TCP along base y at {SPEED} m/s (thesis test 1); the coworker holds the left forearm across the "
-        "line. The controller sees the coworker through the laser scanner and five IMUs only.",
-        path=TaskPath.from_points(LINE, speed=SPEED, avoidance=[True]),
-        hold_point=None,
-        coworker_script=script,
-        coworker_start=(1.0, 0.0, math.pi),
-        duration=14.0 if duration is None else duration,
-        goal_pauses=False,
-    )
+def task(duration: float | None = None, human_speed: float | None = None) -> CellSpec:
+    """The packaged cell with the run's options: ``duration`` [s]; ``human_speed`` [m/s] sets how fast
+    the coworker brings the forearm across the line (0.6 m at that speed, at least 0.3 s)."""
+    spec = packaged("avoid-arm")
+    if human_speed is not None:
+        reach = max(0.3, 0.6 / float(human_speed))  # arm motion time [s]
+        cw = spec.twin.coworker
+        script = tuple(replace(s, duration=reach) if isinstance(s, Reach) else s for s in cw.script)
+        spec = replace(spec, twin=replace(spec.twin, coworker=replace(cw, script=script)))
+    return spec if duration is None else replace(spec, duration=float(duration))
 
 
 def run(
@@ -48,4 +44,4 @@ def run(
     console: Console | None = None,
     human_speed: float | None = None,
 ) -> dict:
-    return run_task(task(duration, human_speed), out, seed, console)
+    return run_cell(task(duration, human_speed), out, seed, console)

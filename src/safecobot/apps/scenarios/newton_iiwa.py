@@ -8,56 +8,37 @@ capsule from the post, the table and the coworker's capsules as perceived by the
 the IMUs, joint limits -- gives the joint velocity command, through the joint and TCP speed limits.
 The loop, the perception and the metrics are the cell runtime's (:mod:`safecobot.cell`); the
 controller is :class:`~safecobot.control.newton.NewtonAvoidanceController`, named in the cell spec.
+
+The cell is the packaged cell file ``newton-iiwa.toml`` (:mod:`safecobot.cell.files`,
+docs/cell.md); this module applies the run's options to it.
 """
 
 from __future__ import annotations
 
-import math
+from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 from rich.console import Console
 
-from ...control import TaskPath
-from ...sim import LowerArm, Reach, Stand
-from ._avoidance_cell import CALIBRATION, AvoidanceTask, run_task
+from ...cell import CellSpec
+from ...cell.files import packaged
+from ...sim import LowerArm, Reach
+from ._avoidance_cell import run_cell
 
 #: What ``safecobot run newton-iiwa`` runs, in one line (``safecobot run --help``).
 SUMMARY = "Newton-method avoidance on the iiwa: a post beside the path and a forearm across it"
 
-A, B = (0.55, -0.45, 0.35), (0.55, 0.45, 0.35)  # line ends, base frame [m]
-SPEED = 0.15  # m/s along the line
-#: The post: a vertical capsule 15 cm beside the line (base frame): the straight path's forearm would hit it.
-POST = np.array([[0.70, -0.15, 0.0, 0.70, -0.15, 0.45, 0.04]])
-FOREARM_TARGET = (0.50, 0.22, 1.42)  # world: where the coworker's left hand goes
-HOLD = 4.0  # s the forearm stays across the line
 
-
-def task(duration: float | None = None, human_speed: float | None = None) -> AvoidanceTask:
-    reach = 1.0 if human_speed is None else max(0.3, 0.6 / float(human_speed))
-    script = (
-        Stand(CALIBRATION + 0.2),
-        Reach("left", FOREARM_TARGET, reach),
-        Stand(HOLD),
-        LowerArm("left", reach),
-        Stand(60.0),
-    )
-    return AvoidanceTask(
-        name="newton-iiwa",
-        title="Newton-method avoidance on the iiwa: a post beside the path and a forearm across it",
-        summary=f"TCP along base y and back at {SPEED} m/s; a fixed post (radius 4 cm) stands beside the line, "
-        f"where the forearm would hit it, and the coworker holds the left forearm across its far half for "
-        f"{HOLD:g} s, then lowers it. Controller: damped Newton step (3.37) on the potential field (3.36, 3.40, "
-        "3.41) with the Hessian (3.38), the coworker seen through the laser scanner and five IMUs only.",
-        path=TaskPath.from_points((A, B, A), speed=SPEED, avoidance=[True, True]),
-        hold_point=None,
-        coworker_script=script,
-        coworker_start=(1.05, 0.22, math.pi),
-        duration=24.0 if duration is None else duration,
-        goal_pauses=False,
-        static_obstacles=POST,
-        controller="newton",
-    )
+def task(duration: float | None = None, human_speed: float | None = None) -> CellSpec:
+    """The packaged cell with the run's options: ``duration`` [s]; ``human_speed`` [m/s] sets how fast
+    the coworker raises and lowers the forearm (0.6 m at that speed, at least 0.3 s)."""
+    spec = packaged("newton-iiwa")
+    if human_speed is not None:
+        move = max(0.3, 0.6 / float(human_speed))  # arm motion time [s]
+        cw = spec.twin.coworker
+        script = tuple(replace(s, duration=move) if isinstance(s, (Reach, LowerArm)) else s for s in cw.script)
+        spec = replace(spec, twin=replace(spec.twin, coworker=replace(cw, script=script)))
+    return spec if duration is None else replace(spec, duration=float(duration))
 
 
 def run(
@@ -67,4 +48,4 @@ def run(
     console: Console | None = None,
     human_speed: float | None = None,
 ) -> dict:
-    return run_task(task(duration, human_speed), out, seed, console)
+    return run_cell(task(duration, human_speed), out, seed, console)
