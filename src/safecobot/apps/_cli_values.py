@@ -9,6 +9,7 @@ library is imported here, so ``--help`` and argument errors answer at once.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import ipaddress
 import math
 import os
@@ -209,6 +210,26 @@ def file_to_load_or_write(text: str) -> Path:
     return path
 
 
+def packaged_cells() -> tuple[str, ...]:
+    """Names of the cell files shipped in ``safecobot.cell`` (found without importing it: it loads numpy)."""
+    spec = importlib.util.find_spec("safecobot.cell")
+    folders = [] if spec is None or spec.submodule_search_locations is None else spec.submodule_search_locations
+    return tuple(sorted(p.stem for folder in folders for p in (Path(folder) / "cells").glob("*.toml")))
+
+
+def cell_file(text: str) -> str:
+    """``CELL``: a cell file (an existing, readable file, e.g. ``my-cell.toml``) or the name of a packaged cell."""
+    if not text.strip():
+        raise _fail("must be a cell file (TOML) or a packaged cell, got an empty name")
+    path = Path(text)
+    if path.exists() or text.endswith(".toml") or os.sep in text or "/" in text:
+        return str(readable_file(text))
+    names = packaged_cells()
+    if text not in names:
+        raise _fail(f"must be a cell file (TOML) or a packaged cell ({', '.join(names)}); no file or cell {text!r}")
+    return text
+
+
 __all__ = [
     "SEED_MAX",
     "seed",
@@ -221,6 +242,8 @@ __all__ = [
     "output_folder",
     "readable_file",
     "file_to_load_or_write",
+    "packaged_cells",
+    "cell_file",
     "KST_DEFAULT_PORT",
     "parse_kst_address",
     "kst_address",

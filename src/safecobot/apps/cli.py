@@ -1,4 +1,4 @@
-"""The ``safecobot`` command line: ``run``, ``bench``, ``demo``, ``serve tim|kst``, ``view`` (docs/cli.md).
+"""The ``safecobot`` command line: ``run``, ``cell``, ``bench``, ``demo``, ``serve tim|kst``, ``view`` (docs/cli.md).
 
 Exit codes: 0 done, 2 bad input (an option, a file, a port in use, a device that does not answer:
 one line on stderr naming what was wrong, no traceback), 1 a bug (its traceback), 130 interrupted.
@@ -110,7 +110,9 @@ def _add_run(sub) -> None:
         "its figures and recordings into --out, and prints their paths.\n\nscenarios:\n" + _table(SCENARIO_SUMMARIES),
         epilog="The scenario decides its simulated duration and the coworker's speed unless told.\n"
         "--human-speed applies to avoid-arm, avoid-approach, assembly and newton-iiwa; --scene to newton-planar;\n"
-        "--duration to all but newton-planar. Exit codes: 0 done, 2 bad input, 1 a bug.",
+        "--duration to all but newton-planar. --robot, --scanner and --imus run the cell scenarios ("
+        + ", ".join(LIVE)
+        + ")\non real devices, or on 'safecobot serve cell' (docs/cell.md). Exit codes: 0 done, 2 bad input, 1 a bug.",
         formatter_class=_Formatter,
     )
     p.add_argument("scenario", metavar="SCENARIO", type=v.choice(*SCENARIOS), help="the scenario (see the list above)")
@@ -135,7 +137,68 @@ def _add_run(sub) -> None:
         type=v.choice(*ALL_SCENES),
         help="scene variant (newton-planar: cluttered-start, the default, or open)",
     )
+    _device_options(p)
     p.set_defaults(handler=_run)
+
+
+#: The device options of ``run`` and ``cell``: option -> (address form, what it replaces).
+DEVICE_OPTIONS = {
+    "robot": ("kst://HOST:PORT", "the robot: a KST server (the iiwa's MatlabToolboxServer), or 'twin'"),
+    "scanner": ("tim://HOST:PORT", "the laser scanner: a SICK TiM5xx, or 'sim'"),
+    "imus": ("udp://BIND:PORT", "the IMUs: the IMU stream received on BIND:PORT, or 'sim'"),
+}
+
+
+def _device_options(p) -> None:
+    for option, (form, what) in DEVICE_OPTIONS.items():
+        p.add_argument(f"--{option}", metavar="ADDR", help=f"{what}: {form} [default: the cell's]")
+
+
+def _add_cell(sub) -> None:
+    p = sub.add_parser(
+        "cell",
+        help="check or run a cell file (TOML): devices, task, controller, the twin's world",
+        description="A cell file describes a whole cell in TOML: the robot (the twin or a KST server), the laser\n"
+        "scanner and the IMUs (simulated or real, by address), the task (a path, a hold point or a taught\n"
+        "program), the controller and its settings, the twin's world and logging (docs/cell.md).\n"
+        "CELL is a file or the name of a packaged cell: " + ", ".join(v.packaged_cells()) + ".",
+        formatter_class=_Formatter,
+    )
+    actions = p.add_subparsers(dest="action", metavar="ACTION", parser_class=_Parser)
+    actions.required = True
+    cell_help = "a cell file (TOML) or the name of a packaged cell"
+    check = actions.add_parser(
+        "check",
+        help="check a cell file and describe the cell in one paragraph",
+        description="Check every table and key of a cell file (one line naming the key and value on an error,\n"
+        "exit code 2) and describe the cell: devices, task length and duration, controller. Starts nothing.",
+        formatter_class=_Formatter,
+    )
+    check.add_argument("cell", metavar="CELL", type=v.cell_file, help=cell_help)
+    _device_options(check)
+    check.set_defaults(handler=_cell_check)
+    run = actions.add_parser(
+        "run",
+        help="run a cell: the closed loop for its duration (metrics.json, report.html, cycles.npz)",
+        description="Run the cell for its duration: on the twin (all devices simulated) or on real devices\n"
+        "(all three by address, e.g. those of 'safecobot serve cell'). Writes metrics.json, report.html and\n"
+        "cycles.npz into --out.",
+        epilog="Exit codes: 0 done, 2 bad input (a bad cell file, a device that does not answer), 1 a bug.",
+        formatter_class=_Formatter,
+    )
+    run.add_argument("cell", metavar="CELL", type=v.cell_file, help=cell_help)
+    run.add_argument(
+        "--out",
+        metavar="DIR",
+        type=v.output_folder,
+        help="output folder [default: the cell's logging.out, else out/NAME]",
+    )
+    run.add_argument(
+        "--seed", metavar="N", type=v.seed, default=0, help=f"seed of every random choice, 0..{v.SEED_MAX} [default: 0]"
+    )
+    run.add_argument("--duration", metavar="S", type=v.duration, help="duration [s], > 0 [default: the cell's]")
+    _device_options(run)
+    run.set_defaults(handler=_cell_run)
 
 
 def _add_bench(sub) -> None:
@@ -356,7 +419,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"safecobot {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for add in (_add_run, _add_bench, _add_demo, _add_serve, _add_view):
+    for add in (_add_run, _add_cell, _add_bench, _add_demo, _add_serve, _add_view):
         add(sub)
     return parser
 
@@ -387,6 +450,9 @@ def _run(args: argparse.Namespace) -> int:
         extra[key] = value
     if "duration" in takes:
         extra.setdefault("duration", None)
+    devices = {k: getattr(args, k) for k in DEVICE_OPTIONS if getattr(args, k) is not None}
+    if devices and name not in LIVE:
+        _refuse(f"--{next(iter(devices))}", f"does not apply to {name!r}: the cell scenarios ({', '.join(LIVE)}) do")
     out = Path("out") / name if args.out is None else args.out
     console = _console()
     from ._progress import phase, report_outputs, written_since
@@ -394,8 +460,73 @@ def _run(args: argparse.Namespace) -> int:
     start = time.time()
     with phase(console, f"loading {name} (imports numpy, Numba, MuJoCo)"):
         module = importlib.import_module(SCENARIOS[name])
-    module.run(out=out, seed=args.seed, console=console, **extra)
+    if devices:  # the scenario's cell on other devices
+        spec = _cell_with_devices(module.task(extra.get("duration"), extra.get("human_speed")), devices)
+        _run_cell_spec(spec, out, args.seed, console)
+    else:
+        module.run(out=out, seed=args.seed, console=console, **extra)
     report_outputs(console, written_since(out, start), f"{name}: outputs")
+    return EXIT_OK
+
+
+# ------------------------------------------------------------------------------------------- cell files
+def _cell_with_devices(spec, devices: dict[str, str]):
+    """``spec`` with the devices of ``--robot/--scanner/--imus`` (each address checked, named by its option)."""
+    from ..cell import files
+
+    for key, make in (("robot", files.robot_device), ("scanner", files.scanner_device), ("imus", files.imu_device)):
+        if key in devices:
+            try:
+                make(devices[key])
+            except ConfigurationError as exc:
+                _refuse(f"--{key} {devices[key]}", str(exc))
+    return files.with_devices(spec, **devices) if devices else spec
+
+
+def _load_cell(args: argparse.Namespace):
+    """The cell of ``CELL`` (a file, or a packaged cell by name) with the device options applied."""
+    from ..cell import files
+
+    text = args.cell
+    spec = (
+        files.packaged(text) if text in v.packaged_cells() and not Path(text).exists() else files.load_cell_file(text)
+    )
+    devices = {k: getattr(args, k) for k in DEVICE_OPTIONS if getattr(args, k) is not None}
+    return _cell_with_devices(spec, devices)
+
+
+def _run_cell_spec(spec, out: Path, seed: int, console: Console) -> dict:
+    """The cell runner of the scenarios (:func:`~safecobot.apps.scenarios._avoidance_cell.run_cell`)."""
+    from .scenarios._avoidance_cell import run_cell
+
+    return run_cell(spec, out, seed, console)
+
+
+def _cell_check(args: argparse.Namespace) -> int:
+    import textwrap
+
+    from ..cell.files import describe_cell
+
+    spec = _load_cell(args)
+    print(f"{args.cell}: a valid cell file.")
+    print(textwrap.fill(describe_cell(spec), width=100))
+    return EXIT_OK
+
+
+def _cell_run(args: argparse.Namespace) -> int:
+    console = _console()
+    from dataclasses import replace
+
+    from ._progress import phase, report_outputs, written_since
+
+    with phase(console, f"loading the cell {args.cell} (imports numpy, Numba, MuJoCo)"):
+        spec = _load_cell(args)
+    if args.duration is not None:
+        spec = replace(spec, duration=float(args.duration))
+    out = args.out if args.out is not None else (spec.logging.out or Path("out") / spec.name)
+    start = time.time()
+    _run_cell_spec(spec, out, args.seed, console)
+    report_outputs(console, written_since(out, start), f"{spec.name}: outputs")
     return EXIT_OK
 
 
@@ -616,7 +747,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version (0) or a bad option (2, message already printed)
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
-    prog = " ".join(x for x in ("safecobot", args.command, getattr(args, "device", None)) if x)
+    prog = " ".join(
+        x for x in ("safecobot", args.command, getattr(args, "device", None), getattr(args, "action", None)) if x
+    )
     # before any command imports mujoco (a bench suite does so directly): offscreen rendering (EGL)
     # without a screen, as the twin's reports and the HMI need
     from .._gl import prefer_headless_gl

@@ -129,7 +129,8 @@ def _parse_bytes(raw: bytes, source: str, base: Path) -> CellSpec:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         m = re.search(r"\(at (line \d+, column \d+|end of document)\)", str(exc))
-        raise FileFormatError(f"{source}: not valid TOML: {exc}", source, m.group(1) if m else "") from None
+        text = str(exc).replace("\n", "\\n").replace("\r", "\\r")  # "Illegal character '\n'" on one line
+        raise FileFormatError(f"{source}: not valid TOML: {text}", source, m.group(1) if m else "") from None
     return parse_cell(data, source, base)
 
 
@@ -723,7 +724,9 @@ def describe_cell(spec: CellSpec) -> str:
         else "at x {:.3f} m, y {:.3f} m, z {:.3f} m, yaw {:.3f} rad (base frame)".format(*s.mounting)
     )
     scanner = f"{s.model} " + ("simulated" if s.kind == "sim" else f"at {s.host}:{s.port}") + f" {mount}"
-    imus = f"{len(m.mapping)} IMUs " + ("simulated" if m.kind == "sim" else f"streaming to {m.bind}:{m.port}")
+    ids = ", ".join(f"{k} {v}" for k, v in (m.mapping or THESIS_SENSOR_IDS.items()))
+    imus = f"{len(IMU_SEGMENTS)} IMUs " + ("simulated" if m.kind == "sim" else f"streaming to {m.bind}:{m.port}")
+    imus += "" if m.kind == "sim" else f" (sensor ids {ids})"
     task = spec.task
     if task.path is not None:
         p = task.path
