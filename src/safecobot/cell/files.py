@@ -164,19 +164,21 @@ def parse_cell(mapping: Any, source: str = "<cell>", base: str | Path | None = N
     name = cell.string("name")
     if not _NAME.match(name):
         cell.fail("name", "must be letters, digits, '-', '_' or '.' (it names the output folder)")
-    robot = _robot(top)
-    coworker = _coworker(top)
+    title, summary = cell.string("title", ""), cell.string("summary", "")
+    duration = cell.number("duration", 30.0, unit="s", low=0.0, low_open=True)
+    robot = _robot(top)  # the tables in file order, so that the first error is the first in the file
+    scanner, imus = _scanner(top), _imus(top)
     spec = CellSpec(
         name=name,
-        title=cell.string("title", ""),
-        summary=cell.string("summary", ""),
-        duration=cell.number("duration", 30.0, unit="s", low=0.0, low_open=True),
+        title=title,
+        summary=summary,
+        duration=duration,
         robot=robot,
-        scanner=_scanner(top),
-        imus=_imus(top),
+        scanner=scanner,
+        imus=imus,
         task=_task(top, robot, base),
         controller=_controller(top),
-        twin=_twin(top, coworker),
+        twin=_twin(top),
         logging=_logging(top, base),
         source=source,
     )
@@ -557,15 +559,11 @@ def _settings(reader: Reader, cls: type, values: dict[str, Any]) -> Any:
 _LAYOUT_VECTORS = {"table_half": "half sizes x, y, z", "base_pos": "x, y, z in the world frame"}
 
 
-def _twin(top: Reader, coworker: CoworkerSpec | None) -> TwinSpec:
+def _twin(top: Reader) -> TwinSpec:
     tw = top.table("twin", ("layout", "fixtures", "coworker"))
     if tw is None:
         return TwinSpec()
-    return TwinSpec(
-        layout=_layout(tw),
-        fixtures=_fixtures(tw),
-        coworker=coworker if coworker is not None else CoworkerSpec(),
-    )
+    return TwinSpec(layout=_layout(tw), fixtures=_fixtures(tw), coworker=_coworker(tw))
 
 
 def _layout(tw: Reader) -> CellLayout:
@@ -605,13 +603,10 @@ def _fixtures(tw: Reader) -> np.ndarray | None:
     return np.array(rows, dtype=float) if rows else None
 
 
-def _coworker(top: Reader) -> CoworkerSpec | None:
-    raw = top.data.get("twin")
-    if not isinstance(raw, dict) or "coworker" not in raw:
-        return None
-    tw = Reader(raw, "[twin]", top.source, ("layout", "fixtures", "coworker"))
+def _coworker(tw: Reader) -> CoworkerSpec:
     c = tw.table("coworker", ("start", "percentile", "sex", "script"))
-    assert c is not None
+    if c is None:
+        return CoworkerSpec()
     start = c.vector("start", 3, CoworkerSpec.start, unit="m, m, rad", what="x, y, heading in the world frame")
     if c.has("start") and not -2 * math.pi <= start[2] <= 2 * math.pi:
         c.fail("start", "the heading (item [2]) must lie in [-2 pi, 2 pi] rad")
@@ -622,12 +617,16 @@ def _coworker(top: Reader) -> CoworkerSpec | None:
         c.fail("script", 'the coworker needs a script of at least one step, e.g. [{ kind = "stand", duration = 30 }]')
     script = tuple(_script_step(s) for s in steps)
     dims = body_dimensions(percentile, sex)
-    for i in range(len(script)):  # the first step the coworker cannot do, e.g. a reach out of reach
-        try:
-            Coworker(dims, script[: i + 1], start=start)
-        except (ConfigurationError, UnreachablePoseError, InputError) as exc:
-            where = f"{c.at('script')}[{i}]"
-            raise ConfigurationError(f"{top.source}: {where} = {show(c.data['script'][i])}: {exc}") from None
+    try:
+        Coworker(dims, script, start=start)
+    except (ConfigurationError, UnreachablePoseError, InputError):
+        for i in range(len(script)):  # the first step the coworker cannot do, e.g. a reach out of reach
+            try:
+                Coworker(dims, script[: i + 1], start=start)
+            except (ConfigurationError, UnreachablePoseError, InputError) as exc:
+                where = f"{c.at('script')}[{i}]"
+                raise ConfigurationError(f"{c.source}: {where} = {show(c.data['script'][i])}: {exc}") from None
+        raise
     return CoworkerSpec(start=start, script=script, percentile=percentile, sex=sex)
 
 
