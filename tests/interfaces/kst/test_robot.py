@@ -187,6 +187,10 @@ def test_a_robot_that_stops_answering_is_noticed_within_the_stream_timeout():
             robot.step()
         assert time.monotonic() - t < 1.0  # the stream timeout, not the 2 s request timeout
         t = time.monotonic()
+        with pytest.raises(DeviceTimeoutError, match="resynchronisation failed"):
+            robot.step()  # the next cycle resynchronises within the stream timeout too, not within seconds
+        assert time.monotonic() - t < 1.0
+        t = time.monotonic()
         assert robot.halt() is False  # the zero velocity went out; nothing confirms it
         assert time.monotonic() - t < 1.0  # it does not wait for a resynchronisation
         sent = peer.take()

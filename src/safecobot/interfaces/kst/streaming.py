@@ -154,7 +154,7 @@ class KstStreaming(KstTransport):
         size = codec.FEEDBACK_SIZE[feedback]
         if size == 0:
             if self._desynced:
-                self.resync()
+                self.resync(patience=self.stream_timeout)
             self._send(data)
             return None
         reply = self._exchange(data, what, self.stream_timeout)

@@ -268,8 +268,8 @@ class KstTransport:
         return False
 
     def _exchange(self, data: bytes, what: str, timeout: float | None = None) -> str:
-        if self._desynced:
-            self.resync()
+        if self._desynced:  # a request with its own (streaming) timeout resynchronises within it too
+            self.resync(patience=timeout)
         self._send(data)
         while True:
             reply = self._readline(self.timeout if timeout is None else timeout, what)
@@ -301,13 +301,15 @@ class KstTransport:
             raise KstNakError(f"the KST server refused {what} (nak)", what)
         return codec.parse_values(reply, n)
 
-    def resync(self, quiet: float = 0.05) -> None:
+    def resync(self, quiet: float = 0.05, patience: float | None = None) -> None:
         """Bring replies back in step after a timeout.
 
         Discards the replies still owed to requests that timed out (waiting for them at most
         ``max(timeout, 1 s)``: the real server may have dropped them), drains whatever else arrives
         until the line is ``quiet`` s silent, then probes with ``getJointsPositions`` (always answered)
-        and drains once more.
+        and drains once more. ``patience`` [s], when given, bounds both waits instead (a streamed
+        command resynchronises within its own ``stream_timeout``: a control loop must not wait
+        seconds to learn that the robot still does not answer).
 
         Raises
         ------
@@ -316,7 +318,8 @@ class KstTransport:
         """
         self.resyncs += 1
         self._desynced = False
-        end = time.monotonic() + max(self.timeout, 1.0)
+        probe_timeout = self.timeout if patience is None else float(patience)
+        end = time.monotonic() + (max(self.timeout, 1.0) if patience is None else float(patience))
 
         def take() -> bool:
             if not self._lines:
@@ -342,7 +345,7 @@ class KstTransport:
         self._send(codec.GET_JOINTS)
         while True:
             try:
-                reply = self._readline(max(0.0, end - time.monotonic()) + self.timeout, "the resynchronisation probe")
+                reply = self._readline(max(0.0, end - time.monotonic()) + probe_timeout, "the resynchronisation probe")
             except DeviceTimeoutError:
                 self._owed = 0
                 raise DeviceTimeoutError(
