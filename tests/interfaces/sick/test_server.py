@@ -315,3 +315,28 @@ def test_port_0_binds_a_free_port_and_a_busy_port_is_refused(source):
         other.close()
     with pytest.raises(ConfigurationError, match="does not belong to this machine"):
         TimServer(source, host="192.0.2.1", port=0).start()  # TEST-NET-1: never a local address
+
+
+def test_pushed_scans_are_streamed_as_they_come_with_the_stamps_given():
+    """A source with its own clock pushes each scan (scan_source=None): no measurement thread runs,
+    every pushed scan is streamed once, stamped with the time it was measured."""
+    from safecobot.interfaces.sick import SourceScan, TimClient
+
+    with TimServer(None, port=0, scan_rate_hz=15.0) as server:
+        assert [t.name for t in server._threads] == ["tim-io"]
+        with TimClient(*server.address, timeout=2.0) as client:
+            client.start_stream()
+            clock = server.device.clock
+            t0 = clock()
+            for k in range(3):
+                assert server.push(SourceScan(np.full(811, 1.0 + k), None, k), measured_at=t0 + 0.5 * k)
+            assert not server.push(SourceScan(np.full(811, 9.0), None, 2))  # the same index: no new scan
+            scans = [client.read_scan(2.0) for _ in range(3)]
+            np.testing.assert_allclose([s.ranges_m[0] for s in scans], [1.0, 2.0, 3.0])
+            stamps = np.array([s.time_since_startup_us for s in scans])
+            np.testing.assert_allclose(np.diff(stamps), 500_000, atol=1)
+            client.login()
+            client.stop_measurement()
+            assert not server.push(SourceScan(np.full(811, 4.0), None, 3))  # not measuring: not taken
+    with pytest.raises(InputTypeError, match="callable or None"):
+        TimServer(42, port=0)
