@@ -58,22 +58,29 @@ class Segment:
                 self, "speed", _settings.number("segment speed [m/s]", self.speed, low=0.0, low_open=True)
             )
         object.__setattr__(self, "avoidance", bool(self.avoidance))
+        # computed once: the state machine and the path's length read them every cycle
+        length = float(np.linalg.norm(end - start))
+        object.__setattr__(self, "_length", length)
+        if length >= MIN_LENGTH:
+            direction = (end - start) / length
+            direction.flags.writeable = False
+            object.__setattr__(self, "_direction", direction)
         if self.length < MIN_LENGTH:
             raise ConfigurationError(f"segment {self.name or ''} from {start.tolist()} to {end.tolist()} has no length")
 
     @property
     def length(self) -> float:
         """[m]."""
-        return float(np.linalg.norm(self.end - self.start))
+        return self._length  # type: ignore[attr-defined]
 
     @property
     def direction(self) -> np.ndarray:
-        """Unit vector start -> end."""
-        return (self.end - self.start) / self.length
+        """Unit vector start -> end (a new array)."""
+        return self._direction.copy()  # type: ignore[attr-defined]
 
     def point_at(self, s: float) -> np.ndarray:
         """Point at arc length s in [0, length] from the start [m]."""
-        return self.start + min(max(s, 0.0), self.length) * self.direction
+        return self.start + min(max(s, 0.0), self._length) * self._direction  # type: ignore[attr-defined]
 
 
 class TaskPath:
@@ -132,7 +139,7 @@ class TaskPath:
     @property
     def length(self) -> float:
         """Total length [m]."""
-        return float(sum(s.length for s in self.segments))
+        return float(sum(s._length for s in self.segments))
 
     def speed_of(self, i: int) -> float:
         """Goal speed on segment i [m/s]."""

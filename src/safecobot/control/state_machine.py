@@ -16,6 +16,10 @@ Per control cycle (read with Fig. 3.22):
 Switching between segments of different avoidance flags switches the controller, which reshapes
 its repulsion and attraction scale (Alg. 3.2) so the command stays continuous.
 
+The step is one compiled kernel (:mod:`._task_kernels`) on the machine's packed arrays
+(:meth:`TaskStateMachine.kernel_arrays`); a compiled control loop calls the same kernel, so both
+give the same goals to the last bit. From Python a step costs about 3 µs.
+
 Typical loop::
 
     sm = TaskStateMachine(path)
@@ -27,16 +31,28 @@ Typical loop::
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import _settings
 from .._checks import finite_array, finite_scalar
+from .._kernel_call import BOOL, FLOAT, OUT1, OUT2, VEC, Kernel
 from ..errors import InputTypeError, InputValueError
+from . import _task_kernels as TK
+from .info import AvoidanceInfo
 from .path import TaskPath
 
 MOVING, PAUSED, REACHING, COMPLETED = "moving", "paused", "reaching", "completed"
+_PHASES = {TK.PH_MOVING: MOVING, TK.PH_PAUSED: PAUSED, TK.PH_REACHING: REACHING, TK.PH_COMPLETED: COMPLETED}
+
+# path, params, state, dt, zone, has_tcp, tcp (3,), goal (3,)
+_STEP = Kernel(TK.task_step_kernel, OUT2, OUT1, OUT1, FLOAT, BOOL, BOOL, VEC, OUT1)
+# path, params, state, dt, the avoidance controller's info block, goal (3,)
+_STEP_INFO = Kernel(TK.task_step_info_kernel, OUT2, OUT1, OUT1, FLOAT, OUT1, OUT1)
+_GOAL = Kernel(TK.task_goal_kernel, OUT2, OUT1, OUT1)
+_NO_TCP = np.zeros(3)
 
 
 @dataclass(frozen=True)
@@ -110,47 +126,97 @@ class TaskStateMachine:
         self.pause_inactive = bool(pause_inactive)
         self._lengths = np.array([s.length for s in path.segments])
         self._before = np.concatenate([[0.0], np.cumsum(self._lengths)[:-1]])
+        self._length = path.length
+        # The packed arrays of the compiled step (see _task_kernels): the whole state lives there.
+        table = np.zeros((len(path), TK.PATH_COLS))
+        for i, seg in enumerate(path.segments):
+            table[i, TK.P_START : TK.P_START + 3] = seg.start
+            table[i, TK.P_END : TK.P_END + 3] = seg.end
+            table[i, TK.P_DIR : TK.P_DIR + 3] = seg.direction
+            table[i, TK.P_LEN] = self._lengths[i]
+            table[i, TK.P_SPEED] = path.speed_of(i)
+            table[i, TK.P_AVOID] = 1.0 if seg.avoidance else 0.0
+            table[i, TK.P_BEFORE] = self._before[i]
+        self._path = table
+        self._params = np.zeros(TK.PARAM_LEN)
+        self._params[TK.C_REACH] = self.reach_tolerance
+        if self.safety_distance is not None:
+            self._params[TK.C_SAFETY] = self.safety_distance
+            self._params[TK.C_USE_SAFETY] = 1.0
+        self._params[TK.C_PAUSE_INACTIVE] = 1.0 if self.pause_inactive else 0.0
+        self._params[TK.C_TOTAL] = self._length
+        self._state = np.zeros(TK.STATE_LEN)
+        self._goal = np.zeros(3)
         self.reset()
 
     def reset(self) -> None:
         """Back to the start of the first segment (put the TCP there before running)."""
-        self.segment = 0
-        self.arc = 0.0  # arc length of the goal along the current segment [m]
-        self.completed = False
-        self.phase = MOVING
-        self.human_in_zone = False
-        self._switched = False
+        self._state[:] = 0.0
+        self._state[TK.S_PHASE] = TK.PH_MOVING
+        _GOAL.entry(self._path, self._state, self._goal)
+
+    # ------------------------------------------------------------------ state (views of the packed arrays)
+    @property
+    def segment(self) -> int:
+        """Index of the current segment (``len(path) - 1`` once completed)."""
+        return int(self._state[TK.S_SEGMENT])
+
+    @property
+    def arc(self) -> float:
+        """Arc length of the goal along the current segment [m]."""
+        return float(self._state[TK.S_ARC])
+
+    @property
+    def completed(self) -> bool:
+        """The TCP reached the end of the last segment."""
+        return bool(self._state[TK.S_COMPLETED])
+
+    @property
+    def phase(self) -> str:
+        """``"moving"``, ``"paused"``, ``"reaching"`` or ``"completed"`` (see :class:`TaskStatus`)."""
+        return _PHASES[int(self._state[TK.S_PHASE])]
+
+    @property
+    def human_in_zone(self) -> bool:
+        """The safety-zone test of the last step."""
+        return bool(self._state[TK.S_IN_ZONE])
 
     @property
     def goal(self) -> np.ndarray:
-        """Goal point (3,) for the next control step [m]."""
-        if self.completed:
-            return self.path.end
-        return self.path.segments[self.segment].point_at(self.arc)
+        """Goal point (3,) for the next control step [m] (a new array)."""
+        return self._goal.copy()
 
     @property
     def avoidance_active(self) -> bool:
         """Avoidance flag of the current segment (of the last one once completed)."""
-        return self.path.segments[min(self.segment, len(self.path) - 1)].avoidance
+        return bool(self._path[int(self._state[TK.S_SEGMENT]), TK.P_AVOID] != 0.0)
 
     @property
     def progress(self) -> float:
         """Share of the path length the goal has covered, [0, 1]."""
-        if self.completed:
+        st = self._state
+        if st[TK.S_COMPLETED]:
             return 1.0
-        return float((self._before[self.segment] + self.arc) / self.path.length)
+        return float((self._before[int(st[TK.S_SEGMENT])] + st[TK.S_ARC]) / self._length)
+
+    def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(path, params, state, goal)``: the arrays the compiled step works on (see
+        :mod:`safecobot.control._task_kernels`), for a compiled loop that steps this state machine
+        itself. They are the object's state: a loop that writes them moves this object."""
+        return self._path, self._params, self._state, self._goal
 
     def status(self) -> TaskStatus:
         """The current state as a :class:`TaskStatus`."""
+        st = self._state
         return TaskStatus(
-            self.goal,
-            min(self.segment, len(self.path) - 1),
-            self.avoidance_active,
-            self.phase,
+            self._goal.copy(),
+            int(st[TK.S_SEGMENT]),
+            bool(self._path[int(st[TK.S_SEGMENT]), TK.P_AVOID] != 0.0),
+            _PHASES[int(st[TK.S_PHASE])],
             self.progress,
-            self.completed,
-            self.human_in_zone,
-            self._switched,
+            bool(st[TK.S_COMPLETED]),
+            bool(st[TK.S_IN_ZONE]),
+            bool(st[TK.S_SWITCHED]),
         )
 
     def step(self, dt: float, info=None, *, in_zone: bool | None = None, tcp=None) -> TaskStatus:
@@ -160,8 +226,9 @@ class TaskStateMachine:
         ----------
         dt : float
             Cycle time [s], > 0.
-        info : AvoidanceInfo, optional
-            The controller's record of this cycle: gives the safety-zone test (its
+        info : ControlInfo, optional
+            The controller's record of this cycle (an :class:`AvoidanceInfo` or any object with
+            ``in_safety_zone``, ``d_min`` and ``eef``): gives the safety-zone test (its
             ``in_safety_zone``, or ``d_min`` against ``safety_distance``) and the TCP (``eef``).
         in_zone : bool, optional
             The safety-zone test directly (instead of ``info``).
@@ -169,49 +236,27 @@ class TaskStateMachine:
             TCP position [m] (instead of ``info``). Without a TCP the next segment starts as soon
             as the goal reaches the segment end.
         """
-        if not finite_scalar(dt, "dt") > 0.0:
-            raise InputValueError(f"dt must be > 0 s, got {dt!r}")
+        if not (type(dt) is float and 0.0 < dt < math.inf):
+            if not finite_scalar(dt, "dt") > 0.0:
+                raise InputValueError(f"dt must be > 0 s, got {dt!r}")
+            dt = float(dt)
         if info is not None:
             if in_zone is not None or tcp is not None:
                 raise InputValueError("give either info or in_zone/tcp, not both")
+            if type(info) is AvoidanceInfo:  # its buffer straight into the kernel a compiled loop calls
+                _STEP_INFO.entry(self._path, self._params, self._state, dt, info._buf, self._goal)
+                return self.status()
             zone = info.in_safety_zone if self.safety_distance is None else info.d_min < self.safety_distance
-            tcp = info.eef
+            tcp = finite_array(info.eef, (3,), "info.eef")
         else:
             if in_zone is None:
                 raise InputValueError("step needs info (an AvoidanceInfo) or in_zone")
-            zone = bool(in_zone)
+            zone = in_zone
             tcp = None if tcp is None else finite_array(tcp, (3,), "tcp")
-        self.human_in_zone = bool(zone)
-        self._switched = False
-        if self.completed:
-            self.phase = COMPLETED
-            return self.status()
-        seg = self.path.segments[self.segment]
-        length = self._lengths[self.segment]
-        hold = self.human_in_zone and (seg.avoidance or self.pause_inactive)
-        if self.arc < length:
-            if hold:
-                self.phase = PAUSED
-            else:
-                self.arc = min(self.arc + self.path.speed_of(self.segment) * dt, length)
-                self.phase = MOVING
-        if self.arc >= length:
-            self.phase = REACHING
-            if tcp is None or float(np.linalg.norm(tcp - seg.end)) <= self.reach_tolerance:
-                self._next_segment()
+        has_tcp = tcp is not None
+        point = tcp if tcp is not None else _NO_TCP
+        _STEP.entry(self._path, self._params, self._state, dt, bool(zone), has_tcp, point, self._goal)
         return self.status()
-
-    def _next_segment(self) -> None:
-        was = self.avoidance_active
-        if self.segment + 1 >= len(self.path):
-            self.completed = True
-            self.phase = COMPLETED
-            self.arc = self._lengths[-1]
-            return
-        self.segment += 1
-        self.arc = 0.0
-        self.phase = MOVING
-        self._switched = self.avoidance_active != was
 
     def __repr__(self) -> str:
         return (
