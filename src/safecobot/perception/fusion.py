@@ -26,7 +26,8 @@ mean delay (``(1 - alpha) / alpha`` scan periods for eq. 3.11) for positions, pl
 filter's time constant for velocities.
 
 Pure computation: no sockets or threads; feed it from the twin, from TimClient / ImuReceiver, or
-from recordings.
+from recordings. The arithmetic of eqs. 3.16-3.22 runs in compiled kernels
+(:mod:`._imu_kernels`): an IMU sample plus an estimate cost about 20 µs from Python.
 """
 
 from __future__ import annotations
@@ -35,13 +36,25 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import types
 
 from .._checks import finite_array
+from .._kernel_call import FLOAT, MAT, OUT1, OUT2, OUT3, PACKED, Kernel
 from ..errors import ConfigurationError, InputTypeError, InputValueError, NonFiniteError
+from . import _imu_kernels as _k
 from .anthropometry import BodyDimensions
-from .human_capsules import HumanCapsules
+from .human_capsules import HumanCapsules, capsule_radii
 from .imu_calibration import IMU_NAMES, ImuCalibration
-from .imu_limbs import UPPER_BODY, upper_body_capsules
+from .imu_limbs import UPPER_BODY, pack_upper_body, upper_body_arrays
+
+_ROWS = types.Array(types.int64, 1, "C", readonly=True)
+# calibration (5, 4), readings (k, 4), reference rows, output rows (k,), q_base (5, 4)
+_TO_BASE = Kernel(_k.imus_to_base, PACKED, MAT, _ROWS, _ROWS, OUT2)
+# ub, floor z, q_base (5, 4), t, last (2,), tau, points (2, 4, 3), offsets, last offsets, velocity (2, 5, 3)
+_OFFSETS = Kernel(_k.offset_velocity_update, OUT1, FLOAT, OUT2, FLOAT, OUT1, FLOAT, OUT3, OUT3, OUT3, OUT3)
+_ALL_IMUS = np.arange(5)
+_ALL_IMUS.setflags(write=False)
+_F64 = np.dtype(np.float64)
 
 
 @dataclass(frozen=True)
@@ -159,17 +172,6 @@ def relative_velocity(pose: HumanPose, capsule: int, s: float, robot_point_veloc
     return finite_array(robot_point_velocity, (3,), "robot_point_velocity") - pose.velocity_at(capsule, s)
 
 
-class _Lowpass:
-    """First-order low-pass of a vector signal with time constant tau, updated at irregular times."""
-
-    def __init__(self, tau: float, shape: tuple[int, ...]) -> None:
-        self.tau, self.value = tau, np.zeros(shape)
-
-    def update(self, x: np.ndarray, dt: float) -> np.ndarray:
-        self.value += (dt / (self.tau + dt)) * (x - self.value)
-        return self.value
-
-
 class HumanPoseEstimator:
     """Fuses laser people and calibrated IMUs of one coworker into :class:`HumanPose`.
 
@@ -199,10 +201,16 @@ class HumanPoseEstimator:
         self._track: int | None = None
         self._imu_time = np.full(5, np.nan)
         self._q_base = np.tile([1.0, 0.0, 0.0, 0.0], (5, 1))
-        tau = config.velocity_time_constant_s
+        self._q_ref_base = np.ascontiguousarray(calibration.q_base_ref, dtype=float)
+        self._ub = pack_upper_body(dims)
+        self._radii = capsule_radii(dims)[:5]
         self._v_torso = np.zeros(2)
-        self._v_offset = _Lowpass(tau, (2, 5, 3))  # start/end points relative to the torso axis
-        self._last_offset: tuple[float, np.ndarray] | None = None
+        # the arm points relative to the torso axis: their low-passed rate, the last sample and its time
+        self._v_offset = np.zeros((2, 5, 3))  # start/end points relative to the torso axis
+        self._offsets = np.zeros((2, 5, 3))
+        self._last_offsets = np.zeros((2, 5, 3))
+        self._last = np.zeros(2)  # (time [s], 1 once there is a sample)
+        self._points = np.zeros((2, 4, 3))
         reach = dims.d3 + dims.d4
         self._other_radius = dims.torso_radius + reach
 
@@ -246,15 +254,29 @@ class HumanPoseEstimator:
         t = float(t)
         if not math.isfinite(t):
             raise NonFiniteError(f"IMU time must be finite, got {t}")
-        idx = list(range(5)) if which is None else [self._imu_index(n) for n in which]
-        self._q_base[idx] = self.calibration.to_base(q_ref_imu, idx)  # eq. 3.16
+        if which is None:
+            idx = _ALL_IMUS
+        else:
+            idx = np.array([self._imu_index(n) for n in which], dtype=np.int64)
+        q = q_ref_imu
+        plain = type(q) is np.ndarray and q.dtype is _F64 and q.ndim == 2 and q.shape[0] == idx.shape[0]
+        if not plain or _TO_BASE.entry(self._q_ref_base, q, idx, idx, self._q_base):  # eq. 3.16
+            # another type or layout, or a reading the kernel refused: the checked path (raises for bad input)
+            self._q_base[idx] = self.calibration.to_base(q_ref_imu, idx)
         self._imu_time[idx] = t
-        if self._torso is not None and np.all(np.isfinite(self._imu_time)):
-            offsets = self._offsets()
-            if self._last_offset is not None and t > self._last_offset[0]:
-                dt = t - self._last_offset[0]
-                self._v_offset.update((offsets - self._last_offset[1]) / dt, dt)
-            self._last_offset = (t, offsets)
+        if self._torso is not None and not np.isnan(self._imu_time).any():
+            _OFFSETS.entry(
+                self._ub,
+                self.config.floor_z,
+                self._q_base,
+                t,
+                self._last,
+                self.config.velocity_time_constant_s,
+                self._points,
+                self._offsets,
+                self._last_offsets,
+                self._v_offset,
+            )
 
     @staticmethod
     def _imu_index(name: str) -> int:
@@ -262,10 +284,6 @@ class HumanPoseEstimator:
             return IMU_NAMES.index(name)
         except ValueError:
             raise InputValueError(f"unknown IMU {name!r}; IMUs are {list(IMU_NAMES)}") from None
-
-    def _offsets(self) -> np.ndarray:
-        caps = upper_body_capsules(self.dims, (0.0, 0.0), self.config.floor_z, self._q_base)
-        return np.stack([caps.start, caps.end])
 
     # ------------------------------------------------------------------ output
     def estimate(self, t: float) -> HumanPose:
@@ -281,12 +299,12 @@ class HumanPoseEstimator:
             age["laser"] = t - self._laser_time
             if age["laser"] > c.laser_max_age_s:
                 stale.append("laser")
-        for k, name in enumerate(IMU_NAMES):
-            if np.isnan(self._imu_time[k]):
+        for name, t_imu in zip(IMU_NAMES, self._imu_time.tolist()):
+            if t_imu != t_imu:  # NaN: never received
                 missing.append(name)
             else:
-                age[name] = t - self._imu_time[k]
-                if age[name] > c.imu_max_age_s:
+                age[name] = a = t - t_imu
+                if a > c.imu_max_age_s:
                     stale.append(name)
         zeros = np.zeros((5, 3))
         others = tuple(self._other_capsule(xy) for xy in self._others)
@@ -307,11 +325,11 @@ class HumanPoseEstimator:
                 self._track,
             )
         dt_scan = min(max(0.0, t - laser_time), c.laser_max_age_s)  # no extrapolating far past a lost scan
-        v2 = self._v_torso
-        xy = self._torso + v2 * dt_scan  # extrapolate from the scan to t
-        caps = upper_body_capsules(self.dims, xy, c.floor_z, self._q_base)
-        v_torso = np.array([v2[0], v2[1], 0.0])
-        vs, ve = v_torso + self._v_offset.value[0], v_torso + self._v_offset.value[1]
+        (tx, ty), (vx, vy) = self._torso.tolist(), self._v_torso.tolist()
+        # extrapolate from the scan to t
+        start, end = upper_body_arrays(self._ub, tx + vx * dt_scan, ty + vy * dt_scan, c.floor_z, self._q_base)
+        caps = HumanCapsules(UPPER_BODY, start, end, self._radii.copy())
+        vs, ve = self._v_offset + np.array([vx, vy, 0.0])
         fresh = self._present and not stale and not missing
         latency = age.get("laser", 0.0) + c.laser_filter_delay_s
         return HumanPose(

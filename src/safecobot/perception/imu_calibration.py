@@ -25,7 +25,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import types
 
+from .._kernel_call import MAT, OUT2, PACKED, Kernel
 from ..errors import InputShapeError
 from ..kinematics.rotations import (
     canonical_quaternion_wxyz,
@@ -34,8 +36,15 @@ from ..kinematics.rotations import (
     quaternion_wxyz_multiply,
     unit_quaternion_wxyz,
 )
+from . import _imu_kernels as _k
 from .anthropometry import BodyDimensions
 from .human_capsules import human_capsules_from_angles
+
+# q_base_ref (m, 4), readings (k, 4), reference rows (k,), output rows (k,), out (p, 4)
+INT_ROWS = types.Array(types.int64, 1, "A", readonly=True)
+_TO_BASE = Kernel(_k.imus_to_base, PACKED, MAT, INT_ROWS, INT_ROWS, OUT2)
+_ALL = np.arange(64)
+_ALL.setflags(write=False)
 
 _S = np.sqrt(0.5)
 #: IMU mountings in their segment frames (thesis sec. 3.2.2), (w, x, y, z). Chest: x down, y left,
@@ -65,9 +74,25 @@ class ImuCalibration:
 
         ``sensors``: indices (k,) of the calibrated IMUs the rows belong to (default: all, in order).
         """
-        ref = self.q_base_ref if sensors is None else self.q_base_ref[np.asarray(sensors, dtype=int)]
-        q = unit_quaternion_wxyz(q_ref_imu, "q_ref_imu", ref.shape)
-        return canonical_quaternion_wxyz(quaternion_wxyz_multiply(ref, q))
+        ref = self.q_base_ref
+        rows = _ALL[: ref.shape[0]] if sensors is None else np.asarray(sensors).reshape(-1)
+        q = np.asarray(q_ref_imu)
+        out = np.empty((rows.shape[0], 4))
+        compiled = (
+            rows.dtype == np.int64
+            and q.dtype == np.float64
+            and q.shape == out.shape
+            and ref.dtype == np.float64
+            and ref.ndim == 2
+            and ref.shape[1] == 4
+            and ref.flags.c_contiguous
+        )
+        if compiled and not _TO_BASE.entry(ref, np.ascontiguousarray(q), rows, _ALL[: rows.shape[0]], out):
+            return out
+        # anything else (other types, a bad reading or index): the checked path, which names the error
+        sel = self.q_base_ref[np.asarray(sensors, dtype=int)] if sensors is not None else self.q_base_ref
+        q = unit_quaternion_wxyz(q_ref_imu, "q_ref_imu", sel.shape)
+        return canonical_quaternion_wxyz(quaternion_wxyz_multiply(sel, q))
 
 
 def calibrate_imus(q_ref_imu_init, q_base_imu_init) -> ImuCalibration:

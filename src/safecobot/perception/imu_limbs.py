@@ -22,13 +22,38 @@ from __future__ import annotations
 import numpy as np
 
 from .._checks import finite_array, finite_scalar
+from .._kernel_call import FLOAT, OUT1, OUT2, OUT3, Kernel
 from ..errors import InputTypeError
 from ..kinematics.rotations import rotate_by_quaternion_wxyz, unit_quaternion_wxyz
+from . import _imu_kernels as _k
 from .anthropometry import BodyDimensions
 from .human_capsules import CAPSULE_NAMES, HumanCapsules, capsule_radii
 
 #: Names of the five upper-body capsules, in output order.
 UPPER_BODY = CAPSULE_NAMES[:5]
+
+# ub, p0 x, y, z, q (5, 4), out (2, 4, 3)
+_LIMB_POINTS = Kernel(_k.limb_points_kernel, OUT1, FLOAT, FLOAT, FLOAT, OUT2, OUT3)
+# ub, torso x, y, floor z, q (5, 4), points (2, 4, 3), start, end (5, 3)
+_UPPER_BODY = Kernel(_k.upper_body_kernel, OUT1, FLOAT, FLOAT, FLOAT, OUT2, OUT3, OUT2, OUT2)
+
+
+def pack_upper_body(dims: BodyDimensions) -> np.ndarray:
+    """The dimensions the limb model uses as one float64 vector (layout ``UB_*`` of the kernels) [m]."""
+    if not isinstance(dims, BodyDimensions):
+        raise InputTypeError(f"dims must be a BodyDimensions, got {type(dims).__name__}")
+    ub = np.empty(_k.UB_LEN)
+    ub[_k.UB_CHEST], ub[_k.UB_D1], ub[_k.UB_D2] = dims.chest_height, dims.d1, dims.d2
+    ub[_k.UB_D3], ub[_k.UB_D4], ub[_k.UB_HIP] = dims.d3, dims.d4, dims.trochanterion_height
+    ub[_k.UB_TORSO_R], ub[_k.UB_STATURE] = dims.torso_radius, dims.stature
+    return ub
+
+
+def _quaternions(q_base_imu) -> np.ndarray:
+    """(5, 4) C-contiguous float64 as given (the kernels normalise; they refuse bad rows)."""
+    if type(q_base_imu) is np.ndarray and q_base_imu.dtype == np.float64 and q_base_imu.shape == (5, 4):
+        return np.ascontiguousarray(q_base_imu)
+    return finite_array(q_base_imu, (5, 4), "q_base_imu")
 
 
 def limb_points(dims: BodyDimensions, chest_point, q_base_imu) -> np.ndarray:
@@ -49,17 +74,12 @@ def limb_points(dims: BodyDimensions, chest_point, q_base_imu) -> np.ndarray:
         ``[side, k]``: side 0 left, 1 right; k = 0 chest point p0, 1 shoulder p1, 2 elbow p2,
         3 wrist p3.
     """
-    if not isinstance(dims, BodyDimensions):
-        raise InputTypeError(f"dims must be a BodyDimensions, got {type(dims).__name__}")
+    ub = pack_upper_body(dims)
     p0 = finite_array(chest_point, (3,), "chest_point")
-    q = unit_quaternion_wxyz(q_base_imu, "q_base_imu", (5, 4))
+    q = _quaternions(q_base_imu)
     out = np.empty((2, 4, 3))
-    for side, s in ((0, 1.0), (1, -1.0)):
-        upper, fore = q[1 + 2 * side], q[2 + 2 * side]
-        out[side, 0] = p0
-        out[side, 1] = p0 + rotate_by_quaternion_wxyz(q[0], (-dims.d1, s * dims.d2, 0.0))  # eqs. 3.17, 3.18
-        out[side, 2] = out[side, 1] + rotate_by_quaternion_wxyz(upper, (dims.d3, 0.0, 0.0))  # eq. 3.21
-        out[side, 3] = out[side, 2] + rotate_by_quaternion_wxyz(fore, (dims.d4, 0.0, 0.0))  # eq. 3.22
+    if _LIMB_POINTS.entry(ub, float(p0[0]), float(p0[1]), float(p0[2]), q, out):
+        unit_quaternion_wxyz(q, "q_base_imu", (5, 4))  # raises the typed error naming the bad row
     return out
 
 
@@ -83,16 +103,20 @@ def upper_body_capsules(dims: BodyDimensions, torso_xy, floor_z: float, q_base_i
         Names :data:`UPPER_BODY`; ``start``/``end`` (5, 3): torso bottom -> top, then shoulder ->
         elbow and elbow -> wrist per side; ``frames`` None.
     """
+    ub = pack_upper_body(dims)
     xy = finite_array(torso_xy, (2,), "torso_xy")
     fz = finite_scalar(floor_z, "floor_z")
-    pts = limb_points(dims, (xy[0], xy[1], fz + dims.chest_height), q_base_imu)
-    start, end = np.empty((5, 3)), np.empty((5, 3))
-    start[0] = (xy[0], xy[1], fz + dims.trochanterion_height + dims.torso_radius)
-    end[0] = (xy[0], xy[1], fz + dims.stature - dims.torso_radius)
-    for side in range(2):
-        start[1 + 2 * side], end[1 + 2 * side] = pts[side, 1], pts[side, 2]
-        start[2 + 2 * side], end[2 + 2 * side] = pts[side, 2], pts[side, 3]
+    start, end = upper_body_arrays(ub, float(xy[0]), float(xy[1]), fz, _quaternions(q_base_imu))
     return HumanCapsules(UPPER_BODY, start, end, capsule_radii(dims)[:5])
+
+
+def upper_body_arrays(ub: np.ndarray, x: float, y: float, fz: float, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Capsule axes ``start``, ``end`` (5, 3) of :func:`upper_body_capsules` from the packed dimensions
+    (:func:`pack_upper_body`), finite floats and IMU quaternions (5, 4) C-contiguous float64."""
+    start, end, pts = np.empty((5, 3)), np.empty((5, 3)), np.empty((2, 4, 3))
+    if _UPPER_BODY.entry(ub, x, y, fz, q, pts, start, end):
+        unit_quaternion_wxyz(q, "q_base_imu", (5, 4))  # raises the typed error naming the bad row
+    return start, end
 
 
 def heading_from_chest(q_base_chest) -> float:
@@ -102,4 +126,11 @@ def heading_from_chest(q_base_chest) -> float:
     return float(np.arctan2(z[1], z[0]))
 
 
-__all__ = ["limb_points", "upper_body_capsules", "heading_from_chest", "UPPER_BODY"]
+__all__ = [
+    "limb_points",
+    "upper_body_capsules",
+    "upper_body_arrays",
+    "pack_upper_body",
+    "heading_from_chest",
+    "UPPER_BODY",
+]
