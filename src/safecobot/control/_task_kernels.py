@@ -133,6 +133,48 @@ def task_goal_kernel(path, state, goal):
     task_goal(path, state, goal)
 
 
+#: Layout of ``cycle`` in :func:`control_cycle`: mode, d_min [m], zone test, goal used (3) [m].
+CY_ACTIVE, CY_DMIN, CY_ZONE, CY_GOAL = 0, 1, 2, 3
+CYCLE_LEN = 6
+
+
+@njit(cache=True, inline="always")
+def control_cycle(
+    P, tcp, caps, block, info, q, qd, human, hvel, has_task, path, params, state, goal, hold, goal_pauses, dt, out,
+    cycle,
+):  # fmt: skip
+    """One cycle of the thesis controller on its task: what ``AvoidanceController.step`` followed by
+    ``TaskStateMachine.step`` do, in one compiled call (the same kernels, the same order).
+
+    The goal is the state machine's ``goal`` (3,) and the mode its segment's avoidance flag when
+    ``has_task``, else ``hold`` (3,) with the avoidance on. ``block``, ``info``: the controller's
+    buffer and its info section (``AvoidanceController.kernel_arrays``); ``path``, ``params``,
+    ``state``: the state machine's arrays (``TaskStateMachine.kernel_arrays``). With
+    ``goal_pauses`` the zone test is the controller's (:func:`zone_of`), without it the goal never
+    pauses (``step(dt, in_zone=False, tcp=info.eef)``); the controller's EEF is the TCP.
+    Writes the command into ``out`` (n,) and ``cycle`` (CYCLE_LEN,); returns the controller's status
+    (non-zero: the state machine did not step).
+    """
+    if has_task:
+        active = path[int(state[S_SEGMENT]), P_AVOID] != 0.0
+        g = goal
+    else:
+        active = True
+        g = hold
+    cycle[CY_ACTIVE] = 1.0 if active else 0.0
+    for j in range(3):
+        cycle[CY_GOAL + j] = g[j]
+    status = K.avoidance_step_kernel(P, tcp, caps, block, q, qd, g, human, hvel, 1 if active else 0, out)
+    cycle[CY_DMIN] = info[K.I_DMIN]
+    if status != 0:
+        return status
+    zone = zone_of(params, info[K.I_IN_ZONE] != 0.0, info[K.I_DMIN]) if goal_pauses else False
+    cycle[CY_ZONE] = 1.0 if zone else 0.0
+    if has_task:
+        task_advance(path, params, state, dt, zone, True, info[K.I_EEF], info[K.I_EEF + 1], info[K.I_EEF + 2], goal)
+    return status
+
+
 # internal API for other packages' kernels (the compiled cell loop steps the task with these)
 __all__ = [
     "PARAM_LEN",
@@ -152,4 +194,10 @@ __all__ = [
     "task_goal",
     "zone_of",
     "task_step_info_kernel",
+    "control_cycle",
+    "CY_ACTIVE",
+    "CY_DMIN",
+    "CY_ZONE",
+    "CY_GOAL",
+    "CYCLE_LEN",
 ]

@@ -160,6 +160,13 @@ class AvoidanceController:
         """Reshaping clock t = now - t0 at the next step [s] (Alg. 3.2)."""
         return float(self._state[K.S_T])
 
+    def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(model.packed, model.tcp_offset, model.capsule_pack, block, info)``: what the compiled step
+        works on (``info`` is the info section of ``block``, the buffer of :attr:`info`), for a
+        compiled loop that runs this controller itself. ``block`` is the controller's state."""
+        m = self.model
+        return m.packed, m.tcp_offset, m.capsule_pack, self._block, self.info._buf
+
     # ------------------------------------------------------------------------------------- step
     def step(
         self, q, qd, goal, human, human_velocity=None, *, active: bool = True, out: np.ndarray | None = None

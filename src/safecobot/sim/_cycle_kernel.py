@@ -214,3 +214,7 @@ def run_cycles(
             for j in range(sensordata.shape[0]):
                 sensor_log[k, j] = sensordata[j]
     return n, -1
+
+
+# internal API for other packages' kernels (the compiled cell loop steps the twin with it)
+__all__ = ["run_cycles"]

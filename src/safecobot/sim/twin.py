@@ -309,6 +309,15 @@ class TwinRobot:
             raise InputValueError(f"digital output index must be 0..{N_DIGITAL_OUTPUTS - 1}, got {index}")
         self.digital_outputs[int(index)] = bool(value)
 
+    def compiled_cycle_args(self) -> tuple:
+        """The arguments of the compiled cycle kernel (``sim._cycle_kernel.run_cycles``) but the cycle
+        count, period, start time and mode, in its order, with the (empty) sensor log last: the
+        twin's own buffers, for a compiled loop that steps this twin itself (``step()``'s cycle in
+        velocity mode). Requires no ``hooks``."""
+        if self.hooks:
+            raise ConfigurationError("a twin with Python hooks steps in Python; it has no compiled cycle")
+        return (*self._kernel_args, self._no_log)
+
     # ----------------------------------------------------------------- stepping
     def step(self, n: int = 1, sensor_log: np.ndarray | None = None) -> None:
         """Run ``n`` control cycles (default 1) under the current command.
