@@ -1,0 +1,58 @@
+"""Ground-truth metrics of a run: contact, contact while moving, separation, path deviation."""
+
+import numpy as np
+import pytest
+
+from safecobot.cell import CellSpec, TaskSpec
+from safecobot.cell.metrics import contact_metrics, path_deviation, ssm_violation, task_completed
+from safecobot.cell.ssm import SsmParameters
+
+from .conftest import line_cell
+
+
+def test_contact_while_moving_needs_both_at_once():
+    m = contact_metrics([0.2, 0.0, -0.01, 0.3], [True, False, False, True])
+    assert m == {"min_true_distance_m": -0.01, "contact": True, "contact_while_moving": False}
+    assert contact_metrics([0.2, -0.01], [False, True])["contact_while_moving"]
+    assert contact_metrics([], [])["min_true_distance_m"] == np.inf
+
+
+def test_ssm_violation_of_a_coworker_walking_up_to_a_still_robot():
+    """The human's closest point walks at 1 m/s towards a still robot: S_p = v_h T_r + C + Z_d + Z_r."""
+    p = SsmParameters()
+    t = np.arange(0.0, 2.0, 0.01)
+    r1 = np.zeros((t.size, 3))
+    r2 = np.column_stack([2.0 - t, np.zeros_like(t), np.zeros_like(t)])
+    d = r2[:, 0]
+    s_p = 1.0 * p.reaction_time_s + p.intrusion_m + p.human_uncertainty_m + p.robot_uncertainty_m
+    expected = np.sum(d < s_p) * 0.01
+    assert ssm_violation(t, d, r1, r2, p) == pytest.approx(expected, abs=1e-9)
+    assert expected > 0.0
+
+
+def test_path_deviation_and_completion():
+    spec = line_cell()
+    on = np.array([[0.55, 0.0, 0.40], [0.55, 0.3, 0.40]])
+    assert path_deviation(spec, on) == pytest.approx(0.0, abs=1e-12)
+    assert path_deviation(spec, on + [0.0, 0.0, 0.05]) == pytest.approx(0.05, abs=1e-12)
+    hold = CellSpec(name="hold", task=TaskSpec(hold_point=(0.5, 0.0, 0.4)))
+    assert task_completed(hold, None, (0.5, 0.0, 0.41)) and not task_completed(hold, None, (0.5, 0.0, 0.45))
+
+
+def test_columns_from_the_loop_record_follow_the_ground_truth(cell_spec):
+    """What a real cell reports (measured joints through the model) against the twin's ground truth."""
+    from safecobot.cell.build import open_cell
+    from safecobot.cell.metrics import measured_metrics, record_columns
+    from safecobot.cell.twin import robot_model
+
+    with open_cell(cell_spec, seed=4, snapshots=0) as cell:
+        cell.loop.run(2.0)
+        cols = record_columns(cell.loop.record, robot_model(cell_spec), cell.loop.tick_cycles)
+        truth = cell.truth.cols
+    n = min(len(cols["t"]), len(truth["t"]))
+    # the record holds q at the start of a tick's cycle, the truth at its end: 9 cycles apart at <= 0.5 m/s
+    gap = np.linalg.norm(np.array(cols["tcp"][1:n]) - np.array(truth["tcp"][: n - 1]), axis=1)
+    assert gap.max() < 0.006
+    m = measured_metrics(cell_spec, cols, False)
+    assert m["tcp_speed_max_mps"] == pytest.approx(max(truth["speed"]), abs=0.05)
+    assert m["min_perceived_distance_m"] == pytest.approx(np.nanmin(np.array(truth["d_perceived"], float)), abs=0.02)
