@@ -1,57 +1,85 @@
 """The compiled chunk of the cell loop on the twin: m control cycles of controller, task and twin in one call.
 
-Between two perception updates (an IMU sample, a laser scan) or logging ticks nothing the Python
-loop does per cycle needs Python: read the twin's joints, run the thesis controller (sec. 3.3.5)
-and the task state machine (Alg. 3.4) on the perceived coworker of the last update, check the
-command as ``TwinRobot.command_joint_velocities`` does, and run ``TwinRobot.step``'s cycle
-(velocity integration with the joint limit check, servo, coworker, ``mj_step``).
-:func:`run_chunk` does exactly that m times (the same kernels in the same order as the Python
-objects call them, so the results are bit-for-bit those of the Python loop) and records every
-cycle.
+Between two perception updates (an IMU sample, a laser scan), staleness changes and observer ticks,
+nothing :meth:`CellLoop.cycle <safecobot.cell.loop.CellLoop.cycle>` does needs Python: read the
+twin's joints, run the thesis controller (sec. 3.3.5) and the task state machine (Alg. 3.4) on the
+coworker of the last perception update (or stand still while the perception is not ready), check
+the command as ``TwinRobot.command_joint_velocities`` does, and run ``TwinRobot.step``'s cycle
+(velocity integration with the joint limit check, servo, coworker, ``mj_step`` with the sensors).
+:func:`run_chunk` does exactly that, cycle after cycle, with the same kernels in the same order as
+the Python objects, so every number equals the Python loop's to the last bit, and writes each
+cycle into the loop's :class:`~safecobot.cell.record.CycleRecord` columns.
 
-Record row (``record_columns(n)`` wide): time at the cycle's start [s], perception ready (1/0),
-then ``control_cycle``'s ``cycle`` (mode, d_min [m] (NaN when not ready), zone test, goal used
-(3) [m]), the joint velocity command (n) [rad/s], and the joint positions (n) [rad] and velocities
-(n) [rad/s] after the cycle.
+A chunk stops *before* the first cycle at which the Python loop would do something else: a sensor
+sample falls due (``t + CLOCK_EPS >= due``, as ``SampleClock.is_due``), or the stale source the loop
+would find there (``CellLoop._check_sources``: after the calibration, the scanner's then the IMUs'
+newest sample older than its ``stale_after``) differs from the chunk's; and *after* the cycle that
+reaches the end of the run (``data.time >= t_end``).
 
-Status (``status[0]``): OK; the controller's status (``status[1]`` the cycle); ``SPEED`` (a command
-above ``qd_max`` or not finite: ``command_joint_velocities`` would refuse it); ``JOINT`` (the
-velocity integration would leave a joint limit, ``status[2]`` the joint). On a non-zero status the
-cycle it names did not run (no command was applied), so the caller can repeat that cycle's
-Python calls to raise their typed errors.
+Status (``status[0]``): OK; the controller's status (a ``safecobot._kernel_call.Status``, < 64);
+``SPEED`` (a command ``command_joint_velocities`` would refuse: not finite or above ``qd_max``);
+``JOINT`` (``step()`` would refuse it: the velocity integration leaves a joint limit, ``status[2]``
+the joint). ``status[1]`` is the cycle (from the chunk's start); that cycle is not recorded and the
+twin has not run it (the controller and the task did step, as in the Python loop before the
+refusal), so the caller can repeat its Python calls to raise their typed errors.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
-from ..control._task_kernels import CY_ACTIVE, CY_DMIN, CYCLE_LEN, control_cycle
+from ..control._task_kernels import CY_DMIN, CY_IN_ZONE, CYCLE_LEN, control_cycle, task_active
 from ..sim._cycle_kernel import run_cycles
 
-#: Tolerance of the sensors' sample clocks (``SampleClock.EPS``): a sample is due at ``t + EPS >= t_due``.
+#: Tolerance of the sensors' sample clocks (``SampleClock.EPS``): a sample is due at ``t + EPS >= due``.
 CLOCK_EPS = 1e-9
-#: Record columns before the joint vectors.
-R_T, R_READY, R_CYCLE = 0, 1, 2
-R_QD = R_CYCLE + CYCLE_LEN
-#: Status codes beyond the controller's (which are safecobot._kernel_call.Status values < 64).
+#: Status codes beyond the controller's.
 SPEED, JOINT = 64, 65
+#: Stale-source codes (``CellLoop._check_sources``): none, the laser scanner, the IMU stream.
+FRESH, STALE_SCANNER, STALE_IMUS = 0, 1, 2
+
+# Typed Any: Numba's ExternalFunction declares the call of its typing template, not of the C function.
+#: int clock_gettime(clockid_t, struct timespec *): the controller's step time, as the Python loop measures it.
+_clock_gettime: Any = types.ExternalFunction("clock_gettime", types.int32(types.int32, types.voidptr))
 
 
-def record_columns(n: int) -> int:
-    """Width of a record row for an n-joint robot."""
-    return R_QD + 3 * n
+@njit(cache=True, inline="always")
+def stale_code(t, cal_end, latest, stale_after):
+    """``CellLoop._check_sources`` at loop time t: which source is stale (``latest`` (2,): the newest
+    scan's and IMU reading's times, -inf for none; ``stale_after`` (2,) their limits [s])."""
+    if t >= cal_end:
+        if t - latest[0] > stale_after[0]:
+            return STALE_SCANNER
+        if t - latest[1] > stale_after[1]:
+            return STALE_IMUS
+    return FRESH
+
+
+@njit(cache=True, inline="always")
+def _now_us(clock, ts):
+    _clock_gettime(clock, ts.ctypes.data)
+    return ts[0] * 1e6 + ts[1] * 1e-3
 
 
 @njit(cache=True)
 def run_chunk(
     m,
-    t_stop,
     dt,
     t0,
+    t_end,
+    due,
+    latest,
+    stale_after,
+    cal_end,
+    stale,
     ready,
+    mode,
+    clock,
+    ts,
     P,
     tcp,
     caps,
@@ -69,18 +97,30 @@ def run_chunk(
     qd_cmd,
     qd_max,
     tw,
-    rec,
+    c_t,
+    c_q,
+    c_qd,
+    c_goal,
+    c_d,
+    c_zone,
+    c_active,
+    c_mode,
+    c_us,
     row0,
     status,
 ):
-    """Run up to ``m`` cycles from time ``t0`` (= ``data.time``), stopping before the first cycle whose
-    start time t has ``t + CLOCK_EPS >= t_stop`` (a sensor sample due); returns the cycles run.
+    """Run up to ``m`` cycles from loop time ``t0`` (= ``data.time``); returns the cycles run.
 
-    ``ready``: the perception is fresh (else the command is zero: stand still). ``P`` ... ``info``:
-    the controller's arrays; ``human`` (k, 7), ``hvel`` (k, 2, 3): the perceived coworker;
-    ``has_task`` ... ``goal_pauses``: see ``control_cycle``; ``qd_cmd`` (n,): the loop's command
-    buffer; ``qd_max`` (n,): the speed limits of ``command_joint_velocities``; ``tw``: the twin's
-    ``TwinRobot.compiled_cycle_args()``; ``rec``: the record (rows ``row0`` on); ``status`` (3,) int64.
+    ``t_end``: the run ends after the cycle at whose end ``data.time >= t_end``. ``due`` (2,): the
+    scanner's and the IMUs' next sample times [s]; ``latest``, ``stale_after``, ``cal_end``: see
+    :func:`stale_code`, ``stale`` its value at the chunk's start; ``ready``: act on the perception
+    (else stand still); ``mode``: the record's mode of these cycles; ``clock``: the clock id of
+    ``clock_gettime`` (``time.CLOCK_MONOTONIC``), ``ts`` (2,) int64 scratch. ``P`` ... ``info``: the
+    controller's arrays; ``human`` (k, 7), ``hvel`` (k, 2, 3): the perceived coworker; ``has_task``
+    ... ``goal_pauses``: see ``control_cycle``; ``qd_cmd`` (n,): the loop's command buffer;
+    ``qd_max`` (n,): the limits of ``command_joint_velocities``; ``tw``: the twin's
+    ``TwinRobot.compiled_cycle_args()``; ``c_*``: the record's columns t, q, qd_cmd, goal,
+    d_perceived, in_zone, active, mode, control_us, written from row ``row0``; ``status`` (3,) int64.
     """
     status[0] = 0
     n = qd_cmd.shape[0]
@@ -88,22 +128,36 @@ def run_chunk(
     cycle = np.zeros(CYCLE_LEN)  # control_cycle's outputs
     t = t0
     for k in range(m):
-        if t + CLOCK_EPS >= t_stop:
+        if t + CLOCK_EPS >= due[0] or t + CLOCK_EPS >= due[1] or stale_code(t, cal_end, latest, stale_after) != stale:
             return k
+        r = row0 + k
+        active = task_active(path, state) if has_task else True
+        g = goal if has_task else hold
+        c_t[r] = t
+        for j in range(n):
+            c_q[r, j] = qpos[j]
+        for j in range(3):
+            c_goal[r, j] = g[j]
         if ready:
+            u0 = _now_us(clock, ts)
             st = control_cycle(
-                P, tcp, caps, block, info, qpos, qvel, human, hvel, has_task, path, params, state, goal, hold,
+                P, tcp, caps, block, info, qpos, qvel, g, active, human, hvel, has_task, path, params, state, goal,
                 goal_pauses, dt, qd_cmd, cycle,
             )  # fmt: skip
+            c_us[r] = _now_us(clock, ts) - u0
             if st != 0:
                 status[0], status[1] = st, k
                 return k
-        else:
+            c_d[r] = cycle[CY_DMIN]
+            c_zone[r] = cycle[CY_IN_ZONE] != 0.0
+        else:  # stand still: never act on an old or missing pose
             for j in range(n):
                 qd_cmd[j] = 0.0
-            cycle[:] = 0.0
-            cycle[CY_ACTIVE] = 0.0
-            cycle[CY_DMIN] = math.nan
+            c_d[r] = math.nan
+            c_zone[r] = False
+            c_us[r] = math.nan
+        c_active[r] = active
+        c_mode[r] = mode
         # TwinRobot.command_joint_velocities: finite and within qd_max, else refused
         for j in range(n):
             if not (math.isfinite(qd_cmd[j]) and abs(qd_cmd[j]) <= qd_max[j]):
@@ -111,7 +165,8 @@ def run_chunk(
                 return k
         for j in range(n):
             twin_cmd[j] = qd_cmd[j]
-        # TwinRobot.step(): one cycle in velocity mode, sensors evaluated
+            c_qd[r, j] = qd_cmd[j]
+        # TwinRobot.step(): one cycle in velocity mode, the sensors evaluated
         _, joint = run_cycles(
             tw[0], tw[1], 1, dt, t, tw[2], tw[3], twin_cmd, True, tw[5], tw[6], tw[7], tw[8], qpos, tw[10],
             tw[11], qvel, tw[13], tw[14], tw[15], tw[16], tw[17], tw[18], tw[19], tw[20], tw[21], tw[22],
@@ -121,17 +176,10 @@ def run_chunk(
         if joint >= 0:
             status[0], status[1], status[2] = JOINT, k, joint
             return k
-        r = row0 + k
-        rec[r, R_T] = t
-        rec[r, R_READY] = 1.0 if ready else 0.0
-        for j in range(CYCLE_LEN):
-            rec[r, R_CYCLE + j] = cycle[j]
-        for j in range(n):
-            rec[r, R_QD + j] = qd_cmd[j]
-            rec[r, R_QD + n + j] = qpos[j]
-            rec[r, R_QD + 2 * n + j] = qvel[j]
-        t += dt
+        t += dt  # data.time, as MuJoCo advances it
+        if t >= t_end:
+            return k + 1
     return m
 
 
-__all__ = ["run_chunk", "record_columns", "CLOCK_EPS", "SPEED", "JOINT", "R_T", "R_READY", "R_CYCLE", "R_QD"]
+__all__ = ["run_chunk", "stale_code", "CLOCK_EPS", "SPEED", "JOINT", "FRESH", "STALE_SCANNER", "STALE_IMUS"]

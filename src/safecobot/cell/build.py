@@ -20,6 +20,7 @@ from ..control import AvoidanceConfig, AvoidanceController, TaskStateMachine
 from ..control.newton import NewtonAvoidanceController, SpatialParams
 from ..errors import ConfigurationError
 from .controller import JointVelocityController
+from .fast import CompiledCellLoop
 from .loop import CellLoop, loop_metrics
 from .metrics import measured_metrics, record_columns, task_completed, truth_metrics
 from .perception import CellPerception
@@ -142,7 +143,7 @@ def _open_twin(spec: CellSpec, seed: int, snapshots: int | None, observers: tupl
     if snapshots is None:
         snapshots = SNAPSHOTS if spec.logging.snapshots else 0
     truth = TwinTruth(world, snapshots, spec.duration)
-    loop = CellLoop(
+    loop = CompiledCellLoop(  # compiled on the in-process twin (the Newton controller: the Python loop)
         twin,
         scans,
         imus,

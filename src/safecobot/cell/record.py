@@ -76,6 +76,17 @@ class CycleRecord:
         c["control_us"][i] = control_us
         self.size = i + 1
 
+    def reserve(self, m: int) -> dict[str, np.ndarray]:
+        """Room for ``m`` more rows; returns the column buffers (whole arrays, by name) for a writer
+        that fills rows :attr:`size` to ``size + m - 1`` itself (the compiled loop); then :meth:`commit`."""
+        while self.size + m > self._cols["t"].shape[0]:
+            self._grow()
+        return self._cols
+
+    def commit(self, rows: int) -> None:
+        """Count ``rows`` rows written after :meth:`reserve`."""
+        self.size += int(rows)
+
     def column(self, name: str) -> np.ndarray:
         """The recorded rows of one column (a view)."""
         return self._cols[name][: self.size]

@@ -133,43 +133,42 @@ def task_goal_kernel(path, state, goal):
     task_goal(path, state, goal)
 
 
-#: Layout of ``cycle`` in :func:`control_cycle`: mode, d_min [m], zone test, goal used (3) [m].
-CY_ACTIVE, CY_DMIN, CY_ZONE, CY_GOAL = 0, 1, 2, 3
-CYCLE_LEN = 6
+@njit(cache=True, inline="always")
+def task_active(path, state):
+    """The avoidance flag of the current segment (``TaskStateMachine.avoidance_active``)."""
+    return path[int(state[S_SEGMENT]), P_AVOID] != 0.0
+
+
+#: Layout of ``cycle`` in :func:`control_cycle`: d_min [m] and the safety-zone flag of the
+#: controller (``AvoidanceInfo.d_min``, ``in_safety_zone``), the zone test the task used (1/0).
+CY_DMIN, CY_IN_ZONE, CY_TASK_ZONE = 0, 1, 2
+CYCLE_LEN = 3
 
 
 @njit(cache=True, inline="always")
 def control_cycle(
-    P, tcp, caps, block, info, q, qd, human, hvel, has_task, path, params, state, goal, hold, goal_pauses, dt, out,
-    cycle,
+    P, tcp, caps, block, info, q, qd, g, active, human, hvel, has_task, path, params, state, goal, goal_pauses, dt,
+    out, cycle,
 ):  # fmt: skip
     """One cycle of the thesis controller on its task: what ``AvoidanceController.step`` followed by
     ``TaskStateMachine.step`` do, in one compiled call (the same kernels, the same order).
 
-    The goal is the state machine's ``goal`` (3,) and the mode its segment's avoidance flag when
-    ``has_task``, else ``hold`` (3,) with the avoidance on. ``block``, ``info``: the controller's
-    buffer and its info section (``AvoidanceController.kernel_arrays``); ``path``, ``params``,
-    ``state``: the state machine's arrays (``TaskStateMachine.kernel_arrays``). With
-    ``goal_pauses`` the zone test is the controller's (:func:`zone_of`), without it the goal never
-    pauses (``step(dt, in_zone=False, tcp=info.eef)``); the controller's EEF is the TCP.
-    Writes the command into ``out`` (n,) and ``cycle`` (CYCLE_LEN,); returns the controller's status
-    (non-zero: the state machine did not step).
+    ``g`` (3,), ``active``: the goal and mode of this cycle (the state machine's ``goal`` and
+    :func:`task_active` with a task, else the hold point and True). ``block``, ``info``: the
+    controller's buffer and its info section (``AvoidanceController.kernel_arrays``); ``path``,
+    ``params``, ``state``, ``goal``: the state machine's arrays (``TaskStateMachine.kernel_arrays``),
+    stepped when ``has_task``. With ``goal_pauses`` the zone test is the controller's
+    (:func:`zone_of`), without it the goal never pauses (``step(dt, in_zone=False, tcp=info.eef)``);
+    the controller's EEF is the TCP. Writes the command into ``out`` (n,) and ``cycle``
+    (CYCLE_LEN,); returns the controller's status (non-zero: the state machine did not step).
     """
-    if has_task:
-        active = path[int(state[S_SEGMENT]), P_AVOID] != 0.0
-        g = goal
-    else:
-        active = True
-        g = hold
-    cycle[CY_ACTIVE] = 1.0 if active else 0.0
-    for j in range(3):
-        cycle[CY_GOAL + j] = g[j]
     status = K.avoidance_step_kernel(P, tcp, caps, block, q, qd, g, human, hvel, 1 if active else 0, out)
     cycle[CY_DMIN] = info[K.I_DMIN]
+    cycle[CY_IN_ZONE] = info[K.I_IN_ZONE]
     if status != 0:
         return status
     zone = zone_of(params, info[K.I_IN_ZONE] != 0.0, info[K.I_DMIN]) if goal_pauses else False
-    cycle[CY_ZONE] = 1.0 if zone else 0.0
+    cycle[CY_TASK_ZONE] = 1.0 if zone else 0.0
     if has_task:
         task_advance(path, params, state, dt, zone, True, info[K.I_EEF], info[K.I_EEF + 1], info[K.I_EEF + 2], goal)
     return status
@@ -195,9 +194,9 @@ __all__ = [
     "zone_of",
     "task_step_info_kernel",
     "control_cycle",
-    "CY_ACTIVE",
+    "task_active",
     "CY_DMIN",
-    "CY_ZONE",
-    "CY_GOAL",
+    "CY_IN_ZONE",
+    "CY_TASK_ZONE",
     "CYCLE_LEN",
 ]
