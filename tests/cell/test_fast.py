@@ -98,7 +98,9 @@ def test_hold_point_cell_runs_compiled_too():
 
 
 def test_what_runs_in_python():
-    spec = dataclasses.replace(line_cell(duration=1.0), controller=dataclasses.replace(line_cell().controller, kind="newton"))
+    spec = dataclasses.replace(
+        line_cell(duration=1.0), controller=dataclasses.replace(line_cell().controller, kind="newton")
+    )
     with open_cell(spec, seed=0, snapshots=0) as cell:
         assert "NewtonAvoidanceController" in cell.loop.refusal
         assert compiled_path_refusal(cell.loop) == cell.loop.refusal

@@ -139,7 +139,12 @@ class CompiledCellLoop(CellLoop):
         if self.task is not None:
             path, params, state, goal = self.task.kernel_arrays()
         else:
-            path, params, state, goal = np.zeros((1, TK.PATH_COLS)), np.zeros(TK.PARAM_LEN), np.zeros(TK.STATE_LEN), np.zeros(3)
+            path, params, state, goal = (
+                np.zeros((1, TK.PATH_COLS)),
+                np.zeros(TK.PARAM_LEN),
+                np.zeros(TK.STATE_LEN),
+                np.zeros(3),
+            )
         hold = np.zeros(3) if self.hold_point is None else np.ascontiguousarray(self.hold_point, dtype=float)
         cols = self.record.reserve(PROGRESS_CYCLES)
         args = [
@@ -183,7 +188,9 @@ class CompiledCellLoop(CellLoop):
                 self._imu_unused = None
         else:
             human, hvel = _NO_HUMAN, _NO_VELOCITY
-            self.mode = HELD_STALE_SOURCE if stale else (HELD_PERCEPTION if perception.pose is not None else CALIBRATING)
+            self.mode = (
+                HELD_STALE_SOURCE if stale else (HELD_PERCEPTION if perception.pose is not None else CALIBRATING)
+            )
         k = self.k
         m = min(self.tick_cycles - k % self.tick_cycles, PROGRESS_CYCLES - k % PROGRESS_CYCLES)
         rec = self.record

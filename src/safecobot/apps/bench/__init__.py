@@ -19,6 +19,7 @@ SUITES = {
     "newton": "safecobot.apps.bench.newton",
     "kst": "safecobot.apps.bench.kst",
     "topp": "safecobot.apps.bench.topp",
+    "cell": "safecobot.apps.bench.cell",
 }
 
 #: Suite name -> what it measures, in one line (the first line of the module's docstring).
@@ -31,4 +32,5 @@ SUMMARIES = {
     "newton": "the Newton-method planar test (thesis sec. 3.4.3) over several seeds",
     "kst": "round-trip latency of the KST protocol on loopback",
     "topp": "time-optimal path parametrisation (thesis sec. 5.2.5) vs toppra",
+    "cell": "the cell loop on the twin, the Python loop against the compiled loop",
 }
