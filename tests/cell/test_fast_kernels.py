@@ -58,7 +58,6 @@ def test_chunks_stop_where_the_python_loop_does_something_else():
         for _ in range(200):
             k0, t0 = loop.k, twin.time()
             done = loop._chunk(args, last)
-            loop.k += done
             sizes.append(done)
             scan_due = loop.scans.scanner.clock.next_time
             imu_due = loop.imus.imus.clock.next_time
@@ -81,7 +80,9 @@ def test_a_refused_command_raises_before_its_cycle_runs():
         args = loop._arguments()
         args[_PARAMS.index("qd_max")] = np.full(twin.model.n, 1e-9)  # far below any command
         t, size = twin.time(), len(loop.record)
+        k = loop.k
         with pytest.raises(JointLimitError, match="refused"):
             loop._chunk(args, t + 1.0)
         assert twin.time() == t and len(loop.record) == size  # the refused cycle neither ran nor was recorded
+        assert loop.k == k
         assert np.abs(loop.qd_cmd).max() > 1e-9  # the controller's command that was refused

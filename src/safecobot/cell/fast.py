@@ -113,8 +113,8 @@ class CompiledCellLoop(CellLoop):
             args = self._arguments()
             robot.command_joint_velocities(self.qd_cmd)  # velocity mode, as the Python loop's first command
             while True:
-                done = self._chunk(args, last)
-                k0, self.k = self.k, self.k + done
+                k0 = self.k
+                done = self._chunk(args, last)  # counts its cycles in self.k
                 if self.k % self.tick_cycles == 0 and done:
                     for observer in self.observers:
                         observer(self)
@@ -164,7 +164,7 @@ class CompiledCellLoop(CellLoop):
 
     def _chunk(self, args: list, last: float) -> int:
         """One event's Python (what :meth:`CellLoop.cycle` does before the controller) and the compiled
-        cycles up to the next event; returns the cycles run."""
+        cycles up to the next event; returns the cycles run (and counts them in :attr:`k`)."""
         robot, perception = self.robot, self.perception
         t = robot.time()
         scan = self.scans.poll(t)
@@ -210,6 +210,7 @@ class CompiledCellLoop(CellLoop):
         assert self._entry is not None
         done = int(self._entry(*args))
         rec.commit(done)
+        self.k += done
         if done:
             period = cols["period"]
             tc = cols["t"]
@@ -223,6 +224,7 @@ class CompiledCellLoop(CellLoop):
             self._refused(int(status[0]), int(status[2]), human, hvel)
         if not done:  # an event due at once again (cannot happen with the twin's clocks): one Python cycle
             self.cycle()
+            self.k += 1
             return 1
         return done
 
