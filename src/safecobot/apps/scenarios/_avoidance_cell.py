@@ -9,17 +9,15 @@ The controller never sees the ground truth; the metrics do.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 from rich.console import Console
 
-from ...cell import CellSpec, ControllerSpec, CoworkerSpec, TaskSpec, TwinSpec
+from ...cell import CellSpec
 from ...cell.build import cell_columns, cell_metrics, open_cell
-from ...control import TaskPath
-from ...sim import CellLayout
 from .._progress import bar, phase, warm_up_text
 from ..report import write_report
 from ._snapshots import renderer_or_none
@@ -27,56 +25,10 @@ from ._snapshots import renderer_or_none
 CALIBRATION = 1.0  # s standing at the marked spot: IMU calibration, then the robot may move
 
 
-@dataclass
-class AvoidanceTask:
-    """One scenario: the robot's task, the coworker's script and what to report (see :func:`cell_spec`)."""
-
-    name: str
-    title: str
-    summary: str
-    path: TaskPath | None  # None: hold ``hold_point`` (test 2)
-    hold_point: np.ndarray | None
-    coworker_script: tuple
-    coworker_start: tuple
-    duration: float
-    layout: CellLayout = field(default_factory=CellLayout)
-    goal_pauses: bool = True
-    static_obstacles: np.ndarray | None = None
-    #: ``"avoidance"`` or ``"newton"`` (:mod:`safecobot.cell.build`).
-    controller: str = "avoidance"
-    controller_params: tuple = ()
-
-
-def cell_spec(task: AvoidanceTask) -> CellSpec:
-    """The :class:`~safecobot.cell.CellSpec` of a scenario task (all devices the twin's)."""
-    hold = (
-        None
-        if task.hold_point is None
-        else (float(task.hold_point[0]), float(task.hold_point[1]), float(task.hold_point[2]))
-    )
-    return CellSpec(
-        name=task.name,
-        title=task.title,
-        summary=task.summary,
-        duration=float(task.duration),
-        task=TaskSpec(path=task.path, hold_point=hold, goal_pauses=task.goal_pauses, calibration=CALIBRATION),
-        controller=ControllerSpec(task.controller, tuple(task.controller_params)),
-        twin=TwinSpec(
-            layout=task.layout,
-            fixtures=task.static_obstacles,
-            coworker=CoworkerSpec(start=tuple(task.coworker_start), script=tuple(task.coworker_script)),
-        ),
-    )
-
-
-def run_task(task: AvoidanceTask, out: Path, seed: int, console: Console | None = None, observer=None) -> dict:
-    """:func:`run_cell` of the task's cell."""
-    return run_cell(cell_spec(task), out, seed, console, observer)
-
-
 def run_cell(spec: CellSpec, out: Path, seed: int, console: Console | None = None, observer=None) -> dict:
     """Run the cell ``spec`` (the twin, or real devices) for its duration, write metrics.json,
-    report.html and the per-cycle record cycles.npz (:class:`~safecobot.cell.record.CycleRecord`) into ``out``. A real cell has no ground truth: its report shows what the loop measured.
+    report.html and the per-cycle record cycles.npz (:class:`~safecobot.cell.record.CycleRecord`)
+    into ``out``. A real cell has no ground truth: its report shows what the loop measured.
 
     ``observer(obs)``, if given, is called at every logging tick (100 Hz) with a dict of plain arrays
     (robot base frame): ``t``, ``q``, ``human`` (k, 7) true coworker capsules, ``segment`` (2, 3)
@@ -100,7 +52,8 @@ def run_cell(spec: CellSpec, out: Path, seed: int, console: Console | None = Non
         cell.loop.run(spec.duration, progress=show)
     metrics = cell_metrics(cell)
     Path(out).mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(Path(out) / "cycles.npz", **cell.loop.record.as_dict())
+    cycles: dict[str, Any] = cell.loop.record.as_dict()
+    np.savez_compressed(Path(out) / "cycles.npz", **cycles)
     frames = _snapshots(cell, console) if cell.truth is not None else []
     write_report(
         Path(out), spec.title, metrics, _figures(spec, cell_columns(cell), frames), spec.summary, console=console
@@ -215,4 +168,4 @@ def _figures(spec: CellSpec, log: dict, frames: list) -> list:
     return figs
 
 
-__all__ = ["CALIBRATION", "AvoidanceTask", "cell_spec", "run_cell", "run_task"]
+__all__ = ["CALIBRATION", "run_cell"]

@@ -75,10 +75,8 @@ class LiveScenario:
         self.server, self.name, self.out, self.seed = server, name, Path(out), int(seed)
         self.module = importlib.import_module(LIVE_SCENARIOS[name])
         from ...cell.twin import robot_model
-        from ..scenarios._avoidance_cell import AvoidanceTask, cell_spec
 
-        task = self.module.task(duration, None)
-        self.spec = cell_spec(task) if isinstance(task, AvoidanceTask) else task
+        self.spec = self.module.task(duration, None)  # the scenario's cell (CellSpec)
         self.model = robot_model(self.spec)
         self.speed, self.fps = float(speed), float(fps)
         self.recorder = Recorder()
