@@ -99,7 +99,7 @@ class FileFormatError(SafecobotError, ValueError):
 
 
 class ProgramFileError(FileFormatError):
-    """A taught-program file (``safecobot.apps.viewer.program``) cannot be read: not JSON, wrong
+    """A taught-program file (``safecobot.control.program``) cannot be read: not JSON, wrong
     format or version, or a step with a missing or bad field."""
 
 

@@ -103,8 +103,8 @@ def _set_program_file(page, path) -> None:
 
 def test_teach_three_points_and_play(browser, tmp_path):
     from safecobot import kinematics
-    from safecobot.apps.viewer.program import load_program
     from safecobot.apps.viewer.server import open_viewer
+    from safecobot.control.program import load_program
 
     handle = open_viewer("teach", port=_free_port(), realtime=False, out=str(tmp_path))
     try:

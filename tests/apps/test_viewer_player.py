@@ -7,7 +7,7 @@ import pytest
 
 from safecobot import kinematics, robots
 from safecobot.apps.viewer.player import QUINTIC_PEAK, PlayerConfig, ProgramPlayer, move_duration, quintic
-from safecobot.apps.viewer.program import GripperStep, MoveStep, Program
+from safecobot.control.program import GripperStep, MoveStep, Program
 from safecobot.errors import ConfigurationError, InputTypeError, InputValueError, UnreachablePoseError
 from safecobot.robots import Robot
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from safecobot import kinematics
-from safecobot.apps.viewer.program import GripperStep, Program, load_program, save_program
 from safecobot.apps.viewer.teach import PLAY, TEACH, JogConfig, twin_teach_session
+from safecobot.control.program import GripperStep, Program, load_program, save_program
 from safecobot.errors import ConfigurationError, DeviceTimeoutError, InputValueError
 
 

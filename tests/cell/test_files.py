@@ -478,8 +478,8 @@ def test_hold_home_is_the_tcp_at_the_home_pose(tmp_path):
 
 
 def test_a_taught_program_becomes_the_path(tmp_path):
-    """The HMI's program file (apps.viewer.program): its move steps in order, gripper steps skipped."""
-    from safecobot.apps.viewer.program import GripperStep, MoveStep, Program, save_program
+    """The HMI's program file (control.program): its move steps in order, gripper steps skipped."""
+    from safecobot.control.program import GripperStep, MoveStep, Program, save_program
 
     q = (0.0, 0.35, 0.0, -1.22, 0.0, 0.96, 0.0)
     quat = (0.0, 0.0, 1.0, 0.0)

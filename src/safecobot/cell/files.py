@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import dataclasses
 import ipaddress
-import json
 import math
 import re
 import tomllib
@@ -45,7 +44,8 @@ import numpy as np
 
 from ..control import AvoidanceConfig, Segment, TaskPath
 from ..control.newton import SpatialParams
-from ..errors import ConfigurationError, FileFormatError, InputError, ProgramFileError, UnreachablePoseError
+from ..control.program import load_program
+from ..errors import ConfigurationError, FileFormatError, InputError, UnreachablePoseError
 from ..interfaces.imu import THESIS_SENSOR_IDS
 from ..perception import body_dimensions
 from ..robots import FLANGE_HEIGHTS
@@ -475,47 +475,19 @@ def _resolve(text: str, base: Path) -> str:
 def _program_points(t: Reader, path: str, robot: RobotSpec) -> list[tuple[float, float, float]]:
     """The TCP positions of a taught program's move steps, consecutive repeats dropped.
 
-    The program file is the HMI's (``safecobot view teach``; docs/hmi.md): ``format``
-    ``"safecobot-program"``, ``version`` 1, ``steps`` of kind ``move`` (position [m], base frame) or
-    ``gripper`` (the cell's loop has no gripper: skipped). Orientations are not used: the loop
-    steers the TCP position (the avoidance controller is 3-D).
+    The program file is the HMI's (``safecobot view teach``; :mod:`safecobot.control.program`,
+    docs/hmi.md), read and checked by :func:`~safecobot.control.program.load_program`. Gripper steps
+    are skipped (the cell's loop has no gripper) and orientations are not used: the loop steers the
+    TCP position (the avoidance controller is 3-D).
     """
-    try:
-        raw = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
+    if not Path(path).is_file():
         t.fail("program", f"no such file ({path})")
-    except (OSError, UnicodeDecodeError) as exc:
-        t.fail("program", f"cannot read {path}: {exc}")
-    try:
-        data = json.loads(raw)
-    except json.JSONDecodeError as exc:
-        raise ProgramFileError(f"{path}: not valid JSON: {exc}", path, f"line {exc.lineno}") from None
-    where = f"{path}"
-    if not isinstance(data, dict) or data.get("format") != "safecobot-program":
-        message = f"{where}: not a taught program ('format' must be \"safecobot-program\")"
-        raise ProgramFileError(message, path, "format")
-    if data.get("version") != 1:
-        message = f"{where}: unsupported program version {data.get('version')!r}; this safecobot reads version 1"
-        raise ProgramFileError(message, path, "version")
-    prog_robot = data.get("robot", {})
-    name = prog_robot.get("name", "") if isinstance(prog_robot, dict) else ""
-    if name and name != robot.model:
-        t.fail("program", f"was taught on {name!r}, the cell's robot is {robot.model!r}")
-    steps = data.get("steps")
-    if not isinstance(steps, list):
-        raise ProgramFileError(f"{where}: 'steps' must be a list", path, "steps")
+    program = load_program(path)
+    if program.robot and program.robot != robot.model:
+        t.fail("program", f"was taught on {program.robot!r}, the cell's robot is {robot.model!r}")
     points: list[tuple[float, float, float]] = []
-    for i, step in enumerate(steps):
-        if not isinstance(step, dict) or step.get("kind") not in ("move", "gripper"):
-            raise ProgramFileError(f"{where}: steps[{i}] must be a move or gripper step", path, f"steps[{i}]")
-        if step["kind"] != "move":
-            continue
-        pos = step.get("position")
-        if not (isinstance(pos, list) and len(pos) == 3 and all(_finite_number(x) for x in pos)):
-            raise ProgramFileError(
-                f"{where}: steps[{i}].position must be 3 finite numbers [m], got {pos!r}", path, f"steps[{i}].position"
-            )
-        p = (float(pos[0]), float(pos[1]), float(pos[2]))
+    for step in program.moves:
+        p = (float(step.position[0]), float(step.position[1]), float(step.position[2]))
         if not points or math.dist(p, points[-1]) >= 1e-6:
             points.append(p)
     if len(points) < 2:

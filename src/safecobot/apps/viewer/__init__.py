@@ -19,9 +19,9 @@ Not a certified safety function: see docs/hmi.md. viser is imported only by the 
 when a page is opened; ``program``, ``player``, ``teach``, ``scene``, ``replay`` work without it.
 """
 
+from ...control.program import GripperStep, MoveStep, Program, load_program, save_program
 from .hand import VirtualHand
 from .player import PlayerConfig, ProgramPlayer
-from .program import GripperStep, MoveStep, Program, load_program, save_program
 from .replay import Replay
 from .scene import CellFrame, SafetyZone, capsule_pose, cell_frame
 from .teach import JogConfig, TeachSession, kst_teach_session, teach_model, twin_teach_session

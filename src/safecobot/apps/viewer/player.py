@@ -1,4 +1,4 @@
-"""Play a taught :class:`~safecobot.apps.viewer.program.Program` through the Robot protocol only.
+"""Play a taught :class:`~safecobot.control.program.Program` through the Robot protocol only.
 
 The player uses nothing but :class:`safecobot.robots.Robot` (joint positions, position
 targets, digital outputs, ``step``) and :mod:`safecobot.kinematics`, so the same program plays on
@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import kinematics
+from ...control.program import MoveStep, Program
 from ...errors import ConfigurationError, ConvergenceError, InputTypeError, InputValueError, UnreachablePoseError
-from .program import MoveStep, Program
 
 #: Peak speed of the quintic s(u) = 10u^3 - 15u^4 + 6u^5 relative to the mean speed.
 QUINTIC_PEAK = 1.875

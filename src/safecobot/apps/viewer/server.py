@@ -102,9 +102,9 @@ def open_viewer(
     DeviceConnectionError, DeviceTimeoutError
         A KST server that does not answer.
     """
+    from ...control.program import load_program
     from ...sim.recorder import load_recording
     from .live import LIVE_SCENARIOS, LiveScenario
-    from .program import load_program
     from .replay import Replay
     from .replay_page import ReplayPage
     from .teach import kst_teach_session, twin_teach_session

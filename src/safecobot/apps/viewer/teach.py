@@ -25,11 +25,11 @@ import numpy as np
 
 from ... import kinematics
 from ...control.handguide import REST, HandGuidingInfo, HandGuidingTool, PreciseHandGuiding
+from ...control.program import GripperStep, MoveStep, Program
 from ...errors import ConfigurationError, DeviceTimeoutError, InputValueError, SafecobotError
 from ...interfaces.kst.codec import DEFAULT_PORT
 from .hand import VirtualHand
 from .player import PlayerConfig, ProgramPlayer
-from .program import GripperStep, MoveStep, Program
 
 #: The teach tool's handle (the TCP) beyond the flange, along the flange z axis [m].
 HANDLE_OFFSET = 0.12

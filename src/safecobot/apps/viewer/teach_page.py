@@ -21,10 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ...control.program import MoveStep, load_program, save_program
 from ...errors import SafecobotError
 from ...sim.recorder import Recorder
 from ._page_loop import PageLoop
-from .program import MoveStep, load_program, save_program
 from .scene import cell_frame
 from .teach import AXES, PLAY, TeachSession
 from .view import CellView

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from safecobot import kinematics, robots
-from safecobot.apps.viewer.program import (
+from safecobot.control.program import (
     FORMAT,
     VERSION,
     GripperStep,

@@ -34,8 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import InputShapeError, NonFiniteError, ProgramFileError
-from ...kinematics.rotations import matrix_from_quaternion_wxyz, quaternion_wxyz_from_matrix
+from ..errors import InputShapeError, NonFiniteError, ProgramFileError
+from ..kinematics.rotations import matrix_from_quaternion_wxyz, quaternion_wxyz_from_matrix
 
 FORMAT = "safecobot-program"
 VERSION = 1
