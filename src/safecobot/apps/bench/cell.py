@@ -23,7 +23,6 @@ from ...cell.build import cell_metrics, open_cell
 from ...cell.fast import compiled_path_refusal
 from ...cell.sources import ImuSample, ScanSample
 from ..scenarios import assembly
-from ..scenarios._avoidance_cell import cell_spec
 from ._report import machine_description, markdown_table, write_section
 from ._timing import compare, fmt_time
 
@@ -51,7 +50,7 @@ def _identical(a: dict, b: dict) -> bool:
 
 def _parts(duration: float) -> dict[str, float]:
     """Per-call seconds of the Python between the compiled chunks, on the assembly cell with the coworker near."""
-    spec = cell_spec(assembly.task(duration))
+    spec = assembly.task(duration)
     with open_cell(spec, seed=SEED, snapshots=0) as cell:
         loop = cell.loop
         loop.run(min(duration, 12.5))  # calibrated, the coworker walking up
@@ -88,8 +87,8 @@ def run(quick: bool, markdown: Path, out: Path) -> dict:
     console = Console()
     duration = 6.0 if quick else 32.0
     repeats = 1 if quick else 3
-    spec = cell_spec(assembly.task(duration))
-    warm = cell_spec(assembly.task(2.0))
+    spec = assembly.task(duration)
+    warm = assembly.task(2.0)
     for compiled in (False, True):  # Numba's cache loaded, first calls done
         _run(warm, compiled)
     python, fast, same = [], [], []
