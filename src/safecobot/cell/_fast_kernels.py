@@ -97,7 +97,9 @@ def run_chunk(
     qd_cmd,
     qd_max,
     tw,
+    t_prev,
     c_t,
+    c_period,
     c_q,
     c_qd,
     c_goal,
@@ -119,8 +121,9 @@ def run_chunk(
     controller's arrays; ``human`` (k, 7), ``hvel`` (k, 2, 3): the perceived coworker; ``has_task``
     ... ``goal_pauses``: see ``control_cycle``; ``qd_cmd`` (n,): the loop's command buffer;
     ``qd_max`` (n,): the limits of ``command_joint_velocities``; ``tw``: the twin's
-    ``TwinRobot.compiled_cycle_args()``; ``c_*``: the record's columns t, q, qd_cmd, goal,
-    d_perceived, in_zone, active, mode, control_us, written from row ``row0``; ``status`` (3,) int64.
+    ``TwinRobot.compiled_cycle_args()``; ``t_prev``: the start time of the cycle before (NaN for
+    none); ``c_*``: the record's columns t, period, q, qd_cmd, goal, d_perceived, in_zone, active,
+    mode, control_us, written from row ``row0``; ``status`` (3,) int64.
     """
     status[0] = 0
     n = qd_cmd.shape[0]
@@ -134,6 +137,7 @@ def run_chunk(
         active = task_active(path, state) if has_task else True
         g = goal if has_task else hold
         c_t[r] = t
+        c_period[r] = t - t_prev  # CellLoop.cycle: the time since the previous cycle's start (NaN first)
         for j in range(n):
             c_q[r, j] = qpos[j]
         for j in range(3):
@@ -176,6 +180,7 @@ def run_chunk(
         if joint >= 0:
             status[0], status[1], status[2] = JOINT, k, joint
             return k
+        t_prev = t
         t += dt  # data.time, as MuJoCo advances it
         if t >= t_end:
             return k + 1

@@ -156,7 +156,7 @@ class CompiledCellLoop(CellLoop):
             P, tcp, caps, block, info, _NO_HUMAN, _NO_VELOCITY,
             self.task is not None, path, params, state, goal, hold, self.goal_pauses,
             self.qd_cmd, np.ascontiguousarray(robot.model.qd_max, dtype=float), robot.compiled_cycle_args(),
-            *(cols[c] for c in _COLUMNS), 0, np.zeros(3, dtype=np.int64),
+            math.nan, *(cols[c] for c in _COLUMNS), 0, np.zeros(3, dtype=np.int64),
         ]  # fmt: skip
         if self._entry is None:
             self._entry = Kernel(FK.run_chunk, *(numba.typeof(a) for a in args)).compile()
@@ -205,19 +205,15 @@ class CompiledCellLoop(CellLoop):
         args[_STALE], args[_READY], args[_MODE] = _STALE_CODES[stale], self.ready, self.mode
         args[_HUMAN], args[_HVEL] = np.ascontiguousarray(human), np.ascontiguousarray(hvel)
         args[_COL0 : _COL0 + len(_COLUMNS)] = [cols[c] for c in _COLUMNS]
-        args[_ROW0] = row0
+        args[_ROW0], args[_T_PREV] = row0, float(cols["t"][row0 - 1]) if row0 else math.nan
         status = args[_STATUS]
         assert self._entry is not None
         done = int(self._entry(*args))
         rec.commit(done)
         self.k += done
         if done:
-            period = cols["period"]
-            tc = cols["t"]
-            period[row0 + 1 : row0 + done] = tc[row0 + 1 : row0 + done] - tc[row0 : row0 + done - 1]
-            period[row0] = tc[row0] - tc[row0 - 1] if row0 else math.nan
             last_row = row0 + done - 1
-            self.t = float(tc[last_row])
+            self.t = float(cols["t"][last_row])
             self.goal = cols["goal"][last_row].copy()
             self.active = bool(cols["active"][last_row])
         if status[0]:
@@ -246,12 +242,13 @@ class CompiledCellLoop(CellLoop):
 
 
 #: The record columns the kernel writes, in its argument order.
-_COLUMNS = ("t", "q", "qd_cmd", "goal", "d_perceived", "in_zone", "active", "mode", "control_us")
+_COLUMNS = ("t", "period", "q", "qd_cmd", "goal", "d_perceived", "in_zone", "active", "mode", "control_us")
 # positions in run_chunk's argument list of what changes from chunk to chunk
 _PARAMS = tuple(inspect.signature(FK.run_chunk.py_func).parameters)
 _M, _T0, _T_END, _DUE, _LATEST = (_PARAMS.index(p) for p in ("m", "t0", "t_end", "due", "latest"))
 _STALE, _READY, _MODE, _HUMAN, _HVEL = (_PARAMS.index(p) for p in ("stale", "ready", "mode", "human", "hvel"))
 _COL0, _ROW0, _STATUS = _PARAMS.index("c_t"), _PARAMS.index("row0"), _PARAMS.index("status")
+_T_PREV = _PARAMS.index("t_prev")
 
 
 def _time(sample) -> float:
