@@ -103,7 +103,7 @@ def test_cli_refuses_bad_values_in_one_line(capsys):
     from safecobot.apps.cli import main
 
     for argv, message in (
-        (["serve", "cell", "palletize"], "SCENARIO must be one of assembly, avoid-arm"),
+        (["serve", "cell", "palletize"], "no file or cell 'palletize'"),
         (["serve", "cell", "--kst-port", "70000"], "--kst-port must be an integer in 0..65535"),
         (["serve", "cell", "--imu-to", "localhost"], "--imu-to must be HOST:PORT"),
         (["serve", "cell", "--imu-to", "127.0.0.1:0"], "--imu-to must be HOST:PORT with a port in 1..65535"),
@@ -150,3 +150,13 @@ def test_cli_serves_both_ports_in_a_child_process_and_writes_the_truth_when_term
     m = json.loads((out / "metrics.json").read_text())
     assert m["started"] and m["contact"] is False and m["kst_sessions"] == 1 and m["simulated_s"] > 0.1
     assert "min true distance" in served.output and "wrote" in served.output
+
+
+def test_cli_serves_a_cell_file_too(tmp_path):
+    from safecobot.apps.cli import _served_cell_spec
+    from safecobot.cell.files import dump_cell, packaged
+
+    path = tmp_path / "my-cell.toml"
+    path.write_text(dump_cell(packaged("avoid-arm")))
+    assert _served_cell_spec(str(path)).twin == packaged("avoid-arm").twin
+    assert _served_cell_spec("assembly") == packaged("assembly")

@@ -621,8 +621,8 @@ def _serve_kst(args: argparse.Namespace) -> int:
 
 
 # ------------------------------------------------------------------------------------------- serve cell
-#: Scenarios whose cell ``serve cell`` can serve (the avoidance cells), the default first.
-SERVED_CELLS = ("assembly", "avoid-arm", "avoid-approach", "newton-iiwa")
+#: The cell ``serve cell`` serves unless told (a packaged cell).
+SERVED_DEFAULT = "assembly"
 #: Where ``serve cell`` sends the IMU stream unless told (``udp://127.0.0.1:5005``, the cell's default).
 IMU_TO_DEFAULT = ("127.0.0.1", 5005)
 
@@ -657,16 +657,17 @@ def _add_serve_cell(devices) -> None:
         "Run a runtime against it, e.g.:\n"
         "  safecobot run assembly --robot kst://127.0.0.1:30001 --scanner tim://127.0.0.1:2112 \\\n"
         "      --imus udp://127.0.0.1:5005\n\n"
-        "cells: " + ", ".join(SERVED_CELLS),
+        "SCENARIO: a packaged cell (" + ", ".join(v.packaged_cells()) + ") or a cell file (TOML), whose\n"
+        "[twin] part (layout, coworker, fixtures) and task start make the world.",
         formatter_class=_Formatter,
     )
     cell.add_argument(
         "scenario",
         metavar="SCENARIO",
         nargs="?",
-        default=SERVED_CELLS[0],
-        type=v.choice(*SERVED_CELLS),
-        help=f"the scenario whose cell is served [default: {SERVED_CELLS[0]}]",
+        default=SERVED_DEFAULT,
+        type=v.cell_file,
+        help=f"the packaged cell or cell file whose twin is served [default: {SERVED_DEFAULT}]",
     )
     cell.add_argument(
         "--host",
@@ -717,13 +718,12 @@ def _add_serve_cell(devices) -> None:
 
 
 def _served_cell_spec(name: str):
-    """The twin cell of scenario ``name`` (its task and coworker, every device the twin's)."""
-    from ..cell import CellSpec
-    from .scenarios import SCENARIOS
-    from .scenarios._avoidance_cell import cell_spec
+    """The cell whose twin is served: a packaged cell by name, or a cell file."""
+    from ..cell import files
 
-    task = importlib.import_module(SCENARIOS[name]).task()
-    return task if isinstance(task, CellSpec) else cell_spec(task)
+    if name in v.packaged_cells() and not Path(name).exists():
+        return files.packaged(name)
+    return files.load_cell_file(name)
 
 
 def _serve_cell(args: argparse.Namespace) -> int:
@@ -732,7 +732,7 @@ def _serve_cell(args: argparse.Namespace) -> int:
         _refuse("--tim-port", f"{tim_port} is also the --kst-port: the two servers need two ports")
     _check_port(args.host, kst_port)
     _check_port(args.host, tim_port)
-    out = Path("out") / f"serve-{args.scenario}" if args.out is None else args.out
+    out = Path("out") / f"serve-{Path(args.scenario).stem}" if args.out is None else args.out
     console = _console()
     from ._progress import phase
 
