@@ -6,7 +6,7 @@ import pytest
 
 from safecobot.cell import ControllerSpec, RobotSpec
 from safecobot.cell.build import make_controller, open_cell
-from safecobot.cell.twin import robot_model
+from safecobot.cell.spec import robot_model
 from safecobot.control import AvoidanceController
 from safecobot.control.newton import NewtonAvoidanceController
 from safecobot.errors import ConfigurationError
@@ -16,7 +16,7 @@ from .conftest import line_cell
 
 def test_controllers_of_the_spec_with_their_parameters():
     spec = line_cell()
-    model = robot_model(spec)
+    model = robot_model(spec.robot)
     ctrl = make_controller(
         dataclasses.replace(spec, controller=ControllerSpec("avoidance", (("v_max", 0.2),))), model, 1e-3
     )
@@ -36,7 +36,7 @@ def test_controllers_of_the_spec_with_their_parameters():
 def test_bad_controllers_name_what_is_wrong(controller, match):
     spec = dataclasses.replace(line_cell(), controller=controller)
     with pytest.raises(ConfigurationError, match=match):
-        make_controller(spec, robot_model(spec), 1e-3)
+        make_controller(spec, robot_model(spec.robot), 1e-3)
 
 
 def test_a_cell_is_all_twin_or_all_real():

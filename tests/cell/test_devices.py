@@ -12,7 +12,8 @@ import pytest
 
 from safecobot import robots
 from safecobot.cell import CellSpec, ImuSpec, RobotSpec, ScannerSpec
-from safecobot.cell.devices import KST_PERIOD, open_devices, open_imus, open_robot, open_scanner, robot_model
+from safecobot.cell.devices import KST_PERIOD, open_devices, open_imus, open_robot, open_scanner
+from safecobot.cell.spec import robot_model
 from safecobot.errors import ConfigurationError, DeviceConnectionError
 from safecobot.interfaces.imu import ImuSender
 from safecobot.interfaces.kst import KstServer

@@ -43,11 +43,11 @@ def test_columns_from_the_loop_record_follow_the_ground_truth(cell_spec):
     """What a real cell reports (measured joints through the model) against the twin's ground truth."""
     from safecobot.cell.build import open_cell
     from safecobot.cell.metrics import measured_metrics, record_columns
-    from safecobot.cell.twin import robot_model
+    from safecobot.cell.spec import robot_model
 
     with open_cell(cell_spec, seed=4, snapshots=0) as cell:
         cell.loop.run(2.0)
-        cols = record_columns(cell.loop.record, robot_model(cell_spec), cell.loop.tick_cycles)
+        cols = record_columns(cell.loop.record, robot_model(cell_spec.robot), cell.loop.tick_cycles)
         truth = cell.truth.cols
     n = min(len(cols["t"]), len(truth["t"]))
     # the record holds q at the start of a tick's cycle, the truth at its end: 9 cycles apart at <= 0.5 m/s

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import kinematics
 from ..control import AvoidanceConfig, AvoidanceController, TaskStateMachine
 from ..control.newton import NewtonAvoidanceController, SpatialParams
 from ..errors import ConfigurationError
@@ -24,7 +25,8 @@ from .fast import CompiledCellLoop
 from .loop import CellLoop, loop_metrics
 from .metrics import measured_metrics, record_columns, task_completed, truth_metrics
 from .perception import CellPerception
-from .spec import CellSpec
+from .sources import ImuSample, ScanSample
+from .spec import CellSpec, robot_model
 from .twin import (
     TwinImuSource,
     TwinScanSource,
@@ -34,7 +36,6 @@ from .twin import (
     coworker_dimensions,
     empty_cell_scans,
     fixtures,
-    robot_model,
     scanner_in_base,
 )
 
@@ -116,14 +117,22 @@ def open_cell(spec: CellSpec, seed: int = 0, *, snapshots: int | None = None, ob
     return _open_devices(spec, observers)
 
 
-def _perception(spec: CellSpec, angles, rate, in_base, heading: float) -> CellPerception:
+def calibration_heading(spec: CellSpec) -> float:
+    """The coworker's heading in the calibration pose [rad]: the task's, else the start heading of the
+    cell's coworker (the marked spot of ``[twin.coworker]``, where the served twin's coworker stands)."""
+    heading = spec.task.calibration_heading
+    return float(spec.twin.coworker.start[2] if heading is None else heading)
+
+
+def _perception(spec: CellSpec, angles, rate, in_base) -> CellPerception:
+    heading = calibration_heading(spec)
     return CellPerception(
         angles,
         in_base,
         rate,
         coworker_dimensions(spec),
         floor_z=-spec.twin.layout.table_height,
-        calibration_end=spec.task.calibration,
+        calibration=spec.task.calibration,
         calibration_heading=heading,
         scan_max_age=spec.scanner.stale_after,
         imu_max_age=spec.imus.stale_after,
@@ -135,10 +144,7 @@ def _open_twin(spec: CellSpec, seed: int, snapshots: int | None, observers: tupl
     twin = world.twin
     scans = TwinScanSource(world.scanner, twin, spec.scanner.stale_after)
     imus = TwinImuSource(world.imus, twin, spec.imus.stale_after)
-    heading = spec.task.calibration_heading
-    if heading is None:
-        heading = spec.twin.coworker.start[2]
-    perception = _perception(spec, scans.angles, scans.rate_hz, scanner_in_base(spec, world.scan_config), heading)
+    perception = _perception(spec, scans.angles, scans.rate_hz, scanner_in_base(spec, world.scan_config))
     perception.learn_background(empty_cell_scans(spec, world.scan_config, seed))
     if snapshots is None:
         snapshots = SNAPSHOTS if spec.logging.snapshots else 0
@@ -165,20 +171,16 @@ def _open_devices(spec: CellSpec, observers: tuple) -> OpenCell:
     starts (the served twin keeps its coworker out of the cell until the first servo command)."""
     from . import devices  # sockets and threads: only for real cells
 
-    model = robot_model(spec)
-    closers: list = []
+    if spec.scanner.mounting is None:
+        raise ConfigurationError(f"{spec.source or spec.name}: [scanner] mounting is required for a real scanner")
+    model = robot_model(spec.robot)
+    warm_up(spec, model)  # compile before the robot is in servo mode (a cold cache takes tens of seconds)
+    opened = devices.open_devices(spec)
     try:
-        robot = devices.open_robot(spec.robot, model)
-        closers.append(robot.close)
-        scans = devices.open_scanner(spec.scanner, robot.time)
-        closers.append(scans.close)
-        imus = devices.open_imus(spec.imus, robot.time)
-        closers.append(imus.close)
-        if spec.scanner.mounting is None:
-            raise ConfigurationError(f"{spec.source or spec.name}: [scanner] mounting is required for a real scanner")
+        robot, scans, imus = opened.robot, opened.scanner, opened.imus
+        assert robot is not None and scans is not None and imus is not None  # an all-real cell
         x, y, _, yaw = spec.scanner.mounting
-        heading = 0.0 if spec.task.calibration_heading is None else spec.task.calibration_heading
-        perception = _perception(spec, scans.angles, scans.rate_hz, (x, y, yaw), heading)
+        perception = _perception(spec, scans.angles, scans.rate_hz, (x, y, yaw))
         perception.learn_background(devices.background_scans(scans))
         loop = CellLoop(
             robot,
@@ -192,20 +194,38 @@ def _open_devices(spec: CellSpec, observers: tuple) -> OpenCell:
             observers=tuple(observers),
         )
     except BaseException:
-        for close in reversed(closers):
-            try:
-                close()
-            except Exception as exc:  # noqa: BLE001 - cleaning up after the first failure
-                log.warning("closing a device after a failed start: %s", exc)
+        opened.close()  # halts and releases what was opened: nothing half started
         raise
-    return OpenCell(spec, loop, None, None, closers)
+    return OpenCell(spec, loop, None, None, [opened.close])
+
+
+def warm_up(spec: CellSpec, model) -> None:
+    """Run the perception and the controller once on a synthetic cell, so that their Numba kernels are
+    compiled (or loaded from the cache) before a real robot waits on the loop."""
+    angles = np.linspace(-0.75 * np.pi, 0.75 * np.pi, 271)
+    p = _perception(spec, angles, 15.0, (0.6, 0.6, 0.8))
+    ranges = np.full((3, angles.size), 4.0)
+    p.learn_background(ranges)
+    level = np.tile([1.0, 0.0, 0.0, 0.0], (5, 1))
+    p.begin(0.0)
+    p.on_imus(ImuSample(level, 0.0, 0.0, 0.0, 0))
+    ranges[0, 100:110] = 1.5  # legs in front of the background
+    p.on_scan(ScanSample(ranges[0], p.calibration, p.calibration, p.calibration, 1))
+    p.on_imus(ImuSample(level, p.calibration, p.calibration, p.calibration, 1))
+    human, velocity = p.table()
+    q = 0.5 * (model.q_min + model.q_max)
+    ctrl = make_controller(spec, model, 1e-3)
+    ctrl.step(q, np.zeros(model.n), kinematics.tcp_pose(model, q)[:3, 3], human, velocity, active=True)
+    task = make_task(spec)
+    if task is not None:
+        task.step(1e-3, in_zone=False)
 
 
 def cell_columns(cell: OpenCell) -> dict:
     """The run's 100 Hz columns: the twin's ground truth, or on a real cell the loop's own record."""
     if cell.truth is not None:
         return cell.truth.cols
-    return record_columns(cell.loop.record, robot_model(cell.spec), cell.loop.tick_cycles)
+    return record_columns(cell.loop.record, robot_model(cell.spec.robot), cell.loop.tick_cycles)
 
 
 def cell_metrics(cell: OpenCell) -> dict:
@@ -227,4 +247,14 @@ def cell_metrics(cell: OpenCell) -> dict:
     return out
 
 
-__all__ = ["SNAPSHOTS", "OpenCell", "cell_columns", "cell_metrics", "make_controller", "make_task", "open_cell"]
+__all__ = [
+    "SNAPSHOTS",
+    "OpenCell",
+    "calibration_heading",
+    "cell_columns",
+    "cell_metrics",
+    "warm_up",
+    "make_controller",
+    "make_task",
+    "open_cell",
+]

@@ -33,7 +33,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import robots
 from ..errors import (
     ConfigurationError,
     DeviceConnectionError,
@@ -46,7 +45,8 @@ from ..interfaces.kst import KstClient
 from ..robots.model import RobotModel
 from .addresses import DeviceAddress
 from .imu_source import ImuStreamSource
-from .spec import ROBOT_MODELS, CellSpec, ImuSpec, RobotSpec, ScannerSpec
+from .perception import BACKGROUND_SCANS
+from .spec import CellSpec, ImuSpec, RobotSpec, ScannerSpec, robot_model
 from .tim_source import TimScanSource
 
 log = logging.getLogger(__name__)
@@ -60,26 +60,6 @@ KST_STREAM_TIMEOUT = 0.2
 KST_TIMEOUT = 3.0
 #: Round trips measured when the robot is opened.
 PING_COUNT = 20
-#: Scans of the empty cell the laser background is learnt from (as the twin's).
-BACKGROUND_SCANS = 20
-
-_MODEL_FACTORIES = {"iiwa14": robots.iiwa14, "iiwa7": robots.iiwa7}
-
-
-def robot_model(spec: RobotSpec) -> RobotModel:
-    """The :class:`~safecobot.robots.RobotModel` a robot spec names (model and media flange).
-
-    Raises
-    ------
-    ConfigurationError
-        An unknown model or flange.
-    """
-    if spec.model not in _MODEL_FACTORIES:
-        raise ConfigurationError(f"robot model must be one of {', '.join(ROBOT_MODELS)}, got {spec.model!r}")
-    try:
-        return _MODEL_FACTORIES[spec.model](spec.flange)
-    except (ValueError, KeyError) as exc:
-        raise ConfigurationError(f"robot flange {spec.flange!r}: {exc}") from None
 
 
 def open_robot(
@@ -277,7 +257,6 @@ def open_devices(spec: CellSpec, clock: Callable[[], float] | None = None) -> Op
 
 
 __all__ = [
-    "BACKGROUND_SCANS",
     "KST_PERIOD",
     "KST_STREAM_TIMEOUT",
     "KST_TIMEOUT",
@@ -288,5 +267,4 @@ __all__ = [
     "open_imus",
     "open_robot",
     "open_scanner",
-    "robot_model",
 ]

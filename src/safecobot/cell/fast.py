@@ -107,6 +107,7 @@ class CompiledCellLoop(CellLoop):
         duration = number("duration [s]", duration, low=0.0, low_open=True)
         robot = self.robot
         t_end = robot.time() + duration
+        self.perception.begin(robot.time())
         last = t_end - 0.5 * self.period  # the Python loop's end test: robot.time() >= this
         wall0 = time.perf_counter()
         try:

@@ -206,6 +206,7 @@ class CellLoop:
         """
         duration = number("duration [s]", duration, low=0.0, low_open=True)
         t_end = self.robot.time() + duration
+        self.perception.begin(self.robot.time())
         wall0 = time.perf_counter()
         try:
             while True:

@@ -24,6 +24,8 @@ from ..perception.imu_calibration import calibrate_imus, calibration_pose_orient
 from ..perception.laser import LaserConfig, LaserDetections, LaserPipeline
 from .sources import ImuSample, ScanSample
 
+#: Scans of the empty cell the laser pipeline learns its background from (twin and real scanner).
+BACKGROUND_SCANS = 20
 _NO_HUMAN = np.zeros((0, 7))
 _NO_VELOCITY = np.zeros((0, 2, 3))
 
@@ -43,8 +45,9 @@ class CellPerception:
         The coworker's body dimensions (the capsule model, sec. 3.2.1).
     floor_z : float
         Height of the floor in the robot base frame [m] (minus the table height).
-    calibration_end : float
-        Loop time [s] until which IMU readings are calibration readings.
+    calibration : float
+        Seconds of IMU readings, from the loop's first cycle (:meth:`begin`), that are calibration
+        readings (the coworker stands at the marked spot in the calibration pose).
     calibration_heading : float
         The coworker's heading in the calibration pose [rad], base frame.
     laser : LaserConfig
@@ -61,7 +64,7 @@ class CellPerception:
         scan_rate: float,
         dims: BodyDimensions,
         floor_z: float,
-        calibration_end: float,
+        calibration: float,
         calibration_heading: float,
         laser: LaserConfig | None = None,
         *,
@@ -71,7 +74,10 @@ class CellPerception:
         self.laser_config = laser or LaserConfig()
         self.laser = LaserPipeline(angles, self.laser_config, scanner_in_base=scanner_in_base)
         self.dims = dims
-        self.calibration_end = float(calibration_end)
+        self.calibration = float(calibration)
+        #: Loop time [s] until which IMU readings calibrate (set by :meth:`begin`).
+        self.calibration_end = self.calibration
+        self._begun = False
         self.calibration_heading = float(calibration_heading)
         self.fusion_config = FusionConfig(
             floor_z=floor_z,
@@ -84,6 +90,14 @@ class CellPerception:
         self._calibration: list[np.ndarray] = []
         self._pending: LaserDetections | None = None  # detections of scans before the estimator exists
         self._table, self._velocity = _NO_HUMAN, _NO_VELOCITY
+
+    def begin(self, t0: float) -> None:
+        """The loop starts at loop time ``t0`` [s]: calibration readings are those before ``t0 + calibration``
+        (a real robot's clock has run since its connection, the twin's starts at 0). Only the first call
+        counts: a loop that runs again goes on with the calibration it has."""
+        if not self._begun:
+            self.calibration_end = float(t0) + self.calibration
+            self._begun = True
 
     def learn_background(self, scans: np.ndarray) -> None:
         """Learn the empty cell from scans (s, m) [m] (before the coworker enters)."""
@@ -155,4 +169,4 @@ def _human_table(pose: HumanPose) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(np.vstack(rows)), np.ascontiguousarray(np.concatenate(vel))
 
 
-__all__ = ["CellPerception"]
+__all__ = ["BACKGROUND_SCANS", "CellPerception"]

@@ -20,7 +20,10 @@ from typing import Any
 
 import numpy as np
 
+from .. import robots
 from ..control import TaskPath
+from ..errors import ConfigurationError
+from ..robots import RobotModel
 from ..sim import CellLayout
 
 #: Robot models a cell may name (``robots.iiwa14``, ``robots.iiwa7``).
@@ -157,6 +160,25 @@ class LogSpec:
     snapshots: bool = True
 
 
+_MODEL_FACTORIES = {"iiwa14": robots.iiwa14, "iiwa7": robots.iiwa7}
+
+
+def robot_model(spec: RobotSpec) -> RobotModel:
+    """The :class:`~safecobot.robots.RobotModel` a robot spec names (model and media flange).
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown model or flange.
+    """
+    if spec.model not in _MODEL_FACTORIES:
+        raise ConfigurationError(f"robot model must be one of {', '.join(ROBOT_MODELS)}, got {spec.model!r}")
+    try:
+        return _MODEL_FACTORIES[spec.model](spec.flange)
+    except (ValueError, KeyError) as exc:
+        raise ConfigurationError(f"robot flange {spec.flange!r}: {exc}") from None
+
+
 @dataclass(frozen=True)
 class CellSpec:
     """A whole cell: devices, task, controller, the twin's world, logging, and how long to run [s]."""
@@ -204,4 +226,5 @@ __all__ = [
     "ScannerSpec",
     "TaskSpec",
     "TwinSpec",
+    "robot_model",
 ]

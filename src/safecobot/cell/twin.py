@@ -28,18 +28,12 @@ from ..sim import (
     capsule_fixtures_part,
     scanner_mjcf_part,
 )
+from .perception import BACKGROUND_SCANS
 from .sources import ImuSample, ScanSample
-from .spec import CellSpec
+from .spec import CellSpec, robot_model
 
-#: Beams of the simulated scanner per TiM model (TiM571: 0.33°, TiM551/561: 1° over 270°).
-TIM_BEAMS = {"TiM571": 811, "TiM561": 271, "TiM551": 271}
-BACKGROUND_SCANS = 20  # scans of the empty cell the laser pipeline learns its background from
-
-
-def robot_model(spec: CellSpec) -> RobotModel:
-    """The cell's robot model (``robots.iiwa14`` / ``iiwa7`` with the named flange)."""
-    make = robots.iiwa14 if spec.robot.model == "iiwa14" else robots.iiwa7
-    return make(spec.robot.flange)
+#: Beams of the simulated scanner per TiM model over 270° (TiM561/571: 1/3°, TiM551: 1°).
+TIM_BEAMS = {"TiM571": 811, "TiM561": 811, "TiM551": 271}
 
 
 def start_configuration(model: RobotModel, point) -> np.ndarray:
@@ -104,7 +98,7 @@ class TwinWorld:
 
 def build_twin_world(spec: CellSpec, seed: int = 0) -> TwinWorld:
     """The twin world of ``spec`` (robot at the task's start, coworker at its start, sensors seeded)."""
-    model = robot_model(spec)
+    model = robot_model(spec.robot)
     layout = spec.twin.layout
     base = layout.robot_base()
     cfg = scanner_config(spec)
@@ -119,7 +113,7 @@ def build_twin_world(spec: CellSpec, seed: int = 0) -> TwinWorld:
 
 def empty_cell_scans(spec: CellSpec, config: ScannerConfig, seed: int, count: int = BACKGROUND_SCANS) -> np.ndarray:
     """Scans (count, m) [m] of the cell without the coworker (the laser pipeline's background)."""
-    model = robot_model(spec)
+    model = robot_model(spec.robot)
     empty = TwinRobot(model, spec.twin.layout, parts=(scanner_mjcf_part(config),), q0=robots.HOME)
     sc = LaserScanner(empty.mj, config, seed=seed + 1000)
     return np.array([sc.scan(empty.data).ranges for _ in range(count)])
@@ -249,7 +243,6 @@ class TwinTruth:
 
 
 __all__ = [
-    "BACKGROUND_SCANS",
     "TIM_BEAMS",
     "TwinImuSource",
     "TwinScanSource",
@@ -259,7 +252,6 @@ __all__ = [
     "coworker_dimensions",
     "empty_cell_scans",
     "fixtures",
-    "robot_model",
     "scanner_config",
     "scanner_in_base",
     "start_configuration",

@@ -74,10 +74,10 @@ class LiveScenario:
             )
         self.server, self.name, self.out, self.seed = server, name, Path(out), int(seed)
         self.module = importlib.import_module(LIVE_SCENARIOS[name])
-        from ...cell.twin import robot_model
+        from ...cell.spec import robot_model
 
         self.spec = self.module.task(duration, None)  # the scenario's cell (CellSpec)
-        self.model = robot_model(self.spec)
+        self.model = robot_model(self.spec.robot)
         self.speed, self.fps = float(speed), float(fps)
         self.recorder = Recorder()
         server.gui.configure_theme(control_width="medium", show_share_button=False)
