@@ -77,7 +77,7 @@ CASES = {
     "missing device section": ('[imus]\ndevice = "sim"\n', "", ("[imus] is missing", "udp://BIND:PORT")),
     "missing key": ('[robot]\ndevice = "twin"', "[robot]", ("[robot].device is missing",)),
     "bad address": ('device = "twin"', 'device = "kst://10.0.0.2:99999"',
-                    ('[robot].device = "kst://10.0.0.2:99999"', "the port must be an integer in 1..65535")),
+                    ('[robot].device = "kst://10.0.0.2:99999"', "has port '99999', not an integer in 1..65535")),
     "corrupt TOML": ("[task.path]", "[task.path", ("not valid TOML", "line 14, column 11")),
 }  # fmt: skip
 
@@ -112,8 +112,8 @@ def test_a_missing_or_unreadable_cell(cli, tmp_path):
         (["--robot", "kst://10.0.0.2:99999"], ("--robot kst://10.0.0.2:99999", "1..65535")),
         (["--robot", "twin:30001"], ("--robot twin:30001", '"twin" or an address kst://HOST:PORT')),
         (["--scanner", "kst://10.0.0.2"], ("--scanner kst://10.0.0.2", "not a kst:// address")),
-        (["--imus", "udp://example.org:5005"], ("--imus udp://example.org:5005", "to bind to")),
-        (["--imus", "udp://[::1:5005"], ("--imus udp://[::1:5005", "in brackets")),
+        (["--imus", "udp://example.org:5005"], ("--imus udp://example.org:5005", "IP address of this machine")),
+        (["--imus", "udp://[::1:5005"], ("--imus udp://[::1:5005", "malformed [IPv6] host")),
         (["--robot", "kst://10.0.0.2"], ("all on the twin or all on real devices", "real robot")),
     ],
     ids=["port", "not-an-address", "scheme", "bind-name", "ipv6", "mixed"],

@@ -41,7 +41,7 @@ def test_bad_controllers_name_what_is_wrong(controller, match):
 
 def test_a_cell_is_all_twin_or_all_real():
     spec = dataclasses.replace(line_cell(), robot=RobotSpec(kind="kst", host="127.0.0.1", port=30001))
-    with pytest.raises(ConfigurationError, match="either all on the twin or all on real devices"):
+    with pytest.raises(ConfigurationError, match="all on the twin or all on real devices"):
         open_cell(spec)
 
 

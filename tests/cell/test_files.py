@@ -361,11 +361,11 @@ def test_no_task_is_refused(tmp_path):
 @pytest.mark.parametrize(
     "device, needles",
     [
-        ('"kst://"', ("the host is missing",)),
-        ('"kst://10.0.0.1:0"', ("the port must be an integer in 1..65535, got '0'",)),
-        ('"kst://10.0.0.1:http"', ("got 'http'",)),
-        ('"kst://[::1"', ("in brackets",)),
-        ('"kst://bad host:30001"', ("must be an IP address or a host name",)),
+        ('"kst://"', ("has no host",)),
+        ('"kst://10.0.0.1:0"', ("has port '0', not an integer in 1..65535",)),
+        ('"kst://10.0.0.1:http"', ("has port 'http'",)),
+        ('"kst://[::1"', ("malformed [IPv6] host",)),
+        ('"kst://bad host:30001"', ("malformed host 'bad host'",)),
         ('"tim://10.0.0.1:2112"', ("not a tim:// address",)),
         ('"iiwa"', ('"twin" or an address kst://HOST:PORT',)),
     ],
@@ -377,18 +377,9 @@ def test_a_bad_robot_address_is_named(tmp_path, device, needles):
 
 def test_bad_scanner_and_imu_addresses(tmp_path):
     _error(tmp_path, MINIMAL.replace('[imus]\ndevice = "sim"', '[imus]\ndevice = "udp://example.org:5005"'),
-           '[imus].device = "udp://example.org:5005"', "IP address of this machine or localhost")  # fmt: skip
+           '[imus].device = "udp://example.org:5005"', "IP address of this machine")  # fmt: skip
     _error(tmp_path, MINIMAL.replace('[scanner]\ndevice = "sim"', '[scanner]\ndevice = "twin"'),
            '[scanner].device = "twin"', '"sim" or an address tim://HOST:PORT')  # fmt: skip
-
-
-def test_addresses_that_parse():
-    assert files.parse_address("kst://172.31.1.147:30001", "kst") == ("172.31.1.147", 30001)
-    assert files.parse_address("kst://iiwa.local", "kst") == ("iiwa.local", 30001)
-    assert files.parse_address("tim://[fe80::1]:2111", "tim") == ("fe80::1", 2111)
-    assert files.parse_address("tim://192.168.0.1", "tim") == ("192.168.0.1", 2112)
-    assert files.parse_address("udp://0.0.0.0:5006", "udp") == ("0.0.0.0", 5006)
-    assert files.parse_address("udp://localhost", "udp") == ("localhost", 5005)
 
 
 REAL = {"robot": "kst://127.0.0.1:30001", "scanner": "tim://127.0.0.1:2112", "imus": "udp://127.0.0.1:5005"}

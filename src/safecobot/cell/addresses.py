@@ -21,6 +21,7 @@ The port may be left out (the default above); an IPv6 address is written in brac
 
 from __future__ import annotations
 
+import ipaddress
 import re
 from dataclasses import dataclass
 
@@ -122,12 +123,22 @@ def parse_address(text: object, scheme: str, where: str = "") -> DeviceAddress:
             raise bad("has an IPv6 host without brackets (write [ADDRESS]:PORT)")
         if not _HOST_NAME.match(host):
             raise bad(f"has a malformed host {host!r}")
+    if scheme == "udp" and host != "localhost" and not _is_ip(host):
+        raise bad(f"binds to {host!r}: give an IP address of this machine (0.0.0.0: every interface) or localhost")
     default = SCHEMES[scheme][1]
     if port_text is None:
         return DeviceAddress(scheme, host, default)
     if not port_text.isdigit() or not 1 <= int(port_text) <= 65535:
         raise bad(f"has port {port_text!r}, not an integer in 1..65535")
     return DeviceAddress(scheme, host, int(port_text))
+
+
+def _is_ip(host: str) -> bool:
+    try:
+        ipaddress.ip_address(host)
+    except ValueError:
+        return False
+    return True
 
 
 def is_address(text: object) -> bool:

@@ -26,7 +26,7 @@ from .loop import CellLoop, loop_metrics
 from .metrics import measured_metrics, record_columns, task_completed, truth_metrics
 from .perception import CellPerception
 from .sources import ImuSample, ScanSample
-from .spec import CellSpec, robot_model
+from .spec import CellSpec, check_devices, robot_model
 from .twin import (
     TwinImuSource,
     TwinScanSource,
@@ -106,14 +106,9 @@ def open_cell(spec: CellSpec, seed: int = 0, *, snapshots: int | None = None, ob
     ``snapshots``: twin states kept for report pictures (default :data:`SNAPSHOTS` when the spec's
     logging asks for them); ``observers`` more loop observers (the live viewer).
     """
+    check_devices(spec)
     if spec.simulated:
         return _open_twin(spec, seed, snapshots, observers)
-    if spec.robot.kind == "twin" or spec.scanner.kind == "sim" or spec.imus.kind == "sim":
-        raise ConfigurationError(
-            f"{spec.source or spec.name}: a cell runs either all on the twin or all on real devices; got robot "
-            f"{spec.robot.kind!r}, scanner {spec.scanner.kind!r}, IMUs {spec.imus.kind!r} (to drive the twin over "
-            "the real protocols, start 'safecobot serve cell' and name its addresses)"
-        )
     return _open_devices(spec, observers)
 
 
@@ -171,8 +166,7 @@ def _open_devices(spec: CellSpec, observers: tuple) -> OpenCell:
     starts (the served twin keeps its coworker out of the cell until the first servo command)."""
     from . import devices  # sockets and threads: only for real cells
 
-    if spec.scanner.mounting is None:
-        raise ConfigurationError(f"{spec.source or spec.name}: [scanner] mounting is required for a real scanner")
+    assert spec.scanner.mounting is not None  # check_devices
     model = robot_model(spec.robot)
     warm_up(spec, model)  # compile before the robot is in servo mode (a cold cache takes tens of seconds)
     opened = devices.open_devices(spec)

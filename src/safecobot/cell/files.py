@@ -31,7 +31,6 @@ Every shipped scenario is a cell file in this package: :func:`packaged` loads on
 from __future__ import annotations
 
 import dataclasses
-import ipaddress
 import math
 import re
 import tomllib
@@ -52,6 +51,7 @@ from ..robots import FLANGE_HEIGHTS
 from ..sim import Box, CellLayout, Coworker, HoldForearmOut, LowerArm, Reach, Stand, Walk
 from ._file_reader import REQUIRED, Reader, show
 from ._file_writer import cell_text
+from .addresses import SCHEMES, parse_address
 from .spec import (
     CONTROLLERS,
     ROBOT_MODELS,
@@ -65,12 +65,14 @@ from .spec import (
     ScannerSpec,
     TaskSpec,
     TwinSpec,
+    check_devices,
+    robot_model,
 )
 
 #: The tables of a cell file, in the order :func:`dump_cell` writes them.
 TABLES = ("cell", "robot", "scanner", "imus", "task", "controller", "twin", "logging")
 #: Default ports of the three device kinds when an address names none.
-DEFAULT_PORTS = {"kst": 30001, "tim": 2112, "udp": 5005}
+DEFAULT_PORTS = {scheme: port for scheme, (_, port, _) in SCHEMES.items()}
 #: The body segments that carry an IMU (thesis sec. 3.2.2), with the thesis' sensor ids.
 IMU_SEGMENTS = tuple(THESIS_SENSOR_IDS)
 #: The coworker's script steps: cell-file ``kind`` -> segment class (:mod:`safecobot.sim.coworker`).
@@ -182,63 +184,11 @@ def parse_cell(mapping: Any, source: str = "<cell>", base: str | Path | None = N
         logging=_logging(top, base),
         source=source,
     )
-    _check_devices(spec, source)
+    check_devices(spec, source)
     return spec
 
 
 # ---------------------------------------------------------------------------- devices
-def parse_address(text: Any, scheme: str) -> tuple[str, int]:
-    """``"SCHEME://HOST:PORT"`` -> (host, port); ``[IPv6]`` in brackets; no port: :data:`DEFAULT_PORTS`.
-
-    HOST is an IP address or a host name (``kst``, ``tim``), an IP address or ``localhost`` to bind
-    to (``udp``). PORT is in 1..65535. Raises ConfigurationError saying what is allowed.
-    """
-    form = f"{scheme}://HOST:PORT" if scheme != "udp" else "udp://BIND:PORT"
-    if not isinstance(text, str):
-        raise ConfigurationError(f"must be an address {form}, not {type(text).__name__}")
-    prefix = f"{scheme}://"
-    if not text.startswith(prefix):
-        raise ConfigurationError(f"must be an address {form}")
-    rest = text[len(prefix) :]
-    port_text: str | None = None
-    if rest.startswith("["):
-        host, sep, tail = rest[1:].partition("]")
-        if not sep or (tail and not tail.startswith(":")):
-            raise ConfigurationError(f"an IPv6 address is written in brackets, {scheme}://[ADDRESS]:PORT")
-        port_text = tail[1:] if tail else None
-        ipv6 = True
-    else:
-        host, sep, port_text_ = rest.partition(":")
-        port_text = port_text_ if sep else None
-        ipv6 = False
-    if not host:
-        raise ConfigurationError(f"the host is missing (write {form})")
-    if ipv6 or scheme == "udp":
-        if host != "localhost":
-            try:
-                ipaddress.ip_address(host)
-            except ValueError:
-                what = "an IPv6 address" if ipv6 else "an IP address of this machine or localhost (to bind to)"
-                raise ConfigurationError(f"the host {host!r} must be {what}") from None
-    elif not _is_host(host):
-        raise ConfigurationError(f"the host {host!r} must be an IP address or a host name")
-    if port_text is None:
-        return host, DEFAULT_PORTS[scheme]
-    if not port_text.isdigit() or not 1 <= int(port_text) <= 65535:
-        raise ConfigurationError(f"the port must be an integer in 1..65535, got {port_text!r}")
-    return host, int(port_text)
-
-
-def _is_host(host: str) -> bool:
-    try:
-        ipaddress.ip_address(host)
-        return True
-    except ValueError:
-        pass
-    labels = host.rstrip(".").split(".")
-    return len(host) <= 253 and all(_HOST_LABEL.match(label) for label in labels) and not labels[-1].isdigit()
-
-
 def robot_device(text: Any, base: RobotSpec | None = None) -> RobotSpec:
     """``base`` with its device replaced by ``"twin"`` or ``"kst://HOST:PORT"`` (model and flange kept)."""
     base = RobotSpec() if base is None else base
@@ -271,10 +221,8 @@ def _device_address(text: Any, scheme: str, allowed: str) -> tuple[str, int]:
         raise ConfigurationError(f"must be {allowed}")
     if not text.startswith(f"{scheme}://"):
         raise ConfigurationError(f"must be {allowed}, not a {text.split('://', 1)[0]}:// address")
-    try:
-        return parse_address(text, scheme)
-    except ConfigurationError as exc:
-        raise ConfigurationError(f"must be {allowed}: {exc}") from None
+    address = parse_address(text, scheme)  # its message names the value and the accepted form
+    return address.host, address.port
 
 
 def with_devices(
@@ -293,7 +241,7 @@ def with_devices(
         # a twin scenario on real devices talks to 'serve cell', whose scanner stands where the twin puts it
         changes["scanner"] = replace(changes["scanner"], mounting=twin_scanner_mounting(spec))
     out = replace(spec, **changes)
-    _check_devices(out, spec.source or spec.name, "with the devices given,")
+    check_devices(out, spec.source or spec.name, "with the devices given,")
     return out
 
 
@@ -455,7 +403,7 @@ def _hold(t: Reader, robot: RobotSpec) -> tuple[float, float, float]:
     if value == "home":  # the TCP at the robot's home pose (robots.HOME)
         from .. import kinematics, robots
 
-        model = (robots.iiwa14 if robot.model == "iiwa14" else robots.iiwa7)(robot.flange)
+        model = robot_model(robot)
         p = kinematics.tcp_pose(model, robots.HOME)[:3, 3]
         return (float(p[0]), float(p[1]), float(p[2]))
     if isinstance(value, str):
@@ -647,29 +595,6 @@ def _script_step(s: Reader):
     return SCRIPT_KINDS[kind](**values)
 
 
-def _check_devices(spec: CellSpec, source: str, where: str = "") -> None:
-    """All devices simulated (then the twin needs its coworker) or all real (then the scanner needs its mounting)."""
-    kinds = {"robot": spec.robot.kind == "twin", "scanner": spec.scanner.kind == "sim", "imus": spec.imus.kind == "sim"}
-    at = f"{source}: {where}" if where else f"{source}:"
-    if any(kinds.values()) and not all(kinds.values()):
-        sim = [k for k, on in kinds.items() if on]
-        real = [k for k, on in kinds.items() if not on]
-        raise ConfigurationError(
-            f"{at} a cell runs all on the twin or all on real devices, got simulated {', '.join(sim)} and real "
-            f"{', '.join(real)}; to drive the twin over the real protocols start 'safecobot serve cell' and name "
-            "all three of its addresses"
-        )
-    if spec.simulated and not spec.twin.coworker.script:
-        raise ConfigurationError(
-            f"{at} [twin.coworker] is missing: the twin's scanner and IMUs see its coworker; give its start and script"
-        )
-    if spec.scanner.kind == "tim" and spec.scanner.mounting is None:
-        raise ConfigurationError(
-            f"{at} [scanner].mounting is missing: a real scanner needs its pose in the robot base frame, "
-            "mounting = { x = ..., y = ..., z = ..., yaw = ... } [m, rad]"
-        )
-
-
 # ---------------------------------------------------------------------------- logging
 def _logging(top: Reader, base: Path) -> LogSpec:
     lg = top.table("logging", ("out", "snapshots"))
@@ -745,7 +670,6 @@ __all__ = [
     "load_cell_file",
     "packaged",
     "packaged_names",
-    "parse_address",
     "parse_cell",
     "robot_device",
     "scanner_device",

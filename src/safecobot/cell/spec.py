@@ -213,6 +213,33 @@ def _path_key(path: TaskPath | None) -> tuple | None:
     )
 
 
+def check_devices(spec: CellSpec, source: str = "", where: str = "") -> None:
+    """All devices simulated (then the twin needs its coworker) or all real (then the scanner needs its mounting).
+
+    Raises ConfigurationError starting with ``source`` (default the spec's) and ``where``.
+    """
+    kinds = {"robot": spec.robot.kind == "twin", "scanner": spec.scanner.kind == "sim", "imus": spec.imus.kind == "sim"}
+    source = source or spec.source or spec.name
+    at = f"{source}: {where}" if where else f"{source}:"
+    if any(kinds.values()) and not all(kinds.values()):
+        sim = [k for k, on in kinds.items() if on]
+        real = [k for k, on in kinds.items() if not on]
+        raise ConfigurationError(
+            f"{at} a cell runs all on the twin or all on real devices, got simulated {', '.join(sim)} and real "
+            f"{', '.join(real)}; to drive the twin over the real protocols start 'safecobot serve cell' and name "
+            "all three of its addresses"
+        )
+    if spec.simulated and not spec.twin.coworker.script:
+        raise ConfigurationError(
+            f"{at} [twin.coworker] is missing: the twin's scanner and IMUs see its coworker; give its start and script"
+        )
+    if spec.scanner.kind == "tim" and spec.scanner.mounting is None:
+        raise ConfigurationError(
+            f"{at} [scanner].mounting is missing: a real scanner needs its pose in the robot base frame, "
+            "mounting = { x = ..., y = ..., z = ..., yaw = ... } [m, rad]"
+        )
+
+
 __all__ = [
     "CONTROLLERS",
     "ROBOT_MODELS",
@@ -226,5 +253,6 @@ __all__ = [
     "ScannerSpec",
     "TaskSpec",
     "TwinSpec",
+    "check_devices",
     "robot_model",
 ]
