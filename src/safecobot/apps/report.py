@@ -101,8 +101,13 @@ _AVOIDANCE = {
         "largest TCP distance from the nominal path (or the hold point): how far the avoidance detoured", "m"
     ),
     "tcp_speed_max_mps": _m("largest TCP speed", "m/s", "lower"),
-    "control_step_us_p50": _m("median time of one controller step from Python", "µs", "lower"),
-    "control_step_us_p99": _m("99th percentile of the controller step's time from Python", "µs", "lower"),
+    "control_step_us_p50": _m(
+        "median time of one controller step (the compiled cell loop: inside the compiled code, with the task's "
+        "step; elsewhere around the Python call)",
+        "µs",
+        "lower",
+    ),
+    "control_step_us_p99": _m("99th percentile of the controller step's time (as the median)", "µs", "lower"),
     "ssm_violation_s": _m(
         "time the true distance was below the " + _SSM + "; a yardstick, not contact: the thesis' avoidance is "
         "a potential field, not SSM, and may pass closer than S_p without touching",
