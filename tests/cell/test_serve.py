@@ -71,7 +71,7 @@ def test_the_first_motion_command_starts_one_world(served, tmp_path):
     names = {r.sample.name for r in first + rx.wait(0.2)}
     assert names == set(server.world.imus.names)
     truth = server.served.truth
-    assert truth.t[0] == pytest.approx(0.01) and any(truth.moving) and len(truth.t) > 10
+    assert truth.cols["t"][0] == pytest.approx(0.01) and any(truth.cols["moving"]) and len(truth.cols["t"]) > 10
     with TimClient(*server.addresses["tim"], timeout=5.0) as tim:  # the coworker now stands in the cell
         scan = tim.poll()
     empty = empty_cell_scans(server.spec, server.world.scan_config, seed=3, count=1)[0]
@@ -79,7 +79,7 @@ def test_the_first_motion_command_starts_one_world(served, tmp_path):
     path = server.write_metrics(tmp_path / "serve")
     m = json.loads(path.read_text())
     assert m["started"] and m["contact"] is False and m["contact_while_moving"] is False
-    assert m["min_true_distance_m"] == pytest.approx(min(truth.d_true)) and m["min_true_distance_m"] > 0.1
+    assert m["min_true_distance_m"] == pytest.approx(min(truth.cols["d_true"])) and m["min_true_distance_m"] > 0.1
     assert m["kst_sessions"] == 1 and m["scans_published"] > 0 and m["imu_readings"] > 0 and m["simulated_s"] > 0.1
 
 

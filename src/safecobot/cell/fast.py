@@ -41,7 +41,7 @@ from ..sim import TwinRobot
 from . import _fast_kernels as FK
 from .loop import CellLoop
 from .perception import CellPerception
-from .record import CALIBRATING, CONTROLLING, HELD_PERCEPTION, HELD_STALE_SOURCE, CycleRecord
+from .record import CycleRecord
 from .twin import TwinImuSource, TwinScanSource
 
 _STALE_CODES = {"": FK.FRESH, "laser scanner": FK.STALE_SCANNER, "IMU stream": FK.STALE_IMUS}
@@ -166,32 +166,10 @@ class CompiledCellLoop(CellLoop):
     def _chunk(self, args: list, last: float) -> int:
         """One event's Python (what :meth:`CellLoop.cycle` does before the controller) and the compiled
         cycles up to the next event; returns the cycles run (and counts them in :attr:`k`)."""
-        robot, perception = self.robot, self.perception
+        robot = self.robot
         t = robot.time()
-        scan = self.scans.poll(t)
-        if scan is not None:
-            perception.on_scan(scan)
-            self._scan_unused = scan.time
-        imu = self.imus.poll(t)
-        if imu is not None:
-            perception.on_imus(imu)
-            self._imu_unused = imu.time
-        stale = self._check_sources(t)
-        self.ready = perception.ready and not stale
-        if self.ready:
-            human, hvel = perception.table()
-            self.mode = CONTROLLING
-            if self._scan_unused is not None:
-                self.stats.scan_ages.append(t - self._scan_unused)  # type: ignore[union-attr]
-                self._scan_unused = None
-            if self._imu_unused is not None:
-                self.stats.imu_ages.append(t - self._imu_unused)  # type: ignore[union-attr]
-                self._imu_unused = None
-        else:
-            human, hvel = _NO_HUMAN, _NO_VELOCITY
-            self.mode = (
-                HELD_STALE_SOURCE if stale else (HELD_PERCEPTION if perception.pose is not None else CALIBRATING)
-            )
+        stale = self._sense(t)
+        human, hvel = self.perception.table() if self.ready else (_NO_HUMAN, _NO_VELOCITY)
         k = self.k
         m = min(self.tick_cycles - k % self.tick_cycles, PROGRESS_CYCLES - k % PROGRESS_CYCLES)
         rec = self.record

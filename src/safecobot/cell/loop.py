@@ -147,10 +147,11 @@ class CellLoop:
             self.stale_source = stale
         return stale
 
-    def cycle(self) -> None:
-        """Run one cycle (see the module docstring)."""
-        robot, perception = self.robot, self.perception
-        t = robot.time()
+    def _sense(self, t: float) -> str:
+        """The start of a cycle at loop time ``t``: poll the sources, feed the perception, check
+        staleness, decide whether the controller may act (:attr:`ready`, :attr:`mode`); returns the
+        stale source ('' if none)."""
+        perception = self.perception
         scan = self.scans.poll(t)
         if scan is not None:
             perception.on_scan(scan)
@@ -160,12 +161,31 @@ class CellLoop:
             perception.on_imus(imu)
             self._imu_unused = imu.time
         stale = self._check_sources(t)
+        self.ready = perception.ready and not stale
+        if self.ready:
+            self.mode = CONTROLLING
+            if self._scan_unused is not None:  # the age of a sample when it is first acted on
+                self.stats.scan_ages.append(t - self._scan_unused)  # type: ignore[union-attr]
+                self._scan_unused = None
+            if self._imu_unused is not None:
+                self.stats.imu_ages.append(t - self._imu_unused)  # type: ignore[union-attr]
+                self._imu_unused = None
+        else:  # never act on an old or missing pose: stand still
+            self.mode = (
+                HELD_STALE_SOURCE if stale else (HELD_PERCEPTION if perception.pose is not None else CALIBRATING)
+            )
+        return stale
+
+    def cycle(self) -> None:
+        """Run one cycle (see the module docstring)."""
+        robot = self.robot
+        t = robot.time()
+        self._sense(t)
         q, qd = robot.joint_positions(), robot.joint_velocities()
         goal, active = self._goal()
-        self.ready = perception.ready and not stale
         d_min, in_zone, step_us = math.nan, False, math.nan
         if self.ready:
-            human, hvel = perception.table()
+            human, hvel = self.perception.table()
             c0 = time.perf_counter()
             _, info = self.controller.step(q, qd, goal, human, hvel, active=active, out=self.qd_cmd)
             step_us = 1e6 * (time.perf_counter() - c0)
@@ -175,18 +195,8 @@ class CellLoop:
                     self.task.step(self.period, info)
                 else:
                     self.task.step(self.period, in_zone=False, tcp=info.eef)
-            self.mode = CONTROLLING
-            if self._scan_unused is not None:
-                self.stats.scan_ages.append(t - self._scan_unused)  # type: ignore[union-attr]
-                self._scan_unused = None
-            if self._imu_unused is not None:
-                self.stats.imu_ages.append(t - self._imu_unused)  # type: ignore[union-attr]
-                self._imu_unused = None
-        else:  # never act on an old or missing pose: stand still
+        else:
             self.qd_cmd[:] = 0.0
-            self.mode = (
-                HELD_STALE_SOURCE if stale else (HELD_PERCEPTION if perception.pose is not None else CALIBRATING)
-            )
         robot.command_joint_velocities(self.qd_cmd)
         robot.step()
         rec = self.record

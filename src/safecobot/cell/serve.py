@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import geometry, kinematics
+from .. import kinematics
 from ..errors import ConfigurationError
 from ..interfaces.imu import ImuSender
 from ..interfaces.kst import KstServer, Mode
@@ -53,51 +53,12 @@ from ..sim import ImuSet, LaserScanner, TwinRobot, scanner_mjcf_part
 from .imu_source import checked_mapping
 from .metrics import contact_metrics
 from .spec import CellSpec
-from .twin import TwinWorld, build_twin_world, fixtures
+from .twin import EMPTY_CELL_SEED, TwinWorld, WorldTruth, build_twin_world
 
 log = logging.getLogger(__name__)
 
 #: World time between two ground-truth rows [s] (100 Hz, as the in-process twin's ground truth).
 TRUTH_PERIOD = 0.01
-#: A robot joint faster than this [rad/s] counts as moving (the twin's ground truth uses the same).
-MOVING_JOINT_SPEED = 1e-3
-#: Seed offset of the empty cell's scanner (:func:`~.twin.empty_cell_scans` uses the same).
-EMPTY_CELL_SEED = 1000
-
-
-class _Truth:
-    """Ground-truth rows of the served world (world frame distances, robot base frame points)."""
-
-    def __init__(self, world: TwinWorld) -> None:
-        model = world.model
-        base = np.asarray(world.spec.twin.layout.robot_base(), float)
-        self.world = world
-        self.shift = np.concatenate([base, base, [0.0]])
-        self.pair = geometry.PairwiseQuery(len(model.capsules), len(world.coworker.capsule_table(0.0)))
-        static = fixtures(world.spec)
-        self.fixtures = geometry.PairwiseQuery(len(model.capsules), len(static)) if len(static) else None
-        if self.fixtures is not None:
-            self.fixtures.b[:] = static
-        self.t: list[float] = []
-        self.d_true: list[float] = []
-        self.moving: list[bool] = []
-        self.speed: list[float] = []
-        self.d_fixture: list[float] = []
-
-    def observe(self) -> None:
-        twin, model = self.world.twin, self.world.model
-        t = twin.time()
-        q, qd = twin.joint_positions(), twin.joint_velocities()
-        kinematics.capsule_table(model, q, out=self.pair.a)
-        self.pair.a += self.shift
-        self.world.coworker.capsule_table(t - twin.period, out=self.pair.b)  # the pose the physics has
-        self.t.append(t)
-        self.d_true.append(float(self.pair.run().distance))
-        self.moving.append(bool(np.max(np.abs(qd)) > MOVING_JOINT_SPEED))
-        self.speed.append(float(np.linalg.norm(kinematics.jacobian(model, q)[:3] @ qd)))
-        if self.fixtures is not None:
-            kinematics.capsule_table(model, q, out=self.fixtures.a)
-            self.d_fixture.append(float(self.fixtures.run().distance))
 
 
 class ServedWorld:
@@ -115,7 +76,7 @@ class ServedWorld:
         self.model, self.period = twin.model, twin.period
         self.start_when = lambda: False
         self.started = threading.Event()
-        self.truth = _Truth(world)
+        self.truth = WorldTruth(world)
         self._truth_every = max(1, round(TRUTH_PERIOD / twin.period))
         self._cycles = 0
         self._scan_index = 0
@@ -330,18 +291,18 @@ class CellServer:
 
     def metrics(self) -> dict:
         """Ground truth and serving figures of the world so far (the keys of metrics.json)."""
-        truth = self.served.truth
-        out = contact_metrics(truth.d_true, truth.moving)
-        if truth.d_fixture:
-            out["min_fixture_distance_m"] = float(min(truth.d_fixture))
-            out["fixture_contact"] = bool(min(truth.d_fixture) <= 0.0)
+        truth = self.served.truth.cols
+        out = contact_metrics(truth["d_true"], truth["moving"])
+        if truth["d_fixture"]:
+            out["min_fixture_distance_m"] = float(min(truth["d_fixture"]))
+            out["fixture_contact"] = bool(min(truth["d_fixture"]) <= 0.0)
         end = self._t_stop if self._t_stop is not None else time.monotonic()
         out.update(
             {
                 "started": self.started,
                 "simulated_s": float(self.world.twin.time()),
                 "wall_time_s": 0.0 if self._t_start is None else end - self._t_start,
-                "tcp_speed_max_mps": float(max(truth.speed)) if truth.speed else 0.0,
+                "tcp_speed_max_mps": float(max(truth["speed"])) if truth["speed"] else 0.0,
                 "kst_sessions": int(self.kst.sessions),
                 "kst_naks": int(self.kst.naks),
                 "control_cycles_late": int(self.kst.controller.missed_deadlines),
@@ -364,4 +325,4 @@ class CellServer:
         return path
 
 
-__all__ = ["MOVING_JOINT_SPEED", "TRUTH_PERIOD", "CellServer", "ServedWorld"]
+__all__ = ["TRUTH_PERIOD", "CellServer", "ServedWorld"]

@@ -115,7 +115,7 @@ def empty_cell_scans(spec: CellSpec, config: ScannerConfig, seed: int, count: in
     """Scans (count, m) [m] of the cell without the coworker (the laser pipeline's background)."""
     model = robot_model(spec.robot)
     empty = TwinRobot(model, spec.twin.layout, parts=(scanner_mjcf_part(config),), q0=robots.HOME)
-    sc = LaserScanner(empty.mj, config, seed=seed + 1000)
+    sc = LaserScanner(empty.mj, config, seed=seed + EMPTY_CELL_SEED)
     return np.array([sc.scan(empty.data).ranges for _ in range(count)])
 
 
@@ -169,16 +169,24 @@ class TwinImuSource:
         pass
 
 
-class TwinTruth:
-    """Ground-truth observer of a twin cell (called by the loop every tick, after the robot's step).
+#: A robot joint faster than this [rad/s] counts as moving (``contact_while_moving``).
+MOVING_JOINT_SPEED = 1e-3
+#: Seed offset of the empty cell's scanner (the laser background's scans).
+EMPTY_CELL_SEED = 1000
 
-    Columns (lists, one entry per tick): ``t`` [s], ``tcp`` (3,) [m], ``d_true`` [m] (robot-coworker,
-    signed capsule distance), ``r1``/``r2`` (3,) closest points on robot / coworker [m] (base frame),
-    ``speed`` TCP speed [m/s], ``moving`` (robot joint speed above 1e-3 rad/s), ``d_fixture`` [m],
-    ``goal``, ``fresh`` (the loop acted on a current perception), ``active``, ``d_perceived``.
+
+class WorldTruth:
+    """The twin world's ground truth, one row per :meth:`observe` (the controller never sees it).
+
+    Columns (lists): ``t`` [s], ``tcp`` (3,) [m], ``d_true`` [m] (robot-coworker, signed capsule
+    distance), ``r1``/``r2`` (3,) closest points on robot / coworker [m], ``speed`` TCP speed [m/s],
+    ``moving`` (a joint faster than :data:`MOVING_JOINT_SPEED`), ``d_fixture`` [m] (robot-fixtures,
+    empty without fixtures); points in the robot base frame.
     """
 
-    def __init__(self, world: TwinWorld, snapshots: int = 0, duration: float = 0.0) -> None:
+    COLUMNS = ("t", "tcp", "d_true", "r1", "r2", "speed", "moving", "d_fixture")
+
+    def __init__(self, world: TwinWorld, columns: tuple[str, ...] = ()) -> None:
         self.world = world
         model = world.model
         base = world.spec.twin.layout.robot_base()
@@ -189,28 +197,10 @@ class TwinTruth:
         self.fixtures = geometry.PairwiseQuery(len(model.capsules), len(static)) if len(static) else None
         if self.fixtures is not None:
             self.fixtures.b[:] = static
-        self.cols: dict[str, list] = {
-            k: []
-            for k in (
-                "t",
-                "tcp",
-                "goal",
-                "d_true",
-                "d_perceived",
-                "r1",
-                "r2",
-                "fresh",
-                "speed",
-                "moving",
-                "active",
-                "d_fixture",
-            )
-        }
-        self.snapshot_every = max(1, round(duration / world.twin.period / snapshots)) if snapshots else 0
-        #: ``(t, qpos, mocap_pos, mocap_quat)`` of the twin at ``snapshots`` instants (for pictures).
-        self.states: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
+        self.cols: dict[str, list] = {k: [] for k in (*self.COLUMNS, *columns)}
 
-    def __call__(self, loop) -> None:
+    def observe(self) -> None:
+        """Append the row of the twin's current state."""
         twin, model, c = self.world.twin, self.world.model, self.cols
         t = twin.time()
         q, qd = twin.joint_positions(), twin.joint_velocities()
@@ -223,27 +213,48 @@ class TwinTruth:
         res = self.pair.run()
         c["t"].append(t)
         c["tcp"].append(kinematics.tcp_pose(model, q)[:3, 3])
-        c["goal"].append(np.array(loop.goal, float))
         c["d_true"].append(res.distance)
-        c["d_perceived"].append(loop.controller.info.d_min if loop.ready else math.nan)
         c["r1"].append(res.point_a - self.base)
         c["r2"].append(res.point_b - self.base)
-        c["fresh"].append(loop.ready)
         c["speed"].append(float(np.linalg.norm(kinematics.jacobian(model, q)[:3] @ qd)))
-        c["moving"].append(bool(np.max(np.abs(qd)) > 1e-3))
-        c["active"].append(loop.active)
-        if self.snapshot_every and loop.k % self.snapshot_every < loop.tick_cycles:
-            d = twin.data
-            self.states.append((t, d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy()))
+        c["moving"].append(bool(np.max(np.abs(qd)) > MOVING_JOINT_SPEED))
 
     @property
     def human(self) -> np.ndarray:
-        """The coworker's true capsules (k, 7) of the newest tick, base frame [m]."""
+        """The coworker's true capsules (k, 7) of the newest row, base frame [m]."""
         return self.pair.b - self.shift
 
 
+class TwinTruth(WorldTruth):
+    """Ground-truth observer of a twin cell (called by the loop every tick, after the robot's step):
+    the :class:`WorldTruth` columns plus what the loop did, ``goal`` (3,) [m], ``d_perceived`` [m],
+    ``fresh`` (the loop acted on a current perception), ``active``; and the twin's state at
+    ``snapshots`` instants of a ``duration`` [s] run, for pictures.
+    """
+
+    def __init__(self, world: TwinWorld, snapshots: int = 0, duration: float = 0.0) -> None:
+        super().__init__(world, ("goal", "d_perceived", "fresh", "active"))
+        self.snapshot_every = max(1, round(duration / world.twin.period / snapshots)) if snapshots else 0
+        #: ``(t, qpos, mocap_pos, mocap_quat)`` of the twin at ``snapshots`` instants (for pictures).
+        self.states: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
+
+    def __call__(self, loop) -> None:
+        self.observe()
+        c = self.cols
+        c["goal"].append(np.array(loop.goal, float))
+        c["d_perceived"].append(loop.controller.info.d_min if loop.ready else math.nan)
+        c["fresh"].append(loop.ready)
+        c["active"].append(loop.active)
+        if self.snapshot_every and loop.k % self.snapshot_every < loop.tick_cycles:
+            d = self.world.twin.data
+            self.states.append((c["t"][-1], d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy()))
+
+
 __all__ = [
+    "EMPTY_CELL_SEED",
+    "MOVING_JOINT_SPEED",
     "TIM_BEAMS",
+    "WorldTruth",
     "TwinImuSource",
     "TwinScanSource",
     "TwinTruth",
