@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from cli_errors import one_line_error
 from safecobot.apps import cli as C
 from safecobot.apps.bench import SUITES
 from safecobot.apps.bench import SUMMARIES as SUITE_SUMMARIES
@@ -86,47 +87,36 @@ def test_bad_values_are_one_line_and_exit_code_2(cli, argv, option):
     assert line.startswith("safecobot")
 
 
-def _one_line_error(r, *needles: str) -> str:
-    assert r.code == 2, r
-    line = r.err.strip()
-    assert "\n" not in line and "Traceback" not in r.err, r.err
-    for n in needles:
-        assert n in line, line
-    return line
-
-
 def test_options_that_do_not_apply_are_refused(cli):
-    _one_line_error(cli("run", "idle-cell", "--human-speed", "1"), "--human-speed", "does not apply to 'idle-cell'")
-    _one_line_error(cli("run", "avoid-arm", "--scene", "open"), "--scene", "does not apply")
-    _one_line_error(cli("run", "newton-planar", "--duration", "3"), "--duration", "does not apply")
-    _one_line_error(cli("view", "teach", "--seed", "3"), "--seed", "live scenarios only")
-    _one_line_error(cli("view", "teach", "--speed", "2"), "--speed", "live scenarios only")
-    _one_line_error(cli("view", "teach", "--duration", "2"), "--duration", "live scenarios only")
-    _one_line_error(cli("view", "avoid-arm", "--program", "p.json"), "--program", "teach mode only")
-    _one_line_error(cli("view", "avoid-arm", "--fast"), "--fast")
-    _one_line_error(cli("view", "avoid-arm", "--kst", "127.0.0.1"), "--kst applies to teach mode only")
-    _one_line_error(cli("view", "teach", "--kst", "127.0.0.1", "--fast"), "--fast", "real robot")
-    _one_line_error(cli("view", "teach", "--kst-timeout", "5"), "--kst-timeout", "--kst only")
+    one_line_error(cli("run", "idle-cell", "--human-speed", "1"), "--human-speed", "does not apply to 'idle-cell'")
+    one_line_error(cli("run", "avoid-arm", "--scene", "open"), "--scene", "does not apply")
+    one_line_error(cli("run", "newton-planar", "--duration", "3"), "--duration", "does not apply")
+    one_line_error(cli("view", "teach", "--seed", "3"), "--seed", "live scenarios only")
+    one_line_error(cli("view", "teach", "--speed", "2"), "--speed", "live scenarios only")
+    one_line_error(cli("view", "teach", "--duration", "2"), "--duration", "live scenarios only")
+    one_line_error(cli("view", "avoid-arm", "--program", "p.json"), "--program", "teach mode only")
+    one_line_error(cli("view", "avoid-arm", "--fast"), "--fast")
+    one_line_error(cli("view", "avoid-arm", "--kst", "127.0.0.1"), "--kst applies to teach mode only")
+    one_line_error(cli("view", "teach", "--kst", "127.0.0.1", "--fast"), "--fast", "real robot")
+    one_line_error(cli("view", "teach", "--kst-timeout", "5"), "--kst-timeout", "--kst only")
 
 
 def test_files_and_folders(cli, tmp_path):
     a_file = tmp_path / "a_file"
     a_file.write_text("x")
     for cmd in (["run", "idle-cell"], ["bench", "control"], ["demo"], ["view", "teach"]):
-        _one_line_error(cli(*cmd, "--out", a_file), "--out", "is a file")
-        _one_line_error(cli(*cmd, "--out", a_file / "sub"), "--out", "is a file")
-    _one_line_error(cli("view", "teach", "--program", tmp_path), "--program", "is a folder")
-    _one_line_error(cli("view", "teach", "--program", a_file / "p.json"), "--program", "is a file")
-    _one_line_error(cli("view", tmp_path), "TARGET", "is a folder")
-    _one_line_error(cli("view", tmp_path / "missing.npz"), "TARGET", "no such file")
+        one_line_error(cli(*cmd, "--out", a_file), "--out", "is a file")
+        one_line_error(cli(*cmd, "--out", a_file / "sub"), "--out", "is a file")
+    one_line_error(cli("view", "teach", "--program", tmp_path), "--program", "is a folder")
+    one_line_error(cli("view", "teach", "--program", a_file / "p.json"), "--program", "is a file")
+    one_line_error(cli("view", tmp_path), "TARGET", "is a folder")
+    one_line_error(cli("view", tmp_path / "missing.npz"), "TARGET", "no such file")
 
 
 def test_record_is_refused_with_quick_and_outside_the_repository(cli, tmp_path, monkeypatch):
-    _one_line_error(
-        cli("bench", "control", "--quick", "--record"), "--record", "smoke figures never go into the record"
-    )
+    one_line_error(cli("bench", "control", "--quick", "--record"), "--record", "smoke figures never go into the record")
     monkeypatch.chdir(tmp_path)  # no docs/benchmarks.md here
-    _one_line_error(cli("bench", "control", "--record"), "--record", "repository")
+    one_line_error(cli("bench", "control", "--record"), "--record", "repository")
 
 
 def _busy_port():
@@ -141,30 +131,30 @@ def _busy_port():
 def test_a_port_in_use_is_refused_before_anything_starts(cli, cmd):
     with _busy_port() as s:
         port = s.getsockname()[1]
-        _one_line_error(cli(*cmd, "--port", port), f"--port {port}", "in use", "--port 0")
+        one_line_error(cli(*cmd, "--port", port), f"--port {port}", "in use", "--port 0")
 
 
 @pytest.mark.sockets
 def test_corrupt_and_unreadable_files_of_view(cli, tmp_path):
     rec = tmp_path / "corrupt.npz"
     rec.write_bytes(b"PK\x03\x04 this is not a zip archive" + bytes(range(256)))
-    line = _one_line_error(cli("view", rec, "--port", "0"), str(rec))
+    line = one_line_error(cli("view", rec, "--port", "0"), str(rec))
     assert "allow_pickle" not in line and "unsafe" not in line
     text = tmp_path / "text.npz"
     text.write_text("not a recording at all")
-    line = _one_line_error(cli("view", text, "--port", "0"), str(text))
+    line = one_line_error(cli("view", text, "--port", "0"), str(text))
     assert "allow_pickle" not in line
     program = tmp_path / "program.json"
     program.write_text("{ not json")
-    _one_line_error(cli("view", "teach", "--program", program, "--port", "0"), "not valid JSON")
+    one_line_error(cli("view", "teach", "--program", program, "--port", "0"), "not valid JSON")
     locked = tmp_path / "locked.npz"
     locked.write_bytes(b"")
     locked.chmod(0)
     try:
         if os.access(locked, os.R_OK):  # root reads anything: then it is the (empty) content that is refused
-            _one_line_error(cli("view", locked, "--port", "0"), str(locked))
+            one_line_error(cli("view", locked, "--port", "0"), str(locked))
         else:
-            _one_line_error(cli("view", locked, "--port", "0"), "TARGET", "permission denied")
+            one_line_error(cli("view", locked, "--port", "0"), "TARGET", "permission denied")
     finally:
         locked.chmod(0o600)
 

@@ -8,6 +8,7 @@ import sys
 
 import pytest
 
+from cli_errors import one_line_error
 from safecobot.apps import _cli_values as v
 from safecobot.cell import files
 
@@ -34,15 +35,6 @@ segments = [{ to = [0.55, 0.3, 0.4] }]
 start = [2.0, 0.0, 3.141592653589793]
 script = [{ kind = "stand", duration = 10.0 }]
 """
-
-
-def _one_line(r, *needles: str) -> str:
-    assert r.code == 2, r
-    line = r.err.strip()
-    assert "\n" not in line and "Traceback" not in r.err, r.err
-    for n in needles:
-        assert n in line, line
-    return line
 
 
 def test_check_describes_a_packaged_cell(cli):
@@ -91,19 +83,19 @@ def test_a_bad_cell_file_is_one_line_and_exit_code_2(cli, tmp_path, action, case
     path.write_text(GOOD.replace(old, new, 1))
     out = tmp_path / "never"
     extra = ["--out", out] if action == "run" else []
-    line = _one_line(cli("cell", action, path, *extra), f"safecobot cell {action}: {path}: ", *needles)
+    line = one_line_error(cli("cell", action, path, *extra), f"safecobot cell {action}: {path}: ", *needles)
     assert line.count(str(path)) == 1
     assert not out.exists()  # nothing started, nothing written
 
 
 def test_a_missing_or_unreadable_cell(cli, tmp_path):
-    _one_line(cli("cell", "check", tmp_path / "none.toml"), "CELL", "no such file")
-    _one_line(cli("cell", "check", tmp_path), "CELL", "is a folder")
-    _one_line(cli("cell", "run", "no-such-cell"), "CELL", "packaged cell (assembly, avoid-approach, avoid-arm")
-    _one_line(cli("cell", "check", ""), "CELL", "empty name")
-    _one_line(cli("cell"), "ACTION")
-    _one_line(cli("cell", "run", "assembly", "--seed", "-1"), "--seed must be an integer")
-    _one_line(cli("cell", "run", "assembly", "--duration", "0"), "--duration must be a duration")
+    one_line_error(cli("cell", "check", tmp_path / "none.toml"), "CELL", "no such file")
+    one_line_error(cli("cell", "check", tmp_path), "CELL", "is a folder")
+    one_line_error(cli("cell", "run", "no-such-cell"), "CELL", "packaged cell (assembly, avoid-approach, avoid-arm")
+    one_line_error(cli("cell", "check", ""), "CELL", "empty name")
+    one_line_error(cli("cell"), "ACTION")
+    one_line_error(cli("cell", "run", "assembly", "--seed", "-1"), "--seed must be an integer")
+    one_line_error(cli("cell", "run", "assembly", "--duration", "0"), "--duration must be a duration")
 
 
 @pytest.mark.parametrize(
@@ -122,13 +114,13 @@ def test_a_missing_or_unreadable_cell(cli, tmp_path):
 def test_a_bad_device_option_is_one_line_and_exit_code_2(cli, tmp_path, command, argv, needles):
     out = tmp_path / "never"
     extra = ["--out", out] if "run" in command else []
-    _one_line(cli(*command, *argv, *extra), *needles)
+    one_line_error(cli(*command, *argv, *extra), *needles)
     assert not out.exists()
 
 
 def test_device_options_apply_to_the_cell_scenarios_only(cli):
     for name in ("idle-cell", "palletize", "newton-planar"):
-        _one_line(cli("run", name, "--robot", "kst://10.0.0.2"), "--robot does not apply to", "assembly")
+        one_line_error(cli("run", name, "--robot", "kst://10.0.0.2"), "--robot does not apply to", "assembly")
 
 
 def test_help_lists_the_cell_actions_and_packaged_cells(cli):

@@ -33,7 +33,6 @@ import numba
 import numpy as np
 
 from .._kernel_call import Kernel, raise_for_status
-from .._settings import number
 from ..control import AvoidanceController, TaskStateMachine
 from ..control import _task_kernels as TK
 from ..errors import JointLimitError, NonFiniteError
@@ -41,7 +40,6 @@ from ..sim import TwinRobot
 from . import _fast_kernels as FK
 from .loop import CellLoop
 from .perception import CellPerception
-from .record import CycleRecord
 from .twin import TwinImuSource, TwinScanSource
 
 _STALE_CODES = {"": FK.FRESH, "laser scanner": FK.STALE_SCANNER, "IMU stream": FK.STALE_IMUS}
@@ -100,37 +98,24 @@ class CompiledCellLoop(CellLoop):
         return compiled_path_refusal(self) if self._compiled else "compiled=False"
 
     # ------------------------------------------------------------------ the run
-    def run(self, duration: float, progress: Callable[[float], None] | None = None) -> CycleRecord:
-        """As :meth:`CellLoop.run <safecobot.cell.loop.CellLoop.run>`, compiled between events."""
+    def _cycles(self, last: float, progress: Callable[[float], None] | None) -> None:
+        """As :meth:`CellLoop._cycles <safecobot.cell.loop.CellLoop._cycles>`, compiled between events."""
         if self.refusal:
-            return super().run(duration, progress)
-        duration = number("duration [s]", duration, low=0.0, low_open=True)
+            super()._cycles(last, progress)
+            return
         robot = self.robot
-        t_end = robot.time() + duration
-        self.perception.begin(robot.time())
-        last = t_end - 0.5 * self.period  # the Python loop's end test: robot.time() >= this
-        wall0 = time.perf_counter()
-        try:
-            args = self._arguments()
-            robot.command_joint_velocities(self.qd_cmd)  # velocity mode, as the Python loop's first command
-            while True:
-                k0 = self.k
-                done = self._chunk(args, last)  # counts its cycles in self.k
-                if self.k % self.tick_cycles == 0 and done:
-                    for observer in self.observers:
-                        observer(self)
-                if progress is not None and self.k // PROGRESS_CYCLES > k0 // PROGRESS_CYCLES:
-                    progress(self.t)
-                if robot.time() >= last:
-                    break
-        except BaseException as exc:
-            self.stats.stopped_by = f"{type(exc).__name__}: {exc}"
-            self.halt(f"the loop stopped on {type(exc).__name__}")
-            raise
-        finally:
-            self.stats.wall_time_s = time.perf_counter() - wall0
-            self.stats.cycles = self.k
-        return self.record
+        args = self._arguments()
+        robot.command_joint_velocities(self.qd_cmd)  # velocity mode, as the Python loop's first command
+        while True:
+            k0 = self.k
+            done = self._chunk(args, last)  # counts its cycles in self.k
+            if self.k % self.tick_cycles == 0 and done:
+                for observer in self.observers:
+                    observer(self)
+            if progress is not None and self.k // PROGRESS_CYCLES > k0 // PROGRESS_CYCLES:
+                progress(self.t)
+            if robot.time() >= last:
+                break
 
     def _arguments(self) -> list:
         """The kernel's argument list with the arrays that stay (the per-chunk values are set in :meth:`_chunk`)."""

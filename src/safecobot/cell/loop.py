@@ -219,16 +219,7 @@ class CellLoop:
         self.perception.begin(self.robot.time())
         wall0 = time.perf_counter()
         try:
-            while True:
-                self.cycle()
-                self.k += 1
-                if self.k % self.tick_cycles == 0:
-                    for observer in self.observers:
-                        observer(self)
-                if progress is not None and self.k % 1000 == 0:
-                    progress(self.t)
-                if self.robot.time() >= t_end - 0.5 * self.period:
-                    break
+            self._cycles(t_end - 0.5 * self.period, progress)
         except BaseException as exc:
             self.stats.stopped_by = f"{type(exc).__name__}: {exc}"
             self.halt(f"the loop stopped on {type(exc).__name__}")
@@ -239,6 +230,19 @@ class CellLoop:
         if callable(getattr(self.robot, "stop", None)):  # a real robot: bring it to rest and leave servo mode
             self.halt("the run ended", level=logging.INFO)
         return self.record
+
+    def _cycles(self, last: float, progress: Callable[[float], None] | None) -> None:
+        """Cycles until the loop time reaches ``last`` [s], observers every tick, progress every 1000."""
+        while True:
+            self.cycle()
+            self.k += 1
+            if self.k % self.tick_cycles == 0:
+                for observer in self.observers:
+                    observer(self)
+            if progress is not None and self.k % 1000 == 0:
+                progress(self.t)
+            if self.robot.time() >= last:
+                break
 
     def halt(self, why: str, level: int = logging.WARNING) -> None:
         """Stop the robot: zero velocity for one cycle, then the robot's own ``stop()`` if it has one
