@@ -11,7 +11,7 @@ import pytest
 from safecobot.cell.build import cell_metrics, open_cell
 from safecobot.cell.loop import CellLoop, loop_metrics
 from safecobot.cell.record import CALIBRATING, CONTROLLING, HELD_STALE_SOURCE
-from safecobot.errors import ConfigurationError, DeviceTimeoutError
+from safecobot.errors import ConfigurationError, DeviceTimeoutError, StaleScanError
 
 from .conftest import line_cell
 
@@ -102,3 +102,17 @@ def test_hold_point_or_path_is_required(cell_spec):
             CellLoop(loop.robot, loop.scans, loop.imus, loop.perception, loop.controller, None)
         with pytest.raises(ConfigurationError, match="duration"):
             loop.run(-1.0)
+
+
+def test_a_sensor_stale_for_too_long_ends_the_run_with_the_robot_stopped():
+    spec = line_cell(4.0)
+    with open_cell(spec, seed=5, snapshots=0) as cell:
+        loop = cell.loop
+        loop.give_up_after = 1.0
+        loop.scans = Interrupted(loop.scans, 1.5)
+        with pytest.raises(StaleScanError, match=r"laser scanner stale for 1\.0 s .*gives up after 1 s"):
+            loop.run(spec.duration)
+        t = loop.record.column("t")
+        stale_from = loop.scans.latest().time + spec.scanner.stale_after  # the last scan came before 1.5 s
+        assert t[-1] == pytest.approx(stale_from + 1.0, abs=2e-3)
+        assert np.all(loop.record.column("qd_cmd")[t > stale_from + 1e-3] == 0.0)

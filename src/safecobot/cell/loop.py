@@ -32,7 +32,7 @@ import numpy as np
 
 from .._settings import number
 from ..control import TaskStateMachine
-from ..errors import ConfigurationError, DeviceError, DeviceTimeoutError
+from ..errors import ConfigurationError, DeviceError, DeviceTimeoutError, StaleSampleError, StaleScanError
 from ..robots import Robot
 from .controller import JointVelocityController
 from .perception import CellPerception
@@ -80,6 +80,11 @@ class CellLoop:
         Observer period [s] of loop time (100 Hz).
     observers : sequence of callables ``observer(loop)``
         Called after the robot's step every ``tick``, with this loop (read its attributes).
+    give_up_after : float
+        A sensor stale for this long [s] without a break ends the run: the robot is halted (zero
+        velocity, then its stop) and :class:`~safecobot.errors.StaleScanError` (scanner) or
+        :class:`~safecobot.errors.StaleSampleError` (IMUs) is raised. Shorter outages only stand
+        the robot still.
     """
 
     def __init__(
@@ -95,6 +100,7 @@ class CellLoop:
         goal_pauses: bool = True,
         tick: float = 0.01,
         observers: tuple[Callable[[CellLoop], None], ...] = (),
+        give_up_after: float = 5.0,
     ) -> None:
         if task is None and hold_point is None:
             raise ConfigurationError("a cell loop needs a task path or a hold point")
@@ -105,6 +111,8 @@ class CellLoop:
         self.period = float(robot.period)
         self.tick_cycles = max(1, round(number("tick [s]", tick, low=0.0, low_open=True) / self.period))
         self.observers = tuple(observers)
+        self.give_up_after = number("give_up_after [s]", give_up_after, low=0.0, low_open=True)
+        self._stale_since = math.nan
         n = robot.model.n
         self.record = CycleRecord(n)
         self.qd_cmd = np.zeros(n)
@@ -145,6 +153,16 @@ class CellLoop:
             else:
                 log.warning("%s fresh again: the robot resumes", self.stale_source)
             self.stale_source = stale
+            self._stale_since = t if stale else math.nan
+        if stale and t - self._stale_since >= self.give_up_after:
+            src = self.scans if stale == "laser scanner" else self.imus
+            a = age(src.latest(), t)
+            shown = "no sample yet" if math.isinf(a) else f"newest sample {a:.1f} s old"
+            error = StaleScanError if stale == "laser scanner" else StaleSampleError
+            raise error(
+                f"{stale} stale for {t - self._stale_since:.1f} s ({shown}; the loop gives up after "
+                f"{self.give_up_after:g} s): the robot is stopped"
+            )
         return stale
 
     def _sense(self, t: float) -> str:
