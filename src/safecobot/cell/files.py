@@ -52,6 +52,7 @@ from ..sim import Box, CellLayout, Coworker, HoldForearmOut, LowerArm, Reach, St
 from ._file_reader import REQUIRED, Reader, show
 from ._file_writer import cell_text
 from .addresses import SCHEMES, parse_address
+from .imu_source import IMU_SEGMENTS  # the body segments that carry an IMU (thesis sec. 3.2.2)
 from .spec import (
     CONTROLLERS,
     ROBOT_MODELS,
@@ -73,8 +74,6 @@ from .spec import (
 TABLES = ("cell", "robot", "scanner", "imus", "task", "controller", "twin", "logging")
 #: Default ports of the three device kinds when an address names none.
 DEFAULT_PORTS = {scheme: port for scheme, (_, port, _) in SCHEMES.items()}
-#: The body segments that carry an IMU (thesis sec. 3.2.2), with the thesis' sensor ids.
-IMU_SEGMENTS = tuple(THESIS_SENSOR_IDS)
 #: The coworker's script steps: cell-file ``kind`` -> segment class (:mod:`safecobot.sim.coworker`).
 SCRIPT_KINDS = {"walk": Walk, "stand": Stand, "reach": Reach, "hold_forearm_out": HoldForearmOut, "lower_arm": LowerArm}
 #: Controller kind -> the settings class whose fields its table may set.

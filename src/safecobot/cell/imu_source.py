@@ -28,7 +28,7 @@ from collections.abc import Callable, Iterable
 import numpy as np
 
 from ..errors import ConfigurationError
-from ..interfaces.imu import ImuReceiver
+from ..interfaces.imu import THESIS_SENSOR_IDS, ImuReceiver
 from ..sim import THESIS_IMUS
 from .addresses import DeviceAddress
 from .device_clock import DeviceClock
@@ -39,8 +39,8 @@ log = logging.getLogger(__name__)
 
 #: Body segments in the perception's row order (the twin's IMU names).
 IMU_SEGMENTS = tuple(s.name for s in THESIS_IMUS)
-#: Sensor id on each segment when a cell names none (the ids the twin's stream uses).
-DEFAULT_MAPPING = tuple((name, i + 1) for i, name in enumerate(IMU_SEGMENTS))
+#: Sensor id on each segment when a cell names none (the thesis' ids, which the twin's stream uses).
+DEFAULT_MAPPING = tuple((name, THESIS_SENSOR_IDS[name]) for name in IMU_SEGMENTS)
 #: Offset window of each sensor's clock [samples] (0.64 s at 100 Hz).
 IMU_CLOCK_WINDOW = 64
 

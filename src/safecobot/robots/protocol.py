@@ -14,7 +14,7 @@ from .model import RobotModel
 
 @runtime_checkable
 class Robot(Protocol):
-    """A robot arm that streams joint commands at a fixed control rate.
+    """A robot arm that takes one joint command per control cycle (``step``).
 
     Implementations validate every command (finite, within the joint position limits, and a
     per-cycle change within the speed limits) and raise typed errors instead of moving.
@@ -22,7 +22,8 @@ class Robot(Protocol):
 
     #: The kinematic and dynamic model the backend was built with.
     model: RobotModel
-    #: Control period [s] (1 ms for the iiwa's servo interface).
+    #: Control period [s]: 1 ms on the twin; on a real iiwa over KST the shortest cycle the link
+    #: sustains (one DirectServo round trip, 4 ms or more).
     period: float
 
     def time(self) -> float:
