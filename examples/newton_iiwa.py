@@ -30,7 +30,7 @@ def main(seconds: float = 8.0) -> None:
     ctrl = NewtonAvoidanceController(model, dt=twin.period, static_obstacles=POST)
     closest = np.inf
     for k in range(int(seconds / twin.period)):
-        qd, info = ctrl.step(twin.joint_positions(), B)  # obstacles=None: no coworker in this cell
+        qd, info = ctrl.step(twin.joint_positions(), twin.joint_velocities(), B)  # no coworker in this cell
         twin.command_joint_velocities(qd)  # joint, speed and TCP-speed limits applied
         twin.step()
         tab = kinematics.capsule_table(model, twin.joint_positions())
