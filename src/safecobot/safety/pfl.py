@@ -1,0 +1,330 @@
+"""Power and force limiting: the largest speed at which a transient contact stays within Annex A.
+
+ISO/TS 15066:2016 A.5 equates the energy a contact transfers with what a body region may absorb,
+
+    E = F^2 / (2 k) = (p A)^2 / (2 k) = mu v_rel^2 / 2,   mu = (1/m_H + 1/m_R)^-1
+
+so the relative speed of a transient contact is limited to
+
+    v_rel,max = F_max / sqrt(mu k),   F_max = min(F_t, p_t A)                               (A.5)
+
+with ``F_t``, ``p_t`` the region's transient limits (twice Table A.2), ``k`` and ``m_H`` its body
+model (Table A.3, :mod:`.body_regions`) and ``A`` the contact area. Head and face are not
+permissible: their limit is 0.
+
+**Robot effective mass.** A.5 suggests ``m_R = M/2 + m_L`` (M the moving mass, m_L payload and
+tool), a rough stand-in (:func:`rough_robot_mass`). From the dynamics, the mass a point of the
+robot presents along a contact normal n is
+
+    m_R = (n^T J_v M^-1 J_v^T n)^-1
+
+(J_v the (3, n) positional Jacobian of that point, M the joint-space mass matrix): the force
+along n per unit acceleration along n the point takes from rest. Its inverse ``w = n^T J_v M^-1
+J_v^T n`` is the point's mobility; ``w = 0`` (a point that cannot move along n, the base) gives
+``m_R = inf`` and ``mu = m_H``, still a finite limit. The payload ``m_L`` is a point mass at the
+TCP, added to the dynamics as ``M + m_L J_tcp^T J_tcp``; a payload's own inertia or a tool
+already in the model needs :meth:`~safecobot.robots.RobotModel.with_payload` (then pass 0).
+Adding ``m_L`` to ``m_R`` instead would not be conservative for contacts near the base, where the
+payload moves faster than the contact point. Not modelled: the motors' reflected rotor inertia
+(it raises m_R; the model's link masses do not carry it).
+
+**Contact area.** The pressure limit needs the area the robot presses on. The default
+:data:`CONTACT_AREA` = 1 cm^2 is an edge-like contact, smaller than the 1.4 x 1.4 cm probe the
+pressure values were measured with; a smaller area only lowers the limit. With it the pressure
+governs the chest (240 N), back & shoulders (320 N) and neck; the force governs the others.
+
+``v_rel`` is the closing speed along the contact normal, robot point minus body part.
+Not a certified safety function: the limits are as good as the contact model.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .._checks import finite_array, finite_joint_vector
+from .._settings import number
+from ..dynamics import mass_matrix
+from ..errors import InputShapeError, InputTypeError, InputValueError, SingularityError
+from ..kinematics import jacobian, link_frames
+from ..kinematics.jacobian import check_link
+from ..robots.model import RobotModel
+from .body_regions import REGION_NAMES, REGIONS, ZONE_NAMES, ZONE_REGIONS, ZONES
+
+#: Default contact area [m^2] of the pressure limit: 1 cm^2 (module docstring).
+CONTACT_AREA = 1.0e-4
+
+_STIFFNESS = np.array([r.stiffness for r in REGIONS])
+_HUMAN_MASS = np.array([r.mass for r in REGIONS])
+_FORCE = np.array([r.transient_force for r in REGIONS])
+_PRESSURE = np.array([r.transient_pressure for r in REGIONS])
+_PERMISSIBLE = np.array([r.permissible for r in REGIONS])
+
+
+class PflLimits(NamedTuple):
+    """The transient-contact limit of each contact (:func:`pfl_speed_limits`).
+
+    Attributes
+    ----------
+    speed : ndarray, shape (p,)
+        v_rel,max [m/s], 0 where the contact may meet the head.
+    robot_mass : ndarray, shape (p,)
+        m_R [kg] along the normal (inf where the point cannot move along it).
+    region : ndarray of int64, shape (p,)
+        Index in :data:`~.body_regions.REGION_NAMES` of the region that sets the limit.
+    """
+
+    speed: np.ndarray
+    robot_mass: np.ndarray
+    region: np.ndarray
+
+
+def _area(contact_area) -> float:
+    return number("contact_area [m^2]", contact_area, low=0.0, low_open=True)
+
+
+def transient_speed_limit(force, stiffness, human_mass, robot_mass):
+    """``v_rel,max = F / sqrt(mu k)`` [m/s] (A.5), element-wise with broadcasting.
+
+    Parameters
+    ----------
+    force : float or array_like
+        Permissible force F_max [N], >= 0.
+    stiffness : float or array_like
+        Effective spring constant k [N/m], > 0.
+    human_mass, robot_mass : float or array_like
+        Effective masses m_H and m_R [kg], > 0; ``robot_mass`` may be inf.
+
+    Returns
+    -------
+    float or ndarray
+        A float for scalar inputs.
+    """
+    arrays = []
+    for name, value, low_open in (
+        ("force [N]", force, False),
+        ("stiffness [N/m]", stiffness, True),
+        ("human_mass [kg]", human_mass, True),
+    ):
+        a = finite_array(np.atleast_1d(value), (None,) * np.ndim(np.atleast_1d(value)), name)
+        if np.any(a <= 0.0 if low_open else a < 0.0):
+            raise InputValueError(f"{name} must be {'> 0' if low_open else '>= 0'}, got {np.asarray(value).tolist()}")
+        arrays.append(a)
+    m_r = np.atleast_1d(np.asarray(robot_mass, dtype=float))
+    if np.any(np.isnan(m_r)) or np.any(m_r <= 0.0):
+        raise InputValueError(f"robot_mass [kg] must be > 0 (inf allowed), got {np.asarray(robot_mass).tolist()}")
+    f, k, m_h = arrays
+    inv_mu = 1.0 / m_h + 1.0 / m_r  # 1/inf = 0: a rigid robot leaves mu = m_H
+    v = f * np.sqrt(inv_mu / k)
+    if all(np.ndim(x) == 0 for x in (force, stiffness, human_mass, robot_mass)):
+        return float(v[0])
+    return v
+
+
+def rough_robot_mass(moving_mass: float, payload: float = 0.0) -> float:
+    """A.5's rough robot effective mass ``m_R = M/2 + m_L`` [kg] (M the moving mass, m_L payload and tool)."""
+    m = number("moving_mass [kg]", moving_mass, low=0.0, low_open=True)
+    return 0.5 * m + number("payload [kg]", payload, low=0.0)
+
+
+def _region_limits(regions: np.ndarray, robot_mass: np.ndarray, area: float) -> np.ndarray:
+    """v_rel,max (p,) for region indices (p,) and m_R (p,); 0 where not permissible."""
+    f = np.minimum(_FORCE[regions], _PRESSURE[regions] * area)
+    inv_mu = 1.0 / _HUMAN_MASS[regions] + 1.0 / robot_mass
+    return np.where(_PERMISSIBLE[regions], f * np.sqrt(inv_mu / _STIFFNESS[regions]), 0.0)
+
+
+def zone_speed_limit(zone: str, robot_mass: float, contact_area: float = CONTACT_AREA) -> tuple[float, str]:
+    """The smallest v_rel,max [m/s] over the regions of a body region or zone, and the region setting it.
+
+    ``zone`` is a name of :data:`~.body_regions.REGION_NAMES` or :data:`~.body_regions.ZONE_NAMES`;
+    ``robot_mass`` m_R [kg] > 0 (inf allowed); ``contact_area`` [m^2] > 0.
+    """
+    names = _names(zone)
+    m_r = float(robot_mass)
+    if not m_r > 0.0:
+        raise InputValueError(f"robot_mass [kg] must be > 0 (inf allowed), got {robot_mass!r}")
+    idx = np.array([REGION_NAMES.index(n) for n in names])
+    v = _region_limits(idx, np.full(idx.shape, m_r), _area(contact_area))
+    j = int(np.argmin(v))
+    return float(v[j]), names[j]
+
+
+def _names(zone: str) -> tuple[str, ...]:
+    if not isinstance(zone, str):
+        raise InputTypeError(f"region must be a str, got {type(zone).__name__}")
+    if zone in ZONES:
+        return ZONES[zone]
+    if zone in REGION_NAMES:
+        return (zone,)
+    raise InputValueError(
+        f"region must be a body region ({', '.join(REGION_NAMES)}) or a zone ({', '.join(ZONE_NAMES)}), got {zone!r}"
+    )
+
+
+def _unit(normal, shape: tuple[int | None, ...], name: str = "normal") -> np.ndarray:
+    n = finite_array(normal, shape, name)
+    norm = np.linalg.norm(n, axis=-1, keepdims=True)
+    if np.any(norm < 1e-9):
+        raise InputValueError(
+            f"{name} must be a non-zero vector (a contact direction), got norms {norm.ravel().tolist()}"
+        )
+    return n / norm
+
+
+def _dynamics(model: RobotModel, q: np.ndarray, payload: float) -> np.ndarray:
+    """Cholesky factor of M(q) + m_L J_tcp^T J_tcp (a point payload at the TCP)."""
+    M = mass_matrix(model, q)
+    if payload > 0.0:
+        Jt = jacobian(model, q)[:3]
+        M = M + payload * (Jt.T @ Jt)
+    try:
+        return np.linalg.cholesky(M)
+    except np.linalg.LinAlgError:
+        raise SingularityError(
+            "the mass matrix is not positive definite at this q (check the model's inertia)"
+        ) from None
+
+
+def _mobility(L: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """``w = a M^-1 a^T`` (p,) for rows a (p, n) of ``J_v^T n``, with M = L L^T."""
+    y = np.linalg.solve(L, a.T)  # L y = a^T  ->  a M^-1 a^T = |y|^2
+    return np.einsum("ij,ij->j", y, y)
+
+
+def _mass_from_mobility(w: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore"):
+        return np.where(w > 0.0, 1.0 / np.maximum(w, 1e-300), np.inf)
+
+
+def effective_mass(model: RobotModel, q, link: int, point, normal, payload: float = 0.0) -> float:
+    """The robot's effective mass m_R [kg] at a point along a contact normal.
+
+    Parameters
+    ----------
+    model : RobotModel
+    q : array_like, shape (n,)
+        Joint positions [rad].
+    link : int
+        Link 1..n the point moves with.
+    point : array_like, shape (3,)
+        The point in frame ``link`` [m] (as :func:`safecobot.kinematics.jacobian`).
+    normal : array_like, shape (3,)
+        Contact direction in the base frame (normalised here; its sign does not matter).
+    payload : float
+        Point mass m_L [kg] at the TCP, >= 0.
+
+    Returns
+    -------
+    float
+        ``(n^T J_v M^-1 J_v^T n)^-1``; inf where the point cannot move along n.
+    """
+    qv = finite_joint_vector(q, model.n)
+    k = check_link(model, link)
+    m_l = number("payload [kg]", payload, low=0.0)
+    n = _unit(normal, (3,))
+    Jv = jacobian(model, qv, link=k, point=finite_array(point, (3,), "point"))[:3]
+    w = _mobility(_dynamics(model, qv, m_l), (Jv.T @ n)[None, :])
+    return float(_mass_from_mobility(w)[0])
+
+
+def pfl_speed_limit(
+    model: RobotModel,
+    q,
+    link: int,
+    point,
+    normal,
+    region: str,
+    payload: float = 0.0,
+    contact_area: float = CONTACT_AREA,
+) -> float:
+    """v_rel,max [m/s] of a transient contact of a robot point with a body region (A.5).
+
+    ``region`` is a body region (:data:`~.body_regions.REGION_NAMES`) or a zone
+    (:data:`~.body_regions.ZONE_NAMES`: the smallest limit over its regions); ``point`` lies in
+    frame ``link``; the rest as :func:`effective_mass`. Head, face (and the ``head`` zone): 0.
+    """
+    m_r = effective_mass(model, q, link, point, normal, payload)
+    return zone_speed_limit(region, m_r, contact_area)[0]
+
+
+def pfl_speed_limits(
+    model: RobotModel,
+    q,
+    links,
+    points,
+    normals,
+    zones,
+    payload: float = 0.0,
+    contact_area: float = CONTACT_AREA,
+) -> PflLimits:
+    """v_rel,max of p contacts at once: one mass matrix, one factorisation, one set of frames.
+
+    Parameters
+    ----------
+    model : RobotModel
+    q : array_like, shape (n,)
+        Joint positions [rad].
+    links : array_like of int, shape (p,)
+        Link 0..n each robot point moves with (0: the fixed base, m_R = inf).
+    points : array_like, shape (p, 3)
+        The robot points, **base frame** [m] (the closest points of the robot capsules).
+    normals : array_like, shape (p, 3)
+        Contact directions, base frame (normalised here).
+    zones : array_like of int, shape (p,)
+        Zone index of each contact (:func:`~.body_regions.contact_zones`).
+    payload : float
+        Point mass m_L [kg] at the TCP, >= 0.
+    contact_area : float
+        A [m^2] of the pressure limit, > 0.
+
+    Returns
+    -------
+    PflLimits
+        The limit, m_R and the limiting region of each contact.
+    """
+    qv = finite_joint_vector(q, model.n)
+    m_l = number("payload [kg]", payload, low=0.0)
+    area = _area(contact_area)
+    lk = np.asarray(links)
+    if lk.ndim != 1 or not np.issubdtype(lk.dtype, np.integer):
+        raise InputTypeError(f"links must be a 1-D integer array, got {lk.dtype} of shape {lk.shape}")
+    p = lk.shape[0]
+    if p and (lk.min() < 0 or lk.max() > model.n):
+        raise InputValueError(f"links must lie in 0..{model.n}, got {lk.tolist()}")
+    pts = finite_array(points, (p, 3), "points")
+    n = _unit(normals, (p, 3), "normals")
+    z = np.asarray(zones)
+    if z.shape != (p,) or not np.issubdtype(z.dtype, np.integer):
+        raise InputShapeError(f"zones must be an integer array of shape ({p},), got {z.dtype} of shape {z.shape}")
+    if p and (z.min() < 0 or z.max() >= len(ZONE_NAMES)):
+        raise InputValueError(f"zones must lie in 0..{len(ZONE_NAMES) - 1}, got {z.tolist()}")
+    if p == 0:
+        return PflLimits(np.zeros(0), np.zeros(0), np.zeros(0, dtype=np.int64))
+    # J_v^T n for a base-frame point on link k: column j <= k is (z_j x (x - o_j)) . n = z_j . ((x - o_j) x n)
+    # (modified DH: joint j turns about the z axis of frame j, through its origin).
+    T = link_frames(model, qv)
+    axes, origins = T[:, :3, 2], T[:, :3, 3]
+    lever = np.cross(pts[:, None, :] - origins[None, :, :], n[:, None, :])  # (p, n, 3)
+    a = np.einsum("jc,pjc->pj", axes, lever)
+    a[np.arange(model.n)[None, :] >= lk[:, None]] = 0.0  # joints beyond the point's link do not move it
+    m_r = _mass_from_mobility(_mobility(_dynamics(model, qv, m_l), a))
+    # every (contact, region) pair, then the smallest over each contact's zone
+    regions = np.arange(len(REGIONS))
+    v = _region_limits(regions[None, :], m_r[:, None], area)
+    v = np.where(ZONE_REGIONS[z], v, np.inf)
+    j = np.argmin(v, axis=1)
+    return PflLimits(v[np.arange(p), j], m_r, j.astype(np.int64))
+
+
+__all__ = [
+    "CONTACT_AREA",
+    "PflLimits",
+    "effective_mass",
+    "pfl_speed_limit",
+    "pfl_speed_limits",
+    "rough_robot_mass",
+    "transient_speed_limit",
+    "zone_speed_limit",
+]
