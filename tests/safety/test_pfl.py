@@ -6,7 +6,7 @@ from tests.models import MODELS
 
 import safecobot as sc
 from safecobot.dynamics import forward_dynamics, gravity_torques, mass_matrix
-from safecobot.errors import ConfigurationError, InputTypeError, InputValueError, NonFiniteError
+from safecobot.errors import ConfigurationError, InputShapeError, InputTypeError, InputValueError, NonFiniteError
 from safecobot.kinematics import jacobian, link_frames
 from safecobot.safety import body_regions as br
 from safecobot.safety import (
@@ -131,8 +131,10 @@ def test_effective_mass_at_the_tcp_matches_pinocchio():
         assert effective_mass(m, q, m.n, m.tcp_point, n) == pytest.approx(expected, rel=1e-8)
 
 
-def test_the_vectorised_limits_equal_the_one_contact_function():
-    m = MODELS["iiwa14"]
+@pytest.mark.parametrize("name", ["iiwa14", "iiwa7-media-flange-tool", "random13"])
+def test_the_vectorised_limits_equal_the_one_contact_function(name):
+    """The compiled path (GDAHJ, its own Cholesky) against kinematics.jacobian + mass_matrix + numpy."""
+    m = MODELS[name]
     rng = np.random.default_rng(11)
     q, links, local, normals = _contacts(m, rng, 12)
     T = link_frames(m, q)
@@ -215,3 +217,29 @@ def test_bad_input_is_refused_with_the_parameter_named():
     assert sc.safety.pfl_speed_limits(
         m, q, np.zeros(0, int), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, int)
     ).speed.shape == (0,)
+
+
+def test_the_vectorised_path_names_bad_arrays_and_takes_any_integer_arrays():
+    m = MODELS["iiwa14"]
+    q = np.full(7, 0.2)
+    links, pts, normals = np.array([3, 7]), np.full((2, 3), 0.4), np.eye(3)[:2].copy()
+    zones = np.array([br.TRUNK, br.FOREARM])
+    ref = pfl_speed_limits(m, q, links, pts, normals, zones)
+    frozen = [a.copy() for a in (q, links, pts, normals, zones)]
+    for a in frozen:
+        a.setflags(write=False)
+    assert np.array_equal(pfl_speed_limits(m, *frozen).speed, ref.speed)
+    as_lists = pfl_speed_limits(
+        m, q.tolist(), links.astype(np.int32), pts.tolist(), normals.tolist(), zones.astype(np.int8)
+    )
+    assert np.array_equal(as_lists.speed, ref.speed) and np.array_equal(as_lists.region, ref.region)
+    bad = pts.copy()
+    bad[1, 2] = np.nan
+    with pytest.raises(NonFiniteError, match="points"):
+        pfl_speed_limits(m, q, links, bad, normals, zones)
+    with pytest.raises(InputValueError, match="normals"):
+        pfl_speed_limits(m, q, links, pts, np.zeros((2, 3)), zones)
+    with pytest.raises(InputShapeError, match="zones"):
+        pfl_speed_limits(m, q, links, pts, normals, zones[:1])
+    with pytest.raises(InputShapeError, match="q"):
+        pfl_speed_limits(m, q[:6], links, pts, normals, zones)

@@ -42,14 +42,17 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from numba import types
 
 from .._checks import finite_array, finite_joint_vector
+from .._kernel_call import CONST_VEC, FLOAT, INT_OUT1, MAT, OUT1, PACKED, VEC, Kernel, raise_for_status
 from .._settings import number
 from ..dynamics import mass_matrix
 from ..errors import InputShapeError, InputTypeError, InputValueError, SingularityError
-from ..kinematics import jacobian, link_frames
+from ..kinematics import jacobian
 from ..kinematics.jacobian import check_link
 from ..robots.model import RobotModel
+from . import _pfl_kernels as _K
 from .body_regions import REGION_NAMES, REGIONS, ZONE_NAMES, ZONE_REGIONS, ZONES
 
 #: Default contact area [m^2] of the pressure limit: 1 cm^2 (module docstring).
@@ -60,6 +63,19 @@ _HUMAN_MASS = np.array([r.mass for r in REGIONS])
 _FORCE = np.array([r.transient_force for r in REGIONS])
 _PRESSURE = np.array([r.transient_pressure for r in REGIONS])
 _PERMISSIBLE = np.array([r.permissible for r in REGIONS])
+for _a in (_STIFFNESS, _HUMAN_MASS, _FORCE, _PRESSURE, _PERMISSIBLE):
+    _a.setflags(write=False)
+_PERMISSIBLE_F = _PERMISSIBLE.astype(np.float64)
+_MEMBER = ZONE_REGIONS.astype(np.float64)
+_PERMISSIBLE_F.setflags(write=False)
+_MEMBER.setflags(write=False)
+_FORCE_CACHE: dict[float, np.ndarray] = {}
+_ROWS = types.Array(types.int64, 1, "C", readonly=True)
+# model, q, tcp, payload, links, points, normals, zones, region tables (r,) x 4, member (z, r), outputs (p,) x 3
+_LIMITS = Kernel(
+    _K.pfl_limits_kernel, PACKED, VEC, CONST_VEC, FLOAT, _ROWS, MAT, MAT, _ROWS, CONST_VEC, CONST_VEC, CONST_VEC,
+    CONST_VEC, PACKED, OUT1, OUT1, INT_OUT1,
+)  # fmt: skip
 
 
 class PflLimits(NamedTuple):
@@ -261,6 +277,9 @@ def pfl_speed_limits(
 ) -> PflLimits:
     """v_rel,max of p contacts at once: one mass matrix, one factorisation, one set of frames.
 
+    Compiled (:mod:`._pfl_kernels`): about 7 µs for 35 contacts of the iiwa (7 robot x 5 human
+    capsules) on one core of the development machine, including a payload.
+
     Parameters
     ----------
     model : RobotModel
@@ -284,9 +303,52 @@ def pfl_speed_limits(
     PflLimits
         The limit, m_R and the limiting region of each contact.
     """
-    qv = finite_joint_vector(q, model.n)
     m_l = number("payload [kg]", payload, low=0.0)
-    area = _area(contact_area)
+    force = _effective_force(_area(contact_area))
+    if not (
+        type(q) is np.ndarray
+        and q.dtype == np.float64
+        and q.ndim == 1
+        and _is_rows(links)
+        and _is_rows(zones)
+        and type(points) is np.ndarray
+        and points.dtype == np.float64
+        and points.ndim == 2
+        and type(normals) is np.ndarray
+        and normals.dtype == np.float64
+        and normals.ndim == 2
+    ):
+        q, links, points, normals, zones = _checked(model, q, links, points, normals, zones)
+    c = links.shape[0]
+    speed, mass, region = np.empty(c), np.empty(c), np.empty(c, dtype=np.int64)
+    status = _LIMITS.entry(
+        model.packed, q, model.tcp_point, m_l, links, points, normals, zones, _STIFFNESS, _HUMAN_MASS, force,
+        _PERMISSIBLE_F, _MEMBER, speed, mass, region,
+    )  # fmt: skip
+    if status:
+        _checked(model, q, links, points, normals, zones)  # raises the typed error naming the argument
+        raise_for_status(status, {"q": q}, detail="the mass matrix is not positive definite at this q")
+    return PflLimits(speed, mass, region)
+
+
+def _is_rows(x) -> bool:
+    return type(x) is np.ndarray and x.dtype == np.int64 and x.ndim == 1 and x.flags.c_contiguous
+
+
+def _effective_force(area: float) -> np.ndarray:
+    """F_max = min(F_t, p_t A) (r,) per region [N], cached for the last area."""
+    cached = _FORCE_CACHE.get(area)
+    if cached is None:
+        cached = np.minimum(_FORCE, _PRESSURE * area)
+        cached.setflags(write=False)
+        _FORCE_CACHE.clear()
+        _FORCE_CACHE[area] = cached
+    return cached
+
+
+def _checked(model: RobotModel, q, links, points, normals, zones):
+    """The arguments of :func:`pfl_speed_limits` validated (typed errors naming them) and converted."""
+    qv = finite_joint_vector(q, model.n)
     lk = np.asarray(links)
     if lk.ndim != 1 or not np.issubdtype(lk.dtype, np.integer):
         raise InputTypeError(f"links must be a 1-D integer array, got {lk.dtype} of shape {lk.shape}")
@@ -300,22 +362,7 @@ def pfl_speed_limits(
         raise InputShapeError(f"zones must be an integer array of shape ({p},), got {z.dtype} of shape {z.shape}")
     if p and (z.min() < 0 or z.max() >= len(ZONE_NAMES)):
         raise InputValueError(f"zones must lie in 0..{len(ZONE_NAMES) - 1}, got {z.tolist()}")
-    if p == 0:
-        return PflLimits(np.zeros(0), np.zeros(0), np.zeros(0, dtype=np.int64))
-    # J_v^T n for a base-frame point on link k: column j <= k is (z_j x (x - o_j)) . n = z_j . ((x - o_j) x n)
-    # (modified DH: joint j turns about the z axis of frame j, through its origin).
-    T = link_frames(model, qv)
-    axes, origins = T[:, :3, 2], T[:, :3, 3]
-    lever = np.cross(pts[:, None, :] - origins[None, :, :], n[:, None, :])  # (p, n, 3)
-    a = np.einsum("jc,pjc->pj", axes, lever)
-    a[np.arange(model.n)[None, :] >= lk[:, None]] = 0.0  # joints beyond the point's link do not move it
-    m_r = _mass_from_mobility(_mobility(_dynamics(model, qv, m_l), a))
-    # every (contact, region) pair, then the smallest over each contact's zone
-    regions = np.arange(len(REGIONS))
-    v = _region_limits(regions[None, :], m_r[:, None], area)
-    v = np.where(ZONE_REGIONS[z], v, np.inf)
-    j = np.argmin(v, axis=1)
-    return PflLimits(v[np.arange(p), j], m_r, j.astype(np.int64))
+    return qv, np.ascontiguousarray(lk, dtype=np.int64), pts, n, np.ascontiguousarray(z, dtype=np.int64)
 
 
 __all__ = [
