@@ -7,9 +7,12 @@ from tests.models import MODELS
 import safecobot as sc
 from safecobot.dynamics import forward_dynamics, gravity_torques, mass_matrix
 from safecobot.errors import ConfigurationError, InputShapeError, InputTypeError, InputValueError, NonFiniteError
-from safecobot.kinematics import jacobian, link_frames
+from safecobot.geometry import capsule_distance
+from safecobot.kinematics import capsule_table, jacobian, link_frames
+from safecobot.perception import body_dimensions, human_capsules
 from safecobot.safety import body_regions as br
 from safecobot.safety import (
+    capsule_pair_limits,
     effective_mass,
     pfl_speed_limit,
     pfl_speed_limits,
@@ -243,3 +246,48 @@ def test_the_vectorised_path_names_bad_arrays_and_takes_any_integer_arrays():
         pfl_speed_limits(m, q, links, pts, normals, zones[:1])
     with pytest.raises(InputShapeError, match="q"):
         pfl_speed_limits(m, q[:6], links, pts, normals, zones)
+
+
+def test_capsule_pairs_give_each_contact_its_point_zone_and_limit():
+    m = MODELS["iiwa14"]
+    q = np.array([0.3, 0.6, -0.2, -1.2, 0.1, 0.8, 0.0])
+    dims = body_dimensions(50, "male")
+    caps = human_capsules(dims, (0.75, 0.1), np.pi, np.tile([0.0, 0.0, -1.0], (2, 2, 1)))
+    floor = -0.9  # the robot on a table: the coworker's floor below its base
+    human = np.hstack([caps.start[:5], caps.end[:5], caps.radius[:5, None]]) + np.r_[0, 0, floor, 0, 0, floor, 0]
+    person = np.r_[human[0, :6], 0.6]  # an untracked person on the same spot
+    human = np.vstack([human, person])
+    zones = br.table_zones(6, 5)
+    head = br.head_start(dims.stature, dims.acromial_height, dims.trochanterion_height, dims.torso_radius)
+    res = capsule_pair_limits(m, q, human, zones, head, payload=1.0)
+    assert res.speed.shape == (len(m.capsules), 6) and res.point.shape == (len(m.capsules), 6, 3)
+    T = link_frames(m, q)
+    robot = capsule_table(m, q)
+    for i, cap in enumerate(m.capsules):
+        for j in range(6):
+            d = capsule_distance(robot[i, :3], robot[i, 3:6], robot[i, 6], human[j, :3], human[j, 3:6], human[j, 6])
+            assert res.distance[i, j] == pytest.approx(d.distance, abs=1e-12)
+            x = res.point[i, j]
+            assert np.allclose(x, d.point_1 + robot[i, 6] * d.normal)
+            local = T[cap.link - 1, :3, :3].T @ (x - T[cap.link - 1, :3, 3])
+            zone = br.ZONE_NAMES[res.zone[i, j]]
+            v = pfl_speed_limit(m, q, cap.link, local, res.normal[i, j], zone, payload=1.0)
+            assert res.speed[i, j] == pytest.approx(v, rel=1e-9)
+    assert set(res.zone[:, 1:5].ravel()) <= {br.UPPER_ARM, br.FOREARM}
+
+
+def test_a_contact_high_on_an_upright_capsule_meets_the_head():
+    m = MODELS["iiwa14"]
+    q = np.zeros(7)  # upright: every robot capsule above z = 0
+    torso = [0.5, 0.0, -1.0, 0.5, 0.0, -0.4, 0.15]  # axis top 0.6 m above its bottom, below the robot
+    human = np.array([torso, torso, torso])
+    zones = np.array([br.TRUNK, br.UPPER_ARM, br.PERSON])
+    res = capsule_pair_limits(m, q, human, zones, head_from=0.7)
+    assert res.zone[0].tolist() == [br.TRUNK, br.UPPER_ARM, br.PERSON] and np.all(res.speed > 0.0)
+    res = capsule_pair_limits(m, q, human, zones, head_from=0.7, margin=[0.15, 0.15, 0.15])
+    assert np.all(res.zone[:, [0, 2]] == br.HEAD) and np.all(res.speed[:, [0, 2]] == 0.0)
+    assert np.all(res.zone[:, 1] == br.UPPER_ARM) and np.all(res.speed[:, 1] > 0.5)
+    with pytest.raises(InputShapeError, match="zones"):
+        capsule_pair_limits(m, q, human, zones[:2], head_from=0.7)
+    with pytest.raises(InputValueError, match="radii"):
+        capsule_pair_limits(m, q, np.r_[torso[:6], -0.1][None, :], zones[:1], head_from=0.7)

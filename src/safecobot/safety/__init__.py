@@ -16,7 +16,9 @@ from .body_regions import (
 from .occupancy import REACH_SPEED, WALK_SPEED, OccupancyConfig, capsule_speeds, measured_occupancy, reachable_occupancy
 from .pfl import (
     CONTACT_AREA,
+    PairLimits,
     PflLimits,
+    capsule_pair_limits,
     effective_mass,
     pfl_speed_limit,
     pfl_speed_limits,
@@ -50,7 +52,9 @@ __all__ = [
     "head_start",
     "table_zones",
     "CONTACT_AREA",
+    "PairLimits",
     "PflLimits",
+    "capsule_pair_limits",
     "effective_mass",
     "pfl_speed_limit",
     "pfl_speed_limits",

@@ -49,11 +49,12 @@ from .._kernel_call import CONST_VEC, FLOAT, INT_OUT1, MAT, OUT1, PACKED, VEC, K
 from .._settings import number
 from ..dynamics import mass_matrix
 from ..errors import InputShapeError, InputTypeError, InputValueError, SingularityError
-from ..kinematics import jacobian
+from ..geometry import capsule_distance
+from ..kinematics import capsule_table, jacobian
 from ..kinematics.jacobian import check_link
 from ..robots.model import RobotModel
 from . import _pfl_kernels as _K
-from .body_regions import REGION_NAMES, REGIONS, ZONE_NAMES, ZONE_REGIONS, ZONES
+from .body_regions import REGION_NAMES, REGIONS, ZONE_NAMES, ZONE_REGIONS, ZONES, contact_zones
 
 #: Default contact area [m^2] of the pressure limit: 1 cm^2 (module docstring).
 CONTACT_AREA = 1.0e-4
@@ -331,6 +332,116 @@ def pfl_speed_limits(
     return PflLimits(speed, mass, region)
 
 
+class PairLimits(NamedTuple):
+    """The transient-contact limit of every robot capsule against every human capsule
+    (:func:`capsule_pair_limits`); arrays of shape (k_r, k_h) unless stated.
+
+    Attributes
+    ----------
+    speed : ndarray
+        v_rel,max [m/s] of a contact between the two (0 where it may meet the head).
+    robot_mass : ndarray
+        m_R [kg] at the robot's closest surface point along the normal.
+    region : ndarray of int64
+        The limiting region (:data:`~.body_regions.REGION_NAMES`).
+    zone : ndarray of int64
+        The zone the contact would meet (:data:`~.body_regions.ZONE_NAMES`).
+    distance : ndarray
+        Signed distance of the two capsules [m].
+    point : ndarray, shape (k_r, k_h, 3)
+        The robot's closest surface point, base frame [m] (where its velocity is taken).
+    normal : ndarray, shape (k_r, k_h, 3)
+        Unit vector from the robot capsule towards the human one: the closing speed is the robot
+        point's velocity along it minus the body part's.
+    """
+
+    speed: np.ndarray
+    robot_mass: np.ndarray
+    region: np.ndarray
+    zone: np.ndarray
+    distance: np.ndarray
+    point: np.ndarray
+    normal: np.ndarray
+
+
+def capsule_pair_limits(
+    model: RobotModel,
+    q,
+    human,
+    zones,
+    head_from: float,
+    margin=0.0,
+    payload: float = 0.0,
+    contact_area: float = CONTACT_AREA,
+) -> PairLimits:
+    """v_rel,max of a contact of each of the robot's capsules with each capsule of the coworker.
+
+    For every pair the closest points (:func:`safecobot.geometry.capsule_distance`) give the
+    contact: the robot's surface point and the normal, where on the human capsule's axis it lies
+    (so a contact high on an upright capsule meets the head: :func:`~.body_regions.contact_zones`),
+    and from them :func:`pfl_speed_limits`. About 2 µs per pair from Python (the pairs' distances
+    are computed one by one); a shield with its own pairwise kernel calls :func:`pfl_speed_limits`.
+
+    Parameters
+    ----------
+    model : RobotModel
+        Its ``capsules`` are the robot side.
+    q : array_like, shape (n,)
+        Joint positions [rad].
+    human : array_like, shape (k_h, 7)
+        Human capsules ``[start (3), end (3), radius]``, base frame [m]: the perceived table or
+        one instant of the reachable occupancy.
+    zones : array_like of int, shape (k_h,)
+        Zone of each row (:func:`~.body_regions.table_zones`).
+    head_from : float
+        Where the head begins on an upright capsule's axis [m] (:func:`~.body_regions.head_start`).
+    margin : float or array_like, shape (k_h,)
+        How far each row has grown [m] (an occupancy's radius minus the perceived one): the head
+        zone begins that much lower.
+    payload, contact_area : float
+        As :func:`pfl_speed_limits`.
+    """
+    qv = finite_joint_vector(q, model.n)
+    if not model.capsules:
+        raise InputValueError("the robot model has no capsules to check")
+    h = finite_array(human, (None, 7), "human")
+    if np.any(h[:, 6] < 0.0):
+        raise InputValueError(f"human capsule radii (column 6) must be >= 0 m, got {h[:, 6].tolist()}")
+    kh = h.shape[0]
+    z = np.asarray(zones)
+    if z.shape != (kh,):
+        raise InputShapeError(f"zones must have shape ({kh},) (one per human capsule), got {z.shape}")
+    m = np.broadcast_to(finite_array(np.atleast_1d(margin), (None,), "margin"), (kh,)) if kh else np.zeros(0)
+    robot = capsule_table(model, qv)
+    kr = robot.shape[0]
+    links = np.repeat(np.array([c.link for c in model.capsules], dtype=np.int64), kh)
+    distance = np.empty((kr, kh))
+    point = np.empty((kr, kh, 3))
+    normal = np.empty((kr, kh, 3))
+    height = np.empty((kr, kh))
+    for i in range(kr):
+        for j in range(kh):
+            d = capsule_distance(robot[i, 0:3], robot[i, 3:6], robot[i, 6], h[j, 0:3], h[j, 3:6], h[j, 6])
+            distance[i, j] = d.distance
+            point[i, j] = d.point_1 + robot[i, 6] * d.normal
+            normal[i, j] = d.normal
+            height[i, j] = float(np.linalg.norm(d.point_2 - h[j, 0:3]))
+    contact = contact_zones(np.tile(z, kr), height.ravel(), head_from, np.tile(m, kr))
+    lim = pfl_speed_limits(
+        model, qv, links, point.reshape(-1, 3), normal.reshape(-1, 3), contact, payload, contact_area
+    )
+    shape = (kr, kh)
+    return PairLimits(
+        lim.speed.reshape(shape),
+        lim.robot_mass.reshape(shape),
+        lim.region.reshape(shape),
+        contact.reshape(shape),
+        distance,
+        point,
+        normal,
+    )
+
+
 def _is_rows(x) -> bool:
     return type(x) is np.ndarray and x.dtype == np.int64 and x.ndim == 1 and x.flags.c_contiguous
 
@@ -367,7 +478,9 @@ def _checked(model: RobotModel, q, links, points, normals, zones):
 
 __all__ = [
     "CONTACT_AREA",
+    "PairLimits",
     "PflLimits",
+    "capsule_pair_limits",
     "effective_mass",
     "pfl_speed_limit",
     "pfl_speed_limits",
