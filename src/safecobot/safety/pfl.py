@@ -379,8 +379,9 @@ def capsule_pair_limits(
     For every pair the closest points (:func:`safecobot.geometry.capsule_distance`) give the
     contact: the robot's surface point and the normal, where on the human capsule's axis it lies
     (so a contact high on an upright capsule meets the head: :func:`~.body_regions.contact_zones`),
-    and from them :func:`pfl_speed_limits`. About 2 µs per pair from Python (the pairs' distances
-    are computed one by one); a shield with its own pairwise kernel calls :func:`pfl_speed_limits`.
+    and from them :func:`pfl_speed_limits`. The pairs' distances are computed one by one from
+    Python (about 0.2 ms for the iiwa's 4 capsules x 7): for evidence and tests; a shield with its
+    own compiled pairwise query passes its contacts to :func:`pfl_speed_limits` (~7 µs).
 
     Parameters
     ----------
