@@ -207,6 +207,10 @@ def test_bad_input_is_refused_with_the_parameter_named():
         zone_speed_limit("chest", 10.0, contact_area=0.0)
     with pytest.raises(InputValueError, match="robot_mass"):
         transient_speed_limit(280.0, 75e3, 0.6, 0.0)
+    with pytest.raises(InputTypeError, match="robot_mass"):
+        zone_speed_limit("chest", "heavy")
+    with pytest.raises(InputShapeError, match="broadcast"):
+        transient_speed_limit([280.0, 140.0], 75e3, 0.6, [1.0, 2.0, 3.0])
     with pytest.raises(InputValueError, match="stiffness"):
         transient_speed_limit(280.0, 0.0, 0.6, 10.0)
     with pytest.raises(NonFiniteError, match="force"):
@@ -291,3 +295,20 @@ def test_a_contact_high_on_an_upright_capsule_meets_the_head():
         capsule_pair_limits(m, q, human, zones[:2], head_from=0.7)
     with pytest.raises(InputValueError, match="radii"):
         capsule_pair_limits(m, q, np.r_[torso[:6], -0.1][None, :], zones[:1], head_from=0.7)
+
+
+def test_no_nan_leaves_for_any_finite_contact():
+    """Random configurations, points anywhere (on the axes, far away), any link, any zone."""
+    rng = np.random.default_rng(21)
+    for name in ("iiwa14", "planar6", "random8"):
+        m = MODELS[name]
+        for _ in range(20):
+            q = rng.uniform(m.q_min, m.q_max)
+            c = 30
+            links = rng.integers(0, m.n + 1, size=c)
+            pts = rng.normal(size=(c, 3)) * rng.choice([1e-6, 1.0, 1e3], size=(c, 1))
+            normals = rng.normal(size=(c, 3))
+            res = pfl_speed_limits(m, q, links, pts, normals, rng.integers(0, 6, size=c), payload=rng.uniform(0, 5))
+            assert np.all(np.isfinite(res.speed)) and np.all(res.speed >= 0.0)
+            assert np.all(res.robot_mass > 0.0) and not np.any(np.isnan(res.robot_mass))
+            assert np.all((res.region >= 0) & (res.region < len(br.REGIONS)))

@@ -44,7 +44,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import types
 
-from .._checks import finite_array, finite_joint_vector
+from .._checks import as_float_array, finite_array, finite_joint_vector
 from .._kernel_call import CONST_VEC, FLOAT, INT_OUT1, MAT, OUT1, PACKED, VEC, Kernel, raise_for_status
 from .._settings import number
 from ..dynamics import mass_matrix
@@ -128,15 +128,26 @@ def transient_speed_limit(force, stiffness, human_mass, robot_mass):
         if np.any(a <= 0.0 if low_open else a < 0.0):
             raise InputValueError(f"{name} must be {'> 0' if low_open else '>= 0'}, got {np.asarray(value).tolist()}")
         arrays.append(a)
-    m_r = np.atleast_1d(np.asarray(robot_mass, dtype=float))
-    if np.any(np.isnan(m_r)) or np.any(m_r <= 0.0):
-        raise InputValueError(f"robot_mass [kg] must be > 0 (inf allowed), got {np.asarray(robot_mass).tolist()}")
+    m_r = _robot_mass(robot_mass)
     f, k, m_h = arrays
+    try:
+        f, k, m_h, m_r = np.broadcast_arrays(f, k, m_h, m_r)
+    except ValueError:
+        shapes = [np.shape(x) for x in (force, stiffness, human_mass, robot_mass)]
+        raise InputShapeError(f"force, stiffness, human_mass and robot_mass must broadcast, got {shapes}") from None
     inv_mu = 1.0 / m_h + 1.0 / m_r  # 1/inf = 0: a rigid robot leaves mu = m_H
     v = f * np.sqrt(inv_mu / k)
     if all(np.ndim(x) == 0 for x in (force, stiffness, human_mass, robot_mass)):
         return float(v[0])
     return v
+
+
+def _robot_mass(value) -> np.ndarray:
+    """m_R [kg] as a 1-D array: > 0, +inf allowed (a point that cannot move along the normal)."""
+    m_r = np.atleast_1d(as_float_array(value, "robot_mass [kg]"))
+    if np.any(np.isnan(m_r)) or np.any(m_r <= 0.0):
+        raise InputValueError(f"robot_mass [kg] must be > 0 (inf allowed), got {np.asarray(value).tolist()}")
+    return m_r
 
 
 def rough_robot_mass(moving_mass: float, payload: float = 0.0) -> float:
@@ -159,9 +170,10 @@ def zone_speed_limit(zone: str, robot_mass: float, contact_area: float = CONTACT
     ``robot_mass`` m_R [kg] > 0 (inf allowed); ``contact_area`` [m^2] > 0.
     """
     names = _names(zone)
-    m_r = float(robot_mass)
-    if not m_r > 0.0:
-        raise InputValueError(f"robot_mass [kg] must be > 0 (inf allowed), got {robot_mass!r}")
+    m = _robot_mass(robot_mass)
+    if m.shape != (1,):
+        raise InputShapeError(f"robot_mass [kg] must be one number, got shape {np.shape(robot_mass)}")
+    m_r = float(m[0])
     idx = np.array([REGION_NAMES.index(n) for n in names])
     v = _region_limits(idx, np.full(idx.shape, m_r), _area(contact_area))
     j = int(np.argmin(v))
