@@ -12,6 +12,7 @@ from safecobot.safety import (
     constant_deceleration_stop,
     protective_distance,
     separation_terms,
+    ssm_speed_limit,
 )
 
 
@@ -78,3 +79,24 @@ def test_bad_input_is_refused_with_the_parameter_named():
         separation_terms(np.ones(3), np.ones(2), 0.1, 0.3, 0.1)
     with pytest.raises(InputTypeError, match="margins"):
         separation_terms(1.0, 1.0, 0.1, 0.3, 0.1, margins=(0.1, 0.1, 0.1))
+
+
+def test_the_ssm_speed_limit_is_the_speed_whose_s_p_fills_the_distance():
+    margins = SeparationMargins()
+    d = np.linspace(-0.2, 3.0, 81)
+    v_h = 1.6
+    v = ssm_speed_limit(d, v_h, 0.15, 3.0, margins)
+    assert np.all(v >= 0.0) and np.all(np.diff(v) >= 0.0)
+    static = protective_distance(v_h, 0.0, 0.15, 3.0, margins)
+    assert np.all(v[d <= static] == 0.0) and np.all(v[d > static] > 0.0)
+    fits = d > static
+    assert np.allclose(protective_distance(v_h, v[fits], 0.15, 3.0, margins), d[fits], rtol=1e-12)
+    # a slower human or a harder brake leaves the robot more speed
+    assert np.all(ssm_speed_limit(d, 0.8, 0.15, 3.0, margins) >= v)
+    assert np.all(ssm_speed_limit(d, v_h, 0.15, 6.0, margins) >= v)
+    with pytest.raises(ConfigurationError, match="deceleration"):
+        ssm_speed_limit(1.0, 1.6, 0.15, -1.0)
+    with pytest.raises(NonFiniteError, match="distance"):
+        ssm_speed_limit(np.nan, 1.6, 0.15, 3.0)
+    with pytest.raises(InputValueError, match="broadcast"):
+        ssm_speed_limit(np.ones(3), np.ones(2), 0.15, 3.0)

@@ -32,6 +32,7 @@ from .separation import (
     constant_deceleration_stop,
     protective_distance,
     separation_terms,
+    ssm_speed_limit,
 )
 
 __all__ = [
@@ -66,4 +67,5 @@ __all__ = [
     "constant_deceleration_stop",
     "protective_distance",
     "separation_terms",
+    "ssm_speed_limit",
 ]

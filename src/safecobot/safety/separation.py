@@ -19,6 +19,8 @@ reaction time ``T_r`` and the stopping time ``T_s``:
 shield's per-cycle record keeps them, so a reviewer sees which term dominated. With the
 constant-deceleration stop the result equals ``safecobot.cell.ssm.protective_distance`` (the
 scenario yardstick), which can import :func:`protective_distance` from here.
+:func:`ssm_speed_limit` inverts it: the largest robot speed towards the human whose S_p still
+fits a given separation (the form of CNR's ssm_safety, with the stop at constant deceleration).
 """
 
 from __future__ import annotations
@@ -157,10 +159,54 @@ def protective_distance(
     return separation_terms(v_h, v_r, t_r, t_s, b, margins)["s_p"]
 
 
+def ssm_speed_limit(
+    distance, v_h, reaction_time: float, deceleration: float, margins: SeparationMargins = SeparationMargins()
+) -> np.ndarray:
+    """The largest directed robot speed v_r [m/s] whose S_p (constant-deceleration stop) fits ``distance``.
+
+    Solves ``S_p(v_r) = v_h (T_r + v_r/a) + v_r T_r + v_r^2/(2a) + C + Z_d + Z_r = distance`` for
+    v_r >= 0 (S_p grows with v_r, so every smaller speed also fits):
+
+        v_r,max = a (sqrt(b^2 + 2 (d - v_h T_r - C - Z_d - Z_r) / a) - b),   b = T_r + v_h / a
+
+    0 where even a robot at rest is too close (``d < S_p(0)``).
+
+    Parameters
+    ----------
+    distance : float or array_like
+        Separation d [m] (negative: overlapping, limit 0).
+    v_h : float or array_like
+        The human's directed speed towards the robot [m/s] (negatives count as 0).
+    reaction_time, deceleration : float
+        T_r [s] >= 0 and a [m/s^2] > 0 (settings: ConfigurationError).
+    margins : SeparationMargins
+        C, Z_d, Z_r.
+    """
+    if not isinstance(margins, SeparationMargins):
+        raise InputTypeError(f"margins must be a SeparationMargins, got {type(margins).__name__}")
+    t_r = number("reaction_time [s]", reaction_time, low=0.0)
+    a = number("deceleration [m/s^2]", deceleration, low=0.0, low_open=True)
+    d = as_float_array(distance, "distance [m]")
+    if not np.isfinite(d).all():
+        raise NonFiniteError("distance [m] holds NaN or infinite values")
+    vh = _nonneg(v_h, "v_h [m/s]", clip=True)
+    fixed = margins.intrusion + margins.human_uncertainty + margins.robot_uncertainty
+    try:
+        d, vh = np.broadcast_arrays(d, vh)
+    except ValueError:
+        shapes = (np.shape(distance), np.shape(v_h))
+        raise InputValueError(f"distance and v_h must broadcast to one shape, got {shapes}") from None
+    b = t_r + vh / a
+    slack = d - vh * t_r - fixed
+    root = np.sqrt(b * b + 2.0 * np.maximum(slack, 0.0) / a)
+    return np.where(slack > 0.0, a * (root - b), 0.0)
+
+
 __all__ = [
     "SEPARATION_DTYPE",
     "SeparationMargins",
     "constant_deceleration_stop",
     "protective_distance",
     "separation_terms",
+    "ssm_speed_limit",
 ]
