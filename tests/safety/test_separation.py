@@ -3,8 +3,6 @@
 import numpy as np
 import pytest
 
-from safecobot.cell.ssm import SsmParameters
-from safecobot.cell.ssm import protective_distance as cell_protective_distance
 from safecobot.errors import ConfigurationError, InputTypeError, InputValueError, NonFiniteError
 from safecobot.safety import (
     SEPARATION_DTYPE,
@@ -51,13 +49,15 @@ def test_s_p_never_falls_when_a_speed_or_time_grows():
         assert separation_terms(*args)["s_p"] > base
 
 
-def test_equals_the_cell_yardstick_with_a_constant_deceleration_stop():
-    p = SsmParameters()
-    margins = SeparationMargins(p.intrusion_m, p.human_uncertainty_m, p.robot_uncertainty_m)
+def test_the_constant_deceleration_form_by_hand():
+    """S_p = v_h (T_r + T_s) + v_r T_r + v_r^2 / (2 a) + C + Z_d + Z_r, T_s = v_r / a (speeds away count as 0)."""
+    margins = SeparationMargins(0.1, 0.12, 0.01)
     rng = np.random.default_rng(4)
     v_h, v_r = rng.uniform(-0.5, 2.0, 40), rng.uniform(-0.5, 1.5, 40)
-    ours = protective_distance(v_h, v_r, p.reaction_time_s, p.stop_deceleration_mps2, margins)
-    assert np.allclose(ours, cell_protective_distance(v_h, v_r, p), rtol=1e-14, atol=1e-15)
+    ours = protective_distance(v_h, v_r, 0.15, 3.0, margins)
+    h, r = np.maximum(v_h, 0.0), np.maximum(v_r, 0.0)
+    by_hand = h * (0.15 + r / 3.0) + r * 0.15 + r**2 / 6.0 + 0.1 + 0.12 + 0.01
+    assert np.allclose(ours, by_hand, rtol=1e-14, atol=1e-15)
     t_s, b = constant_deceleration_stop(np.array([0.9, -0.2]), 3.0)
     assert t_s.tolist() == [pytest.approx(0.3), 0.0] and b.tolist() == [pytest.approx(0.135), 0.0]
 

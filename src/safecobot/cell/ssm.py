@@ -16,6 +16,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..safety import separation
+from ..safety.separation import SeparationMargins
+
 
 @dataclass(frozen=True)
 class SsmParameters:
@@ -46,19 +49,12 @@ class SsmParameters:
         return asdict(self)
 
 
-def protective_distance(v_h: np.ndarray, v_r: np.ndarray, p: SsmParameters = SsmParameters()) -> np.ndarray:
-    """S_p [m] for directed human and robot speeds [m/s] (arrays of the same shape; negatives count as 0)."""
-    v_h, v_r = np.maximum(np.asarray(v_h, float), 0.0), np.maximum(np.asarray(v_r, float), 0.0)
-    t_s = v_r / p.stop_deceleration_mps2
-    brake = v_r * v_r / (2.0 * p.stop_deceleration_mps2)
-    return (
-        v_h * (p.reaction_time_s + t_s)
-        + v_r * p.reaction_time_s
-        + brake
-        + p.intrusion_m
-        + p.human_uncertainty_m
-        + p.robot_uncertainty_m
-    )
+def protective_distance(v_h: np.ndarray, v_r: np.ndarray, p: SsmParameters | None = None) -> np.ndarray:
+    """S_p [m] for directed human and robot speeds [m/s] (arrays of the same shape; negatives count as 0):
+    :func:`safecobot.safety.separation.protective_distance` with these parameters."""
+    p = p or SsmParameters()
+    margins = SeparationMargins(p.intrusion_m, p.human_uncertainty_m, p.robot_uncertainty_m)
+    return separation.protective_distance(v_h, v_r, p.reaction_time_s, p.stop_deceleration_mps2, margins)
 
 
 def violation_time(t: np.ndarray, distance: np.ndarray, s_p: np.ndarray) -> float:
