@@ -20,6 +20,8 @@ SCENARIOS = {
     "handguide-line": "safecobot.apps.scenarios.handguide_line",
     "handguide-contact": "safecobot.apps.scenarios.handguide_contact",
     "palletize": "safecobot.apps.scenarios.palletize",
+    "lunge": "safecobot.apps.scenarios.lunge",
+    "crossing": "safecobot.apps.scenarios.crossing",
 }
 
 #: Scenario name -> what it runs, in one line (each module's ``SUMMARY``).
@@ -34,6 +36,8 @@ SUMMARIES = {
     "handguide-line": "precision hand-guiding: three 200 mm strokes against a joint-level baseline",
     "handguide-contact": "hand-guiding while the upper arm slides along a box (null-space contact navigation)",
     "palletize": "minimum-time palletising with the payload changing on the fly (re-planned per box)",
+    "lunge": "the coworker works beside the cell, then lunges at the robot at 1.6 m/s walking, 2.0 m/s arm (seeded)",
+    "crossing": "the coworker walks through the cell at 1.6 m/s across the robot's path, there and back",
 }
 
 #: Scenario name -> the options of ``safecobot run`` its ``run()`` takes besides ``out``, ``seed`` and ``console``.
@@ -48,10 +52,12 @@ OPTIONS = {
     "handguide-line": ("duration",),
     "handguide-contact": ("duration",),
     "palletize": ("duration",),
+    "lunge": ("duration", "human_speed"),
+    "crossing": ("duration", "human_speed"),
 }
 
 #: Scenario name -> its ``--scene`` variants (the module's ``SCENES``), the default first.
 SCENES = {"newton-planar": ("cluttered-start", "open")}
 
 #: Scenarios with a live view (``safecobot view NAME``): those that run the avoidance cell.
-LIVE = ("avoid-arm", "avoid-approach", "assembly", "newton-iiwa")
+LIVE = ("avoid-arm", "avoid-approach", "assembly", "newton-iiwa", "lunge", "crossing")
