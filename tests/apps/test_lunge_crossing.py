@@ -141,13 +141,16 @@ def test_the_crossing_speed_option():
 
 # ----------------------------------------------------------------------------------- runs
 def test_the_same_seed_gives_the_same_run(tmp_path):
-    """Two short runs of one seed record the same cycles (joints, commands, perceived distance)."""
-    a, b = tmp_path / "a", tmp_path / "b"
-    lunge.run(a, seed=4, duration=1.5)
-    lunge.run(b, seed=4, duration=1.5)
-    ra, rb = np.load(a / "cycles.npz"), np.load(b / "cycles.npz")
+    """Two runs of one seed through its lunge (seed 1: at 2.6 s) record the same cycles (joints, commands,
+    perceived distance); another seed's lunge makes the robot move differently."""
+    runs = {name: tmp_path / name for name in ("a", "b", "other")}
+    for name, out in runs.items():
+        lunge.run(out, seed=2 if name == "other" else 1, duration=6.0)
+    ra, rb, rc = (np.load(out / "cycles.npz") for out in runs.values())
     for key in ("q", "qd_cmd", "d_perceived", "goal"):
         assert np.array_equal(ra[key], rb[key], equal_nan=True), key
+    assert np.isfinite(ra["d_perceived"]).any()  # the coworker was seen
+    assert not np.array_equal(ra["q"], rc["q"])
 
 
 @pytest.mark.slow  # whole scenarios on the twin
