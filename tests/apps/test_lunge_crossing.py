@@ -101,6 +101,21 @@ def test_the_lunge_moves_at_the_iso_13855_speeds_and_reaches_the_tool(seed):
     assert np.dot(torso[0, :2], n) == pytest.approx(lunge.BENCH_DISTANCE, abs=0.02)  # at the side's bench
 
 
+def test_the_lunge_speed_option_scales_walk_and_hand():
+    """``--human-speed V``: the walk at V, the wrist's peak at 1.25 V; the default speed is the packaged cell."""
+    assert lunge.task(human_speed=lunge.WALK_SPEED) == files.packaged("lunge")
+    spec = lunge.task(human_speed=1.0, seed=1)
+    walk = next(s for s in spec.twin.coworker.script if isinstance(s, Walk))
+    thrust = [s for s in spec.twin.coworker.script if isinstance(s, Reach)][1]
+    assert walk.speed == 1.0 and "walking at 1 m/s" in spec.summary
+    _, moment = lunge.draw(1)
+    arrive = moment + 0.3 + math.dist(spec.twin.coworker.start[:2], walk.waypoints[0]) / walk.speed
+    cw = Coworker(coworker_dimensions(spec), spec.twin.coworker.script, start=spec.twin.coworker.start, sway=0.0)
+    ts, _, end = _track(cw, arrive, arrive + thrust.move_time, dt=0.001)
+    v = _speed(ts, end[:, None, FOREARMS[thrust.side]])[:, 0]
+    assert v.max() == pytest.approx(1.25, rel=0.01)
+
+
 def test_the_coworker_works_outside_the_robots_reach():
     """Before the lunge every capsule is more than 1.3 m from the robot base axis (the iiwa 14 with its flange
     reaches about 1.0 m from it)."""
