@@ -31,9 +31,10 @@ SUMMARY = "thesis test 3: door-card clip insertion while the coworker places a s
 ARRIVAL = 11.5
 
 
-def task(duration: float | None = None, human_speed: float | None = None) -> CellSpec:
-    """The packaged cell with the run's options: ``duration`` [s], and the coworker's walking speed
-    ``human_speed`` [m/s], with which he or she sets off so as to arrive at :data:`ARRIVAL` still."""
+def task(duration: float | None = None, human_speed: float | None = None, seed: int = 0) -> CellSpec:
+    """The packaged cell with the run's options: ``duration`` [s], and the coworker's walking speed ``human_speed``
+    [m/s], with which he or she sets off so as to arrive at :data:`ARRIVAL` still. ``seed`` is every scenario's
+    signature; this cell's script does not depend on it."""
     spec = packaged("assembly")
     if human_speed is not None:
         spec = _walking_at(spec, float(human_speed))
@@ -60,4 +61,4 @@ def run(
     console: Console | None = None,
     human_speed: float | None = None,
 ) -> dict:
-    return run_cell(task(duration, human_speed), out, seed, console)
+    return run_cell(task(duration, human_speed, seed), out, seed, console)

@@ -28,9 +28,10 @@ SUMMARY = "thesis test 2: a person walks up to the robot at its home pose; the r
 RETURN_HOME = 3.0
 
 
-def task(duration: float | None = None, human_speed: float | None = None) -> CellSpec:
-    """The packaged cell with the run's options: ``duration`` [s] (default: until the robot is home
-    again), the coworker's walking speed ``human_speed`` [m/s]."""
+def task(duration: float | None = None, human_speed: float | None = None, seed: int = 0) -> CellSpec:
+    """The packaged cell with the run's options: ``duration`` [s] (default: until the robot is home again), the
+    coworker's walking speed ``human_speed`` [m/s]. ``seed`` is every scenario's signature; this cell's script does
+    not depend on it."""
     spec = packaged("avoid-approach")
     if human_speed is not None:
         spec = _walking_at(spec, float(human_speed), keep_duration=duration is not None)
@@ -55,4 +56,4 @@ def run(
     console: Console | None = None,
     human_speed: float | None = None,
 ) -> dict:
-    return run_cell(task(duration, human_speed), out, seed, console)
+    return run_cell(task(duration, human_speed, seed), out, seed, console)

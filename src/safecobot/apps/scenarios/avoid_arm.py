@@ -25,9 +25,10 @@ from ._avoidance_cell import run_cell
 SUMMARY = "thesis test 1: the TCP's straight line bends around a forearm held across it"
 
 
-def task(duration: float | None = None, human_speed: float | None = None) -> CellSpec:
-    """The packaged cell with the run's options: ``duration`` [s]; ``human_speed`` [m/s] sets how fast
-    the coworker brings the forearm across the line (0.6 m at that speed, at least 0.3 s)."""
+def task(duration: float | None = None, human_speed: float | None = None, seed: int = 0) -> CellSpec:
+    """The packaged cell with the run's options: ``duration`` [s]; ``human_speed`` [m/s] sets how fast the coworker
+    brings the forearm across the line (0.6 m at that speed, at least 0.3 s). ``seed`` is every scenario's
+    signature; this cell's script does not depend on it."""
     spec = packaged("avoid-arm")
     if human_speed is not None:
         reach = max(0.3, 0.6 / float(human_speed))  # arm motion time [s]
@@ -44,4 +45,4 @@ def run(
     console: Console | None = None,
     human_speed: float | None = None,
 ) -> dict:
-    return run_cell(task(duration, human_speed), out, seed, console)
+    return run_cell(task(duration, human_speed, seed), out, seed, console)

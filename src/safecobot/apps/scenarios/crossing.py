@@ -30,9 +30,10 @@ SUMMARY = "the coworker walks through the cell at 1.6 m/s across the robot's pat
 AFTER_WALK = 2.0
 
 
-def task(duration: float | None = None, human_speed: float | None = None) -> CellSpec:
-    """The packaged cell with the run's options: ``duration`` [s] (by default the packaged 14 s, longer
-    if a slow walk ends later); ``human_speed`` [m/s] the coworker's walking speed (default 1.6)."""
+def task(duration: float | None = None, human_speed: float | None = None, seed: int = 0) -> CellSpec:
+    """The packaged cell with the run's options: ``duration`` [s] (by default the packaged 14 s, longer if a slow walk
+    ends later); ``human_speed`` [m/s] the coworker's walking speed (default 1.6). ``seed`` is every scenario's
+    signature; this cell's script does not depend on it."""
     spec = packaged("crossing")
     if human_speed is not None:
         speed = float(human_speed)
@@ -68,4 +69,4 @@ def run(
     console: Console | None = None,
     human_speed: float | None = None,
 ) -> dict:
-    return run_cell(task(duration, human_speed), out, seed, console)
+    return run_cell(task(duration, human_speed, seed), out, seed, console)

@@ -29,9 +29,10 @@ from ._avoidance_cell import run_cell
 SUMMARY = "Newton-method avoidance on the iiwa: a post beside the path and a forearm across it"
 
 
-def task(duration: float | None = None, human_speed: float | None = None) -> CellSpec:
-    """The packaged cell with the run's options: ``duration`` [s]; ``human_speed`` [m/s] sets how fast
-    the coworker raises and lowers the forearm (0.6 m at that speed, at least 0.3 s)."""
+def task(duration: float | None = None, human_speed: float | None = None, seed: int = 0) -> CellSpec:
+    """The packaged cell with the run's options: ``duration`` [s]; ``human_speed`` [m/s] sets how fast the coworker
+    raises and lowers the forearm (0.6 m at that speed, at least 0.3 s). ``seed`` is every scenario's signature;
+    this cell's script does not depend on it."""
     spec = packaged("newton-iiwa")
     if human_speed is not None:
         move = max(0.3, 0.6 / float(human_speed))  # arm motion time [s]
@@ -48,4 +49,4 @@ def run(
     console: Console | None = None,
     human_speed: float | None = None,
 ) -> dict:
-    return run_cell(task(duration, human_speed), out, seed, console)
+    return run_cell(task(duration, human_speed, seed), out, seed, console)

@@ -76,7 +76,7 @@ class LiveScenario:
         self.module = importlib.import_module(LIVE_SCENARIOS[name])
         from ...cell.spec import robot_model
 
-        self.spec = self.module.task(duration, None)  # the scenario's cell (CellSpec)
+        self.spec = self.module.task(duration, None, self.seed)  # the scenario's cell (CellSpec)
         self.model = robot_model(self.spec.robot)
         self.speed, self.fps = float(speed), float(fps)
         self.recorder = Recorder()
