@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import re
+import tomllib
 
 import numpy as np
 import pytest
@@ -584,3 +585,15 @@ snapshots = false
     again = files.load_cell_file(_write(tmp_path, dumped, "elsewhere.toml"))
     assert again == spec and files.dump_cell(again) == dumped
     assert again != files.packaged("assembly")
+
+
+def test_the_shield_table_reads_checks_and_round_trips(tmp_path):
+    from safecobot.cell import ShieldSpec
+
+    assert _load(tmp_path, MINIMAL).shield == ShieldSpec()  # no [shield]: off
+    spec = _load(tmp_path, MINIMAL + '\n[shield]\nmode = "ssm"\narm_speed = 2.5\n')
+    assert spec.shield == ShieldSpec("ssm", (("arm_speed", 2.5),))
+    assert files.parse_cell(tomllib.loads(files.dump_cell(spec)), "again") == spec
+    _error(tmp_path, MINIMAL + '\n[shield]\nmode = "pfl2"\n', '[shield].mode = "pfl2"', "off", "ssm")
+    _error(tmp_path, MINIMAL + "\n[shield]\narm_speed = -1.0\n", "[shield].arm_speed = -1.0")
+    _error(tmp_path, MINIMAL + "\n[shield]\nhorizon = 1.0\n", "horizon")

@@ -16,6 +16,7 @@ from .spec import (
     LogSpec,
     RobotSpec,
     ScannerSpec,
+    ShieldSpec,
     TaskSpec,
     TwinSpec,
 )
@@ -34,6 +35,7 @@ __all__ = [
     "ScanSample",
     "ScanSource",
     "ScannerSpec",
+    "ShieldSpec",
     "TaskSpec",
     "TwinSpec",
     "age",

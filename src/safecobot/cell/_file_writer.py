@@ -128,6 +128,8 @@ def cell_text(spec: CellSpec) -> str:
             segments.append(item)
         lines += _table("task.path", {"start": _floats(p.start), "speed": float(p.speed)}, {"segments": segments})
     lines += _table("controller", {"kind": c.kind, **{k: float(v) for k, v in c.params}})
+    if spec.shield.mode != "off" or spec.shield.params:
+        lines += _table("shield", {"mode": spec.shield.mode, **{k: float(v) for k, v in spec.shield.params}})
     if tw.fixtures is not None and len(tw.fixtures):
         rows = [{"start": _floats(f[:3]), "end": _floats(f[3:6]), "radius": float(f[6])} for f in tw.fixtures]
         lines += _table("twin", {}, {"fixtures": rows})

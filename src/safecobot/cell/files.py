@@ -48,6 +48,7 @@ from ..errors import ConfigurationError, FileFormatError, InputError, Unreachabl
 from ..interfaces.imu import THESIS_SENSOR_IDS
 from ..perception import body_dimensions
 from ..robots import FLANGE_HEIGHTS
+from ..safety import OccupancyConfig
 from ..sim import Box, CellLayout, Coworker, HoldForearmOut, LowerArm, Reach, Stand, Walk
 from ._file_reader import REQUIRED, Reader, show
 from ._file_writer import cell_text
@@ -56,6 +57,7 @@ from .imu_source import IMU_SEGMENTS  # the body segments that carry an IMU (the
 from .spec import (
     CONTROLLERS,
     ROBOT_MODELS,
+    SHIELD_MODES,
     TIM_MODELS,
     CellSpec,
     ControllerSpec,
@@ -64,6 +66,7 @@ from .spec import (
     LogSpec,
     RobotSpec,
     ScannerSpec,
+    ShieldSpec,
     TaskSpec,
     TwinSpec,
     check_devices,
@@ -71,7 +74,7 @@ from .spec import (
 )
 
 #: The tables of a cell file, in the order :func:`dump_cell` writes them.
-TABLES = ("cell", "robot", "scanner", "imus", "task", "controller", "twin", "logging")
+TABLES = ("cell", "robot", "scanner", "imus", "task", "controller", "shield", "twin", "logging")
 #: Default ports of the three device kinds when an address names none.
 DEFAULT_PORTS = {scheme: port for scheme, (_, port, _) in SCHEMES.items()}
 #: The coworker's script steps: cell-file ``kind`` -> segment class (:mod:`safecobot.sim.coworker`).
@@ -179,6 +182,7 @@ def parse_cell(mapping: Any, source: str = "<cell>", base: str | Path | None = N
         imus=imus,
         task=_task(top, robot, base),
         controller=_controller(top),
+        shield=_shield(top),
         twin=_twin(top),
         logging=_logging(top, base),
         source=source,
@@ -472,6 +476,17 @@ def _settings(reader: Reader, cls: type, values: dict[str, Any]) -> Any:
             except ConfigurationError as alone:
                 reader.fail(key, str(alone))
         raise ConfigurationError(f"{reader.source}: {reader.where}: {exc}") from None
+
+
+def _shield(top: Reader) -> ShieldSpec:
+    names = tuple(f.name for f in fields(OccupancyConfig))
+    sh = top.table("shield", ("mode", *names))
+    if sh is None:
+        return ShieldSpec()
+    mode = sh.string("mode", ShieldSpec.mode, choices=SHIELD_MODES)
+    params = {k: sh.number(k) for k in names if sh.has(k)}
+    _settings(sh, OccupancyConfig, params)
+    return ShieldSpec(mode=mode, params=tuple(sorted(params.items())))
 
 
 # ---------------------------------------------------------------------------- the twin's world

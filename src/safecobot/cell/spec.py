@@ -122,6 +122,20 @@ class ControllerSpec:
     params: tuple[tuple[str, Any], ...] = ()
 
 
+#: Shield modes a cell may name: none, ISO/TS 15066 speed-and-separation monitoring.
+SHIELD_MODES = ("off", "ssm")
+
+
+@dataclass(frozen=True)
+class ShieldSpec:
+    """The safety shield around the controller's command (:mod:`safecobot.safety`): ``mode`` (one of
+    :data:`SHIELD_MODES`) and its settings (fields of :class:`safecobot.safety.OccupancyConfig`:
+    the assumed human speeds [m/s] and margins [m])."""
+
+    mode: str = "off"
+    params: tuple[tuple[str, float], ...] = ()
+
+
 @dataclass(frozen=True)
 class CoworkerSpec:
     """The twin's scripted coworker: start ``(x, y, heading)`` (world [m, m, rad]) and the script
@@ -192,6 +206,7 @@ class CellSpec:
     imus: ImuSpec = field(default_factory=ImuSpec)
     task: TaskSpec = field(default_factory=TaskSpec)
     controller: ControllerSpec = field(default_factory=ControllerSpec)
+    shield: ShieldSpec = field(default_factory=ShieldSpec)
     twin: TwinSpec = field(default_factory=TwinSpec)
     logging: LogSpec = field(default_factory=LogSpec)
     #: Where the spec came from (a cell file's path), for messages; not part of the cell (not compared).
@@ -250,7 +265,9 @@ __all__ = [
     "ImuSpec",
     "LogSpec",
     "RobotSpec",
+    "SHIELD_MODES",
     "ScannerSpec",
+    "ShieldSpec",
     "TaskSpec",
     "TwinSpec",
     "check_devices",
