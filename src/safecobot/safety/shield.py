@@ -1,0 +1,303 @@
+"""The speed-and-separation shield around a joint-velocity command.
+
+Each cycle the nominal command ``qd_nom`` is executed only if the robot can still stop in time
+after it: one cycle of it (``q1 = q + dt qd_nom``, ``qd1 = qd_nom``) followed by the fail-safe
+braking trajectory from ``(q1, qd1)`` (:mod:`.braking`) must keep the robot's swept capsules
+disjoint from the coworker's reachable occupancy (:mod:`.occupancy`) *at the same instants*:
+
+    interval 0:      q -> q1 during the cycle        vs occupancy at  latency + dt
+    interval j >= 1: braking sample j-1 -> j         vs occupancy at  latency + dt + t_j
+
+Each interval is compared with the occupancy at its *end*, where the coworker's reachable set is
+largest, and the swept capsule covers the robot's whole motion over the interval, so passing the
+check at the samples means passing it at every instant (ISO/TS 15066 SSM: the terms S_h = v_h
+(T_r + T_s), S_r and S_s are the growth of the occupancy and the sweep; C and Z_d its margins).
+
+Otherwise the command is scaled: the largest ``alpha`` in [0, 1] (bisection, a few iterations;
+only a scale that passed is ever returned) with ``alpha qd_nom`` passing. If even standing
+still (alpha = 0) fails, the shield executes the braking trajectory from the current state
+(mode ``braking``, then ``stopped`` once the robot stands) -- the trajectory that passed the
+check one cycle earlier. A command that moves the robot away from the coworker (every
+robot-coworker capsule distance grows over the cycle, the closest one strictly) is never slowed.
+
+The check is as good as its assumptions: perception within ``Z_d + C``, human speeds within the
+assumed maxima, the robot following the command and braking as modelled. Not a certified
+safety function (docs/safety.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._checks import check_out, finite_array, finite_joint_vector, finite_scalar
+from .._settings import integer, number
+from ..errors import ConfigurationError, InputValueError
+from ..geometry import PairwiseQuery
+from ..kinematics import capsule_table
+from ..robots.model import RobotModel
+from .braking import BrakingConfig, BrakingTrajectory, braking_trajectory, swept_capsules, swept_reach
+from .occupancy import OccupancyConfig, capsule_speeds, reachable_occupancy
+
+#: The shield's modes: the nominal command, a scaled one, the fail-safe braking, at rest.
+MODES = ("free", "scaled", "braking", "stopped")
+#: A command retreats if it opens the closest robot-coworker distance faster than this [m/s].
+RETREAT_SPEED = 1e-3
+# the robot stands still below this joint speed [rad/s]
+_STILL = 1e-9
+# round-off allowance of a distance rate that should be exactly 0 (a capsule turning about its axis) [m/s]
+_RATE_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class ShieldConfig:
+    """Settings of the shield.
+
+    Attributes
+    ----------
+    occupancy : OccupancyConfig
+        Assumed human speeds and the margins Z_d, C.
+    braking : BrakingConfig
+        The fail-safe braking's limits and sample count.
+    iterations : int
+        Bisection steps of the speed scale (>= 1; 6 resolve alpha to 1/64).
+    clearance : float
+        Distance the swept robot must keep from the occupancy [m], >= 0 (Z_r, the robot's
+        position uncertainty).
+    """
+
+    occupancy: OccupancyConfig = field(default_factory=OccupancyConfig)
+    braking: BrakingConfig = field(default_factory=BrakingConfig)
+    iterations: int = 6
+    clearance: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name, kind in (("occupancy", OccupancyConfig), ("braking", BrakingConfig)):
+            value = getattr(self, name)
+            if not isinstance(value, kind):
+                raise ConfigurationError(f"ShieldConfig.{name} must be a {kind.__name__}, got {type(value).__name__}")
+        integer("ShieldConfig.iterations", self.iterations, low=1)
+        number("ShieldConfig.clearance [m]", self.clearance, low=0.0)
+
+
+@dataclass
+class ShieldInfo:
+    """What the shield decided in one step and why (the per-cycle evidence).
+
+    Attributes
+    ----------
+    mode : str
+        One of :data:`MODES`.
+    alpha : float
+        Scale applied to the nominal command (1 free, 0 braking/stopped).
+    verified : bool
+        The executed command passed the check (False for braking from an unverified state and
+        for a retreat that is let through unchecked).
+    retreating : bool
+        The nominal command moves away from the coworker (never slowed).
+    d_min : float
+        Smallest distance of the executed candidate's swept capsules to the occupancy at the
+        same instants [m] (inf without a check).
+    stop_time : float
+        T_s: braking time of the executed candidate [s].
+    latency : float
+        T_r part from perception: the age of the coworker's capsules [s].
+    human_speed : float
+        v_h of the limiting coworker capsule [m/s].
+    limiting : tuple of int
+        (robot capsule, coworker capsule, sample) of ``d_min``; (-1, -1, -1) without a check.
+    """
+
+    mode: str = "stopped"
+    alpha: float = 0.0
+    verified: bool = False
+    retreating: bool = False
+    d_min: float = float("inf")
+    stop_time: float = 0.0
+    latency: float = 0.0
+    human_speed: float = 0.0
+    limiting: tuple[int, int, int] = (-1, -1, -1)
+
+
+class SafetyShield:
+    """Speed-and-separation shield for a joint-velocity command (see the module docstring).
+
+    Parameters
+    ----------
+    model : RobotModel
+        The robot, with its capsules, limits and dynamics.
+    config : ShieldConfig, optional
+    dt : float
+        Control cycle [s], > 0.
+    """
+
+    def __init__(self, model: RobotModel, config: ShieldConfig | None = None, dt: float = 0.01) -> None:
+        self.model = model
+        self.config = ShieldConfig() if config is None else config
+        if not isinstance(self.config, ShieldConfig):
+            raise ConfigurationError(f"config must be a ShieldConfig, got {type(self.config).__name__}")
+        self.dt = number("SafetyShield dt [s]", dt, low=0.0, low_open=True)
+        self._c = model.capsule_pack.shape[0]
+        if self._c == 0:
+            raise ConfigurationError(f"robot model {model.name!r} has no capsules for the shield")
+        self._reach = swept_reach(model)
+        self._a_max, self._j_max = self.config.braking.limits(model)  # refuses a wrong joint count now
+        s = self.config.braking.samples
+        self._sweep = np.empty((s, self._c, 7))
+        self._queries: dict[int, PairwiseQuery] = {}
+        self._plan: BrakingTrajectory | None = None  # the braking being executed
+        self._plan_start = np.zeros(model.n)
+        self._plan_qd0 = np.zeros(model.n)
+        self._plan_t = 0.0
+
+    # ------------------------------------------------------------------ the check
+    def _query(self, k: int) -> PairwiseQuery:
+        query = self._queries.get(k)
+        if query is None:
+            query = self._queries[k] = PairwiseQuery(self._c, k)
+        return query
+
+    def evaluate(self, q: np.ndarray, qd1: np.ndarray, human: np.ndarray, speed, margin, latency: float):
+        """Check one candidate: after one cycle at ``qd1`` from ``q``, brake (module docstring).
+
+        Returns ``(passed, d_min, (robot, human, sample), braking)``.
+        """
+        dt = self.dt
+        q1 = q + dt * qd1
+        plan = braking_trajectory(self.model, q1, qd1, self.config.braking)
+        if not plan.feasible:
+            return False, -np.inf, (-1, -1, -1), plan
+        s = plan.times.shape[0]
+        # samples: q (now), q1, braking samples 1..s-1; interval j ends at latency + dt + t_j
+        qs = np.empty((s + 1, self.model.n))
+        qs[0] = q
+        qs[1:] = plan.q
+        sweep = swept_capsules(self.model, qs, reach=self._reach)[:s]
+        occupancy = reachable_occupancy(human, speed, margin, latency + dt + plan.times)
+        query = self._query(human.shape[0])
+        best, where = np.inf, (-1, -1, -1)
+        clearance = self.config.clearance
+        for j in range(s):
+            query.a[:] = sweep[j]
+            query.b[:] = occupancy[j]
+            result = query.run()
+            if result.distance < best:
+                best = result.distance
+                where = (int(result.index[0]), int(result.index[1]), j)
+                if best <= clearance:
+                    break  # failed: no need to look further
+        return best > clearance, float(best), where, plan
+
+    def _retreating(self, q: np.ndarray, qd_nom: np.ndarray, human: np.ndarray) -> bool:
+        """``qd_nom`` moves away from the coworker to first order: the central difference of every
+        robot-coworker capsule distance along it is >= 0 and that of the closest pair is above
+        :data:`RETREAT_SPEED` (a motion tangential to the coworker is not a retreat)."""
+        if float(np.max(np.abs(qd_nom))) <= _STILL:
+            return False
+        h = self.dt
+        query = self._query(human.shape[0])
+        query.b[:] = human
+        capsule_table(self.model, q, out=query.a)
+        closest = query.run().index
+        capsule_table(self.model, q + h * qd_nom, out=query.a)
+        ahead = query.run().distances.copy()
+        capsule_table(self.model, q - h * qd_nom, out=query.a)
+        rate = (ahead - query.run().distances) / (2.0 * h)  # d/dt of each distance [m/s]
+        return bool(np.all(rate >= -_RATE_TOL) and rate[closest] > RETREAT_SPEED)
+
+    # ------------------------------------------------------------------ the step
+    def step(self, q, qd, qd_nominal, human, tracked: int, latency: float, *, out: np.ndarray | None = None):
+        """The command to execute this cycle and why.
+
+        Parameters
+        ----------
+        q, qd : array_like, shape (n,)
+            Measured joint positions [rad] and velocities [rad/s].
+        qd_nominal : array_like, shape (n,)
+            The controller's command [rad/s].
+        human : array_like, shape (k, 7), k >= 1
+            The coworker's perceived capsules (robot base frame) [m]; ``tracked`` (0 or 5) rows
+            of the IMU-tracked upper body first (:func:`~safecobot.safety.capsule_speeds`).
+        latency : float
+            Age of ``human`` [s], >= 0 (scanner period, filter and stream delays, cycle).
+        out : ndarray, shape (n,), optional
+
+        Returns
+        -------
+        (ndarray (n,), ShieldInfo)
+        """
+        n = self.model.n
+        q = finite_joint_vector(q, n, "q")
+        qd = finite_joint_vector(qd, n, "qd")
+        qd_nom = finite_joint_vector(qd_nominal, n, "qd_nominal")
+        h = finite_array(human, (None, 7), "human")
+        if h.shape[0] < 1:
+            raise InputValueError("human needs at least one capsule (an empty cell has nothing to shield against)")
+        lat = finite_scalar(latency, "latency")
+        if lat < 0.0:
+            raise InputValueError(f"latency must be >= 0 s, got {lat}")
+        out = np.empty(n) if out is None else check_out(out, (n,), "out")
+        speed, margin = capsule_speeds(h.shape[0], tracked, self.config.occupancy)
+        info = ShieldInfo(latency=lat)
+
+        passed, d, where, plan = self.evaluate(q, qd_nom, h, speed, margin, lat)
+        retreat = False
+        if not passed:
+            retreat = self._retreating(q, qd_nom, h)
+        info.retreating = retreat
+        if passed or retreat:
+            self._plan = None
+            out[:] = qd_nom
+            return out, self._fill(info, "free", 1.0, passed, d, where, plan, speed)
+        passed0, d0, where0, plan0 = self.evaluate(q, np.zeros(n), h, speed, margin, lat)
+        if passed0:
+            lo, hi = 0.0, 1.0
+            best = (d0, where0, plan0)
+            for _ in range(self.config.iterations):
+                mid = 0.5 * (lo + hi)
+                ok, dm, wm, pm = self.evaluate(q, mid * qd_nom, h, speed, margin, lat)
+                if ok:
+                    lo, best = mid, (dm, wm, pm)
+                else:
+                    hi = mid
+            self._plan = None
+            np.multiply(qd_nom, lo, out=out)
+            mode = "scaled" if lo > 0.0 else "stopped"
+            return out, self._fill(info, mode, lo, True, best[0], best[1], best[2], speed)
+        return out, self._brake(q, qd, out, info, d0, where0, speed)
+
+    def _brake(self, q, qd, out, info: ShieldInfo, d: float, where, speed) -> ShieldInfo:
+        """Follow the braking trajectory from the current state (started on the first such cycle)."""
+        if self._plan is None or not np.allclose(q, self._expected(), atol=1e-6):
+            self._plan = braking_trajectory(self.model, q, qd, self.config.braking)
+            self._plan_start, self._plan_qd0, self._plan_t = q.copy(), qd.copy(), 0.0
+        plan = self._plan
+        t0, t1 = self._plan_t, self._plan_t + self.dt
+        # the velocity that lands on the trajectory's position at the end of the cycle
+        du = plan.path_position(t1) - plan.path_position(t0)
+        np.multiply(self._plan_qd0, du / self.dt, out=out)
+        self._plan_t = t1
+        moving = float(np.max(np.abs(out))) > _STILL
+        if not moving:
+            out[:] = 0.0
+        mode = "braking" if moving else "stopped"
+        return self._fill(info, mode, 0.0, False, d, where, plan, speed)
+
+    def _expected(self) -> np.ndarray:
+        """Where the executed braking should have brought the robot by now."""
+        plan = self._plan
+        assert plan is not None
+        return self._plan_start + plan.path_position(self._plan_t) * self._plan_qd0
+
+    @staticmethod
+    def _fill(info: ShieldInfo, mode, alpha, verified, d, where, plan, speed) -> ShieldInfo:
+        info.mode, info.alpha, info.verified = mode, float(alpha), bool(verified)
+        info.d_min = float(d)  # -inf: the candidate could not brake within its limits
+        info.limiting = where
+        info.stop_time = float(plan.stop_time)
+        info.human_speed = float(speed[where[1]]) if where[1] >= 0 else 0.0
+        return info
+
+
+__all__ = ["MODES", "RETREAT_SPEED", "SafetyShield", "ShieldConfig", "ShieldInfo"]
