@@ -197,3 +197,48 @@ def test_bad_inputs_are_typed_errors_and_nothing_non_finite_comes_out():
     out = np.empty(7)
     cmd, info = shield.step(HOME, z, FORWARD, _person(0.5), 0, 0.1, out=out)
     assert cmd is out and np.isfinite(cmd).all() and info.mode == "stopped"
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.lists(st.floats(-1.0, 1.0), min_size=7, max_size=7),
+    st.lists(st.floats(-1.0, 1.0), min_size=7, max_size=7),
+    st.floats(0.5, 3.0),
+    st.floats(-np.pi, np.pi),
+    st.floats(0.0, 0.2),
+    st.sampled_from([0, 5]),
+)
+def test_the_compiled_decision_equals_the_python_reference(qf, vf, dist, bearing, latency, tracked):
+    q = HOME + 0.6 * np.asarray(qf)
+    qd_nom = 0.8 * MODEL.qd_max * np.asarray(vf)
+    x, y = dist * np.cos(bearing), dist * np.sin(bearing)
+    human = _person(x, y)
+    if tracked:  # a torso and four arm capsules of a tracked coworker, plus one untracked person
+        arms = [[x, y, 1.4, x + 0.1, y + 0.2, 1.2, 0.05]] * 4
+        human = np.vstack([[x, y, 0.9, x, y, 1.5, 0.18], *arms, _person(-x, -y)])
+    compiled, info = SafetyShield(MODEL, dt=DT).step(q, np.zeros(7), qd_nom, human, tracked, latency)
+    reference, ref = SafetyShield(MODEL, dt=DT).step(q, np.zeros(7), qd_nom, human, tracked, latency, reference=True)
+    fields = ("mode", "alpha", "verified", "retreating")
+    assert [getattr(info, f) for f in fields] == [getattr(ref, f) for f in fields]
+    assert np.allclose(compiled, reference, rtol=0, atol=1e-12)
+    assert info.stop_time == pytest.approx(ref.stop_time, abs=1e-12)
+    assert info.d_min == pytest.approx(ref.d_min, abs=1e-9)
+    if np.isfinite(info.d_min):
+        assert info.limiting == ref.limiting
+
+
+def test_any_layout_of_the_inputs_gives_the_same_command():
+    human = _person(1.9, 0.3)
+    q = HOME + 0.1
+    ref, _ = SafetyShield(MODEL, dt=DT).step(q, np.zeros(7), FORWARD, human, 0, 0.1)
+    ro_q, ro_h = q.copy(), human.copy()
+    ro_q.flags.writeable = ro_h.flags.writeable = False
+    wide = np.zeros((7, 2))
+    wide[:, 0] = FORWARD
+    for args in (
+        (ro_q, np.zeros(7), FORWARD, ro_h),
+        (q.tolist(), [0] * 7, wide[:, 0], human.tolist()),
+        (q, np.zeros(7), FORWARD.astype(np.float32), np.asfortranarray(human)),
+    ):
+        cmd, _ = SafetyShield(MODEL, dt=DT).step(*args, 0, 0.1)
+        np.testing.assert_allclose(cmd, ref, rtol=0, atol=1e-6)  # float32 rounds the command

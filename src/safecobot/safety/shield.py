@@ -32,16 +32,35 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._checks import check_out, finite_array, finite_joint_vector, finite_scalar
+from .._kernel_call import CONST_VEC, MAT, OUT1, OUT2, PACKED, VEC, Kernel
 from .._settings import integer, number
 from ..errors import ConfigurationError, InputValueError
 from ..geometry import PairwiseQuery
 from ..kinematics import capsule_table
 from ..robots.model import RobotModel
+from . import _shield_kernels as K
 from .braking import BrakingConfig, BrakingTrajectory, braking_trajectory, swept_capsules, swept_reach
 from .occupancy import OccupancyConfig, capsule_speeds, reachable_occupancy
 
 #: The shield's modes: the nominal command, a scaled one, the fail-safe braking, at rest.
 MODES = ("free", "scaled", "braking", "stopped")
+
+_DECIDE = Kernel(
+    K.shield_decision_kernel,
+    PACKED,  # model.packed
+    PACKED,  # model.capsule_pack
+    OUT2,  # swept_reach
+    CONST_VEC,  # gravity
+    OUT2,  # limits (5, n)
+    OUT1,  # settings
+    VEC,  # q
+    VEC,  # qd_nom
+    MAT,  # human
+    OUT1,  # speed
+    OUT1,  # margin
+    OUT1,  # cmd
+    OUT1,  # result
+)
 #: A command retreats if it opens the closest robot-coworker distance faster than this [m/s].
 RETREAT_SPEED = 1e-3
 # the robot stands still below this joint speed [rad/s]
@@ -150,6 +169,18 @@ class SafetyShield:
         self._plan_start = np.zeros(model.n)
         self._plan_qd0 = np.zeros(model.n)
         self._plan_t = 0.0
+        b = self.config.braking
+        self._limits = np.ascontiguousarray([model.tau_max, model.q_min, model.q_max, self._a_max, self._j_max])
+        self._settings = np.zeros(K.SETTINGS_LEN)
+        self._settings[[K.S_DT, K.S_SAMPLES, K.S_RETRIES, K.S_BACKOFF, K.S_CLEARANCE, K.S_ITERATIONS]] = (
+            self.dt,
+            b.samples,
+            b.torque_retries,
+            b.torque_backoff,
+            self.config.clearance,
+            self.config.iterations,
+        )
+        self._result = np.zeros(K.RESULT_LEN)
 
     # ------------------------------------------------------------------ the check
     def _query(self, k: int) -> PairwiseQuery:
@@ -207,7 +238,9 @@ class SafetyShield:
         return bool(np.all(rate >= -_RATE_TOL) and rate[closest] > RETREAT_SPEED)
 
     # ------------------------------------------------------------------ the step
-    def step(self, q, qd, qd_nominal, human, tracked: int, latency: float, *, out: np.ndarray | None = None):
+    def step(
+        self, q, qd, qd_nominal, human, tracked: int, latency: float, *, out: np.ndarray | None = None, reference=False
+    ):
         """The command to execute this cycle and why.
 
         Parameters
@@ -222,6 +255,8 @@ class SafetyShield:
         latency : float
             Age of ``human`` [s], >= 0 (scanner period, filter and stream delays, cycle).
         out : ndarray, shape (n,), optional
+        reference : bool
+            Decide with the plain-Python twin of the compiled kernel (tests, debugging; ~0.3-3 ms).
 
         Returns
         -------
@@ -241,6 +276,38 @@ class SafetyShield:
         speed, margin = capsule_speeds(h.shape[0], tracked, self.config.occupancy)
         info = ShieldInfo(latency=lat)
 
+        if reference:
+            return out, self._decide_reference(q, qd, qd_nom, h, speed, margin, lat, out, info)
+        res = self._result
+        self._settings[K.S_LATENCY] = lat
+        model = self.model
+        _DECIDE.entry(
+            model.packed,
+            model.capsule_pack,
+            self._reach,
+            model.gravity,
+            self._limits,
+            self._settings,
+            q,
+            qd_nom,
+            h,
+            speed,
+            margin,
+            out,
+            res,
+        )
+        where = (int(res[K.R_CAPSULE]), int(res[K.R_HUMAN]), int(res[K.R_SAMPLE]))
+        info.retreating = bool(res[K.R_RETREAT])
+        mode = int(res[K.R_MODE])
+        if mode == K.MODE_BRAKING:
+            return out, self._brake(q, qd, out, info, res[K.R_DMIN], where, speed)
+        self._plan = None
+        verified = bool(res[K.R_VERIFIED])
+        return out, self._fill(info, MODES[mode], res[K.R_ALPHA], verified, res[K.R_DMIN], where, res[K.R_STOP], speed)
+
+    def _decide_reference(self, q, qd, qd_nom, h, speed, margin, lat, out, info: ShieldInfo) -> ShieldInfo:
+        """The plain-Python twin of the compiled decision (same candidates, same comparisons)."""
+        n = self.model.n
         passed, d, where, plan = self.evaluate(q, qd_nom, h, speed, margin, lat)
         retreat = False
         if not passed:
@@ -249,7 +316,7 @@ class SafetyShield:
         if passed or retreat:
             self._plan = None
             out[:] = qd_nom
-            return out, self._fill(info, "free", 1.0, passed, d, where, plan, speed)
+            return self._fill(info, "free", 1.0, passed, d, where, plan.stop_time, speed)
         passed0, d0, where0, plan0 = self.evaluate(q, np.zeros(n), h, speed, margin, lat)
         if passed0:
             lo, hi = 0.0, 1.0
@@ -264,8 +331,8 @@ class SafetyShield:
             self._plan = None
             np.multiply(qd_nom, lo, out=out)
             mode = "scaled" if lo > 0.0 else "stopped"
-            return out, self._fill(info, mode, lo, True, best[0], best[1], best[2], speed)
-        return out, self._brake(q, qd, out, info, d0, where0, speed)
+            return self._fill(info, mode, lo, True, best[0], best[1], best[2].stop_time, speed)
+        return self._brake(q, qd, out, info, d0, where0, speed)
 
     def _brake(self, q, qd, out, info: ShieldInfo, d: float, where, speed) -> ShieldInfo:
         """Follow the braking trajectory from the current state (started on the first such cycle)."""
@@ -282,7 +349,7 @@ class SafetyShield:
         if not moving:
             out[:] = 0.0
         mode = "braking" if moving else "stopped"
-        return self._fill(info, mode, 0.0, False, d, where, plan, speed)
+        return self._fill(info, mode, 0.0, False, d, where, plan.stop_time, speed)
 
     def _expected(self) -> np.ndarray:
         """Where the executed braking should have brought the robot by now."""
@@ -291,11 +358,11 @@ class SafetyShield:
         return self._plan_start + plan.path_position(self._plan_t) * self._plan_qd0
 
     @staticmethod
-    def _fill(info: ShieldInfo, mode, alpha, verified, d, where, plan, speed) -> ShieldInfo:
+    def _fill(info: ShieldInfo, mode, alpha, verified, d, where, stop_time, speed) -> ShieldInfo:
         info.mode, info.alpha, info.verified = mode, float(alpha), bool(verified)
         info.d_min = float(d)  # -inf: the candidate could not brake within its limits
         info.limiting = where
-        info.stop_time = float(plan.stop_time)
+        info.stop_time = float(stop_time)
         info.human_speed = float(speed[where[1]]) if where[1] >= 0 else 0.0
         return info
 

@@ -1,0 +1,269 @@
+"""The compiled shield decision: candidate checks, the retreat test and the bisection in one kernel.
+
+The compiled twin of :meth:`safecobot.safety.SafetyShield.evaluate` and the decision part of its
+``step`` (same profile, same samples, same comparisons; tests hold the two equal). Inputs are
+checked by the Python wrapper; this kernel only computes.
+
+``settings`` (float64): S_DT, S_SAMPLES, S_RETRIES, S_BACKOFF, S_CLEARANCE, S_ITERATIONS,
+S_LATENCY. ``lim`` (5, n): the joint limits (L_*). ``result`` (float64, RESULT_LEN): R_MODE
+(0 free, 1 scaled, 2 needs braking, 3 stopped), R_ALPHA, R_VERIFIED, R_RETREAT, R_DMIN, R_STOP,
+R_CAPSULE, R_HUMAN, R_SAMPLE.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..dynamics._rnea_kernels import inverse_dynamics_kernel
+from ..geometry._segment_kernels import closest_params
+from ..kinematics._kernels import capsules_from_frames, frames_into
+
+S_DT, S_SAMPLES, S_RETRIES, S_BACKOFF, S_CLEARANCE, S_ITERATIONS, S_LATENCY = range(7)
+SETTINGS_LEN = 7
+R_MODE, R_ALPHA, R_VERIFIED, R_RETREAT, R_DMIN, R_STOP, R_CAPSULE, R_HUMAN, R_SAMPLE = range(9)
+RESULT_LEN = 9
+#: Rows of ``lim`` (5, n): tau_max [N m], q_min, q_max [rad], a_max [rad/s^2], j_max [rad/s^3].
+L_TAU, L_QMIN, L_QMAX, L_AMAX, L_JMAX = range(5)
+MODE_FREE, MODE_SCALED, MODE_BRAKING, MODE_STOPPED = 0, 1, 2, 3
+
+# the same constants as braking.py / shield.py
+_STILL = 1e-9
+_RETREAT_SPEED = 1e-3
+_RATE_TOL = 1e-9
+
+
+@njit(cache=True)
+def _phases(A, J):
+    if A * A / J >= 1.0:
+        return 1.0 / math.sqrt(J), 0.0
+    return A / J, (1.0 - A * A / J) / A
+
+
+@njit(cache=True)
+def _profile(A, J, t):
+    """(u, sigma, sigma') of the S-curve at t (clipped to [0, T]), as braking._profile."""
+    t1, t2 = _phases(A, J)
+    a_peak = J * t1
+    T = 2.0 * t1 + t2
+    t = min(max(t, 0.0), T)
+    s1, u1 = 1.0 - 0.5 * J * t1 * t1, t1 - J * t1**3 / 6.0
+    s2, u2 = s1 - a_peak * t2, u1 + s1 * t2 - 0.5 * a_peak * t2 * t2
+    if t <= t1:
+        return t - J * t**3 / 6.0, max(1.0 - 0.5 * J * t * t, 0.0), -J * t
+    if t <= t1 + t2:
+        tau = t - t1
+        return u1 + s1 * tau - 0.5 * a_peak * tau * tau, max(s1 - a_peak * tau, 0.0), -a_peak
+    tau = t - t1 - t2
+    u = u2 + s2 * tau - 0.5 * a_peak * tau * tau + J * tau**3 / 6.0
+    return u, max(s2 - a_peak * tau + 0.5 * J * tau * tau, 0.0), -a_peak + J * tau
+
+
+@njit(cache=True)
+def _capsule_gap(A, i, B, j):
+    """Signed distance of capsule rows A[i] and B[j] (start, end, radius)."""
+    yx, yy, yz = A[i, 0] - B[j, 0], A[i, 1] - B[j, 1], A[i, 2] - B[j, 2]
+    six, siy, siz = A[i, 3] - A[i, 0], A[i, 4] - A[i, 1], A[i, 5] - A[i, 2]
+    sjx, sjy, sjz = B[j, 3] - B[j, 0], B[j, 4] - B[j, 1], B[j, 5] - B[j, 2]
+    s, t = closest_params(yx, yy, yz, six, siy, siz, sjx, sjy, sjz)
+    dx, dy, dz = yx + s * six - t * sjx, yy + s * siy - t * sjy, yz + s * siz - t * sjz
+    return math.sqrt(dx * dx + dy * dy + dz * dz) - A[i, 6] - B[j, 6]
+
+
+@njit(cache=True)
+def _sphere_gap(A, i, B, j):
+    """A lower bound of ``_capsule_gap``: the gap of the spheres around the two capsules."""
+    dx = 0.5 * (A[i, 0] + A[i, 3] - B[j, 0] - B[j, 3])
+    dy = 0.5 * (A[i, 1] + A[i, 4] - B[j, 1] - B[j, 4])
+    dz = 0.5 * (A[i, 2] + A[i, 5] - B[j, 2] - B[j, 5])
+    la = 0.5 * math.sqrt((A[i, 3] - A[i, 0]) ** 2 + (A[i, 4] - A[i, 1]) ** 2 + (A[i, 5] - A[i, 2]) ** 2)
+    lb = 0.5 * math.sqrt((B[j, 3] - B[j, 0]) ** 2 + (B[j, 4] - B[j, 1]) ** 2 + (B[j, 5] - B[j, 2]) ** 2)
+    return math.sqrt(dx * dx + dy * dy + dz * dz) - la - lb - A[i, 6] - B[j, 6]
+
+
+@njit(cache=True)
+def _candidate(P, caps, reach, g, lim, settings, q, qd1, human, speed, margin, best):
+    """Check one candidate (one cycle at qd1, then brake); fill best[0..4] = (d_min, capsule, human,
+    sample, stop time) and return whether it passed."""
+    n = q.shape[0]
+    tau_max, q_min, q_max, a_max, j_max = lim[L_TAU], lim[L_QMIN], lim[L_QMAX], lim[L_AMAX], lim[L_JMAX]
+    dt = settings[S_DT]
+    s = int(settings[S_SAMPLES])
+    clearance = settings[S_CLEARANCE]
+    latency = settings[S_LATENCY]
+    q1 = np.empty(n)
+    for i in range(n):
+        q1[i] = q[i] + dt * qd1[i]
+    vmax = 0.0
+    for i in range(n):
+        vmax = max(vmax, abs(qd1[i]))
+    best[0], best[1], best[2], best[3], best[4] = np.inf, -1.0, -1.0, -1.0, 0.0
+    # ---- the braking profile (braking.braking_trajectory)
+    still = vmax <= _STILL
+    A, J, T = np.inf, np.inf, 0.0
+    qs = np.empty((s + 1, n))
+    times = np.zeros(s)
+    if still:
+        for j in range(s + 1):
+            for i in range(n):
+                qs[j, i] = q[i] if j == 0 else q1[i]
+    else:
+        u_limit = np.inf
+        for i in range(n):
+            v = abs(qd1[i])
+            if v > _STILL:
+                A = min(A, a_max[i] / v)
+                J = min(J, j_max[i] / v)
+                room = (q_max[i] - q1[i]) / qd1[i] if qd1[i] > 0.0 else (q_min[i] - q1[i]) / qd1[i]
+                u_limit = min(u_limit, room)
+        retries = int(settings[S_RETRIES])
+        backoff = settings[S_BACKOFF]
+        tau = np.empty(n)
+        vel = np.empty(n)
+        acc = np.empty(n)
+        fits = False
+        for _ in range(retries + 1):
+            t1, t2 = _phases(A, J)
+            T = 2.0 * t1 + t2
+            if u_limit < 0.0 or u_limit < T / 2.0:
+                best[0], best[4] = -np.inf, T
+                return False
+            worst = 0.0
+            for j in range(s):
+                times[j] = T * j / (s - 1)
+                u, sig, a = _profile(A, J, times[j])
+                for i in range(n):
+                    qs[j + 1, i] = q1[i] + u * qd1[i]
+                    vel[i] = sig * qd1[i]
+                    acc[i] = a * qd1[i]
+                inverse_dynamics_kernel(P, qs[j + 1], vel, acc, g, tau)
+                for i in range(n):
+                    worst = max(worst, abs(tau[i]) / tau_max[i])
+            if worst <= 1.0:
+                fits = True
+                break
+            A *= backoff
+        if not fits:
+            best[0], best[4] = -np.inf, T
+            return False
+        for i in range(n):
+            qs[0, i] = q[i]
+    best[4] = T
+    # ---- swept robot capsules vs the occupancy at the end of each interval
+    c = caps.shape[0]
+    k = human.shape[0]
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
+    table = np.empty((c, 7))
+    occ = np.empty((k, 7))
+    for j in range(s):
+        frames_into(P, qs[j], R, p)
+        capsules_from_frames(R, p, caps, table)
+        for a in range(c):
+            grow = 0.0
+            for i in range(n):
+                grow += abs(qs[j + 1, i] - qs[j, i]) * reach[a, i]
+            table[a, 6] += grow
+        t_occ = latency + dt + times[j]
+        for b in range(k):
+            for r in range(6):
+                occ[b, r] = human[b, r]
+            occ[b, 6] = human[b, 6] + margin[b] + speed[b] * t_occ
+        for a in range(c):
+            for b in range(k):
+                # bounding spheres first: a pair that cannot beat the best so far is skipped
+                if _sphere_gap(table, a, occ, b) >= best[0]:
+                    continue
+                d = _capsule_gap(table, a, occ, b)
+                if d < best[0]:
+                    best[0], best[1], best[2], best[3] = d, a, b, j
+        if best[0] <= clearance:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _retreating(P, caps, q, qd_nom, human, dt):
+    """Central-difference retreat test of shield._retreating."""
+    n = q.shape[0]
+    vmax = 0.0
+    for i in range(n):
+        vmax = max(vmax, abs(qd_nom[i]))
+    if vmax <= _STILL:
+        return False
+    c, k = caps.shape[0], human.shape[0]
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
+    table = np.empty((c, 7))
+    qq = np.empty(n)
+    d = np.empty((3, c, k))
+    for side in range(3):  # now, ahead, behind
+        h = (0.0, dt, -dt)[side]
+        for i in range(n):
+            qq[i] = q[i] + h * qd_nom[i]
+        frames_into(P, qq, R, p)
+        capsules_from_frames(R, p, caps, table)
+        for a in range(c):
+            for b in range(k):
+                d[side, a, b] = _capsule_gap(table, a, human, b)
+    ca, cb, dmin = 0, 0, np.inf
+    for a in range(c):
+        for b in range(k):
+            if d[0, a, b] < dmin:
+                dmin, ca, cb = d[0, a, b], a, b
+    for a in range(c):
+        for b in range(k):
+            if (d[1, a, b] - d[2, a, b]) / (2.0 * dt) < -_RATE_TOL:
+                return False
+    return (d[1, ca, cb] - d[2, ca, cb]) / (2.0 * dt) > _RETREAT_SPEED
+
+
+@njit(cache=True)
+def shield_decision_kernel(P, caps, reach, g, lim, settings, q, qd_nom, human, speed, margin, cmd, result):
+    """Decide this cycle's command: cmd (n,) and result (RESULT_LEN,); MODE_BRAKING leaves cmd to the caller."""
+    n = q.shape[0]
+    best = np.empty(5)
+    passed = _candidate(P, caps, reach, g, lim, settings, q, qd_nom, human, speed, margin, best)
+    retreat = False
+    if not passed:
+        retreat = _retreating(P, caps, q, qd_nom, human, settings[S_DT])
+    result[R_RETREAT] = 1.0 if retreat else 0.0
+    if passed or retreat:
+        for i in range(n):
+            cmd[i] = qd_nom[i]
+        result[R_MODE], result[R_ALPHA], result[R_VERIFIED] = MODE_FREE, 1.0, 1.0 if passed else 0.0
+    else:
+        cand = np.zeros(n)
+        ok = _candidate(P, caps, reach, g, lim, settings, q, cand, human, speed, margin, best)
+        if not ok:
+            result[R_MODE], result[R_ALPHA], result[R_VERIFIED] = MODE_BRAKING, 0.0, 0.0
+        else:
+            lo, hi = 0.0, 1.0
+            trial = np.empty(5)
+            for _ in range(int(settings[S_ITERATIONS])):
+                mid = 0.5 * (lo + hi)
+                for i in range(n):
+                    cand[i] = mid * qd_nom[i]
+                if _candidate(P, caps, reach, g, lim, settings, q, cand, human, speed, margin, trial):
+                    lo = mid
+                    for r in range(5):
+                        best[r] = trial[r]
+                else:
+                    hi = mid
+            for i in range(n):
+                cmd[i] = lo * qd_nom[i]
+            result[R_MODE] = MODE_SCALED if lo > 0.0 else MODE_STOPPED
+            result[R_ALPHA], result[R_VERIFIED] = lo, 1.0
+    result[R_DMIN], result[R_CAPSULE], result[R_HUMAN], result[R_SAMPLE], result[R_STOP] = (
+        best[0],
+        best[1],
+        best[2],
+        best[3],
+        best[4],
+    )
+    return 0
+
+
+__all__ = ["RESULT_LEN", "SETTINGS_LEN", "shield_decision_kernel"]
