@@ -104,6 +104,16 @@ def test_a_stop_that_would_cross_a_joint_limit_is_infeasible():
     assert braking_trajectory(MODEL, q, qd).feasible
 
 
+def test_a_start_above_the_speed_limits_is_infeasible():
+    qd = np.zeros(7)
+    qd[3] = 1.01 * MODEL.qd_max[3]
+    b = braking_trajectory(MODEL, HOME, qd)
+    assert not b.feasible and "joint 4" in b.reason and "qd_max" in b.reason
+    assert b.path_position(0.1) == 0.0 and b.stop_time == np.inf
+    qd[3] = MODEL.qd_max[3]  # at the limit is fine
+    assert braking_trajectory(MODEL, HOME, qd).feasible
+
+
 def test_the_deceleration_is_lowered_until_the_torques_fit():
     """A 10 ms stop from full speed needs far more torque than the drives have."""
     harsh = BrakingConfig(stop_time=0.01, jerk_time=0.001, torque_retries=20)

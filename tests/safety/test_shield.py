@@ -88,6 +88,12 @@ def test_an_approved_command_can_always_still_stop_clear(qf, vf, dist, bearing, 
         assert _continuous_clearance(shield, q, cmd, human, 0, latency) > 0.0
 
 
+def test_a_command_above_the_speed_limits_is_scaled_into_them():
+    too_fast = 2.0 * MODEL.qd_max * np.array([0, 1, 0, 0, 0, 0, 0])
+    cmd, info = SafetyShield(MODEL, dt=DT).step(HOME, np.zeros(7), too_fast, _person(4.0), 0, 0.1)
+    assert info.mode == "scaled" and 0.45 < info.alpha <= 0.5 and abs(cmd[1]) <= MODEL.qd_max[1]
+
+
 def test_moving_away_is_never_slowed():
     shield = SafetyShield(MODEL, dt=DT)
     back = -FORWARD

@@ -5,7 +5,7 @@ The compiled twin of :meth:`safecobot.safety.SafetyShield.evaluate` and the deci
 checked by the Python wrapper; this kernel only computes.
 
 ``settings`` (float64): S_DT, S_SAMPLES, S_RETRIES, S_BACKOFF, S_CLEARANCE, S_ITERATIONS,
-S_LATENCY. ``lim`` (5, n): the joint limits (L_*). ``result`` (float64, RESULT_LEN): R_MODE
+S_LATENCY. ``lim`` (6, n): the joint limits (L_*). ``result`` (float64, RESULT_LEN): R_MODE
 (0 free, 1 scaled, 2 needs braking, 3 stopped), R_ALPHA, R_VERIFIED, R_RETREAT, R_DMIN, R_STOP,
 R_CAPSULE, R_HUMAN, R_SAMPLE.
 """
@@ -25,14 +25,15 @@ S_DT, S_SAMPLES, S_RETRIES, S_BACKOFF, S_CLEARANCE, S_ITERATIONS, S_LATENCY = ra
 SETTINGS_LEN = 7
 R_MODE, R_ALPHA, R_VERIFIED, R_RETREAT, R_DMIN, R_STOP, R_CAPSULE, R_HUMAN, R_SAMPLE = range(9)
 RESULT_LEN = 9
-#: Rows of ``lim`` (5, n): tau_max [N m], q_min, q_max [rad], a_max [rad/s^2], j_max [rad/s^3].
-L_TAU, L_QMIN, L_QMAX, L_AMAX, L_JMAX = range(5)
+#: Rows of ``lim`` (6, n): tau_max [N m], q_min, q_max [rad], a_max [rad/s^2], j_max [rad/s^3], qd_max [rad/s].
+L_TAU, L_QMIN, L_QMAX, L_AMAX, L_JMAX, L_QDMAX = range(6)
 MODE_FREE, MODE_SCALED, MODE_BRAKING, MODE_STOPPED = 0, 1, 2, 3
 
 # the same constants as braking.py / shield.py
 _STILL = 1e-9
 _RETREAT_SPEED = 1e-3
 _RATE_TOL = 1e-9
+_SPEED_TOL = 1e-9
 
 
 @njit(cache=True)
@@ -100,6 +101,11 @@ def _candidate(P, caps, reach, g, lim, settings, q, qd1, human, speed, margin, b
     for i in range(n):
         vmax = max(vmax, abs(qd1[i]))
     best[0], best[1], best[2], best[3], best[4] = np.inf, -1.0, -1.0, -1.0, 0.0
+    qd_max = lim[L_QDMAX]
+    for i in range(n):
+        if abs(qd1[i]) > qd_max[i] * (1.0 + _SPEED_TOL):
+            best[0], best[4] = -np.inf, np.inf
+            return False
     # ---- the braking profile (braking.braking_trajectory)
     still = vmax <= _STILL
     A, J, T = np.inf, np.inf, 0.0

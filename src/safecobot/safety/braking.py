@@ -52,6 +52,8 @@ JERK_TIME = 0.05
 SAMPLES = 20
 # speeds below this [rad/s] count as standing still (no braking, zero-length trajectory)
 _STILL = 1e-9
+# relative allowance on qd_max for a start speed (a command exactly at the limit, rounded)
+_SPEED_TOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -126,8 +128,9 @@ class BrakingTrajectory:
     deceleration, jerk : float
         Path deceleration ``A`` [1/s^2] and path jerk ``J`` [1/s^3] the profile uses.
     feasible : bool
-        False when the stop would cross a joint position limit or exceed ``tau_max`` at a
-        sample even at the gentlest retried deceleration; ``reason`` says which.
+        False when a joint starts above its ``qd_max`` (then ``stop_time`` is inf and the samples
+        are the start state), when the stop would cross a joint position limit, or when it exceeds
+        ``tau_max`` at a sample even at the gentlest retried deceleration; ``reason`` says which.
     reason : str
     """
 
@@ -141,12 +144,17 @@ class BrakingTrajectory:
     reason: str = ""
 
     def path_speed(self, t: float) -> float:
-        """``sigma(t)`` in [0, 1]: the fraction of the initial velocity left at ``t`` [s]."""
-        return _profile(self.deceleration, self.jerk, np.array([float(t)]))[1][0] if self.stop_time > 0 else 0.0
+        """``sigma(t)`` in [0, 1]: the fraction of the initial velocity left at ``t`` [s] (0 for a
+        robot at rest or a start above ``qd_max``)."""
+        return _profile(self.deceleration, self.jerk, np.array([float(t)]))[1][0] if self._moves() else 0.0
 
     def path_position(self, t: float) -> float:
         """``u(t)`` [s]: how far along ``qd0`` the robot has moved at ``t`` (``q = q0 + u qd0``)."""
-        return _profile(self.deceleration, self.jerk, np.array([float(t)]))[0][0] if self.stop_time > 0 else 0.0
+        return _profile(self.deceleration, self.jerk, np.array([float(t)]))[0][0] if self._moves() else 0.0
+
+    def _moves(self) -> bool:
+        """The profile is defined: a finite stop from a start within the speed limits."""
+        return 0.0 < self.stop_time < np.inf
 
 
 def _phases(A: float, J: float) -> tuple[float, float]:
@@ -212,6 +220,13 @@ def braking_trajectory(model: RobotModel, q, qd, config: BrakingConfig | None = 
     if speed.max() <= _STILL:
         return BrakingTrajectory(np.zeros(s), np.repeat(q0[None], s, 0), np.zeros((s, n)), 0.0, np.inf, np.inf, True)
     moving = speed > _STILL
+    fast = speed > model.qd_max * (1.0 + _SPEED_TOL)
+    if fast.any():  # braking never speeds up, but it cannot start below the speed it starts at
+        i = int(np.flatnonzero(fast)[0])
+        reason = f"joint {i + 1} starts at {speed[i]:.4g} rad/s, above its qd_max {model.qd_max[i]:.4g} rad/s"
+        return BrakingTrajectory(
+            np.zeros(s), np.repeat(q0[None], s, 0), np.repeat(v0[None], s, 0), np.inf, 0.0, 0.0, False, reason
+        )
     A = float(np.min(a_max[moving] / speed[moving]))
     J = float(np.min(j_max[moving] / speed[moving]))
     # path room before the first joint limit in the direction of motion

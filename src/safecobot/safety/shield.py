@@ -170,7 +170,9 @@ class SafetyShield:
         self._plan_qd0 = np.zeros(model.n)
         self._plan_t = 0.0
         b = self.config.braking
-        self._limits = np.ascontiguousarray([model.tau_max, model.q_min, model.q_max, self._a_max, self._j_max])
+        self._limits = np.ascontiguousarray(
+            [model.tau_max, model.q_min, model.q_max, self._a_max, self._j_max, model.qd_max]
+        )
         self._settings = np.zeros(K.SETTINGS_LEN)
         self._settings[[K.S_DT, K.S_SAMPLES, K.S_RETRIES, K.S_BACKOFF, K.S_CLEARANCE, K.S_ITERATIONS]] = (
             self.dt,
@@ -337,6 +339,9 @@ class SafetyShield:
     def _brake(self, q, qd, out, info: ShieldInfo, d: float, where, speed) -> ShieldInfo:
         """Follow the braking trajectory from the current state (started on the first such cycle)."""
         if self._plan is None or not np.allclose(q, self._expected(), atol=1e-6):
+            over = float(np.max(np.abs(qd) / self.model.qd_max))
+            if over > 1.0:  # a measured speed above the limits: brake along it from the limit speed
+                qd = qd / over
             self._plan = braking_trajectory(self.model, q, qd, self.config.braking)
             self._plan_start, self._plan_qd0, self._plan_t = q.copy(), qd.copy(), 0.0
         plan = self._plan
