@@ -198,6 +198,12 @@ def test_bad_inputs_are_typed_errors_and_nothing_non_finite_comes_out():
         shield.step(HOME, z, z, _person(2.0), 3, 0.1)
     with pytest.raises(InputValueError, match="latency"):
         shield.step(HOME, z, z, _person(2.0), 0, -0.1)
+    with pytest.raises(NonFiniteError, match="qd"):
+        shield.step(HOME, np.full(7, np.nan), z, _person(2.0), 0, 0.1)
+    with pytest.raises(NonFiniteError, match="latency"):
+        shield.step(HOME, z, z, _person(2.0), 0, np.inf)
+    with pytest.raises(InputValueError, match="radii"):
+        shield.step(HOME, z, z, _person(2.0, r=-0.1), 0, 0.1)
     with pytest.raises(InputValueError, match="at least one"):
         shield.step(HOME, z, z, np.zeros((0, 7)), 0, 0.1)
     out = np.empty(7)

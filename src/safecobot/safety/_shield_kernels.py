@@ -17,9 +17,10 @@ import math
 import numpy as np
 from numba import njit
 
+from .._kernel_call import NEGATIVE, NONFINITE, OK
 from ..dynamics._rnea_kernels import inverse_dynamics_kernel
 from ..geometry._segment_kernels import closest_params
-from ..kinematics._kernels import capsules_from_frames, frames_into
+from ..kinematics._kernels import all_finite, capsules_from_frames, frames_into
 
 S_DT, S_SAMPLES, S_RETRIES, S_BACKOFF, S_CLEARANCE, S_ITERATIONS, S_LATENCY = range(7)
 SETTINGS_LEN = 7
@@ -227,9 +228,20 @@ def _retreating(P, caps, q, qd_nom, human, dt):
 
 
 @njit(cache=True)
-def shield_decision_kernel(P, caps, reach, g, lim, settings, q, qd_nom, human, speed, margin, cmd, result):
-    """Decide this cycle's command: cmd (n,) and result (RESULT_LEN,); MODE_BRAKING leaves cmd to the caller."""
+def shield_decision_kernel(P, caps, reach, g, lim, settings, q, qd, qd_nom, human, speed, margin, cmd, result):
+    """Decide this cycle's command: cmd (n,) and result (RESULT_LEN,); MODE_BRAKING leaves cmd to the caller.
+
+    Returns NONFINITE if q, qd, qd_nom or human hold NaN or infinity, NEGATIVE for a negative
+    human radius, else OK (shapes are the caller's guarantee).
+    """
     n = q.shape[0]
+    if not (all_finite(q) and all_finite(qd) and all_finite(qd_nom)):
+        return NONFINITE
+    for b in range(human.shape[0]):
+        if not all_finite(human[b]):
+            return NONFINITE
+        if human[b, 6] < 0.0:
+            return NEGATIVE
     best = np.empty(5)
     passed = _candidate(P, caps, reach, g, lim, settings, q, qd_nom, human, speed, margin, best)
     retreat = False
@@ -269,7 +281,7 @@ def shield_decision_kernel(P, caps, reach, g, lim, settings, q, qd_nom, human, s
         best[3],
         best[4],
     )
-    return 0
+    return OK
 
 
 __all__ = ["RESULT_LEN", "SETTINGS_LEN", "shield_decision_kernel"]

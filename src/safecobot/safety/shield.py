@@ -20,6 +20,10 @@ still (alpha = 0) fails, the shield executes the braking trajectory from the cur
 check one cycle earlier. A command that moves the robot away from the coworker (every
 robot-coworker capsule distance grows over the cycle, the closest one strictly) is never slowed.
 
+The decision (candidates, retreat test, bisection) runs in one Numba kernel
+(:mod:`._shield_kernels`); ``step(..., reference=True)`` runs its plain-Python twin, which tests
+hold equal to it. Following the braking trajectory across cycles stays in Python (rare).
+
 The check is as good as its assumptions: perception within ``Z_d + C``, human speeds within the
 assumed maxima, the robot following the command and braking as modelled. Not a certified
 safety function (docs/safety.md).
@@ -27,14 +31,15 @@ safety function (docs/safety.md).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import check_out, finite_array, finite_joint_vector, finite_scalar
+from .._checks import F64, check_out, finite_array, finite_joint_vector, finite_scalar
 from .._kernel_call import CONST_VEC, MAT, OUT1, OUT2, PACKED, VEC, Kernel
 from .._settings import integer, number
-from ..errors import ConfigurationError, InputValueError
+from ..errors import ConfigurationError, InputValueError, NonFiniteError
 from ..geometry import PairwiseQuery
 from ..kinematics import capsule_table
 from ..robots.model import RobotModel
@@ -54,6 +59,7 @@ _DECIDE = Kernel(
     OUT2,  # limits (5, n)
     OUT1,  # settings
     VEC,  # q
+    VEC,  # qd (checked for finiteness only)
     VEC,  # qd_nom
     MAT,  # human
     OUT1,  # speed
@@ -63,6 +69,7 @@ _DECIDE = Kernel(
 )
 #: A command retreats if it opens the closest robot-coworker distance faster than this [m/s].
 RETREAT_SPEED = 1e-3
+_ND = np.ndarray
 # the robot stands still below this joint speed [rad/s]
 _STILL = 1e-9
 # round-off allowance of a distance rate that should be exactly 0 (a capsule turning about its axis) [m/s]
@@ -139,6 +146,38 @@ class ShieldInfo:
     limiting: tuple[int, int, int] = (-1, -1, -1)
 
 
+def _plain(n: int, q, qd, qd_nominal, human, latency, out) -> bool:
+    """The arguments already have the layout the kernel reads (it checks their values itself)."""
+    return (
+        type(q) is _ND
+        and type(qd) is _ND
+        and type(qd_nominal) is _ND
+        and type(human) is _ND
+        and type(latency) is float
+        and q.dtype is F64
+        and qd.dtype is F64
+        and qd_nominal.dtype is F64
+        and human.dtype is F64
+        and q.shape == (n,)
+        and qd.shape == (n,)
+        and qd_nominal.shape == (n,)
+        and human.ndim == 2
+        and human.shape[1] == 7
+        and human.shape[0] >= 1
+        and 0.0 <= latency < math.inf
+        and (
+            out is None
+            or (
+                type(out) is _ND
+                and out.dtype is F64
+                and out.shape == (n,)
+                and out.flags.c_contiguous
+                and out.flags.writeable
+            )
+        )
+    )
+
+
 class SafetyShield:
     """Speed-and-separation shield for a joint-velocity command (see the module docstring).
 
@@ -183,6 +222,7 @@ class SafetyShield:
             self.config.iterations,
         )
         self._result = np.zeros(K.RESULT_LEN)
+        self._speeds: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
 
     # ------------------------------------------------------------------ the check
     def _query(self, k: int) -> PairwiseQuery:
@@ -265,17 +305,15 @@ class SafetyShield:
         (ndarray (n,), ShieldInfo)
         """
         n = self.model.n
-        q = finite_joint_vector(q, n, "q")
-        qd = finite_joint_vector(qd, n, "qd")
-        qd_nom = finite_joint_vector(qd_nominal, n, "qd_nominal")
-        h = finite_array(human, (None, 7), "human")
-        if h.shape[0] < 1:
-            raise InputValueError("human needs at least one capsule (an empty cell has nothing to shield against)")
-        lat = finite_scalar(latency, "latency")
-        if lat < 0.0:
-            raise InputValueError(f"latency must be >= 0 s, got {lat}")
-        out = np.empty(n) if out is None else check_out(out, (n,), "out")
-        speed, margin = capsule_speeds(h.shape[0], tracked, self.config.occupancy)
+        if reference or not _plain(n, q, qd, qd_nominal, human, latency, out):
+            q, qd, qd_nominal, human, latency, out = self._checked(q, qd, qd_nominal, human, latency, out)
+        elif out is None:
+            out = np.empty(n)
+        qd_nom, h, lat = qd_nominal, human, latency
+        speeds = self._speeds.get((h.shape[0], tracked))
+        if speeds is None:  # validates tracked
+            speeds = self._speeds[h.shape[0], tracked] = capsule_speeds(h.shape[0], tracked, self.config.occupancy)
+        speed, margin = speeds
         info = ShieldInfo(latency=lat)
 
         if reference:
@@ -283,7 +321,7 @@ class SafetyShield:
         res = self._result
         self._settings[K.S_LATENCY] = lat
         model = self.model
-        _DECIDE.entry(
+        status = _DECIDE.entry(
             model.packed,
             model.capsule_pack,
             self._reach,
@@ -291,6 +329,7 @@ class SafetyShield:
             self._limits,
             self._settings,
             q,
+            qd,
             qd_nom,
             h,
             speed,
@@ -298,6 +337,9 @@ class SafetyShield:
             out,
             res,
         )
+        if status:  # the kernel found NaN, infinity or a negative radius: the checked path names it
+            self._checked(q, qd, qd_nom, h, lat, out)
+            raise NonFiniteError("the shield's inputs hold NaN or infinite values")  # not reached
         where = (int(res[K.R_CAPSULE]), int(res[K.R_HUMAN]), int(res[K.R_SAMPLE]))
         info.retreating = bool(res[K.R_RETREAT])
         mode = int(res[K.R_MODE])
@@ -306,6 +348,23 @@ class SafetyShield:
         self._plan = None
         verified = bool(res[K.R_VERIFIED])
         return out, self._fill(info, MODES[mode], res[K.R_ALPHA], verified, res[K.R_DMIN], where, res[K.R_STOP], speed)
+
+    def _checked(self, q, qd, qd_nominal, human, latency, out):
+        """The inputs converted and checked; typed errors name what is wrong."""
+        n = self.model.n
+        q = finite_joint_vector(q, n, "q")
+        qd = finite_joint_vector(qd, n, "qd")
+        qd_nom = finite_joint_vector(qd_nominal, n, "qd_nominal")
+        h = finite_array(human, (None, 7), "human")
+        if h.shape[0] < 1:
+            raise InputValueError("human needs at least one capsule (an empty cell has nothing to shield against)")
+        if np.any(h[:, 6] < 0.0):
+            raise InputValueError(f"human capsule radii (column 6) must be >= 0 m, got {h[:, 6].tolist()}")
+        lat = finite_scalar(latency, "latency")
+        if lat < 0.0:
+            raise InputValueError(f"latency must be >= 0 s, got {lat}")
+        out = np.empty(n) if out is None else check_out(out, (n,), "out")
+        return q, qd, qd_nom, h, lat, out
 
     def _decide_reference(self, q, qd, qd_nom, h, speed, margin, lat, out, info: ShieldInfo) -> ShieldInfo:
         """The plain-Python twin of the compiled decision (same candidates, same comparisons)."""
