@@ -99,6 +99,9 @@ def test_moving_away_is_never_slowed():
     back = -FORWARD
     cmd, info = shield.step(HOME, np.zeros(7), back, _person(1.3), 0, 0.1)
     assert info.retreating and info.mode == "free" and np.array_equal(cmd, back)
+    # a retreat faster than the joints may move is scaled into the limits, not let through
+    cmd, info = shield.step(HOME, np.zeros(7), 3.0 * MODEL.qd_max[1] * back, _person(4.0), 0, 0.1)
+    assert not info.retreating and abs(cmd[1]) <= MODEL.qd_max[1]
     # the same speed towards the coworker is stopped
     cmd, info = shield.step(HOME, np.zeros(7), FORWARD, _person(1.3), 0, 0.1)
     assert not info.retreating and info.alpha == 0.0
@@ -120,6 +123,18 @@ def test_when_even_standing_still_fails_the_robot_follows_its_braking_trajectory
     assert modes.count("braking") == pytest.approx(plan.stop_time / DT, abs=1.0)
     # it landed where the braking trajectory stops
     assert np.allclose(q, plan.q[-1], atol=1e-9)
+
+
+def test_a_robot_that_lags_its_braking_command_still_stops_on_schedule():
+    shield = SafetyShield(MODEL, dt=DT)
+    q, qd = HOME.copy(), FORWARD.copy()
+    plan = braking_trajectory(MODEL, q, qd)
+    modes = []
+    while "stopped" not in modes and len(modes) < 100:
+        cmd, info = shield.step(q, qd, FORWARD, _person(1.0), 0, 0.1)
+        modes.append(info.mode)
+        q, qd = q + DT * 0.9 * cmd, 0.9 * cmd  # tracks only 90 % of the command
+    assert len(modes) == pytest.approx(plan.stop_time / DT + 1, abs=1.0)
 
 
 def _chase(v_true, cycles=300, latency_cycles=5):

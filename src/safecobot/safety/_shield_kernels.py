@@ -192,12 +192,14 @@ def _candidate(P, caps, reach, g, lim, settings, q, qd1, human, speed, margin, b
 
 
 @njit(cache=True)
-def _retreating(P, caps, q, qd_nom, human, dt):
+def _retreating(P, caps, q, qd_nom, human, dt, qd_max):
     """Central-difference retreat test of shield._retreating."""
     n = q.shape[0]
     vmax = 0.0
     for i in range(n):
         vmax = max(vmax, abs(qd_nom[i]))
+        if abs(qd_nom[i]) > qd_max[i] * (1.0 + _SPEED_TOL):
+            return False
     if vmax <= _STILL:
         return False
     c, k = caps.shape[0], human.shape[0]
@@ -246,7 +248,7 @@ def shield_decision_kernel(P, caps, reach, g, lim, settings, q, qd, qd_nom, huma
     passed = _candidate(P, caps, reach, g, lim, settings, q, qd_nom, human, speed, margin, best)
     retreat = False
     if not passed:
-        retreat = _retreating(P, caps, q, qd_nom, human, settings[S_DT])
+        retreat = _retreating(P, caps, q, qd_nom, human, settings[S_DT], lim[L_QDMAX])
     result[R_RETREAT] = 1.0 if retreat else 0.0
     if passed or retreat:
         for i in range(n):

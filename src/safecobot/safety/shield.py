@@ -74,6 +74,8 @@ _ND = np.ndarray
 _STILL = 1e-9
 # round-off allowance of a distance rate that should be exactly 0 (a capsule turning about its axis) [m/s]
 _RATE_TOL = 1e-9
+# relative allowance on qd_max (as in braking.py)
+_SPEED_TOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -205,7 +207,6 @@ class SafetyShield:
         self._sweep = np.empty((s, self._c, 7))
         self._queries: dict[int, PairwiseQuery] = {}
         self._plan: BrakingTrajectory | None = None  # the braking being executed
-        self._plan_start = np.zeros(model.n)
         self._plan_qd0 = np.zeros(model.n)
         self._plan_t = 0.0
         b = self.config.braking
@@ -265,9 +266,10 @@ class SafetyShield:
     def _retreating(self, q: np.ndarray, qd_nom: np.ndarray, human: np.ndarray) -> bool:
         """``qd_nom`` moves away from the coworker to first order: the central difference of every
         robot-coworker capsule distance along it is >= 0 and that of the closest pair is above
-        :data:`RETREAT_SPEED` (a motion tangential to the coworker is not a retreat)."""
-        if float(np.max(np.abs(qd_nom))) <= _STILL:
-            return False
+        :data:`RETREAT_SPEED` (a motion tangential to the coworker is not a retreat); a command
+        above ``qd_max`` is never a retreat (it is scaled into the limits instead)."""
+        if float(np.max(np.abs(qd_nom))) <= _STILL or np.any(np.abs(qd_nom) > self.model.qd_max * (1.0 + _SPEED_TOL)):
+            return False  # standing still, or too fast to let through unchecked
         h = self.dt
         query = self._query(human.shape[0])
         query.b[:] = human
@@ -396,13 +398,18 @@ class SafetyShield:
         return self._brake(q, qd, out, info, d0, where0, speed)
 
     def _brake(self, q, qd, out, info: ShieldInfo, d: float, where, speed) -> ShieldInfo:
-        """Follow the braking trajectory from the current state (started on the first such cycle)."""
-        if self._plan is None or not np.allclose(q, self._expected(), atol=1e-6):
+        """Follow the braking trajectory planned from the state of the first braking cycle.
+
+        The plan is kept, in time, over consecutive braking cycles (re-planning from each measured
+        state would restart the S-curve at zero deceleration every cycle and never stop); any
+        cycle that passes the check again ends it.
+        """
+        if self._plan is None:
             over = float(np.max(np.abs(qd) / self.model.qd_max))
             if over > 1.0:  # a measured speed above the limits: brake along it from the limit speed
                 qd = qd / over
             self._plan = braking_trajectory(self.model, q, qd, self.config.braking)
-            self._plan_start, self._plan_qd0, self._plan_t = q.copy(), qd.copy(), 0.0
+            self._plan_qd0, self._plan_t = qd.copy(), 0.0
         plan = self._plan
         t0, t1 = self._plan_t, self._plan_t + self.dt
         # the velocity that lands on the trajectory's position at the end of the cycle
@@ -414,12 +421,6 @@ class SafetyShield:
             out[:] = 0.0
         mode = "braking" if moving else "stopped"
         return self._fill(info, mode, 0.0, False, d, where, plan.stop_time, speed)
-
-    def _expected(self) -> np.ndarray:
-        """Where the executed braking should have brought the robot by now."""
-        plan = self._plan
-        assert plan is not None
-        return self._plan_start + plan.path_position(self._plan_t) * self._plan_qd0
 
     @staticmethod
     def _fill(info: ShieldInfo, mode, alpha, verified, d, where, stop_time, speed) -> ShieldInfo:
