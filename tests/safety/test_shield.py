@@ -137,7 +137,15 @@ def test_a_robot_that_lags_its_braking_command_still_stops_on_schedule():
     assert len(modes) == pytest.approx(plan.stop_time / DT + 1, abs=1.0)
 
 
-def _chase(v_true, cycles=300, latency_cycles=5):
+def test_stale_perception_stops_the_robot():
+    """The age of the perception enters the occupancy: data 5 s old leaves no motion safe."""
+    shield = SafetyShield(MODEL, dt=DT)
+    _, fresh = shield.step(HOME, np.zeros(7), FORWARD, _person(3.0), 0, 0.05)
+    cmd, stale = shield.step(HOME, np.zeros(7), FORWARD, _person(3.0), 0, 5.0)
+    assert fresh.mode == "free" and stale.mode == "stopped" and not cmd.any()
+
+
+def _chase(v_true, bearing=0.17, cycles=300, latency_cycles=5):
     """Closed loop: the robot leans towards a person who walks straight at its closest point.
 
     The shield sees the person ``latency_cycles`` cycles late and assumes 1.6 m/s with small
@@ -148,7 +156,7 @@ def _chase(v_true, cycles=300, latency_cycles=5):
     shield = SafetyShield(MODEL, ShieldConfig(occupancy=occ), dt=DT)
     latency = latency_cycles * DT
     q, qd = HOME.copy(), np.zeros(7)
-    human = _person(2.4, 0.4, 0.15)
+    human = _person(2.43 * np.cos(bearing), 2.43 * np.sin(bearing), 0.15)
     seen = [human.copy()] * (latency_cycles + 1)
     touches, closest, fastest = 0, np.inf, 0.0
     for _ in range(cycles):
@@ -173,8 +181,9 @@ def _chase(v_true, cycles=300, latency_cycles=5):
     return touches, closest, fastest
 
 
-def test_a_coworker_at_the_assumed_speed_never_touches_a_moving_robot():
-    touches, closest, fastest = _chase(1.6)
+@pytest.mark.parametrize("bearing", [0.17, 0.9, -0.6])
+def test_a_coworker_at_the_assumed_speed_never_touches_a_moving_robot(bearing):
+    touches, closest, fastest = _chase(1.6, bearing)
     assert fastest > 0.1  # the robot did move
     assert closest < 1e-3  # and the coworker did reach it (at rest)
     assert touches == 0
