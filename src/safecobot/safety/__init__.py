@@ -13,6 +13,7 @@ from .body_regions import (
     head_start,
     table_zones,
 )
+from .braking import BrakingConfig, BrakingTrajectory, braking_trajectory, swept_capsules, swept_reach
 from .occupancy import REACH_SPEED, WALK_SPEED, OccupancyConfig, capsule_speeds, measured_occupancy, reachable_occupancy
 from .pfl import (
     CONTACT_AREA,
@@ -34,6 +35,7 @@ from .separation import (
     separation_terms,
     ssm_speed_limit,
 )
+from .shield import SafetyShield, ShieldConfig, ShieldInfo
 
 __all__ = [
     "REACH_SPEED",
@@ -68,4 +70,13 @@ __all__ = [
     "protective_distance",
     "separation_terms",
     "ssm_speed_limit",
+    # braking and the shield
+    "BrakingConfig",
+    "BrakingTrajectory",
+    "braking_trajectory",
+    "swept_capsules",
+    "swept_reach",
+    "SafetyShield",
+    "ShieldConfig",
+    "ShieldInfo",
 ]
