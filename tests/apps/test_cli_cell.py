@@ -165,3 +165,10 @@ def test_cell_run_writes_the_report(cli, tmp_path):
     assert metrics["simulated_s"] == pytest.approx(1.5, abs=2e-3) and not metrics["contact"]
     assert (out / "report.html").is_file() and (out / "cycles.npz").is_file()
     assert str((out / "metrics.json").resolve()) in r.out
+
+
+def test_the_shield_option_is_checked_and_applies_to_the_cell_scenarios_only(cli):
+    one_line_error(cli("run", "assembly", "--shield", "pfl2"), "--shield", "off", "ssm")
+    one_line_error(cli("run", "idle-cell", "--shield", "ssm"), "--shield does not apply to 'idle-cell'")
+    r = cli("cell", "check", "assembly", "--shield", "ssm")
+    assert r.code == 0, r

@@ -85,7 +85,16 @@ def test_the_glossary_is_well_formed():
 #: Lists of row dicts in the sources and the names their rows have in metrics.json.
 ROWS = {"per": ("strokes_precise[]", "strokes_baseline[]"), "legs": ("leg_summary[]",)}
 #: Functions whose dict literals are metrics.
-WRITERS = {"run", "_metrics", "stroke_metrics", "run_demo", "truth_metrics", "contact_metrics", "loop_metrics"}
+WRITERS = {
+    "run",
+    "_metrics",
+    "stroke_metrics",
+    "run_demo",
+    "truth_metrics",
+    "contact_metrics",
+    "loop_metrics",
+    "shield_metrics",
+}
 
 
 def _metric_names(path: Path) -> set[str]:

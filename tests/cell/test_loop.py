@@ -116,3 +116,35 @@ def test_a_sensor_stale_for_too_long_ends_the_run_with_the_robot_stopped():
         stale_from = loop.scans.latest().time + spec.scanner.stale_after  # the last scan came before 1.5 s
         assert t[-1] == pytest.approx(stale_from + 1.0, abs=2e-3)
         assert np.all(loop.record.column("qd_cmd")[t > stale_from + 1e-3] == 0.0)
+
+
+def test_with_the_shield_every_command_passes_through_it():
+    import dataclasses
+
+    from safecobot.cell import ShieldSpec
+    from safecobot.cell.build import cell_metrics
+    from safecobot.cell.record import NO_SHIELD
+    from safecobot.safety.shield import MODES
+
+    spec = dataclasses.replace(line_cell(3.0), shield=ShieldSpec("ssm"))
+    with open_cell(spec, seed=6, snapshots=0) as cell:
+        loop = cell.loop
+        assert loop.shield is not None and loop.refusal.startswith("the safety shield")  # the Python loop
+        rec = loop.run(spec.duration)
+        mode, sm, alpha = rec.column("mode"), rec.column("shield_mode"), rec.column("alpha")
+        assert np.all(sm[mode != CONTROLLING] == NO_SHIELD) and np.all(sm[mode == CONTROLLING] >= 0)
+        assert np.all((alpha >= 0.0) & (alpha <= 1.0))
+        assert np.any(sm == MODES.index("scaled")) or np.any(sm == MODES.index("braking"))  # the forearm is close
+        m = cell_metrics(cell)
+    assert m["shield"] == "ssm" and 0.0 <= m["alpha_mean"] <= 1.0 and m["shield_step_us_p50"] > 0.0
+    assert not m["contact_while_moving"]
+    unshielded = cell_metrics_of(line_cell(3.0))
+    assert unshielded["shield"] == "off"
+
+
+def cell_metrics_of(spec):
+    from safecobot.cell.build import cell_metrics
+
+    with open_cell(spec, seed=6, snapshots=0) as cell:
+        cell.loop.run(spec.duration)
+        return cell_metrics(cell)

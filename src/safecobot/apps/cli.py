@@ -153,6 +153,13 @@ DEVICE_OPTIONS = {
 def _device_options(p) -> None:
     for option, (form, what) in DEVICE_OPTIONS.items():
         p.add_argument(f"--{option}", metavar="ADDR", help=f"{what}: {form} [default: the cell's]")
+    p.add_argument(
+        "--shield",
+        metavar="MODE",
+        type=v.choice("off", "ssm"),
+        help="the safety shield around every command: off, or ssm (speed and separation monitoring against the "
+        "coworker's reachable occupancy, docs/safety.md) [default: the cell's]",
+    )
 
 
 def _add_cell(sub) -> None:
@@ -456,6 +463,8 @@ def _run(args: argparse.Namespace) -> int:
     devices = {k: getattr(args, k) for k in DEVICE_OPTIONS if getattr(args, k) is not None}
     if devices and name not in LIVE:
         _refuse(f"--{next(iter(devices))}", f"does not apply to {name!r}: the cell scenarios ({', '.join(LIVE)}) do")
+    if args.shield is not None and name not in LIVE:
+        _refuse("--shield", f"does not apply to {name!r}: the cell scenarios ({', '.join(LIVE)}) do")
     out = Path("out") / name if args.out is None else args.out
     console = _console()
     from ._progress import phase, report_outputs, written_since
@@ -463,8 +472,9 @@ def _run(args: argparse.Namespace) -> int:
     start = time.time()
     with phase(console, f"loading {name} (imports numpy, Numba, MuJoCo)"):
         module = importlib.import_module(SCENARIOS[name])
-    if devices:  # the scenario's cell on other devices
-        spec = _cell_with_devices(module.task(extra.get("duration"), extra.get("human_speed")), devices)
+    if devices or args.shield is not None:  # the scenario's cell on other devices, or with another shield
+        spec = module.task(extra.get("duration"), extra.get("human_speed"), args.seed)
+        spec = _with_shield(_cell_with_devices(spec, devices), args.shield)
         _run_cell_spec(spec, out, args.seed, console)
     else:
         module.run(out=out, seed=args.seed, console=console, **extra)
@@ -486,6 +496,13 @@ def _cell_with_devices(spec, devices: dict[str, str]):
     return files.with_devices(spec, **devices) if devices else spec
 
 
+def _with_shield(spec, mode: str | None):
+    """``spec`` with the shield of ``--shield`` (None: the cell's own)."""
+    from dataclasses import replace
+
+    return spec if mode is None else replace(spec, shield=replace(spec.shield, mode=mode))
+
+
 def _load_cell(args: argparse.Namespace):
     """The cell of ``CELL`` (a file, or a packaged cell by name) with the device options applied."""
     from ..cell import files
@@ -495,7 +512,7 @@ def _load_cell(args: argparse.Namespace):
         files.packaged(text) if text in v.packaged_cells() and not Path(text).exists() else files.load_cell_file(text)
     )
     devices = {k: getattr(args, k) for k in DEVICE_OPTIONS if getattr(args, k) is not None}
-    return _cell_with_devices(spec, devices)
+    return _with_shield(_cell_with_devices(spec, devices), args.shield)
 
 
 def _run_cell_spec(spec, out: Path, seed: int, console: Console) -> dict:

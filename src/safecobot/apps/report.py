@@ -144,6 +144,17 @@ _AVOIDANCE = {
         "lower",
     ),
     "imu_latency_ms_p50": _m("median age of an IMU reading when the controller first acted on it", "ms", "lower"),
+    "shield": _m("the safety shield of the run: off, or ssm (speed and separation monitoring, docs/safety.md)"),
+    "alpha_mean": _m(
+        "mean scale the shield applied to the controller's commands while it ran (1: never slowed)", "", "higher"
+    ),
+    "cycles_shield_scaled": _m("control cycles in which the shield scaled the controller's command down", "", "lower"),
+    "cycles_shield_braking": _m(
+        "control cycles in which the shield braked or held the robot (its fail-safe trajectory)", "", "lower"
+    ),
+    "shield_stops": _m("times the shield began to brake the robot to a stop", "", "lower"),
+    "shield_step_us_p50": _m("median time of one shield step (reachable occupancy, braking check)", "µs", "lower"),
+    "shield_step_us_p99": _m("99th percentile of the shield step's time", "µs", "lower"),
     "contact_while_moving": _m(
         "whether the robot touched the coworker while a joint moved (ground truth); a contact at standstill is the "
         "coworker walking into a still robot",

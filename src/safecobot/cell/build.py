@@ -20,9 +20,10 @@ from .. import kinematics
 from ..control import AvoidanceConfig, AvoidanceController, TaskStateMachine
 from ..control.newton import NewtonAvoidanceController, SpatialParams
 from ..errors import ConfigurationError
+from ..safety import OccupancyConfig, SafetyShield, ShieldConfig
 from .controller import JointVelocityController
 from .fast import CompiledCellLoop
-from .loop import CellLoop, loop_metrics
+from .loop import CellLoop, loop_metrics, shield_metrics
 from .metrics import measured_metrics, record_columns, task_completed, truth_metrics
 from .perception import CellPerception
 from .sources import ImuSample, ScanSample
@@ -65,6 +66,14 @@ def _known(params: dict, names: set, where: str) -> None:
     unknown = sorted(set(params) - names)
     if unknown:
         raise ConfigurationError(f"{where} unknown parameter {unknown[0]!r}; known: {', '.join(sorted(names))}")
+
+
+def make_shield(spec: CellSpec, model, dt: float) -> SafetyShield | None:
+    """The spec's safety shield for ``model`` at cycle ``dt`` [s] (None for ``mode = "off"``)."""
+    if spec.shield.mode == "off":
+        return None
+    occupancy = OccupancyConfig(**dict(spec.shield.params))
+    return SafetyShield(model, ShieldConfig(occupancy=occupancy), dt)
 
 
 def make_task(spec: CellSpec) -> TaskStateMachine | None:
@@ -154,6 +163,7 @@ def _open_twin(spec: CellSpec, seed: int, snapshots: int | None, observers: tupl
         hold_point=spec.task.hold_point,
         goal_pauses=spec.task.goal_pauses,
         observers=(truth, *observers),
+        shield=make_shield(spec, world.model, twin.period),
     )
     return OpenCell(spec, loop, world, truth)
 
@@ -186,6 +196,7 @@ def _open_devices(spec: CellSpec, observers: tuple) -> OpenCell:
             hold_point=spec.task.hold_point,
             goal_pauses=spec.task.goal_pauses,
             observers=tuple(observers),
+            shield=make_shield(spec, model, robot.period),
         )
     except BaseException:
         opened.close()  # halts and releases what was opened: nothing half started
@@ -226,6 +237,7 @@ def cell_metrics(cell: OpenCell) -> dict:
     """metrics.json of a finished run: the loop's own figures, the ground truth (twin), real-time factor."""
     loop = cell.loop
     out = loop_metrics(loop)
+    out.update(shield_metrics(loop, cell.spec.shield.mode))
     rec = loop.record
     simulated = float(rec.column("t")[-1] - rec.column("t")[0] + loop.period) if rec.size else 0.0
     cols = cell_columns(cell)

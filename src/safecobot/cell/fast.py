@@ -66,6 +66,8 @@ def compiled_path_refusal(loop: CellLoop) -> str:
         return f"the controller is a {type(loop.controller).__name__}, not the thesis AvoidanceController"
     if loop.task is not None and type(loop.task) is not TaskStateMachine:
         return f"the task is a {type(loop.task).__name__}"
+    if loop.shield is not None:
+        return "the safety shield runs in Python between the controller and the twin"
     return ""
 
 

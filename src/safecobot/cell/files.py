@@ -655,6 +655,11 @@ def describe_cell(spec: CellSpec) -> str:
         hp = [round(float(x), 3) + 0.0 for x in (task.hold_point or (0.0, 0.0, 0.0))]
         what = "hold the TCP at ({:.3f}, {:.3f}, {:.3f}) m, base frame".format(*hp)
     params = ", ".join(f"{k} = {v:g}" for k, v in spec.controller.params) or "default settings"
+    shield = (
+        "off"
+        if spec.shield.mode == "off"
+        else ("ssm (speed and separation monitoring" + "".join(f", {k} = {v:g}" for k, v in spec.shield.params) + ")")
+    )
     tw = spec.twin
     twin = ""
     if spec.robot.kind == "twin" or spec.scanner.kind == "sim" or spec.imus.kind == "sim":
@@ -668,7 +673,7 @@ def describe_cell(spec: CellSpec) -> str:
     return (
         f"{spec.name}" + (f" ({spec.title})" if spec.title else "") + f": robot {robot}; scanner {scanner}; {imus}. "
         f"Task: {what}; calibration {task.calibration:g} s. Controller: {spec.controller.kind} ({params}). "
-        f"Runs {spec.duration:.1f} s." + twin
+        f"Shield: {shield}. Runs {spec.duration:.1f} s." + twin
     )
 
 

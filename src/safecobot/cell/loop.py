@@ -34,9 +34,10 @@ from .._settings import number
 from ..control import TaskStateMachine
 from ..errors import ConfigurationError, DeviceError, DeviceTimeoutError, StaleSampleError, StaleScanError
 from ..robots import Robot
+from ..safety.shield import MODES, SafetyShield, ShieldInfo
 from .controller import JointVelocityController
 from .perception import CellPerception
-from .record import CALIBRATING, CONTROLLING, HELD_PERCEPTION, HELD_STALE_SOURCE, CycleRecord
+from .record import CALIBRATING, CONTROLLING, HELD_PERCEPTION, HELD_STALE_SOURCE, NO_SHIELD, CycleRecord
 from .sources import ImuSource, ScanSource, age
 
 log = logging.getLogger("safecobot.cell")
@@ -80,6 +81,10 @@ class CellLoop:
         Observer period [s] of loop time (100 Hz).
     observers : sequence of callables ``observer(loop)``
         Called after the robot's step every ``tick``, with this loop (read its attributes).
+    shield : SafetyShield, optional
+        The speed-and-separation shield (:mod:`safecobot.safety.shield`): every command of the
+        controller passes through it, against the perceived coworker's reachable occupancy with the
+        perception's latency plus one cycle; None runs the controller's command as it is.
     give_up_after : float
         A sensor stale for this long [s] without a break ends the run: the robot is halted (zero
         velocity, then its stop) and :class:`~safecobot.errors.StaleScanError` (scanner) or
@@ -100,6 +105,7 @@ class CellLoop:
         goal_pauses: bool = True,
         tick: float = 0.01,
         observers: tuple[Callable[[CellLoop], None], ...] = (),
+        shield: SafetyShield | None = None,
         give_up_after: float = 5.0,
     ) -> None:
         if task is None and hold_point is None:
@@ -116,6 +122,9 @@ class CellLoop:
         n = robot.model.n
         self.record = CycleRecord(n)
         self.qd_cmd = np.zeros(n)
+        self.shield = shield
+        self._qd_nominal = np.zeros(n)  # the controller's command before the shield
+        self.shield_info: ShieldInfo | None = None
         self.stats = LoopStats(scan_ages=[], imu_ages=[])
         # the state of the current cycle, for observers
         self.k = 0
@@ -202,11 +211,15 @@ class CellLoop:
         q, qd = robot.joint_positions(), robot.joint_velocities()
         goal, active = self._goal()
         d_min, in_zone, step_us = math.nan, False, math.nan
+        alpha, shield_mode, shield_us = 1.0, NO_SHIELD, math.nan
         if self.ready:
             human, hvel = self.perception.table()
+            out = self.qd_cmd if self.shield is None else self._qd_nominal
             c0 = time.perf_counter()
-            _, info = self.controller.step(q, qd, goal, human, hvel, active=active, out=self.qd_cmd)
+            _, info = self.controller.step(q, qd, goal, human, hvel, active=active, out=out)
             step_us = 1e6 * (time.perf_counter() - c0)
+            if self.shield is not None:
+                alpha, shield_mode, shield_us = self._shielded(q, qd, human)
             d_min, in_zone = info.d_min, bool(info.in_safety_zone)
             if self.task is not None:
                 if self.goal_pauses:
@@ -219,8 +232,25 @@ class CellLoop:
         robot.step()
         rec = self.record
         period = t - rec.column("t")[-1] if rec.size else math.nan
-        rec.append(t, period, q, self.qd_cmd, goal, d_min, in_zone, active, self.mode, step_us)
+        rec.append(
+            t, period, q, self.qd_cmd, goal, d_min, in_zone, active, self.mode, step_us, alpha, shield_mode, shield_us
+        )
         self.t, self.goal, self.active = t, goal, active
+
+    def _shielded(self, q, qd, human) -> tuple[float, int, float]:
+        """Pass the controller's command (in ``_qd_nominal``) through the shield into ``qd_cmd``; returns
+        the scale, the shield's mode index and its step time [µs]. Nobody perceived: the command as it is."""
+        assert self.shield is not None
+        if human.shape[0] == 0:
+            self.qd_cmd[:] = self._qd_nominal
+            self.shield_info = None
+            return 1.0, MODES.index("free"), math.nan
+        latency = self.perception.latency + self.period  # the coworker's age when the command takes effect
+        c0 = time.perf_counter()
+        _, sinfo = self.shield.step(q, qd, self._qd_nominal, human, self.perception.tracked, latency, out=self.qd_cmd)
+        us = 1e6 * (time.perf_counter() - c0)
+        self.shield_info = sinfo
+        return float(sinfo.alpha), MODES.index(sinfo.mode), us
 
     # ------------------------------------------------------------------ the run
     def run(self, duration: float, progress: Callable[[float], None] | None = None) -> CycleRecord:
@@ -307,4 +337,28 @@ def loop_metrics(loop: CellLoop) -> dict:
     }
 
 
-__all__ = ["DEADLINE_FACTOR", "CellLoop", "LoopStats", "loop_metrics"]
+def shield_metrics(loop: CellLoop, mode: str) -> dict:
+    """What the shield did (keys of metrics.json): its mode, the mean scale of the commands it passed,
+    the cycles it scaled or braked, how often it began to brake, its step time."""
+    if loop.shield is None:
+        return {"shield": "off"}
+    rec = loop.record
+    sm = rec.column("shield_mode")
+    on = sm != NO_SHIELD
+    alpha = rec.column("alpha")[on]
+    us = rec.column("shield_us")
+    us = us[np.isfinite(us)]
+    braking = (sm == MODES.index("braking")) | (sm == MODES.index("stopped"))
+    starts = int(np.sum(braking[1:] & ~braking[:-1]) + (braking[0] if braking.size else 0))
+    return {
+        "shield": mode,
+        "alpha_mean": float(np.mean(alpha)) if alpha.size else 1.0,
+        "cycles_shield_scaled": int(np.sum(sm == MODES.index("scaled"))),
+        "cycles_shield_braking": int(np.sum(braking)),
+        "shield_stops": starts,
+        "shield_step_us_p50": float(np.median(us)) if us.size else math.nan,
+        "shield_step_us_p99": float(np.percentile(us, 99)) if us.size else math.nan,
+    }
+
+
+__all__ = ["DEADLINE_FACTOR", "CellLoop", "LoopStats", "loop_metrics", "shield_metrics"]

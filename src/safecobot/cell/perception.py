@@ -145,6 +145,18 @@ class CellPerception:
         return p is not None and (p.fresh or (not p.present and not p.stale))
 
     @property
+    def tracked(self) -> int:
+        """Rows of the IMU-tracked coworker at the head of :meth:`table` (5: torso and arms; 0: none)."""
+        p = self.pose
+        return 5 if p is not None and p.capsules is not None and p.present else 0
+
+    @property
+    def latency(self) -> float:
+        """Age of the perceived coworker [s]: the newest scan's age plus the laser filter's delay (0 before
+        any estimate)."""
+        return 0.0 if self.pose is None else float(self.pose.latency_s)
+
+    @property
     def held(self) -> bool:
         """An estimate exists but is not fresh: the robot stands still because of it."""
         return self.pose is not None and not self.ready

@@ -6,6 +6,8 @@ recording a cycle costs a few array stores. Times are on the loop clock (``Robot
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 #: Why a cycle commanded what it did (column ``mode``).
@@ -15,6 +17,8 @@ HELD_PERCEPTION = 2  # the estimate is not fresh: stand still
 HELD_STALE_SOURCE = 3  # a sensor stream went stale: stand still
 
 MODE_NAMES = ("calibrating", "controlling", "held (perception not fresh)", "held (sensor stale)")
+#: ``shield_mode`` of a cycle without a shield.
+NO_SHIELD = -1
 
 
 class CycleRecord:
@@ -32,6 +36,9 @@ class CycleRecord:
     active : (c,) collision avoidance on for this cycle's path segment
     mode : (c,) :data:`CALIBRATING`, :data:`CONTROLLING`, :data:`HELD_PERCEPTION`, :data:`HELD_STALE_SOURCE`
     control_us : (c,) wall time of the controller's step [µs] (NaN while it did not run)
+    alpha : (c,) the safety shield's scale of the controller's command (1 without a shield)
+    shield_mode : (c,) index into :data:`safecobot.safety.shield.MODES` (-1: no shield in this cycle)
+    shield_us : (c,) wall time of the shield's step [µs] (NaN without one)
     """
 
     def __init__(self, n: int, capacity: int = 1024) -> None:
@@ -49,6 +56,9 @@ class CycleRecord:
             "active": np.empty(capacity, dtype=bool),
             "mode": np.empty(capacity, dtype=np.int8),
             "control_us": np.empty(capacity),
+            "alpha": np.empty(capacity),
+            "shield_mode": np.empty(capacity, dtype=np.int8),
+            "shield_us": np.empty(capacity),
         }
 
     def _grow(self) -> None:
@@ -57,7 +67,22 @@ class CycleRecord:
             bigger[: a.shape[0]] = a
             self._cols[k] = bigger
 
-    def append(self, t, period, q, qd_cmd, goal, d_perceived, in_zone, active, mode, control_us) -> None:
+    def append(
+        self,
+        t,
+        period,
+        q,
+        qd_cmd,
+        goal,
+        d_perceived,
+        in_zone,
+        active,
+        mode,
+        control_us,
+        alpha=1.0,
+        shield_mode=NO_SHIELD,
+        shield_us=math.nan,
+    ) -> None:
         """Record one cycle."""
         i = self.size
         c = self._cols
@@ -74,6 +99,9 @@ class CycleRecord:
         c["active"][i] = active
         c["mode"][i] = mode
         c["control_us"][i] = control_us
+        c["alpha"][i] = alpha
+        c["shield_mode"][i] = shield_mode
+        c["shield_us"][i] = shield_us
         self.size = i + 1
 
     def reserve(self, m: int) -> dict[str, np.ndarray]:
@@ -84,8 +112,14 @@ class CycleRecord:
         return self._cols
 
     def commit(self, rows: int) -> None:
-        """Count ``rows`` rows written after :meth:`reserve`."""
-        self.size += int(rows)
+        """Count ``rows`` rows written after :meth:`reserve` (cycles without a shield: its columns get
+        their no-shield values)."""
+        i, rows = self.size, int(rows)
+        c = self._cols
+        c["alpha"][i : i + rows] = 1.0
+        c["shield_mode"][i : i + rows] = NO_SHIELD
+        c["shield_us"][i : i + rows] = math.nan
+        self.size = i + rows
 
     def column(self, name: str) -> np.ndarray:
         """The recorded rows of one column (a view)."""
@@ -105,5 +139,6 @@ __all__ = [
     "HELD_PERCEPTION",
     "HELD_STALE_SOURCE",
     "MODE_NAMES",
+    "NO_SHIELD",
     "CycleRecord",
 ]
