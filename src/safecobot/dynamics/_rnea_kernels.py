@@ -17,7 +17,7 @@ from ..robots._layout import MASS
 from ._mass_kernels import com_offset, gdahj_from_frames, rotate_inertia_lowrank
 
 # internal API for other packages' kernels (planning and sim compile these in)
-__all__ = ["gravity_kernel", "inverse_dynamics_kernel"]
+__all__ = ["gravity_kernel", "inverse_dynamics_kernel", "rnea_from_frames"]
 
 
 @njit(cache=True)

@@ -5,7 +5,8 @@ The compiled twin of :meth:`safecobot.safety.SafetyShield.evaluate` and the deci
 checked by the Python wrapper; this kernel only computes.
 
 ``settings`` (float64): S_DT, S_SAMPLES, S_RETRIES, S_BACKOFF, S_CLEARANCE, S_ITERATIONS,
-S_LATENCY. ``lim`` (6, n): the joint limits (L_*). ``result`` (float64, RESULT_LEN): R_MODE
+S_LATENCY, S_PRIOR (the previous cycle's grid scale k, -1 for none). ``lim`` (6, n): the joint
+limits (L_*). ``result`` (float64, RESULT_LEN): R_MODE
 (0 free, 1 scaled, 2 needs braking, 3 stopped), R_ALPHA, R_VERIFIED, R_RETREAT, R_DMIN, R_STOP,
 R_CAPSULE, R_HUMAN, R_SAMPLE.
 """
@@ -18,12 +19,12 @@ import numpy as np
 from numba import njit
 
 from .._kernel_call import NEGATIVE, NONFINITE, OK
-from ..dynamics._rnea_kernels import inverse_dynamics_kernel
+from ..dynamics._rnea_kernels import rnea_from_frames
 from ..geometry._segment_kernels import closest_params
 from ..kinematics._kernels import all_finite, capsules_from_frames, frames_into
 
-S_DT, S_SAMPLES, S_RETRIES, S_BACKOFF, S_CLEARANCE, S_ITERATIONS, S_LATENCY = range(7)
-SETTINGS_LEN = 7
+S_DT, S_SAMPLES, S_RETRIES, S_BACKOFF, S_CLEARANCE, S_ITERATIONS, S_LATENCY, S_PRIOR = range(8)
+SETTINGS_LEN = 8
 R_MODE, R_ALPHA, R_VERIFIED, R_RETREAT, R_DMIN, R_STOP, R_CAPSULE, R_HUMAN, R_SAMPLE = range(9)
 RESULT_LEN = 9
 #: Rows of ``lim`` (6, n): tau_max [N m], q_min, q_max [rad], a_max [rad/s^2], j_max [rad/s^3], qd_max [rad/s].
@@ -86,9 +87,31 @@ def _sphere_gap(A, i, B, j):
 
 
 @njit(cache=True)
+def _interval(table, occ, human, speed, margin, t_occ, best, j):
+    """Compare the swept robot capsules ``table`` with the occupancy at ``t_occ``; keep the closest
+    pair in best[0..3] (bounding spheres first: a pair that cannot beat the best so far is skipped)."""
+    k = human.shape[0]
+    for b in range(k):
+        for r in range(6):
+            occ[b, r] = human[b, r]
+        occ[b, 6] = human[b, 6] + margin[b] + speed[b] * t_occ
+    for a in range(table.shape[0]):
+        for b in range(k):
+            if _sphere_gap(table, a, occ, b) >= best[0]:
+                continue
+            d = _capsule_gap(table, a, occ, b)
+            if d < best[0]:
+                best[0], best[1], best[2], best[3] = d, a, b, j
+
+
+@njit(cache=True)
 def _candidate(P, caps, reach, g, lim, settings, q, qd1, human, speed, margin, best):
     """Check one candidate (one cycle at qd1, then brake); fill best[0..4] = (d_min, capsule, human,
-    sample, stop time) and return whether it passed."""
+    sample, stop time) and return whether it passed.
+
+    One pass over the samples: interval j's capsules are compared as soon as its end sample is
+    known, then the torques at that end sample are checked on the same frames (shield docstring).
+    """
     n = q.shape[0]
     tau_max, q_min, q_max, a_max, j_max = lim[L_TAU], lim[L_QMIN], lim[L_QMAX], lim[L_AMAX], lim[L_JMAX]
     dt = settings[S_DT]
@@ -107,88 +130,92 @@ def _candidate(P, caps, reach, g, lim, settings, q, qd1, human, speed, margin, b
         if abs(qd1[i]) > qd_max[i] * (1.0 + _SPEED_TOL):
             best[0], best[4] = -np.inf, np.inf
             return False
-    # ---- the braking profile (braking.braking_trajectory)
-    still = vmax <= _STILL
-    A, J, T = np.inf, np.inf, 0.0
-    qs = np.empty((s + 1, n))
-    times = np.zeros(s)
-    if still:
-        for j in range(s + 1):
-            for i in range(n):
-                qs[j, i] = q[i] if j == 0 else q1[i]
-    else:
-        u_limit = np.inf
-        for i in range(n):
-            v = abs(qd1[i])
-            if v > _STILL:
-                A = min(A, a_max[i] / v)
-                J = min(J, j_max[i] / v)
-                room = (q_max[i] - q1[i]) / qd1[i] if qd1[i] > 0.0 else (q_min[i] - q1[i]) / qd1[i]
-                u_limit = min(u_limit, room)
-        retries = int(settings[S_RETRIES])
-        backoff = settings[S_BACKOFF]
-        tau = np.empty(n)
-        vel = np.empty(n)
-        acc = np.empty(n)
-        fits = False
-        for _ in range(retries + 1):
-            t1, t2 = _phases(A, J)
-            T = 2.0 * t1 + t2
-            if u_limit < 0.0 or u_limit < T / 2.0:
-                best[0], best[4] = -np.inf, T
-                return False
-            worst = 0.0
-            for j in range(s):
-                times[j] = T * j / (s - 1)
-                u, sig, a = _profile(A, J, times[j])
-                for i in range(n):
-                    qs[j + 1, i] = q1[i] + u * qd1[i]
-                    vel[i] = sig * qd1[i]
-                    acc[i] = a * qd1[i]
-                inverse_dynamics_kernel(P, qs[j + 1], vel, acc, g, tau)
-                for i in range(n):
-                    worst = max(worst, abs(tau[i]) / tau_max[i])
-            if worst <= 1.0:
-                fits = True
-                break
-            A *= backoff
-        if not fits:
-            best[0], best[4] = -np.inf, T
-            return False
-        for i in range(n):
-            qs[0, i] = q[i]
-    best[4] = T
-    # ---- swept robot capsules vs the occupancy at the end of each interval
     c = caps.shape[0]
-    k = human.shape[0]
     R = np.empty((n, 3, 3))
     p = np.empty((n, 3))
-    table = np.empty((c, 7))
-    occ = np.empty((k, 7))
-    for j in range(s):
-        frames_into(P, qs[j], R, p)
-        capsules_from_frames(R, p, caps, table)
+    start = np.empty((c, 7))  # the robot capsules at the start of the interval
+    table = np.empty((c, 7))  # the same, swept over the interval
+    occ = np.empty((human.shape[0], 7))
+    frames_into(P, q, R, p)
+    capsules_from_frames(R, p, caps, start)
+    if vmax <= _STILL:
+        # standing (all but): one interval q -> q1, then rest at q1 inside it; times are all 0
         for a in range(c):
             grow = 0.0
             for i in range(n):
-                grow += abs(qs[j + 1, i] - qs[j, i]) * reach[a, i]
-            table[a, 6] += grow
-        t_occ = latency + dt + times[j]
-        for b in range(k):
+                grow += abs(q1[i] - q[i]) * reach[a, i]
             for r in range(6):
-                occ[b, r] = human[b, r]
-            occ[b, 6] = human[b, 6] + margin[b] + speed[b] * t_occ
-        for a in range(c):
-            for b in range(k):
-                # bounding spheres first: a pair that cannot beat the best so far is skipped
-                if _sphere_gap(table, a, occ, b) >= best[0]:
-                    continue
-                d = _capsule_gap(table, a, occ, b)
-                if d < best[0]:
-                    best[0], best[1], best[2], best[3] = d, a, b, j
-        if best[0] <= clearance:
+                table[a, r] = start[a, r]
+            table[a, 6] = start[a, 6] + grow
+        _interval(table, occ, human, speed, margin, latency + dt, best, 0)
+        return best[0] > clearance
+    # ---- the braking profile (braking.braking_trajectory)
+    A, J = np.inf, np.inf
+    u_limit = np.inf
+    for i in range(n):
+        v = abs(qd1[i])
+        if v > _STILL:
+            A = min(A, a_max[i] / v)
+            J = min(J, j_max[i] / v)
+            room = (q_max[i] - q1[i]) / qd1[i] if qd1[i] > 0.0 else (q_min[i] - q1[i]) / qd1[i]
+            u_limit = min(u_limit, room)
+    retries = int(settings[S_RETRIES])
+    backoff = settings[S_BACKOFF]
+    tau = np.empty(n)
+    vel = np.empty(n)
+    acc = np.empty(n)
+    cur = np.empty(n)
+    nxt = np.empty(n)
+    base = start.copy()
+    T = 0.0
+    for _ in range(retries + 1):
+        t1, t2 = _phases(A, J)
+        T = 2.0 * t1 + t2
+        if u_limit < 0.0 or u_limit < T / 2.0:
+            best[0], best[1], best[2], best[3], best[4] = -np.inf, -1.0, -1.0, -1.0, T
             return False
-    return True
+        best[0], best[1], best[2], best[3], best[4] = np.inf, -1.0, -1.0, -1.0, T
+        for i in range(n):
+            cur[i] = q[i]
+        for r in range(c):
+            for m in range(7):
+                start[r, m] = base[r, m]
+        fits = True
+        for j in range(s):
+            t_j = T * j / (s - 1)
+            u, sig, a = _profile(A, J, t_j)
+            for i in range(n):
+                nxt[i] = q1[i] + u * qd1[i]
+                vel[i] = sig * qd1[i]
+                acc[i] = a * qd1[i]
+            # interval j: cur -> nxt against the occupancy at its end
+            for r in range(c):
+                grow = 0.0
+                for i in range(n):
+                    grow += abs(nxt[i] - cur[i]) * reach[r, i]
+                for m in range(6):
+                    table[r, m] = start[r, m]
+                table[r, 6] = start[r, 6] + grow
+            _interval(table, occ, human, speed, margin, latency + dt + t_j, best, j)
+            if best[0] <= clearance:
+                return False
+            # the torques at sample j (eq. 5.1 by RNEA), on the frames the next interval starts from
+            frames_into(P, nxt, R, p)
+            rnea_from_frames(P, R, p, vel, acc, g, tau)
+            for i in range(n):
+                if abs(tau[i]) / tau_max[i] > 1.0:
+                    fits = False
+            if not fits:
+                break
+            if j < s - 1:
+                capsules_from_frames(R, p, caps, start)
+                for i in range(n):
+                    cur[i] = nxt[i]
+        if fits:
+            return True
+        A *= backoff
+    best[0], best[1], best[2], best[3], best[4] = -np.inf, -1.0, -1.0, -1.0, T
+    return False
 
 
 @njit(cache=True)
@@ -230,6 +257,64 @@ def _retreating(P, caps, q, qd_nom, human, dt, qd_max):
 
 
 @njit(cache=True)
+def _scale_search(P, caps, reach, g, lim, settings, q, qd_nom, human, speed, margin, best):
+    """The largest grid scale k / 2^iterations (k < 2^iterations: the nominal command failed) that
+    passes, found from the previous cycle's scale (S_PRIOR) by a one-step probe, galloping and
+    bisection; returns k, best[] holding the passing candidate's check (k = 0: not checked)."""
+    n = q.shape[0]
+    N = 1 << int(settings[S_ITERATIONS])
+    prior = int(settings[S_PRIOR])
+    cand = np.empty(n)
+    trial = np.empty(5)
+    lo, hi = 0, N  # lo passes (or is 0, unchecked), hi fails (N: the nominal command)
+    if prior >= 0:
+        k = min(max(prior, 1), N - 1)
+        for i in range(n):
+            cand[i] = (k / N) * qd_nom[i]
+        if _candidate(P, caps, reach, g, lim, settings, q, cand, human, speed, margin, trial):
+            lo = k
+            for r in range(5):
+                best[r] = trial[r]
+            step = 1
+            while lo + step < hi:  # gallop up
+                k = lo + step
+                for i in range(n):
+                    cand[i] = (k / N) * qd_nom[i]
+                if not _candidate(P, caps, reach, g, lim, settings, q, cand, human, speed, margin, trial):
+                    hi = k
+                    break
+                lo = k
+                for r in range(5):
+                    best[r] = trial[r]
+                step *= 2
+        else:
+            hi = k
+            step = 1
+            while hi - step > 0:  # gallop down
+                k = hi - step
+                for i in range(n):
+                    cand[i] = (k / N) * qd_nom[i]
+                if _candidate(P, caps, reach, g, lim, settings, q, cand, human, speed, margin, trial):
+                    lo = k
+                    for r in range(5):
+                        best[r] = trial[r]
+                    break
+                hi = k
+                step *= 2
+    while hi - lo > 1:  # bisection on the grid
+        k = (lo + hi) // 2
+        for i in range(n):
+            cand[i] = (k / N) * qd_nom[i]
+        if _candidate(P, caps, reach, g, lim, settings, q, cand, human, speed, margin, trial):
+            lo = k
+            for r in range(5):
+                best[r] = trial[r]
+        else:
+            hi = k
+    return lo
+
+
+@njit(cache=True)
 def shield_decision_kernel(P, caps, reach, g, lim, settings, q, qd, qd_nom, human, speed, margin, cmd, result):
     """Decide this cycle's command: cmd (n,) and result (RESULT_LEN,); MODE_BRAKING leaves cmd to the caller.
 
@@ -255,27 +340,18 @@ def shield_decision_kernel(P, caps, reach, g, lim, settings, q, qd, qd_nom, huma
             cmd[i] = qd_nom[i]
         result[R_MODE], result[R_ALPHA], result[R_VERIFIED] = MODE_FREE, 1.0, 1.0 if passed else 0.0
     else:
-        cand = np.zeros(n)
-        ok = _candidate(P, caps, reach, g, lim, settings, q, cand, human, speed, margin, best)
+        k = _scale_search(P, caps, reach, g, lim, settings, q, qd_nom, human, speed, margin, best)
+        ok = k > 0
+        if not ok:  # nothing above 0 passed: standing still must
+            ok = _candidate(P, caps, reach, g, lim, settings, q, np.zeros(n), human, speed, margin, best)
         if not ok:
             result[R_MODE], result[R_ALPHA], result[R_VERIFIED] = MODE_BRAKING, 0.0, 0.0
         else:
-            lo, hi = 0.0, 1.0
-            trial = np.empty(5)
-            for _ in range(int(settings[S_ITERATIONS])):
-                mid = 0.5 * (lo + hi)
-                for i in range(n):
-                    cand[i] = mid * qd_nom[i]
-                if _candidate(P, caps, reach, g, lim, settings, q, cand, human, speed, margin, trial):
-                    lo = mid
-                    for r in range(5):
-                        best[r] = trial[r]
-                else:
-                    hi = mid
+            alpha = k / (1 << int(settings[S_ITERATIONS]))
             for i in range(n):
-                cmd[i] = lo * qd_nom[i]
-            result[R_MODE] = MODE_SCALED if lo > 0.0 else MODE_STOPPED
-            result[R_ALPHA], result[R_VERIFIED] = lo, 1.0
+                cmd[i] = alpha * qd_nom[i]
+            result[R_MODE] = MODE_SCALED if k > 0 else MODE_STOPPED
+            result[R_ALPHA], result[R_VERIFIED] = alpha, 1.0
     result[R_DMIN], result[R_CAPSULE], result[R_HUMAN], result[R_SAMPLE], result[R_STOP] = (
         best[0],
         best[1],

@@ -13,14 +13,30 @@ largest, and the swept capsule covers the robot's whole motion over the interval
 check at the samples means passing it at every instant (ISO/TS 15066 SSM: the terms S_h = v_h
 (T_r + T_s), S_r and S_s are the growth of the occupancy and the sweep; C and Z_d its margins).
 
-Otherwise the command is scaled: the largest ``alpha`` in [0, 1] (bisection, a few iterations;
-only a scale that passed is ever returned) with ``alpha qd_nom`` passing. If even standing
-still (alpha = 0) fails, the shield executes the braking trajectory from the current state
+Otherwise the command is scaled: the largest ``alpha = k / 2^iterations`` on the grid (k < 2^iterations;
+only a scale that passed is ever returned) with ``alpha qd_nom`` passing. The search starts from
+the previous cycle's k (the scale moves little from one cycle to the next): that k is checked,
+then the grid is galloped up (k + 1, k + 3, k + 7, ...) or down until the pass/fail boundary is
+bracketed, and bisected inside the bracket; with no previous k (first cycle, after braking) it
+is the plain bisection of [0, 1]. Where passing is monotone in alpha this finds the same k as the
+bisection, in two checks when the scale did not move; where it is not, it may find another
+passing k (still a checked one). Standing still (alpha = 0) is checked only when no k > 0
+passed; if it fails too, the shield executes the braking trajectory from the current state
 (mode ``braking``, then ``stopped`` once the robot stands) -- the trajectory that passed the
 check one cycle earlier. A command that moves the robot away from the coworker (every
 robot-coworker capsule distance grows over the cycle, the closest one strictly) is never slowed.
 
-The decision (candidates, retreat test, bisection) runs in one Numba kernel
+One candidate's check is one pass over the samples: interval j is compared with the occupancy
+as soon as its end sample is known, then the torques at that end sample (RNEA on the same
+forward kinematics the next interval's capsules come from). A failed interval fails the
+candidate at once, even at a deceleration the torque check would still have lowered (a lower
+``A`` stops later along the same path and meets a larger occupancy, so this rejects at most a
+few candidates the full check would pass: conservative); a torque above ``tau_max`` retries the
+profile at the lower ``A`` as :func:`~safecobot.safety.braking_trajectory` does, so an approved
+candidate's braking is exactly that function's. A candidate at (all but) zero speed has
+all its samples at ``t = 0`` and is checked on its first interval only (the others repeat it).
+
+The decision (candidates, retreat test, scale search) runs in one Numba kernel
 (:mod:`._shield_kernels`); ``step(..., reference=True)`` runs its plain-Python twin, which tests
 hold equal to it. Following the braking trajectory across cycles stays in Python (rare).
 
@@ -39,12 +55,14 @@ import numpy as np
 from .._checks import F64, check_out, finite_array, finite_joint_vector, finite_scalar
 from .._kernel_call import CONST_VEC, MAT, OUT1, OUT2, PACKED, VEC, Kernel
 from .._settings import integer, number
+from ..dynamics import inverse_dynamics
 from ..errors import ConfigurationError, InputValueError, NonFiniteError
 from ..geometry import PairwiseQuery
 from ..kinematics import capsule_table
 from ..robots.model import RobotModel
 from . import _shield_kernels as K
-from .braking import BrakingConfig, BrakingTrajectory, braking_trajectory, swept_capsules, swept_reach
+from .braking import BrakingConfig, BrakingTrajectory, braking_trajectory, stop_time_of, swept_reach
+from .braking import _profile as braking_profile
 from .occupancy import OccupancyConfig, capsule_speeds, reachable_occupancy
 
 #: The shield's modes: the nominal command, a scaled one, the fail-safe braking, at rest.
@@ -203,8 +221,6 @@ class SafetyShield:
             raise ConfigurationError(f"robot model {model.name!r} has no capsules for the shield")
         self._reach = swept_reach(model)
         self._a_max, self._j_max = self.config.braking.limits(model)  # refuses a wrong joint count now
-        s = self.config.braking.samples
-        self._sweep = np.empty((s, self._c, 7))
         self._queries: dict[int, PairwiseQuery] = {}
         self._plan: BrakingTrajectory | None = None  # the braking being executed
         self._plan_qd0 = np.zeros(model.n)
@@ -223,6 +239,7 @@ class SafetyShield:
             self.config.iterations,
         )
         self._result = np.zeros(K.RESULT_LEN)
+        self._prior = -1  # the previous cycle's grid scale k (-1: none, after braking)
         self._speeds: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
 
     # ------------------------------------------------------------------ the check
@@ -235,33 +252,66 @@ class SafetyShield:
     def evaluate(self, q: np.ndarray, qd1: np.ndarray, human: np.ndarray, speed, margin, latency: float):
         """Check one candidate: after one cycle at ``qd1`` from ``q``, brake (module docstring).
 
-        Returns ``(passed, d_min, (robot, human, sample), braking)``.
+        The plain-Python twin of the kernel's candidate check, in the same order: interval j is
+        compared with the occupancy as soon as its end sample is known, then the torques at that
+        sample; a failed interval fails the candidate at once, a torque above ``tau_max`` retries
+        the profile at a lower deceleration.
+
+        Returns ``(passed, d_min, (robot, human, sample), stop_time)``.
         """
-        dt = self.dt
-        q1 = q + dt * qd1
-        plan = braking_trajectory(self.model, q1, qd1, self.config.braking)
-        if not plan.feasible:
-            return False, -np.inf, (-1, -1, -1), plan
-        s = plan.times.shape[0]
-        # samples: q (now), q1, braking samples 1..s-1; interval j ends at latency + dt + t_j
-        qs = np.empty((s + 1, self.model.n))
-        qs[0] = q
-        qs[1:] = plan.q
-        sweep = swept_capsules(self.model, qs, reach=self._reach)[:s]
-        occupancy = reachable_occupancy(human, speed, margin, latency + dt + plan.times)
-        query = self._query(human.shape[0])
-        best, where = np.inf, (-1, -1, -1)
+        model, cfg, dt = self.model, self.config.braking, self.dt
+        n, s = model.n, cfg.samples
         clearance = self.config.clearance
-        for j in range(s):
-            query.a[:] = sweep[j]
-            query.b[:] = occupancy[j]
-            result = query.run()
-            if result.distance < best:
-                best = result.distance
-                where = (int(result.index[0]), int(result.index[1]), j)
+        q1 = q + dt * qd1
+        speed_j = np.abs(qd1)
+        if np.any(speed_j > model.qd_max * (1.0 + _SPEED_TOL)):
+            return False, -np.inf, (-1, -1, -1), np.inf
+        query = self._query(human.shape[0])
+        start = capsule_table(model, q)
+        best, where = np.inf, (-1, -1, -1)
+
+        def interval(cap_start, q_from, q_to, t: float, j: int) -> None:
+            nonlocal best, where
+            query.a[:] = cap_start
+            query.a[:, 6] += self._reach @ np.abs(q_to - q_from)
+            query.b[:] = reachable_occupancy(human, speed, margin, [t])[0]
+            res = query.run()
+            if res.distance < best:
+                best, where = res.distance, (int(res.index[0]), int(res.index[1]), j)
+
+        if speed_j.max() <= _STILL:  # one interval q -> q1, then at rest inside it
+            interval(start, q, q1, latency + dt, 0)
+            return best > clearance, float(best), where, 0.0
+        moving = speed_j > _STILL
+        A = float(np.min(self._a_max[moving] / speed_j[moving]))
+        J = float(np.min(self._j_max[moving] / speed_j[moving]))
+        room = np.where(qd1 > 0.0, model.q_max - q1, model.q_min - q1) / np.where(moving, qd1, 1.0)
+        u_limit = float(np.min(room[moving]))
+        tau = np.empty(n)
+        T = 0.0
+        for _ in range(cfg.torque_retries + 1):
+            T = stop_time_of(A, J)
+            if u_limit < 0.0 or u_limit < T / 2.0:
+                return False, -np.inf, (-1, -1, -1), T
+            best, where = np.inf, (-1, -1, -1)
+            times = T * np.arange(s) / (s - 1)
+            u, sig, acc = braking_profile(A, J, times)
+            cur, cap = q, start
+            fits = True
+            for j in range(s):
+                nxt = q1 + u[j] * qd1
+                interval(cap, cur, nxt, latency + dt + times[j], j)
                 if best <= clearance:
-                    break  # failed: no need to look further
-        return best > clearance, float(best), where, plan
+                    return False, float(best), where, T
+                inverse_dynamics(model, nxt, sig[j] * qd1, acc[j] * qd1, out=tau)
+                if np.any(np.abs(tau) / model.tau_max > 1.0):
+                    fits = False
+                    break
+                cur, cap = nxt, capsule_table(model, nxt)
+            if fits:
+                return True, float(best), where, T
+            A *= cfg.torque_backoff
+        return False, -np.inf, (-1, -1, -1), T
 
     def _retreating(self, q: np.ndarray, qd_nom: np.ndarray, human: np.ndarray) -> bool:
         """``qd_nom`` moves away from the coworker to first order: the central difference of every
@@ -319,9 +369,18 @@ class SafetyShield:
         info = ShieldInfo(latency=lat)
 
         if reference:
-            return out, self._decide_reference(q, qd, qd_nom, h, speed, margin, lat, out, info)
+            info = self._decide_reference(q, qd, qd_nom, h, speed, margin, lat, out, info)
+        else:
+            info = self._decide(q, qd, qd_nom, h, speed, margin, lat, out, info)
+        grid = 1 << self.config.iterations  # where the next cycle's scale search starts
+        self._prior = -1 if info.mode == "braking" else round(info.alpha * grid)
+        return out, info
+
+    def _decide(self, q, qd, qd_nom, h, speed, margin, lat, out, info: ShieldInfo) -> ShieldInfo:
+        """The compiled decision (plus the braking it may hand back)."""
         res = self._result
         self._settings[K.S_LATENCY] = lat
+        self._settings[K.S_PRIOR] = self._prior
         model = self.model
         status = _DECIDE.entry(
             model.packed,
@@ -346,10 +405,10 @@ class SafetyShield:
         info.retreating = bool(res[K.R_RETREAT])
         mode = int(res[K.R_MODE])
         if mode == K.MODE_BRAKING:
-            return out, self._brake(q, qd, out, info, res[K.R_DMIN], where, speed)
+            return self._brake(q, qd, out, info, res[K.R_DMIN], where, speed)
         self._plan = None
         verified = bool(res[K.R_VERIFIED])
-        return out, self._fill(info, MODES[mode], res[K.R_ALPHA], verified, res[K.R_DMIN], where, res[K.R_STOP], speed)
+        return self._fill(info, MODES[mode], res[K.R_ALPHA], verified, res[K.R_DMIN], where, res[K.R_STOP], speed)
 
     def _checked(self, q, qd, qd_nominal, human, latency, out):
         """The inputs converted and checked; typed errors name what is wrong."""
@@ -371,7 +430,7 @@ class SafetyShield:
     def _decide_reference(self, q, qd, qd_nom, h, speed, margin, lat, out, info: ShieldInfo) -> ShieldInfo:
         """The plain-Python twin of the compiled decision (same candidates, same comparisons)."""
         n = self.model.n
-        passed, d, where, plan = self.evaluate(q, qd_nom, h, speed, margin, lat)
+        passed, d, where, stop = self.evaluate(q, qd_nom, h, speed, margin, lat)
         retreat = False
         if not passed:
             retreat = self._retreating(q, qd_nom, h)
@@ -379,23 +438,56 @@ class SafetyShield:
         if passed or retreat:
             self._plan = None
             out[:] = qd_nom
-            return self._fill(info, "free", 1.0, passed, d, where, plan.stop_time, speed)
-        passed0, d0, where0, plan0 = self.evaluate(q, np.zeros(n), h, speed, margin, lat)
-        if passed0:
-            lo, hi = 0.0, 1.0
-            best = (d0, where0, plan0)
-            for _ in range(self.config.iterations):
-                mid = 0.5 * (lo + hi)
-                ok, dm, wm, pm = self.evaluate(q, mid * qd_nom, h, speed, margin, lat)
-                if ok:
-                    lo, best = mid, (dm, wm, pm)
-                else:
-                    hi = mid
-            self._plan = None
-            np.multiply(qd_nom, lo, out=out)
-            mode = "scaled" if lo > 0.0 else "stopped"
-            return self._fill(info, mode, lo, True, best[0], best[1], best[2].stop_time, speed)
-        return self._brake(q, qd, out, info, d0, where0, speed)
+            return self._fill(info, "free", 1.0, passed, d, where, stop, speed)
+        k, best = self._scale_search_reference(q, qd_nom, h, speed, margin, lat)
+        if k == 0:  # nothing above 0 passed: standing still must
+            ok, *rest = self.evaluate(q, np.zeros(n), h, speed, margin, lat)
+            best = (ok, *rest)
+        if not best[0]:
+            return self._brake(q, qd, out, info, best[1], best[2], speed)
+        alpha = k / (1 << self.config.iterations)
+        self._plan = None
+        np.multiply(qd_nom, alpha, out=out)
+        return self._fill(info, "scaled" if k > 0 else "stopped", alpha, True, best[1], best[2], best[3], speed)
+
+    def _scale_search_reference(self, q, qd_nom, h, speed, margin, lat):
+        """The kernel's scale search: the largest grid scale k / 2^iterations that passes, from the
+        previous cycle's k by a probe, galloping up or down, then bisection (module docstring).
+        Returns ``(k, evaluate's result for k)`` (k = 0: not checked)."""
+        N = 1 << self.config.iterations
+        checks: dict[int, tuple] = {}
+
+        def ok(k: int) -> bool:
+            checks[k] = self.evaluate(q, (k / N) * qd_nom, h, speed, margin, lat)
+            return bool(checks[k][0])
+
+        lo, hi = 0, N
+        if self._prior >= 0:
+            k = min(max(self._prior, 1), N - 1)
+            step = 1
+            if ok(k):
+                lo = k
+                while lo + step < hi:
+                    if not ok(lo + step):
+                        hi = lo + step
+                        break
+                    lo += step
+                    step *= 2
+            else:
+                hi = k
+                while hi - step > 0:
+                    if ok(hi - step):
+                        lo = hi - step
+                        break
+                    hi -= step
+                    step *= 2
+        while hi - lo > 1:
+            k = (lo + hi) // 2
+            if ok(k):
+                lo = k
+            else:
+                hi = k
+        return lo, checks.get(lo, (False, np.inf, (-1, -1, -1), 0.0))
 
     def _brake(self, q, qd, out, info: ShieldInfo, d: float, where, speed) -> ShieldInfo:
         """Follow the braking trajectory planned from the state of the first braking cycle.
