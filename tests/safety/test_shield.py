@@ -278,3 +278,37 @@ def test_any_layout_of_the_inputs_gives_the_same_command():
     ):
         cmd, _ = SafetyShield(MODEL, dt=DT).step(*args, 0, 0.1)
         np.testing.assert_allclose(cmd, ref, rtol=0, atol=1e-6)  # float32 rounds the command
+
+
+def _approach(shield, xs, reference=False):
+    """Steps of one shield while a tracked coworker walks in along ``xs`` (the scale search
+    starts each cycle from the previous cycle's scale)."""
+    infos = []
+    for x in xs:
+        arms = [[x, 0.1, 1.4, x + 0.1, 0.3, 1.2, 0.05]] * 4
+        human = np.vstack([[x, 0.1, 0.9, x, 0.1, 1.5, 0.18], *arms, _person(-x, 0.4)])
+        cmd, info = shield.step(HOME, np.zeros(7), FORWARD, human, 5, 0.1, reference=reference)
+        infos.append((cmd.copy(), info))
+    return infos
+
+
+XS = [3.0, 1.62, 1.6, 1.58, 1.56, 1.55, 1.53, 1.5, 1.56, 1.62, 1.47, 1.43, 1.4, 1.36, 1.3, 1.5, 3.0]
+
+
+def test_the_warm_started_scale_search_equals_the_python_reference_cycle_after_cycle():
+    compiled = _approach(SafetyShield(MODEL, dt=DT), XS)
+    reference = _approach(SafetyShield(MODEL, dt=DT), XS, reference=True)
+    modes = set()
+    for (c, info), (r, ref) in zip(compiled, reference, strict=True):
+        assert (info.mode, info.alpha, info.verified) == (ref.mode, ref.alpha, ref.verified)
+        assert np.allclose(c, r, rtol=0, atol=1e-12) and info.d_min == pytest.approx(ref.d_min, abs=1e-9)
+        modes.add(info.mode)
+    assert {"free", "scaled", "stopped"} <= modes
+
+
+def test_the_warm_started_scale_search_finds_the_cold_bisections_scale():
+    """Passing is monotone in alpha here: starting from the previous scale changes the cost, not the answer."""
+    warm = _approach(SafetyShield(MODEL, dt=DT), XS)
+    cold = [_approach(SafetyShield(MODEL, dt=DT), [x])[0] for x in XS]
+    assert [i.alpha for _, i in warm] == [i.alpha for _, i in cold]
+    assert any(0.0 < i.alpha < 1.0 for _, i in warm)

@@ -29,9 +29,9 @@ robot-coworker capsule distance grows over the cycle, the closest one strictly) 
 One candidate's check is one pass over the samples: interval j is compared with the occupancy
 as soon as its end sample is known, then the torques at that end sample (RNEA on the same
 forward kinematics the next interval's capsules come from). A failed interval fails the
-candidate at once, even at a deceleration the torque check would still have lowered (a lower
-``A`` stops later along the same path and meets a larger occupancy, so this rejects at most a
-few candidates the full check would pass: conservative); a torque above ``tau_max`` retries the
+candidate at once, even at a deceleration the torque check would still have lowered (so it may
+reject a candidate that a gentler stop would have cleared, never approve one the full check
+rejects: conservative); a torque above ``tau_max`` retries the
 profile at the lower ``A`` as :func:`~safecobot.safety.braking_trajectory` does, so an approved
 candidate's braking is exactly that function's. A candidate at (all but) zero speed has
 all its samples at ``t = 0`` and is checked on its first interval only (the others repeat it).
