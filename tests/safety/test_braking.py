@@ -167,3 +167,19 @@ def test_bad_inputs_are_typed_errors():
         braking_trajectory(MODEL, HOME, np.zeros(6))
     with pytest.raises(InputShapeError):
         swept_capsules(MODEL, np.zeros((3, 6)))
+
+
+@settings(max_examples=20, deadline=None)
+@given(UNIT, st.floats(0.05, 1.0))
+def test_the_path_at_any_instant_matches_the_samples(vf, scale):
+    """path_position / path_speed (scalar, used every braking cycle) give the sampled positions
+    and velocities at the sample instants, and clip to the ends outside [0, T]."""
+    qd = scale * MODEL.qd_max * np.asarray(vf)
+    b = braking_trajectory(MODEL, HOME, qd)
+    if not b.feasible or b.stop_time == 0.0:
+        return
+    for j, t in enumerate(b.times):
+        np.testing.assert_allclose(HOME + b.path_position(t) * qd, b.q[j], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(b.path_speed(t) * qd, b.qd[j], rtol=0, atol=1e-12)
+    assert b.path_position(-1.0) == 0.0 and b.path_speed(-1.0) == 1.0
+    assert b.path_position(b.stop_time + 1.0) == pytest.approx(b.stop_time / 2)

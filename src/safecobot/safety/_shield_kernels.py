@@ -109,8 +109,8 @@ def _candidate(P, caps, reach, g, lim, settings, q, qd1, human, speed, margin, b
     """Check one candidate (one cycle at qd1, then brake); fill best[0..4] = (d_min, capsule, human,
     sample, stop time) and return whether it passed.
 
-    One pass over the samples: interval j's capsules are compared as soon as its end sample is
-    known, then the torques at that end sample are checked on the same frames (shield docstring).
+    The intervals first, from the last back to the first (a failed one fails the candidate at
+    once), then the torques at every sample on the same frames (shield docstring).
     """
     n = q.shape[0]
     tau_max, q_min, q_max, a_max, j_max = lim[L_TAU], lim[L_QMIN], lim[L_QMAX], lim[L_AMAX], lim[L_JMAX]
@@ -131,22 +131,19 @@ def _candidate(P, caps, reach, g, lim, settings, q, qd1, human, speed, margin, b
             best[0], best[4] = -np.inf, np.inf
             return False
     c = caps.shape[0]
-    R = np.empty((n, 3, 3))
-    p = np.empty((n, 3))
-    start = np.empty((c, 7))  # the robot capsules at the start of the interval
-    table = np.empty((c, 7))  # the same, swept over the interval
+    table = np.empty((c, 7))  # the robot capsules at an interval's start, swept over it
     occ = np.empty((human.shape[0], 7))
-    frames_into(P, q, R, p)
-    capsules_from_frames(R, p, caps, start)
     if vmax <= _STILL:
         # standing (all but): one interval q -> q1, then rest at q1 inside it; times are all 0
+        R = np.empty((n, 3, 3))
+        p = np.empty((n, 3))
+        frames_into(P, q, R, p)
+        capsules_from_frames(R, p, caps, table)
         for a in range(c):
             grow = 0.0
             for i in range(n):
                 grow += abs(q1[i] - q[i]) * reach[a, i]
-            for r in range(6):
-                table[a, r] = start[a, r]
-            table[a, 6] = start[a, 6] + grow
+            table[a, 6] += grow
         _interval(table, occ, human, speed, margin, latency + dt, best, 0)
         return best[0] > clearance
     # ---- the braking profile (braking.braking_trajectory)
@@ -164,9 +161,15 @@ def _candidate(P, caps, reach, g, lim, settings, q, qd1, human, speed, margin, b
     tau = np.empty(n)
     vel = np.empty(n)
     acc = np.empty(n)
-    cur = np.empty(n)
-    nxt = np.empty(n)
-    base = start.copy()
+    Q = np.empty((s + 1, n))  # q, q1, the braking samples 1 .. s-1
+    Rs = np.empty((s + 1, n, 3, 3))  # their frames
+    ps = np.empty((s + 1, n, 3))
+    sig = np.empty(s)
+    dec = np.empty(s)
+    times = np.empty(s)
+    for i in range(n):
+        Q[0, i] = q[i]
+    frames_into(P, q, Rs[0], ps[0])
     T = 0.0
     for _ in range(retries + 1):
         t1, t2 = _phases(A, J)
@@ -175,42 +178,37 @@ def _candidate(P, caps, reach, g, lim, settings, q, qd1, human, speed, margin, b
             best[0], best[1], best[2], best[3], best[4] = -np.inf, -1.0, -1.0, -1.0, T
             return False
         best[0], best[1], best[2], best[3], best[4] = np.inf, -1.0, -1.0, -1.0, T
-        for i in range(n):
-            cur[i] = q[i]
-        for r in range(c):
-            for m in range(7):
-                start[r, m] = base[r, m]
-        fits = True
         for j in range(s):
-            t_j = T * j / (s - 1)
-            u, sig, a = _profile(A, J, t_j)
+            times[j] = T * j / (s - 1)
+            u, sig[j], dec[j] = _profile(A, J, times[j])
             for i in range(n):
-                nxt[i] = q1[i] + u * qd1[i]
-                vel[i] = sig * qd1[i]
-                acc[i] = a * qd1[i]
-            # interval j: cur -> nxt against the occupancy at its end
+                Q[j + 1, i] = q1[i] + u * qd1[i]
+        # interval j: Q[j] -> Q[j+1] against the occupancy at its end, from the last back
+        for j in range(s - 1, -1, -1):
+            if j > 0:
+                frames_into(P, Q[j], Rs[j], ps[j])
+            capsules_from_frames(Rs[j], ps[j], caps, table)
             for r in range(c):
                 grow = 0.0
                 for i in range(n):
-                    grow += abs(nxt[i] - cur[i]) * reach[r, i]
-                for m in range(6):
-                    table[r, m] = start[r, m]
-                table[r, 6] = start[r, 6] + grow
-            _interval(table, occ, human, speed, margin, latency + dt + t_j, best, j)
+                    grow += abs(Q[j + 1, i] - Q[j, i]) * reach[r, i]
+                table[r, 6] += grow
+            _interval(table, occ, human, speed, margin, latency + dt + times[j], best, j)
             if best[0] <= clearance:
                 return False
-            # the torques at sample j (eq. 5.1 by RNEA), on the frames the next interval starts from
-            frames_into(P, nxt, R, p)
-            rnea_from_frames(P, R, p, vel, acc, g, tau)
+        # the torques at every sample (eq. 5.1 by RNEA) on the same frames
+        frames_into(P, Q[s], Rs[s], ps[s])
+        fits = True
+        for j in range(s):
+            for i in range(n):
+                vel[i] = sig[j] * qd1[i]
+                acc[i] = dec[j] * qd1[i]
+            rnea_from_frames(P, Rs[j + 1], ps[j + 1], vel, acc, g, tau)
             for i in range(n):
                 if abs(tau[i]) / tau_max[i] > 1.0:
                     fits = False
             if not fits:
                 break
-            if j < s - 1:
-                capsules_from_frames(R, p, caps, start)
-                for i in range(n):
-                    cur[i] = nxt[i]
         if fits:
             return True
         A *= backoff

@@ -31,6 +31,7 @@ segment joining them, since ``u`` is monotone).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -146,11 +147,11 @@ class BrakingTrajectory:
     def path_speed(self, t: float) -> float:
         """``sigma(t)`` in [0, 1]: the fraction of the initial velocity left at ``t`` [s] (0 for a
         robot at rest or a start above ``qd_max``)."""
-        return _profile(self.deceleration, self.jerk, np.array([float(t)]))[1][0] if self._moves() else 0.0
+        return _profile_at(self.deceleration, self.jerk, float(t))[1] if self._moves() else 0.0
 
     def path_position(self, t: float) -> float:
         """``u(t)`` [s]: how far along ``qd0`` the robot has moved at ``t`` (``q = q0 + u qd0``)."""
-        return _profile(self.deceleration, self.jerk, np.array([float(t)]))[0][0] if self._moves() else 0.0
+        return _profile_at(self.deceleration, self.jerk, float(t))[0] if self._moves() else 0.0
 
     def _moves(self) -> bool:
         """The profile is defined: a finite stop from a start within the speed limits."""
@@ -160,7 +161,7 @@ class BrakingTrajectory:
 def _phases(A: float, J: float) -> tuple[float, float]:
     """(ramp time, constant time) of the S-curve from sigma = 1 to 0."""
     if A * A / J >= 1.0:  # J limits first: triangular deceleration peaking at sqrt(J)
-        return 1.0 / np.sqrt(J), 0.0
+        return 1.0 / math.sqrt(J), 0.0
     return A / J, (1.0 - A * A / J) / A
 
 
@@ -194,6 +195,25 @@ def _profile(A: float, J: float, t: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     s[p3] = s2 - a_peak * tau + 0.5 * J * tau * tau
     a[p3] = -a_peak + J * tau
     return u, np.maximum(s, 0.0), a
+
+
+def _profile_at(A: float, J: float, t: float) -> tuple[float, float, float]:
+    """``(u, sigma, sigma')`` at one instant: :func:`_profile` in scalar arithmetic (the same
+    operations, so the same values; the shield calls it every braking cycle)."""
+    t1, t2 = _phases(A, J)
+    a_peak = J * t1
+    T = 2.0 * t1 + t2
+    t = min(max(t, 0.0), T)
+    s1, u1 = 1.0 - 0.5 * J * t1 * t1, t1 - J * t1**3 / 6.0
+    s2, u2 = s1 - a_peak * t2, u1 + s1 * t2 - 0.5 * a_peak * t2 * t2
+    if t <= t1:
+        return t - J * t**3 / 6.0, max(1.0 - 0.5 * J * t * t, 0.0), -J * t
+    if t <= t1 + t2:
+        tau = t - t1
+        return u1 + s1 * tau - 0.5 * a_peak * tau * tau, max(s1 - a_peak * tau, 0.0), -a_peak
+    tau = t - t1 - t2
+    u = u2 + s2 * tau - 0.5 * a_peak * tau * tau + J * tau**3 / 6.0
+    return u, max(s2 - a_peak * tau + 0.5 * J * tau * tau, 0.0), -a_peak + J * tau
 
 
 def braking_trajectory(model: RobotModel, q, qd, config: BrakingConfig | None = None) -> BrakingTrajectory:

@@ -26,15 +26,16 @@ passed; if it fails too, the shield executes the braking trajectory from the cur
 check one cycle earlier. A command that moves the robot away from the coworker (every
 robot-coworker capsule distance grows over the cycle, the closest one strictly) is never slowed.
 
-One candidate's check is one pass over the samples: interval j is compared with the occupancy
-as soon as its end sample is known, then the torques at that end sample (RNEA on the same
-forward kinematics the next interval's capsules come from). A failed interval fails the
+One candidate's check compares the intervals first, from the last (the robot at rest, the
+occupancy at its largest: where an approach usually fails) back to the first, each on the
+forward kinematics of its start sample, and then the torques at every sample by RNEA on the same
+frames (:func:`rnea_from_frames`, no second forward kinematics). A failed interval fails the
 candidate at once, even at a deceleration the torque check would still have lowered (so it may
 reject a candidate that a gentler stop would have cleared, never approve one the full check
-rejects: conservative); a torque above ``tau_max`` retries the
-profile at the lower ``A`` as :func:`~safecobot.safety.braking_trajectory` does, so an approved
-candidate's braking is exactly that function's. A candidate at (all but) zero speed has
-all its samples at ``t = 0`` and is checked on its first interval only (the others repeat it).
+rejects: conservative); a torque above ``tau_max`` retries the profile at the lower ``A`` as
+:func:`~safecobot.safety.braking_trajectory` does, so an approved candidate's braking is exactly
+that function's. A candidate at (all but) zero speed has all its samples at ``t = 0`` and is
+checked on its first interval only (the others repeat it).
 
 The decision (candidates, retreat test, scale search) runs in one Numba kernel
 (:mod:`._shield_kernels`); ``step(..., reference=True)`` runs its plain-Python twin, which tests
@@ -239,7 +240,7 @@ class SafetyShield:
             self.config.iterations,
         )
         self._result = np.zeros(K.RESULT_LEN)
-        self._prior = -1  # the previous cycle's grid scale k (-1: none, after braking)
+        self._prior = -1  # the previous cycle's grid scale k (-1: none yet)
         self._speeds: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
 
     # ------------------------------------------------------------------ the check
@@ -252,10 +253,10 @@ class SafetyShield:
     def evaluate(self, q: np.ndarray, qd1: np.ndarray, human: np.ndarray, speed, margin, latency: float):
         """Check one candidate: after one cycle at ``qd1`` from ``q``, brake (module docstring).
 
-        The plain-Python twin of the kernel's candidate check, in the same order: interval j is
-        compared with the occupancy as soon as its end sample is known, then the torques at that
-        sample; a failed interval fails the candidate at once, a torque above ``tau_max`` retries
-        the profile at a lower deceleration.
+        The plain-Python twin of the kernel's candidate check, in the same order: the intervals
+        against the occupancy, from the last back to the first (a failed one fails the candidate
+        at once), then the torques at every sample (one above ``tau_max`` retries the profile at
+        a lower deceleration).
 
         Returns ``(passed, d_min, (robot, human, sample), stop_time)``.
         """
@@ -296,18 +297,17 @@ class SafetyShield:
             best, where = np.inf, (-1, -1, -1)
             times = T * np.arange(s) / (s - 1)
             u, sig, acc = braking_profile(A, J, times)
-            cur, cap = q, start
-            fits = True
-            for j in range(s):
-                nxt = q1 + u[j] * qd1
-                interval(cap, cur, nxt, latency + dt + times[j], j)
+            qs = np.vstack([q, q1[None, :] + u[:, None] * qd1[None, :]])  # (s + 1, n)
+            for j in range(s - 1, -1, -1):  # the intervals, from the last back
+                interval(capsule_table(model, qs[j]), qs[j], qs[j + 1], latency + dt + times[j], j)
                 if best <= clearance:
                     return False, float(best), where, T
-                inverse_dynamics(model, nxt, sig[j] * qd1, acc[j] * qd1, out=tau)
+            fits = True
+            for j in range(s):
+                inverse_dynamics(model, qs[j + 1], sig[j] * qd1, acc[j] * qd1, out=tau)
                 if np.any(np.abs(tau) / model.tau_max > 1.0):
                     fits = False
                     break
-                cur, cap = nxt, capsule_table(model, nxt)
             if fits:
                 return True, float(best), where, T
             A *= cfg.torque_backoff
@@ -373,7 +373,7 @@ class SafetyShield:
         else:
             info = self._decide(q, qd, qd_nom, h, speed, margin, lat, out, info)
         grid = 1 << self.config.iterations  # where the next cycle's scale search starts
-        self._prior = -1 if info.mode == "braking" else round(info.alpha * grid)
+        self._prior = round(info.alpha * grid)  # 0 after braking: probe the lowest scale first
         return out, info
 
     def _decide(self, q, qd, qd_nom, h, speed, margin, lat, out, info: ShieldInfo) -> ShieldInfo:

@@ -20,6 +20,7 @@ SUITES = {
     "kst": "safecobot.apps.bench.kst",
     "topp": "safecobot.apps.bench.topp",
     "cell": "safecobot.apps.bench.cell",
+    "shield": "safecobot.apps.bench.shield",
 }
 
 #: Suite name -> what it measures, in one line (the first line of the module's docstring).
@@ -33,4 +34,5 @@ SUMMARIES = {
     "kst": "round-trip latency of the KST protocol on loopback",
     "topp": "time-optimal path parametrisation (thesis sec. 5.2.5) vs toppra",
     "cell": "the cell loop on the twin, the Python loop against the compiled loop",
+    "shield": "the cost of one safety-shield step, next to the avoidance step",
 }
