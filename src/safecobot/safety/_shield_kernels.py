@@ -5,7 +5,7 @@ The compiled twin of :meth:`safecobot.safety.SafetyShield.evaluate` and the deci
 checked by the Python wrapper; this kernel only computes.
 
 ``settings`` (float64): S_DT, S_SAMPLES, S_RETRIES, S_BACKOFF, S_CLEARANCE, S_ITERATIONS,
-S_LATENCY, S_PRIOR (the previous cycle's grid scale k, -1 for none). ``lim`` (6, n): the joint
+S_LATENCY, S_PRIOR (the grid scale k the search starts from, -1: plain bisection). ``lim`` (6, n): the joint
 limits (L_*). ``result`` (float64, RESULT_LEN): R_MODE
 (0 free, 1 scaled, 2 needs braking, 3 stopped), R_ALPHA, R_VERIFIED, R_RETREAT, R_DMIN, R_STOP,
 R_CAPSULE, R_HUMAN, R_SAMPLE.
@@ -257,8 +257,8 @@ def _retreating(P, caps, q, qd_nom, human, dt, qd_max):
 @njit(cache=True)
 def _scale_search(P, caps, reach, g, lim, settings, q, qd_nom, human, speed, margin, best):
     """The largest grid scale k / 2^iterations (k < 2^iterations: the nominal command failed) that
-    passes, found from the previous cycle's scale (S_PRIOR) by a one-step probe, galloping and
-    bisection; returns k, best[] holding the passing candidate's check (k = 0: not checked)."""
+    passes, found from the guess S_PRIOR by a probe, galloping and bisection; returns k, best[]
+    holding the passing candidate's check (k = 0: not checked)."""
     n = q.shape[0]
     N = 1 << int(settings[S_ITERATIONS])
     prior = int(settings[S_PRIOR])

@@ -13,23 +13,25 @@ largest, and the swept capsule covers the robot's whole motion over the interval
 check at the samples means passing it at every instant (ISO/TS 15066 SSM: the terms S_h = v_h
 (T_r + T_s), S_r and S_s are the growth of the occupancy and the sweep; C and Z_d its margins).
 
-Otherwise the command is scaled: the largest ``alpha = k / 2^iterations`` on the grid (k < 2^iterations;
-only a scale that passed is ever returned) with ``alpha qd_nom`` passing. The search starts from
-the previous cycle's k (the scale moves little from one cycle to the next): that k is checked,
-then the grid is galloped up (k + 1, k + 3, k + 7, ...) or down until the pass/fail boundary is
-bracketed, and bisected inside the bracket; with no previous k (first cycle, after braking) it
-is the plain bisection of [0, 1]. Where passing is monotone in alpha this finds the same k as the
-bisection, in two checks when the scale did not move; where it is not, it may find another
-passing k (still a checked one). Standing still (alpha = 0) is checked only when no k > 0
-passed; if it fails too, the shield executes the braking trajectory from the current state
-(mode ``braking``, then ``stopped`` once the robot stands) -- the trajectory that passed the
-check one cycle earlier. A command that moves the robot away from the coworker (every
-robot-coworker capsule distance grows over the cycle, the closest one strictly) is never slowed.
+Otherwise the command is scaled: the largest ``alpha = k / 2^iterations`` on the grid
+(k < 2^iterations; only a scale that passed is ever returned) with ``alpha qd_nom`` passing.
+The search starts from the previous cycle's k moved on by its last change (the scale moves
+little and smoothly from one cycle to the next): that k is checked, then the grid is galloped
+up (k + 1, k + 3, k + 7, ...) or down until the pass/fail boundary is bracketed, and bisected
+inside the bracket; on the first cycle it is the plain bisection of [0, 1]. Where passing is
+monotone in alpha this finds the same k as the bisection, in two checks when the guess was
+right; where it is not, it may find another passing k (still a checked one). Standing still
+(alpha = 0) is checked only when no k > 0 passed (a k > 0 that passed is taken even where
+standing still would fail: it was checked itself); if it fails too, the shield executes the
+braking trajectory from the current state (mode ``braking``, then ``stopped`` once the robot
+stands) -- the trajectory that passed the check one cycle earlier. A command that moves the
+robot away from the coworker (every robot-coworker capsule distance grows over the cycle, the
+closest one strictly) is never slowed.
 
 One candidate's check compares the intervals first, from the last (the robot at rest, the
 occupancy at its largest: where an approach usually fails) back to the first, each on the
 forward kinematics of its start sample, and then the torques at every sample by RNEA on the same
-frames (:func:`rnea_from_frames`, no second forward kinematics). A failed interval fails the
+frames (``dynamics._rnea_kernels.rnea_from_frames``, no second forward kinematics). A failed interval fails the
 candidate at once, even at a deceleration the torque check would still have lowered (so it may
 reject a candidate that a gentler stop would have cleared, never approve one the full check
 rejects: conservative); a torque above ``tau_max`` retries the profile at the lower ``A`` as
@@ -240,7 +242,7 @@ class SafetyShield:
             self.config.iterations,
         )
         self._result = np.zeros(K.RESULT_LEN)
-        self._prior = -1  # the previous cycle's grid scale k (-1: none yet)
+        self._scales = (-1, -1)  # the grid scales k of the last two cycles (-1: none yet)
         self._speeds: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
 
     # ------------------------------------------------------------------ the check
@@ -373,14 +375,21 @@ class SafetyShield:
         else:
             info = self._decide(q, qd, qd_nom, h, speed, margin, lat, out, info)
         grid = 1 << self.config.iterations  # where the next cycle's scale search starts
-        self._prior = round(info.alpha * grid)  # 0 after braking: probe the lowest scale first
+        self._scales = (self._scales[1], round(info.alpha * grid))  # 0 after braking: probe the lowest first
         return out, info
+
+    def _start(self) -> int:
+        """Where the scale search starts: the last cycle's k moved on by its last change (-1: plain bisection)."""
+        before, last = self._scales
+        if last < 0:
+            return -1
+        return last if before < 0 else max(last + (last - before), 0)
 
     def _decide(self, q, qd, qd_nom, h, speed, margin, lat, out, info: ShieldInfo) -> ShieldInfo:
         """The compiled decision (plus the braking it may hand back)."""
         res = self._result
         self._settings[K.S_LATENCY] = lat
-        self._settings[K.S_PRIOR] = self._prior
+        self._settings[K.S_PRIOR] = self._start()
         model = self.model
         status = _DECIDE.entry(
             model.packed,
@@ -462,8 +471,9 @@ class SafetyShield:
             return bool(checks[k][0])
 
         lo, hi = 0, N
-        if self._prior >= 0:
-            k = min(max(self._prior, 1), N - 1)
+        start = self._start()
+        if start >= 0:
+            k = min(max(start, 1), N - 1)
             step = 1
             if ok(k):
                 lo = k
