@@ -312,3 +312,30 @@ def test_the_warm_started_scale_search_finds_the_cold_bisections_scale():
     cold = [_approach(SafetyShield(MODEL, dt=DT), [x])[0] for x in XS]
     assert [i.alpha for _, i in warm] == [i.alpha for _, i in cold]
     assert any(0.0 < i.alpha < 1.0 for _, i in warm)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.lists(st.floats(-1.0, 1.0), min_size=7, max_size=7),
+    st.lists(st.floats(-1.0, 1.0), min_size=7, max_size=7),
+    st.lists(st.floats(0.6, 2.5), min_size=1, max_size=3),
+    st.floats(0.6, 2.5),
+    st.floats(-np.pi, np.pi),
+    st.floats(0.0, 0.2),
+)
+def test_after_earlier_cycles_an_approved_command_still_stops_clear_and_equals_the_reference(
+    qf, vf, before, dist, bearing, latency
+):
+    """Property: whatever scales the earlier cycles left (the search's starting guess), the
+    approved command is clear densely in time and the kernel equals its Python twin."""
+    q = HOME + 0.6 * np.asarray(qf)
+    qd_nom = 0.8 * MODEL.qd_max * np.asarray(vf)
+    compiled, reference = SafetyShield(MODEL, dt=DT), SafetyShield(MODEL, dt=DT)
+    for d in [*before, dist]:
+        human = _person(d * np.cos(bearing), d * np.sin(bearing))
+        cmd, info = compiled.step(q, np.zeros(7), qd_nom, human, 0, latency)
+        ref_cmd, ref = reference.step(q, np.zeros(7), qd_nom, human, 0, latency, reference=True)
+        assert (info.mode, info.alpha, info.verified) == (ref.mode, ref.alpha, ref.verified)
+        assert np.allclose(cmd, ref_cmd, rtol=0, atol=1e-12)
+    if info.verified:
+        assert _continuous_clearance(compiled, q, cmd, human, 0, latency) > 0.0
