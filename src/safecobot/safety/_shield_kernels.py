@@ -1,4 +1,4 @@
-"""The compiled shield decision: candidate checks, the retreat test and the bisection in one kernel.
+"""The compiled shield decision: candidate checks, the retreat test and the scale search in one kernel.
 
 The compiled twin of :meth:`safecobot.safety.SafetyShield.evaluate` and the decision part of its
 ``step`` (same profile, same samples, same comparisons; tests hold the two equal). Inputs are

@@ -110,7 +110,7 @@ class ShieldConfig:
     braking : BrakingConfig
         The fail-safe braking's limits and sample count.
     iterations : int
-        Bisection steps of the speed scale (>= 1; 6 resolve alpha to 1/64).
+        The speed scale's grid has 2^iterations steps (>= 1; 6 resolve alpha to 1/64).
     clearance : float
         Distance the swept robot must keep from the occupancy [m], >= 0 (Z_r, the robot's
         position uncertainty).
