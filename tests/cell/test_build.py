@@ -2,6 +2,7 @@
 
 import dataclasses
 
+import numpy as np
 import pytest
 
 from safecobot.cell import ControllerSpec, RobotSpec
@@ -51,3 +52,29 @@ def test_the_twin_cell_has_ground_truth_and_its_controller(cell_spec):
         assert isinstance(cell.loop.controller, AvoidanceController)
         cell.loop.run(1.0)
         assert len(cell.truth.cols["t"]) == 100 and len(cell.truth.states) == 1  # every 2.5 s / 3
+
+
+def test_the_shield_of_each_mode_and_a_pfl_cell_that_runs():
+    from safecobot.cell import ShieldSpec
+    from safecobot.cell.build import cell_metrics, make_shield
+    from safecobot.cell.spec import SHIELD_MODES
+    from safecobot.safety import SafetyShield
+    from safecobot.safety.pfl_shield import PflShield
+    from safecobot.safety.shield import MODES
+
+    spec = line_cell(2.0)
+    model = robot_model(spec.robot)
+    assert SHIELD_MODES == ("off", "ssm", "pfl")
+    assert make_shield(spec, model, 0.01) is None
+    ssm = make_shield(dataclasses.replace(spec, shield=ShieldSpec("ssm")), model, 0.01)
+    assert type(ssm) is SafetyShield
+    spec = dataclasses.replace(spec, shield=ShieldSpec("pfl", (("arm_speed", 1.8),)))
+    pfl = make_shield(spec, model, 0.01)
+    assert isinstance(pfl, PflShield) and pfl.config.occupancy.arm_speed == 1.8 and pfl.dt == 0.01
+    with open_cell(spec, seed=6, snapshots=0) as cell:
+        rec = cell.loop.run(spec.duration)
+        assert isinstance(cell.loop.shield, PflShield)
+        sm = rec.column("shield_mode")
+        assert np.all(sm < len(MODES)) and np.any(sm >= 0)
+        m = cell_metrics(cell)
+    assert m["shield"] == "pfl" and 0.0 <= m["alpha_mean"] <= 1.0

@@ -156,9 +156,10 @@ def _device_options(p) -> None:
     p.add_argument(
         "--shield",
         metavar="MODE",
-        type=v.choice("off", "ssm"),
-        help="the safety shield around every command: off, or ssm (speed and separation monitoring against the "
-        "coworker's reachable occupancy, docs/safety.md) [default: the cell's]",
+        type=v.choice("off", "ssm", "pfl"),
+        help="the safety shield around every command: off, ssm (speed and separation monitoring against the "
+        "coworker's reachable occupancy), or pfl (ssm, and where separation cannot be kept motion only below "
+        "ISO/TS 15066 transient contact speeds; docs/safety.md) [default: the cell's]",
     )
 
 

@@ -21,6 +21,7 @@ from ..control import AvoidanceConfig, AvoidanceController, TaskStateMachine
 from ..control.newton import NewtonAvoidanceController, SpatialParams
 from ..errors import ConfigurationError
 from ..safety import OccupancyConfig, SafetyShield, ShieldConfig
+from ..safety.pfl_shield import PflShield
 from .controller import JointVelocityController
 from .fast import CompiledCellLoop
 from .loop import CellLoop, loop_metrics, shield_metrics
@@ -69,11 +70,16 @@ def _known(params: dict, names: set, where: str) -> None:
 
 
 def make_shield(spec: CellSpec, model, dt: float) -> SafetyShield | None:
-    """The spec's safety shield for ``model`` at cycle ``dt`` [s] (None for ``mode = "off"``)."""
+    """The spec's safety shield for ``model`` at cycle ``dt`` [s]: None for ``mode = "off"``, the
+    speed-and-separation shield for ``"ssm"``, the power-and-force-limiting one around it for
+    ``"pfl"`` (a :class:`~safecobot.safety.SafetyShield` too; its default
+    :class:`~safecobot.safety.pfl_shield.PflConfig`)."""
     if spec.shield.mode == "off":
         return None
-    occupancy = OccupancyConfig(**dict(spec.shield.params))
-    return SafetyShield(model, ShieldConfig(occupancy=occupancy), dt)
+    config = ShieldConfig(occupancy=OccupancyConfig(**dict(spec.shield.params)))
+    if spec.shield.mode == "pfl":
+        return PflShield(model, config, dt)
+    return SafetyShield(model, config, dt)
 
 
 def make_task(spec: CellSpec) -> TaskStateMachine | None:

@@ -122,8 +122,9 @@ class ControllerSpec:
     params: tuple[tuple[str, Any], ...] = ()
 
 
-#: Shield modes a cell may name: none, ISO/TS 15066 speed-and-separation monitoring.
-SHIELD_MODES = ("off", "ssm")
+#: Shield modes a cell may name: none, ISO/TS 15066 speed-and-separation monitoring, and power and
+#: force limiting where separation cannot be kept (:class:`safecobot.safety.pfl_shield.PflShield`).
+SHIELD_MODES = ("off", "ssm", "pfl")
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """The power-and-force-limiting shield: where separation cannot be kept, contact only below Annex A.
 
 :class:`PflShield` wraps the speed-and-separation :class:`~.shield.SafetyShield` (its public API
-only) and decides each cycle:
+only, as a subclass) and decides each cycle:
 
 1. The SSM shield runs first. A command it passes unscaled (mode ``free``, alpha 1) is executed
    as it is: separation holds, no contact is possible, PFL has nothing to check.
@@ -59,7 +59,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from .._settings import integer, number
+from .._settings import number
 from ..errors import ConfigurationError
 from ..geometry import pairwise_packed
 from ..kinematics import capsule_table
@@ -172,15 +172,18 @@ class PflShieldInfo(ShieldInfo):
 _SHIELD_FIELDS = tuple(f.name for f in fields(ShieldInfo))
 
 
-class PflShield:
+class PflShield(SafetyShield):
     """Power-and-force-limiting shield around the SSM shield (module docstring).
+
+    A :class:`~.shield.SafetyShield` (the cell loop takes either) whose :meth:`step` builds on the
+    SSM decision of ``SafetyShield.step``; it uses only the SSM shield's public interface.
 
     Parameters
     ----------
     model : RobotModel
     config : ShieldConfig, optional
         The SSM shield's settings (occupancy, braking, bisection steps, clearance); the PFL check
-        uses the same occupancy, braking and number of bisection steps.
+        uses the same occupancy, braking, clearance and number of bisection steps.
     dt : float
         Control cycle [s], > 0.
     pfl : PflConfig, optional
@@ -189,18 +192,16 @@ class PflShield:
     def __init__(
         self, model: RobotModel, config: ShieldConfig | None = None, dt: float = 0.01, pfl: PflConfig | None = None
     ) -> None:
-        self.ssm = SafetyShield(model, config, dt)
-        self.model, self.config, self.dt = model, self.ssm.config, self.ssm.dt
+        super().__init__(model, config, dt)
         self.pfl = PflConfig() if pfl is None else pfl
         if not isinstance(self.pfl, PflConfig):
             raise ConfigurationError(f"pfl must be a PflConfig, got {type(self.pfl).__name__}")
         self.head_from = smallest_head_start() if self.pfl.head_from is None else float(self.pfl.head_from)
-        integer("ShieldConfig.iterations", self.config.iterations, low=1)
-        self._reach = swept_reach(model)
-        self._plan: BrakingTrajectory | None = None  # this shield's own braking after a PFL motion
-        self._plan_qd0 = np.zeros(model.n)
-        self._plan_t = 0.0
-        self._moved = False  # the last executed command was a PFL one
+        self._pfl_reach = swept_reach(model)
+        self._pfl_plan: BrakingTrajectory | None = None  # this shield's own braking after a PFL motion
+        self._pfl_qd0 = np.zeros(model.n)
+        self._pfl_t = 0.0
+        self._pfl_moved = False  # the last executed command was a PFL one
 
     # ------------------------------------------------------------------ the PFL check
     def within_reach(self, q, qd1, human, speed, margin, latency: float) -> tuple[np.ndarray, float]:
@@ -215,7 +216,7 @@ class PflShield:
         qs = np.empty((s + 1, self.model.n))
         qs[0] = q
         qs[1:] = plan.q
-        sweep = swept_capsules(self.model, qs, reach=self._reach)[:s]  # interval j: sample j -> j + 1
+        sweep = swept_capsules(self.model, qs, reach=self._pfl_reach)[:s]  # interval j: sample j -> j + 1
         occupancy = reachable_occupancy(human, speed, margin, latency + self.dt + plan.times)
         reach = np.zeros((c, k), dtype=bool)
         for j in range(s):
@@ -245,7 +246,7 @@ class PflShield:
             payload=self.pfl.payload,
             contact_area=self.pfl.contact_area,
         )
-        rate = self._approach_rates(q, qd_nom, lim.point, lim.normal)  # (c, k) [m/s] at alpha 1
+        rate = self._pfl_approach_rates(q, qd_nom, lim.point, lim.normal)  # (c, k) [m/s] at alpha 1
         v_h = speed if self.pfl.human_speed is None else np.full(k, self.pfl.human_speed)
         closing = np.maximum(alpha * rate, 0.0) + v_h[None, :]
         head = reach & (lim.speed <= 0.0)  # head and face: refused whatever the speeds (even both at rest)
@@ -262,7 +263,7 @@ class PflShield:
             bound = np.where(reach & (rate > 0.0), slack / np.where(rate > 0.0, rate, 1.0), np.inf)
         return passed, verdict, float(min(1.0, np.min(bound)))
 
-    def _approach_rates(self, q, qd_nom, point, normal) -> np.ndarray:
+    def _pfl_approach_rates(self, q, qd_nom, point, normal) -> np.ndarray:
         """``(J_v(p) qd_nom) . n`` (c, k) [m/s] for the robot surface points ``point`` (c, k, 3) on
         their capsules' axes (central difference of the capsule table along ``qd_nom``)."""
         now = capsule_table(self.model, q)
@@ -278,7 +279,7 @@ class PflShield:
         vb = (ahead[:, None, 3:6] - behind[:, None, 3:6]) / (2.0 * _H)
         return np.sum(((1.0 - s) * va + s * vb) * normal, axis=-1)
 
-    def _search(self, q, qd_nom, human, tracked: int, latency: float) -> PflVerdict:
+    def _pfl_search(self, q, qd_nom, human, tracked: int, latency: float) -> PflVerdict:
         """The largest passing scale (module docstring, step 2); ``alpha`` 0 and not passed if none."""
         passed, verdict, allowed = self.check(q, qd_nom, 1.0, human, tracked, latency)
         if passed:
@@ -307,21 +308,24 @@ class PflShield:
         return verdict if best is None else best
 
     # ------------------------------------------------------------------ the step
-    def step(self, q, qd, qd_nominal, human, tracked: int, latency: float, *, out: np.ndarray | None = None):
-        """The command to execute this cycle and why; arguments as :meth:`SafetyShield.step`.
+    def step(
+        self, q, qd, qd_nominal, human, tracked: int, latency: float, *, out: np.ndarray | None = None, reference=False
+    ):
+        """The command to execute this cycle and why; arguments as :meth:`SafetyShield.step`
+        (``reference`` selects the SSM decision's plain-Python twin; the PFL check is Python).
 
         Returns
         -------
         (ndarray (n,), PflShieldInfo)
         """
-        out, sinfo = self.ssm.step(q, qd, qd_nominal, human, tracked, latency, out=out)  # checks the inputs
+        out, sinfo = super().step(q, qd, qd_nominal, human, tracked, latency, out=out, reference=reference)
         info = PflShieldInfo(**{name: getattr(sinfo, name) for name in _SHIELD_FIELDS})
         if sinfo.mode == "free" and sinfo.alpha == 1.0:
-            self._end_braking()
+            self._pfl_end_braking()
             return out, info
         qv, qdv = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
         qd_nom, h = np.asarray(qd_nominal, dtype=float), np.asarray(human, dtype=float)
-        verdict = self._search(qv, qd_nom, h, tracked, float(latency))
+        verdict = self._pfl_search(qv, qd_nom, h, tracked, float(latency))
         info.pfl = verdict
         ssm_moves = sinfo.mode in ("free", "scaled") or (sinfo.mode == "stopped" and sinfo.verified)
         if verdict.alpha > 0.0 and (not ssm_moves or verdict.alpha > sinfo.alpha):
@@ -329,34 +333,34 @@ class PflShield:
             verdict.applied = True
             info.mode = "free" if verdict.alpha == 1.0 else "scaled"
             info.alpha, info.verified = verdict.alpha, True
-            self._end_braking()
-            self._moved = True
+            self._pfl_end_braking()
+            self._pfl_moved = True
             return out, info
         if ssm_moves:
-            self._end_braking()
+            self._pfl_end_braking()
             return out, info
-        if self._moved or self._plan is not None:  # braking after a PFL motion: from the measured state
-            self._follow_braking(qv, qdv, out, info)
+        if self._pfl_moved or self._pfl_plan is not None:  # braking after a PFL motion: from the measured state
+            self._pfl_follow_braking(qv, qdv, out, info)
         return out, info
 
-    def _end_braking(self) -> None:
-        self._plan, self._moved = None, False
+    def _pfl_end_braking(self) -> None:
+        self._pfl_plan, self._pfl_moved = None, False
 
-    def _follow_braking(self, q: np.ndarray, qd: np.ndarray, out: np.ndarray, info: PflShieldInfo) -> None:
+    def _pfl_follow_braking(self, q: np.ndarray, qd: np.ndarray, out: np.ndarray, info: PflShieldInfo) -> None:
         """Follow this shield's fail-safe trajectory, planned at the first braking cycle after a PFL
         motion and kept in time over the following ones (as the SSM shield does with its own)."""
-        if self._plan is None:
+        if self._pfl_plan is None:
             over = float(np.max(np.abs(qd) / self.model.qd_max))
             if over > 1.0:  # a measured speed above the limits: brake along it from the limit speed
                 qd = qd / over
-            self._plan = braking_trajectory(self.model, q, qd, self.config.braking)
-            self._plan_qd0, self._plan_t = qd.copy(), 0.0
-        self._moved = False
-        plan = self._plan
-        t0, t1 = self._plan_t, self._plan_t + self.dt
+            self._pfl_plan = braking_trajectory(self.model, q, qd, self.config.braking)
+            self._pfl_qd0, self._pfl_t = qd.copy(), 0.0
+        self._pfl_moved = False
+        plan = self._pfl_plan
+        t0, t1 = self._pfl_t, self._pfl_t + self.dt
         du = plan.path_position(t1) - plan.path_position(t0)  # lands on the trajectory at the cycle's end
-        np.multiply(self._plan_qd0, du / self.dt, out=out)
-        self._plan_t = t1
+        np.multiply(self._pfl_qd0, du / self.dt, out=out)
+        self._pfl_t = t1
         moving = float(np.max(np.abs(out))) > _STILL
         if not moving:
             out[:] = 0.0
