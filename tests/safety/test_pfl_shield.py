@@ -171,3 +171,13 @@ def test_bad_settings_and_inputs_are_refused():
     with pytest.raises(InputShapeError):
         shield.step(HOME, np.zeros(7), FORWARD, np.zeros((2, 6)), 0, 0.05)
     assert 0.3 < smallest_head_start() < 0.4
+
+
+def test_the_reference_ssm_decision_gives_the_same_pfl_step():
+    human = _coworker(0.7)
+    fast = PflShield(MODEL, dt=DT, pfl=PflConfig(human_speed=0.0))
+    slow = PflShield(MODEL, dt=DT, pfl=PflConfig(human_speed=0.0))
+    assert isinstance(fast, SafetyShield)  # the cell loop takes either shield
+    cmd, info = fast.step(HOME, np.zeros(7), FORWARD, human, 5, 0.05)
+    cmd_ref, info_ref = slow.step(HOME, np.zeros(7), FORWARD, human, 5, 0.05, reference=True)
+    assert np.array_equal(cmd, cmd_ref) and info.pfl == info_ref.pfl and info.mode == info_ref.mode
