@@ -55,7 +55,9 @@ def test_the_twin_cell_has_ground_truth_and_its_controller(cell_spec):
 
 
 def test_the_shield_of_each_mode_and_a_pfl_cell_that_runs():
-    from safecobot.cell import ShieldSpec
+    import tomllib
+
+    from safecobot.cell import ShieldSpec, files
     from safecobot.cell.build import cell_metrics, make_shield
     from safecobot.cell.spec import SHIELD_MODES
     from safecobot.safety import SafetyShield
@@ -70,6 +72,7 @@ def test_the_shield_of_each_mode_and_a_pfl_cell_that_runs():
     assert type(ssm) is SafetyShield
     spec = dataclasses.replace(spec, shield=ShieldSpec("pfl", (("arm_speed", 1.8),)))
     pfl = make_shield(spec, model, 0.01)
+    assert files.parse_cell(tomllib.loads(files.dump_cell(spec)), "again").shield == spec.shield  # a cell file
     assert isinstance(pfl, PflShield) and pfl.config.occupancy.arm_speed == 1.8 and pfl.dt == 0.01
     with open_cell(spec, seed=6, snapshots=0) as cell:
         rec = cell.loop.run(spec.duration)
