@@ -655,11 +655,11 @@ def describe_cell(spec: CellSpec) -> str:
         hp = [round(float(x), 3) + 0.0 for x in (task.hold_point or (0.0, 0.0, 0.0))]
         what = "hold the TCP at ({:.3f}, {:.3f}, {:.3f}) m, base frame".format(*hp)
     params = ", ".join(f"{k} = {v:g}" for k, v in spec.controller.params) or "default settings"
-    shield = (
-        "off"
-        if spec.shield.mode == "off"
-        else ("ssm (speed and separation monitoring" + "".join(f", {k} = {v:g}" for k, v in spec.shield.params) + ")")
-    )
+    names = {"ssm": "speed and separation monitoring", "pfl": "power and force limiting"}
+    shield = "off"
+    if spec.shield.mode != "off":
+        settings = "".join(f", {k} = {v:g}" for k, v in spec.shield.params)
+        shield = f"{spec.shield.mode} ({names.get(spec.shield.mode, spec.shield.mode)}{settings})"
     tw = spec.twin
     twin = ""
     if spec.robot.kind == "twin" or spec.scanner.kind == "sim" or spec.imus.kind == "sim":
