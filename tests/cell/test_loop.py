@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from safecobot.cell.build import cell_metrics, open_cell
-from safecobot.cell.loop import CellLoop, loop_metrics
+from safecobot.cell.loop import CellLoop, loop_metrics, reaction_time, robot_reaction
 from safecobot.cell.record import CALIBRATING, CONTROLLING, HELD_STALE_SOURCE
-from safecobot.errors import ConfigurationError, DeviceTimeoutError, StaleScanError
+from safecobot.errors import ConfigurationError, DeviceTimeoutError, InputValueError, StaleScanError
 
 from .conftest import line_cell
 
@@ -60,6 +60,8 @@ def test_calibrates_still_then_controls_within_limits(cell_spec):
     assert m["scan_latency_ms_p50"] <= 1.0 and m["imu_latency_ms_p50"] <= 1.0  # used in the cycle they arrive
     assert not m["contact"] and m["min_true_distance_m"] > 0.03
     assert m["real_time_factor"] > 0.0 and np.isfinite(m["control_step_us_p50"])
+    # the task's completion time: finite exactly when it completed, within the run
+    assert m["task_completed"] == (0.0 < m["task_time_s"] <= cell_spec.duration), m["task_time_s"]
 
 
 def test_stale_scanner_holds_the_robot_and_motion_resumes(caplog):
@@ -136,10 +138,33 @@ def test_with_the_shield_every_command_passes_through_it():
         assert np.all((alpha >= 0.0) & (alpha <= 1.0))
         assert np.any(sm == MODES.index("scaled")) or np.any(sm == MODES.index("braking"))  # the forearm is close
         m = cell_metrics(cell)
+        # the evidence: T_r from its measured parts, every S_p input where the shield checked a pair
+        d = rec.as_dict()
+        t_r = d["t_r"]
+        on = sm >= 0
+        assert np.all(np.isfinite(t_r[on])) and np.all(np.isnan(t_r[~on]))
+        parts = np.maximum(d["t_r_perception"], d["t_r_imu"]) + d["t_r_cycle"] + d["t_r_robot"]
+        assert np.allclose(t_r[on], parts[on], rtol=1e-6)
+        assert np.all(d["t_r_cycle"][on] >= loop.period * (1 - 1e-6)) and np.all(d["t_r_robot"][on] > 0.0)
+        assert np.all(d["t_r_perception"][on] > 0.0)  # a scan is tens of ms old with the filter's delay
+        checked = d["limiting_human"] >= 0
+        assert checked.sum() > 1000 and np.all(d["limiting_robot"][checked] >= 0)
+        assert np.all(np.isfinite(d["s_p"][checked])) and np.all(np.isnan(d["s_p"][~checked]))
+        assert np.allclose(d["v_h"][checked], 2.0)  # the arm's assumed reaching speed (ISO 13855)
+        assert np.all(d["v_r"][checked] >= 0.0) and np.all(d["b"][checked] >= 0.0)
+        assert np.all(d["t_s"][checked] >= 0.0) and np.any(d["t_s"][checked] > 0.05)  # the fail-safe's stop
+        s_p = d["v_h"] * (d["t_r"] + d["t_s"]) + d["v_r"] * d["t_r"] + d["b"] + d["c"] + d["z_d"] + d["z_r"]
+        assert np.allclose(d["s_p"][checked], s_p[checked], rtol=1e-5)
+        assert np.all(d["s_p"][checked] > d["c"][checked] + d["z_d"][checked])
+        truth = cell.truth.cols
+        declared = np.array(truth["declared"])
+        assert declared.shape == (len(truth["t"]), 7) and np.isfinite(declared).any()
     assert m["shield"] == "ssm" and 0.0 <= m["alpha_mean"] <= 1.0 and m["shield_step_us_p50"] > 0.0
     assert not m["contact_while_moving"]
+    assert m["stops"] >= 1 and 10.0 < m["reaction_time_ms_p50"] <= m["reaction_time_ms_max"] < 200.0
+    assert 0.0 <= m["ssm_violation_s"] <= 3.0 and "ssm_yardstick_violation_s" in m
     unshielded = cell_metrics_of(line_cell(3.0))
-    assert unshielded["shield"] == "off"
+    assert unshielded["shield"] == "off" and "ssm_yardstick_violation_s" not in unshielded
 
 
 def cell_metrics_of(spec):
@@ -148,3 +173,21 @@ def cell_metrics_of(spec):
     with open_cell(spec, seed=6, snapshots=0) as cell:
         cell.loop.run(spec.duration)
         return cell_metrics(cell)
+
+
+def test_reaction_time_adds_the_older_input_the_cycle_and_the_robot():
+    assert reaction_time(0.06, 0.009, 0.001, 0.004) == pytest.approx(0.065)
+    assert reaction_time(0.01, 0.03, 0.002, 0.001) == pytest.approx(0.033)  # the IMU reading is older
+    for bad in (-1e-3, float("nan"), float("inf")):
+        with pytest.raises(InputValueError, match="'imu'"):
+            reaction_time(0.01, bad, 0.001, 0.001)
+
+
+def test_the_robot_reaction_is_its_measured_round_trip_where_it_has_one(cell_spec):
+    with open_cell(cell_spec, seed=0, snapshots=0) as cell:
+        robot = cell.loop.robot
+        assert robot_reaction(robot) == robot.period  # the twin: the command acts in its next step
+        robot.round_trip = 0.0042  # what a KST client measures
+        assert robot_reaction(robot) == 0.0042
+        robot.round_trip = float("nan")  # not measured yet
+        assert robot_reaction(robot) == robot.period

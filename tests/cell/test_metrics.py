@@ -56,3 +56,33 @@ def test_columns_from_the_loop_record_follow_the_ground_truth(cell_spec):
     m = measured_metrics(cell_spec, cols, False)
     assert m["tcp_speed_max_mps"] == pytest.approx(max(truth["speed"]), abs=0.05)
     assert m["min_perceived_distance_m"] == pytest.approx(np.nanmin(np.array(truth["d_perceived"], float)), abs=0.02)
+
+
+def test_declared_ssm_violation_uses_the_true_human_speed_and_only_a_moving_robot():
+    """The coworker's closest point walks at 1 m/s towards the robot; the shield declared S_p with the
+    terms below. The violation is the time d < S_p(v_h = 1 m/s, declared terms) while the robot moves."""
+    from safecobot.cell.metrics import declared_ssm_violation
+
+    t = np.arange(0.0, 2.0, 0.01)
+    r1 = np.zeros((t.size, 3))
+    r2 = np.column_stack([2.0 - t, np.zeros_like(t), np.zeros_like(t)])
+    d = r2[:, 0]
+    #                  t_r   t_s  b     v_r  c    z_d   z_r
+    declared = np.tile([0.1, 0.3, 0.05, 0.2, 0.1, 0.12, 0.01], (t.size, 1))
+    s_p = 1.0 * (0.1 + 0.3) + 0.2 * 0.1 + 0.05 + 0.1 + 0.12 + 0.01
+    moving = np.ones(t.size, bool)
+    expected = np.sum(d < s_p) * 0.01
+    assert expected > 0.0
+    assert declared_ssm_violation(t, d, r1, r2, declared, moving) == pytest.approx(expected, abs=1e-9)
+    # at rest, or without a declaration, an instant does not count
+    still = d < s_p
+    assert declared_ssm_violation(t, d, r1, r2, declared, moving & ~still) == 0.0
+    undeclared = declared.copy()
+    undeclared[still] = np.nan
+    assert declared_ssm_violation(t, d, r1, r2, undeclared, moving) == 0.0
+    # a faster coworker than the declared terms assumed is caught: the same terms, twice the speed
+    fast = np.column_stack([2.0 - 2.0 * t, np.zeros_like(t), np.zeros_like(t)])
+    d_fast = fast[:, 0]
+    s_fast = 2.0 * 0.4 + 0.02 + 0.05 + 0.23
+    expected_fast = np.sum(d_fast < s_fast) * 0.01
+    assert declared_ssm_violation(t, d_fast, r1, fast, declared, moving) == pytest.approx(expected_fast, abs=1e-9)

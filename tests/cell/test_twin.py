@@ -58,3 +58,31 @@ def test_the_robot_starts_with_its_tcp_at_the_task_start(cell_spec):
     q0 = start_configuration(world.model, task_start(cell_spec))
     assert np.allclose(kinematics.tcp_pose(world.model, q0)[:3, 3], cell_spec.task.path.start, atol=1e-6)
     assert np.allclose(world.twin.joint_positions(), q0)
+
+
+def test_the_point_speed_bound_covers_every_capsule_point():
+    """Sampled points on the capsules' axes, moved by a small joint step: none is faster than the
+    bound, which exceeds the fastest of them by at most the surface term r |omega|."""
+    from safecobot.cell.spec import robot_model
+    from safecobot.cell.twin import MOVING_POINT_SPEED, point_speed_bound
+
+    model = robot_model(line_cell().robot)
+    rng = np.random.default_rng(3)
+    q = 0.5 * (model.q_min + model.q_max) + rng.uniform(-0.5, 0.5, model.n)
+    qd = rng.uniform(-1.0, 1.0, model.n)
+    bound = point_speed_bound(model, q, qd)
+    h = 1e-6
+    a, b = kinematics.capsule_table(model, q), kinematics.capsule_table(model, q + h * qd)
+    fastest_end = 0.0
+    for i in range(a.shape[0]):
+        ra, rb = a[i, 6], b[i, 6]
+        assert ra == rb
+        for s in np.linspace(0.0, 1.0, 5):
+            pa = a[i, :3] + s * (a[i, 3:6] - a[i, :3])
+            pb = b[i, :3] + s * (b[i, 3:6] - b[i, :3])
+            fastest_end = max(fastest_end, np.linalg.norm(pb - pa) / h)
+    assert fastest_end <= bound + 1e-6
+    omega = np.sum(np.abs(qd))
+    assert bound <= fastest_end + np.max(a[:, 6]) * omega + 1e-6
+    assert point_speed_bound(model, q, np.zeros(model.n)) == 0.0
+    assert point_speed_bound(model, q, np.full(model.n, 1e-4)) < MOVING_POINT_SPEED

@@ -109,8 +109,17 @@ _AVOIDANCE = {
     ),
     "control_step_us_p99": _m("99th percentile of the controller step's time (as the median)", "µs", "lower"),
     "ssm_violation_s": _m(
-        "time the true distance was below the " + _SSM + "; a yardstick, not contact: the thesis' avoidance is "
-        "a potential field, not SSM, and may pass closer than S_p without touching",
+        "time the true distance was below S_p, the " + _SSM + ". Unshielded run: S_p from the fixed "
+        "ssm_parameters and the true closest-point speeds (a yardstick, not contact: the thesis' avoidance is a "
+        "potential field, not SSM, and may pass closer than S_p without touching). Shielded run: at every 10 ms "
+        "instant with the robot moving, the S_p the shield itself declared (its T_r, T_s, B, v_r, C, Z_d, Z_r) "
+        "with v_h the coworker's true closest-point speed towards the robot: 0 means the shield kept what it "
+        "claimed",
+        "s",
+        "lower",
+    ),
+    "ssm_yardstick_violation_s": _m(
+        "shielded run: the unshielded definition of ssm_violation_s (fixed ssm_parameters), for comparison",
         "s",
         "lower",
     ),
@@ -152,12 +161,25 @@ _AVOIDANCE = {
     "cycles_shield_braking": _m(
         "control cycles in which the shield braked or held the robot (its fail-safe trajectory)", "", "lower"
     ),
-    "shield_stops": _m("times the shield began to brake the robot to a stop", "", "lower"),
+    "stops": _m("times the shield began to brake the robot to a stop (its fail-safe trajectory)", "", "lower"),
+    "reaction_time_ms_p50": _m(
+        "median T_r the shield used: max(newest scan's age + laser filter delay, newest IMU reading's age) + the "
+        "loop's cycle + the robot's reaction (on KST its measured round trip, else its period)",
+        "ms",
+        "lower",
+    ),
+    "reaction_time_ms_max": _m("largest T_r the shield used (as the median)", "ms", "lower"),
+    "task_time_s": _m(
+        "loop time from the run's start to the task's completion (NaN: not completed; a hold point has none)",
+        "s",
+        "lower",
+    ),
     "shield_step_us_p50": _m("median time of one shield step (reachable occupancy, braking check)", "µs", "lower"),
     "shield_step_us_p99": _m("99th percentile of the shield step's time", "µs", "lower"),
     "contact_while_moving": _m(
-        "whether the robot touched the coworker while a joint moved (ground truth); a contact at standstill is the "
-        "coworker walking into a still robot",
+        "whether the robot touched the coworker (true distance <= 0) while any robot point moved faster than "
+        "0.01 m/s (a bound from the capsules' end-point speeds plus radius x joint-speed sum); a contact at "
+        "standstill is the coworker walking into a still robot",
         "",
         "false",
     ),

@@ -32,7 +32,16 @@ import numpy as np
 
 from .._settings import number
 from ..control import TaskStateMachine
-from ..errors import ConfigurationError, DeviceError, DeviceTimeoutError, StaleSampleError, StaleScanError
+from ..errors import (
+    ConfigurationError,
+    DeviceError,
+    DeviceTimeoutError,
+    InputValueError,
+    StaleSampleError,
+    StaleScanError,
+)
+from ..geometry import PairwiseQuery
+from ..kinematics import capsule_table
 from ..robots import Robot
 from ..safety.shield import MODES, SafetyShield, ShieldInfo
 from .controller import JointVelocityController
@@ -46,6 +55,33 @@ log = logging.getLogger("safecobot.cell")
 DEADLINE_FACTOR = 1.5
 
 
+def reaction_time(perception: float, imu: float, cycle: float, robot: float) -> float:
+    """T_r of the protective separation distance [s] from what was measured this cycle.
+
+    The perceived coworker is as old as the older of its inputs: ``perception`` (the newest scan's
+    age plus the laser filter's delay) and ``imu`` (the newest IMU reading's age); the command then
+    takes a ``cycle`` of the loop to be computed and sent, and the robot ``robot`` (its reaction: on
+    KST the measured round trip) to act on it::
+
+        T_r = max(perception, imu) + cycle + robot
+
+    Every part [s] must be finite and >= 0 (InputValueError naming it otherwise).
+    """
+    for name, value in (("perception", perception), ("imu", imu), ("cycle", cycle), ("robot", robot)):
+        if not (0.0 <= value < math.inf):
+            raise InputValueError(f"reaction time part {name!r} must be finite and >= 0 s, got {value}")
+    return max(perception, imu) + cycle + robot
+
+
+def robot_reaction(robot) -> float:
+    """The robot's reaction time [s]: its measured ``round_trip`` where it has one (a real iiwa's
+    command-to-feedback time), else its ``period`` (a command acts in the next step)."""
+    measured = getattr(robot, "round_trip", None)
+    if isinstance(measured, (int, float)) and 0.0 < measured < math.inf:
+        return float(measured)
+    return float(robot.period)
+
+
 @dataclass
 class LoopStats:
     """What the loop measured about itself and its sources (loop clock, seconds)."""
@@ -56,6 +92,7 @@ class LoopStats:
     scan_ages: list | None = None
     imu_ages: list | None = None
     stopped_by: str = ""
+    task_done_t: float = math.nan  # loop time of the first cycle with the task completed [s]
 
 
 class CellLoop:
@@ -116,7 +153,9 @@ class CellLoop:
         self.goal_pauses = bool(goal_pauses)
         self.period = float(robot.period)
         self.tick_cycles = max(1, round(number("tick [s]", tick, low=0.0, low_open=True) / self.period))
-        self.observers = tuple(observers)
+        # the task's completion time is noted every tick (the compiled loop calls observers too), and to
+        # the cycle by the Python loop's own cycle
+        self.observers = (_note_task_done, *observers)
         self.give_up_after = number("give_up_after [s]", give_up_after, low=0.0, low_open=True)
         self._stale_since = math.nan
         n = robot.model.n
@@ -125,6 +164,8 @@ class CellLoop:
         self.shield = shield
         self._qd_nominal = np.zeros(n)  # the controller's command before the shield
         self.shield_info: ShieldInfo | None = None
+        self._pairs: dict[int, PairwiseQuery] = {}  # robot-coworker distances for the evidence's v_r
+        self._t_prev = math.nan
         self.stats = LoopStats(scan_ages=[], imu_ages=[])
         # the state of the current cycle, for observers
         self.k = 0
@@ -212,6 +253,7 @@ class CellLoop:
         goal, active = self._goal()
         d_min, in_zone, step_us = math.nan, False, math.nan
         alpha, shield_mode, shield_us = 1.0, NO_SHIELD, math.nan
+        evidence, limiting = None, (-1, -1)
         if self.ready:
             human, hvel = self.perception.table()
             out = self.qd_cmd if self.shield is None else self._qd_nominal
@@ -219,13 +261,15 @@ class CellLoop:
             _, info = self.controller.step(q, qd, goal, human, hvel, active=active, out=out)
             step_us = 1e6 * (time.perf_counter() - c0)
             if self.shield is not None:
-                alpha, shield_mode, shield_us = self._shielded(q, qd, human)
+                alpha, shield_mode, shield_us, evidence, limiting = self._shielded(t, q, qd, human)
             d_min, in_zone = info.d_min, bool(info.in_safety_zone)
             if self.task is not None:
                 if self.goal_pauses:
                     self.task.step(self.period, info)
                 else:
                     self.task.step(self.period, in_zone=False, tcp=info.eef)
+                if self.task.completed and math.isnan(self.stats.task_done_t):
+                    self.stats.task_done_t = t
         else:
             self.qd_cmd[:] = 0.0
         robot.command_joint_velocities(self.qd_cmd)
@@ -233,24 +277,75 @@ class CellLoop:
         rec = self.record
         period = t - rec.column("t")[-1] if rec.size else math.nan
         rec.append(
-            t, period, q, self.qd_cmd, goal, d_min, in_zone, active, self.mode, step_us, alpha, shield_mode, shield_us
+            t,
+            period,
+            q,
+            self.qd_cmd,
+            goal,
+            d_min,
+            in_zone,
+            active,
+            self.mode,
+            step_us,
+            alpha,
+            shield_mode,
+            shield_us,
+            evidence,
+            limiting,
         )
         self.t, self.goal, self.active = t, goal, active
+        self._t_prev = t
 
-    def _shielded(self, q, qd, human) -> tuple[float, int, float]:
+    def reaction_terms(self, t: float) -> tuple[float, float, float, float]:
+        """The measured parts of T_r at loop time ``t`` [s]: perception (scan age + laser filter delay),
+        the newest IMU reading's age, the loop's cycle (the last measured period, at least the nominal
+        one) and the robot's reaction (:func:`robot_reaction`); :func:`reaction_time` combines them."""
+        imu = self.imus.latest()
+        imu_age = 0.0 if imu is None else max(0.0, t - imu.time)
+        last = t - self._t_prev
+        cycle = max(self.period, last) if math.isfinite(last) else self.period
+        return max(0.0, self.perception.latency), imu_age, cycle, robot_reaction(self.robot)
+
+    def _closing_speed(self, q, human, i: int, j: int) -> float:
+        """The robot's speed [m/s] towards coworker capsule ``j`` at its closest pair with robot capsule
+        ``i`` under this cycle's command (the pair's distance rate, the coworker held still; >= 0)."""
+        pair = self._pairs.get(human.shape[0])
+        if pair is None:
+            pair = self._pairs[human.shape[0]] = PairwiseQuery(self.robot.model.capsule_pack.shape[0], human.shape[0])
+        pair.b[:] = human
+        capsule_table(self.robot.model, q, out=pair.a)
+        d0 = float(pair.run().distances[i, j])
+        capsule_table(self.robot.model, q + self.period * self.qd_cmd, out=pair.a)
+        d1 = float(pair.run().distances[i, j])
+        return max(0.0, (d0 - d1) / self.period)
+
+    def _shielded(self, t: float, q, qd, human) -> tuple[float, int, float, tuple, tuple[int, int]]:
         """Pass the controller's command (in ``_qd_nominal``) through the shield into ``qd_cmd``; returns
-        the scale, the shield's mode index and its step time [µs]. Nobody perceived: the command as it is."""
-        assert self.shield is not None
+        the scale, the shield's mode index, its step time [µs], the cycle's evidence (the values of
+        :data:`~.record.EVIDENCE`) and the limiting pair. Nobody perceived: the command as it is."""
+        shield = self.shield
+        assert shield is not None
+        terms = self.reaction_terms(t)
+        latency = reaction_time(*terms)  # the coworker's age when the robot acts on the command
+        nan = math.nan
         if human.shape[0] == 0:
             self.qd_cmd[:] = self._qd_nominal
             self.shield_info = None
-            return 1.0, MODES.index("free"), math.nan
-        latency = self.perception.latency + self.period  # the coworker's age when the command takes effect
+            return 1.0, MODES.index("free"), nan, (latency, *terms, *(nan,) * 8), (-1, -1)
         c0 = time.perf_counter()
-        _, sinfo = self.shield.step(q, qd, self._qd_nominal, human, self.perception.tracked, latency, out=self.qd_cmd)
+        _, sinfo = shield.step(q, qd, self._qd_nominal, human, self.perception.tracked, latency, out=self.qd_cmd)
         us = 1e6 * (time.perf_counter() - c0)
         self.shield_info = sinfo
-        return float(sinfo.alpha), MODES.index(sinfo.mode), us
+        i, j, _ = sinfo.limiting
+        occ = shield.config.occupancy
+        if i >= 0 and j >= 0:
+            v_r = self._closing_speed(q, human, i, j)
+            c = occ.intrusion if j < self.perception.tracked else occ.other_intrusion
+            sep = (sinfo.human_speed, v_r, sinfo.stop_time, v_r * sinfo.stop_time, c)
+        else:
+            sep = (nan,) * 5
+        evidence = (latency, *terms, *sep, occ.position_uncertainty, shield.config.clearance, sinfo.d_min)
+        return float(sinfo.alpha), MODES.index(sinfo.mode), us, evidence, (i, j)
 
     # ------------------------------------------------------------------ the run
     def run(self, duration: float, progress: Callable[[float], None] | None = None) -> CycleRecord:
@@ -311,6 +406,12 @@ class CellLoop:
                 log.warning("the robot's stop failed: %s", exc)
 
 
+def _note_task_done(loop: CellLoop) -> None:
+    """Observer: the loop time of the first tick that finds the task completed (:attr:`LoopStats.task_done_t`)."""
+    if loop.task is not None and loop.task.completed and math.isnan(loop.stats.task_done_t):
+        loop.stats.task_done_t = loop.t
+
+
 def loop_metrics(loop: CellLoop) -> dict:
     """The loop's own timing figures (keys of metrics.json): cycle period, deadline misses, source
     latencies (age of a sample when the controller first acts on it), cycles held and why."""
@@ -334,6 +435,7 @@ def loop_metrics(loop: CellLoop) -> dict:
         "cycles_held_for_stale_perception": int(np.sum(mode == HELD_PERCEPTION)),
         "cycles_held_for_stale_sensor": int(np.sum(mode == HELD_STALE_SOURCE)),
         "stale_sensor_events": int(loop.stats.stale_events),
+        "task_time_s": task_time(loop),
     }
 
 
@@ -350,15 +452,37 @@ def shield_metrics(loop: CellLoop, mode: str) -> dict:
     us = us[np.isfinite(us)]
     braking = (sm == MODES.index("braking")) | (sm == MODES.index("stopped"))
     starts = int(np.sum(braking[1:] & ~braking[:-1]) + (braking[0] if braking.size else 0))
+    t_r = rec.column("t_r")
+    t_r = t_r[np.isfinite(t_r)]
     return {
         "shield": mode,
         "alpha_mean": float(np.mean(alpha)) if alpha.size else 1.0,
         "cycles_shield_scaled": int(np.sum(sm == MODES.index("scaled"))),
         "cycles_shield_braking": int(np.sum(braking)),
-        "shield_stops": starts,
+        "stops": starts,
+        "reaction_time_ms_p50": float(np.median(t_r) * 1e3) if t_r.size else math.nan,
+        "reaction_time_ms_max": float(np.max(t_r) * 1e3) if t_r.size else math.nan,
         "shield_step_us_p50": float(np.median(us)) if us.size else math.nan,
         "shield_step_us_p99": float(np.percentile(us, 99)) if us.size else math.nan,
     }
 
 
-__all__ = ["DEADLINE_FACTOR", "CellLoop", "LoopStats", "loop_metrics", "shield_metrics"]
+def task_time(loop: CellLoop) -> float:
+    """Loop time [s] from the run's first cycle to the first cycle with the task completed (NaN if it
+    never was; a hold point has no completion here)."""
+    rec = loop.record
+    if not rec.size:
+        return math.nan
+    return float(loop.stats.task_done_t - rec.column("t")[0])
+
+
+__all__ = [
+    "DEADLINE_FACTOR",
+    "CellLoop",
+    "LoopStats",
+    "loop_metrics",
+    "reaction_time",
+    "robot_reaction",
+    "shield_metrics",
+    "task_time",
+]

@@ -2,8 +2,10 @@
 
 Computed from the twin's ground truth (:class:`~.twin.TwinTruth`, one row per 10 ms tick), never
 from what the controller perceived: ``min_true_distance_m``, ``contact`` (true distance <= 0),
-``contact_while_moving`` (contact while a joint moved faster than 1e-3 rad/s), the time below the
-protective separation distance (:mod:`.ssm`), path deviation, TCP speed.
+``contact_while_moving`` (contact while any robot point moved faster than 0.01 m/s), the time below the
+protective separation distance (:mod:`.ssm` for an unshielded run; for a shielded one the S_p the
+shield itself declared, at the true human speed: :func:`declared_ssm_violation`), path deviation, TCP
+speed.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import math
 import numpy as np
 
 from .. import kinematics
+from ..safety.separation import SeparationMargins, separation_terms
 from .spec import CellSpec
 from .ssm import SsmParameters, protective_distance, violation_time
 
@@ -38,13 +41,42 @@ def ssm_violation(t, d_true, r1, r2, params: SsmParameters | None = None) -> flo
     t, d = np.asarray(t, float), np.asarray(d_true, float)
     if t.size < 2:
         return 0.0
-    r1, r2 = np.asarray(r1, float), np.asarray(r2, float)
+    v_r, v_h = _closest_point_speeds(t, np.asarray(r1, float), np.asarray(r2, float))
+    return violation_time(t, d, protective_distance(v_h, v_r, params or SsmParameters()))
+
+
+def _closest_point_speeds(t, r1, r2) -> tuple[np.ndarray, np.ndarray]:
+    """Directed speeds [m/s] of the true closest points along their connecting line: the robot's towards
+    the coworker, the coworker's towards the robot (finite differences of the ground truth)."""
     n = r1 - r2
     n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
     v1, v2 = np.gradient(r1, t, axis=0), np.gradient(r2, t, axis=0)
-    v_r = -np.sum(v1 * n, axis=1)  # the robot's closest point towards the human
-    v_h = np.sum(v2 * n, axis=1)  # the human's closest point towards the robot
-    return violation_time(t, d, protective_distance(v_h, v_r, params or SsmParameters()))
+    return -np.sum(v1 * n, axis=1), np.sum(v2 * n, axis=1)
+
+
+def declared_ssm_violation(t, d_true, r1, r2, declared, moving) -> float:
+    """Seconds with the true distance below the S_p the shield itself declared, at the true human speed.
+
+    At each ground-truth instant S_p (ISO/TS 15066 5.5.4, :func:`~safecobot.safety.separation_terms`)
+    is recomputed from the shield's declared T_r, T_s, B, v_r, C, Z_d, Z_r of that instant's last
+    cycle (``declared`` (s, 7) in the order of :data:`~.twin.DECLARED`) with ``v_h`` the true speed of
+    the coworker's closest point towards the robot. Only instants with the robot moving count
+    (``moving``: a robot point faster than :data:`~.twin.MOVING_POINT_SPEED`): SSM lets the coworker
+    come close to a robot at rest. Instants without a declaration (nobody perceived, the loop
+    holding the robot still) do not count either.
+    """
+    t, d = np.asarray(t, float), np.asarray(d_true, float)
+    dec = np.asarray(declared, float).reshape(len(t), 7) if len(t) else np.zeros((0, 7))
+    if t.size < 2:
+        return 0.0
+    _, v_h = _closest_point_speeds(t, np.asarray(r1, float), np.asarray(r2, float))
+    ok = np.all(np.isfinite(dec), axis=1) & np.asarray(moving, bool)
+    s_p = np.full(t.size, -np.inf)
+    for key in {tuple(row) for row in dec[ok][:, 4:7]}:
+        rows = ok & np.all(dec[:, 4:7] == key, axis=1)
+        t_r, t_s, b, v_r = dec[rows, :4].T
+        s_p[rows] = separation_terms(v_h[rows], v_r, t_r, t_s, b, SeparationMargins(*key))["s_p"]
+    return violation_time(t, d, s_p)
 
 
 def path_deviation(spec: CellSpec, tcp: np.ndarray) -> float:
@@ -62,7 +94,12 @@ def path_deviation(spec: CellSpec, tcp: np.ndarray) -> float:
 
 
 def truth_metrics(spec: CellSpec, cols: dict, task_completed: bool) -> dict:
-    """Every ground-truth metric of a run from :class:`~.twin.TwinTruth` columns."""
+    """Every ground-truth metric of a run from :class:`~.twin.TwinTruth` columns.
+
+    ``ssm_violation_s`` is the yardstick of :mod:`.ssm` for an unshielded run and
+    :func:`declared_ssm_violation` for a shielded one (the yardstick is then kept as
+    ``ssm_yardstick_violation_s``).
+    """
     t = np.array(cols["t"])
     tcp = np.array(cols["tcp"])
     perceived = np.array(cols["d_perceived"], dtype=float)
@@ -76,6 +113,11 @@ def truth_metrics(spec: CellSpec, cols: dict, task_completed: bool) -> dict:
         "ssm_violation_s": ssm_violation(t, cols["d_true"], cols["r1"], cols["r2"], ssm),
         "ssm_parameters": ssm.as_dict(),
     }
+    if spec.shield.mode != "off" and cols.get("declared"):
+        metrics["ssm_yardstick_violation_s"] = metrics["ssm_violation_s"]
+        metrics["ssm_violation_s"] = declared_ssm_violation(
+            t, cols["d_true"], cols["r1"], cols["r2"], cols["declared"], cols["moving"]
+        )
     if cols["d_fixture"]:
         metrics.update(
             {
@@ -128,6 +170,7 @@ def task_completed(spec: CellSpec, state_machine, tcp_last) -> bool:
 
 __all__ = [
     "contact_metrics",
+    "declared_ssm_violation",
     "measured_metrics",
     "path_deviation",
     "record_columns",

@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from ..safety.separation import SEPARATION_DTYPE, SeparationMargins, separation_terms
+
 #: Why a cycle commanded what it did (column ``mode``).
 CALIBRATING = 0  # perception not ready yet (IMU calibration, first scans): stand still
 CONTROLLING = 1  # the controller's command
@@ -19,6 +21,27 @@ HELD_STALE_SOURCE = 3  # a sensor stream went stale: stand still
 MODE_NAMES = ("calibrating", "controlling", "held (perception not fresh)", "held (sensor stale)")
 #: ``shield_mode`` of a cycle without a shield.
 NO_SHIELD = -1
+
+#: The shield's evidence of a cycle (float32 columns, NaN where the shield declared nothing): the
+#: reaction time T_r and its measured parts, the inputs of S_p (ISO/TS 15066 5.5.4) at the limiting
+#: robot-coworker pair, and the shield's own smallest distance.
+EVIDENCE = (
+    "t_r",  # T_r used by the shield [s]: max(perception, IMU) + cycle + robot
+    "t_r_perception",  # the newest scan's age plus the laser filter's delay [s]
+    "t_r_imu",  # the newest IMU reading's age [s]
+    "t_r_cycle",  # the loop's cycle (measured, at least nominal) [s]
+    "t_r_robot",  # the robot's reaction (KST: the measured round trip; else its period) [s]
+    "v_h",  # the limiting coworker capsule's assumed speed [m/s]
+    "v_r",  # the robot's speed towards the coworker at the limiting pair [m/s]
+    "t_s",  # T_s: the shield's stopping time [s]
+    "b",  # B: braking distance bound v_r T_s [m] (the speed never grows while braking)
+    "c",  # C of the limiting coworker capsule [m]
+    "z_d",  # Z_d [m]
+    "z_r",  # Z_r [m] (the shield's clearance)
+    "d_shield",  # the shield's smallest distance of its swept robot to the occupancy [m]
+)
+#: The limiting pair's capsule indices (int8, -1 where the shield checked nothing).
+LIMITING = ("limiting_robot", "limiting_human")
 
 
 class CycleRecord:
@@ -39,6 +62,11 @@ class CycleRecord:
     alpha : (c,) the safety shield's scale of the controller's command (1 without a shield)
     shield_mode : (c,) index into :data:`safecobot.safety.shield.MODES` (-1: no shield in this cycle)
     shield_us : (c,) wall time of the shield's step [µs] (NaN without one)
+    t_r ... d_shield : (c,) the shield's evidence, :data:`EVIDENCE` (float32; NaN where it declared nothing)
+    limiting_robot, limiting_human : (c,) the limiting pair's capsule rows (int8; -1 without a check)
+
+    :meth:`separation` (and :meth:`as_dict`) add S_p and its terms (:func:`~safecobot.safety.separation_terms`)
+    computed from the evidence columns.
     """
 
     def __init__(self, n: int, capacity: int = 1024) -> None:
@@ -59,6 +87,8 @@ class CycleRecord:
             "alpha": np.empty(capacity),
             "shield_mode": np.empty(capacity, dtype=np.int8),
             "shield_us": np.empty(capacity),
+            **{k: np.empty(capacity, dtype=np.float32) for k in EVIDENCE},
+            **{k: np.empty(capacity, dtype=np.int8) for k in LIMITING},
         }
 
     def _grow(self) -> None:
@@ -82,8 +112,10 @@ class CycleRecord:
         alpha=1.0,
         shield_mode=NO_SHIELD,
         shield_us=math.nan,
+        evidence: tuple | None = None,
+        limiting: tuple[int, int] = (-1, -1),
     ) -> None:
-        """Record one cycle."""
+        """Record one cycle; ``evidence``: the values of :data:`EVIDENCE` in that order (None: NaN)."""
         i = self.size
         c = self._cols
         if i == c["t"].shape[0]:
@@ -102,6 +134,13 @@ class CycleRecord:
         c["alpha"][i] = alpha
         c["shield_mode"][i] = shield_mode
         c["shield_us"][i] = shield_us
+        if evidence is None:
+            for k in EVIDENCE:
+                c[k][i] = math.nan
+        else:
+            for k, v in zip(EVIDENCE, evidence, strict=True):
+                c[k][i] = v
+        c["limiting_robot"][i], c["limiting_human"][i] = limiting
         self.size = i + 1
 
     def reserve(self, m: int) -> dict[str, np.ndarray]:
@@ -119,15 +158,40 @@ class CycleRecord:
         c["alpha"][i : i + rows] = 1.0
         c["shield_mode"][i : i + rows] = NO_SHIELD
         c["shield_us"][i : i + rows] = math.nan
+        for k in EVIDENCE:
+            c[k][i : i + rows] = math.nan
+        for k in LIMITING:
+            c[k][i : i + rows] = -1
         self.size = i + rows
 
     def column(self, name: str) -> np.ndarray:
         """The recorded rows of one column (a view)."""
         return self._cols[name][: self.size]
 
+    def separation(self) -> np.ndarray:
+        """S_p and its terms per cycle (c,) of :data:`~safecobot.safety.SEPARATION_DTYPE`, from the
+        evidence columns (ISO/TS 15066 5.5.4); NaN rows where the shield declared nothing."""
+        out = np.empty(self.size, SEPARATION_DTYPE)
+        for name in SEPARATION_DTYPE.names or ():
+            out[name] = math.nan
+        cols = {k: self.column(k).astype(float) for k in EVIDENCE}
+        ok = np.all([np.isfinite(cols[k]) for k in ("t_r", "v_h", "v_r", "t_s", "b", "c", "z_d", "z_r")], axis=0)
+        # C differs between the tracked coworker and untracked people: one margins set per value
+        fixed = np.column_stack([cols["c"], cols["z_d"], cols["z_r"]])
+        for key in {tuple(float(x) for x in row) for row in fixed[ok]}:
+            rows = ok & np.all(fixed == key, axis=1)
+            v_h, v_r, t_r, t_s, b = (cols[k][rows] for k in ("v_h", "v_r", "t_r", "t_s", "b"))
+            out[rows] = separation_terms(v_h, v_r, t_r, t_s, b, SeparationMargins(*key))
+        return out
+
     def as_dict(self) -> dict[str, np.ndarray]:
-        """Every column (copies), e.g. for ``np.savez``."""
-        return {k: v[: self.size].copy() for k, v in self._cols.items()}
+        """Every column (copies), e.g. for ``np.savez``, with S_p and its terms (:meth:`separation`) as
+        ``s_p``, ``s_h``, ``s_r``, ``s_s`` (float32)."""
+        out = {k: v[: self.size].copy() for k, v in self._cols.items()}
+        sep = self.separation()
+        for k in ("s_p", "s_h", "s_r", "s_s"):
+            out[k] = sep[k].astype(np.float32)
+        return out
 
     def __len__(self) -> int:
         return self.size
@@ -140,5 +204,7 @@ __all__ = [
     "HELD_STALE_SOURCE",
     "MODE_NAMES",
     "NO_SHIELD",
+    "EVIDENCE",
+    "LIMITING",
     "CycleRecord",
 ]

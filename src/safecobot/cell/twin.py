@@ -169,8 +169,35 @@ class TwinImuSource:
         pass
 
 
-#: A robot joint faster than this [rad/s] counts as moving (``contact_while_moving``).
+#: A robot joint faster than this [rad/s] counts as moving (kept for callers; ``moving`` uses
+#: :data:`MOVING_POINT_SPEED`).
 MOVING_JOINT_SPEED = 1e-3
+#: The robot moves while any point of its capsules is faster than this [m/s] (``contact_while_moving``).
+MOVING_POINT_SPEED = 0.01
+#: Time step of the finite difference of the capsules' end points [s].
+_POINT_STEP = 1e-4
+
+
+def point_speed_bound(model: RobotModel, q, qd, out: np.ndarray | None = None) -> float:
+    """An upper bound [m/s] of the speed of every point of the robot's capsules at ``(q, qd)``.
+
+    A point of capsule i is ``p = a + s (b - a) + r u`` (s in [0, 1], u a unit vector fixed in the
+    link), so ``|dp/dt| <= max(|da/dt|, |db/dt|) + r |omega|`` (the axis speed is affine in s, its
+    norm convex) and ``|omega| <= sum_j |qd_j|`` (unit joint axes). The end-point speeds are the
+    central difference of the capsule table over ±:data:`_POINT_STEP` along ``qd``.
+    """
+    q, qd = np.asarray(q, float), np.asarray(qd, float)
+    h = _POINT_STEP
+    ahead = kinematics.capsule_table(model, q + h * qd)
+    behind = kinematics.capsule_table(model, q - h * qd)
+    diff = (ahead - behind) / (2.0 * h)
+    ends = np.maximum(np.linalg.norm(diff[:, 0:3], axis=1), np.linalg.norm(diff[:, 3:6], axis=1))
+    omega = float(np.sum(np.abs(qd)))
+    return float(np.max(ends + ahead[:, 6] * omega)) if ends.size else 0.0
+
+
+#: The shield's declared S_p inputs the ground truth keeps each tick (record evidence columns).
+DECLARED = ("t_r", "t_s", "b", "v_r", "c", "z_d", "z_r")
 #: Seed offset of the empty cell's scanner (the laser background's scans).
 EMPTY_CELL_SEED = 1000
 
@@ -180,11 +207,12 @@ class WorldTruth:
 
     Columns (lists): ``t`` [s], ``tcp`` (3,) [m], ``d_true`` [m] (robot-coworker, signed capsule
     distance), ``r1``/``r2`` (3,) closest points on robot / coworker [m], ``speed`` TCP speed [m/s],
-    ``moving`` (a joint faster than :data:`MOVING_JOINT_SPEED`), ``d_fixture`` [m] (robot-fixtures,
+    ``point_speed`` bound of the fastest robot point's speed [m/s] (:func:`point_speed_bound`),
+    ``moving`` (``point_speed`` above :data:`MOVING_POINT_SPEED`), ``d_fixture`` [m] (robot-fixtures,
     empty without fixtures); points in the robot base frame.
     """
 
-    COLUMNS = ("t", "tcp", "d_true", "r1", "r2", "speed", "moving", "d_fixture")
+    COLUMNS = ("t", "tcp", "d_true", "r1", "r2", "speed", "point_speed", "moving", "d_fixture")
 
     def __init__(self, world: TwinWorld, columns: tuple[str, ...] = ()) -> None:
         self.world = world
@@ -217,7 +245,9 @@ class WorldTruth:
         c["r1"].append(res.point_a - self.base)
         c["r2"].append(res.point_b - self.base)
         c["speed"].append(float(np.linalg.norm(kinematics.jacobian(model, q)[:3] @ qd)))
-        c["moving"].append(bool(np.max(np.abs(qd)) > MOVING_JOINT_SPEED))
+        v = point_speed_bound(model, q, qd)
+        c["point_speed"].append(v)
+        c["moving"].append(v > MOVING_POINT_SPEED)
 
     @property
     def human(self) -> np.ndarray:
@@ -228,12 +258,13 @@ class WorldTruth:
 class TwinTruth(WorldTruth):
     """Ground-truth observer of a twin cell (called by the loop every tick, after the robot's step):
     the :class:`WorldTruth` columns plus what the loop did, ``goal`` (3,) [m], ``d_perceived`` [m],
-    ``fresh`` (the loop acted on a current perception), ``active``; and the twin's state at
-    ``snapshots`` instants of a ``duration`` [s] run, for pictures.
+    ``fresh`` (the loop acted on a current perception), ``active``, ``declared`` (the S_p inputs the
+    shield declared in the tick's last cycle, :data:`DECLARED` of the record's evidence, NaN where it
+    declared none); and the twin's state at ``snapshots`` instants of a ``duration`` [s] run, for pictures.
     """
 
     def __init__(self, world: TwinWorld, snapshots: int = 0, duration: float = 0.0) -> None:
-        super().__init__(world, ("goal", "d_perceived", "fresh", "active"))
+        super().__init__(world, ("goal", "d_perceived", "fresh", "active", "declared"))
         self.snapshot_every = max(1, round(duration / world.twin.period / snapshots)) if snapshots else 0
         #: ``(t, qpos, mocap_pos, mocap_quat)`` of the twin at ``snapshots`` instants (for pictures).
         self.states: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
@@ -245,14 +276,20 @@ class TwinTruth(WorldTruth):
         c["d_perceived"].append(loop.controller.info.d_min if loop.ready else math.nan)
         c["fresh"].append(loop.ready)
         c["active"].append(loop.active)
+        rec = loop.record
+        c["declared"].append(
+            np.array([rec.column(k)[-1] for k in DECLARED], float) if rec.size else np.full(len(DECLARED), math.nan)
+        )
         if self.snapshot_every and loop.k % self.snapshot_every < loop.tick_cycles:
             d = self.world.twin.data
             self.states.append((c["t"][-1], d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy()))
 
 
 __all__ = [
+    "DECLARED",
     "EMPTY_CELL_SEED",
     "MOVING_JOINT_SPEED",
+    "MOVING_POINT_SPEED",
     "TIM_BEAMS",
     "WorldTruth",
     "TwinImuSource",
@@ -263,6 +300,7 @@ __all__ = [
     "coworker_dimensions",
     "empty_cell_scans",
     "fixtures",
+    "point_speed_bound",
     "scanner_config",
     "scanner_in_base",
     "start_configuration",

@@ -55,9 +55,8 @@ def run_cell(spec: CellSpec, out: Path, seed: int, console: Console | None = Non
     cycles: dict[str, Any] = cell.loop.record.as_dict()
     np.savez_compressed(Path(out) / "cycles.npz", **cycles)
     frames = _snapshots(cell, console) if cell.truth is not None else []
-    write_report(
-        Path(out), spec.title, metrics, _figures(spec, cell_columns(cell), frames), spec.summary, console=console
-    )
+    figures = _figures(spec, cell_columns(cell), frames) + _shield_figures(cycles, cell_columns(cell))
+    write_report(Path(out), spec.title, metrics, figures, spec.summary, console=console)
     if cell.truth is not None:
         console.print(
             f"{spec.name}: min true distance {metrics['min_true_distance_m'] * 100:.1f} cm, contact "
@@ -127,6 +126,40 @@ class _Observation:
                 "nominal": self.nominal,
             }
         )
+
+
+def _shield_figures(cycles: dict, log: dict, every: int = 10) -> list:
+    """For a shielded run: the shield's scale and mode over time, and the perceived (shield, controller)
+    and true separation against the S_p the shield declared (record columns, every ``every``-th cycle)."""
+    from ...safety.shield import MODES
+
+    sm = cycles["shield_mode"]
+    if not np.any(sm >= 0):
+        return []
+    t = cycles["t"][::every]
+    fig = Figure(figsize=(11, 6), layout="constrained")
+    a, b = fig.subplots(2, 1, sharex=True)
+    a.plot(t, cycles["alpha"][::every], label="alpha (scale of the command)")
+    a.set(ylabel="alpha", ylim=(-0.05, 1.05), title="The shield's scale and mode")
+    m = a.twinx()
+    m.step(t, sm[::every], where="post", color="C3", alpha=0.6, label="mode")
+    m.set(yticks=range(-1, len(MODES)), yticklabels=["(none)", *MODES], ylim=(-1.5, len(MODES) - 0.5))
+    a.legend(fontsize=8, loc="upper left")
+    m.legend(fontsize=8, loc="upper right")
+    if "d_true" in log:
+        b.plot(np.array(log["t"]), np.array(log["d_true"]), label="true separation (ground truth)")
+    b.plot(t, cycles["d_perceived"][::every], "--", label="perceived, controller")
+    b.plot(t, cycles["d_shield"][::every], ":", label="shield: swept robot to reachable occupancy")
+    b.plot(t, cycles["s_p"][::every], color="k", label="S_p declared by the shield")
+    b.set(xlabel="time [s]", ylabel="distance [m]", title="Separation against the protective separation distance")
+    b.legend(fontsize=8)
+    return [
+        (
+            "Safety shield: alpha and mode over time; perceived and true separation against the S_p it declared "
+            "(S_p = v_h (T_r + T_s) + v_r T_r + B + C + Z_d + Z_r, terms in cycles.npz)",
+            fig,
+        )
+    ]
 
 
 def _figures(spec: CellSpec, log: dict, frames: list) -> list:
