@@ -156,7 +156,9 @@ def test_with_the_shield_every_command_passes_through_it():
         s_p = d["v_h"] * (d["t_r"] + d["t_s"]) + d["v_r"] * d["t_r"] + d["b"] + d["c"] + d["z_d"] + d["z_r"]
         assert np.allclose(d["s_p"][checked], s_p[checked], rtol=1e-5)
         assert np.all(d["s_p"][checked] > d["c"][checked] + d["z_d"][checked])
+        assert not np.any(d["retreating"][~on])
         truth = cell.truth.cols
+        assert np.array_equal(np.array(truth["shield_mode"]) >= 0, np.isfinite(np.array(truth["declared"])[:, 0]))
         declared = np.array(truth["declared"])
         assert declared.shape == (len(truth["t"]), 7) and np.isfinite(declared).any()
     assert m["shield"] == "ssm" and 0.0 <= m["alpha_mean"] <= 1.0 and m["shield_step_us_p50"] > 0.0

@@ -86,3 +86,44 @@ def test_declared_ssm_violation_uses_the_true_human_speed_and_only_a_moving_robo
     s_fast = 2.0 * 0.4 + 0.02 + 0.05 + 0.23
     expected_fast = np.sum(d_fast < s_fast) * 0.01
     assert declared_ssm_violation(t, d_fast, r1, fast, declared, moving) == pytest.approx(expected_fast, abs=1e-9)
+
+
+def test_a_shielded_run_reports_the_declared_violation_and_what_the_shield_was_doing():
+    """Synthetic ground truth of a shielded run: the coworker walks up at 1 m/s to a robot that moves
+    throughout; the shield braked in the first half of the violation and let a retreat through in
+    the rest. The old yardstick stays under its own name."""
+    import dataclasses
+
+    from safecobot.cell import ShieldSpec
+    from safecobot.cell.metrics import truth_metrics
+    from safecobot.safety.shield import MODES
+
+    spec = dataclasses.replace(line_cell(), shield=ShieldSpec("ssm"))
+    t = np.arange(0.0, 2.0, 0.01)
+    r1 = np.zeros((t.size, 3))
+    r2 = np.column_stack([2.0 - t, np.zeros_like(t), np.zeros_like(t)])
+    declared = np.tile([0.1, 0.3, 0.05, 0.2, 0.1, 0.12, 0.01], (t.size, 1))
+    below = r2[:, 0] < 1.0 * 0.4 + 0.02 + 0.05 + 0.23
+    first = below & (t < t[below][0] + 0.5 * (t[-1] - t[below][0]))
+    cols = {
+        "t": list(t),
+        "tcp": list(np.tile([0.55, 0.0, 0.4], (t.size, 1))),
+        "d_true": list(r2[:, 0]),
+        "r1": list(r1),
+        "r2": list(r2),
+        "speed": [0.1] * t.size,
+        "point_speed": [0.1] * t.size,
+        "moving": [True] * t.size,
+        "d_fixture": [],
+        "d_perceived": list(r2[:, 0]),
+        "declared": list(declared),
+        "shield_mode": [MODES.index("braking") if f else MODES.index("free") for f in first],
+        "retreating": list(below & ~first),
+    }
+    m = truth_metrics(spec, cols, True)
+    assert m["ssm_violation_s"] == pytest.approx(below.sum() * 0.01, abs=1e-9)
+    assert m["ssm_violation_braking_s"] == pytest.approx(first.sum() * 0.01, abs=1e-9)
+    assert m["ssm_violation_retreat_s"] == pytest.approx((below & ~first).sum() * 0.01, abs=1e-9)
+    assert m["ssm_yardstick_violation_s"] > 0.0 and m["ssm_yardstick_violation_s"] != m["ssm_violation_s"]
+    off = truth_metrics(line_cell(), cols, True)
+    assert "ssm_violation_braking_s" not in off and off["ssm_violation_s"] == m["ssm_yardstick_violation_s"]

@@ -18,9 +18,9 @@ def test_rows_survive_growth():
     assert d["qd_cmd"].shape == (50, 3) and d["mode"].dtype == np.int8
 
 
-def _row(rec, i, evidence=None, limiting=(-1, -1)):
+def _row(rec, i, evidence=None, limiting=(-1, -1), retreating=False):
     rec.append(i * 1e-3, 1e-3, np.zeros(3), np.zeros(3), (0, 0, 0), 0.5, False, True, CONTROLLING, 4.0, 0.5, 1, 9.0,
-               evidence, limiting)  # fmt: skip
+               evidence, limiting, retreating)  # fmt: skip
 
 
 def test_the_shield_evidence_gives_s_p_and_its_terms():
@@ -33,7 +33,7 @@ def test_the_shield_evidence_gives_s_p_and_its_terms():
     other = (0.05, 0.04, 0.008, 0.001, 0.009, 1.6, 0.0, 0.0, 0.0, 0.8, 0.12, 0.01, 0.9)
     _row(rec, 0, tracked, (3, 1))
     _row(rec, 1)
-    _row(rec, 2, other, (6, 5))
+    _row(rec, 2, other, (6, 5), retreating=True)
     assert len(EVIDENCE) == len(tracked)
     sep = rec.separation()
     assert sep["s_p"][0] == pytest.approx(2.0 * 0.25 + 0.5 * 0.05 + 0.1 + 0.1 + 0.12 + 0.01, rel=1e-6)
@@ -44,6 +44,7 @@ def test_the_shield_evidence_gives_s_p_and_its_terms():
     assert d["t_r"].dtype == np.float32 and d["s_p"].dtype == np.float32
     assert d["limiting_robot"].tolist() == [3, -1, 6] and d["limiting_human"].tolist() == [1, -1, 5]
     assert d["s_p"][0] == pytest.approx(sep["s_p"][0], rel=1e-6)
+    assert d["retreating"].tolist() == [False, False, True]
 
 
 def test_rows_the_compiled_loop_writes_get_no_evidence():
@@ -52,6 +53,8 @@ def test_rows_the_compiled_loop_writes_get_no_evidence():
     cols["t"][:20] = np.arange(20) * 1e-3
     cols["t_r"][:20] = 7.0  # whatever the buffer held
     cols["limiting_robot"][:20] = 2
+    cols["retreating"][:20] = True
     rec.commit(20)
+    assert not rec.column("retreating").any()
     assert np.all(np.isnan(rec.column("t_r"))) and np.all(rec.column("limiting_robot") == -1)
     assert np.all(np.isnan(rec.separation()["s_p"]))

@@ -118,6 +118,18 @@ _AVOIDANCE = {
         "s",
         "lower",
     ),
+    "ssm_violation_braking_s": _m(
+        "shielded run: the part of ssm_violation_s with the shield braking (the stop already initiated, the robot "
+        "still decelerating)",
+        "s",
+        "lower",
+    ),
+    "ssm_violation_retreat_s": _m(
+        "shielded run: the part of ssm_violation_s with the shield letting a retreat through unchecked (the robot "
+        "moving away from the coworker, v_r = 0, never slowed)",
+        "s",
+        "lower",
+    ),
     "ssm_yardstick_violation_s": _m(
         "shielded run: the unshielded definition of ssm_violation_s (fixed ssm_parameters), for comparison",
         "s",

@@ -272,6 +272,7 @@ class CellLoop:
                     self.stats.task_done_t = t
         else:
             self.qd_cmd[:] = 0.0
+            self.shield_info = None
         robot.command_joint_velocities(self.qd_cmd)
         robot.step()
         rec = self.record
@@ -292,6 +293,7 @@ class CellLoop:
             shield_us,
             evidence,
             limiting,
+            self.shield_info is not None and self.shield_info.retreating and shield_mode >= 0,
         )
         self.t, self.goal, self.active = t, goal, active
         self._t_prev = t

@@ -16,6 +16,7 @@ import numpy as np
 
 from .. import kinematics
 from ..safety.separation import SeparationMargins, separation_terms
+from ..safety.shield import MODES
 from .spec import CellSpec
 from .ssm import SsmParameters, protective_distance, violation_time
 
@@ -55,7 +56,22 @@ def _closest_point_speeds(t, r1, r2) -> tuple[np.ndarray, np.ndarray]:
 
 
 def declared_ssm_violation(t, d_true, r1, r2, declared, moving) -> float:
-    """Seconds with the true distance below the S_p the shield itself declared, at the true human speed.
+    """Seconds with the true distance below the S_p the shield itself declared, at the true human speed
+    (the instants of :func:`below_declared_ssm`)."""
+    t = np.asarray(t, float)
+    return _duration(t, below_declared_ssm(t, d_true, r1, r2, declared, moving))
+
+
+def _duration(t: np.ndarray, mask: np.ndarray) -> float:
+    """Seconds of the instants ``mask`` of samples at times t (each counts until the next, as in :mod:`.ssm`)."""
+    if t.size < 2:
+        return 0.0
+    dt = np.diff(t, append=t[-1] + (t[-1] - t[-2]))
+    return float(np.sum(dt[mask]))
+
+
+def below_declared_ssm(t, d_true, r1, r2, declared, moving) -> np.ndarray:
+    """Instants (s,) with the true distance below the S_p the shield itself declared, at the true human speed.
 
     At each ground-truth instant S_p (ISO/TS 15066 5.5.4, :func:`~safecobot.safety.separation_terms`)
     is recomputed from the shield's declared T_r, T_s, B, v_r, C, Z_d, Z_r of that instant's last
@@ -68,7 +84,7 @@ def declared_ssm_violation(t, d_true, r1, r2, declared, moving) -> float:
     t, d = np.asarray(t, float), np.asarray(d_true, float)
     dec = np.asarray(declared, float).reshape(len(t), 7) if len(t) else np.zeros((0, 7))
     if t.size < 2:
-        return 0.0
+        return np.zeros(t.size, bool)
     _, v_h = _closest_point_speeds(t, np.asarray(r1, float), np.asarray(r2, float))
     ok = np.all(np.isfinite(dec), axis=1) & np.asarray(moving, bool)
     s_p = np.full(t.size, -np.inf)
@@ -76,7 +92,7 @@ def declared_ssm_violation(t, d_true, r1, r2, declared, moving) -> float:
         rows = ok & np.all(dec[:, 4:7] == key, axis=1)
         t_r, t_s, b, v_r = dec[rows, :4].T
         s_p[rows] = separation_terms(v_h[rows], v_r, t_r, t_s, b, SeparationMargins(*key))["s_p"]
-    return violation_time(t, d, s_p)
+    return d < s_p
 
 
 def path_deviation(spec: CellSpec, tcp: np.ndarray) -> float:
@@ -114,9 +130,16 @@ def truth_metrics(spec: CellSpec, cols: dict, task_completed: bool) -> dict:
         "ssm_parameters": ssm.as_dict(),
     }
     if spec.shield.mode != "off" and cols.get("declared"):
-        metrics["ssm_yardstick_violation_s"] = metrics["ssm_violation_s"]
-        metrics["ssm_violation_s"] = declared_ssm_violation(
-            t, cols["d_true"], cols["r1"], cols["r2"], cols["declared"], cols["moving"]
+        below = below_declared_ssm(t, cols["d_true"], cols["r1"], cols["r2"], cols["declared"], cols["moving"])
+        sm = np.asarray(cols["shield_mode"])
+        braking = (sm == MODES.index("braking")) | (sm == MODES.index("stopped"))
+        metrics.update(
+            {
+                "ssm_yardstick_violation_s": metrics["ssm_violation_s"],
+                "ssm_violation_s": _duration(t, below),
+                "ssm_violation_braking_s": _duration(t, below & braking),
+                "ssm_violation_retreat_s": _duration(t, below & np.asarray(cols["retreating"], bool)),
+            }
         )
     if cols["d_fixture"]:
         metrics.update(
@@ -169,6 +192,7 @@ def task_completed(spec: CellSpec, state_machine, tcp_last) -> bool:
 
 
 __all__ = [
+    "below_declared_ssm",
     "contact_metrics",
     "declared_ssm_violation",
     "measured_metrics",

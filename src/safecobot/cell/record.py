@@ -64,6 +64,7 @@ class CycleRecord:
     shield_us : (c,) wall time of the shield's step [µs] (NaN without one)
     t_r ... d_shield : (c,) the shield's evidence, :data:`EVIDENCE` (float32; NaN where it declared nothing)
     limiting_robot, limiting_human : (c,) the limiting pair's capsule rows (int8; -1 without a check)
+    retreating : (c,) the shield's nominal command moved away from the coworker (never slowed, unchecked)
 
     :meth:`separation` (and :meth:`as_dict`) add S_p and its terms (:func:`~safecobot.safety.separation_terms`)
     computed from the evidence columns.
@@ -89,6 +90,7 @@ class CycleRecord:
             "shield_us": np.empty(capacity),
             **{k: np.empty(capacity, dtype=np.float32) for k in EVIDENCE},
             **{k: np.empty(capacity, dtype=np.int8) for k in LIMITING},
+            "retreating": np.empty(capacity, dtype=bool),
         }
 
     def _grow(self) -> None:
@@ -114,6 +116,7 @@ class CycleRecord:
         shield_us=math.nan,
         evidence: tuple | None = None,
         limiting: tuple[int, int] = (-1, -1),
+        retreating: bool = False,
     ) -> None:
         """Record one cycle; ``evidence``: the values of :data:`EVIDENCE` in that order (None: NaN)."""
         i = self.size
@@ -141,6 +144,7 @@ class CycleRecord:
             for k, v in zip(EVIDENCE, evidence, strict=True):
                 c[k][i] = v
         c["limiting_robot"][i], c["limiting_human"][i] = limiting
+        c["retreating"][i] = retreating
         self.size = i + 1
 
     def reserve(self, m: int) -> dict[str, np.ndarray]:
@@ -162,6 +166,7 @@ class CycleRecord:
             c[k][i : i + rows] = math.nan
         for k in LIMITING:
             c[k][i : i + rows] = -1
+        c["retreating"][i : i + rows] = False
         self.size = i + rows
 
     def column(self, name: str) -> np.ndarray:

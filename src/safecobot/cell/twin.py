@@ -260,11 +260,12 @@ class TwinTruth(WorldTruth):
     the :class:`WorldTruth` columns plus what the loop did, ``goal`` (3,) [m], ``d_perceived`` [m],
     ``fresh`` (the loop acted on a current perception), ``active``, ``declared`` (the S_p inputs the
     shield declared in the tick's last cycle, :data:`DECLARED` of the record's evidence, NaN where it
-    declared none); and the twin's state at ``snapshots`` instants of a ``duration`` [s] run, for pictures.
+    declared none), ``shield_mode`` and ``retreating`` of that cycle (record columns); and the twin's
+    state at ``snapshots`` instants of a ``duration`` [s] run, for pictures.
     """
 
     def __init__(self, world: TwinWorld, snapshots: int = 0, duration: float = 0.0) -> None:
-        super().__init__(world, ("goal", "d_perceived", "fresh", "active", "declared"))
+        super().__init__(world, ("goal", "d_perceived", "fresh", "active", "declared", "shield_mode", "retreating"))
         self.snapshot_every = max(1, round(duration / world.twin.period / snapshots)) if snapshots else 0
         #: ``(t, qpos, mocap_pos, mocap_quat)`` of the twin at ``snapshots`` instants (for pictures).
         self.states: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
@@ -280,6 +281,8 @@ class TwinTruth(WorldTruth):
         c["declared"].append(
             np.array([rec.column(k)[-1] for k in DECLARED], float) if rec.size else np.full(len(DECLARED), math.nan)
         )
+        c["shield_mode"].append(int(rec.column("shield_mode")[-1]) if rec.size else -1)
+        c["retreating"].append(bool(rec.column("retreating")[-1]) if rec.size else False)
         if self.snapshot_every and loop.k % self.snapshot_every < loop.tick_cycles:
             d = self.world.twin.data
             self.states.append((c["t"][-1], d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy()))
