@@ -9,7 +9,10 @@ Every cycle, on the loop clock ``t = robot.time()``:
    perceived pose is never used as if it were current), with a log line naming the source; so does
    an estimate that is not fresh; motion resumes when both are current again;
 3. otherwise the task state machine (Alg. 3.4) gives the goal and the avoidance flag, and the
-   controller (:class:`~.controller.JointVelocityController`) the joint velocity command;
+   controller (:class:`~.controller.JointVelocityController`) the joint velocity command; with a
+   safety shield, the command passes through it with the reaction time T_r measured this cycle
+   (:func:`reaction_time`: the perception's and the IMU reading's age, the cycle, the robot's
+   reaction), and the record keeps the shield's evidence (every S_p term, :data:`~.record.EVIDENCE`);
 4. the command goes to the :class:`~safecobot.robots.Robot`, which checks it against the joint
    position and velocity limits, and ``robot.step()`` advances one cycle (one simulated
    millisecond on the twin; one DirectServo round trip on a real iiwa).
@@ -121,7 +124,8 @@ class CellLoop:
     shield : SafetyShield, optional
         The speed-and-separation shield (:mod:`safecobot.safety.shield`): every command of the
         controller passes through it, against the perceived coworker's reachable occupancy with the
-        perception's latency plus one cycle; None runs the controller's command as it is.
+        reaction time measured each cycle (:meth:`reaction_terms`); None runs the controller's command
+        as it is.
     give_up_after : float
         A sensor stale for this long [s] without a break ends the run: the robot is halted (zero
         velocity, then its stop) and :class:`~safecobot.errors.StaleScanError` (scanner) or
