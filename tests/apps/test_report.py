@@ -173,3 +173,31 @@ def test_the_metric_name_extraction_finds_the_known_metrics():
     assert {"test1.alpha", "targets.met_ratio", "thesis.iterations_gd"} <= _metric_names(
         APPS / "scenarios" / "newton_planar.py"
     )
+
+
+def test_a_shielded_run_gets_the_shield_figure_in_its_report(tmp_path):
+    """The shield's figure from a record with evidence (alpha, mode, perceived and true separation, S_p);
+    an unshielded record gets none."""
+    import numpy as np
+
+    from safecobot.apps.scenarios._avoidance_cell import _shield_figures
+    from safecobot.cell.record import CONTROLLING, CycleRecord
+
+    def record(shielded: bool) -> dict:
+        rec = CycleRecord(7)
+        for i in range(200):
+            ev = (0.06, 0.05, 0.005, 0.001, 0.001, 2.0, 0.1, 0.15, 0.015, 0.1, 0.12, 0.0, 0.4 - i * 1e-3)
+            args = (i * 1e-3, 1e-3, np.zeros(7), np.zeros(7), (0, 0, 0), 0.5 - i * 1e-3, False, True, CONTROLLING, 4.0)
+            if shielded:
+                rec.append(*args, 1.0 - i / 400, 1 if i > 100 else 0, 20.0, ev, (3, 1))
+            else:
+                rec.append(*args)
+        return rec.as_dict()
+
+    log = {"t": list(np.arange(0.0, 0.2, 0.01)), "d_true": list(np.linspace(0.5, 0.3, 20))}
+    assert _shield_figures(record(False), log) == []
+    figures = _shield_figures(record(True), log)
+    assert len(figures) == 1
+    write_report(tmp_path, "shielded", {"shield": "ssm"}, figures, "")
+    html = (tmp_path / "report.html").read_text()
+    assert "Safety shield: alpha and mode over time" in html and html.count("<img") == 1
