@@ -86,3 +86,25 @@ def test_the_point_speed_bound_covers_every_capsule_point():
     assert bound <= fastest_end + np.max(a[:, 6]) * omega + 1e-6
     assert point_speed_bound(model, q, np.zeros(model.n)) == 0.0
     assert point_speed_bound(model, q, np.full(model.n, 1e-4)) < MOVING_POINT_SPEED
+
+
+def test_the_true_human_speed_towards_the_robot_follows_the_distance_rate():
+    """The coworker walks up to a still robot at 0.8 m/s: its true closing speed at the closest pair
+    equals minus the rate of the true distance (while the pair stays), and never jumps."""
+    from safecobot.cell.twin import WorldTruth
+    from safecobot.sim import Stand, Walk
+
+    spec = line_cell(script=(Stand(0.3), Walk(((0.75, 0.0),), speed=0.8), Stand(5.0)))
+    world = build_twin_world(spec, seed=0)
+    truth = WorldTruth(world)
+    for _ in range(80):
+        world.twin.step(10)
+        truth.observe()
+    c = truth.cols
+    t, d, v = np.array(c["t"]), np.array(c["d_true"]), np.array(c["v_h_true"])
+    rate = -np.gradient(d, t)
+    walking = (t > 0.45) & (t < 0.55)
+    assert np.all(np.abs(v[t < 0.25]) < 0.01)  # standing (a slight sway)
+    assert np.median(v[walking]) == pytest.approx(np.median(rate[walking]), abs=0.05)
+    assert 0.3 < np.median(v[walking]) < 1.2 and np.max(np.abs(v)) < 2.0
+    assert not any(c["moving"])  # the robot stood still throughout

@@ -55,11 +55,11 @@ def _closest_point_speeds(t, r1, r2) -> tuple[np.ndarray, np.ndarray]:
     return -np.sum(v1 * n, axis=1), np.sum(v2 * n, axis=1)
 
 
-def declared_ssm_violation(t, d_true, r1, r2, declared, moving) -> float:
+def declared_ssm_violation(t, d_true, r1, r2, declared, moving, v_h=None) -> float:
     """Seconds with the true distance below the S_p the shield itself declared, at the true human speed
     (the instants of :func:`below_declared_ssm`)."""
     t = np.asarray(t, float)
-    return _duration(t, below_declared_ssm(t, d_true, r1, r2, declared, moving))
+    return _duration(t, below_declared_ssm(t, d_true, r1, r2, declared, moving, v_h))
 
 
 def _duration(t: np.ndarray, mask: np.ndarray) -> float:
@@ -70,7 +70,7 @@ def _duration(t: np.ndarray, mask: np.ndarray) -> float:
     return float(np.sum(dt[mask]))
 
 
-def below_declared_ssm(t, d_true, r1, r2, declared, moving) -> np.ndarray:
+def below_declared_ssm(t, d_true, r1, r2, declared, moving, v_h=None) -> np.ndarray:
     """Instants (s,) with the true distance below the S_p the shield itself declared, at the true human speed.
 
     At each ground-truth instant S_p (ISO/TS 15066 5.5.4, :func:`~safecobot.safety.separation_terms`)
@@ -79,13 +79,19 @@ def below_declared_ssm(t, d_true, r1, r2, declared, moving) -> np.ndarray:
     the coworker's closest point towards the robot. Only instants with the robot moving count
     (``moving``: a robot point faster than :data:`~.twin.MOVING_POINT_SPEED`): SSM lets the coworker
     come close to a robot at rest. Instants without a declaration (nobody perceived, the loop
-    holding the robot still) do not count either.
+    holding the robot still) do not count either. ``v_h`` (s,) [m/s]: the coworker's true speed
+    towards the robot where the ground truth has it (``v_h_true`` of :class:`~.twin.WorldTruth`);
+    None takes it from finite differences of the closest points ``r2`` (which jump where the
+    closest pair changes).
     """
     t, d = np.asarray(t, float), np.asarray(d_true, float)
     dec = np.asarray(declared, float).reshape(len(t), 7) if len(t) else np.zeros((0, 7))
     if t.size < 2:
         return np.zeros(t.size, bool)
-    _, v_h = _closest_point_speeds(t, np.asarray(r1, float), np.asarray(r2, float))
+    if v_h is None:
+        _, v_h = _closest_point_speeds(t, np.asarray(r1, float), np.asarray(r2, float))
+    else:
+        v_h = np.asarray(v_h, float)
     ok = np.all(np.isfinite(dec), axis=1) & np.asarray(moving, bool)
     s_p = np.full(t.size, -np.inf)
     for key in {tuple(row) for row in dec[ok][:, 4:7]}:
@@ -130,7 +136,9 @@ def truth_metrics(spec: CellSpec, cols: dict, task_completed: bool) -> dict:
         "ssm_parameters": ssm.as_dict(),
     }
     if spec.shield.mode != "off" and cols.get("declared"):
-        below = below_declared_ssm(t, cols["d_true"], cols["r1"], cols["r2"], cols["declared"], cols["moving"])
+        below = below_declared_ssm(
+            t, cols["d_true"], cols["r1"], cols["r2"], cols["declared"], cols["moving"], cols.get("v_h_true")
+        )
         sm = np.asarray(cols["shield_mode"])
         braking = (sm == MODES.index("braking")) | (sm == MODES.index("stopped"))
         metrics.update(

@@ -208,11 +208,14 @@ class WorldTruth:
     Columns (lists): ``t`` [s], ``tcp`` (3,) [m], ``d_true`` [m] (robot-coworker, signed capsule
     distance), ``r1``/``r2`` (3,) closest points on robot / coworker [m], ``speed`` TCP speed [m/s],
     ``point_speed`` bound of the fastest robot point's speed [m/s] (:func:`point_speed_bound`),
+    ``v_h_true`` the coworker's speed towards the robot at the closest pair [m/s] (its closest axis
+    point followed as a material point of its capsule over the last :data:`_POINT_STEP`, along the
+    pair's normal: no jump when the closest pair changes),
     ``moving`` (``point_speed`` above :data:`MOVING_POINT_SPEED`), ``d_fixture`` [m] (robot-fixtures,
     empty without fixtures); points in the robot base frame.
     """
 
-    COLUMNS = ("t", "tcp", "d_true", "r1", "r2", "speed", "point_speed", "moving", "d_fixture")
+    COLUMNS = ("t", "tcp", "d_true", "r1", "r2", "speed", "point_speed", "moving", "v_h_true", "d_fixture")
 
     def __init__(self, world: TwinWorld, columns: tuple[str, ...] = ()) -> None:
         self.world = world
@@ -226,6 +229,7 @@ class WorldTruth:
         if self.fixtures is not None:
             self.fixtures.b[:] = static
         self.cols: dict[str, list] = {k: [] for k in (*self.COLUMNS, *columns)}
+        self._before = np.empty_like(self.pair.b)  # the coworker's capsules a moment earlier
 
     def observe(self) -> None:
         """Append the row of the twin's current state."""
@@ -237,8 +241,10 @@ class WorldTruth:
             c["d_fixture"].append(self.fixtures.run().distance)
         kinematics.capsule_table(model, q, out=self.pair.a)
         self.pair.a += self.shift
-        self.world.coworker.capsule_table(t - twin.period, out=self.pair.b)  # the pose the physics has
+        t_h = t - twin.period  # the pose the physics has
+        self.world.coworker.capsule_table(t_h, out=self.pair.b)
         res = self.pair.run()
+        c["v_h_true"].append(self._closing_speed(t_h, res))
         c["t"].append(t)
         c["tcp"].append(kinematics.tcp_pose(model, q)[:3, 3])
         c["d_true"].append(res.distance)
@@ -248,6 +254,21 @@ class WorldTruth:
         v = point_speed_bound(model, q, qd)
         c["point_speed"].append(v)
         c["moving"].append(v > MOVING_POINT_SPEED)
+
+    def _closing_speed(self, t_h: float, res) -> float:
+        """The coworker's speed [m/s] towards the robot at the closest pair of ``res`` (coworker pose at ``t_h``)."""
+        j = int(res.index[1])
+        cap = self.pair.b[j]
+        a, axis = cap[:3], cap[3:6] - cap[:3]
+        p = res.point_b
+        s = float(np.clip((p - a) @ axis / max(float(axis @ axis), 1e-12), 0.0, 1.0))
+        h = min(_POINT_STEP * 10.0, t_h) if t_h > 0.0 else 0.0
+        if h <= 0.0:
+            return 0.0
+        self.world.coworker.capsule_table(t_h - h, out=self._before)
+        b0 = self._before[j]
+        earlier = b0[:3] + s * (b0[3:6] - b0[:3])
+        return float(-((p - earlier) / h) @ res.normal)  # the normal points from the robot to the coworker
 
     @property
     def human(self) -> np.ndarray:
