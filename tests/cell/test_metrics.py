@@ -127,3 +127,17 @@ def test_a_shielded_run_reports_the_declared_violation_and_what_the_shield_was_d
     assert m["ssm_yardstick_violation_s"] > 0.0 and m["ssm_yardstick_violation_s"] != m["ssm_violation_s"]
     off = truth_metrics(line_cell(), cols, True)
     assert "ssm_violation_braking_s" not in off and off["ssm_violation_s"] == m["ssm_yardstick_violation_s"]
+
+
+def test_a_hold_point_task_is_done_when_the_tcp_is_back_for_good():
+    from safecobot.cell.metrics import hold_time
+
+    hold = CellSpec(name="hold", task=TaskSpec(hold_point=(0.5, 0.0, 0.4)))
+    t = np.arange(0.0, 1.0, 0.01)
+    tcp = np.tile([0.5, 0.0, 0.4], (t.size, 1))
+    assert hold_time(hold, t, tcp) == 0.0  # never left
+    tcp[20:60, 1] = 0.2  # gave way, came back at 0.6 s
+    assert hold_time(hold, t, tcp) == pytest.approx(0.6)
+    tcp[-1, 1] = 0.2  # not back at the end
+    assert np.isnan(hold_time(hold, t, tcp))
+    assert np.isnan(hold_time(line_cell(), t, tcp))  # a path: the loop times it

@@ -182,7 +182,8 @@ _AVOIDANCE = {
     ),
     "reaction_time_ms_max": _m("largest T_r the shield used (as the median)", "ms", "lower"),
     "task_time_s": _m(
-        "loop time from the run's start to the task's completion (NaN: not completed; a hold point has none)",
+        "loop time from the run's start to the task's completion (a path: its last goal reached; a hold point: "
+        "the TCP back within the reach tolerance for the rest of the run, on the 10 ms ticks); NaN: not completed",
         "s",
         "lower",
     ),

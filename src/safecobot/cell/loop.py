@@ -475,7 +475,7 @@ def shield_metrics(loop: CellLoop, mode: str) -> dict:
 
 def task_time(loop: CellLoop) -> float:
     """Loop time [s] from the run's first cycle to the first cycle with the task completed (NaN if it
-    never was; a hold point has no completion here)."""
+    never was; a hold point's is :func:`~.metrics.hold_time`, from the TCP)."""
     rec = loop.record
     if not rec.size:
         return math.nan

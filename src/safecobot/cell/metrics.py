@@ -115,6 +115,22 @@ def path_deviation(spec: CellSpec, tcp: np.ndarray) -> float:
     return float(best.max())
 
 
+def hold_time(spec: CellSpec, t, tcp) -> float:
+    """A hold-point task's completion time [s] from the first row: the start of the final stretch with the
+    TCP within the reach tolerance of the hold point (NaN if it is not there at the end, or the task is
+    a path: the loop times those, ``task_time_s`` of :func:`~.loop.loop_metrics`)."""
+    task = spec.task
+    t, tcp = np.asarray(t, float), np.asarray(tcp, float).reshape(-1, 3)
+    if task.path is not None or t.size == 0:
+        return math.nan
+    near = np.linalg.norm(tcp - np.asarray(task.hold_point, float), axis=1) < task.reach_tolerance
+    if not near[-1]:
+        return math.nan
+    away = np.flatnonzero(~near)
+    first = away[-1] + 1 if away.size else 0
+    return float(t[first] - t[0])
+
+
 def truth_metrics(spec: CellSpec, cols: dict, task_completed: bool) -> dict:
     """Every ground-truth metric of a run from :class:`~.twin.TwinTruth` columns.
 
@@ -135,6 +151,8 @@ def truth_metrics(spec: CellSpec, cols: dict, task_completed: bool) -> dict:
         "ssm_violation_s": ssm_violation(t, cols["d_true"], cols["r1"], cols["r2"], ssm),
         "ssm_parameters": ssm.as_dict(),
     }
+    if spec.task.path is None:  # a path's completion is timed by the loop
+        metrics["task_time_s"] = hold_time(spec, t, tcp)
     if spec.shield.mode != "off" and cols.get("declared"):
         below = below_declared_ssm(
             t, cols["d_true"], cols["r1"], cols["r2"], cols["declared"], cols["moving"], cols.get("v_h_true")
@@ -183,12 +201,15 @@ def measured_metrics(spec: CellSpec, cols: dict, task_completed: bool) -> dict:
     """The metrics a real cell can give without ground truth (from :func:`record_columns`)."""
     perceived = np.array(cols["d_perceived"], dtype=float)
     tcp = np.array(cols["tcp"])
-    return {
+    metrics = {
         "min_perceived_distance_m": float(np.nanmin(perceived)) if np.isfinite(perceived).any() else math.inf,
         "task_completed": bool(task_completed),
         "path_deviation_max_m": path_deviation(spec, tcp) if len(tcp) else math.nan,
         "tcp_speed_max_mps": float(np.max(cols["speed"])) if cols["speed"] else 0.0,
     }
+    if spec.task.path is None:
+        metrics["task_time_s"] = hold_time(spec, cols["t"], tcp)
+    return metrics
 
 
 def task_completed(spec: CellSpec, state_machine, tcp_last) -> bool:
@@ -203,6 +224,7 @@ __all__ = [
     "below_declared_ssm",
     "contact_metrics",
     "declared_ssm_violation",
+    "hold_time",
     "measured_metrics",
     "path_deviation",
     "record_columns",
