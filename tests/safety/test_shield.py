@@ -278,3 +278,64 @@ def test_any_layout_of_the_inputs_gives_the_same_command():
     ):
         cmd, _ = SafetyShield(MODEL, dt=DT).step(*args, 0, 0.1)
         np.testing.assert_allclose(cmd, ref, rtol=0, atol=1e-6)  # float32 rounds the command
+
+
+def _approach(shield, xs, reference=False):
+    """Steps of one shield while a tracked coworker walks in along ``xs`` (the scale search
+    starts each cycle from the previous cycle's scale)."""
+    infos = []
+    for x in xs:
+        arms = [[x, 0.1, 1.4, x + 0.1, 0.3, 1.2, 0.05]] * 4
+        human = np.vstack([[x, 0.1, 0.9, x, 0.1, 1.5, 0.18], *arms, _person(-x, 0.4)])
+        cmd, info = shield.step(HOME, np.zeros(7), FORWARD, human, 5, 0.1, reference=reference)
+        infos.append((cmd.copy(), info))
+    return infos
+
+
+XS = [3.0, 1.62, 1.6, 1.58, 1.56, 1.55, 1.53, 1.5, 1.56, 1.62, 1.47, 1.43, 1.4, 1.36, 1.3, 1.5, 3.0]
+
+
+def test_the_warm_started_scale_search_equals_the_python_reference_cycle_after_cycle():
+    compiled = _approach(SafetyShield(MODEL, dt=DT), XS)
+    reference = _approach(SafetyShield(MODEL, dt=DT), XS, reference=True)
+    modes = set()
+    for (c, info), (r, ref) in zip(compiled, reference, strict=True):
+        assert (info.mode, info.alpha, info.verified) == (ref.mode, ref.alpha, ref.verified)
+        assert np.allclose(c, r, rtol=0, atol=1e-12) and info.d_min == pytest.approx(ref.d_min, abs=1e-9)
+        modes.add(info.mode)
+    assert {"free", "scaled", "stopped"} <= modes
+
+
+def test_the_warm_started_scale_search_finds_the_cold_bisections_scale():
+    """Passing is monotone in alpha here: starting from the previous scale changes the cost, not the answer."""
+    warm = _approach(SafetyShield(MODEL, dt=DT), XS)
+    cold = [_approach(SafetyShield(MODEL, dt=DT), [x])[0] for x in XS]
+    assert [i.alpha for _, i in warm] == [i.alpha for _, i in cold]
+    assert any(0.0 < i.alpha < 1.0 for _, i in warm)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.lists(st.floats(-1.0, 1.0), min_size=7, max_size=7),
+    st.lists(st.floats(-1.0, 1.0), min_size=7, max_size=7),
+    st.lists(st.floats(0.6, 2.5), min_size=1, max_size=3),
+    st.floats(0.6, 2.5),
+    st.floats(-np.pi, np.pi),
+    st.floats(0.0, 0.2),
+)
+def test_after_earlier_cycles_an_approved_command_still_stops_clear_and_equals_the_reference(
+    qf, vf, before, dist, bearing, latency
+):
+    """Property: whatever scales the earlier cycles left (the search's starting guess), the
+    approved command is clear densely in time and the kernel equals its Python twin."""
+    q = HOME + 0.6 * np.asarray(qf)
+    qd_nom = 0.8 * MODEL.qd_max * np.asarray(vf)
+    compiled, reference = SafetyShield(MODEL, dt=DT), SafetyShield(MODEL, dt=DT)
+    for d in [*before, dist]:
+        human = _person(d * np.cos(bearing), d * np.sin(bearing))
+        cmd, info = compiled.step(q, np.zeros(7), qd_nom, human, 0, latency)
+        ref_cmd, ref = reference.step(q, np.zeros(7), qd_nom, human, 0, latency, reference=True)
+        assert (info.mode, info.alpha, info.verified) == (ref.mode, ref.alpha, ref.verified)
+        assert np.allclose(cmd, ref_cmd, rtol=0, atol=1e-12)
+    if info.verified:
+        assert _continuous_clearance(compiled, q, cmd, human, 0, latency) > 0.0
