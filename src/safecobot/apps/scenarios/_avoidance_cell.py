@@ -129,16 +129,18 @@ class _Observation:
 
 
 def _shield_figures(cycles: dict, log: dict, every: int = 10) -> list:
-    """For a shielded run: the shield's scale and mode over time, and the perceived (shield, controller)
-    and true separation against the S_p the shield declared (record columns, every ``every``-th cycle)."""
+    """For a shielded run: the shield's scale and mode over time, the perceived (shield, controller)
+    and true separation against the S_p the shield declared, and the coworker capsule that limited
+    (record columns, every ``every``-th cycle)."""
+    from ...perception.human_capsules import CAPSULE_NAMES
     from ...safety.shield import MODES
 
     sm = cycles["shield_mode"]
     if not np.any(sm >= 0):
         return []
     t = cycles["t"][::every]
-    fig = Figure(figsize=(11, 6), layout="constrained")
-    a, b = fig.subplots(2, 1, sharex=True)
+    fig = Figure(figsize=(11, 8), layout="constrained")
+    a, b, c = fig.subplots(3, 1, sharex=True, height_ratios=(2, 2, 1))
     a.plot(t, cycles["alpha"][::every], label="alpha (scale of the command)")
     a.set(ylabel="alpha", ylim=(-0.05, 1.05), title="The shield's scale and mode")
     m = a.twinx()
@@ -151,12 +153,24 @@ def _shield_figures(cycles: dict, log: dict, every: int = 10) -> list:
     b.plot(t, cycles["d_perceived"][::every], "--", label="perceived, controller")
     b.plot(t, cycles["d_shield"][::every], ":", label="shield: swept robot to reachable occupancy")
     b.plot(t, cycles["s_p"][::every], color="k", label="S_p declared by the shield")
-    b.set(xlabel="time [s]", ylabel="distance [m]", title="Separation against the protective separation distance")
+    b.set(ylabel="distance [m]", title="Separation against the protective separation distance")
     b.legend(fontsize=8)
+    # rows of the perceived table: the IMU-tracked upper body first, then one per untracked person
+    tracked = CAPSULE_NAMES[:5]
+    limiting = np.minimum(cycles["limiting_human"][::every].astype(float), len(tracked))
+    limiting[limiting < 0] = np.nan
+    c.step(t, limiting, where="post")
+    c.set(
+        xlabel="time [s]",
+        yticks=range(len(tracked) + 1),
+        yticklabels=[*(n.replace("_", " ") for n in tracked), "other person"],
+        title="Limiting coworker capsule (the shield's closest pair)",
+    )
+    c.tick_params(axis="y", labelsize=7)
     return [
         (
             "Safety shield: alpha and mode over time; perceived and true separation against the S_p it declared "
-            "(S_p = v_h (T_r + T_s) + v_r T_r + B + C + Z_d + Z_r, terms in cycles.npz)",
+            "(S_p = v_h (T_r + T_s) + v_r T_r + B + C + Z_d + Z_r, terms in cycles.npz); the limiting capsule",
             fig,
         )
     ]
