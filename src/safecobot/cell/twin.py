@@ -169,8 +169,35 @@ class TwinImuSource:
         pass
 
 
-#: A robot joint faster than this [rad/s] counts as moving (``contact_while_moving``).
+#: A robot joint faster than this [rad/s] counts as moving (kept for callers; ``moving`` uses
+#: :data:`MOVING_POINT_SPEED`).
 MOVING_JOINT_SPEED = 1e-3
+#: The robot moves while any point of its capsules is faster than this [m/s] (``contact_while_moving``).
+MOVING_POINT_SPEED = 0.01
+#: Time step of the finite difference of the capsules' end points [s].
+_POINT_STEP = 1e-4
+
+
+def point_speed_bound(model: RobotModel, q, qd, out: np.ndarray | None = None) -> float:
+    """An upper bound [m/s] of the speed of every point of the robot's capsules at ``(q, qd)``.
+
+    A point of capsule i is ``p = a + s (b - a) + r u`` (s in [0, 1], u a unit vector fixed in the
+    link), so ``|dp/dt| <= max(|da/dt|, |db/dt|) + r |omega|`` (the axis speed is affine in s, its
+    norm convex) and ``|omega| <= sum_j |qd_j|`` (unit joint axes). The end-point speeds are the
+    central difference of the capsule table over ±:data:`_POINT_STEP` along ``qd``.
+    """
+    q, qd = np.asarray(q, float), np.asarray(qd, float)
+    h = _POINT_STEP
+    ahead = kinematics.capsule_table(model, q + h * qd)
+    behind = kinematics.capsule_table(model, q - h * qd)
+    diff = (ahead - behind) / (2.0 * h)
+    ends = np.maximum(np.linalg.norm(diff[:, 0:3], axis=1), np.linalg.norm(diff[:, 3:6], axis=1))
+    omega = float(np.sum(np.abs(qd)))
+    return float(np.max(ends + ahead[:, 6] * omega)) if ends.size else 0.0
+
+
+#: The shield's declared S_p inputs the ground truth keeps each tick (record evidence columns).
+DECLARED = ("t_r", "t_s", "b", "v_r", "c", "z_d", "z_r")
 #: Seed offset of the empty cell's scanner (the laser background's scans).
 EMPTY_CELL_SEED = 1000
 
@@ -180,11 +207,15 @@ class WorldTruth:
 
     Columns (lists): ``t`` [s], ``tcp`` (3,) [m], ``d_true`` [m] (robot-coworker, signed capsule
     distance), ``r1``/``r2`` (3,) closest points on robot / coworker [m], ``speed`` TCP speed [m/s],
-    ``moving`` (a joint faster than :data:`MOVING_JOINT_SPEED`), ``d_fixture`` [m] (robot-fixtures,
+    ``point_speed`` bound of the fastest robot point's speed [m/s] (:func:`point_speed_bound`),
+    ``v_h_true`` the coworker's speed towards the robot at the closest pair [m/s] (its closest axis
+    point followed as a material point of its capsule over the last :data:`_POINT_STEP`, along the
+    pair's normal: no jump when the closest pair changes),
+    ``moving`` (``point_speed`` above :data:`MOVING_POINT_SPEED`), ``d_fixture`` [m] (robot-fixtures,
     empty without fixtures); points in the robot base frame.
     """
 
-    COLUMNS = ("t", "tcp", "d_true", "r1", "r2", "speed", "moving", "d_fixture")
+    COLUMNS = ("t", "tcp", "d_true", "r1", "r2", "speed", "point_speed", "moving", "v_h_true", "d_fixture")
 
     def __init__(self, world: TwinWorld, columns: tuple[str, ...] = ()) -> None:
         self.world = world
@@ -198,6 +229,7 @@ class WorldTruth:
         if self.fixtures is not None:
             self.fixtures.b[:] = static
         self.cols: dict[str, list] = {k: [] for k in (*self.COLUMNS, *columns)}
+        self._before = np.empty_like(self.pair.b)  # the coworker's capsules a moment earlier
 
     def observe(self) -> None:
         """Append the row of the twin's current state."""
@@ -209,15 +241,34 @@ class WorldTruth:
             c["d_fixture"].append(self.fixtures.run().distance)
         kinematics.capsule_table(model, q, out=self.pair.a)
         self.pair.a += self.shift
-        self.world.coworker.capsule_table(t - twin.period, out=self.pair.b)  # the pose the physics has
+        t_h = t - twin.period  # the pose the physics has
+        self.world.coworker.capsule_table(t_h, out=self.pair.b)
         res = self.pair.run()
+        c["v_h_true"].append(self._closing_speed(t_h, res))
         c["t"].append(t)
         c["tcp"].append(kinematics.tcp_pose(model, q)[:3, 3])
         c["d_true"].append(res.distance)
         c["r1"].append(res.point_a - self.base)
         c["r2"].append(res.point_b - self.base)
         c["speed"].append(float(np.linalg.norm(kinematics.jacobian(model, q)[:3] @ qd)))
-        c["moving"].append(bool(np.max(np.abs(qd)) > MOVING_JOINT_SPEED))
+        v = point_speed_bound(model, q, qd)
+        c["point_speed"].append(v)
+        c["moving"].append(v > MOVING_POINT_SPEED)
+
+    def _closing_speed(self, t_h: float, res) -> float:
+        """The coworker's speed [m/s] towards the robot at the closest pair of ``res`` (coworker pose at ``t_h``)."""
+        j = int(res.index[1])
+        cap = self.pair.b[j]
+        a, axis = cap[:3], cap[3:6] - cap[:3]
+        p = res.point_b
+        s = float(np.clip((p - a) @ axis / max(float(axis @ axis), 1e-12), 0.0, 1.0))
+        h = min(_POINT_STEP * 10.0, t_h) if t_h > 0.0 else 0.0
+        if h <= 0.0:
+            return 0.0
+        self.world.coworker.capsule_table(t_h - h, out=self._before)
+        b0 = self._before[j]
+        earlier = b0[:3] + s * (b0[3:6] - b0[:3])
+        return float(-((p - earlier) / h) @ res.normal)  # the normal points from the robot to the coworker
 
     @property
     def human(self) -> np.ndarray:
@@ -228,12 +279,14 @@ class WorldTruth:
 class TwinTruth(WorldTruth):
     """Ground-truth observer of a twin cell (called by the loop every tick, after the robot's step):
     the :class:`WorldTruth` columns plus what the loop did, ``goal`` (3,) [m], ``d_perceived`` [m],
-    ``fresh`` (the loop acted on a current perception), ``active``; and the twin's state at
-    ``snapshots`` instants of a ``duration`` [s] run, for pictures.
+    ``fresh`` (the loop acted on a current perception), ``active``, ``declared`` (the S_p inputs the
+    shield declared in the tick's last cycle, :data:`DECLARED` of the record's evidence, NaN where it
+    declared none), ``shield_mode`` and ``retreating`` of that cycle (record columns); and the twin's
+    state at ``snapshots`` instants of a ``duration`` [s] run, for pictures.
     """
 
     def __init__(self, world: TwinWorld, snapshots: int = 0, duration: float = 0.0) -> None:
-        super().__init__(world, ("goal", "d_perceived", "fresh", "active"))
+        super().__init__(world, ("goal", "d_perceived", "fresh", "active", "declared", "shield_mode", "retreating"))
         self.snapshot_every = max(1, round(duration / world.twin.period / snapshots)) if snapshots else 0
         #: ``(t, qpos, mocap_pos, mocap_quat)`` of the twin at ``snapshots`` instants (for pictures).
         self.states: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
@@ -245,14 +298,22 @@ class TwinTruth(WorldTruth):
         c["d_perceived"].append(loop.controller.info.d_min if loop.ready else math.nan)
         c["fresh"].append(loop.ready)
         c["active"].append(loop.active)
+        rec = loop.record
+        c["declared"].append(
+            np.array([rec.column(k)[-1] for k in DECLARED], float) if rec.size else np.full(len(DECLARED), math.nan)
+        )
+        c["shield_mode"].append(int(rec.column("shield_mode")[-1]) if rec.size else -1)
+        c["retreating"].append(bool(rec.column("retreating")[-1]) if rec.size else False)
         if self.snapshot_every and loop.k % self.snapshot_every < loop.tick_cycles:
             d = self.world.twin.data
             self.states.append((c["t"][-1], d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy()))
 
 
 __all__ = [
+    "DECLARED",
     "EMPTY_CELL_SEED",
     "MOVING_JOINT_SPEED",
+    "MOVING_POINT_SPEED",
     "TIM_BEAMS",
     "WorldTruth",
     "TwinImuSource",
@@ -263,6 +324,7 @@ __all__ = [
     "coworker_dimensions",
     "empty_cell_scans",
     "fixtures",
+    "point_speed_bound",
     "scanner_config",
     "scanner_in_base",
     "start_configuration",
