@@ -267,11 +267,14 @@ class CellLoop:
             if self.shield is not None:
                 alpha, shield_mode, shield_us, evidence, limiting = self._shielded(t, q, qd, human)
             d_min, in_zone = info.d_min, bool(info.in_safety_zone)
-            if self.task is not None:
+            if self.task is not None and alpha > 0.0:
+                # the goal advances with the share of the command the shield let through: held back, the
+                # robot does not fall behind a goal that runs on (and then rush to catch up)
+                dt = self.period * alpha
                 if self.goal_pauses:
-                    self.task.step(self.period, info)
+                    self.task.step(dt, info)
                 else:
-                    self.task.step(self.period, in_zone=False, tcp=info.eef)
+                    self.task.step(dt, in_zone=False, tcp=info.eef)
                 if self.task.completed and math.isnan(self.stats.task_done_t):
                     self.stats.task_done_t = t
         else:
