@@ -62,7 +62,7 @@ def test_the_robot_starts_with_its_tcp_at_the_task_start(cell_spec):
 
 def test_the_point_speed_bound_covers_every_capsule_point():
     """Sampled points on the capsules' axes, moved by a small joint step: none is faster than the
-    bound, which exceeds the fastest of them by at most the surface term r |omega|."""
+    bound; the bound is sum |qd_i| times a distance from a joint axis, at most the arm's 1.3 m reach."""
     from safecobot.cell.spec import robot_model
     from safecobot.cell.twin import MOVING_POINT_SPEED, point_speed_bound
 
@@ -83,7 +83,7 @@ def test_the_point_speed_bound_covers_every_capsule_point():
             fastest_end = max(fastest_end, np.linalg.norm(pb - pa) / h)
     assert fastest_end <= bound + 1e-6
     omega = np.sum(np.abs(qd))
-    assert bound <= fastest_end + np.max(a[:, 6]) * omega + 1e-6
+    assert bound <= 1.5 * omega
     assert point_speed_bound(model, q, np.zeros(model.n)) == 0.0
     assert point_speed_bound(model, q, np.full(model.n, 1e-4)) < MOVING_POINT_SPEED
 

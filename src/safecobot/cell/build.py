@@ -158,7 +158,7 @@ def _open_twin(spec: CellSpec, seed: int, snapshots: int | None, observers: tupl
     perception.learn_background(empty_cell_scans(spec, world.scan_config, seed))
     if snapshots is None:
         snapshots = SNAPSHOTS if spec.logging.snapshots else 0
-    truth = TwinTruth(world, snapshots, spec.duration)
+    truth = TwinTruth(world, snapshots, spec.duration, shielded=spec.shield.mode != "off")
     loop = CompiledCellLoop(  # compiled on the in-process twin (the Newton controller: the Python loop)
         twin,
         scans,

@@ -18,6 +18,7 @@ import numpy as np
 from .. import geometry, kinematics, robots
 from ..perception import BodyDimensions, body_dimensions
 from ..robots import RobotModel
+from ..safety.braking import swept_reach
 from ..sim import (
     Coworker,
     ImuSet,
@@ -169,31 +170,26 @@ class TwinImuSource:
         pass
 
 
-#: A robot joint faster than this [rad/s] counts as moving (kept for callers; ``moving`` uses
-#: :data:`MOVING_POINT_SPEED`).
-MOVING_JOINT_SPEED = 1e-3
 #: The robot moves while any point of its capsules is faster than this [m/s] (``contact_while_moving``).
 MOVING_POINT_SPEED = 0.01
-#: Time step of the finite difference of the capsules' end points [s].
+#: Time step [s] over which the coworker's closest point is followed for its speed.
 _POINT_STEP = 1e-4
 
 
-def point_speed_bound(model: RobotModel, q, qd, out: np.ndarray | None = None) -> float:
-    """An upper bound [m/s] of the speed of every point of the robot's capsules at ``(q, qd)``.
+def point_speed_bound(model: RobotModel, q, qd, reach: np.ndarray | None = None) -> float:
+    """An upper bound [m/s] of the speed of every point of the robot's capsules at joint speeds ``qd``.
 
-    A point of capsule i is ``p = a + s (b - a) + r u`` (s in [0, 1], u a unit vector fixed in the
-    link), so ``|dp/dt| <= max(|da/dt|, |db/dt|) + r |omega|`` (the axis speed is affine in s, its
-    norm convex) and ``|omega| <= sum_j |qd_j|`` (unit joint axes). The end-point speeds are the
-    central difference of the capsule table over ±:data:`_POINT_STEP` along ``qd``.
+    A point of capsule c is ``p = a + s (b - a) + r u`` (s in [0, 1], u a unit vector fixed in the
+    link); joint i moves it at most ``|qd_i|`` times its distance from joint i's axis, which is at
+    most ``R[c, i] + r`` (``R`` from :func:`safecobot.safety.braking.swept_reach`, valid in every
+    configuration), so ``|dp/dt| <= sum_i |qd_i| (R[c, i] + r_c)``. ``reach`` is ``R`` precomputed by a
+    caller that asks every tick; ``q`` is not needed by this bound (kept for the signature).
     """
-    q, qd = np.asarray(q, float), np.asarray(qd, float)
-    h = _POINT_STEP
-    ahead = kinematics.capsule_table(model, q + h * qd)
-    behind = kinematics.capsule_table(model, q - h * qd)
-    diff = (ahead - behind) / (2.0 * h)
-    ends = np.maximum(np.linalg.norm(diff[:, 0:3], axis=1), np.linalg.norm(diff[:, 3:6], axis=1))
-    omega = float(np.sum(np.abs(qd)))
-    return float(np.max(ends + ahead[:, 6] * omega)) if ends.size else 0.0
+    del q  # the bound holds in every configuration
+    R = swept_reach(model) if reach is None else reach
+    w = np.abs(np.asarray(qd, float))
+    radii = model.capsule_pack[:, 7]  # (k, 8): link, start, end, radius
+    return float(np.max(R @ w + radii * w.sum())) if R.size else 0.0
 
 
 #: The shield's declared S_p inputs the ground truth keeps each tick (record evidence columns).
@@ -217,7 +213,7 @@ class WorldTruth:
 
     COLUMNS = ("t", "tcp", "d_true", "r1", "r2", "speed", "point_speed", "moving", "v_h_true", "d_fixture")
 
-    def __init__(self, world: TwinWorld, columns: tuple[str, ...] = ()) -> None:
+    def __init__(self, world: TwinWorld, columns: tuple[str, ...] = (), *, closing_speed: bool = True) -> None:
         self.world = world
         model = world.model
         base = world.spec.twin.layout.robot_base()
@@ -230,6 +226,9 @@ class WorldTruth:
             self.fixtures.b[:] = static
         self.cols: dict[str, list] = {k: [] for k in (*self.COLUMNS, *columns)}
         self._before = np.empty_like(self.pair.b)  # the coworker's capsules a moment earlier
+        #: Whether ``v_h_true`` is computed (the shielded runs' metric needs it; it costs a coworker pose).
+        self.closing_speed = bool(closing_speed)
+        self._reach = swept_reach(model)
 
     def observe(self) -> None:
         """Append the row of the twin's current state."""
@@ -244,14 +243,15 @@ class WorldTruth:
         t_h = t - twin.period  # the pose the physics has
         self.world.coworker.capsule_table(t_h, out=self.pair.b)
         res = self.pair.run()
-        c["v_h_true"].append(self._closing_speed(t_h, res))
+        if self.closing_speed:
+            c["v_h_true"].append(self._closing_speed(t_h, res))
         c["t"].append(t)
         c["tcp"].append(kinematics.tcp_pose(model, q)[:3, 3])
         c["d_true"].append(res.distance)
         c["r1"].append(res.point_a - self.base)
         c["r2"].append(res.point_b - self.base)
         c["speed"].append(float(np.linalg.norm(kinematics.jacobian(model, q)[:3] @ qd)))
-        v = point_speed_bound(model, q, qd)
+        v = point_speed_bound(model, q, qd, self._reach)
         c["point_speed"].append(v)
         c["moving"].append(v > MOVING_POINT_SPEED)
 
@@ -285,8 +285,11 @@ class TwinTruth(WorldTruth):
     state at ``snapshots`` instants of a ``duration`` [s] run, for pictures.
     """
 
-    def __init__(self, world: TwinWorld, snapshots: int = 0, duration: float = 0.0) -> None:
-        super().__init__(world, ("goal", "d_perceived", "fresh", "active", "declared", "shield_mode", "retreating"))
+    def __init__(self, world: TwinWorld, snapshots: int = 0, duration: float = 0.0, *, shielded: bool = False) -> None:
+        columns = ("goal", "d_perceived", "fresh", "active", "declared", "shield_mode", "retreating")
+        super().__init__(world, columns, closing_speed=shielded)
+        #: Keep the shield's declared S_p inputs each tick (``declared``, ``shield_mode``, ``retreating``).
+        self.shielded = bool(shielded)
         self.snapshot_every = max(1, round(duration / world.twin.period / snapshots)) if snapshots else 0
         #: ``(t, qpos, mocap_pos, mocap_quat)`` of the twin at ``snapshots`` instants (for pictures).
         self.states: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []
@@ -299,11 +302,14 @@ class TwinTruth(WorldTruth):
         c["fresh"].append(loop.ready)
         c["active"].append(loop.active)
         rec = loop.record
-        c["declared"].append(
-            np.array([rec.column(k)[-1] for k in DECLARED], float) if rec.size else np.full(len(DECLARED), math.nan)
-        )
-        c["shield_mode"].append(int(rec.column("shield_mode")[-1]) if rec.size else -1)
-        c["retreating"].append(bool(rec.column("retreating")[-1]) if rec.size else False)
+        if self.shielded and rec.size:
+            c["declared"].append(np.array([rec.column(k)[-1] for k in DECLARED], float))
+            c["shield_mode"].append(int(rec.column("shield_mode")[-1]))
+            c["retreating"].append(bool(rec.column("retreating")[-1]))
+        elif self.shielded:
+            c["declared"].append(np.full(len(DECLARED), math.nan))
+            c["shield_mode"].append(-1)
+            c["retreating"].append(False)
         if self.snapshot_every and loop.k % self.snapshot_every < loop.tick_cycles:
             d = self.world.twin.data
             self.states.append((c["t"][-1], d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy()))
@@ -312,7 +318,6 @@ class TwinTruth(WorldTruth):
 __all__ = [
     "DECLARED",
     "EMPTY_CELL_SEED",
-    "MOVING_JOINT_SPEED",
     "MOVING_POINT_SPEED",
     "TIM_BEAMS",
     "WorldTruth",
