@@ -22,6 +22,8 @@ from .._kernel_call import NEGATIVE, NONFINITE, OK
 from ..dynamics._rnea_kernels import rnea_from_frames
 from ..geometry._segment_kernels import closest_params
 from ..kinematics._kernels import all_finite, capsules_from_frames, frames_into
+from ._braking_kernels import braking_phases as _phases
+from ._braking_kernels import braking_profile as _profile
 
 S_DT, S_SAMPLES, S_RETRIES, S_BACKOFF, S_CLEARANCE, S_ITERATIONS, S_LATENCY, S_PRIOR = range(8)
 SETTINGS_LEN = 8
@@ -36,32 +38,6 @@ _STILL = 1e-9
 _RETREAT_SPEED = 1e-3
 _RATE_TOL = 1e-9
 _SPEED_TOL = 1e-9
-
-
-@njit(cache=True)
-def _phases(A, J):
-    if A * A / J >= 1.0:
-        return 1.0 / math.sqrt(J), 0.0
-    return A / J, (1.0 - A * A / J) / A
-
-
-@njit(cache=True)
-def _profile(A, J, t):
-    """(u, sigma, sigma') of the S-curve at t (clipped to [0, T]), as braking._profile."""
-    t1, t2 = _phases(A, J)
-    a_peak = J * t1
-    T = 2.0 * t1 + t2
-    t = min(max(t, 0.0), T)
-    s1, u1 = 1.0 - 0.5 * J * t1 * t1, t1 - J * t1**3 / 6.0
-    s2, u2 = s1 - a_peak * t2, u1 + s1 * t2 - 0.5 * a_peak * t2 * t2
-    if t <= t1:
-        return t - J * t**3 / 6.0, max(1.0 - 0.5 * J * t * t, 0.0), -J * t
-    if t <= t1 + t2:
-        tau = t - t1
-        return u1 + s1 * tau - 0.5 * a_peak * tau * tau, max(s1 - a_peak * tau, 0.0), -a_peak
-    tau = t - t1 - t2
-    u = u2 + s2 * tau - 0.5 * a_peak * tau * tau + J * tau**3 / 6.0
-    return u, max(s2 - a_peak * tau + 0.5 * J * tau * tau, 0.0), -a_peak + J * tau
 
 
 @njit(cache=True)

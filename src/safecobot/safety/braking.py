@@ -31,7 +31,6 @@ segment joining them, since ``u`` is monotone).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,6 +41,8 @@ from ..dynamics import inverse_dynamics
 from ..errors import ConfigurationError
 from ..kinematics import capsule_table
 from ..robots.model import RobotModel
+from ._braking_kernels import braking_phases as _phases
+from ._braking_kernels import braking_profile as _profile_at
 
 #: Default time to brake from every joint's top speed at a_max [s]. Assumed, not KUKA stopping
 #: data: the iiwa's stop-1 stopping times from full speed are a few tenths of a second (see the
@@ -158,13 +159,6 @@ class BrakingTrajectory:
         return 0.0 < self.stop_time < np.inf
 
 
-def _phases(A: float, J: float) -> tuple[float, float]:
-    """(ramp time, constant time) of the S-curve from sigma = 1 to 0."""
-    if A * A / J >= 1.0:  # J limits first: triangular deceleration peaking at sqrt(J)
-        return 1.0 / math.sqrt(J), 0.0
-    return A / J, (1.0 - A * A / J) / A
-
-
 def stop_time_of(A: float, J: float) -> float:
     """Stopping time [s] of the S-curve with path deceleration ``A`` and path jerk ``J``."""
     t1, t2 = _phases(A, J)
@@ -172,48 +166,10 @@ def stop_time_of(A: float, J: float) -> float:
 
 
 def _profile(A: float, J: float, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(u, sigma, sigma')`` at instants ``t`` (clipped to [0, T]) of the S-curve."""
-    t1, t2 = _phases(A, J)
-    a_peak = J * t1  # A, or sqrt(J) for the triangle
-    T = 2.0 * t1 + t2
-    t = np.clip(t, 0.0, T)
-    u = np.empty_like(t)
-    s = np.empty_like(t)
-    a = np.empty_like(t)
-    # boundary states of the three constant-jerk phases
-    s1, u1 = 1.0 - 0.5 * J * t1 * t1, t1 - J * t1**3 / 6.0
-    s2, u2 = s1 - a_peak * t2, u1 + s1 * t2 - 0.5 * a_peak * t2 * t2
-    p1 = t <= t1
-    p2 = (t > t1) & (t <= t1 + t2)
-    p3 = t > t1 + t2
-    tau = t[p1]
-    u[p1], s[p1], a[p1] = tau - J * tau**3 / 6.0, 1.0 - 0.5 * J * tau * tau, -J * tau
-    tau = t[p2] - t1
-    u[p2], s[p2], a[p2] = u1 + s1 * tau - 0.5 * a_peak * tau * tau, s1 - a_peak * tau, -a_peak
-    tau = t[p3] - t1 - t2
-    u[p3] = u2 + s2 * tau - 0.5 * a_peak * tau * tau + J * tau**3 / 6.0
-    s[p3] = s2 - a_peak * tau + 0.5 * J * tau * tau
-    a[p3] = -a_peak + J * tau
-    return u, np.maximum(s, 0.0), a
-
-
-def _profile_at(A: float, J: float, t: float) -> tuple[float, float, float]:
-    """``(u, sigma, sigma')`` at one instant: :func:`_profile` in scalar arithmetic (the same
-    operations, so the same values; the shield calls it every braking cycle)."""
-    t1, t2 = _phases(A, J)
-    a_peak = J * t1
-    T = 2.0 * t1 + t2
-    t = min(max(t, 0.0), T)
-    s1, u1 = 1.0 - 0.5 * J * t1 * t1, t1 - J * t1**3 / 6.0
-    s2, u2 = s1 - a_peak * t2, u1 + s1 * t2 - 0.5 * a_peak * t2 * t2
-    if t <= t1:
-        return t - J * t**3 / 6.0, max(1.0 - 0.5 * J * t * t, 0.0), -J * t
-    if t <= t1 + t2:
-        tau = t - t1
-        return u1 + s1 * tau - 0.5 * a_peak * tau * tau, max(s1 - a_peak * tau, 0.0), -a_peak
-    tau = t - t1 - t2
-    u = u2 + s2 * tau - 0.5 * a_peak * tau * tau + J * tau**3 / 6.0
-    return u, max(s2 - a_peak * tau + 0.5 * J * tau * tau, 0.0), -a_peak + J * tau
+    """``(u, sigma, sigma')`` at instants ``t`` (clipped to [0, T]) of the S-curve
+    (:func:`._braking_kernels.braking_profile` at each, the shield kernel's own arithmetic)."""
+    rows = np.array([_profile_at(A, J, float(x)) for x in np.asarray(t, float)]).reshape(-1, 3)
+    return rows[:, 0], rows[:, 1], rows[:, 2]
 
 
 def braking_trajectory(model: RobotModel, q, qd, config: BrakingConfig | None = None) -> BrakingTrajectory:
