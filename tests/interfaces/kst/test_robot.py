@@ -114,6 +114,8 @@ def test_a_loop_slower_than_the_period_steps_back_to_back_without_sleeping(clien
     # each step costs its round trip only: no sleep to the period, no pause to restart a slipped schedule
     assert np.median(inside) < np.median(round_trips) + 0.3e-3, (np.median(inside), np.median(round_trips))
     assert client.late_steps >= 25
+    # the longest recent exchange, what the cell loop puts into T_r as the robot's reaction
+    assert 0.5 * min(round_trips) < client.round_trip < client.stream_timeout
     client.stop_servo()
 
 

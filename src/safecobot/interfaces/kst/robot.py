@@ -20,7 +20,9 @@ and without catching up (a burst of targets would move the arm faster than the l
 from __future__ import annotations
 
 import logging
+import math
 import time
+from collections import deque
 
 import numpy as np
 
@@ -34,6 +36,8 @@ log = logging.getLogger(__name__)
 
 #: A step this many periods behind its schedule starts a new schedule from now (no catching up).
 MAX_SLIP_PERIODS = 5.0
+#: Steps over which :attr:`KstRobot.round_trip` takes the longest exchange.
+ROUND_TRIP_WINDOW = 100
 
 
 class KstRobot(KstGuiding):
@@ -45,6 +49,14 @@ class KstRobot(KstGuiding):
         self._next_step: float | None = None  # when the next step() is due (time.perf_counter)
         self.late_steps = 0  # steps that found their deadline passed (the cycle was slower than period)
         self._last_step: float | None = None  # when the previous step() began (time.perf_counter)
+        self._round_trips: deque[float] = deque(maxlen=ROUND_TRIP_WINDOW)  # command -> feedback [s]
+
+    @property
+    def round_trip(self) -> float:
+        """The longest command-to-feedback exchange of the last :data:`ROUND_TRIP_WINDOW` steps [s]
+        (``nan`` before the first): the robot's reaction in the protective separation distance's T_r
+        (the cell loop uses it), taken at the slow end on purpose."""
+        return max(self._round_trips) if self._round_trips else math.nan
 
     def time(self) -> float:
         """Seconds since the connection was opened (KST has no controller clock on the wire)."""
@@ -145,6 +157,7 @@ class KstRobot(KstGuiding):
         else:
             self.joint_positions()
         now = time.perf_counter()
+        self._round_trips.append(now - began)
         due = self._next_step
         if due is None:
             due = now + self.period
