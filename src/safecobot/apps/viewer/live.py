@@ -90,11 +90,13 @@ class LiveScenario:
         self._last_draw = -1.0
         self._thread: threading.Thread | None = None
         self.frames = 0
+        self._newest = None  # the newest observation's frame (drawn at the end of the run)
 
     def observe(self, obs: dict) -> None:
         """``run_cell`` observer: record, pace to wall time, redraw."""
         t = float(obs["t"])
         frame = observation_frame(self.model, obs)
+        self._newest = frame
         rec = self.recorder
         rec.record("joints", t, obs["q"])
         rec.record("human/capsules", t, frame.human)
@@ -131,6 +133,9 @@ class LiveScenario:
             self.error = str(exc)
             self.status.content = f"scenario {self.name}: failed: {exc}"
             raise
+        if self._newest is not None:  # the end of the run, whatever the redraw rate skipped
+            self.view.show(self._newest)
+            self.frames += 1
         path = self.recorder.save(self.out / "recording.npz")
         self.status.content = (
             f"scenario {self.name}: finished; min distance "
