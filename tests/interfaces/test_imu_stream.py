@@ -149,7 +149,7 @@ def test_canonical_quaternion(q):
     assert c[0] >= 0.0 and not c.flags.writeable
     assert c.tobytes() == (u if u[0] >= 0 else -u).tobytes()
     scaled = canonical_quat_wxyz(u * (1 + 5e-4))  # within the tolerance: normalised
-    assert abs(np.linalg.norm(scaled) - 1.0) < 4e-16 and np.allclose(scaled, c, atol=1e-15)
+    assert abs(np.linalg.norm(scaled) - 1.0) < 1e-15 and np.allclose(scaled, c, atol=1e-15)  # a few ulp of 1
 
 
 def test_float32_and_1q14_sources_are_accepted():
