@@ -50,11 +50,9 @@ def test_the_shield_evidence_gives_s_p_and_its_terms():
 def test_rows_the_compiled_loop_writes_get_no_evidence():
     rec = CycleRecord(3, capacity=16)
     cols = rec.reserve(20)
-    cols["t"][:20] = np.arange(20) * 1e-3
-    cols["t_r"][:20] = 7.0  # whatever the buffer held
-    cols["limiting_robot"][:20] = 2
-    cols["retreating"][:20] = True
-    rec.commit(20)
+    cols["t"][:20] = np.arange(20) * 1e-3  # the compiled loop writes its own columns only
+    cols["mode"][:20] = 1
+    rec.commit(20)  # the shield's columns hold their no-shield values from the allocation (and the growth)
     assert not rec.column("retreating").any()
     assert np.all(np.isnan(rec.column("t_r"))) and np.all(rec.column("limiting_robot") == -1)
     assert np.all(np.isnan(rec.separation()["s_p"]))

@@ -44,6 +44,17 @@ EVIDENCE = (
 LIMITING = ("limiting_robot", "limiting_human")
 
 
+#: The shield's columns: (dtype, value of a cycle without a shield).
+_SHIELD_COLUMNS: dict[str, tuple[type, object]] = {
+    "alpha": (np.float64, 1.0),
+    "shield_mode": (np.int8, NO_SHIELD),
+    "shield_us": (np.float64, math.nan),
+    **dict.fromkeys(EVIDENCE, (np.float32, math.nan)),
+    **dict.fromkeys(LIMITING, (np.int8, -1)),
+    "retreating": (np.bool_, False),
+}
+
+
 class CycleRecord:
     """Columns, one row per cycle.
 
@@ -85,17 +96,19 @@ class CycleRecord:
             "active": np.empty(capacity, dtype=bool),
             "mode": np.empty(capacity, dtype=np.int8),
             "control_us": np.empty(capacity),
-            "alpha": np.empty(capacity),
-            "shield_mode": np.empty(capacity, dtype=np.int8),
-            "shield_us": np.empty(capacity),
-            **{k: np.empty(capacity, dtype=np.float32) for k in EVIDENCE},
-            **{k: np.empty(capacity, dtype=np.int8) for k in LIMITING},
-            "retreating": np.empty(capacity, dtype=bool),
         }
+        # the shield's columns start at their no-shield values: a cycle without a shield writes nothing there
+        for k, (dtype, value) in _SHIELD_COLUMNS.items():
+            self._cols[k] = np.full(capacity, value, dtype=dtype)
 
     def _grow(self) -> None:
         for k, a in self._cols.items():
-            bigger = np.empty((2 * a.shape[0], *a.shape[1:]), dtype=a.dtype)
+            bigger: np.ndarray
+            if k in _SHIELD_COLUMNS:
+                dtype, value = _SHIELD_COLUMNS[k]
+                bigger = np.full(2 * a.shape[0], value, dtype=dtype)
+            else:
+                bigger = np.empty((2 * a.shape[0], *a.shape[1:]), dtype=a.dtype)
             bigger[: a.shape[0]] = a
             self._cols[k] = bigger
 
@@ -134,17 +147,15 @@ class CycleRecord:
         c["active"][i] = active
         c["mode"][i] = mode
         c["control_us"][i] = control_us
-        c["alpha"][i] = alpha
-        c["shield_mode"][i] = shield_mode
-        c["shield_us"][i] = shield_us
-        if evidence is None:
-            for k in EVIDENCE:
-                c[k][i] = math.nan
-        else:
-            for k, v in zip(EVIDENCE, evidence, strict=True):
-                c[k][i] = v
-        c["limiting_robot"][i], c["limiting_human"][i] = limiting
-        c["retreating"][i] = retreating
+        if shield_mode != NO_SHIELD:  # else the columns hold their no-shield values already
+            c["alpha"][i] = alpha
+            c["shield_mode"][i] = shield_mode
+            c["shield_us"][i] = shield_us
+            if evidence is not None:
+                for k, v in zip(EVIDENCE, evidence, strict=True):
+                    c[k][i] = v
+            c["limiting_robot"][i], c["limiting_human"][i] = limiting
+            c["retreating"][i] = retreating
         self.size = i + 1
 
     def reserve(self, m: int) -> dict[str, np.ndarray]:
@@ -155,19 +166,9 @@ class CycleRecord:
         return self._cols
 
     def commit(self, rows: int) -> None:
-        """Count ``rows`` rows written after :meth:`reserve` (cycles without a shield: its columns get
-        their no-shield values)."""
-        i, rows = self.size, int(rows)
-        c = self._cols
-        c["alpha"][i : i + rows] = 1.0
-        c["shield_mode"][i : i + rows] = NO_SHIELD
-        c["shield_us"][i : i + rows] = math.nan
-        for k in EVIDENCE:
-            c[k][i : i + rows] = math.nan
-        for k in LIMITING:
-            c[k][i : i + rows] = -1
-        c["retreating"][i : i + rows] = False
-        self.size = i + rows
+        """Count ``rows`` rows written after :meth:`reserve` (cycles without a shield: its columns keep
+        the no-shield values they were allocated with)."""
+        self.size += int(rows)
 
     def column(self, name: str) -> np.ndarray:
         """The recorded rows of one column (a view)."""
